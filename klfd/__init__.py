@@ -1,0 +1,69 @@
+"""KLfD: Keyframe-based Learning from Demonstration (Akgun et al. 2012).
+
+Notation, used throughout the package:
+
+- demonstration: ``n`` timed samples of a ``d``-dimensional state (§3);
+  TD (trajectory), KD (keyframes only) or HD (hybrid).
+- keyframe: one pose of a demonstration kept for learning; a trajectory
+  segment is turned into keyframes by §4.1's conversion.
+- keyframe sequence: the ``k`` keyframes of one demonstration in order,
+  with velocity and acceleration at each.
+- alignment pool and average (§4.2): the sequences aligned so far and the
+  running average sequence every new sequence is aligned to with DTW.
+- cluster: a connected component of keyframes aligned together; the ``K``
+  clusters, in order, with mean μ_k, covariance Σ_k, mean velocity and
+  acceleration, and the durations between them, form the SPD
+  (Sequential Pose Distributions).
+- reproduction (§4.3): quintic splines between consecutive μ_k.
+
+The package is pure: it never imports pybullet, rerun or mcap. Names are
+loaded lazily so ``import klfd`` is cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "Demonstration": "klfd.demonstration",
+    "Trajectory": "klfd.trajectory",
+    "KeyframeSequence": "klfd.keyframes",
+    "gaussian_smooth": "klfd.filtering",
+    "smoothed_derivatives": "klfd.filtering",
+    "quintic_coefficients": "klfd.quintic",
+    "evaluate_quintic": "klfd.quintic",
+    "trajectory_to_keyframes": "klfd.conversion",
+    "demonstration_to_keyframes": "klfd.conversion",
+    "dtw": "klfd.dtw",
+    "dtw_cost": "klfd.dtw",
+    "pairwise_dtw_costs": "klfd.dtw",
+    "align_sequences": "klfd.alignment",
+    "MultiSequenceAlignment": "klfd.alignment",
+    "cluster_keyframes": "klfd.clustering",
+    "Cluster": "klfd.clustering",
+    "SPD": "klfd.spd",
+    "LearningConfig": "klfd.learning",
+    "LearningStages": "klfd.learning",
+    "learn": "klfd.learning",
+    "learn_stages": "klfd.learning",
+    "GMMGMR": "klfd.gmm_gmr",
+    "resample_by_arc_length": "klfd.metrics",
+    "normalized_dtw_cost": "klfd.metrics",
+}
+
+__all__ = sorted(_EXPORTS) + ["__version__"]
+
+
+def __getattr__(name: str):
+    module_name = _EXPORTS.get(name)
+    if module_name is None:
+        raise AttributeError(f"module 'klfd' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module_name), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return __all__
