@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Installs the KLfD workstation with everything its tests and benchmarks use.
+# On Debian as root it also installs Chromium (browser test of the letters
+# page) and Mesa's Vulkan drivers (headless Rerun screenshots); elsewhere the
+# tests that need them are skipped with the reason.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  if ! command -v chromium >/dev/null 2>&1 || ! dpkg -s mesa-vulkan-drivers >/dev/null 2>&1; then
+    apt-get update -q
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends chromium mesa-vulkan-drivers
+  fi
+fi
+
+python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
