@@ -1,0 +1,138 @@
+"""The evaluation table: every trial as a row, and the Table 1-like summary.
+
+``DIR/metrics.csv`` and ``DIR/metrics.parquet`` hold one row per trial with
+the columns :data:`COLUMNS` followed by the software versions
+(:data:`VERSION_COLUMNS`, the same value on every row). The summary gives,
+per skill and method, the mean (standard deviation) of the skill's measure
+over completed trials (grams for scoop and pour, metres for place; §6.2.2,
+Table 1), the mean tracking error, and how many trials completed.
+
+The standard deviation is the sample one (ddof = 1), as box-plot statistics
+of a few trials usually are; it is NaN for a single trial.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
+           "tracking_error_max_m", "completed", "reason"]
+VERSION_COLUMNS = ["version_klfd", "version_python", "version_numpy", "version_pybullet"]
+METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "gmm_gmr": "Learned skills (GMM+GMR)"}
+#: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10.
+PAPER_TABLE_1 = {("scoop", "demos"): (38.4, 7.3), ("pour", "demos"): (26.2, 5.8),
+                 ("scoop", "klfd"): (41.5, 2.0), ("pour", "klfd"): (23.0, 1.7),
+                 ("scoop", "gmm_gmr"): (37.8, 1.4), ("pour", "gmm_gmr"): (27.8, 2.3)}
+
+
+def software_versions() -> dict:
+    """Versions of the packages the numbers depend on (one value each)."""
+    def version(name: str) -> str:
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return "unknown"
+
+    import klfd
+
+    return {"version_klfd": klfd.__version__, "version_python": platform.python_version(),
+            "version_numpy": np.__version__, "version_pybullet": version("pybullet")}
+
+
+def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFrame:
+    """Rows (dicts with :data:`COLUMNS`) -> DataFrame with typed columns and versions."""
+    frame = pd.DataFrame(rows, columns=COLUMNS)
+    frame = frame.astype({"skill": str, "method": str, "location": str, "trial": "int64", "seed": "int64",
+                          "grams": float, "placement_error_m": float, "tracking_error_m": float,
+                          "tracking_error_max_m": float, "completed": bool, "reason": str})
+    for name, value in (versions or software_versions()).items():
+        frame[name] = value
+    return frame
+
+
+def _atomic(path: Path, write) -> None:
+    temporary = path.with_name(path.name + ".part")
+    write(temporary)
+    os.replace(temporary, path)
+
+
+def write_metrics(frame: pd.DataFrame, directory) -> tuple[Path, Path]:
+    """Write ``metrics.csv`` and ``metrics.parquet`` into ``directory`` (each via a temporary name)."""
+    directory = Path(directory)
+    csv_path, parquet_path = directory / "metrics.csv", directory / "metrics.parquet"
+    _atomic(csv_path, lambda p: frame.to_csv(p, index=False))
+    _atomic(parquet_path, lambda p: frame.to_parquet(p, index=False))
+    return csv_path, parquet_path
+
+
+def read_metrics(path) -> pd.DataFrame:
+    """Read ``metrics.csv`` or ``metrics.parquet`` back with the same dtypes."""
+    path = Path(path)
+    if path.suffix == ".parquet":
+        return pd.read_parquet(path)
+    return pd.read_csv(path, keep_default_na=True, dtype={"reason": str}).fillna({"reason": ""})
+
+
+def measure_name(skill: str) -> str:
+    return "placement_error_m" if skill == "place" else "grams"
+
+
+def summary(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per (skill, method): n, completed, measure mean and std over completed trials, tracking error."""
+    records = []
+    for (skill, method), group in frame.groupby(["skill", "method"], sort=False):
+        done = group[group["completed"]]
+        values = done[measure_name(skill)].to_numpy(dtype=float)
+        records.append(dict(skill=skill, method=method, measure=measure_name(skill), trials=len(group),
+                            completed=len(done), mean=float(np.mean(values)) if values.size else np.nan,
+                            std=float(np.std(values, ddof=1)) if values.size > 1 else np.nan,
+                            tracking_error_mm=float(done["tracking_error_m"].mean() * 1000) if len(done) else np.nan))
+    return pd.DataFrame.from_records(records)
+
+
+def _cell(mean: float, std: float, unit: str) -> str:
+    if not np.isfinite(mean):
+        return "—"
+    scale = 1000.0 if unit == "mm" else 1.0
+    std_text = f"{std * scale:.1f}" if np.isfinite(std) else "–"
+    return f"{mean * scale:.1f} ({std_text})"
+
+
+def format_table(frame: pd.DataFrame, with_paper: bool = True) -> str:
+    """Table 1 layout: one line per method, one column per skill, 'mean (std)'.
+
+    Grams for scoop and pour, millimetres for place; each cell also says how
+    many trials completed, and the paper's value where it has one.
+    """
+    table = summary(frame)
+    skills = [s for s in ("scoop", "pour", "place") if s in set(table["skill"])]
+    methods = [m for m in METHOD_LABELS if m in set(table["method"])]
+    header = ["method"] + [f"{s} ({'mm' if s == 'place' else 'g'})" for s in skills] + ["tracking error (mm)"]
+    lines = []
+    for method in methods:
+        cells = [METHOD_LABELS[method]]
+        tracking = []
+        for skill in skills:
+            row = table[(table["skill"] == skill) & (table["method"] == method)]
+            if row.empty:
+                cells.append("—")
+                continue
+            row = row.iloc[0]
+            text = f"{_cell(row['mean'], row['std'], 'mm' if skill == 'place' else 'g')} [{row['completed']}/{row['trials']}]"
+            paper = PAPER_TABLE_1.get((skill, method))
+            if with_paper and paper:
+                text += f" paper {paper[0]:.1f} ({paper[1]:.1f})"
+            cells.append(text)
+            tracking.append(f"{row['tracking_error_mm']:.2f}")
+        cells.append(" / ".join(tracking))
+        lines.append(cells)
+    widths = [max(len(str(r[i])) for r in [header] + lines) for i in range(len(header))]
+    render = lambda cells: "  ".join(str(c).ljust(w) for c, w in zip(cells, widths)).rstrip()  # noqa: E731
+    rule = "  ".join("-" * w for w in widths)
+    return "\n".join([render(header), rule] + [render(r) for r in lines])

@@ -1,0 +1,225 @@
+"""One evaluation trial: execute a tool-pose trajectory at a goal and measure it.
+
+A trial is a pure function of its :class:`TrialSpec` (skill, method,
+location, trial index, seed, the object-frame trajectory, world and
+controller settings): :func:`run_trial` builds a fresh replay-mode world with
+the trial's seed (beans reset by that seed), places the trajectory at the
+goal (§5.2: skills live in the object frame), solves IK, follows the joint
+plan with computed torque and measures, as the paper does (§5.2, §6.2.2):
+
+- scoop: grams in the spoon after the motion and a hold;
+- pour: grams in the cup after the motion and a hold (the world starts the
+  spoon with its fixed initial load);
+- place: the block is released at the trajectory's lowest tool point (in
+  the object frame; decision, as learned skills carry no release event) and
+  its horizontal distance (m) from the target's origin after the hold.
+
+A trial that cannot run (a goal IK cannot reach, a failing simulation, an
+arm that loses its plan by more than ``max_tracking_error_m``) is returned as
+not completed with the reason; it never raises, so the other trials go on.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SKILLS = ("scoop", "pour", "place")
+METHODS = ("demos", "klfd", "gmm_gmr")
+
+
+def trial_seed(base_seed: int, skill: str, location: str, trial: int) -> int:
+    """Seed of one trial's beans, a 32-bit integer.
+
+    Depends on the skill, location and trial index but not on the method, so
+    trial ``i`` of every method at one location starts from the same bean
+    arrangement (paired comparison); stable across processes and machines
+    (CRC32, not Python's salted ``hash``).
+    """
+    words = [int(base_seed), zlib.crc32(skill.encode()), zlib.crc32(location.encode()), int(trial)]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+@dataclass(frozen=True)
+class TrialSettings:
+    """Execution parameters of every trial (decisions; the paper is silent).
+
+    ik_rate_hz: trajectory samples per second solved by IK (then splined).
+    approach_speed_rad_s, approach_min_s: the move from the world's start
+    joints to the skill's first pose. hold_s: still time at the end before
+    measuring. kp, kd: computed-torque gains. observe_hz: rate of the joint
+    and bean series returned for logging. max_tracking_error_m: beyond this
+    the trial is not completed ("lost the plan").
+    """
+
+    ik_rate_hz: float = 50.0
+    approach_speed_rad_s: float = 0.6
+    approach_min_s: float = 1.0
+    hold_s: float = 1.0
+    kp: float = 400.0
+    kd: float = 40.0
+    observe_hz: float = 30.0
+    max_tracking_error_m: float = 0.05
+
+
+@dataclass(frozen=True, eq=False)
+class TrialSpec:
+    """Everything one trial depends on (picklable, sent to worker processes).
+
+    t : ndarray, shape (n,) seconds; x : ndarray, shape (n, 7) tool poses
+    [px, py, pz, qx, qy, qz, qw] in the object frame (metres). goal_xy:
+    the goal object's location (m, base frame). world_options: extra
+    ``WorldConfig`` fields (e.g. ``time_step``). source: the model or
+    demonstration file the trajectory came from (recorded, not read).
+    """
+
+    skill: str
+    method: str
+    location: str
+    goal_xy: tuple[float, float]
+    trial: int
+    seed: int
+    t: np.ndarray
+    x: np.ndarray
+    n_beans: int = 450
+    source: str = ""
+    world_options: dict = field(default_factory=dict)
+    settings: TrialSettings = TrialSettings()
+
+    @property
+    def key(self) -> tuple:
+        """Sort key that fixes the table order whatever the executor."""
+        return (SKILLS.index(self.skill), METHODS.index(self.method), self.location, self.trial)
+
+
+@dataclass
+class TrialResult:
+    """A trial's table row, its time series for logging and its wall timings.
+
+    row: dict with skill, method, location, trial, seed, grams,
+    placement_error_m, tracking_error_m, tracking_error_max_m, completed,
+    reason. series: "t" (k,) s, "q" (k, 7) rad, "grams_in_spoon" (k,),
+    "grams_in_cup" (k,), "bean_positions" (N, 3) m at the end, "goal_xy".
+    timings: wall seconds per part (world, ik, physics, control, measure).
+    """
+
+    row: dict
+    series: dict
+    timings: dict
+
+
+def resample_poses(t: np.ndarray, x: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Resample poses (n, 7) at ``rate_hz``: positions linearly, quaternions
+    normalised-linearly after making consecutive signs agree. End points kept."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float).copy()
+    for i in range(1, x.shape[0]):
+        if np.dot(x[i, 3:], x[i - 1, 3:]) < 0:
+            x[i, 3:] *= -1.0
+    count = max(2, int(np.ceil((t[-1] - t[0]) * rate_hz)) + 1)
+    grid = np.linspace(t[0], t[-1], count)
+    out = np.column_stack([np.interp(grid, t, x[:, k]) for k in range(7)])
+    out[:, 3:] /= np.linalg.norm(out[:, 3:], axis=1, keepdims=True)
+    return grid - grid[0], out
+
+
+def _row(spec: TrialSpec, **values) -> dict:
+    row = dict(skill=spec.skill, method=spec.method, location=spec.location, trial=spec.trial, seed=spec.seed,
+               grams=np.nan, placement_error_m=np.nan, tracking_error_m=np.nan, tracking_error_max_m=np.nan,
+               completed=False, reason="")
+    row.update(values)
+    return row
+
+
+def run_trial(spec: TrialSpec) -> TrialResult:
+    """Run one trial; never raises (failures become a not-completed row)."""
+    try:
+        return _run(spec)
+    except Exception as error:  # a trial's failure is data; the others run on
+        where = traceback.extract_tb(error.__traceback__)[-1]
+        reason = f"{type(error).__name__}: {error} (at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
+        return TrialResult(_row(spec, reason=reason), {}, {})
+
+
+def _run(spec: TrialSpec) -> TrialResult:
+    # Heavy imports here: the module itself stays importable without pybullet.
+    from evaluation.inverse_kinematics import InverseKinematics, place_in_base
+    from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
+    from recorder.world import TeachingWorld, WorldConfig
+
+    settings = spec.settings
+    timings = {}
+    start = time.perf_counter()
+    world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
+                                      seed=spec.seed, mode="replay", **spec.world_options))
+    try:
+        timings["world"] = time.perf_counter() - start
+        start = time.perf_counter()
+        t_ik, x_ik = resample_poses(spec.t, spec.x, settings.ik_rate_hz)
+        position, quaternion = world.object_frame
+        targets = place_in_base(x_ik, position, quaternion)
+        first = world.state()
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            solution = ik.solve(targets, first.q)
+        timings["ik"] = time.perf_counter() - start
+        if not solution.ok:
+            return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: "
+                                    f"{solution.describe_unreachable()}"), {}, timings)
+
+        plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
+                                 approach_speed_rad_s=settings.approach_speed_rad_s,
+                                 approach_min_s=settings.approach_min_s, hold_s=settings.hold_s)
+        controller = ComputedTorque(world.client, world.arm, _arm_joints(world), settings.kp, settings.kd)
+        release_step = None
+        if spec.skill == "place":
+            lowest = int(np.argmin(x_ik[:, 2]))
+            release_step = plan.skill_start + int(round(t_ik[lowest] / world.time_step))
+
+        def on_step(k: int) -> None:
+            if k == release_step:
+                world.release_block()
+
+        def observe():
+            state = world.state()
+            return state.grams_in_spoon, state.grams_in_cup
+
+        log = execute(plan, controller, lambda tau: world.step(joint_torque=tau), world.tool_link,
+                      observe=observe, observe_every=max(1, int(round(1.0 / (settings.observe_hz * world.time_step)))),
+                      on_step=on_step if release_step is not None else None)
+        timings.update(log.timings)
+
+        start = time.perf_counter()
+        final = world.state()
+        grams = placement = np.nan
+        if spec.skill == "scoop":
+            grams = float(final.grams_in_spoon)
+        elif spec.skill == "pour":
+            grams = float(final.grams_in_cup)
+        else:
+            placement = float(np.linalg.norm(np.asarray(final.block_position)[:2] - np.asarray(position)[:2]))
+        completed = bool(np.isfinite(log.tracking_error_max_m) and
+                         log.tracking_error_max_m <= settings.max_tracking_error_m)
+        reason = "" if completed else (f"lost the plan: tracking error {log.tracking_error_max_m * 1000:.1f} mm "
+                                       f"> {settings.max_tracking_error_m * 1000:.0f} mm")
+        observed = np.asarray(log.observations, dtype=float).reshape(-1, 2)
+        series = dict(t=log.observed_t, q=log.observed_q, grams_in_spoon=observed[:, 0],
+                      grams_in_cup=observed[:, 1], bean_positions=np.asarray(world.bean_positions()),
+                      goal_xy=np.asarray(spec.goal_xy, dtype=float), skill_start_s=plan.t[plan.skill_start])
+        timings["measure"] = time.perf_counter() - start
+        row = _row(spec, grams=grams, placement_error_m=placement, tracking_error_m=log.tracking_error_mean_m,
+                   tracking_error_max_m=log.tracking_error_max_m, completed=completed, reason=reason)
+        return TrialResult(row, series, timings)
+    finally:
+        world.close()
+
+
+def _arm_joints(world) -> list[int]:
+    """Indices of the arm's movable joints in the world's client."""
+    import pybullet
+
+    return [j for j in range(pybullet.getNumJoints(world.arm, physicsClientId=world.client))
+            if pybullet.getJointInfo(world.arm, j, physicsClientId=world.client)[2] != pybullet.JOINT_FIXED]

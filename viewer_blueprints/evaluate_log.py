@@ -1,0 +1,126 @@
+"""``DIR/evaluate.rrd``: every evaluation trial, played back one after another.
+
+Timelines:
+
+- ``trial`` (sequence): the trial's row number in ``metrics.csv``;
+- ``sim_time`` (duration): an evaluation clock on which the trials follow
+  one another (trial k starts ``GAP_S`` after trial k−1 ended), so scrubbing
+  it replays the whole evaluation.
+
+Entities (base frame = the recording's root, metres):
+
+- the robot (URDF, static) and its joints over ``sim_time``
+  (:class:`viewer_blueprints.robot_model.RobotModel`);
+- ``/beans/grams_in_spoon``, ``/beans/grams_in_cup``: grams over ``sim_time``;
+- ``/world/beans``: bean positions at the end of each trial, ``/world/goal``:
+  the goal location of each trial (both on ``trial`` and ``sim_time``);
+- ``/outcome/<skill>/<method>``: each trial's measure (grams, or mm for
+  placing) and ``/tracking_error_mm/<method>``, on both timelines;
+- ``/trials``: one text line per trial (method, location, seed, result, reason).
+
+Everything over time is sent as columns; the blueprint shows the 3D scene,
+beans over time, outcomes per trial and the trial log.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprints
+from viewer_blueprints.robot_model import RobotModel
+
+GAP_S = 0.5
+"""Seconds of evaluation clock between two trials."""
+METHOD_COLORS = {"demos": (150, 150, 150), "klfd": (230, 120, 30), "gmm_gmr": (40, 120, 220)}
+
+
+def evaluation_blueprint(robot: RobotModel | None = None) -> rrb.Blueprint:
+    """3D scene + beans over time + outcome per trial + trial log; ``sim_time`` selected."""
+    hidden = [f"- {robot.collision_paths}"] if robot is not None else []
+    scene = rrb.Spatial3DView(name="Robot and beans", origin="/", contents=["/**"] + hidden +
+                              ["- /beans/**", "- /outcome/**", "- /tracking_error_mm/**", "- /trials"])
+    beans = rrb.TimeSeriesView(name="Beans over time (g)", origin="/beans")
+    outcome = rrb.TimeSeriesView(name="Outcome per trial", origin="/outcome")
+    tracking = rrb.TimeSeriesView(name="Tracking error (mm)", origin="/tracking_error_mm")
+    log = rrb.TextLogView(name="Trials", origin="/trials")
+    return rrb.Blueprint(
+        rrb.Horizontal(scene, rrb.Vertical(beans, outcome, tracking, log), column_shares=[3, 2]),
+        rrb.TimePanel(timeline="sim_time"),
+        collapse_panels=True,
+    )
+
+
+def _columns(rec, entity: str, trial: int, times: np.ndarray, values: np.ndarray) -> None:
+    rec.send_columns(entity, indexes=[rr.TimeColumn("trial", sequence=np.full(len(times), trial)),
+                                      rr.TimeColumn("sim_time", duration=times)],
+                     columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+
+
+def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_path: str | None = None,
+                               joint_names=None) -> Path:
+    """Write ``path`` (an ``.rrd``) and its blueprint from trial rows and series.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Table rows (``evaluation.report.COLUMNS``), in table order.
+    series : list of dict
+        Per row, :class:`evaluation.trials.TrialResult.series` ("t" (k,) s,
+        "q" (k, 7) rad, "grams_in_spoon"/"grams_in_cup" (k,), "bean_positions"
+        (N, 3) m, "goal_xy" (2,)); empty for trials that did not run.
+    urdf_path : str, optional
+        The world's arm + tool URDF; without it no robot is drawn.
+    """
+    path = Path(path)
+    app = application_id("evaluate")
+    rec = new_recording("evaluate")
+    temporary = partial_path(path)
+    robot = RobotModel(urdf_path, joint_names) if urdf_path else None
+    blueprint = evaluation_blueprint(robot)
+    rec.save(str(temporary), default_blueprint=blueprint)
+    if robot is not None:
+        robot.log_static(rec)
+    for method, color in METHOD_COLORS.items():
+        rec.log(f"/tracking_error_mm/{method}", rr.SeriesLines(colors=[color], names=[method]), static=True)
+    skills = {row["skill"] for row in rows}
+    for skill in skills:
+        for method, color in METHOD_COLORS.items():
+            rec.log(f"/outcome/{skill}/{method}", rr.SeriesPoints(colors=[color], names=[f"{skill} {method}"],
+                                                                   markers=["circle"], marker_sizes=[4.0]),
+                    static=True)
+    offset = 0.0
+    for number, (row, data) in enumerate(zip(rows, series)):
+        end = offset
+        if data:
+            t = offset + np.asarray(data["t"], dtype=float)
+            end = float(t[-1])
+            if robot is not None and len(t):
+                robot.log_joint_positions(rec, rr.TimeColumn("sim_time", duration=t), data["q"])
+            _columns(rec, "/beans/grams_in_spoon", number, t, data["grams_in_spoon"])
+            _columns(rec, "/beans/grams_in_cup", number, t, data["grams_in_cup"])
+        rec.set_time("trial", sequence=number)
+        rec.set_time("sim_time", duration=end)
+        if data:
+            rec.log("/world/beans", rr.Points3D(np.asarray(data["bean_positions"]), radii=0.005,
+                                                colors=[(110, 70, 40)]))
+            goal = np.asarray(data["goal_xy"], dtype=float)
+            rec.log("/world/goal", rr.Points3D([[goal[0], goal[1], 0.0]], radii=0.01, colors=[(220, 30, 30)],
+                                               labels=[row["location"]]))
+        measure = row["placement_error_m"] * 1000 if row["skill"] == "place" else row["grams"]
+        if np.isfinite(measure):
+            rec.log(f"/outcome/{row['skill']}/{row['method']}", rr.Scalars([measure]))
+        if np.isfinite(row["tracking_error_m"]):
+            rec.log(f"/tracking_error_mm/{row['method']}", rr.Scalars([row["tracking_error_m"] * 1000]))
+        unit = "mm" if row["skill"] == "place" else "g"
+        text = (f"trial {number}: {row['skill']} {row['method']} at {row['location']} #{row['trial']} "
+                f"seed {row['seed']}: {measure:.1f} {unit}, tracking {row['tracking_error_m'] * 1000:.2f} mm"
+                + ("" if row["completed"] else f" — not completed: {row['reason']}"))
+        rec.log("/trials", rr.TextLog(text, level="INFO" if row["completed"] else "WARN"))
+        offset = end + GAP_S
+    finish(rec, temporary, path)
+    save_blueprints(path, app, blueprint, {})
+    return path
