@@ -1,0 +1,271 @@
+"""Learning an SPD from demonstrations: the whole KLfD chain (paper §4, Fig. 4).
+
+    demonstrations ──► preprocess (quaternion sign continuity, Gaussian filter at cutoff_hz, derivatives)
+                   ──► conversion (§4.1, trajectory segments → keyframes)
+                   ──► alignment (§4.2, DTW multi-sequence alignment of weighted keyframe positions)
+                   ──► clustering (§4.2, connected components, optional distance threshold)
+                   ──► statistics (§4.2/§4.3, per-cluster μ_k, Σ_k, velocity, acceleration, durations) ──► SPD
+
+``learn_stages`` returns every intermediate (for logging each stage) and the
+seconds each stage took; ``learn`` returns the SPD only.
+
+Alignment and clustering see the keyframe states multiplied by ``weights``,
+so the DTW local cost is the same weighted Euclidean distance the conversion
+uses. A single demonstration needs no alignment: each of its keyframes is its
+own cluster.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from klfd.conversion import ConversionTrace, demonstration_to_keyframes
+from klfd.demonstration import Demonstration
+from klfd.filtering import EDGE_MODES
+from klfd.keyframes import KeyframeSequence
+from klfd.preprocessing import prepare_demonstrations
+from klfd.spd import DEFAULT_RATE_HZ, SPD
+from klfd.spd_estimation import estimate_spd
+
+
+def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = False):
+    if value is None and allow_none:
+        return None
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    ok = ok and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        expected = "a non-negative" if allow_zero else "a positive"
+        raise ValueError(f"LearningConfig.{name}: expected {expected} finite number{' or None' if allow_none else ''}, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class LearningConfig:
+    """Parameters of learning (validated on creation; frozen, so a typo cannot
+    add a field).
+
+    Attributes
+    ----------
+    threshold : float
+        §4.1 conversion error threshold in weighted state units (the paper:
+        "determined empirically"). Default 0.01 suits metre-scale robot
+        states; letters in pixels want a few pixels.
+    weights : tuple of float (d,) or None
+        Per-dimension factors of the Euclidean distance (conversion error,
+        DTW cost, keyframe-speed distance); None = all ones.
+    cutoff_hz : float or None
+        Gaussian filter cut-off (§5.2.2: 2 Hz); None = no smoothing.
+    edge_mode : str
+        Filter edge handling, one of ``klfd.filtering.EDGE_MODES``.
+    keyframe_speed : float
+        Weighted state units per second; duration of intervals no trajectory
+        demonstrates (§4.3 "constant average velocity").
+    min_keyframe_duration : float
+        Seconds; lower bound of such durations (duplicated keyframes).
+    cluster_distance_threshold : float or None
+        §4.2.1 split of coarse clusters (weighted units); None = off.
+    quaternion_start : int or None
+        Column of the x-y-z-w quaternion in the state (3 for
+        [px, py, pz, qx, qy, qz, qw]); None when there is none.
+    covariance_regularization : float
+        Added to each Σ_k diagonal (state units squared), > 0.
+    reproduction_rate_hz : float
+        Default sample rate of ``SPD.reproduce``.
+    """
+
+    threshold: float = 0.01
+    weights: tuple[float, ...] | None = None
+    cutoff_hz: float | None = 2.0
+    edge_mode: str = "nearest"
+    keyframe_speed: float = 0.1
+    min_keyframe_duration: float = 0.05
+    cluster_distance_threshold: float | None = None
+    quaternion_start: int | None = None
+    covariance_regularization: float = 1e-6
+    reproduction_rate_hz: float = DEFAULT_RATE_HZ
+
+    def __post_init__(self) -> None:
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("threshold", _positive("threshold", self.threshold))
+        set_("cutoff_hz", _positive("cutoff_hz", self.cutoff_hz, allow_none=True))
+        set_("keyframe_speed", _positive("keyframe_speed", self.keyframe_speed))
+        set_("min_keyframe_duration", _positive("min_keyframe_duration", self.min_keyframe_duration))
+        set_("cluster_distance_threshold", _positive("cluster_distance_threshold", self.cluster_distance_threshold, allow_none=True))
+        set_("covariance_regularization", _positive("covariance_regularization", self.covariance_regularization))
+        set_("reproduction_rate_hz", _positive("reproduction_rate_hz", self.reproduction_rate_hz))
+        if self.edge_mode not in EDGE_MODES:
+            raise ValueError(f"LearningConfig.edge_mode: expected one of {EDGE_MODES}, got {self.edge_mode!r}")
+        if self.weights is not None:
+            try:
+                weights = tuple(float(w) for w in np.asarray(self.weights, dtype=float).reshape(-1))
+            except (TypeError, ValueError):
+                raise ValueError(f"LearningConfig.weights: expected a list of numbers, got {self.weights!r}") from None
+            if not weights or not all(math.isfinite(w) and w >= 0 for w in weights) or not any(weights):
+                raise ValueError(f"LearningConfig.weights: expected non-negative finite numbers, not all zero, got {weights}")
+            set_("weights", weights)
+        q0 = self.quaternion_start
+        if q0 is not None:
+            if isinstance(q0, bool) or not isinstance(q0, (int, np.integer)) or q0 < 0:
+                raise ValueError(f"LearningConfig.quaternion_start: expected a non-negative integer or None, got {q0!r}")
+            set_("quaternion_start", int(q0))
+
+    def replace(self, **overrides) -> LearningConfig:
+        """A copy with some fields changed; an unknown name raises ValueError."""
+        known = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise ValueError(f"LearningConfig: unknown field {unknown[0]!r} (known: {', '.join(sorted(known))})")
+        return dataclasses.replace(self, **overrides)
+
+    def to_dict(self) -> dict:
+        values = dataclasses.asdict(self)
+        values["weights"] = None if self.weights is None else list(self.weights)
+        return values
+
+    def check_dimensions(self, d: int) -> None:
+        """Raise ValueError if the configuration does not fit d-dimensional states."""
+        if self.weights is not None and len(self.weights) != d:
+            raise ValueError(f"LearningConfig.weights: expected {d} weights for {d}-D states, got {len(self.weights)}")
+        if self.quaternion_start is not None and self.quaternion_start + 4 > d:
+            raise ValueError(f"LearningConfig.quaternion_start: {self.quaternion_start} + 4 exceeds the {d} state dimensions")
+
+    def weight_vector(self, d: int) -> np.ndarray:
+        return np.ones(d) if self.weights is None else np.asarray(self.weights, dtype=float)
+
+
+@dataclass(eq=False)
+class LearningStages:
+    """Every intermediate of ``learn_stages``.
+
+    Attributes
+    ----------
+    config : LearningConfig
+    demonstrations : list of Demonstration
+        As used: sign-continuous quaternions, smoothed, with velocity and acceleration.
+    keyframe_sequences : list of KeyframeSequence
+    conversion_traces : list of ConversionTrace
+    alignment : klfd.MultiSequenceAlignment or None (one demonstration)
+    clusters : list of klfd.Cluster (empty for one demonstration)
+    cluster_members : list of ndarray (M_k, 2)
+        (sequence, keyframe) members of each SPD cluster.
+    spd : SPD
+    timings : dict
+        Stage name -> seconds ("preprocess", "conversion", "alignment",
+        "clustering", "statistics").
+    """
+
+    config: LearningConfig
+    demonstrations: list[Demonstration]
+    keyframe_sequences: list[KeyframeSequence]
+    conversion_traces: list[ConversionTrace]
+    alignment: object
+    clusters: list
+    cluster_members: list[np.ndarray]
+    spd: SPD
+    timings: dict = field(default_factory=dict)
+
+
+def _check_demonstrations(demos) -> list[Demonstration]:
+    demos = list(demos)
+    if not demos:
+        raise ValueError("demonstrations: expected at least one demonstration")
+    for index, demo in enumerate(demos):
+        if not isinstance(demo, Demonstration):
+            raise ValueError(f"demonstrations[{index}]: expected a klfd.Demonstration, got {type(demo).__name__}")
+        if demo.n_dims != demos[0].n_dims:
+            raise ValueError(f"demonstrations[{index}]: {demo.n_dims}-D states, but demonstration 0 has {demos[0].n_dims}")
+        if demo.kind == "HD" and demo.n_samples < 2:
+            raise ValueError(f"demonstrations[{index}]: a hybrid demonstration needs at least two samples")
+    return demos
+
+
+def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
+    """Run the KLfD chain (module docstring) and keep every stage.
+
+    Parameters
+    ----------
+    demos : sequence of klfd.Demonstration, all of one dimension d
+    config : LearningConfig, optional
+
+    Returns
+    -------
+    LearningStages
+    """
+    from klfd.alignment import align_sequences
+    from klfd.clustering import cluster_keyframes
+
+    config = LearningConfig() if config is None else config
+    demos = _check_demonstrations(demos)
+    d = demos[0].n_dims
+    config.check_dimensions(d)
+    w = config.weight_vector(d)
+    timings: dict[str, float] = {}
+
+    clock = time.perf_counter()
+    prepared = prepare_demonstrations(demos, config.cutoff_hz, config.edge_mode, config.quaternion_start)
+    timings["preprocess"] = time.perf_counter() - clock
+
+    clock = time.perf_counter()
+    converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
+    sequences = [sequence for sequence, _ in converted]
+    traces = [trace for _, trace in converted]
+    timings["conversion"] = time.perf_counter() - clock
+
+    weighted = [sequence.x * w for sequence in sequences]
+    alignment, clusters = None, []
+    if len(sequences) == 1:
+        timings["alignment"] = timings["clustering"] = 0.0
+        members = [np.array([[0, i]], dtype=np.int64) for i in range(sequences[0].n_keyframes)]
+    else:
+        clock = time.perf_counter()
+        alignment = align_sequences(weighted)
+        timings["alignment"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        clusters = cluster_keyframes(alignment, distance_threshold=config.cluster_distance_threshold, sequences=weighted)
+        timings["clustering"] = time.perf_counter() - clock
+        members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
+
+    clock = time.perf_counter()
+    metadata = {
+        "config": config.to_dict(),
+        "n_demonstrations": len(demos),
+        "demonstration_kinds": [demo.kind for demo in demos],
+        "keyframes_per_demonstration": [sequence.n_keyframes for sequence in sequences],
+        "reproduction_rate_hz": config.reproduction_rate_hz,
+    }
+    spd = estimate_spd(
+        sequences,
+        members,
+        weights=w,
+        quaternion_start=config.quaternion_start,
+        covariance_regularization=config.covariance_regularization,
+        keyframe_speed=config.keyframe_speed,
+        min_keyframe_duration=config.min_keyframe_duration,
+        metadata=metadata,
+    )
+    timings["statistics"] = time.perf_counter() - clock
+    return LearningStages(
+        config=config,
+        demonstrations=prepared,
+        keyframe_sequences=sequences,
+        conversion_traces=traces,
+        alignment=alignment,
+        clusters=clusters,
+        cluster_members=members,
+        spd=spd,
+        timings=timings,
+    )
+
+
+def learn(demos, config: LearningConfig | None = None, **overrides) -> SPD:
+    """Learn an SPD from demonstrations (§4). ``overrides`` change fields of
+    ``config`` (default ``LearningConfig()``), e.g. ``learn(demos, threshold=2.0)``."""
+    config = LearningConfig() if config is None else config
+    if overrides:
+        config = config.replace(**overrides)
+    return learn_stages(demos, config).spd

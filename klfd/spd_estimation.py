@@ -1,0 +1,167 @@
+"""Per-cluster statistics that make the SPD (paper §4.2 and §4.3).
+
+Given the keyframe sequences and the clusters (lists of (sequence, keyframe)
+members), each cluster k gets:
+
+- μ_k: the mean of its members' states; the quaternion part is the Markley
+  average (``klfd.quaternion.average``), not a component-wise mean. Every
+  keyframe counts once (a demonstration with two keyframes in a cluster
+  counts twice), as in the paper's "keyframe means".
+- Σ_k: the maximum-likelihood covariance (divided by M) of the members about
+  μ_k, members' quaternions first put on μ_k's hemisphere, plus
+  ``covariance_regularization`` on the diagonal, so one- and two-member
+  clusters give a symmetric positive definite Σ_k.
+- v_k, a_k: mean velocity and acceleration over all members; members that are
+  not from a trajectory segment (marked keyframes) contribute zeros (§4.3).
+
+Quaternion means are then made sign-continuous along k (velocity,
+acceleration and covariance flipped with them), so the spline between
+consecutive means takes the short way.
+
+Durations (§4.3) between clusters k and k+1: for every demonstration with
+members in both whose keyframes from its first member in k to its last member
+in k+1 are joined by timed intervals (all inside trajectory segments), the
+difference of its members' mean times; the duration is the average over such
+demonstrations. Mean times (rather than last-to-first) keep the total
+duration when a demonstration has several keyframes in one cluster. Where no
+demonstration gives a timed sample, the duration is the weighted distance
+‖w ⊙ (μ_{k+1} − μ_k)‖ divided by ``keyframe_speed``, at least
+``min_keyframe_duration``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from klfd.keyframes import KeyframeSequence
+from klfd.quaternion import average, continuity_signs
+from klfd.spd import SPD
+
+
+def _gather(sequences: list[KeyframeSequence], members: np.ndarray):
+    s, i = members[:, 0], members[:, 1]
+    x = np.stack([sequences[a].x[b] for a, b in zip(s, i)])
+    v = np.stack([sequences[a].velocity[b] for a, b in zip(s, i)])
+    acc = np.stack([sequences[a].acceleration[b] for a, b in zip(s, i)])
+    moving = np.array([sequences[a].from_trajectory[b] for a, b in zip(s, i)], dtype=bool)
+    v[~moving] = 0.0
+    acc[~moving] = 0.0
+    return x, v, acc
+
+
+def _cluster_moments(x, v, acc, quaternion_start, regularization):
+    mean = x.mean(axis=0)
+    if quaternion_start is not None:
+        q = slice(quaternion_start, quaternion_start + 4)
+        mean[q] = average(x[:, q])
+        signs = np.where(x[:, q] @ mean[q] < 0.0, -1.0, 1.0)[:, None]
+        x, v, acc = x.copy(), v.copy(), acc.copy()
+        x[:, q] *= signs
+        v[:, q] *= signs
+        acc[:, q] *= signs
+    centred = x - mean
+    covariance = centred.T @ centred / x.shape[0]
+    covariance = 0.5 * (covariance + covariance.T) + np.diag(regularization)
+    return mean, covariance, v.mean(axis=0), acc.mean(axis=0)
+
+
+def _interval_duration(sequences, by_sequence_k, by_sequence_next):
+    samples = []
+    for s, first in by_sequence_k.items():
+        following = by_sequence_next.get(s)
+        if following is None:
+            continue
+        sequence = sequences[s]
+        lo, hi = int(first.min()), int(following.max())
+        if hi <= lo or not np.all(sequence.timed_interval[lo:hi]):
+            continue
+        duration = float(sequence.t[following].mean() - sequence.t[first].mean())
+        if duration > 0:
+            samples.append(duration)
+    return float(np.mean(samples)) if samples else None
+
+
+def estimate_spd(
+    sequences: list[KeyframeSequence],
+    cluster_members: list[np.ndarray],
+    *,
+    weights=None,
+    quaternion_start: int | None = None,
+    covariance_regularization=1e-6,
+    keyframe_speed: float = 0.1,
+    min_keyframe_duration: float = 0.05,
+    metadata: dict | None = None,
+) -> SPD:
+    """The SPD of clustered keyframes (module docstring).
+
+    Parameters
+    ----------
+    sequences : list of KeyframeSequence
+        N sequences of d dimensions.
+    cluster_members : list of ndarray, each shape (M_k, 2) int
+        (sequence index, keyframe index) of every member, clusters in order.
+    weights : array-like, shape (d,), optional
+        For the distance of speed-based durations; default ones.
+    quaternion_start : int, optional
+    covariance_regularization : float or array-like (d,)
+        Added to the covariance diagonal (state units squared), > 0.
+    keyframe_speed : float
+        Weighted state units per second for untimed intervals.
+    min_keyframe_duration : float
+        Seconds; lower bound of speed-based durations.
+    metadata : dict, optional
+        Stored in the SPD; ``duration_sources`` is added (one of
+        "demonstrated" / "keyframe_speed" per interval).
+
+    Returns
+    -------
+    klfd.SPD with K = len(cluster_members) clusters.
+    """
+    if not cluster_members:
+        raise ValueError("clusters: expected at least one cluster")
+    d = sequences[0].n_dims
+    w = np.ones(d) if weights is None else np.asarray(weights, dtype=float)
+    regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
+    K = len(cluster_members)
+    means, covariances = np.empty((K, d)), np.empty((K, d, d))
+    velocities, accelerations = np.empty((K, d)), np.empty((K, d))
+    grouped = []
+    for k, members in enumerate(cluster_members):
+        members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
+        if members.shape[0] == 0:
+            raise ValueError(f"clusters: cluster {k} has no members")
+        x, v, acc = _gather(sequences, members)
+        means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
+        grouped.append({int(s): members[members[:, 0] == s, 1] for s in np.unique(members[:, 0])})
+    if quaternion_start is not None:
+        q = slice(quaternion_start, quaternion_start + 4)
+        signs = continuity_signs(means[:, q])
+        flip = np.ones((K, d))
+        flip[:, q] = signs[:, None]
+        means *= flip
+        velocities *= flip
+        accelerations *= flip
+        covariances *= flip[:, :, None] * flip[:, None, :]
+    durations = np.empty(K - 1)
+    sources = []
+    for k in range(K - 1):
+        demonstrated = _interval_duration(sequences, grouped[k], grouped[k + 1])
+        if demonstrated is not None:
+            durations[k] = demonstrated
+            sources.append("demonstrated")
+        else:
+            distance = float(np.linalg.norm(w * (means[k + 1] - means[k])))
+            durations[k] = max(distance / keyframe_speed, min_keyframe_duration)
+            sources.append("keyframe_speed")
+    info = dict(metadata or {})
+    info["duration_sources"] = sources
+    return SPD(
+        means=means,
+        covariances=covariances,
+        velocities=velocities,
+        accelerations=accelerations,
+        durations=durations,
+        member_counts=np.array([len(np.asarray(m).reshape(-1, 2)) for m in cluster_members], dtype=np.int64),
+        quaternion_start=quaternion_start,
+        metadata=info,
+    )
