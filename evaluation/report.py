@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
-           "tracking_error_max_m", "completed", "reason"]
+           "tracking_error_max_m", "completed", "reason", "source"]
 VERSION_COLUMNS = ["version_klfd", "version_python", "version_numpy", "version_pybullet"]
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "gmm_gmr": "Learned skills (GMM+GMR)"}
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10.
@@ -50,7 +50,8 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
     frame = pd.DataFrame(rows, columns=COLUMNS)
     frame = frame.astype({"skill": str, "method": str, "location": str, "trial": "int64", "seed": "int64",
                           "grams": float, "placement_error_m": float, "tracking_error_m": float,
-                          "tracking_error_max_m": float, "completed": bool, "reason": str})
+                          "tracking_error_max_m": float, "completed": bool, "reason": str,
+                          "source": str})
     for name, value in (versions or software_versions()).items():
         frame[name] = value
     return frame
@@ -76,7 +77,7 @@ def read_metrics(path) -> pd.DataFrame:
     path = Path(path)
     if path.suffix == ".parquet":
         return pd.read_parquet(path)
-    return pd.read_csv(path, keep_default_na=True, dtype={"reason": str}).fillna({"reason": ""})
+    return pd.read_csv(path, keep_default_na=True, dtype={"reason": str, "source": str}).fillna({"reason": "", "source": ""})
 
 
 def measure_name(skill: str) -> str:

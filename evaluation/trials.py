@@ -102,7 +102,7 @@ class TrialResult:
 
     row: dict with skill, method, location, trial, seed, grams,
     placement_error_m, tracking_error_m, tracking_error_max_m, completed,
-    reason. series: "t" (k,) s, "q" (k, 7) rad, "grams_in_spoon" (k,),
+    reason, source. series: "t" (k,) s, "q" (k, 7) rad, "grams_in_spoon" (k,),
     "grams_in_cup" (k,), "bean_positions" (N, 3) m at the end, "goal_xy".
     timings: wall seconds per part (world, ik, physics, control, measure).
     """
@@ -130,7 +130,7 @@ def resample_poses(t: np.ndarray, x: np.ndarray, rate_hz: float) -> tuple[np.nda
 def _row(spec: TrialSpec, **values) -> dict:
     row = dict(skill=spec.skill, method=spec.method, location=spec.location, trial=spec.trial, seed=spec.seed,
                grams=np.nan, placement_error_m=np.nan, tracking_error_m=np.nan, tracking_error_max_m=np.nan,
-               completed=False, reason="")
+               completed=False, reason="", source=spec.source)
     row.update(values)
     return row
 

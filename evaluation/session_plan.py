@@ -1,0 +1,149 @@
+"""Which trials an evaluation of a session directory runs (§6.2.2).
+
+For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
+
+- ``klfd``: the SPD of ``DIR/model/klfd.spd.json`` reproduced (§4.3) and
+  executed ``trials`` times at the held-out goal location;
+- ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
+- ``demos``: every usable recorded demonstration's object-frame tool
+  trajectory replayed ``replays`` times (default 3) *at its own teaching
+  location*, as the paper's sanity check does ("played back on the robot
+  three times per respective location", 6 × 3 = 18 samples). Replaying a
+  demonstration at the held-out location instead would make it a third
+  learned-skill-like row and lose the check that the demonstrations
+  themselves succeed.
+
+Every trial's beans are reset by :func:`evaluation.trials.trial_seed` of the
+base seed, skill, location and trial index. The held-out location comes from
+``--goal`` or the session facts in the manifest (:data:`HELD_OUT_KEYS`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
+from klfd.errors import UserError
+
+MODEL_FILES = {"klfd": "model/klfd.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
+#: Session-fact keys that may hold the held-out goal location [x, y] (m, base frame), in order.
+HELD_OUT_KEYS = ("evaluation_goal_xy", "held_out_goal_xy", "test_goal_xy")
+REPRODUCTION_RATE_HZ = 100.0
+
+
+@dataclass
+class EvaluationPlan:
+    """The trials of one session evaluation and the facts they share."""
+
+    directory: Path
+    skill: str
+    held_out_xy: tuple[float, float]
+    specs: list[TrialSpec]
+    n_beans: int
+
+
+def parse_methods(text: str) -> list[str]:
+    """'demos,klfd' -> ['demos', 'klfd'] in the table's order; unknown names are a UserError."""
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in names if name not in METHODS]
+    if unknown or not names:
+        raise UserError(f"--methods: unknown method {', '.join(map(repr, unknown)) or '(none given)'}; "
+                        f"expected a comma-separated list of {', '.join(METHODS)}")
+    return [m for m in METHODS if m in names]
+
+
+def location_label(kind: str, goal_xy) -> str:
+    return f"{kind} ({goal_xy[0]:.3f}, {goal_xy[1]:.3f})"
+
+
+def _session_facts(directory: Path) -> dict:
+    from recorder.manifest import SessionManifest
+
+    if not (directory / "manifest.json").is_file():
+        raise UserError(f"{directory}: not a session directory (no manifest.json); record one with 'klfd teach'")
+    return SessionManifest.load(directory).session
+
+
+def _held_out(session: dict, directory: Path, override) -> tuple[float, float]:
+    value = override
+    if value is None:
+        value = next((session[key] for key in HELD_OUT_KEYS if key in session), None)
+    if value is None:
+        raise UserError(f"{directory / 'manifest.json'}: session facts name no held-out goal location "
+                        f"(one of {', '.join(HELD_OUT_KEYS)}); pass --goal X,Y")
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise UserError(f"held-out goal location: expected [x, y] in metres, got {value!r}") from None
+    return (x, y)
+
+
+def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndarray, str]:
+    import klfd
+
+    relative = MODEL_FILES[method]
+    path = directory / relative
+    if not path.is_file():
+        raise UserError(f"{path}: {method} model file not found; run 'klfd learn {directory}' first")
+    model = klfd.SPD.load(path) if method == "klfd" else klfd.GMMGMR.load(path)
+    trajectory = model.reproduce(rate_hz=REPRODUCTION_RATE_HZ)
+    x = np.asarray(trajectory.x, dtype=float)
+    if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
+        raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
+    return np.asarray(trajectory.t, dtype=float), x, relative
+
+
+def _demonstrations(directory: Path):
+    from recorder.session_reader import read_session
+
+    demos = [d for d in read_session(directory) if getattr(d, "usable", d.status == "complete")]
+    if not demos:
+        raise UserError(f"{directory}: no usable demonstrations to replay (method 'demos')")
+    return demos
+
+
+def plan_session(directory, methods: list[str], *, trials: int = 10, replays: int = 3, n_beans: int | None = None,
+                 base_seed: int = 0, goal_xy=None, settings: TrialSettings = TrialSettings()) -> EvaluationPlan:
+    """Build every trial of ``methods`` for the session in ``directory``.
+
+    Raises UserError naming the file or field when the session, a model
+    file or the held-out location is missing or malformed.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise UserError(f"{directory}: session directory not found")
+    if trials < 1 or replays < 1:
+        raise UserError(f"--trials and --replays: expected positive numbers, got {trials} and {replays}")
+    session = _session_facts(directory)
+    skill = session.get("skill")
+    if skill not in SKILLS:
+        raise UserError(f"{directory / 'manifest.json'}: session 'skill' is {skill!r}, expected one of {SKILLS}")
+    held_out = _held_out(session, directory, goal_xy)
+    beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
+    world_options = {"time_step": float(session["time_step"])} if "time_step" in session else {}
+
+    def spec(method, location, goal, trial, t, x, source):
+        return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
+                         seed=trial_seed(base_seed, skill, location, trial), t=t, x=x, n_beans=beans,
+                         source=source, world_options=world_options, settings=settings)
+
+    specs: list[TrialSpec] = []
+    for method in methods:
+        if method == "demos":
+            per_location: dict[str, int] = {}
+            for demo in _demonstrations(directory):
+                location = location_label("teach", demo.goal_xy)
+                source = str(Path(demo.path).relative_to(directory)) if Path(demo.path).is_absolute() else str(demo.path)
+                for _ in range(replays):
+                    trial = per_location.get(location, 0)
+                    per_location[location] = trial + 1
+                    specs.append(spec(method, location, demo.goal_xy, trial, np.asarray(demo.demonstration.t),
+                                      np.asarray(demo.demonstration.x), source))
+        else:
+            t, x, source = _model_trajectory(directory, method)
+            location = location_label("held-out", held_out)
+            specs.extend(spec(method, location, held_out, k, t, x, source) for k in range(trials))
+    return EvaluationPlan(directory, skill, held_out, specs, beans)

@@ -1,0 +1,67 @@
+"""The metrics table: typed columns with software versions, CSV and Parquet
+that read back equal, and a Table 1-like summary of completed trials."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from evaluation.report import (COLUMNS, VERSION_COLUMNS, format_table, metrics_frame, read_metrics, summary,
+                               write_metrics)
+
+
+def _rows():
+    rows = []
+    grams = {"demos": [30.0, 34.0, 38.0, 26.0], "klfd": [40.0, 42.0, 41.0], "gmm_gmr": [37.0, 39.0, 0.0]}
+    for method, values in grams.items():
+        for trial, value in enumerate(values):
+            completed = not (method == "gmm_gmr" and trial == 2)
+            rows.append(dict(skill="scoop", method=method, location="held-out (0.700, 0.100)", trial=trial,
+                             seed=100 + trial, grams=value if completed else math.nan, placement_error_m=math.nan,
+                             tracking_error_m=2e-4, tracking_error_max_m=1e-3, completed=completed,
+                             reason="" if completed else "unreachable at goal (0.700, 0.100): sample 3",
+                             source="model/gmm_gmr.json"))
+    rows.append(dict(skill="place", method="klfd", location="held-out (0.6, 0.0)", trial=0, seed=1, grams=math.nan,
+                     placement_error_m=0.012, tracking_error_m=1e-4, tracking_error_max_m=5e-4, completed=True,
+                     reason="", source="model/klfd.spd.json"))
+    return rows
+
+
+def test_frame_has_contract_columns_and_versions():
+    frame = metrics_frame(_rows())
+    assert list(frame.columns) == COLUMNS + VERSION_COLUMNS
+    assert frame["completed"].dtype == bool and frame["trial"].dtype == np.int64
+    assert (frame["version_pybullet"] == "3.2.7").all()
+
+
+def test_csv_and_parquet_read_back_equal(tmp_path):
+    frame = metrics_frame(_rows())
+    csv_path, parquet_path = write_metrics(frame, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.csv", "metrics.parquet"]
+    pd.testing.assert_frame_equal(read_metrics(parquet_path), frame)
+    pd.testing.assert_frame_equal(read_metrics(csv_path), frame, check_dtype=False)
+
+
+def test_summary_uses_completed_trials_and_sample_std():
+    table = summary(metrics_frame(_rows())).set_index(["skill", "method"])
+    demos = table.loc[("scoop", "demos")]
+    assert demos["mean"] == pytest.approx(32.0)
+    assert demos["std"] == pytest.approx(np.std([30, 34, 38, 26], ddof=1))
+    gmm = table.loc[("scoop", "gmm_gmr")]
+    assert (gmm["trials"], gmm["completed"]) == (3, 2)
+    assert gmm["mean"] == pytest.approx(38.0)
+    assert table.loc[("place", "klfd")]["measure"] == "placement_error_m"
+
+
+def test_table_prints_mean_std_per_skill_and_method():
+    text = format_table(metrics_frame(_rows()))
+    lines = text.splitlines()
+    assert "scoop (g)" in lines[0] and "place (mm)" in lines[0]
+    demos = next(line for line in lines if line.startswith("Demonstrations"))
+    assert "32.0 (5.2) [4/4]" in demos and "paper 38.4 (7.3)" in demos
+    klfd_line = next(line for line in lines if line.startswith("Learned skills (KLfD)"))
+    assert "41.0 (1.0) [3/3]" in klfd_line and "12.0 (–) [1/1]" in klfd_line
+    assert "[2/3]" in next(line for line in lines if "GMM+GMR" in line)
