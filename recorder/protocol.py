@@ -1,0 +1,213 @@
+"""The teaching daemon's control protocol: newline-delimited JSON.
+
+Every request is one JSON object on one line (at most ``MAX_REQUEST_BYTES``
+bytes including the newline), every reply too. A request names a command
+in ``"cmd"`` and may carry an ``"id"`` (any JSON scalar) that the reply
+echoes::
+
+    {"cmd": "start", "type": "keyframe"}
+    {"ok": true, "cmd": "start", "state": "recording", "demo_index": 3, ...}
+
+    {"cmd": "keyframe"}                 (when idle)
+    {"ok": false, "cmd": "keyframe", "error": "keyframe: no demonstration is being recorded; send 'start' first"}
+
+Commands and their fields (all other fields are rejected):
+
+========== ==================================================================
+start      ``type``: "trajectory" | "keyframe" | "hybrid" (or TD / KD / HD);
+           optional ``facts``: {name: string or number} stored in the
+           file's metadata as ``client.<name>`` (e.g. the teacher's seed)
+keyframe   (mark the latest sample as a keyframe; keyframe / hybrid demos)
+segment    ``state``: "on" | "off" (a trajectory part of a hybrid demo)
+end        (finish the demonstration; the file is closed and renamed)
+discard    optional ``reason`` (string); the file is kept, marked discarded
+status     (state, demo, time, tool pose, beans)
+hand       ``waypoints``: [[t, px, py, pz, qx, qy, qz, qw], ...] with t in
+           seconds after the request begins (increasing, > 0); optional
+           ``frame``: "base" (default) | "object"; optional ``pace``:
+           "fast" | "realtime" (default: the daemon's ``--pace``)
+settle     ``seconds``: step with the hand off the tool (gravity
+           compensation only), e.g. to let beans come to rest
+release    (place skill: open the gripper constraint, drop the block)
+reset      ``goal_xy``: [x, y] metres; optional ``seed`` (int); rebuilds the
+           world with the goal object there (only between demonstrations)
+shutdown   (close any open demonstration as interrupted, stop the daemon)
+========== ==================================================================
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+MAX_REQUEST_BYTES = 1 << 20
+"""Largest request line accepted (1 MiB: about 7,000 hand waypoints)."""
+MAX_WAYPOINTS = 20_000
+MAX_SEGMENT_SECONDS = 600.0
+"""Longest motion one hand or settle request may ask for, in simulated seconds."""
+
+DEMO_TYPES = {"trajectory": "trajectory", "keyframe": "keyframe", "hybrid": "hybrid",
+              "td": "trajectory", "kd": "keyframe", "hd": "hybrid"}
+COMMANDS: dict[str, dict[str, bool]] = {
+    # command -> {field: required}
+    "start": {"type": True, "facts": False},
+    "keyframe": {},
+    "segment": {"state": True},
+    "end": {},
+    "discard": {"reason": False},
+    "status": {},
+    "hand": {"waypoints": True, "frame": False, "pace": False},
+    "settle": {"seconds": True, "pace": False},
+    "release": {},
+    "reset": {"goal_xy": True, "seed": False},
+    "shutdown": {},
+}
+PACES = ("fast", "realtime")
+
+
+class ProtocolError(ValueError):
+    """A request that cannot be accepted as written (bad JSON, unknown
+    command or field, wrong type); the message is one line."""
+
+
+@dataclass(frozen=True)
+class Request:
+    cmd: str
+    args: dict = field(default_factory=dict)
+    id: object = None
+
+
+def _number(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ProtocolError(f"{what}: expected a finite number, got {value!r}"[:200])
+    return float(value)
+
+
+def _check_waypoints(value) -> list[list[float]]:
+    if not isinstance(value, list) or not value:
+        raise ProtocolError("hand.waypoints: expected a non-empty list of [t, px, py, pz, qx, qy, qz, qw]")
+    if len(value) > MAX_WAYPOINTS:
+        raise ProtocolError(f"hand.waypoints: at most {MAX_WAYPOINTS} per request, got {len(value)}")
+    rows = []
+    previous = 0.0
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != 8:
+            raise ProtocolError(f"hand.waypoints[{i}]: expected [t, px, py, pz, qx, qy, qz, qw]")
+        numbers = [_number(x, f"hand.waypoints[{i}]") for x in row]
+        if numbers[0] <= previous:
+            raise ProtocolError(f"hand.waypoints[{i}]: time {numbers[0]} must be > {previous} (increasing, after 0)")
+        norm = math.sqrt(sum(x * x for x in numbers[4:]))
+        if not 0.5 < norm < 1.5:
+            raise ProtocolError(f"hand.waypoints[{i}]: quaternion norm {norm:.3g} is not close to 1")
+        previous = numbers[0]
+        rows.append(numbers)
+    if previous > MAX_SEGMENT_SECONDS:
+        raise ProtocolError(f"hand.waypoints: last time {previous} s exceeds {MAX_SEGMENT_SECONDS} s per request")
+    return rows
+
+
+def _check_args(cmd: str, args: dict) -> dict:
+    allowed = COMMANDS[cmd]
+    unknown = sorted(set(args) - set(allowed))
+    if unknown:
+        expected = ", ".join(allowed) or "no fields"
+        raise ProtocolError(f"{cmd}: unknown field {unknown[0]!r} (expected {expected})")
+    missing = [name for name, required in allowed.items() if required and name not in args]
+    if missing:
+        raise ProtocolError(f"{cmd}: missing field {missing[0]!r}")
+    out = dict(args)
+    if cmd == "start":
+        kind = args["type"]
+        if not isinstance(kind, str) or kind.lower() not in DEMO_TYPES:
+            raise ProtocolError(f"start.type: expected trajectory, keyframe or hybrid, got {kind!r}"[:200])
+        out["type"] = DEMO_TYPES[kind.lower()]
+        facts = args.get("facts", {})
+        if not isinstance(facts, dict) or len(facts) > 64 or not all(
+            isinstance(k, str) and len(k) <= 64 and isinstance(v, (str, int, float)) and not isinstance(v, bool)
+            for k, v in facts.items()
+        ):
+            raise ProtocolError("start.facts: expected at most 64 {name: string or number} pairs")
+        out["facts"] = {k: str(v)[:1000] for k, v in facts.items()}
+    elif cmd == "segment":
+        if args["state"] not in ("on", "off"):
+            raise ProtocolError(f"segment.state: expected 'on' or 'off', got {args['state']!r}"[:200])
+    elif cmd == "discard":
+        if "reason" in args and not isinstance(args["reason"], str):
+            raise ProtocolError("discard.reason: expected a string")
+        out["reason"] = str(args.get("reason", ""))[:500]
+    elif cmd == "hand":
+        out["waypoints"] = _check_waypoints(args["waypoints"])
+        if args.get("frame", "base") not in ("base", "object"):
+            raise ProtocolError(f"hand.frame: expected 'base' or 'object', got {args.get('frame')!r}"[:200])
+        out["frame"] = args.get("frame", "base")
+    elif cmd == "settle":
+        seconds = _number(args["seconds"], "settle.seconds")
+        if not 0 < seconds <= MAX_SEGMENT_SECONDS:
+            raise ProtocolError(f"settle.seconds: expected 0 < seconds <= {MAX_SEGMENT_SECONDS}, got {seconds}")
+        out["seconds"] = seconds
+    elif cmd == "reset":
+        goal = args["goal_xy"]
+        if not isinstance(goal, list) or len(goal) != 2:
+            raise ProtocolError("reset.goal_xy: expected [x, y] in metres")
+        out["goal_xy"] = [_number(x, "reset.goal_xy") for x in goal]
+        seed = args.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ProtocolError(f"reset.seed: expected an integer >= 0, got {seed!r}"[:200])
+        out["seed"] = seed
+    if "pace" in allowed and "pace" in args and args["pace"] not in PACES:
+        raise ProtocolError(f"{cmd}.pace: expected 'fast' or 'realtime', got {args['pace']!r}"[:200])
+    return out
+
+
+def parse_request(line: bytes | str) -> Request:
+    """Parse and validate one request line; raises ProtocolError."""
+    if isinstance(line, str):
+        line = line.encode("utf-8")
+    if len(line) > MAX_REQUEST_BYTES:
+        raise ProtocolError(f"request of {len(line)} bytes exceeds the limit of {MAX_REQUEST_BYTES} bytes")
+    try:
+        data = json.loads(line)
+    except (UnicodeDecodeError, ValueError) as error:
+        raise ProtocolError(f"malformed request: not JSON ({str(error)[:120]})") from None
+    if not isinstance(data, dict):
+        raise ProtocolError("malformed request: expected a JSON object with a 'cmd' field")
+    request_id = data.pop("id", None)
+    if request_id is not None and not isinstance(request_id, (str, int, float)):
+        raise ProtocolError("malformed request: 'id' must be a string or a number")
+    cmd = data.pop("cmd", None)
+    if not isinstance(cmd, str):
+        raise ProtocolError("malformed request: missing 'cmd' (one of " + ", ".join(COMMANDS) + ")")
+    if cmd not in COMMANDS:
+        raise ProtocolError(f"unknown command {cmd[:40]!r}; expected one of " + ", ".join(COMMANDS))
+    return Request(cmd, _check_args(cmd, data), request_id)
+
+
+def ok_reply(cmd: str, request_id=None, **fields) -> dict:
+    reply = {"ok": True, "cmd": cmd}
+    if request_id is not None:
+        reply["id"] = request_id
+    reply.update(fields)
+    return reply
+
+
+def error_reply(cmd: str | None, message: str, request_id=None) -> dict:
+    reply = {"ok": False, "cmd": cmd, "error": message.splitlines()[0] if message else "error"}
+    if request_id is not None:
+        reply["id"] = request_id
+    return reply
+
+
+def encode_message(message: dict) -> bytes:
+    """One reply or request as a JSON line (NaN/inf become null)."""
+    return (json.dumps(_finite(message), separators=(",", ":")) + "\n").encode("utf-8")
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
