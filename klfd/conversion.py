@@ -208,7 +208,7 @@ def conversion_derivatives(demo, config=None) -> tuple[np.ndarray, np.ndarray]:
         a[fixed] = 0.0
         return v, a
     smoothed = smooth_demonstration(
-        demo, _setting(config, "cutoff_hz", 2.0), _setting(config, "edge_mode", "nearest"), _setting(config, "quaternion_start", None)
+        demo, _setting(config, "cutoff_hz", 2.0), _setting(config, "quaternion_start", None)
     )
     return smoothed.velocity, smoothed.acceleration
 
@@ -220,7 +220,7 @@ def demonstration_to_keyframes(demo, config=None) -> tuple[KeyframeSequence, Con
     ----------
     demo : klfd.Demonstration
     config : klfd.LearningConfig, optional
-        Uses ``threshold``, ``weights``, ``cutoff_hz`` and ``edge_mode``;
+        Uses ``threshold``, ``weights``, ``cutoff_hz`` and ``quaternion_start``;
         default ``LearningConfig()``.
 
     Returns
@@ -263,7 +263,7 @@ def reproduce_through(demo, indices, config=None, velocity=None, acceleration=No
         Keyframe sample indices including the first and last sample (as every
         ``trace.indices_at(i)`` does).
     config : klfd.LearningConfig, optional
-        For ``cutoff_hz`` / ``edge_mode`` when derivatives must be estimated.
+        For ``cutoff_hz`` / ``quaternion_start`` when derivatives must be estimated.
     velocity, acceleration : array-like, shape (n, d), optional
         The derivatives the conversion used; default :func:`conversion_derivatives`.
 

@@ -17,19 +17,25 @@ Sampling
 --------
 The kernel is applied over the sample index with σ in samples =
 σ / (median sample interval), so the filter is correct for any sample rate.
-Sample times may be slightly irregular (recorded clocks jitter): smoothing on
-the index with the median interval treats the signal as uniformly sampled at
-that interval, and derivatives are then taken against the real times with
-second-order finite differences (``numpy.gradient`` with the time vector),
-so velocities and accelerations stay in units per second even when intervals
-vary.
+Sample times may be irregular (recorded clocks jitter). Smoothing over the
+index averages neighbouring samples, so the smoothed point ``x̄_i`` belongs to
+the equally smoothed time ``t̄_i`` rather than to ``t_i``. Hence the times are
+smoothed with the same kernel, derivatives are taken against ``t̄`` with
+second-order finite differences (``numpy.gradient``), and every value is
+moved back to its own sample time by a second-order Taylor step,
+``x(t_i) = x̄_i + v̄_i δ_i + ½ ā_i δ_i²`` with ``δ_i = t_i − t̄_i`` (and
+``v(t_i) = v̄_i + ā_i δ_i``). On evenly spaced samples ``δ = 0`` away from the
+ends and this is the plain Gaussian filter.
 
 Edges
 -----
-Samples beyond the ends repeat the end sample (``edge_mode="nearest"``, as in
-``scipy.ndimage``). This suits demonstrations that start and end at rest. The
-other ``scipy.ndimage`` modes ("reflect", "mirror") can be chosen; a segment
-much shorter than the kernel (a few σ) is flattened towards its mean either way.
+Samples beyond the ends repeat the end sample (mode ``"nearest"`` of
+``scipy.ndimage``). This flattens positions and times alike near the ends, so
+the Taylor step above puts a straight line (constant velocity) back exactly,
+up to the last sample, and a signal at rest stays at rest. (Mirroring modes
+were rejected: they fold the times back on themselves, so on segments shorter
+than the kernel the smoothed times collapse and derivatives blow up.) A
+segment much shorter than the kernel (a few σ) keeps only its linear trend.
 """
 
 from __future__ import annotations
@@ -38,8 +44,6 @@ import math
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-
-EDGE_MODES = ("nearest", "reflect", "mirror")
 
 #: σ (seconds) = SIGMA_TIMES_CUTOFF / cut-off (Hz), the −3 dB relation.
 SIGMA_TIMES_CUTOFF = math.sqrt(math.log(2.0)) / (2.0 * math.pi)
@@ -79,7 +83,18 @@ def _check(t, x) -> tuple[np.ndarray, np.ndarray, bool]:
     return t, x, one_d
 
 
-def gaussian_smooth(t, x, cutoff_hz: float = 2.0, edge_mode: str = "nearest") -> np.ndarray:
+def _smooth_in_time(t, x, cutoff_hz):
+    """Smoothed values, velocities and accelerations at the sample times (module docstring)."""
+    sigma = sigma_samples(t, cutoff_hz)
+    t_bar = gaussian_filter1d(t, sigma, mode="nearest", truncate=4.0)
+    x_bar = gaussian_filter1d(x, sigma, axis=0, mode="nearest", truncate=4.0)
+    v_bar = time_derivative(t_bar, x_bar)
+    a_bar = time_derivative(t_bar, v_bar)
+    delta = (t - t_bar)[:, None]
+    return x_bar + delta * (v_bar + 0.5 * delta * a_bar), v_bar + delta * a_bar, a_bar
+
+
+def gaussian_smooth(t, x, cutoff_hz: float = 2.0) -> np.ndarray:
     """Low-pass ``x`` with a Gaussian whose −3 dB point is ``cutoff_hz``.
 
     Parameters
@@ -90,18 +105,13 @@ def gaussian_smooth(t, x, cutoff_hz: float = 2.0, edge_mode: str = "nearest") ->
         Samples; each column is filtered independently.
     cutoff_hz : float
         Cut-off frequency in Hz (the paper uses 2 Hz).
-    edge_mode : {"nearest", "reflect", "mirror"}
-        How samples beyond the ends are filled (module docstring).
 
     Returns
     -------
-    ndarray, same shape as ``x``.
+    ndarray, same shape as ``x``: the smoothed signal at the times ``t``.
     """
-    if edge_mode not in EDGE_MODES:
-        raise ValueError(f"edge_mode: expected one of {EDGE_MODES}, got {edge_mode!r}")
     t, x2, one_d = _check(t, x)
-    sigma = sigma_samples(t, cutoff_hz)
-    smoothed = gaussian_filter1d(x2, sigma, axis=0, mode=edge_mode, truncate=4.0)
+    smoothed = _smooth_in_time(t, x2, cutoff_hz)[0]
     return smoothed[:, 0] if one_d else smoothed
 
 
@@ -115,25 +125,26 @@ def time_derivative(t, x) -> np.ndarray:
     return np.gradient(x, t, axis=0, edge_order=1 if t.size < 3 else 2)
 
 
-def smoothed_derivatives(t, x, cutoff_hz: float = 2.0, edge_mode: str = "nearest"):
+def smoothed_derivatives(t, x, cutoff_hz: float = 2.0):
     """Smoothed positions with their first and second time derivatives (§4.1).
 
-    ``x_s = gaussian_smooth(t, x)``; ``v = d x_s / d t``; ``a = d v / d t``,
-    the derivatives taken against the real sample times (module docstring).
+    Positions, times and their derivatives are smoothed and evaluated at the
+    sample times as the module docstring describes; on even samples this is
+    ``x_s = G * x``, ``v = d x_s/dt``, ``a = d v/dt``.
 
     Parameters
     ----------
     t : array-like, shape (n,)
         Seconds, increasing, n ≥ 2.
     x : array-like, shape (n,) or (n, d)
-    cutoff_hz, edge_mode : as for :func:`gaussian_smooth`.
+    cutoff_hz : as for :func:`gaussian_smooth`.
 
     Returns
     -------
     x_s, v, a : ndarray, each the shape of ``x``; units of x, per s, per s².
     """
-    t = np.asarray(t, dtype=float)
-    x_s = gaussian_smooth(t, x, cutoff_hz, edge_mode)
-    v = time_derivative(t, x_s)
-    a = time_derivative(t, v)
+    t, x2, one_d = _check(t, x)
+    x_s, v, a = _smooth_in_time(t, x2, cutoff_hz)
+    if one_d:
+        return x_s[:, 0], v[:, 0], a[:, 0]
     return x_s, v, a

@@ -11,8 +11,8 @@ seconds each stage took; ``learn`` returns the SPD only.
 
 Alignment and clustering see the keyframe states multiplied by ``weights``,
 so the DTW local cost is the same weighted Euclidean distance the conversion
-uses. A single demonstration needs no alignment: each of its keyframes is its
-own cluster.
+uses. A single demonstration is its own average: each of its keyframes is
+its own cluster.
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ import numpy as np
 
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
-from klfd.filtering import EDGE_MODES
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
 from klfd.spd import DEFAULT_RATE_HZ, SPD
@@ -60,8 +59,6 @@ class LearningConfig:
         DTW cost, keyframe-speed distance); None = all ones.
     cutoff_hz : float or None
         Gaussian filter cut-off (§5.2.2: 2 Hz); None = no smoothing.
-    edge_mode : str
-        Filter edge handling, one of ``klfd.filtering.EDGE_MODES``.
     keyframe_speed : float
         Weighted state units per second; duration of intervals no trajectory
         demonstrates (§4.3 "constant average velocity").
@@ -81,7 +78,6 @@ class LearningConfig:
     threshold: float = 0.01
     weights: tuple[float, ...] | None = None
     cutoff_hz: float | None = 2.0
-    edge_mode: str = "nearest"
     keyframe_speed: float = 0.1
     min_keyframe_duration: float = 0.05
     cluster_distance_threshold: float | None = None
@@ -98,8 +94,6 @@ class LearningConfig:
         set_("cluster_distance_threshold", _positive("cluster_distance_threshold", self.cluster_distance_threshold, allow_none=True))
         set_("covariance_regularization", _positive("covariance_regularization", self.covariance_regularization))
         set_("reproduction_rate_hz", _positive("reproduction_rate_hz", self.reproduction_rate_hz))
-        if self.edge_mode not in EDGE_MODES:
-            raise ValueError(f"LearningConfig.edge_mode: expected one of {EDGE_MODES}, got {self.edge_mode!r}")
         if self.weights is not None:
             try:
                 weights = tuple(float(w) for w in np.asarray(self.weights, dtype=float).reshape(-1))
@@ -149,10 +143,11 @@ class LearningStages:
         As used: sign-continuous quaternions, smoothed, with velocity and acceleration.
     keyframe_sequences : list of KeyframeSequence
     conversion_traces : list of ConversionTrace
-    alignment : klfd.MultiSequenceAlignment or None (one demonstration)
-    clusters : list of klfd.Cluster (empty for one demonstration)
+    alignment : klfd.MultiSequenceAlignment
+        Of the weighted keyframe states.
+    clusters : list of klfd.Cluster
     cluster_members : list of ndarray (M_k, 2)
-        (sequence, keyframe) members of each SPD cluster.
+        ``clusters[k].members`` as int64 arrays.
     spd : SPD
     timings : dict
         Stage name -> seconds ("preprocess", "conversion", "alignment",
@@ -207,7 +202,7 @@ def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
     timings: dict[str, float] = {}
 
     clock = time.perf_counter()
-    prepared = prepare_demonstrations(demos, config.cutoff_hz, config.edge_mode, config.quaternion_start)
+    prepared = prepare_demonstrations(demos, config.cutoff_hz, config.quaternion_start)
     timings["preprocess"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
@@ -217,18 +212,13 @@ def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
     timings["conversion"] = time.perf_counter() - clock
 
     weighted = [sequence.x * w for sequence in sequences]
-    alignment, clusters = None, []
-    if len(sequences) == 1:
-        timings["alignment"] = timings["clustering"] = 0.0
-        members = [np.array([[0, i]], dtype=np.int64) for i in range(sequences[0].n_keyframes)]
-    else:
-        clock = time.perf_counter()
-        alignment = align_sequences(weighted)
-        timings["alignment"] = time.perf_counter() - clock
-        clock = time.perf_counter()
-        clusters = cluster_keyframes(alignment, distance_threshold=config.cluster_distance_threshold, sequences=weighted)
-        timings["clustering"] = time.perf_counter() - clock
-        members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
+    clock = time.perf_counter()
+    alignment = align_sequences(weighted)
+    timings["alignment"] = time.perf_counter() - clock
+    clock = time.perf_counter()
+    clusters = cluster_keyframes(alignment, distance_threshold=config.cluster_distance_threshold, sequences=weighted)
+    timings["clustering"] = time.perf_counter() - clock
+    members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
 
     clock = time.perf_counter()
     metadata = {

@@ -40,7 +40,7 @@ def motion_segments(demo: Demonstration) -> tuple[list[tuple[int, int]], np.ndar
     return segments, fixed
 
 
-def _segment_motion(t, x, v, a, cutoff_hz, edge_mode):
+def _segment_motion(t, x, v, a, cutoff_hz):
     """Smoothed positions, velocities, accelerations of one segment (module rules)."""
     if v is None:
         if cutoff_hz is None:
@@ -48,11 +48,11 @@ def _segment_motion(t, x, v, a, cutoff_hz, edge_mode):
             v_s = time_derivative(t, x_s)
             a_s = time_derivative(t, v_s)
         else:
-            x_s, v_s, a_s = smoothed_derivatives(t, x, cutoff_hz, edge_mode)
+            x_s, v_s, a_s = smoothed_derivatives(t, x, cutoff_hz)
         if a is not None:
-            a_s = a if cutoff_hz is None else gaussian_smooth(t, a, cutoff_hz, edge_mode)
+            a_s = a if cutoff_hz is None else gaussian_smooth(t, a, cutoff_hz)
         return x_s, v_s, a_s
-    smooth = (lambda y: y.copy()) if cutoff_hz is None else (lambda y: gaussian_smooth(t, y, cutoff_hz, edge_mode))
+    smooth = (lambda y: y.copy()) if cutoff_hz is None else (lambda y: gaussian_smooth(t, y, cutoff_hz))
     x_s, v_s = smooth(x), smooth(v)
     a_s = smooth(a) if a is not None else time_derivative(t, v_s)
     return x_s, v_s, a_s
@@ -61,7 +61,6 @@ def _segment_motion(t, x, v, a, cutoff_hz, edge_mode):
 def smooth_demonstration(
     demo: Demonstration,
     cutoff_hz: float | None = 2.0,
-    edge_mode: str = "nearest",
     quaternion_start: int | None = None,
 ) -> Demonstration:
     """The demonstration smoothed per trajectory segment, with velocity and
@@ -72,8 +71,6 @@ def smooth_demonstration(
     demo : klfd.Demonstration, n samples × d
     cutoff_hz : float or None
         Gaussian cut-off in Hz (paper: 2 Hz); None = no smoothing.
-    edge_mode : str
-        Edge handling of the filter (``klfd.filtering``).
     quaternion_start : int, optional
         Column of an x-y-z-w quaternion to renormalise after smoothing.
 
@@ -91,7 +88,7 @@ def smooth_demonstration(
         part = slice(start, stop)
         measured_v = None if demo.velocity is None else demo.velocity[part]
         measured_a = None if demo.acceleration is None else demo.acceleration[part]
-        x[part], v[part], a[part] = _segment_motion(demo.t[part], demo.x[part], measured_v, measured_a, cutoff_hz, edge_mode)
+        x[part], v[part], a[part] = _segment_motion(demo.t[part], demo.x[part], measured_v, measured_a, cutoff_hz)
         if q is not None:
             x[part, q], v[part, q], a[part, q] = normalize_with_derivatives(x[part, q], v[part, q], a[part, q])
     if q is not None:
@@ -127,11 +124,11 @@ def with_continuous_quaternions(demo: Demonstration, quaternion_start: int, refe
     )
 
 
-def prepare_demonstrations(demos, cutoff_hz=2.0, edge_mode="nearest", quaternion_start=None) -> list[Demonstration]:
+def prepare_demonstrations(demos, cutoff_hz=2.0, quaternion_start=None) -> list[Demonstration]:
     """Sign continuity (within and across, reference from the first
     demonstration) then smoothing, for a list of demonstrations."""
     prepared = list(demos)
     if quaternion_start is not None:
         reference = quaternion_reference(prepared[0], quaternion_start)
         prepared = [with_continuous_quaternions(d, quaternion_start, reference) for d in prepared]
-    return [smooth_demonstration(d, cutoff_hz, edge_mode, quaternion_start) for d in prepared]
+    return [smooth_demonstration(d, cutoff_hz, quaternion_start) for d in prepared]
