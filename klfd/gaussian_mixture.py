@@ -12,7 +12,10 @@ Decisions (the paper is silent; each is a parameter):
 
 - ``reg_covar`` is added to the diagonal of every covariance after each
   M-step (data units squared), so components that collapse onto few samples
-  or onto a line stay positive definite.
+  or onto a line stay positive definite. The M-step is then no longer the
+  exact maximiser, so near convergence the log-likelihood can fall by tiny
+  amounts (about 1e-7 nats per sample at 1e-6 in the tests); with
+  ``reg_covar=0`` it never falls.
 - Convergence: EM stops when the mean log-likelihood per sample improves by
   less than ``tol`` nats, or after ``max_iter`` iterations.
 - Initialisation ``"kmeans"`` (default): k-means++ seeding from

@@ -281,25 +281,29 @@ class GMMGMR:
     def reproduce(self, rate_hz: float = 100.0, n_samples: int | None = None) -> Trajectory:
         """The GMR mean over the aligned duration ``[0, aligned_times[-1]]``.
 
-        ``n_samples`` evenly spaced times (≥ 2) if given, else
-        ``round(duration · rate_hz) + 1`` of them (both ends included).
+        Times every ``1 / rate_hz`` seconds from 0, with the end time added
+        when the step does not land on it (as ``klfd.SPD.reproduce``); or
+        ``n_samples`` (≥ 2) evenly spaced times, ends included, when given.
         Velocity and acceleration are second-order finite differences
         (``numpy.gradient``) of the positions; the quaternion, if any, is
-        renormalised before differencing. The covariance is GMR's.
+        renormalised before differencing. The covariance is GMR's (n, d, d).
         """
         duration = float(self.aligned_times[-1])
-        if n_samples is None:
+        if n_samples is not None:
+            if n_samples < 2:
+                raise ValueError(f"GMMGMR.reproduce: n_samples must be at least 2, got {n_samples}")
+            t = np.linspace(0.0, duration, int(n_samples))
+        else:
             if not (np.isfinite(rate_hz) and rate_hz > 0):
-                raise ValueError(f"GMMGMR.reproduce: rate_hz must be positive, got {rate_hz!r}")
-            n_samples = int(round(duration * rate_hz)) + 1
-        if n_samples < 2:
-            raise ValueError(f"GMMGMR.reproduce: need at least 2 samples, got {n_samples}")
-        t = np.linspace(0.0, duration, n_samples)
+                raise ValueError(f"GMMGMR.reproduce: rate_hz must be a positive number, got {rate_hz!r}")
+            t = np.arange(0.0, duration, 1.0 / rate_hz)
+            if t.size == 0 or duration - t[-1] > 1e-9 * max(1.0, duration):
+                t = np.append(t, duration)
         x, covariance = self.predict(t)
         start = self.options["quaternion_start"]
         if start is not None:
             x[:, start : start + 4] = quaternion.normalize(x[:, start : start + 4])
-        edge = 2 if n_samples >= 3 else 1
+        edge = 2 if t.size >= 3 else 1
         velocity = np.gradient(x, t, axis=0, edge_order=edge)
         acceleration = np.gradient(velocity, t, axis=0, edge_order=edge)
         return Trajectory(t=t, x=x, velocity=velocity, acceleration=acceleration, covariance=covariance)
