@@ -137,6 +137,11 @@ def _dtw_cost_kernel(a, b):
     if n == 0 or m == 0 or a.shape[1] == 0 or a.shape[1] != b.shape[1]:
         return np.nan
     bt, local, prev, cur, best_above = _workspace(b)
+    # Recording which predecessor won keeps the comparison with the left
+    # neighbour a real branch instead of a select. On smooth inputs the CPU
+    # predicts it, which breaks the serial add-min chain (about 1.4x faster
+    # on trajectories, about 1.3x slower on white noise).
+    from_left = np.zeros(m, dtype=np.uint8)
 
     _local_costs(a[0], bt, local)
     acc = local[0]
@@ -152,7 +157,11 @@ def _dtw_cost_kernel(a, b):
         for j in range(1, m):
             best_above[j] = min(prev[j - 1], prev[j])
         for j in range(1, m):
-            left = local[j] + min(best_above[j], left)
+            best = best_above[j]
+            if left < best:
+                best = left
+                from_left[j] = 1
+            left = local[j] + best
             cur[j] = left
     return cur[m - 1]
 
