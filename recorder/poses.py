@@ -1,0 +1,143 @@
+"""Rigid-body pose helpers for the teaching side.
+
+A pose is ``(position (3,) m, quaternion (4,) x-y-z-w)``; a packed pose is one
+array ``(7,) = [px, py, pz, qx, qy, qz, qw]``. ``compose(a, b)`` is
+``T_a · T_b``: if ``a`` is the object frame in the base frame and ``b`` a tool
+pose in the object frame, the result is the tool pose in the base frame.
+
+The ``*_scalar`` functions work on plain tuples of floats: the world calls them
+every physics step, where numpy's per-call overhead would dominate.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def quaternion_multiply(a, b) -> np.ndarray:
+    """Hamilton product ``a ⊗ b`` of x-y-z-w quaternions; shapes (..., 4)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
+def quaternion_conjugate(q) -> np.ndarray:
+    """Inverse of a unit quaternion; shape (..., 4)."""
+    q = np.array(q, dtype=float)
+    q[..., :3] *= -1.0
+    return q
+
+
+def rotate(q, v) -> np.ndarray:
+    """Rotate vectors ``v`` (..., 3) by unit quaternions ``q`` (..., 4)."""
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    u = q[..., :3]
+    w = q[..., 3:4]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def matrix_from_quaternion(q) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion (4,)."""
+    x, y, z, w = np.asarray(q, dtype=float)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quaternion_from_rotvec(r) -> np.ndarray:
+    """Unit quaternion (..., 4) of rotation vectors ``r`` (..., 3) (axis × angle, rad)."""
+    r = np.asarray(r, dtype=float)
+    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    scale = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-300), 0.5)
+    return np.concatenate([r * scale, np.cos(half)], axis=-1)
+
+
+def rotvec_from_quaternion(q) -> np.ndarray:
+    """Rotation vectors (..., 3) of unit quaternions (..., 4), angle in [0, π]."""
+    q = np.asarray(q, dtype=float)
+    q = np.where(q[..., 3:4] < 0.0, -q, q)
+    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, q[..., 3:4])
+    scale = np.where(s > 1e-12, angle / np.maximum(s, 1e-300), 2.0)
+    return q[..., :3] * scale
+
+
+def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Quaternion of ``Rz(yaw) · Ry(pitch) · Rx(roll)`` (angles in rad)."""
+    qx = np.array([math.sin(roll / 2), 0.0, 0.0, math.cos(roll / 2)])
+    qy = np.array([0.0, math.sin(pitch / 2), 0.0, math.cos(pitch / 2)])
+    qz = np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+    return quaternion_multiply(qz, quaternion_multiply(qy, qx))
+
+
+def compose(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """``T_a · T_b`` for poses ``(p (..., 3), q (..., 4))``."""
+    pa, qa = a
+    pb, qb = b
+    return np.asarray(pa) + rotate(qa, pb), quaternion_multiply(qa, qb)
+
+
+def inverse(a) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse ``T_a⁻¹`` of a pose ``(p (3,), q (4,))``."""
+    p, q = a
+    qi = quaternion_conjugate(q)
+    return -rotate(qi, p), qi
+
+
+def pack(pose) -> np.ndarray:
+    """``(p (..., 3), q (..., 4))`` → ``(..., 7)``."""
+    return np.concatenate([np.asarray(pose[0], dtype=float), np.asarray(pose[1], dtype=float)], axis=-1)
+
+
+def unpack(packed) -> tuple[np.ndarray, np.ndarray]:
+    """``(..., 7)`` → ``(p (..., 3), q (..., 4))``."""
+    packed = np.asarray(packed, dtype=float)
+    return packed[..., :3], packed[..., 3:7]
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    """Rotation by ``yaw`` rad about the vertical axis; (4,)."""
+    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+
+
+# --- scalar versions for the per-step loop -----------------------------------------
+
+
+def quaternion_error_scalar(target, current) -> tuple[float, float, float]:
+    """Rotation vector (world frame, rad) turning ``current`` into ``target``:
+    the vector part of ``target ⊗ current⁻¹`` on the short way round."""
+    tx, ty, tz, tw = target
+    cx, cy, cz, cw = current
+    # target ⊗ conj(current)
+    x = -tw * cx + tx * cw - ty * cz + tz * cy
+    y = -tw * cy + tx * cz + ty * cw - tz * cx
+    z = -tw * cz - tx * cy + ty * cx + tz * cw
+    w = tw * cw + tx * cx + ty * cy + tz * cz
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    s = math.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        return 2.0 * x, 2.0 * y, 2.0 * z
+    k = 2.0 * math.atan2(s, w) / s
+    return k * x, k * y, k * z

@@ -1,0 +1,447 @@
+"""The simulated teaching world (§5.2): a gravity-compensated 7-DoF arm that
+moves only when something pushes it, its tool, the goal object, and beans.
+
+Scene per skill (goal object at ``goal_xy`` defines the object frame, see
+``recorder.objects``):
+- ``scoop``: spoon on the flange, a bowl with ``n_beans`` beans;
+- ``pour``: spoon holding the fixed initial load (``spoon_load`` beans asked,
+  ``recorder.beans.spoon_load_positions``), a cup;
+- ``place``: a block held under the flange by a fixed constraint (released
+  by ``release_block()``), a target area.
+
+Control, every ``step`` (decisions, the paper's Simon arm is gravity
+compensated, nothing more is said):
+- gravity compensation and damping in one inverse-dynamics call,
+  ``tau = ID(q, 0, -c·qd) = g(q) - c·M(q)·qd`` (``damping`` = c, 1/s): the
+  damping is the full mass matrix times c, so every joint's velocity decays
+  at the same rate c whatever the arm's posture (stable for c·dt << 2;
+  the URDF's own joint damping is set to 0). While the block is held its
+  weight is compensated too (Jacobian transpose at the block's centre).
+- ``mode="teach"``: each joint also has a velocity motor with target 0 and a
+  ``friction_torque`` force limit, acting as joint friction (makes the arm
+  stay where it is let go). ``mode="replay"``: no friction, so a replay
+  controller's model is exact.
+- ``joint_torque`` given: applied as is (no compensation added).
+- The virtual teacher's hand (``HandConfig``) pulls the tool frame towards
+  ``hand_target``: force ``Kp·e + Kd·(v_target - v)`` at the tool frame
+  origin and torque ``Ko·e_rot + Do·(w_target - w)``, both capped, world
+  frame (``applyExternalForce``/``Torque``). The target's own velocity is
+  estimated from successive distinct targets (a hand that follows a moving
+  path); it falls to zero when the target stops changing.
+
+Determinism: ``fixedTimeStep`` and ``deterministicOverlappingPairs=1``; the
+same config and seed give bit-identical states. The seed enters only the
+bean drop positions.
+
+Frames: the base frame is the arm's ``lbr_iiwa_link_0`` and coincides with
+the world frame. The object frame is ``(goal_x, goal_y, 0)`` turned by
+``object_yaw`` (None: ``atan2(goal_y, goal_x)``, the object faces the
+robot).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pybullet as p
+
+from recorder import assets, beans, objects
+from recorder.poses import (
+    compose, inverse, pack, quaternion_error_scalar, quaternion_from_euler, yaw_quaternion,
+)
+from recorder.world_state import WorldState
+
+SKILLS = ("scoop", "pour", "place")
+MODES = ("teach", "replay")
+N_ARM_JOINTS = 7
+GRAVITY = 9.81
+
+REST_POSE_OBJECT = {
+    "scoop": (np.array([-0.04, 0.0, 0.15]), quaternion_from_euler(0.0, 0.0, 0.0)),
+    "pour": (np.array([-0.02, 0.0, 0.22]), quaternion_from_euler(0.0, math.radians(-10.0), 0.0)),
+    "place": (np.array([-0.10, 0.0, 0.16]), quaternion_from_euler(0.0, math.pi, 0.0)),
+}
+"""Tool pose (position (3,) m, quaternion (4,)) in the object frame where
+every episode starts; the arm is put there by inverse kinematics at reset.
+Scoop: level scoop above the back of the bowl. Pour: loaded scoop tipped
+10° back, above the cup. Place: block 10 cm behind the target, 16 cm up,
+flange pointing down (tool x towards the robot). (The bent spoon keeps the wrist about 23 cm behind
+and 20 cm above a level scoop; poses closer to the base hit the elbow
+limit.)"""
+
+IK_SEED_POSTURE = {
+    "spoon": (0.0, 0.6, 0.0, -1.5, 0.0, 1.0, math.pi / 2),
+    "holder": (0.0, 0.6, 0.0, -1.5, 0.0, 1.0, 0.0),
+}
+"""Joint angles (rad) inverse kinematics starts from, per tool: the arm in
+the vertical plane through the goal, elbow up; for the spoon the flange is
+turned 90° so the scoop's width lies across that plane."""
+
+
+@dataclass(frozen=True)
+class HandConfig:
+    """The virtual teacher's hand: a capped spring-damper on the tool frame.
+
+    Translation gains as measured under bean load (notes/sim.md). The
+    rotational damping ``do`` must stay below about ``2·I/dt`` for the
+    explicit external torque to be stable, where I ≈ 0.0015 kg m² is the
+    inertia of the last joint with the spoon: 1.5 N m s/rad made the wrist
+    spin up at dt = 1/240 s, 0.3 is near critical damping with ``ko`` = 40
+    on that joint (the arm's own damping damps the heavy axes)."""
+
+    kp: float = 1000.0  # N/m
+    kd: float = 60.0  # N s/m
+    ko: float = 40.0  # N m/rad
+    do: float = 0.3  # N m s/rad
+    max_force: float = 60.0  # N
+    max_torque: float = 6.0  # N m
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Configuration of a ``TeachingWorld``.
+
+    skill: "scoop" | "pour" | "place". goal_xy: goal object position (m, base
+    frame). n_beans: beans in the bowl (scoop only). spoon_load: beans asked
+    for the pour skill's initial spoon load. time_step: s. seed: bean drop
+    jitter. mode: "teach" (joint friction on) | "replay" (off).
+    damping: c of ``-c·M·qd`` (1/s). friction_torque: N m per joint (teach).
+    settle_time: s simulated at reset so beans come to rest (the clock is
+    then set to 0). solver_iterations, contact_breaking_threshold: physics
+    engine parameters. object_yaw: rad, None = face the robot base.
+    """
+
+    skill: str = "scoop"
+    goal_xy: tuple[float, float] = (0.76, 0.0)
+    n_beans: int = 450
+    time_step: float = 1.0 / 240.0
+    seed: int = 0
+    mode: str = "teach"
+    spoon_load: int = 84
+    damping: float = 5.0
+    friction_torque: float = 0.2
+    settle_time: float = 1.0
+    solver_iterations: int = 20
+    contact_breaking_threshold: float = 0.002
+    object_yaw: float | None = None
+    hand: HandConfig = field(default_factory=HandConfig)
+
+    def __post_init__(self):
+        if self.skill not in SKILLS:
+            raise ValueError(f"skill: expected one of {SKILLS}, got {self.skill!r}")
+        if self.mode not in MODES:
+            raise ValueError(f"mode: expected one of {MODES}, got {self.mode!r}")
+        if len(self.goal_xy) != 2 or not all(math.isfinite(float(v)) for v in self.goal_xy):
+            raise ValueError(f"goal_xy: expected two finite numbers (m), got {self.goal_xy!r}")
+        if not (0.0 < self.time_step <= 0.01):
+            raise ValueError(f"time_step: expected 0 < time_step <= 0.01 s, got {self.time_step!r}")
+        if self.n_beans < 0 or self.spoon_load < 0:
+            raise ValueError("n_beans, spoon_load: expected non-negative counts")
+        object.__setattr__(self, "goal_xy", (float(self.goal_xy[0]), float(self.goal_xy[1])))
+
+    @property
+    def tool(self) -> str:
+        return "holder" if self.skill == "place" else "spoon"
+
+
+class TeachingWorld:
+    """One pybullet DIRECT simulation of the arm, its tool and the goal object.
+
+    Attributes: ``time`` (s since reset), ``time_step`` (s), ``urdf_path``
+    (str, arm + tool URDF with absolute mesh paths), ``joint_names`` (7),
+    ``object_frame`` (position (3,), quaternion (4,)) in the base frame,
+    ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
+    frame), ``config``.
+    """
+
+    def __init__(self, config: WorldConfig | None = None):
+        self.config = config or WorldConfig()
+        self.time_step = float(self.config.time_step)
+        self.urdf_path = str(assets.robot_urdf_path(self.config.tool))
+        self.client = p.connect(p.DIRECT)
+        self._closed = False
+        self.reset(self.config.seed)
+
+    # ------------------------------------------------------------------ setup
+    def reset(self, seed: int | None = None) -> None:
+        """Rebuild the scene from scratch (bit-identical for equal seeds),
+        put the arm at the skill's rest pose and let the beans settle."""
+        if seed is not None and seed != self.config.seed:
+            self.config = replace(self.config, seed=int(seed))
+        cfg, c = self.config, self.client
+        p.resetSimulation(physicsClientId=c)
+        p.setGravity(0, 0, -GRAVITY, physicsClientId=c)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.time_step, numSolverIterations=cfg.solver_iterations,
+            deterministicOverlappingPairs=1, contactBreakingThreshold=cfg.contact_breaking_threshold,
+            physicsClientId=c,
+        )
+        # a thick box, not GEOM_PLANE: a yawed box resting on a plane sank 2 mm and crept
+        ground = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 3.0, 0.05], physicsClientId=c)
+        self.ground = p.createMultiBody(0.0, ground, -1, [0.0, 0.0, -0.05], physicsClientId=c)
+        p.changeDynamics(self.ground, -1, lateralFriction=objects.OBJECT_FRICTION, physicsClientId=c)
+
+        self.arm = p.loadURDF(self.urdf_path, useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
+                              physicsClientId=c)
+        n = p.getNumJoints(self.arm, physicsClientId=c)
+        infos = [p.getJointInfo(self.arm, j, physicsClientId=c) for j in range(n)]
+        self.joint_names = [i[1].decode() for i in infos if i[2] == p.JOINT_REVOLUTE]
+        self._joints = [i[0] for i in infos if i[2] == p.JOINT_REVOLUTE]
+        assert len(self._joints) == N_ARM_JOINTS
+        self._lower = [i[8] for i in infos if i[2] == p.JOINT_REVOLUTE]
+        self._upper = [i[9] for i in infos if i[2] == p.JOINT_REVOLUTE]
+        self.link_names = [i[12].decode() for i in infos]
+        self._link_parents = [i[16] for i in infos]
+        self.base_link_name = p.getBodyInfo(self.arm, physicsClientId=c)[0].decode()
+        self.tool_link = self.link_names.index("tool")
+        for j in range(-1, n):
+            p.changeDynamics(self.arm, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
+                             physicsClientId=c)
+
+        yaw = cfg.object_yaw if cfg.object_yaw is not None else math.atan2(cfg.goal_xy[1], cfg.goal_xy[0])
+        self.object_yaw = float(yaw)
+        self.object_frame = (np.array([cfg.goal_xy[0], cfg.goal_xy[1], 0.0]), yaw_quaternion(yaw))
+        self.rest_pose = compose(self.object_frame, REST_POSE_OBJECT[cfg.skill])
+        self.rest_q = self.solve_ik(*self.rest_pose)
+        for j, qj in zip(self._joints, self.rest_q):
+            p.resetJointState(self.arm, j, qj, 0.0, physicsClientId=c)
+        friction = cfg.friction_torque if cfg.mode == "teach" else 0.0
+        p.setJointMotorControlArray(self.arm, self._joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 7,
+                                    forces=[friction] * 7, physicsClientId=c)
+
+        pos, orn = self.object_frame
+        self.bowl = self.cup = self.target = self.block = None
+        self._block_constraint = None
+        self._bean_ids: list[int] = []
+        rng = np.random.default_rng(cfg.seed)
+        if cfg.skill == "scoop":
+            self.bowl = objects.create_bowl(c, pos, orn)
+            local = beans.grid_in_box(cfg.n_beans, objects.BOWL_INNER, beans.BEAN_RADIUS + 0.001, rng)
+            self._bean_ids = beans.create_beans(c, compose(self.object_frame, (local, orn))[0])
+        elif cfg.skill == "pour":
+            self.cup = objects.create_cup(c, pos, orn)
+            rest_local_q = tuple(float(v) for v in REST_POSE_OBJECT["pour"][1])
+            load = beans.spoon_load_positions(cfg.spoon_load, rest_local_q, self.time_step, cfg.solver_iterations)
+            self._bean_ids = beans.create_beans(c, compose(self.rest_pose, (load, self.rest_pose[1]))[0])
+        else:
+            self.target = objects.create_target(c, pos, orn)
+            self.block = objects.create_block(c, *self.rest_pose)
+            for link in (self.tool_link, self.link_names.index("holder")):
+                p.setCollisionFilterPair(self.arm, self.block, link, -1, 0, physicsClientId=c)
+            self._block_constraint = p.createConstraint(
+                self.arm, self.tool_link, self.block, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 0],
+                physicsClientId=c)
+            p.changeConstraint(self._block_constraint, maxForce=500.0, physicsClientId=c)
+
+        self._zero = [0.0] * N_ARM_JOINTS
+        self._effort = tuple(self._zero)
+        self._wrench = (0.0,) * 6
+        self._hand_target = None
+        self._target_track = None  # (p, q, t_changed, v, w, interval)
+        self.time = 0.0
+        hold = (tuple(self.rest_pose[0]), tuple(self.rest_pose[1]))
+        for _ in range(int(round(cfg.settle_time / self.time_step))):
+            self.step(hand_target=hold)
+        self.time = 0.0
+        self._hand_target = None
+        self._target_track = None
+        self._wrench = (0.0,) * 6
+
+    def solve_ik(self, position, quaternion, seed_q=None, iterations: int = 100,
+                 tolerance: float = 1e-7) -> np.ndarray:
+        """Joint angles (7,) rad putting the tool frame at the pose (base frame).
+
+        Iterates pybullet's damped-least-squares IK, resetting the joints to
+        each result, from ``seed_q`` (default: ``IK_SEED_POSTURE`` of the
+        tool, its first joint turned towards the target). Raises ValueError if the pose is missed by more than 1 mm /
+        0.01 rad or the solution breaks a joint limit. Leaves the arm's joint
+        states at the solution (zero velocity)."""
+        c = self.client
+        target_p, target_q = [float(v) for v in position], [float(v) for v in quaternion]
+        if seed_q is None:
+            q = list(IK_SEED_POSTURE[self.config.tool])
+            q[0] = math.atan2(target_p[1], target_p[0])
+        else:
+            q = [float(v) for v in seed_q]
+        err = rot = math.inf
+        for _ in range(iterations):
+            for j, qj in zip(self._joints, q):
+                p.resetJointState(self.arm, j, qj, 0.0, physicsClientId=c)
+            ls = p.getLinkState(self.arm, self.tool_link, computeForwardKinematics=1, physicsClientId=c)
+            err = math.dist(ls[4], target_p)
+            rot = math.sqrt(sum(e * e for e in quaternion_error_scalar(target_q, ls[5])))
+            if err < tolerance and rot < tolerance:
+                break
+            q = list(p.calculateInverseKinematics(
+                self.arm, self.tool_link, target_p, target_q, maxNumIterations=50, residualThreshold=1e-9,
+                physicsClientId=c)[:N_ARM_JOINTS])
+        q = np.array(q)
+        outside = np.any(q < np.array(self._lower)) or np.any(q > np.array(self._upper))
+        if err > 1e-3 or rot > 1e-2 or outside:
+            raise ValueError(
+                f"tool pose {np.round(target_p, 3).tolist()} is out of the arm's reach "
+                f"(IK error {err * 1000:.1f} mm, {math.degrees(rot):.1f} deg"
+                f"{', joint limits broken' if outside else ''})")
+        return q
+
+    # ------------------------------------------------------------------- step
+    def step(self, hand_target=None, joint_torque=None) -> None:
+        """Advance one ``time_step``.
+
+        hand_target: (position (3,), quaternion (4,)) base frame, or None (no
+        hand). joint_torque: (7,) N m applied as given, or None for gravity
+        compensation + damping."""
+        c, arm = self.client, self.arm
+        states = p.getJointStates(arm, self._joints, physicsClientId=c)
+        if joint_torque is None:
+            k = -self.config.damping
+            q = [s[0] for s in states]
+            tau = p.calculateInverseDynamics(arm, q, self._zero, [k * s[1] for s in states], physicsClientId=c)
+            if self._block_constraint is not None:
+                lin = p.calculateJacobian(arm, self.tool_link, [0.0, 0.0, 0.0], q, self._zero, self._zero,
+                                          physicsClientId=c)[0]
+                w = objects.BLOCK_MASS * GRAVITY
+                tau = [t + w * jz for t, jz in zip(tau, lin[2])]
+        else:
+            tau = [float(t) for t in joint_torque]
+        p.setJointMotorControlArray(arm, self._joints, p.TORQUE_CONTROL, forces=tau, physicsClientId=c)
+        self._effort = tau
+        if hand_target is not None:
+            self._apply_hand(hand_target)
+        elif self._hand_target is not None:
+            self._hand_target = None
+            self._target_track = None
+            self._wrench = (0.0,) * 6
+        p.stepSimulation(physicsClientId=c)
+        self.time += self.time_step
+
+    def _apply_hand(self, hand_target) -> None:
+        pt = tuple(float(v) for v in hand_target[0])
+        qt = tuple(float(v) for v in hand_target[1])
+        track = self._target_track
+        now = self.time
+        if track is None:
+            track = (pt, qt, now, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
+        elif pt != track[0] or qt != track[1]:
+            dt = now - track[2]
+            if 0.0 < dt <= 0.25:
+                vt = tuple((a - b) / dt for a, b in zip(pt, track[0]))
+                wt = tuple(e / dt for e in quaternion_error_scalar(qt, track[1]))
+            else:
+                vt = wt = (0.0, 0.0, 0.0)
+            track = (pt, qt, now, vt, wt, dt)
+        elif now - track[2] > 1.5 * track[5] + 1e-9 and track[3] != (0.0, 0.0, 0.0):
+            track = (pt, qt, track[2], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), track[5])
+        self._target_track = track
+        self._hand_target = (pt, qt)
+        vt, wt = track[3], track[4]
+        h = self.config.hand
+        ls = p.getLinkState(self.arm, self.tool_link, computeLinkVelocity=1, computeForwardKinematics=1,
+                            physicsClientId=self.client)
+        com, pos, orn, vcom, w = ls[0], ls[4], ls[5], ls[6], ls[7]
+        rx, ry, rz = pos[0] - com[0], pos[1] - com[1], pos[2] - com[2]
+        v = (vcom[0] + w[1] * rz - w[2] * ry, vcom[1] + w[2] * rx - w[0] * rz, vcom[2] + w[0] * ry - w[1] * rx)
+        f = [h.kp * (pt[i] - pos[i]) + h.kd * (vt[i] - v[i]) for i in range(3)]
+        e = quaternion_error_scalar(qt, orn)
+        t = [h.ko * e[i] + h.do * (wt[i] - w[i]) for i in range(3)]
+        fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        if fn > h.max_force:
+            f = [x * (h.max_force / fn) for x in f]
+        tn = math.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+        if tn > h.max_torque:
+            t = [x * (h.max_torque / tn) for x in t]
+        p.applyExternalForce(self.arm, self.tool_link, f, pos, p.WORLD_FRAME, physicsClientId=self.client)
+        p.applyExternalTorque(self.arm, self.tool_link, t, p.WORLD_FRAME, physicsClientId=self.client)
+        self._wrench = (*f, *t)
+
+    # ------------------------------------------------------------------ queries
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tool frame pose (position (3,), quaternion (4,)) in the base frame."""
+        ls = p.getLinkState(self.arm, self.tool_link, computeForwardKinematics=1, physicsClientId=self.client)
+        return np.array(ls[4]), np.array(ls[5])
+
+    def bean_positions(self) -> np.ndarray:
+        """Bean centres (N, 3) m in the base frame."""
+        return beans.positions_of(self.client, self._bean_ids)
+
+    def state(self) -> WorldState:
+        """A snapshot of the world at ``time`` (see ``WorldState``)."""
+        c = self.client
+        states = p.getJointStates(self.arm, self._joints, physicsClientId=c)
+        tool = self.tool_pose()
+        tool_object = compose(inverse(self.object_frame), tool)
+        in_spoon = in_cup = 0
+        if self._bean_ids:
+            pts = self.bean_positions()
+            if self.config.tool == "spoon":
+                local = compose(inverse(tool), (pts, tool[1]))[0]
+                in_spoon = objects.count_inside(local, objects.SPOON_REGION)
+            if self.cup is not None:
+                local = compose(inverse(self.object_frame), (pts, tool[1]))[0]
+                in_cup = objects.count_inside(local, objects.CUP_REGION)
+        block = None
+        if self.block is not None:
+            block = np.array(p.getBasePositionAndOrientation(self.block, physicsClientId=c)[0])
+        grams = beans.BEAN_MASS * 1000.0
+        return WorldState(
+            t=self.time,
+            q=np.array([s[0] for s in states]),
+            qd=np.array([s[1] for s in states]),
+            effort=np.array(self._effort, dtype=float),
+            tool_pose_base=pack(tool),
+            tool_pose_object=pack(tool_object),
+            hand_wrench=np.array(self._wrench, dtype=float),
+            hand_target=None if self._hand_target is None else np.array(self._hand_target[0] + self._hand_target[1]),
+            beans_in_spoon=in_spoon,
+            beans_in_cup=in_cup,
+            grams_in_spoon=in_spoon * grams,
+            grams_in_cup=in_cup * grams,
+            block_position=block,
+            block_held=self._block_constraint is not None,
+        )
+
+    def link_poses(self) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+        """Transforms for /tf: ``(child, parent, position (3,), quaternion (4,))``
+        of every arm link relative to its parent link (the base link relative
+        to ``"world"``), plus ``"object"`` (the object frame) and, if present,
+        ``"block"``, both relative to ``"world"``."""
+        c, arm = self.client, self.arm
+        n = len(self.link_names)
+        world = [p.getLinkState(arm, j, computeForwardKinematics=1, physicsClientId=c)[4:6] for j in range(n)]
+        base = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+        out = [(self.base_link_name, "world", base[0], base[1])]
+        for j in range(n):
+            parent = self._link_parents[j]
+            parent_pose = base if parent < 0 else (np.array(world[parent][0]), np.array(world[parent][1]))
+            name = self.base_link_name if parent < 0 else self.link_names[parent]
+            rel = compose(inverse(parent_pose), (np.array(world[j][0]), np.array(world[j][1])))
+            out.append((self.link_names[j], name, rel[0], rel[1]))
+        out.append(("object", "world", self.object_frame[0].copy(), self.object_frame[1].copy()))
+        if self.block is not None:
+            bp, bq = p.getBasePositionAndOrientation(self.block, physicsClientId=c)
+            out.append(("block", "world", np.array(bp), np.array(bq)))
+        return out
+
+    # ----------------------------------------------------------------- actions
+    def release_block(self) -> bool:
+        """Let go of the block (place skill). Returns False, changing nothing,
+        if no block is held."""
+        if self._block_constraint is None:
+            return False
+        p.removeConstraint(self._block_constraint, physicsClientId=self.client)
+        self._block_constraint = None
+        return True
+
+    def close(self) -> None:
+        """Disconnect the simulation (idempotent)."""
+        if not self._closed:
+            p.disconnect(self.client)
+            self._closed = True
+
+    def __enter__(self) -> TeachingWorld:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
