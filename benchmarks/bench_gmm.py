@@ -6,7 +6,8 @@ own time warp, offset and sensor noise. K = 10 full-covariance Gaussians on
 (t, x), all libraries single-threaded (threadpoolctl).
 
 Rows:
-- klfd GMMGMR.fit: DTW time alignment (medoid reference) + EM, the whole fit;
+- klfd GMMGMR.fit: DTW time alignment (medoid reference) + EM, the whole
+  fit, and the alignment alone;
 - EM only, on the same aligned (t, x) matrix for every library: klfd
   (k-means init, and time-slice init), scikit-learn GaussianMixture (k-means
   init), gmr.GMM.from_samples (its own init, fixed iterations);
@@ -29,6 +30,7 @@ from threadpoolctl import threadpool_limits
 import klfd
 from klfd import quaternion
 from klfd.gaussian_mixture import fit_gaussian_mixture, mixture_log_likelihood
+from klfd.gmm_gmr import align_in_time, prepare_states
 
 RATE_HZ = 240.0
 DURATION_S = 10.0
@@ -94,6 +96,9 @@ def main() -> None:
 
         seconds, model = median_seconds(lambda: klfd.GMMGMR(n_components=K, quaternion_start=3).fit(demos), args.repeats)
         rows.append(("klfd GMMGMR.fit (DTW align + EM, defaults)", seconds, model.log_likelihood, model.n_iter))
+        states = prepare_states(demos, 3)
+        seconds, _ = median_seconds(lambda: align_in_time(states), args.repeats)
+        rows.append(("  of which DTW time alignment (15 pairs)", seconds, None, None))
         settings = dict(max_iter=100, tol=1e-3, reg_covar=1e-6)
         for init in ("kmeans", "time"):
             seconds, fit = median_seconds(lambda: fit_gaussian_mixture(data, K, seed=0, init=init, **settings), args.repeats)
@@ -110,11 +115,11 @@ def main() -> None:
         predict_klfd, _ = median_seconds(lambda: model.predict(query), args.repeats * 4)
         predict_gmr, _ = median_seconds(lambda: gm.predict(np.array([0]), query[:, None]), args.repeats * 4)
 
-    sk_seconds = rows[4][1]
+    sk_seconds = next(seconds for name, seconds, *_ in rows if name.startswith("scikit-learn"))
     print(f"{N_DEMOS} demos x {query.size} samples x 7 dims, K = {K}, full covariances, single thread; medians of {args.repeats}")
     print(f"{'fit':50s} {'median s':>9s} {'/ sklearn':>9s} {'log-lik':>9s} {'iter':>5s}")
     for name, seconds, loglik, n_iter in rows:
-        print(f"{name:50s} {seconds:9.4f} {seconds / sk_seconds:9.2f} {loglik:9.4f} {'' if n_iter is None else n_iter:>5}")
+        print(f"{name:50s} {seconds:9.4f} {seconds / sk_seconds:9.2f} {'' if loglik is None else f'{loglik:9.4f}':>9} {'' if n_iter is None else n_iter:>5}")
     print(f"{'GMR predict at 2400 times':50s} {'median ms':>9s} {'/ gmr':>9s}")
     print(f"{'klfd predict (mean + covariance)':50s} {predict_klfd * 1e3:9.3f} {predict_klfd / predict_gmr:9.2f}")
     print(f"{'gmr GMM.predict (mean only)':50s} {predict_gmr * 1e3:9.3f} {1.0:9.2f}")

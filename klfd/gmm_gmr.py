@@ -22,9 +22,9 @@ Decisions (the paper is silent; each is visible as a parameter or attribute):
   least one sample). The reference itself is kept as it is.
 - *What DTW compares*: the whole state, after quaternion sign continuity.
 - *Orientation* (``quaternion_start``): the x-y-z-w unit quaternion at that
-  index is renormalised and made sign-continuous within each demonstration
-  and onto the first demonstration's hemisphere (``klfd.quaternion``) before
-  alignment and fitting. :meth:`GMMGMR.predict` returns the plain GMR mean;
+  index is made sign-continuous within each demonstration and onto the
+  first demonstration's hemisphere (``klfd.preprocessing``, as for KLfD) and
+  renormalised, before alignment and fitting. :meth:`GMMGMR.predict` returns the plain GMR mean;
   :meth:`GMMGMR.reproduce` renormalises the quaternion of that mean.
 - *GMR covariance* (``gmr_covariance``): ``"mixture"`` (default) is the
   covariance of the conditional mixture, Σ_k h_k (Σ_k|t + δ_k δ_kᵀ) with
@@ -52,22 +52,25 @@ from klfd.dtw import dtw
 from klfd.errors import ModelFormatError
 from klfd.gaussian_mixture import GaussianMixtureFit, fit_gaussian_mixture
 from klfd.gmm_gmr_format import DEFAULT_OPTIONS, FORMAT, GMR_COVARIANCES, VERSION, checked_options, read_document
+from klfd.preprocessing import quaternion_reference, with_continuous_quaternions
 from klfd.trajectory import Trajectory
 
-def prepare_states(states: Sequence[np.ndarray], quaternion_start: int | None) -> list[np.ndarray]:
-    """Copies of the state arrays (n_i, d) with the quaternion at
-    ``quaternion_start`` (if any) renormalised and sign-continuous within
-    each array and onto the first array's hemisphere."""
-    prepared = [np.array(x, dtype=float) for x in states]
+
+def prepare_states(demos: Sequence, quaternion_start: int | None) -> list[np.ndarray]:
+    """The states (n_i, d) of ``demos``, copied; the quaternion at
+    ``quaternion_start`` (if any) sign-continuous within each demonstration
+    and onto the first one's hemisphere (``klfd.preprocessing``), then
+    renormalised."""
     if quaternion_start is None:
-        return prepared
+        return [np.array(demo.x, dtype=float) for demo in demos]
+    reference = quaternion_reference(demos[0], quaternion_start)
     part = slice(quaternion_start, quaternion_start + 4)
-    reference = None
-    for x in prepared:
-        x[:, part] = quaternion.make_continuous(quaternion.normalize(x[:, part]), reference)
-        if reference is None:
-            reference = x[:, part].mean(axis=0)
-    return prepared
+    states = []
+    for demo in demos:
+        x = with_continuous_quaternions(demo, quaternion_start, reference).x.copy()
+        x[:, part] = quaternion.normalize(x[:, part])
+        states.append(x)
+    return states
 
 
 def warp_along_path(states: np.ndarray, path: np.ndarray) -> np.ndarray:
@@ -220,7 +223,7 @@ class GMMGMR:
         start = self.options["quaternion_start"]
         if start is not None and start + 4 > d:
             raise ValueError(f"GMMGMR: option 'quaternion_start' = {start} needs 4 components, but states have d = {d}")
-        reference_index, aligned = align_in_time(prepare_states([demo.x for demo in demos], start))
+        reference_index, aligned = align_in_time(prepare_states(demos, start))
         reference_t = demos[reference_index].t
         times = reference_t - reference_t[0]
         data = np.column_stack((np.tile(times, len(demos)), aligned.reshape(-1, d)))
