@@ -10,7 +10,8 @@ include_distance=True, inner_dist='euclidean')`` for the path,
 ``dtw_ndim.distance_matrix(..., use_c=True, parallel=False,
 inner_dist='euclidean')`` for all pairs. Inputs are seeded random walks
 (d = 7), which behave like trajectories; one row uses white noise, the
-worst case for klfd's kernel (its branches become unpredictable). Costs must agree exactly; the script exits 1 when they do not.
+worst case for klfd's kernel (its branches become unpredictable). Costs
+must agree exactly; the script exits 1 when they do not.
 Both sides are warmed up first (compilation and caches are not timed), and
 calls are interleaved so machine load affects both alike. Ratio =
 klfd / dtaidistance (below 1 means klfd is faster).

@@ -10,9 +10,9 @@ Procedure, as the paper gives it:
 1. all pairwise DTW costs ``C[p, q]``;
 2. the pool and the average start with the cheapest pair (p, q), p < q;
 3. next comes the sequence outside the pool with the lowest cost to any
-   pool member (ties: the lower sequence index, then the lower pool
-   member); it is aligned to the current average with DTW and the average
-   is updated; repeat until every sequence is in the pool.
+   pool member (ties: the lower sequence index, then the pool member
+   that joined first); it is aligned to the current average with DTW and
+   the average is updated; repeat until every sequence is in the pool.
 
 Where the paper is silent (decided here):
 
@@ -221,7 +221,9 @@ def align_sequences(sequences, average_update: str = "member-mean", n_threads: i
             average = (weight * average[step_path[:, 0]] + arrays[joined][step_path[:, 1]]) / (weight + 1)
         pool.append(joined)
         steps.append(
-            AlignmentStep(joined, nearest, float(cost[joined, nearest]), average_cost, average, paths[joined], list(pool))
+            AlignmentStep(
+                joined, nearest, float(cost[joined, nearest]), average_cost, average, paths[joined], list(pool)
+            )
         )
 
     return MultiSequenceAlignment(

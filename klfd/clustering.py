@@ -78,7 +78,9 @@ def _edges_between(path_s: np.ndarray, path_t: np.ndarray) -> tuple[np.ndarray, 
 
 def _checked_sequences(sequences, keyframe_counts: list[int]) -> list[np.ndarray]:
     if len(sequences) != len(keyframe_counts):
-        raise ValueError(f"sequences: expected {len(keyframe_counts)} sequences like the alignment, got {len(sequences)}")
+        raise ValueError(
+            f"sequences: expected {len(keyframe_counts)} sequences like the alignment, got {len(sequences)}"
+        )
     arrays = []
     for index, (sequence, count) in enumerate(zip(sequences, keyframe_counts)):
         array = np.asarray(sequence, dtype=float)
@@ -156,7 +158,8 @@ def cluster_keyframes(
     keyframe_counts = [int(path[-1, 0]) + 1 for path in paths]
     offsets = np.concatenate([[0], np.cumsum(keyframe_counts)]).astype(np.int64)
     if distance_threshold is not None:
-        if not (isinstance(distance_threshold, numbers.Real) and math.isfinite(distance_threshold) and distance_threshold >= 0):
+        valid = isinstance(distance_threshold, numbers.Real) and math.isfinite(distance_threshold)
+        if not (valid and distance_threshold >= 0):
             raise ValueError(f"distance_threshold: expected a finite number >= 0 or None, got {distance_threshold!r}")
         if sequences is None:
             raise ValueError("sequences: required with distance_threshold (edge lengths are keyframe distances)")
@@ -181,7 +184,8 @@ def cluster_keyframes(
     component_count = int(labels.max()) + 1
     pair_labels = labels[np.concatenate([offsets[i] + path[:, 0] for i, path in enumerate(paths)])]
     pair_positions = np.concatenate([path[:, 1] for path in paths]).astype(float)
-    position = np.bincount(pair_labels, pair_positions, component_count) / np.bincount(pair_labels, None, component_count)
+    pair_counts = np.bincount(pair_labels, None, component_count)
+    position = np.bincount(pair_labels, pair_positions, component_count) / pair_counts
     order = _topological_order(component_count, *_precedence(labels, offsets), position)
 
     sequence_of_node = np.repeat(np.arange(len(paths)), keyframe_counts)
