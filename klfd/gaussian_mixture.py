@@ -274,10 +274,11 @@ def fit_gaussian_mixture(
         raise ValueError(f"fit_gaussian_mixture: n_components must be in 1..{n_samples} (samples), got {n_components}")
 
     centre = data.mean(axis=0)
-    features = _Features(data - centre)
+    centred = data - centre
+    features = _Features(centred)
 
     if init == "kmeans":
-        labels = kmeans_labels(data - centre, n_components, seed)
+        labels = kmeans_labels(centred, n_components, seed)
     else:
         labels = time_slice_labels(data[:, 0], n_components)
     resp = np.zeros((n_components, n_samples))
