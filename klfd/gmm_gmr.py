@@ -50,7 +50,7 @@ import numpy as np
 from klfd import quaternion
 from klfd.dtw import dtw
 from klfd.errors import ModelFormatError
-from klfd.gaussian_mixture import GaussianMixtureFit, fit_gaussian_mixture
+from klfd.gaussian_mixture import fit_gaussian_mixture
 from klfd.gmm_gmr_format import DEFAULT_OPTIONS, FORMAT, GMR_COVARIANCES, VERSION, checked_options, read_document
 from klfd.preprocessing import quaternion_reference, with_continuous_quaternions
 from klfd.trajectory import Trajectory
@@ -236,10 +236,6 @@ class GMMGMR:
             tol=self.options["tol"],
             init=self.options["init"],
         )
-        self._set_fitted(times, aligned, reference_index, mixture)
-        return self
-
-    def _set_fitted(self, times, aligned, reference_index: int, mixture: GaussianMixtureFit) -> None:
         self._fitted = {
             "aligned_times": times,
             "aligned_states": aligned,
@@ -251,6 +247,7 @@ class GMMGMR:
             "n_iter": mixture.n_iter,
             "converged": mixture.converged,
         }
+        return self
 
     def _get(self, name: str):
         if self._fitted is None:
