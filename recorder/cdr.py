@@ -1,49 +1,89 @@
-"""Fast CDR (little-endian, ROS 2) encoding for the messages recorded every step.
+"""CDR (little-endian, ROS 2) encoding with fixed layouts, one message or a
+whole batch at once.
 
-A general CDR encoder walks the message definition for every message; that
-costs tens of microseconds per message in Python, which is more than the
-recording budget (10 % of one physics step). The messages recorded every step
-have a layout that never changes within a demonstration: the strings (frame
-ids, joint names) and array lengths are fixed. So each encoder lays the
-message out once into a byte template and, per message, only packs the
-numbers into their known offsets (``struct.pack_into``), about 1-2 µs.
+A general CDR encoder walks the message definition for every message, tens
+of microseconds per message in Python: more than the recording budget (10 %
+of one physics step). The messages recorded every step have a layout that
+never changes within a demonstration, since their strings (frame ids, joint
+names) and array lengths are fixed. So each message type is laid out once
+into a :class:`FixedMessage`: a byte template plus the offset, struct code
+and count of every variable field. One message is then a few
+``struct.pack_into`` calls; a batch of ``n`` messages is a numpy structured
+array filled column by column (``recorder.mcap_batch``).
 
 Layout rules (OMG CDR as used by ROS 2): a 4-byte encapsulation header
-``00 01 00 00`` (CDR little-endian), then fields in order, each primitive
-aligned to its own size counted from the end of the header; a string is a
+``00 01 00 00`` (CDR little-endian), then the fields in order, each primitive
+aligned to its own size counted from the end of that header; a string is a
 uint32 length (including the terminating NUL) and the bytes; a sequence is a
 uint32 count and its elements. ``tests/test_mcap_recording.py`` checks every
-encoder against the reference decoder of mcap-ros2-support.
+layout against the reference decoder of mcap-ros2-support.
 
-Times are nanoseconds of simulated time; ``stamp`` = (sec, nanosec).
+Times are integer nanoseconds of simulated time; a header stamp is
+``stamp = (sec, nanosec)``.
 """
 
 from __future__ import annotations
 
 import struct
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 ENCAPSULATION = b"\x00\x01\x00\x00"
-_STAMP = struct.Struct("<iI")
+
+
+@dataclass(frozen=True)
+class Field:
+    """A variable field of a fixed layout: byte ``offset`` in the message,
+    struct ``code`` of one element and ``count`` elements."""
+
+    offset: int
+    code: str
+    count: int
+
+
+class FixedMessage:
+    """A CDR message whose layout is fixed: ``template`` bytes and the
+    variable ``fields`` by name. ``"stamp"`` fields have code ``"iI"``."""
+
+    def __init__(self, template: bytes, fields: dict[str, Field]) -> None:
+        self.template = template
+        self.fields = fields
+        self._packers = {name: (f.offset, struct.Struct("<" + f.code * f.count)) for name, f in fields.items()}
+
+    @property
+    def size(self) -> int:
+        return len(self.template)
+
+    def encode(self, t_ns: int, **values) -> bytes:
+        """One message; every field named ``stamp*`` gets ``t_ns``."""
+        buffer = bytearray(self.template)
+        stamp = split_time(t_ns)
+        for name, (offset, packer) in self._packers.items():
+            if name.startswith("stamp"):
+                packer.pack_into(buffer, offset, *stamp)
+            else:
+                value = values[name]
+                packer.pack_into(buffer, offset, *(value if isinstance(value, (list, tuple)) else list(value)))
+        return bytes(buffer)
 
 
 class _Layout:
-    """Builds a byte template and records where the variable numbers go."""
+    """Lays a message out field by field."""
 
     def __init__(self) -> None:
         self._data = bytearray(ENCAPSULATION)
+        self.fields: dict[str, Field] = {}
 
     @property
     def offset(self) -> int:
-        """Offset from the end of the encapsulation header (alignment origin)."""
+        """Offset from the end of the encapsulation header (the alignment origin)."""
         return len(self._data) - 4
 
     def align(self, size: int) -> None:
         self._data.extend(b"\x00" * ((-self.offset) % size))
 
     def constant(self, code: str, value) -> None:
-        size = struct.calcsize("<" + code)
-        self.align(size)
+        self.align(struct.calcsize("<" + code))
         self._data.extend(struct.pack("<" + code, value))
 
     def string(self, text: str) -> None:
@@ -51,145 +91,83 @@ class _Layout:
         self.constant("I", len(raw))
         self._data.extend(raw)
 
-    def slot(self, code: str, count: int = 1) -> tuple[int, struct.Struct]:
-        """Reserve ``count`` repetitions of ``code`` (one primitive size);
-        returns (byte offset, Struct)."""
+    def variable(self, name: str, code: str, count: int = 1) -> None:
+        """Reserve ``count`` repetitions of ``code`` (aligned to its first primitive)."""
         self.align(struct.calcsize("<" + code[0]))
-        where = len(self._data)
-        packer = struct.Struct("<" + code * count)
-        self._data.extend(b"\x00" * packer.size)
-        return where, packer
+        self.fields[name] = Field(len(self._data), code, count)
+        self._data.extend(b"\x00" * struct.calcsize("<" + code * count))
 
-    def header(self, frame_id: str) -> int:
-        where, _ = self.slot("iI")
+    def header(self, frame_id: str, name: str = "stamp") -> None:
+        self.variable(name, "iI")
         self.string(frame_id)
-        return where
 
-    def template(self) -> bytes:
-        return bytes(self._data)
+    def build(self) -> FixedMessage:
+        return FixedMessage(bytes(self._data), dict(self.fields))
 
 
-def _split_time(t_ns: int) -> tuple[int, int]:
+def split_time(t_ns: int) -> tuple[int, int]:
     return t_ns // 1_000_000_000, t_ns % 1_000_000_000
 
 
-class JointStateEncoder:
-    """``sensor_msgs/msg/JointState`` with fixed joint names.
-
-    ``encode(t_ns, position (n,), velocity (n,), effort (n,))``: radians,
-    rad/s and N·m.
-    """
-
-    def __init__(self, joint_names: Sequence[str], frame_id: str = "") -> None:
-        layout = _Layout()
-        self._stamp = layout.header(frame_id)
+# --------------------------------------------------------------- fixed layouts
+def joint_state_layout(joint_names: Sequence[str], frame_id: str = "") -> FixedMessage:
+    """``sensor_msgs/msg/JointState``: fields position, velocity, effort (n,)
+    (rad, rad/s, N·m)."""
+    layout = _Layout()
+    layout.header(frame_id)
+    layout.constant("I", len(joint_names))
+    for name in joint_names:
+        layout.string(name)
+    for name in ("position", "velocity", "effort"):
         layout.constant("I", len(joint_names))
-        for name in joint_names:
-            layout.string(name)
-        n = len(joint_names)
-        blocks = []
-        for _ in range(3):
-            layout.constant("I", n)
-            blocks.append(layout.slot("d", n))
-        (self._p, self._packer), (self._v, _), (self._e, _) = blocks
-        self._template = layout.template()
-
-    def encode(self, t_ns: int, position, velocity, effort) -> bytes:
-        buffer = bytearray(self._template)
-        _STAMP.pack_into(buffer, self._stamp, *_split_time(t_ns))
-        self._packer.pack_into(buffer, self._p, *position)
-        self._packer.pack_into(buffer, self._v, *velocity)
-        self._packer.pack_into(buffer, self._e, *effort)
-        return bytes(buffer)
+        layout.variable(name, "d", len(joint_names))
+    return layout.build()
 
 
-class PoseStampedEncoder:
-    """``geometry_msgs/msg/PoseStamped``; ``encode(t_ns, pose (7,) [px, py, pz, qx, qy, qz, qw])``
-    (metres, unit quaternion x-y-z-w)."""
-
-    def __init__(self, frame_id: str) -> None:
-        layout = _Layout()
-        self._stamp = layout.header(frame_id)
-        self._pose, self._packer = layout.slot("d", 7)
-        self._template = layout.template()
-
-    def encode(self, t_ns: int, pose) -> bytes:
-        buffer = bytearray(self._template)
-        _STAMP.pack_into(buffer, self._stamp, *_split_time(t_ns))
-        self._packer.pack_into(buffer, self._pose, *pose)
-        return bytes(buffer)
+def pose_stamped_layout(frame_id: str) -> FixedMessage:
+    """``geometry_msgs/msg/PoseStamped``: field pose (7,) [px, py, pz, qx, qy, qz, qw]."""
+    layout = _Layout()
+    layout.header(frame_id)
+    layout.variable("pose", "d", 7)
+    return layout.build()
 
 
-class WrenchStampedEncoder:
-    """``geometry_msgs/msg/WrenchStamped``; ``encode(t_ns, wrench (6,) [fx, fy, fz, tx, ty, tz])``
-    (N and N·m)."""
-
-    def __init__(self, frame_id: str) -> None:
-        layout = _Layout()
-        self._stamp = layout.header(frame_id)
-        self._wrench, self._packer = layout.slot("d", 6)
-        self._template = layout.template()
-
-    def encode(self, t_ns: int, wrench) -> bytes:
-        buffer = bytearray(self._template)
-        _STAMP.pack_into(buffer, self._stamp, *_split_time(t_ns))
-        self._packer.pack_into(buffer, self._wrench, *wrench)
-        return bytes(buffer)
+def wrench_stamped_layout(frame_id: str) -> FixedMessage:
+    """``geometry_msgs/msg/WrenchStamped``: field wrench (6,) [fx, fy, fz, tx, ty, tz] (N, N·m)."""
+    layout = _Layout()
+    layout.header(frame_id)
+    layout.variable("wrench", "d", 6)
+    return layout.build()
 
 
-class TFMessageEncoder:
-    """``tf2_msgs/msg/TFMessage`` for a fixed list of (child, parent) frames.
-
-    ``encode(t_ns, transforms)`` with ``transforms`` a sequence, in the order
-    of ``frames``, of (position (3,), quaternion xyzw (4,)).
-    """
-
-    def __init__(self, frames: Sequence[tuple[str, str]]) -> None:
-        layout = _Layout()
-        layout.constant("I", len(frames))
-        self._slots = []
-        packer = None
-        for child, parent in frames:
-            stamp = layout.header(parent)
-            layout.string(child)
-            where, packer = layout.slot("d", 7)
-            self._slots.append((stamp, where))
-        self._packer = packer
-        self._template = layout.template()
-        self.frames = list(frames)
-
-    def encode(self, t_ns: int, transforms) -> bytes:
-        buffer = bytearray(self._template)
-        stamp = _split_time(t_ns)
-        for (stamp_at, pose_at), (position, quaternion) in zip(self._slots, transforms):
-            _STAMP.pack_into(buffer, stamp_at, *stamp)
-            self._packer.pack_into(buffer, pose_at, *position, *quaternion)
-        return bytes(buffer)
+def bean_counts_layout(frame_id: str = "") -> FixedMessage:
+    """``klfd_msgs/msg/BeanCounts``: fields counts (2,) uint32 [spoon, cup],
+    grams (2,) [spoon, cup]."""
+    layout = _Layout()
+    layout.header(frame_id)
+    layout.variable("counts", "I", 2)
+    layout.variable("grams", "d", 2)
+    return layout.build()
 
 
-class BeanCountsEncoder:
-    """``klfd_msgs/msg/BeanCounts``; ``encode(t_ns, in_spoon, in_cup, grams_spoon, grams_cup)``."""
-
-    def __init__(self, frame_id: str = "") -> None:
-        layout = _Layout()
-        self._stamp = layout.header(frame_id)
-        self._counts, self._count_packer = layout.slot("I", 2)
-        self._grams, self._gram_packer = layout.slot("d", 2)
-        self._template = layout.template()
-
-    def encode(self, t_ns: int, in_spoon: int, in_cup: int, grams_spoon: float, grams_cup: float) -> bytes:
-        buffer = bytearray(self._template)
-        _STAMP.pack_into(buffer, self._stamp, *_split_time(t_ns))
-        self._count_packer.pack_into(buffer, self._counts, int(in_spoon), int(in_cup))
-        self._gram_packer.pack_into(buffer, self._grams, float(grams_spoon), float(grams_cup))
-        return bytes(buffer)
+def tf_message_layout(frames: Sequence[tuple[str, str]]) -> FixedMessage:
+    """``tf2_msgs/msg/TFMessage`` for fixed (child, parent) frames: fields
+    ``stamp<i>`` and ``transform<i>`` (7,) [x, y, z, qx, qy, qz, qw] per frame."""
+    layout = _Layout()
+    layout.constant("I", len(frames))
+    for i, (child, parent) in enumerate(frames):
+        layout.header(parent, name=f"stamp{i}")
+        layout.string(child)
+        layout.variable(f"transform{i}", "d", 7)
+    return layout.build()
 
 
+# ------------------------------------------------------- occasional messages
 def encode_string(text: str) -> bytes:
     """``std_msgs/msg/String``."""
     layout = _Layout()
     layout.string(text)
-    return layout.template()
+    return layout.build().template
 
 
 def encode_demo_event(
@@ -202,9 +180,9 @@ def encode_demo_event(
     sample_index: int,
     detail: str = "",
 ) -> bytes:
-    """``klfd_msgs/msg/DemoEvent`` (written a few times per demonstration)."""
+    """``klfd_msgs/msg/DemoEvent`` (a few per demonstration)."""
     layout = _Layout()
-    sec, nanosec = _split_time(t_ns)
+    sec, nanosec = split_time(t_ns)
     layout.constant("i", sec)
     layout.constant("I", nanosec)
     layout.string("")
@@ -215,4 +193,4 @@ def encode_demo_event(
     layout.constant("I", segment_count)
     layout.constant("q", sample_index)
     layout.string(detail)
-    return layout.template()
+    return layout.build().template

@@ -34,6 +34,10 @@ quaternions of the end-effector", §5.2.2; the rest is ours):
   simulated time (default 0.5 s) and at every event. A clean close writes the
   summary, fsyncs and renames ``.part`` to ``.mcap``; a crash leaves the
   ``.part`` for :mod:`recorder.recovery`.
+- Cost: :meth:`DemoWriter.write_state` only keeps references to the step's
+  arrays (a ``WorldState`` is an immutable snapshot); at each flush the
+  buffered steps are encoded together with numpy (``recorder.mcap_batch``),
+  a few microseconds per step in all.
 """
 
 from __future__ import annotations
@@ -43,9 +47,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from mcap.writer import CompressionType, Writer
+import numpy as np
 
 from recorder import cdr
+from recorder.mcap_batch import McapFile, RecordGroup
 from recorder.ros2_messages import DEFINITIONS, OBJECT_FRAME, TOPICS
 
 PART_SUFFIX = ".part"
@@ -60,18 +65,15 @@ class RecordingConfig:
     """How a demonstration is written.
 
     flush_period : float
-        Seconds of simulated time between chunk flushes (crash safety bound).
+        Seconds of simulated time between chunk flushes (crash safety bound, <= 0.5).
     context_period : float
         Seconds of simulated time between ``/tf`` and ``/beans`` messages.
-    chunk_size : int
-        Bytes after which a chunk is closed even before the flush period.
     compression : str
-        ``"zstd"``, ``"lz4"`` or ``"none"``.
+        Chunk compression: ``"zstd"`` (level 1), ``"lz4"`` or ``"none"``.
     """
 
     flush_period: float = 0.5
     context_period: float = 1.0 / 60.0
-    chunk_size: int = 4 * 1024 * 1024
     compression: str = "zstd"
 
     def __post_init__(self) -> None:
@@ -81,9 +83,6 @@ class RecordingConfig:
             raise ValueError(f"RecordingConfig.context_period: expected seconds > 0, got {self.context_period}")
         if self.compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"RecordingConfig.compression: expected zstd, lz4 or none, got {self.compression!r}")
-
-
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 
 
 def seconds_to_ns(t: float) -> int:
@@ -110,11 +109,13 @@ class DemoWriter:
         The arm + tool URDF (absolute mesh paths).
     joint_names : sequence of str, length 7
     base_frame : str
-        tf name of the arm base (frame of the base-frame poses and wrench).
+        tf name of the arm base (frame of the base-frame poses and wrench;
+        it coincides with the world frame).
     object_pose : (position (3,), quaternion xyzw (4,))
         The goal object's frame in the base frame (written on /tf_static).
     start_time : float
         Simulated seconds at the start (stamp of the static messages).
+    config : RecordingConfig, optional
     """
 
     def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None):
@@ -124,95 +125,128 @@ class DemoWriter:
         if self.path.exists():
             raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
         self._stream = open(self.part, "xb")
-        self._writer = Writer(
-            self._stream, chunk_size=self.config.chunk_size, compression=_COMPRESSION[self.config.compression]
-        )
-        self._writer.start(profile="ros2", library=LIBRARY)
-        self._schemas = {
-            name: self._writer.register_schema(name, "ros2msg", text.encode()) for name, text in DEFINITIONS.items()
-        }
-        self._channels = {
-            topic: self._writer.register_channel(topic, "cdr", self._schemas[type_name])
-            for topic, type_name in TOPICS.items()
-        }
+        self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
+        schemas = {name: self._file.add_schema(name, "ros2msg", text.encode()) for name, text in DEFINITIONS.items()}
+        self._channels = {topic: self._file.add_channel(topic, "cdr", schemas[kind]) for topic, kind in TOPICS.items()}
         self.base_frame = base_frame
-        self._joint_state = cdr.JointStateEncoder(list(joint_names), base_frame)
-        self._pose_base = cdr.PoseStampedEncoder(base_frame)
-        self._pose_object = cdr.PoseStampedEncoder(OBJECT_FRAME)
-        self._wrench = cdr.WrenchStampedEncoder(base_frame)
-        self._beans = cdr.BeanCountsEncoder(base_frame)
-        self._tf = None
         self.message_counts = {topic: 0 for topic in TOPICS}
         self.closed = False
+        ch = self._channels
+        step = [(ch["/joint_states"], cdr.joint_state_layout(list(joint_names), base_frame)),
+                (ch["/tool_pose/base"], cdr.pose_stamped_layout(base_frame)),
+                (ch["/tool_pose/object"], cdr.pose_stamped_layout(OBJECT_FRAME)),
+                (ch["/teacher_wrench"], cdr.wrench_stamped_layout(base_frame))]
+        self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
+        self._groups = {False: RecordGroup(step),
+                        True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
+        self._context_group = None
+        self._steps: list = []
+        self._contexts: list = []
 
         start_ns = seconds_to_ns(start_time)
-        self._writer.add_metadata(FACTS_METADATA, {str(k): str(v) for k, v in facts.items()})
-        self._writer.add_attachment(time.time_ns(), start_ns, URDF_ATTACHMENT, "application/xml", urdf_text.encode())
+        self._file.add_metadata(FACTS_METADATA, {str(k): str(v) for k, v in facts.items()})
+        self._file.add_attachment(time.time_ns(), start_ns, URDF_ATTACHMENT, "application/xml", urdf_text.encode())
         self._add("/robot_description", start_ns, cdr.encode_string(urdf_text))
         position, quaternion = object_pose
-        static = cdr.TFMessageEncoder([(OBJECT_FRAME, base_frame)])
-        self._add("/tf_static", start_ns, static.encode(start_ns, [(list(position), list(quaternion))]))
+        static = cdr.tf_message_layout([(OBJECT_FRAME, base_frame)])
+        pose = [*map(float, position), *map(float, quaternion)]
+        self._add("/tf_static", start_ns, static.encode(start_ns, transform0=pose))
         self._last_flush = start_time
         self._next_context = start_time
         self.flush()
 
     def _add(self, topic: str, t_ns: int, data: bytes) -> None:
-        self._writer.add_message(self._channels[topic], t_ns, data, t_ns, self.message_counts[topic])
+        self._file.add_message(self._channels[topic], t_ns, data, self.message_counts[topic])
         self.message_counts[topic] += 1
-
-    def write_state(self, state, link_poses=None) -> None:
-        """Record one physics step.
-
-        ``state`` is a ``recorder.world.WorldState``; ``link_poses`` the
-        world's ``link_poses()`` list (child, parent, position (3,),
-        quaternion (4,)), only needed when a context message is due (see
-        :meth:`context_due`).
-        """
-        t_ns = seconds_to_ns(state.t)
-        add = self._add
-        add(
-            "/joint_states",
-            t_ns,
-            self._joint_state.encode(t_ns, state.q.tolist(), state.qd.tolist(), state.effort.tolist()),
-        )
-        add("/tool_pose/base", t_ns, self._pose_base.encode(t_ns, state.tool_pose_base.tolist()))
-        add("/tool_pose/object", t_ns, self._pose_object.encode(t_ns, state.tool_pose_object.tolist()))
-        add("/teacher_wrench", t_ns, self._wrench.encode(t_ns, state.hand_wrench.tolist()))
-        if state.hand_target is not None:
-            add("/hand_target", t_ns, self._pose_base.encode(t_ns, list(state.hand_target)))
-        if link_poses is not None:
-            self._write_context(t_ns, state, link_poses)
-        if state.t - self._last_flush >= self.config.flush_period - 1e-9:
-            self.flush(state.t)
 
     def context_due(self, t: float) -> bool:
         """Whether the next :meth:`write_state` at time ``t`` should carry /tf and /beans."""
         return t >= self._next_context - 1e-9
 
-    def _write_context(self, t_ns: int, state, link_poses) -> None:
-        moving = [pose for pose in link_poses if pose[0] != OBJECT_FRAME]  # the object frame is on /tf_static
-        if self._tf is None:
-            self._tf = cdr.TFMessageEncoder([(child, parent) for child, parent, _, _ in moving])
-        self._add("/tf", t_ns, self._tf.encode(t_ns, [(p.tolist(), q.tolist()) for _, _, p, q in moving]))
-        self._add(
-            "/beans",
-            t_ns,
-            self._beans.encode(t_ns, state.beans_in_spoon, state.beans_in_cup, state.grams_in_spoon, state.grams_in_cup),
-        )
-        self._next_context = max(self._next_context + self.config.context_period, t_ns * 1e-9)
+    def write_state(self, state, link_poses=None) -> None:
+        """Record one physics step.
+
+        ``state`` is a ``recorder.world_state.WorldState``; ``link_poses`` the
+        world's ``link_poses()`` list (child, parent, position (3,),
+        quaternion (4,)), given when :meth:`context_due` says so.
+        """
+        self._steps.append(state)
+        if link_poses is not None:
+            self._contexts.append((state, link_poses))
+            self._next_context = max(self._next_context + self.config.context_period, state.t)
+        if state.t - self._last_flush >= self.config.flush_period - 1e-9:
+            self.flush(state.t)
 
     def write_event(self, t: float, event: str, demo_type: str, demo_index: int, keyframe_count: int,
                     segment_count: int, sample_index: int, detail: str = "") -> None:
         """Record one teaching event and flush, so no event is lost in a crash."""
+        self._encode_buffered()
         t_ns = seconds_to_ns(t)
-        data = cdr.encode_demo_event(t_ns, event, demo_type, demo_index, keyframe_count, segment_count,
-                                     sample_index, detail)
-        self._add("/events", t_ns, data)
+        self._add("/events", t_ns, cdr.encode_demo_event(t_ns, event, demo_type, demo_index, keyframe_count,
+                                                          segment_count, sample_index, detail))
         self.flush(t)
 
+    def _encode_buffered(self) -> None:
+        steps, self._steps = self._steps, []
+        if steps:
+            present = np.array([s.hand_target is not None for s in steps])
+            cuts = np.flatnonzero(np.diff(present.view(np.int8))) + 1
+            for run in np.split(np.arange(len(steps)), cuts):
+                self._encode_steps([steps[i] for i in run], bool(present[run[0]]))
+        contexts, self._contexts = self._contexts, []
+        if contexts:
+            self._encode_contexts(contexts)
+
+    def _encode_steps(self, steps, with_hand: bool) -> None:
+        group = self._groups[with_hand]
+        topics = self._step_topics + (["/hand_target"] if with_hand else [])
+        t_ns = np.round(np.array([s.t for s in steps]) * 1e9).astype(np.int64)
+        n = len(steps)
+
+        def column(name: str, width: int) -> np.ndarray:  # concatenate is the fastest stack of small arrays
+            return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
+
+        values = {
+            (0, "position"): column("q", 7),
+            (0, "velocity"): column("qd", 7),
+            (0, "effort"): column("effort", 7),
+            (1, "pose"): column("tool_pose_base", 7),
+            (2, "pose"): column("tool_pose_object", 7),
+            (3, "wrench"): column("hand_wrench", 6),
+        }
+        if with_hand:
+            values[(4, "pose")] = column("hand_target", 7)
+        rows = group.encode(t_ns, [self.message_counts[t] for t in topics], values)
+        self._file.add_rows(group, rows)
+        for topic in topics:
+            self.message_counts[topic] += len(steps)
+
+    def _encode_contexts(self, contexts) -> None:
+        if self._context_group is None:
+            frames = [(child, parent) for child, parent, _, _ in contexts[0][1] if child != OBJECT_FRAME]
+            self._frames = frames
+            self._context_group = RecordGroup([(self._channels["/tf"], cdr.tf_message_layout(frames)),
+                                               (self._channels["/beans"], cdr.bean_counts_layout(self.base_frame))])
+        t_ns = np.round(np.array([s.t for s, _ in contexts]) * 1e9).astype(np.int64)
+        moving = [[pose for pose in links if pose[0] != OBJECT_FRAME] for _, links in contexts]
+        n_frames = len(self._frames)
+        if any(len(m) != n_frames for m in moving):
+            raise ValueError(f"link_poses: expected {n_frames} moving frames every step")
+        flat = np.concatenate([x for m in moving for pose in m for x in (pose[2], pose[3])])
+        transforms = flat.reshape(len(contexts), n_frames, 7)
+        values = {(0, f"transform{i}"): transforms[:, i] for i in range(n_frames)}
+        values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s, _ in contexts])
+        values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s, _ in contexts])
+        rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)
+        self._file.add_rows(self._context_group, rows)
+        self.message_counts["/tf"] += len(contexts)
+        self.message_counts["/beans"] += len(contexts)
+
     def flush(self, t: float | None = None) -> None:
-        """Close the open chunk and hand the bytes to the operating system."""
-        self._writer.flush()
+        """Encode the buffered steps, close the chunk and hand the bytes to the
+        operating system (no fsync: a killed process loses nothing the OS has)."""
+        self._encode_buffered()
+        self._file.flush()
         if t is not None:
             self._last_flush = t
 
@@ -221,10 +255,10 @@ class DemoWriter:
         fsync, and rename the ``.part`` to the final name. Returns that path."""
         if self.closed:
             return self.path
+        self.flush()
         if end_facts:
-            self._writer.add_metadata(END_METADATA, {str(k): str(v) for k, v in end_facts.items()})
-        self._writer.finish()
-        self._stream.flush()
+            self._file.add_metadata(END_METADATA, {str(k): str(v) for k, v in end_facts.items()})
+        self._file.finish()
         os.fsync(self._stream.fileno())
         self._stream.close()
         if self.path.exists():
