@@ -179,25 +179,25 @@ class TeachingDaemon:
             self.observers.remove(observer)
 
     def _run_targets(self, targets, pace: str) -> dict:
-        """Step once per row of ``targets`` ((n, 7) base frame, or None rows
-        for "no hand"); returns timing facts."""
+        """Step once per target: ``targets`` (n, 7) base frame, or a list of
+        (position, quaternion) or None ("no hand"); returns timing facts."""
         if not self._hand_busy.acquire(blocking=False):
             raise CommandRejected("hand: another client is streaming hand targets; wait for it to finish")
         try:
             dt = self.world.time_step
+            if isinstance(targets, np.ndarray):
+                targets = [(tuple(row[:3]), tuple(row[3:])) for row in targets.tolist()]
             wall0 = time.perf_counter()
             steps = 0
-            for row in targets:
+            for target in targets:
                 if self._stopping.is_set():
                     break
                 with self._lock:
                     if self.closed:
                         break
-                    if row is None:
-                        self._step(None)
-                    else:
-                        self._step((row[:3], row[3:]))
-                        self._last_target = row
+                    self._step(target)
+                    if target is not None:
+                        self._last_target = target
                 steps += 1
                 if pace == "realtime":
                     ahead = steps * dt - (time.perf_counter() - wall0)
@@ -331,6 +331,8 @@ class TeachingDaemon:
                 "goal_xy": list(self.world.config.goal_xy),
                 "seed": self.world.config.seed,
                 "time": state.t,
+                "time_step": self.world.time_step,
+                "object_frame": [self.world.object_frame[0].tolist(), self.world.object_frame[1].tolist()],
                 "pace": self.pace,
                 "hand_streaming": self._hand_busy.locked(),
                 "demo": None if demo is None else {
@@ -346,7 +348,8 @@ class TeachingDaemon:
                 "block_held": bool(getattr(state, "block_held", False)),
             }
 
-    def _cmd_hand(self, waypoints, frame: str = "base", pace: str | None = None) -> dict:
+    def _cmd_hand(self, waypoints, frame: str = "base", interpolation: str = "linear", duration: float | None = None,
+                  pace: str | None = None) -> dict:
         with self._lock:
             rows = np.asarray(waypoints, dtype=float)
             if frame == "object":
@@ -354,7 +357,9 @@ class TeachingDaemon:
             start = self._last_target
             if start is None or self.world.state().hand_target is None:
                 start = self.world.state().tool_pose_base
-            targets = step_targets(start, rows, self.world.time_step)
+            else:
+                start = np.concatenate(start)
+            targets = step_targets(start, rows, self.world.time_step, duration, interpolation)
         return self._run_targets(targets, pace or self.pace)
 
     def _cmd_settle(self, seconds: float, pace: str | None = None) -> dict:

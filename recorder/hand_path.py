@@ -37,33 +37,57 @@ def slerp(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     return _normalize(w0[:, None] * q0 + w1[:, None] * q1)
 
 
-def step_targets(start_pose, waypoints, time_step: float) -> np.ndarray:
+def step_targets(start_pose, waypoints, time_step: float, duration: float | None = None,
+                 interpolation: str = "linear") -> np.ndarray:
     """Hand targets at each physics step of a request.
 
     Parameters
     ----------
     start_pose : array-like, shape (7,)
-        [px, py, pz, qx, qy, qz, qw] at request time 0 (base frame).
+        [px, py, pz, qx, qy, qz, qw] at request time 0 (base frame): the
+        hand's previous target, or the tool pose.
     waypoints : array-like, shape (m, 8)
         Rows [t, px, py, pz, qx, qy, qz, qw]; t in seconds after the request
-        begins, strictly increasing, > 0.
+        begins, strictly increasing, >= 0.
     time_step : float
         Physics step in seconds.
+    duration : float, optional
+        Seconds to run; default the last waypoint's t. Steps:
+        n = max(1, round(duration / time_step)).
+    interpolation : "linear" | "hold"
+        ``linear``: step ``k`` (1..n) gets the pose interpolated at its end
+        time k·dt (positions linear, orientations slerp), after the last
+        waypoint its pose. ``hold``: step ``k`` (0..n-1) gets the latest
+        waypoint whose time is <= k·dt, the time at the step's start, or the
+        start pose before the first (zero-order hold, as
+        ``recorder.script_runner`` plays a teacher script).
 
     Returns
     -------
     targets : ndarray, shape (n, 7)
-        The target for steps 1..n at times k·time_step, with
-        n = round(t_last / time_step) (at least 1).
     """
     waypoints = np.asarray(waypoints, dtype=float)
-    times = np.concatenate(([0.0], waypoints[:, 0]))
-    poses = np.vstack((np.asarray(start_pose, dtype=float)[None, :], waypoints[:, 1:]))
+    start_pose = np.asarray(start_pose, dtype=float)
+    total = waypoints[-1, 0] if duration is None else float(duration)
+    n = max(1, int(round(total / time_step)))
+    if interpolation == "hold":
+        t = np.arange(n) * time_step + 1e-9
+        latest = np.searchsorted(waypoints[:, 0], t, side="right") - 1
+        poses = np.vstack((start_pose[None, :], waypoints[:, 1:]))
+        return poses[latest + 1]
+    if interpolation != "linear":
+        raise ValueError(f"interpolation: expected 'linear' or 'hold', got {interpolation!r}")
+    times = waypoints[:, 0]
+    poses = waypoints[:, 1:].copy()
+    if times[0] > 0:
+        times = np.concatenate(([0.0], times))
+        poses = np.vstack((start_pose[None, :], poses))
     # Consecutive orientations on the same hemisphere, so slerp takes the short arc.
     for i in range(1, len(poses)):
         if np.dot(poses[i, 3:], poses[i - 1, 3:]) < 0:
             poses[i, 3:] *= -1.0
-    n = max(1, int(round(times[-1] / time_step)))
+    if len(times) == 1:
+        return np.tile(poses[0], (n, 1))
     t = np.minimum(np.arange(1, n + 1) * time_step, times[-1])
     segment = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
     span = times[segment + 1] - times[segment]

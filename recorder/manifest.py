@@ -103,6 +103,7 @@ class SessionManifest:
         text = json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n"
         handle, temporary = tempfile.mkstemp(prefix=".manifest.", suffix=".tmp", dir=self.directory)
         try:
+            os.fchmod(handle, 0o644)
             with os.fdopen(handle, "w") as stream:
                 stream.write(text)
                 stream.flush()

@@ -23,9 +23,12 @@ end        (finish the demonstration; the file is closed and renamed)
 discard    optional ``reason`` (string); the file is kept, marked discarded
 status     (state, demo, time, tool pose, beans)
 hand       ``waypoints``: [[t, px, py, pz, qx, qy, qz, qw], ...] with t in
-           seconds after the request begins (increasing, > 0); optional
-           ``frame``: "base" (default) | "object"; optional ``pace``:
-           "fast" | "realtime" (default: the daemon's ``--pace``)
+           seconds after the request begins (strictly increasing, >= 0);
+           optional ``frame``: "base" (default) | "object";
+           ``interpolation``: "linear" (default; slerp for orientations) |
+           "hold" (each waypoint holds until the next one's time);
+           ``duration``: seconds to run (default: the last waypoint's t);
+           ``pace``: "fast" | "realtime" (default: the daemon's ``--pace``)
 settle     ``seconds``: step with the hand off the tool (gravity
            compensation only), e.g. to let beans come to rest
 release    (place skill: open the gripper constraint, drop the block)
@@ -57,7 +60,7 @@ COMMANDS: dict[str, dict[str, bool]] = {
     "end": {},
     "discard": {"reason": False},
     "status": {},
-    "hand": {"waypoints": True, "frame": False, "pace": False},
+    "hand": {"waypoints": True, "frame": False, "interpolation": False, "duration": False, "pace": False},
     "settle": {"seconds": True, "pace": False},
     "release": {},
     "reset": {"goal_xy": True, "seed": False},
@@ -90,13 +93,13 @@ def _check_waypoints(value) -> list[list[float]]:
     if len(value) > MAX_WAYPOINTS:
         raise ProtocolError(f"hand.waypoints: at most {MAX_WAYPOINTS} per request, got {len(value)}")
     rows = []
-    previous = 0.0
+    previous = -1.0
     for i, row in enumerate(value):
         if not isinstance(row, list) or len(row) != 8:
             raise ProtocolError(f"hand.waypoints[{i}]: expected [t, px, py, pz, qx, qy, qz, qw]")
         numbers = [_number(x, f"hand.waypoints[{i}]") for x in row]
-        if numbers[0] <= previous:
-            raise ProtocolError(f"hand.waypoints[{i}]: time {numbers[0]} must be > {previous} (increasing, after 0)")
+        if numbers[0] <= previous or numbers[0] < 0:
+            raise ProtocolError(f"hand.waypoints[{i}]: time {numbers[0]} must be >= 0 and after the previous one")
         norm = math.sqrt(sum(x * x for x in numbers[4:]))
         if not 0.5 < norm < 1.5:
             raise ProtocolError(f"hand.waypoints[{i}]: quaternion norm {norm:.3g} is not close to 1")
@@ -141,6 +144,14 @@ def _check_args(cmd: str, args: dict) -> dict:
         if args.get("frame", "base") not in ("base", "object"):
             raise ProtocolError(f"hand.frame: expected 'base' or 'object', got {args.get('frame')!r}"[:200])
         out["frame"] = args.get("frame", "base")
+        if args.get("interpolation", "linear") not in ("linear", "hold"):
+            raise ProtocolError(f"hand.interpolation: expected 'linear' or 'hold', got {args.get('interpolation')!r}"[:200])
+        out["interpolation"] = args.get("interpolation", "linear")
+        last = out["waypoints"][-1][0]
+        duration = _number(args["duration"], "hand.duration") if "duration" in args else last
+        if not 0 < duration <= MAX_SEGMENT_SECONDS:
+            raise ProtocolError(f"hand.duration: expected 0 < seconds <= {MAX_SEGMENT_SECONDS}, got {duration}")
+        out["duration"] = duration
     elif cmd == "settle":
         seconds = _number(args["seconds"], "settle.seconds")
         if not 0 < seconds <= MAX_SEGMENT_SECONDS:

@@ -63,6 +63,7 @@ class _Handler(socketserver.StreamRequestHandler):
             if not self._send(reply):
                 return
             if request.cmd == "shutdown" and reply.get("ok"):
+                server.replied_shutdown.set()
                 return
 
     def _send(self, reply: dict) -> bool:
@@ -82,6 +83,7 @@ class _ServerMixin:
     def setup_control(self, handler) -> None:
         self.handler = handler
         self.stopping = threading.Event()
+        self.replied_shutdown = threading.Event()
         self._active: set[int] = set()
         self._active_lock = threading.Lock()
 
@@ -144,6 +146,7 @@ class ControlServer:
                 raise RuntimeError(f"bound to non-loopback address {bound[0]}")
             self.address = (bound[0], bound[1])
         self._server.setup_control(handler)
+        self.replied_shutdown = self._server.replied_shutdown
         self.socket_path = None if socket_path is None else Path(socket_path)
         self._thread: threading.Thread | None = None
 

@@ -8,23 +8,30 @@ evaluation. Example (``sessions/scoop.toml``)::
     demo_types = ["trajectory"]       # cycled over the demonstrations
     demos_per_location = 2
     seed = 100                        # world and teacher seeds derive from it
-    n_beans = 450
+    n_beans = 450                     # beans in the bowl (scoop)
+    spoon_load = 84                   # beans in the spoon before pouring (pour)
+    settle_time = 1.0                 # s the beans settle when the world is built
     time_step = 0.004166666666666667  # s (1/240)
     teaching_goals = [[0.74, -0.06], [0.78, 0.0], [0.74, 0.06]]   # m, base frame
     evaluation_goal = [0.76, 0.03]
 
-    [teacher]                         # the virtual teacher's human-like variation
-    position_noise = 0.005            # m
-    orientation_noise_deg = 3.0
-    timing_jitter = 0.1               # fraction of each move's duration
-    amplitude_jitter = 0.05           # fraction of each move's size
-    speed = 1.0                       # >1 shortens every move
+    [teacher]                         # the virtual teacher (recorder.teacher.Variation)
+    tempo = 1.0                       # > 1 shows the skill faster
+    rate_hz = 100.0                   # hand targets per second
+    tempo_sd = 0.10                   # log-normal sd of the overall tempo
+    duration_sd = 0.08                # ... and of each move's duration
+    position_sd = 0.003               # m, per-waypoint offsets
+    angle_sd_deg = 2.0
+    tremor_position = 0.0008          # m rms, low-pass filtered hand tremor
+    tremor_angle_deg = 0.4
+    tremor_cutoff_hz = 3.0
+    settle_s = [0.4, 0.8]             # keyframe settle time range
 
     [small]                           # `klfd teach --small`: a fast version for tests
     n_beans = 30
     demos_per_location = 1
     [small.teacher]
-    speed = 2.0
+    tempo = 2.0
 
 Seeds (decision): demonstration ``j`` at location ``i`` (both from 0) uses
 world seed ``seed + 100·i + j`` and teacher seed ``seed + 100·i + j + 50``, so
@@ -53,20 +60,28 @@ DEMO_TYPES = ("trajectory", "keyframe", "hybrid")
 
 @dataclass(frozen=True)
 class TeacherConfig:
-    """Human-like variation of the scripted teacher (``recorder.teacher``).
+    """The scripted teacher's settings (``recorder.teacher.teacher_script``
+    and its ``Variation``); angles in degrees here, radians there."""
 
-    position_noise : m, standard deviation of waypoint position noise.
-    orientation_noise_deg : degrees, of waypoint orientation noise.
-    timing_jitter : fraction of each move's duration (uniform ±).
-    amplitude_jitter : fraction of each move's size (uniform ±).
-    speed : factor on the teacher's speed (2 halves every duration).
-    """
+    tempo: float = 1.0
+    rate_hz: float = 100.0
+    tempo_sd: float = 0.10
+    duration_sd: float = 0.08
+    position_sd: float = 0.003
+    angle_sd_deg: float = 2.0
+    tremor_position: float = 0.0008
+    tremor_angle_deg: float = 0.4
+    tremor_cutoff_hz: float = 3.0
+    settle_s: tuple[float, float] = (0.4, 0.8)
 
-    position_noise: float = 0.005
-    orientation_noise_deg: float = 3.0
-    timing_jitter: float = 0.1
-    amplitude_jitter: float = 0.05
-    speed: float = 1.0
+    def variation_kwargs(self) -> dict:
+        """Keyword arguments of ``recorder.teacher.Variation``."""
+        return {
+            "tempo_sd": self.tempo_sd, "duration_sd": self.duration_sd, "position_sd": self.position_sd,
+            "angle_sd": math.radians(self.angle_sd_deg), "tremor_position": self.tremor_position,
+            "tremor_angle": math.radians(self.tremor_angle_deg), "tremor_cutoff_hz": self.tremor_cutoff_hz,
+            "settle_s": tuple(self.settle_s),
+        }
 
 
 @dataclass(frozen=True)
@@ -81,6 +96,8 @@ class SessionConfig:
     evaluation_goal: tuple[float, float]
     n_beans: int = 450
     time_step: float = 1.0 / 240.0
+    spoon_load: int = 84
+    settle_time: float = 1.0
     name: str = ""
     teacher: TeacherConfig = field(default_factory=TeacherConfig)
     source: str = ""
@@ -103,15 +120,32 @@ class SessionConfig:
                 })
         return plan
 
+    def world_config(self, goal_xy=None, seed: int | None = None):
+        """The ``recorder.world.WorldConfig`` of one demonstration (default:
+        the first teaching goal and the first world seed)."""
+        from recorder.world import WorldConfig  # noqa: PLC0415 - pybullet only when a world is built
+
+        plan = self.demo_plan()[0]
+        return WorldConfig(
+            skill=self.skill, goal_xy=tuple(goal_xy or plan["goal_xy"]), n_beans=self.n_beans,
+            time_step=self.time_step, seed=plan["world_seed"] if seed is None else int(seed),
+            spoon_load=self.spoon_load, settle_time=self.settle_time,
+        )
+
     def to_dict(self) -> dict:
         return {
             "name": self.name, "skill": self.skill, "demo_types": list(self.demo_types),
             "demos_per_location": self.demos_per_location, "seed": self.seed, "n_beans": self.n_beans,
-            "time_step": self.time_step, "teaching_goals": [list(g) for g in self.teaching_goals],
+            "time_step": self.time_step, "spoon_load": self.spoon_load, "settle_time": self.settle_time,
+            "teaching_goals": [list(g) for g in self.teaching_goals],
             "evaluation_goal": list(self.evaluation_goal),
-            "teacher": {f.name: getattr(self.teacher, f.name) for f in fields(TeacherConfig)},
+            "teacher": {f.name: _plain(getattr(self.teacher, f.name)) for f in fields(TeacherConfig)},
             "source": self.source,
         }
+
+
+def _plain(value):
+    return list(value) if isinstance(value, tuple) else value
 
 
 # --------------------------------------------------------------------- checks
@@ -139,14 +173,27 @@ _CHECKS = {
     "n_beans": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 5000,
                 "an integer from 0 to 5000", int),
     "time_step": (lambda v: _is_number(v) and 0 < v <= 0.01, "seconds, 0 < time_step <= 0.01", float),
+    "spoon_load": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 500,
+                   "an integer from 0 to 500 (beans in the spoon before pouring)", int),
+    "settle_time": (lambda v: _is_number(v) and 0 <= v <= 10, "seconds from 0 to 10", float),
     "name": (lambda v: isinstance(v, str) and len(v) <= 100, "a string", str),
 }
+def _fraction_sd(v) -> bool:
+    return _is_number(v) and 0 <= v <= 1
+
+
 _TEACHER_CHECKS = {
-    "position_noise": (lambda v: _is_number(v) and 0 <= v <= 0.05, "metres from 0 to 0.05", float),
-    "orientation_noise_deg": (lambda v: _is_number(v) and 0 <= v <= 30, "degrees from 0 to 30", float),
-    "timing_jitter": (lambda v: _is_number(v) and 0 <= v < 1, "a fraction from 0 to below 1", float),
-    "amplitude_jitter": (lambda v: _is_number(v) and 0 <= v < 1, "a fraction from 0 to below 1", float),
-    "speed": (lambda v: _is_number(v) and 0.1 <= v <= 10, "a factor from 0.1 to 10", float),
+    "tempo": (lambda v: _is_number(v) and 0.1 <= v <= 10, "a factor from 0.1 to 10", float),
+    "rate_hz": (lambda v: _is_number(v) and 10 <= v <= 1000, "hertz from 10 to 1000", float),
+    "tempo_sd": (_fraction_sd, "a log-normal sd from 0 to 1", float),
+    "duration_sd": (_fraction_sd, "a log-normal sd from 0 to 1", float),
+    "position_sd": (lambda v: _is_number(v) and 0 <= v <= 0.05, "metres from 0 to 0.05", float),
+    "angle_sd_deg": (lambda v: _is_number(v) and 0 <= v <= 30, "degrees from 0 to 30", float),
+    "tremor_position": (lambda v: _is_number(v) and 0 <= v <= 0.02, "metres from 0 to 0.02", float),
+    "tremor_angle_deg": (lambda v: _is_number(v) and 0 <= v <= 10, "degrees from 0 to 10", float),
+    "tremor_cutoff_hz": (lambda v: _is_number(v) and 0.1 <= v <= 50, "hertz from 0.1 to 50", float),
+    "settle_s": (lambda v: isinstance(v, list) and len(v) == 2 and all(_is_number(x) and 0 <= x <= 10 for x in v)
+                 and v[0] <= v[1], "[low, high] seconds, 0 <= low <= high <= 10", lambda v: (float(v[0]), float(v[1]))),
 }
 _REQUIRED = ("skill", "demo_types", "demos_per_location", "seed", "teaching_goals", "evaluation_goal")
 
