@@ -73,14 +73,14 @@ def run_local(specs: Iterable[TrialSpec], workers: int | None = None, *, progres
     return _finish(pairs, specs)
 
 
-def run_dask(specs: Iterable[TrialSpec], address: str, *, progress: bool = True,
+def run_dask(specs: Iterable[TrialSpec], address: str, *, progress: bool = True, connect_timeout_s: float = 10.0,
              on_result: Callable[[TrialSpec, TrialResult], None] | None = None) -> list[TrialResult]:
     """Run trials on the Dask cluster at ``address``; results in :attr:`TrialSpec.key` order."""
     from distributed import Client, as_completed
 
     specs = list(specs)
     try:
-        client = Client(address, timeout="10s")
+        client = Client(address, timeout=f"{connect_timeout_s}s")
     except (OSError, TimeoutError) as error:
         raise OSError(f"--dask {address}: cannot connect to the scheduler ({error})") from None
     pairs: list[tuple[int, TrialResult]] = []

@@ -15,7 +15,7 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 
 Every trial's beans are reset by :func:`evaluation.trials.trial_seed` of the
 base seed, skill, location and trial index. The held-out location comes from
-``--goal`` or the session facts in the manifest (:data:`HELD_OUT_KEYS`).
+``--goal`` or the session facts in the manifest (:data:`HELD_OUT_KEY`).
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_s
 from klfd.errors import UserError
 
 MODEL_FILES = {"klfd": "model/klfd.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
-#: Session-fact keys that may hold the held-out goal location [x, y] (m, base frame), in order.
-HELD_OUT_KEYS = ("evaluation_goal_xy", "held_out_goal_xy", "test_goal_xy")
+#: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.session_config.
+HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
 
 
@@ -70,10 +70,10 @@ def _session_facts(directory: Path) -> dict:
 def _held_out(session: dict, directory: Path, override) -> tuple[float, float]:
     value = override
     if value is None:
-        value = next((session[key] for key in HELD_OUT_KEYS if key in session), None)
+        value = session.get(HELD_OUT_KEY)
     if value is None:
-        raise UserError(f"{directory / 'manifest.json'}: session facts name no held-out goal location "
-                        f"(one of {', '.join(HELD_OUT_KEYS)}); pass --goal X,Y")
+        raise UserError(f"{directory / 'manifest.json'}: session facts have no held-out goal location "
+                        f"('{HELD_OUT_KEY}'); pass --goal X,Y")
     try:
         x, y = (float(v) for v in value)
     except (TypeError, ValueError):

@@ -58,8 +58,8 @@ class TrialSettings:
 
     ik_rate_hz: float = 50.0
     approach_speed_rad_s: float = 0.6
-    approach_min_s: float = 1.0
-    hold_s: float = 1.0
+    approach_min_s: float = 0.5
+    hold_s: float = 0.5
     kp: float = 400.0
     kd: float = 40.0
     observe_hz: float = 30.0
