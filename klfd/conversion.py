@@ -49,7 +49,7 @@ import numpy as np
 
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import motion_segments, smooth_demonstration
-from klfd.quintic import evaluate_quintic, evaluate_spline, quintic_coefficients
+from klfd.quintic import evaluate_spline, quintic_coefficients, segment_positions, unchecked_coefficients
 from klfd.trajectory import Trajectory
 
 
@@ -98,10 +98,8 @@ class ConversionTrace:
 
 def _interval_positions(t, x, v, a, i: int, j: int) -> np.ndarray:
     """Quintic reproduction from keyframe i to keyframe j at samples i+1..j-1, shape (j-i-1, d)."""
-    c = quintic_coefficients(x[i : i + 1], v[i : i + 1], a[i : i + 1], x[j : j + 1], v[j : j + 1], a[j : j + 1], t[j : j + 1] - t[i : i + 1])
-    tau = t[i + 1 : j] - t[i]
-    positions, _, _ = evaluate_quintic(c, np.zeros(tau.size, dtype=np.intp), tau)
-    return positions
+    c = unchecked_coefficients(x[i : i + 1], v[i : i + 1], a[i : i + 1], x[j : j + 1], v[j : j + 1], a[j : j + 1], np.array([t[j] - t[i]]))
+    return segment_positions(c[0], t[i + 1 : j] - t[i])
 
 
 def _worst_sample(t, x, v, a, w2, i: int, j: int) -> tuple[float, int]:

@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.signal import fftconvolve
 
 #: σ (seconds) = SIGMA_TIMES_CUTOFF / cut-off (Hz), the −3 dB relation.
 SIGMA_TIMES_CUTOFF = math.sqrt(math.log(2.0)) / (2.0 * math.pi)
@@ -83,11 +84,33 @@ def _check(t, x) -> tuple[np.ndarray, np.ndarray, bool]:
     return t, x, one_d
 
 
+def gaussian_filter_nearest(y: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian filter of the columns of ``y`` (n, m), σ in samples, kernel
+    truncated at 4σ, ends extended with the end samples.
+
+    The same filter as ``scipy.ndimage.gaussian_filter1d(y, sigma, axis=0,
+    mode="nearest")`` (to rounding), computed by FFT convolution, which is
+    several times faster at the kernel widths used here (about 130 taps for
+    2 Hz at 240 Hz). Columns are centred first so rounding stays relative to
+    their spread, not to their offset (clock times, pixel positions).
+    """
+    radius = int(4.0 * sigma + 0.5)
+    centre = y.mean(axis=0)
+    if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
+        return gaussian_filter1d(y - centre, sigma, axis=0, mode="nearest", truncate=4.0) + centre
+    offsets = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
+    return fftconvolve(padded, kernel[:, None], mode="valid", axes=0) + centre
+
+
 def _smooth_in_time(t, x, cutoff_hz):
     """Smoothed values, velocities and accelerations at the sample times (module docstring)."""
     sigma = sigma_samples(t, cutoff_hz)
-    t_bar = gaussian_filter1d(t, sigma, mode="nearest", truncate=4.0)
-    x_bar = gaussian_filter1d(x, sigma, axis=0, mode="nearest", truncate=4.0)
+    both = gaussian_filter_nearest(np.column_stack([t - t[0], x]), sigma)
+    t_bar = both[:, 0] + t[0]
+    x_bar = both[:, 1:]
     v_bar = time_derivative(t_bar, x_bar)
     a_bar = time_derivative(t_bar, v_bar)
     delta = (t - t_bar)[:, None]

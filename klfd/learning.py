@@ -179,13 +179,16 @@ def _check_demonstrations(demos) -> list[Demonstration]:
     return demos
 
 
-def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
+def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_counter) -> LearningStages:
     """Run the KLfD chain (module docstring) and keep every stage.
 
     Parameters
     ----------
     demos : sequence of klfd.Demonstration, all of one dimension d
     config : LearningConfig, optional
+    clock : callable returning seconds
+        Timer for ``timings``; wall-clock by default (``time.thread_time``
+        measures CPU time, steadier on a shared machine).
 
     Returns
     -------
@@ -201,26 +204,26 @@ def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
     w = config.weight_vector(d)
     timings: dict[str, float] = {}
 
-    clock = time.perf_counter()
+    started = clock()
     prepared = prepare_demonstrations(demos, config.cutoff_hz, config.quaternion_start)
-    timings["preprocess"] = time.perf_counter() - clock
+    timings["preprocess"] = clock() - started
 
-    clock = time.perf_counter()
+    started = clock()
     converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
     sequences = [sequence for sequence, _ in converted]
     traces = [trace for _, trace in converted]
-    timings["conversion"] = time.perf_counter() - clock
+    timings["conversion"] = clock() - started
 
     weighted = [sequence.x * w for sequence in sequences]
-    clock = time.perf_counter()
+    started = clock()
     alignment = align_sequences(weighted)
-    timings["alignment"] = time.perf_counter() - clock
-    clock = time.perf_counter()
+    timings["alignment"] = clock() - started
+    started = clock()
     clusters = cluster_keyframes(alignment, distance_threshold=config.cluster_distance_threshold, sequences=weighted)
-    timings["clustering"] = time.perf_counter() - clock
+    timings["clustering"] = clock() - started
     members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
 
-    clock = time.perf_counter()
+    started = clock()
     metadata = {
         "config": config.to_dict(),
         "n_demonstrations": len(demos),
@@ -238,7 +241,7 @@ def learn_stages(demos, config: LearningConfig | None = None) -> LearningStages:
         min_keyframe_duration=config.min_keyframe_duration,
         metadata=metadata,
     )
-    timings["statistics"] = time.perf_counter() - clock
+    timings["statistics"] = clock() - started
     return LearningStages(
         config=config,
         demonstrations=prepared,

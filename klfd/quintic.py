@@ -60,10 +60,15 @@ def quintic_coefficients(x0, v0, a0, x1, v1, a1, duration) -> np.ndarray:
     if np.any(~(T > 0)) or not np.all(np.isfinite(T)):
         bad = int(np.flatnonzero(~(T > 0) | ~np.isfinite(T))[0])
         raise ValueError(f"duration: segment {bad} has duration {T[bad]!r}; expected > 0 seconds")
+    return unchecked_coefficients(x0, v0, a0, x1, v1, a1, T)
+
+
+def unchecked_coefficients(x0, v0, a0, x1, v1, a1, T) -> np.ndarray:
+    """Unchecked kernel of :func:`quintic_coefficients` (same shapes)."""
     T1 = T[:, None]
     T2 = T1 * T1
     h = x1 - x0
-    coefficients = np.empty((shape[0], 6, shape[1]))
+    coefficients = np.empty((x0.shape[0], 6, x0.shape[1]))
     coefficients[:, 0] = x0
     coefficients[:, 1] = v0
     coefficients[:, 2] = 0.5 * a0
@@ -71,6 +76,16 @@ def quintic_coefficients(x0, v0, a0, x1, v1, a1, duration) -> np.ndarray:
     coefficients[:, 4] = (-30.0 * h + (14.0 * v1 + 16.0 * v0) * T1 + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T2 * T2)
     coefficients[:, 5] = (12.0 * h - 6.0 * (v1 + v0) * T1 + (a1 - a0) * T2) / (2.0 * T2 * T2 * T1)
     return coefficients
+
+
+def segment_positions(coefficients: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Positions of ONE segment, ``coefficients`` (6, d), at local times ``tau`` (m,) -> (m, d).
+
+    The same arithmetic as :func:`evaluate_quintic` (so results agree to the
+    last bit), without gathering a copy of the coefficients per query."""
+    k = coefficients
+    s = tau[:, None]
+    return ((((k[5] * s + k[4]) * s + k[3]) * s + k[2]) * s + k[1]) * s + k[0]
 
 
 def evaluate_quintic(coefficients, segment, tau):
