@@ -108,12 +108,12 @@ def gaussian_filter_nearest(y: np.ndarray, sigma: float) -> np.ndarray:
 def _smooth_in_time(t, x, cutoff_hz):
     """Smoothed values, velocities and accelerations at the sample times (module docstring)."""
     sigma = sigma_samples(t, cutoff_hz)
-    both = gaussian_filter_nearest(np.column_stack([t - t[0], x]), sigma)
-    t_bar = both[:, 0] + t[0]
-    x_bar = both[:, 1:]
-    v_bar = time_derivative(t_bar, x_bar)
-    a_bar = time_derivative(t_bar, v_bar)
-    delta = (t - t_bar)[:, None]
+    elapsed = t - t[0]  # clock offsets (epoch times) would cost resolution
+    both = gaussian_filter_nearest(np.column_stack([elapsed, x]), sigma)
+    elapsed_bar, x_bar = both[:, 0], both[:, 1:]
+    v_bar = time_derivative(elapsed_bar, x_bar)
+    a_bar = time_derivative(elapsed_bar, v_bar)
+    delta = (elapsed - elapsed_bar)[:, None]
     return x_bar + delta * (v_bar + 0.5 * delta * a_bar), v_bar + delta * a_bar, a_bar
 
 

@@ -140,3 +140,22 @@ def test_a_cutoff_that_is_not_a_positive_frequency_is_rejected(cutoff):
 def test_mismatched_lengths_are_rejected():
     with pytest.raises(ValueError, match="x: expected shape"):
         gaussian_smooth(np.arange(10) / 10.0, np.zeros((9, 2)), 2.0)
+
+
+@pytest.mark.parametrize("n, sigma", [(5, 16.0), (300, 2.0), (2400, 15.9)])
+def test_the_fft_filter_is_scipy_s_nearest_gaussian_filter(n, sigma):
+    from scipy.ndimage import gaussian_filter1d
+
+    from klfd.filtering import gaussian_filter_nearest
+
+    y = np.random.default_rng(n).normal(size=(n, 3)) + 100.0
+    np.testing.assert_allclose(gaussian_filter_nearest(y, sigma), gaussian_filter1d(y, sigma, axis=0, mode="nearest"), atol=1e-12)
+
+
+def test_clock_offsets_do_not_spoil_derivatives():
+    t = np.arange(2400) / 240.0
+    x = np.column_stack([np.sin(t), 500.0 + 0.1 * t])
+    _, v_plain, a_plain = smoothed_derivatives(t, x, 2.0)
+    _, v_epoch, a_epoch = smoothed_derivatives(t + 1.7e9, x, 2.0)
+    np.testing.assert_allclose(v_epoch, v_plain, atol=1e-4)
+    np.testing.assert_allclose(a_epoch, a_plain, atol=1e-2)
