@@ -36,6 +36,7 @@ _EXPORTS = {
     "evaluate_quintic": "klfd.quintic",
     "trajectory_to_keyframes": "klfd.conversion",
     "demonstration_to_keyframes": "klfd.conversion",
+    "ConversionTrace": "klfd.conversion",
     "dtw": "klfd.dtw",
     "dtw_cost": "klfd.dtw",
     "pairwise_dtw_costs": "klfd.dtw",
