@@ -46,6 +46,7 @@ says its demonstrator balanced them (§6.3).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -232,13 +233,21 @@ def design(letter: str) -> LetterDesign:
 
 def template_mask(letter: str) -> np.ndarray:
     """The template as a boolean image, shape (CANVAS_HEIGHT, CANVAS_WIDTH),
-    indexed [y, x]: True within STROKE_WIDTH / 2 of the centre line."""
+    indexed [y, x]: True within STROKE_WIDTH / 2 of the centre line.
+    Computed once per letter; the array is read-only."""
+    return _template_mask(design(letter).name)
+
+
+@lru_cache(maxsize=None)
+def _template_mask(letter: str) -> np.ndarray:
     from scipy.spatial import cKDTree
 
-    tree = cKDTree(design(letter).centre_line())
+    tree = cKDTree(DESIGNS[letter].centre_line())
     ys, xs = np.mgrid[0:CANVAS_HEIGHT, 0:CANVAS_WIDTH]
     distance, _ = tree.query(np.stack([xs.ravel(), ys.ravel()], axis=1), distance_upper_bound=STROKE_WIDTH)
-    return (distance <= STROKE_WIDTH / 2).reshape(CANVAS_HEIGHT, CANVAS_WIDTH)
+    mask = (distance <= STROKE_WIDTH / 2).reshape(CANVAS_HEIGHT, CANVAS_WIDTH)
+    mask.flags.writeable = False
+    return mask
 
 
 def template_image(letter: str) -> np.ndarray:

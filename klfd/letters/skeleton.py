@@ -142,7 +142,7 @@ def _ground_truth(letter: str) -> GroundTruth:
     mask = template_mask(spec.name)
     skeleton = skeletonize_template(mask)
     path = depth_first_path(skeleton, traversal_start(skeleton, spec.start_rule)).astype(float)
-    for array in (mask, skeleton, path):
+    for array in (skeleton, path):
         array.flags.writeable = False
     return GroundTruth(spec.name, mask, skeleton, path)
 
