@@ -1,0 +1,120 @@
+"""Starting the Rerun viewer on a recording with its blueprint (``klfd view``).
+
+- Native viewer where there is a display (``DISPLAY`` or ``WAYLAND_DISPLAY``
+  set): ``python -m rerun_cli FILE.rrd FILE.rbl``.
+- Web viewer otherwise (or on request): ``python -m rerun_cli --serve-web
+  --bind 127.0.0.1 ...``, serving the page and the data on the loopback
+  interface only; the address to open is printed. (The Python
+  ``serve_grpc`` / ``serve_web_viewer`` functions bind every interface and
+  are never used.)
+
+Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
+in its own process group; stopping (Ctrl-C) terminates the whole group,
+since ``rerun_cli`` starts the real viewer as a child process.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from urllib.parse import quote
+
+from klfd.errors import UserError
+
+LOOPBACK = "127.0.0.1"
+
+
+def has_display(environ=None) -> bool:
+    """True when a native window can be opened (X11 or Wayland)."""
+    environ = os.environ if environ is None else environ
+    return bool(environ.get("DISPLAY") or environ.get("WAYLAND_DISPLAY"))
+
+
+def blueprint_for(rrd_path: Path, view: str | None = None) -> Path | None:
+    """The ``.rbl`` beside ``rrd_path`` (``NAME.rbl``, or ``NAME.<view>.rbl``);
+    None when there is none and no view was asked for."""
+    from viewer_blueprints.recording_files import blueprint_path
+
+    path = blueprint_path(rrd_path, view)
+    if path.is_file():
+        return path
+    if view is not None:
+        views = sorted(p.name for p in rrd_path.parent.glob(rrd_path.stem + ".*.rbl"))
+        raise UserError(f"{path}: no blueprint for view {view!r} (found: {', '.join(views) or 'none'})")
+    return None
+
+
+def port_is_free(port: int, host: str = LOOPBACK) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        try:
+            probe.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def free_port(host: str = LOOPBACK) -> int:
+    """A port the operating system says is free on ``host``."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.bind((host, 0))
+        return int(probe.getsockname()[1])
+
+
+def web_address(web_port: int, grpc_port: int) -> str:
+    """The page to open: the web viewer, pointed at the local data server."""
+    source = f"rerun+http://{LOOPBACK}:{grpc_port}/proxy"
+    return f"http://{LOOPBACK}:{web_port}/?url={quote(source, safe='')}"
+
+
+def viewer_command(rrd_path: Path, blueprint: Path | None, web: bool, web_port: int, grpc_port: int) -> list[str]:
+    """The ``python -m rerun_cli`` command line."""
+    command = [sys.executable, "-m", "rerun_cli"]
+    if web:
+        command += ["--serve-web", "--web-viewer-port", str(web_port)]
+    command += ["--bind", LOOPBACK, "--port", str(grpc_port), str(rrd_path)]
+    if blueprint is not None:
+        command.append(str(blueprint))
+    return command
+
+
+def stop_group(process: subprocess.Popen, timeout: float = 5.0) -> None:
+    """Terminate the process group of ``process`` (SIGTERM, then SIGKILL)."""
+    if process.poll() is not None:
+        return
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+    except ProcessLookupError:
+        return
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        process.wait()
+
+
+def start_viewer(command: list[str], quiet: bool = False) -> subprocess.Popen:
+    """Start ``command`` in a new process group (analytics off)."""
+    environment = dict(os.environ, RERUN_DISABLE_ANALYTICS="1")
+    output = subprocess.DEVNULL if quiet else None
+    return subprocess.Popen(command, env=environment, start_new_session=True, stdout=output, stderr=output)
+
+
+def wait_for_port(port: int, process: subprocess.Popen, timeout: float = 20.0) -> bool:
+    """Wait until something listens on 127.0.0.1:``port`` (or the process
+    ends); True when it does."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and process.poll() is None:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.settimeout(0.2)
+            if probe.connect_ex((LOOPBACK, port)) == 0:
+                return True
+        time.sleep(0.1)
+    return False
