@@ -255,3 +255,19 @@ def test_raw_socket_gets_one_json_line_per_request(daemon):
             data += raw.recv(65536)
     replies = [json.loads(line) for line in data.splitlines()]
     assert [r["id"] for r in replies] == [1, 2] and all(r["ok"] for r in replies)
+
+
+def test_klfd_demo_prints_the_reply_and_fails_on_an_error_reply(daemon):
+    import subprocess
+    import sys
+
+    port = str(daemon[1].address[1])
+    base = [sys.executable, "-m", "klfd.cli.main", "demo", "--port", port]
+    status = subprocess.run(base + ["status"], capture_output=True, text=True, timeout=60)
+    assert status.returncode == 0 and json.loads(status.stdout)["state"] == "idle"
+    wrong = subprocess.run(base + ["keyframe"], capture_output=True, text=True, timeout=60)
+    assert wrong.returncode == 1 and json.loads(wrong.stdout)["ok"] is False
+    assert wrong.stderr.strip() == "klfd demo keyframe: keyframe: no demonstration is being recorded; send 'start' first"
+    nobody = subprocess.run([sys.executable, "-m", "klfd.cli.main", "demo", "--port", "1", "status"],
+                            capture_output=True, text=True, timeout=60)
+    assert nobody.returncode == 2 and "no daemon" in nobody.stderr

@@ -1,0 +1,70 @@
+"""Scripted sessions end to end through the API (recorder/teach_session.py,
+`klfd teach`): small versions of the shipped sessions."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from recorder.manifest import SessionManifest
+from recorder.session_config import load_session
+from recorder.session_reader import read_session
+from recorder.teach_session import _step_chunks, teach_session
+from recorder.teacher import teacher_script
+
+SESSIONS = Path(__file__).resolve().parents[1] / "sessions"
+
+
+def test_script_chunks_cut_at_events_and_hold_the_script_targets():
+    frame = (np.array([0.62, -0.05, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]))
+    script = teacher_script("place", "keyframe", frame, seed=3, tempo=3.0)
+    dt = 1 / 240
+    chunks = list(_step_chunks(script, dt, tail=0.3, chunk_seconds=0.5))
+    events = [e for chunk_events, _, _ in chunks for e in chunk_events]
+    assert events == [name for _, name in script.events]
+    steps = sum(n for _, _, n in chunks)
+    assert steps == int(np.ceil((script.duration + 0.3) / dt - 1e-9))
+    assert all(n <= 120 for _, _, n in chunks)
+    # replaying the chunks' hold waypoints gives the script's zero-order hold at every step
+    targets, step = [], 0
+    for _, waypoints, n in chunks:
+        for k in range(n):
+            row = waypoints[np.searchsorted(waypoints[:, 0], k * dt + 1e-9, side="right") - 1]
+            targets.append(row[1:])
+        step += n
+    latest = np.searchsorted(script.t, np.arange(steps) * dt + 1e-9, side="right") - 1
+    expected = np.hstack((script.position, script.quaternion))[latest]
+    np.testing.assert_allclose(np.array(targets), expected, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_small_scoop_session_records_beans(tmp_path):
+    config = load_session(SESSIONS / "scoop.toml", small=True)
+    summary = teach_session(config, tmp_path / "scoop", progress=False)
+    assert [d["status"] for d in summary.demos] == ["complete"] * config.n_demos
+    assert summary.real_time_factor > 0 and summary.simulated_seconds > 5
+    manifest = SessionManifest.load(tmp_path / "scoop")
+    assert manifest.session["evaluation_goal"] == list(config.evaluation_goal)
+    demos = read_session(tmp_path / "scoop")
+    assert [d.goal_xy for d in demos] == [tuple(g) for g in config.teaching_goals]
+    assert all(d.demonstration.kind == "TD" for d in demos)
+    assert max(int(d.beans_in_spoon.max()) for d in demos) > 0
+    assert sum(d["beans_in_spoon"] for d in summary.demos) > 0
+
+
+@pytest.mark.slow
+def test_klfd_teach_with_a_daemon_subprocess(tmp_path):
+    out = tmp_path / "place"
+    result = subprocess.run([sys.executable, "-m", "klfd.cli.main", "teach", str(SESSIONS / "place.toml"), "--out",
+                             str(out), "--small", "--subprocess", "--quiet"],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count("complete") == 2 and "real time" in result.stderr
+    demos = read_session(out)
+    assert [d.demonstration.kind for d in demos] == ["KD", "KD"]
+    assert all(len(d.keyframe_samples) == 5 and "release" in [e["event"] for e in d.events] for d in demos)
+    assert not (out / "daemon.json").exists()
