@@ -59,10 +59,12 @@ class DaemonClient:
                 self._socket.settimeout(max(0.1, deadline - time.monotonic()))
                 self._socket.connect(target)
                 break
-            except (ConnectionRefusedError, FileNotFoundError):
+            except OSError as error:  # refused, aborted, no such socket file, timed out
                 if time.monotonic() >= deadline:
                     self._socket.close()
-                    raise ConnectionError(f"no daemon at {target}") from None
+                    raise ConnectionError(f"no daemon at {target} ({error.strerror or error})") from None
+                self._socket.close()
+                self._socket = socket.socket(self._socket.family, socket.SOCK_STREAM)
                 time.sleep(0.05)
         self._socket.settimeout(timeout)
         self._reader = self._socket.makefile("rb")
