@@ -57,6 +57,9 @@ class ExperimentConfig:
     keyframe_speed_px_s : float
         §4.3 average speed for keyframe intervals, pixels per second: 250,
         a typical speed of careful mouse drawing.
+    cluster_distance_px : float or None
+        §4.2.1's distance threshold splitting coarse clusters, pixels; None
+        (the paper's method: plain connected components).
     cutoff_hz : float
         Gaussian smoothing cut-off (the paper's 2 Hz).
     gmm_components : tuple of int
@@ -77,6 +80,7 @@ class ExperimentConfig:
     seed: int = 0
     threshold_px: float = 4.0
     keyframe_speed_px_s: float = 250.0
+    cluster_distance_px: float | None = None
     cutoff_hz: float = 2.0
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
@@ -91,7 +95,8 @@ class ExperimentConfig:
     def learning_config(self):
         from klfd.learning import LearningConfig
 
-        return LearningConfig(threshold=self.threshold_px, keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz)
+        return LearningConfig(threshold=self.threshold_px, keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
+                              cluster_distance_threshold=self.cluster_distance_px)
 
 
 @dataclass(eq=False)

@@ -1,0 +1,87 @@
+"""The letters experiment's recording ``DIR/letters.rrd`` (paper §5.1, §6.1.1).
+
+Every learned letter and input type is one skill logged with
+:func:`viewer_blueprints.learning_recording.log_learning` under the prefix
+``letters/<letter>/<input>`` (e.g. ``letters/P/HD``): demonstrations,
+conversion on ``iteration``, alignment on ``alignment_step``, clusters, the
+KLfD and GMM+GMR reproductions. Beside the reproductions, at
+``letters/<letter>/<input>/reproduction/skeleton`` (static), the letter's
+ground-truth skeleton path, so the reproduction view shows what the metric
+compares against (absent for LASA shapes, which have no template). Each
+skill's text log also carries its scores.
+
+Blueprint: one tab per letter and input type, each holding the five
+learning views of that skill (:mod:`.learning_views`); saved in the file
+and as ``letters.rbl`` beside it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from viewer_blueprints.display_geometry import embed_3d
+from viewer_blueprints.learning_layout import dimension_names
+from viewer_blueprints.learning_recording import log_learning
+from viewer_blueprints.learning_views import VIEW_TIMELINES, learning_views
+from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprint, blueprint_path
+
+SKELETON_COLOR = (220, 30, 30)
+
+
+def skill_prefix(letter: str, kind: str) -> str:
+    """Entity prefix of one letter and input type."""
+    return f"letters/{letter}/{kind}"
+
+
+def letters_blueprint(keys: list[tuple[str, str]]) -> rrb.Blueprint:
+    """Tabs ``"<letter> <input>"``, each with the five learning views."""
+    dimensions = dimension_names(2)
+    tabs = [rrb.Tabs(*learning_views(skill_prefix(letter, kind), dimensions).values(), name=f"{letter} {kind}")
+            for letter, kind in keys]
+    return rrb.Blueprint(rrb.Tabs(*tabs), rrb.TimePanel(timeline=VIEW_TIMELINES["overview"]), collapse_panels=True)
+
+
+def _score_lines(rows, letter: str, kind: str) -> list[str]:
+    mine = rows[(rows["letter"] == letter) & (rows["input"] == kind)]
+    lines = []
+    for method, group in mine.groupby("method", sort=False):
+        lines.append(f"score {method}: mean normalised DTW cost {group['cost'].mean():.3f} px over {len(group)} row(s)")
+    return lines
+
+
+def write_letters_recording(path, result, skeletons: dict | None = None) -> list[Path]:
+    """Write ``path`` (``letters.rrd``) and ``letters.rbl`` for an experiment
+    result (``klfd.letters.experiment.ExperimentResult``).
+
+    Parameters
+    ----------
+    skeletons : dict letter -> ndarray (r, 2), optional
+        Ground-truth paths in pixels, drawn beside each reproduction.
+
+    Returns the files written. The recording is written under ``*.part``
+    and renamed when complete.
+    """
+    path = Path(path)
+    learned = [cell for cell in result.cells if cell.stages is not None]
+    keys = [(cell.letter, cell.input) for cell in learned]
+    blueprint = letters_blueprint(keys)
+    temporary = partial_path(path)
+    rec = new_recording("letters")
+    rec.save(str(temporary), default_blueprint=blueprint)
+    for cell in learned:
+        prefix = skill_prefix(cell.letter, cell.input)
+        notes = [f"source {result.source}, scoring {result.scoring}; demonstrations: {', '.join(cell.labels)}"]
+        notes += _score_lines(result.rows, cell.letter, cell.input)
+        log_learning(rec, cell.stages, cell.gmm, prefix, notes=notes,
+                     gmm_skipped=None if cell.gmm is not None else "only trajectory input is learned with GMM+GMR")
+        if skeletons and cell.letter in skeletons:
+            rec.log(f"/{prefix}/reproduction/skeleton",
+                    rr.LineStrips3D([embed_3d(np.asarray(skeletons[cell.letter]))], colors=[SKELETON_COLOR],
+                                    radii=[0.5], labels=["skeleton (ground truth)"]),
+                    static=True)
+    finish(rec, temporary, path)
+    return [path, save_blueprint(blueprint, application_id("letters"), blueprint_path(path))]
