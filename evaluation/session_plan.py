@@ -6,7 +6,7 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
   executed ``trials`` times at the held-out goal location;
 - ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
 - ``demos``: every usable recorded demonstration's object-frame tool
-  trajectory replayed ``replays`` times (default 3) *at its own teaching
+  path (:func:`recorded_path`) replayed ``replays`` times (default 3) *at its own teaching
   location*, as the paper's sanity check does ("played back on the robot
   three times per respective location", 6 × 3 = 18 samples). Replaying a
   demonstration at the held-out location instead would make it a third
@@ -14,7 +14,9 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
   themselves succeed.
 
 Every trial's beans are reset by :func:`evaluation.trials.trial_seed` of the
-base seed, skill, location and trial index. The held-out location comes from
+base seed, skill, location and trial index; the worlds take the session's
+bean count, spoon load, settle time and time step (:data:`WORLD_KEYS`), so
+a pour starts with the load the teacher poured. The held-out location comes from
 ``--goal`` or the session facts in the manifest (:data:`HELD_OUT_KEY`).
 """
 
@@ -32,6 +34,8 @@ MODEL_FILES = {"klfd": "model/klfd.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.session_config.
 HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
+#: Session facts that configure the trial worlds as they configured the teaching world.
+WORLD_KEYS = ("time_step", "settle_time", "spoon_load")
 
 
 @dataclass
@@ -99,10 +103,25 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
 def _demonstrations(directory: Path):
     from recorder.session_reader import read_session
 
-    demos = [d for d in read_session(directory) if getattr(d, "usable", d.status == "complete")]
+    demos = read_session(directory)
     if not demos:
         raise UserError(f"{directory}: no usable demonstrations to replay (method 'demos')")
     return demos
+
+
+def recorded_path(demo) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's recorded object-frame path from the demo's start to its end event.
+
+    The whole recording, not only the keyframes a KD/HD demonstration keeps
+    for learning: a replay repeats what the teacher did. Returns times (n,)
+    s from 0 and poses (n, 7).
+    """
+    times = np.asarray(demo.times, dtype=float)
+    end = next((e["time_ns"] * 1e-9 - demo.start_time for e in demo.events if e["event"] == "end"), times[-1])
+    keep = (times >= 0.0) & (times <= end + 1e-9)
+    if keep.sum() < 2:
+        raise UserError(f"{demo.path}: fewer than two recorded samples between start and end")
+    return times[keep] - times[keep][0], np.asarray(demo.tool_pose_object, dtype=float)[keep]
 
 
 def plan_session(directory, methods: list[str], *, trials: int = 10, replays: int = 3, n_beans: int | None = None,
@@ -123,7 +142,7 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
         raise UserError(f"{directory / 'manifest.json'}: session 'skill' is {skill!r}, expected one of {SKILLS}")
     held_out = _held_out(session, directory, goal_xy)
     beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
-    world_options = {"time_step": float(session["time_step"])} if "time_step" in session else {}
+    world_options = {key: session[key] for key in WORLD_KEYS if key in session}
 
     def spec(method, location, goal, trial, t, x, source):
         return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
@@ -136,12 +155,12 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
             per_location: dict[str, int] = {}
             for demo in _demonstrations(directory):
                 location = location_label("teach", demo.goal_xy)
-                source = str(Path(demo.path).relative_to(directory)) if Path(demo.path).is_absolute() else str(demo.path)
+                t, x = recorded_path(demo)
+                source = Path(demo.path).relative_to(directory).as_posix()
                 for _ in range(replays):
                     trial = per_location.get(location, 0)
                     per_location[location] = trial + 1
-                    specs.append(spec(method, location, demo.goal_xy, trial, np.asarray(demo.demonstration.t),
-                                      np.asarray(demo.demonstration.x), source))
+                    specs.append(spec(method, location, demo.goal_xy, trial, t, x, source))
         else:
             t, x, source = _model_trajectory(directory, method)
             location = location_label("held-out", held_out)

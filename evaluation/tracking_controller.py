@@ -4,11 +4,14 @@ The paper leaves the controller open (§4.3: "a controller is needed to follow
 this trajectory"). Here a skill's IK solutions become a joint plan and the arm
 follows it under torque control:
 
-- :class:`JointPlan`: a clamped cubic spline through the IK solutions (C²,
-  zero velocity at both ends), preceded by an *approach*, a quintic from the
-  arm's current joints to the plan's first sample with zero velocity and
-  acceleration at both ends, and followed by a *hold* at the last sample so
-  the beans settle before they are counted. Approach duration =
+- :class:`JointPlan`: a cubic spline through the IK solutions (C², end
+  velocities = the first and last finite differences, so a skill that
+  starts or ends moving is not forced to stop within one sample), preceded
+  by an *approach*, a quintic from the arm's current joints at rest to the
+  skill's first sample with the skill's velocity and acceleration there, and
+  followed by a *brake*, a quintic from the skill's last state to rest
+  (travelling on by half the last velocity times ``brake_s``), and a *hold*
+  so the beans settle before they are counted. Approach duration =
   max(``approach_min_s``, largest joint change / ``approach_speed_rad_s``).
 - :class:`ComputedTorque`: τ = ID(q, q̇, q̈_ref + Kp (q_ref − q) + Kd (q̇_ref − q̇))
   with pybullet's inverse dynamics of the arm in the world's own client
@@ -30,14 +33,14 @@ import numpy as np
 import pybullet
 from scipy.interpolate import CubicSpline
 
+from klfd.quintic import evaluate_quintic, quintic_coefficients
 
-def _quintic_rest_to_rest(q0: np.ndarray, q1: np.ndarray, tau: np.ndarray):
-    """Rest-to-rest quintic blend at normalised times tau in [0, 1]: (s, ds/dtau, d2s/dtau2)."""
-    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-    ds = 30 * tau**2 - 60 * tau**3 + 30 * tau**4
-    dds = 60 * tau - 180 * tau**2 + 120 * tau**3
-    delta = q1 - q0
-    return q0 + s[:, None] * delta, ds[:, None] * delta, dds[:, None] * delta
+
+def _quintic(q0, v0, a0, q1, v1, a1, duration: float, time_step: float):
+    """One joint-space quintic sampled at steps 0..n-1 of ``time_step``: (q, qd, qdd), each (n, 7)."""
+    coefficients = quintic_coefficients(*(np.atleast_2d(v) for v in (q0, v0, a0, q1, v1, a1)), [duration])
+    n = int(np.ceil(duration / time_step))
+    return evaluate_quintic(coefficients, np.zeros(n, dtype=np.intp), np.arange(n) * time_step)
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +57,7 @@ class JointPlan:
         Planned tool position in the base frame (m); NaN outside the skill part.
     skill_start, skill_stop : int
         Steps [skill_start, skill_stop) follow the skill; before is the
-        approach, after is the hold.
+        approach, after are the brake and the hold.
     """
 
     t: np.ndarray
@@ -82,10 +85,11 @@ def plan_joint_motion(
     *,
     q_current: np.ndarray | None = None,
     approach_speed_rad_s: float = 0.6,
-    approach_min_s: float = 1.0,
-    hold_s: float = 1.0,
+    approach_min_s: float = 0.5,
+    brake_s: float = 0.3,
+    hold_s: float = 0.5,
 ) -> JointPlan:
-    """Build the approach + skill + hold plan at the physics rate.
+    """Build the approach + skill + brake + hold plan at the physics rate.
 
     Parameters
     ----------
@@ -104,38 +108,32 @@ def plan_joint_motion(
     q = np.asarray(q, dtype=float)
     if t.shape[0] < 2 or np.any(np.diff(t) <= 0):
         raise ValueError("plan_joint_motion: need at least two samples with increasing times")
-    spline = CubicSpline(t, q, bc_type="clamped", axis=0)
-    skill_t = np.arange(0.0, t[-1] + 0.5 * time_step, time_step)
-    skill_t[-1] = min(skill_t[-1], t[-1])
-    parts_q = [spline(skill_t)]
-    parts_qd = [spline(skill_t, 1)]
-    parts_qdd = [spline(skill_t, 2)]
-    tool = np.column_stack([np.interp(skill_t, t, tool_positions[:, k]) for k in range(3)])
-    parts_tool = [tool]
+    v_start = (q[1] - q[0]) / (t[1] - t[0])
+    v_end = (q[-1] - q[-2]) / (t[-1] - t[-2])
+    spline = CubicSpline(t, q, bc_type=((1, v_start), (1, v_end)), axis=0)
+    skill_t = np.arange(0.0, t[-1], time_step)
+    parts = [(spline(skill_t), spline(skill_t, 1), spline(skill_t, 2))]
+    tool = [np.column_stack([np.interp(skill_t, t, tool_positions[:, k]) for k in range(3)])]
+    a_start, a_end = spline(0.0, 2), spline(t[-1], 2)
 
     n_approach = 0
     if q_current is not None:
-        q_current = np.asarray(q_current, dtype=float)
         duration = max(approach_min_s, float(np.max(np.abs(q[0] - q_current))) / approach_speed_rad_s)
-        n_approach = int(np.ceil(duration / time_step))
-        tau = np.arange(n_approach) / n_approach
-        aq, aqd, aqdd = _quintic_rest_to_rest(q_current, q[0], tau)
-        parts_q.insert(0, aq)
-        parts_qd.insert(0, aqd / duration)
-        parts_qdd.insert(0, aqdd / duration**2)
-        parts_tool.insert(0, np.full((n_approach, 3), np.nan))
-    n_hold = int(np.ceil(hold_s / time_step))
-    parts_q.append(np.repeat(q[-1:], n_hold, axis=0))
-    parts_qd.append(np.zeros((n_hold, q.shape[1])))
-    parts_qdd.append(np.zeros((n_hold, q.shape[1])))
-    parts_tool.append(np.full((n_hold, 3), np.nan))
-    all_q = np.vstack(parts_q)
+        parts.insert(0, _quintic(q_current, 0.0 * v_start, 0.0 * v_start, q[0], v_start, a_start, duration, time_step))
+        n_approach = parts[0][0].shape[0]
+        tool.insert(0, np.full((n_approach, 3), np.nan))
+    stop = q[-1] + 0.5 * brake_s * v_end
+    parts.append(_quintic(q[-1], v_end, a_end, stop, 0.0 * v_end, 0.0 * v_end, brake_s, time_step))
+    n_hold = int(np.ceil(hold_s / time_step)) + 1
+    parts.append((np.repeat(stop[None], n_hold, axis=0), np.zeros((n_hold, q.shape[1])), np.zeros((n_hold, q.shape[1]))))
+    tool.append(np.full((parts[-2][0].shape[0] + n_hold, 3), np.nan))
+    all_q = np.vstack([part[0] for part in parts])
     return JointPlan(
         t=np.arange(all_q.shape[0]) * time_step,
         q=all_q,
-        qd=np.vstack(parts_qd),
-        qdd=np.vstack(parts_qdd),
-        tool_position=np.vstack(parts_tool),
+        qd=np.vstack([part[1] for part in parts]),
+        qdd=np.vstack([part[2] for part in parts]),
+        tool_position=np.vstack(tool),
         skill_start=n_approach,
         skill_stop=n_approach + skill_t.shape[0],
     )

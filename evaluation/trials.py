@@ -15,8 +15,8 @@ plan with computed torque and measures, as the paper does (§5.2, §6.2.2):
   its horizontal distance (m) from the target's origin after the hold.
 
 A trial that cannot run (a goal IK cannot reach, a failing simulation, an
-arm that loses its plan by more than ``max_tracking_error_m``) is returned as
-not completed with the reason; it never raises, so the other trials go on.
+arm that ends away from its plan by more than ``max_end_error_m``) is returned
+as not completed with the reason; it never raises, so the other trials go on.
 """
 
 from __future__ import annotations
@@ -50,20 +50,23 @@ class TrialSettings:
 
     ik_rate_hz: trajectory samples per second solved by IK (then splined).
     approach_speed_rad_s, approach_min_s: the move from the world's start
-    joints to the skill's first pose. hold_s: still time at the end before
-    measuring. kp, kd: computed-torque gains. observe_hz: rate of the joint
-    and bean series returned for logging. max_tracking_error_m: beyond this
-    the trial is not completed ("lost the plan").
+    joints to the skill's first pose. brake_s, hold_s: coming to rest after
+    the skill, then still time before measuring. kp, kd: computed-torque
+    gains. observe_hz: rate of the joint and bean series returned for
+    logging. max_end_error_m: a trial whose tool ends farther than this from
+    its planned end pose did not finish (stuck on the bowl, say) and is not
+    completed; contact on the way only shows in the tracking error.
     """
 
     ik_rate_hz: float = 50.0
     approach_speed_rad_s: float = 0.6
     approach_min_s: float = 0.5
+    brake_s: float = 0.3
     hold_s: float = 0.5
     kp: float = 400.0
     kd: float = 40.0
     observe_hz: float = 30.0
-    max_tracking_error_m: float = 0.05
+    max_end_error_m: float = 0.02
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,14 +168,16 @@ def _run(spec: TrialSpec) -> TrialResult:
         first = world.state()
         with InverseKinematics(world.urdf_path, world.tool_link) as ik:
             solution = ik.solve(targets, first.q)
+            if not solution.ok:
+                timings["ik"] = time.perf_counter() - start
+                return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: "
+                                        f"{solution.describe_unreachable()}"), {}, timings)
+            plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
+                                     approach_speed_rad_s=settings.approach_speed_rad_s,
+                                     approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,
+                                     hold_s=settings.hold_s)
+            planned_end = ik.tool_pose(plan.q[-1])[:3]
         timings["ik"] = time.perf_counter() - start
-        if not solution.ok:
-            return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: "
-                                    f"{solution.describe_unreachable()}"), {}, timings)
-
-        plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
-                                 approach_speed_rad_s=settings.approach_speed_rad_s,
-                                 approach_min_s=settings.approach_min_s, hold_s=settings.hold_s)
         controller = ComputedTorque(world.client, world.arm, _arm_joints(world), settings.kp, settings.kd)
         release_step = None
         if spec.skill == "place":
@@ -201,10 +206,10 @@ def _run(spec: TrialSpec) -> TrialResult:
             grams = float(final.grams_in_cup)
         else:
             placement = float(np.linalg.norm(np.asarray(final.block_position)[:2] - np.asarray(position)[:2]))
-        completed = bool(np.isfinite(log.tracking_error_max_m) and
-                         log.tracking_error_max_m <= settings.max_tracking_error_m)
-        reason = "" if completed else (f"lost the plan: tracking error {log.tracking_error_max_m * 1000:.1f} mm "
-                                       f"> {settings.max_tracking_error_m * 1000:.0f} mm")
+        end_error = float(np.linalg.norm(final.tool_pose_base[:3] - planned_end))
+        completed = bool(end_error <= settings.max_end_error_m)
+        reason = "" if completed else (f"did not finish: the tool ended {end_error * 1000:.0f} mm from its planned "
+                                       f"end (> {settings.max_end_error_m * 1000:.0f} mm)")
         observed = np.asarray(log.observations, dtype=float).reshape(-1, 2)
         series = dict(t=log.observed_t, q=log.observed_q, grams_in_spoon=observed[:, 0],
                       grams_in_cup=observed[:, 1], bean_positions=np.asarray(world.bean_positions()),

@@ -57,14 +57,29 @@ def test_plan_starts_and_ends_at_rest_and_joins_current_joints():
     plan = plan_joint_motion(t, q, position, TIME_STEP, q_current=np.zeros(7), hold_s=0.5)
     np.testing.assert_allclose(plan.q[0], np.zeros(7))
     np.testing.assert_allclose(plan.q[plan.skill_start], q[0], atol=1e-9)
-    np.testing.assert_allclose(plan.q[-1], q[-1], atol=1e-9)
+    np.testing.assert_allclose(plan.q[plan.skill_stop - 1], q[-1], atol=1e-4)
+    np.testing.assert_allclose(plan.q[-1], q[-1], atol=1e-4)  # this skill ends (almost) at rest: little brake travel
     assert np.abs(plan.qd[0]).max() == 0.0 and np.abs(plan.qd[-1]).max() == 0.0
     assert np.isnan(plan.tool_position[: plan.skill_start]).all()
+    assert np.isnan(plan.tool_position[plan.skill_stop:]).all()
     assert np.isfinite(plan.tool_position[plan.skill_start: plan.skill_stop]).all()
     assert plan.skill_duration == pytest.approx(3.0, abs=2 * TIME_STEP)
-    # approach velocity is the derivative of approach position
-    numeric = np.gradient(plan.q[: plan.skill_start], TIME_STEP, axis=0)
-    assert np.abs(numeric - plan.qd[: plan.skill_start]).max() < 1e-2
+    # velocity and acceleration are the derivatives of position, with no jump between the parts
+    numeric = np.gradient(plan.q, TIME_STEP, axis=0)
+    assert np.abs(numeric - plan.qd)[1:-1].max() < 2e-2
+    numeric = np.gradient(plan.qd, TIME_STEP, axis=0)
+    assert np.abs(numeric - plan.qdd)[1:-1].max() < 0.5
+
+
+def test_a_skill_that_starts_and_ends_moving_is_joined_smoothly():
+    t, q, position = _skill()
+    middle = slice(30, 120)  # cut out of the middle: moving at both ends
+    plan = plan_joint_motion(t[middle], q[middle], position[middle], TIME_STEP, q_current=np.zeros(7), brake_s=0.3)
+    speed = np.abs(np.gradient(q[middle], t[middle], axis=0))
+    assert np.abs(plan.qd[plan.skill_start]).max() > 0.5 * speed[0].max()
+    assert np.abs(plan.qd[-1]).max() == 0.0
+    # without the brake the last sample's speed would have to vanish within one step
+    assert np.abs(plan.qdd).max() < 30.0
 
 
 def test_computed_torque_tracks_a_joint_spline_in_free_space(torque_arm):

@@ -1,0 +1,124 @@
+"""`klfd evaluate` on a small recorded session: writes metrics.csv/parquet and
+evaluate.rrd (+ .rbl) that read back, prints the Table 1-like summary, and
+names what failed on bad input (unknown method, missing or malformed model
+file, missing session, a goal the arm cannot reach)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+import klfd
+from evaluation.report import COLUMNS, VERSION_COLUMNS
+from klfd.cli.main import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    """A small scooping session (2 demos, 24 beans) with both models learned from it."""
+    directory = tmp_path_factory.mktemp("scoop-small")
+    assert main(["teach", str(REPO / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0
+    from recorder.session_reader import read_session
+
+    demos = [d.demonstration for d in read_session(directory)]
+    (directory / "model").mkdir(exist_ok=True)
+    klfd.learn(demos, quaternion_start=3).save(directory / "model/klfd.spd.json")
+    klfd.GMMGMR(n_components=4, quaternion_start=3).fit(demos).save(directory / "model/gmm_gmr.json")
+    return directory
+
+
+def _copy(session, tmp_path) -> Path:
+    target = tmp_path / "session"
+    shutil.copytree(session, target)
+    return target
+
+
+@pytest.mark.slow
+def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path, capsys):
+    directory = _copy(session, tmp_path)
+    code = main(["evaluate", str(directory), "--trials", "2", "--replays", "1", "--workers", "2", "--quiet"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    frame = pd.read_parquet(directory / "metrics.parquet")
+    assert list(frame.columns) == COLUMNS + VERSION_COLUMNS
+    assert list(frame["method"]) == ["demos", "demos", "klfd", "klfd", "gmm_gmr", "gmm_gmr"]
+    assert frame["completed"].all(), list(frame["reason"])
+    assert set(frame.loc[frame["method"] == "klfd", "location"]) == {"held-out (0.760, 0.040)"}
+    assert set(frame.loc[frame["method"] == "demos", "location"]) == {"teach (0.740, -0.080)", "teach (0.780, 0.000)"}
+    assert list(frame.loc[frame["method"] == "demos", "source"]) == ["demos/000.mcap", "demos/001.mcap"]
+    # the demonstrations replayed where they were taught follow their path closely; learned skills at the
+    # held-out goal may touch the bowl on the way (contact shows in their tracking error)
+    assert (frame.loc[frame["method"] == "demos", "tracking_error_m"] < 0.005).all()
+    assert frame["tracking_error_m"].notna().all()
+    csv = pd.read_csv(directory / "metrics.csv")
+    assert len(csv) == 6 and list(csv.columns) == list(frame.columns)
+    assert "Demonstrations" in captured.out and "Learned skills (KLfD)" in captured.out
+    assert "scoop (g)" in captured.out
+
+    from viewer_blueprints.rrd_contents import blueprint_views, entity_rows, timeline_names
+
+    rrd = directory / "evaluate.rrd"
+    assert {"trial", "sim_time"} <= timeline_names(rrd)
+    rows = entity_rows(rrd)
+    assert rows["/trials"] == 6 and rows["/world/beans"] == 6
+    assert rows["/beans/grams_in_spoon"] > 6 * 10
+    assert any(path.startswith("/robot_joints/") for path in rows)
+    kinds = {view["kind"] for view in blueprint_views(directory / "evaluate.rbl")}
+    assert {"3D", "TimeSeries", "TextLog"} <= kinds
+    verify = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True)
+    assert verify.returncode == 0, verify.stderr
+
+
+def test_unknown_method_is_named(session, capsys):
+    assert main(["evaluate", str(session), "--methods", "klfd,dmp"]) == 2
+    err = capsys.readouterr().err
+    assert "--methods" in err and "'dmp'" in err and "gmm_gmr" in err
+
+
+def test_missing_model_file_names_it(session, tmp_path, capsys):
+    directory = _copy(session, tmp_path)
+    (directory / "model/gmm_gmr.json").unlink()
+    assert main(["evaluate", str(directory), "--methods", "gmm_gmr"]) == 2
+    err = capsys.readouterr().err
+    assert "gmm_gmr.json" in err and "klfd learn" in err
+
+
+def test_malformed_model_file_names_it(session, tmp_path, capsys):
+    directory = _copy(session, tmp_path)
+    document = json.loads((directory / "model/klfd.spd.json").read_text())
+    document["version"] = 99
+    (directory / "model/klfd.spd.json").write_text(json.dumps(document))
+    assert main(["evaluate", str(directory), "--methods", "klfd"]) == 2
+    err = capsys.readouterr().err
+    assert "klfd.spd.json" in err and "version" in err
+    (directory / "model/klfd.spd.json").write_text("{not json")
+    assert main(["evaluate", str(directory), "--methods", "klfd"]) == 2
+    assert "klfd.spd.json" in capsys.readouterr().err
+
+
+def test_missing_session_and_bad_goal_are_named(tmp_path, session, capsys):
+    assert main(["evaluate", str(tmp_path / "nowhere")]) == 2
+    assert "nowhere" in capsys.readouterr().err
+    assert main(["evaluate", str(session), "--goal", "far"]) == 2
+    assert "--goal" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_unreachable_goal_is_recorded_as_not_completed_with_its_reason(session, tmp_path, capsys):
+    directory = _copy(session, tmp_path)
+    code = main(["evaluate", str(directory), "--methods", "klfd", "--trials", "1", "--goal", "1.6,0",
+                 "--workers", "1", "--quiet", "--no-recording"])
+    err = capsys.readouterr().err
+    assert code == 1  # nothing completed
+    frame = pd.read_csv(directory / "metrics.csv")
+    assert not frame["completed"].any()
+    assert "reach" in frame["reason"][0]
+    assert "not completed: klfd at held-out (1.600, 0.000)" in err
