@@ -132,6 +132,14 @@ def pose_stamped_layout(frame_id: str) -> FixedMessage:
     return layout.build()
 
 
+def point_stamped_layout(frame_id: str) -> FixedMessage:
+    """``geometry_msgs/msg/PointStamped``: field point (3,) [x, y, z] (m)."""
+    layout = _Layout()
+    layout.header(frame_id)
+    layout.variable("point", "d", 3)
+    return layout.build()
+
+
 def wrench_stamped_layout(frame_id: str) -> FixedMessage:
     """``geometry_msgs/msg/WrenchStamped``: field wrench (6,) [fx, fy, fz, tx, ty, tz] (N, N·m)."""
     layout = _Layout()

@@ -165,8 +165,7 @@ class TeachingDaemon:
             return
         state = world.state()
         if writer is not None:
-            links = world.link_poses() if writer.context_due(state.t) else None
-            writer.write_state(state, links)
+            writer.write_state(state)
             self._samples += 1
         for observer in self.observers:
             self._notify(observer, state, None)
@@ -240,7 +239,7 @@ class TeachingDaemon:
             self.machine.start(type, index)
             self._samples = 0
             state = world.state()
-            self._writer.write_state(state, world.link_poses())
+            self._writer.write_state(state)
             self._samples = 1
             self.manifest.upsert(
                 index, file=f"demos/{path.name}", status="recording", usable=False, demo_type=type,

@@ -6,7 +6,7 @@
       │ opens 007.mcap.part (never an existing name), writes header, schemas,
       │ the facts as metadata record "klfd.demo", the URDF as attachment
       │ "robot.urdf" and on /robot_description, the object frame on /tf_static
-      ├── write_state(state, link_poses)   every recorded physics step
+      ├── write_state(state)               every recorded physics step
       ├── write_event(t, "keyframe", ...)   flushed at once
       └── close(status)                     summary, fsync, rename to 007.mcap
 
@@ -16,8 +16,10 @@ Topics (types in ``recorder.ros2_messages.TOPICS``): ``/joint_states``
 ``/hand_target`` (the teacher hand's target, base frame; only while the hand
 holds the tool), ``/teacher_wrench`` (the hand's force and torque on the
 tool, world frame = base frame), ``/beans`` (beans and grams in the spoon and
-the cup), ``/tf`` (every link of the arm and tool), ``/tf_static`` (base →
-object), ``/robot_description`` (the URDF text), ``/events``.
+the cup), ``/block_position`` (place skill: the block's centre, base frame),
+``/tf`` (every link of the arm and tool, from the joint positions and the
+URDF: ``recorder.urdf_kinematics``), ``/tf_static`` (base → object),
+``/robot_description`` (the URDF text), ``/events``.
 
 Decisions (the paper records "time stamped coordinates and rotation
 quaternions of the end-effector", §5.2.2; the rest is ours):
@@ -26,9 +28,10 @@ quaternions of the end-effector", §5.2.2; the rest is ours):
   (the world's clock), not wall time; read with Rerun's
   ``timeline_type="duration_ns"`` or as plain numbers.
 - Rates: the learning data (joint states, poses, wrench, hand target) is
-  recorded every physics step; ``/tf`` and ``/beans`` are context for viewers
-  and change slowly, so they are written every ``context_period`` seconds
-  (default 1/60 s). Both are visible parameters of :class:`RecordingConfig`.
+  recorded every physics step; ``/tf``, ``/beans`` and ``/block_position``
+  are context for viewers and change slowly, so they are written every
+  ``context_period`` seconds (default 1/60 s), a visible parameter of
+  :class:`RecordingConfig`.
 - Crash safety (``notes/rerun-mcap.md``): data reaches the file only when a
   chunk is flushed, so the writer flushes every ``flush_period`` seconds of
   simulated time (default 0.5 s) and at every event. A clean close writes the
@@ -52,6 +55,7 @@ import numpy as np
 from recorder import cdr
 from recorder.mcap_batch import McapFile, RecordGroup
 from recorder.ros2_messages import DEFINITIONS, OBJECT_FRAME, TOPICS
+from recorder.urdf_kinematics import UrdfKinematics
 
 PART_SUFFIX = ".part"
 FACTS_METADATA = "klfd.demo"
@@ -139,7 +143,11 @@ class DemoWriter:
         self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
         self._groups = {False: RecordGroup(step),
                         True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
-        self._context_group = None
+        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))
+        self._context_group = RecordGroup([
+            (ch["/tf"], cdr.tf_message_layout(self._kinematics.frames)),
+            (ch["/beans"], cdr.bean_counts_layout(base_frame))])
+        self._block_group = RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
         self._steps: list = []
         self._contexts: list = []
 
@@ -159,20 +167,11 @@ class DemoWriter:
         self._file.add_message(self._channels[topic], t_ns, data, self.message_counts[topic])
         self.message_counts[topic] += 1
 
-    def context_due(self, t: float) -> bool:
-        """Whether the next :meth:`write_state` at time ``t`` should carry /tf and /beans."""
-        return t >= self._next_context - 1e-9
-
-    def write_state(self, state, link_poses=None) -> None:
-        """Record one physics step.
-
-        ``state`` is a ``recorder.world_state.WorldState``; ``link_poses`` the
-        world's ``link_poses()`` list (child, parent, position (3,),
-        quaternion (4,)), given when :meth:`context_due` says so.
-        """
+    def write_state(self, state) -> None:
+        """Record one physics step (``state``: a ``recorder.world_state.WorldState``)."""
         self._steps.append(state)
-        if link_poses is not None:
-            self._contexts.append((state, link_poses))
+        if state.t >= self._next_context - 1e-9:
+            self._contexts.append(state)
             self._next_context = max(self._next_context + self.config.context_period, state.t)
         if state.t - self._last_flush >= self.config.flush_period - 1e-9:
             self.flush(state.t)
@@ -222,25 +221,24 @@ class DemoWriter:
             self.message_counts[topic] += len(steps)
 
     def _encode_contexts(self, contexts) -> None:
-        if self._context_group is None:
-            frames = [(child, parent) for child, parent, _, _ in contexts[0][1] if child != OBJECT_FRAME]
-            self._frames = frames
-            self._context_group = RecordGroup([(self._channels["/tf"], cdr.tf_message_layout(frames)),
-                                               (self._channels["/beans"], cdr.bean_counts_layout(self.base_frame))])
-        t_ns = np.round(np.array([s.t for s, _ in contexts]) * 1e9).astype(np.int64)
-        moving = [[pose for pose in links if pose[0] != OBJECT_FRAME] for _, links in contexts]
-        n_frames = len(self._frames)
-        if any(len(m) != n_frames for m in moving):
-            raise ValueError(f"link_poses: expected {n_frames} moving frames every step")
-        flat = np.concatenate([x for m in moving for pose in m for x in (pose[2], pose[3])])
-        transforms = flat.reshape(len(contexts), n_frames, 7)
-        values = {(0, f"transform{i}"): transforms[:, i] for i in range(n_frames)}
-        values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s, _ in contexts])
-        values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s, _ in contexts])
+        n = len(contexts)
+        t_ns = np.round(np.array([s.t for s in contexts]) * 1e9).astype(np.int64)
+        q = np.concatenate([s.q for s in contexts]).reshape(n, -1)
+        transforms = self._kinematics.transforms(q)
+        values = {(0, f"transform{i}"): transforms[:, i] for i in range(transforms.shape[1])}
+        values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s in contexts])
+        values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s in contexts])
         rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)
         self._file.add_rows(self._context_group, rows)
-        self.message_counts["/tf"] += len(contexts)
-        self.message_counts["/beans"] += len(contexts)
+        self.message_counts["/tf"] += n
+        self.message_counts["/beans"] += n
+        blocks = [k for k, s in enumerate(contexts) if s.block_position is not None]
+        if blocks:
+            points = np.array([contexts[k].block_position for k in blocks], dtype=float)
+            rows = self._block_group.encode(t_ns[blocks], [self.message_counts["/block_position"]],
+                                            {(0, "point"): points})
+            self._file.add_rows(self._block_group, rows)
+            self.message_counts["/block_position"] += len(blocks)
 
     def flush(self, t: float | None = None) -> None:
         """Encode the buffered steps, close the chunk and hand the bytes to the

@@ -62,6 +62,12 @@ DEFINITIONS: dict[str, str] = {
         "geometry_msgs/Point",
         "geometry_msgs/Quaternion",
     ),
+    "geometry_msgs/msg/PointStamped": _definition(
+        "std_msgs/Header header\nPoint point\n",
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/Point",
+    ),
     "geometry_msgs/msg/WrenchStamped": _definition(
         "std_msgs/Header header\nWrench wrench\n",
         "std_msgs/Header",
@@ -113,6 +119,7 @@ TOPICS: dict[str, str] = {
     "/robot_description": "std_msgs/msg/String",
     "/events": "klfd_msgs/msg/DemoEvent",
     "/beans": "klfd_msgs/msg/BeanCounts",
+    "/block_position": "geometry_msgs/msg/PointStamped",
 }
 
 OBJECT_FRAME = "object"

@@ -135,6 +135,7 @@ def test_message_counts_follow_the_samples(recorded):
     assert counts["/hand_target"] == 96 + 96  # only while the hand holds the tool (not at start, not settling)
     duration = (samples - 1) / 240
     assert abs(counts["/tf"] - (duration * 60 + 1)) <= 1 and counts["/beans"] == counts["/tf"]
+    assert 0 < counts["/block_position"] == counts["/tf"]
     assert counts["/robot_description"] == counts["/tf_static"] == 1
     joint_times = [t for topic, t, _ in messages if topic == "/joint_states"]
     assert joint_times == sorted(joint_times) and len(set(joint_times)) == samples
@@ -169,6 +170,30 @@ def test_session_facts_and_urdf_are_in_the_file(recorded):
     assert description == [urdf]
 
 
+def test_tf_matches_the_world_link_frames(recorded):
+    """/tf (from joint states and the URDF) equals the world's own link frames."""
+    world = TeachingWorld(PLACE)
+    try:
+        pose = world.tool_pose()
+        for _ in range(120):
+            world.step(hand_target=(pose[0] + np.array([0.03, 0.02, -0.02]), pose[1]))
+        links = {child: (parent, np.concatenate((p, q))) for child, parent, p, q in world.link_poses()}
+        from recorder.urdf_kinematics import UrdfKinematics
+
+        kinematics = UrdfKinematics(Path(world.urdf_path).read_text(), world.joint_names)
+        rows = kinematics.transforms(world.state().q[None])[0]
+        assert {c for c, _ in kinematics.frames} == set(links) - {"object", "block"}
+        for (child, parent), row in zip(kinematics.frames, rows):
+            assert links[child][0] == parent
+            np.testing.assert_allclose(row[:3], links[child][1][:3], atol=1e-6)
+            assert abs(np.dot(row[3:], links[child][1][3:])) == pytest.approx(1.0, abs=1e-6)
+    finally:
+        world.close()
+    directory, _, _ = recorded
+    tf = [m for topic, _, m in _read(directory / "demos" / "000.mcap")[4] if topic == "/tf"]
+    assert [(t.child_frame_id, t.header.frame_id) for t in tf[0].transforms] == kinematics.frames
+
+
 def test_rerun_reads_the_joint_states(recorded):
     import rerun.chunk as rc
 
@@ -188,12 +213,12 @@ def test_flushes_bound_what_a_crash_loses(tmp_path):
     world = TeachingWorld(PLACE)
     try:
         path = tmp_path / "000.mcap"
-        writer = DemoWriter(path, {"skill": "place"}, "<robot/>", world.joint_names, world.base_link_name,
-                            world.object_frame, world.time)
+        writer = DemoWriter(path, {"skill": "place"}, Path(world.urdf_path).read_text(), world.joint_names,
+                            world.base_link_name, world.object_frame, world.time)
         for k in range(int(1.3 * 240)):
             world.step()
             state = world.state()
-            writer.write_state(state, world.link_poses() if writer.context_due(state.t) else None)
+            writer.write_state(state)
             if k == 100:
                 writer.write_event(state.t, "keyframe", "keyframe", 0, 1, 0, k)
         last = state.t

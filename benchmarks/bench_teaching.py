@@ -1,0 +1,206 @@
+"""Teaching speed through the daemon's API, and what recording costs.
+
+Three measurements (run ``python benchmarks/bench_teaching.py``):
+
+1. Teaching without beans: one scripted demonstration per skill streamed
+   through the API (loopback socket, in-process daemon, fast pace) with
+   recording on; simulated seconds per wall second (target >= 20x).
+   The same script played on a bare world (``recorder.script_runner``, no
+   API, no recording) for comparison.
+2. Scooping with 450 beans: wall seconds per simulated second, and where the
+   time goes (physics step, ``world.state()``, the MCAP writer, the rest:
+   API, interpolation, locking).
+3. Recording cost per physics step, interleaved with the steps it records
+   (same run, so machine load affects both alike): the writer's time as a
+   fraction of one physics step (``world.step`` + ``world.state``, the
+   smallest thing a teaching step does) and of ``world.step`` alone.
+
+Times are medians over ``--repeats`` runs; the machine is shared, so ratios
+within one run are the figures to trust.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from recorder.client import DaemonClient  # noqa: E402
+from recorder.daemon import TeachingDaemon  # noqa: E402
+from recorder.mcap_writer import DemoWriter  # noqa: E402
+from recorder.script_runner import run_script  # noqa: E402
+from recorder.server import ControlServer  # noqa: E402
+from recorder.session_config import load_session  # noqa: E402
+from recorder.teach_session import play_script  # noqa: E402
+from recorder.teacher import Variation, teacher_script  # noqa: E402
+from recorder.world import TeachingWorld  # noqa: E402
+
+
+class Timers:
+    """Wraps methods of one object with wall-clock accumulators."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+
+    def wrap(self, obj, name: str, label: str) -> None:
+        method = getattr(obj, name)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                self.seconds[label] = self.seconds.get(label, 0.0) + time.perf_counter() - start
+                self.calls[label] = self.calls.get(label, 0) + 1
+
+        setattr(obj, name, timed)
+
+
+def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = False) -> dict:
+    """One demonstration of ``skill`` streamed through the API, recorded."""
+    config = load_session(ROOT / "sessions" / f"{skill}.toml")
+    world_config = config.world_config()
+    from dataclasses import replace
+
+    world_config = replace(world_config, n_beans=n_beans)
+    if skill == "pour" and n_beans == 0:
+        world_config = replace(world_config, spoon_load=0)
+    with tempfile.TemporaryDirectory() as directory:
+        daemon = TeachingDaemon(directory, world_config, session=config.to_dict(), pace="fast")
+        timers = Timers()
+        if breakdown:
+            timers.wrap(daemon.world, "step", "physics step")
+            timers.wrap(daemon.world, "state", "world.state()")
+            original = DemoWriter.write_state
+            DemoWriter.write_state = _timed_function(original, timers, "MCAP writer")
+        server = ControlServer(daemon.handle, port=0)
+        server.start_thread()
+        try:
+            with DaemonClient(port=server.address[1]) as client:
+                status = client.call("status")
+                frame = (np.array(status["object_frame"][0]), np.array(status["object_frame"][1]))
+                script = teacher_script(skill, None, frame, seed, variation=Variation(**config.teacher.variation_kwargs()))
+                start = time.perf_counter()
+                play_script(client, script, status["time_step"])
+                wall = time.perf_counter() - start
+                simulated = client.call("status")["time"] - status["time"]
+        finally:
+            if breakdown:
+                DemoWriter.write_state = original
+            server.close()
+            daemon.close()
+    return {"simulated": simulated, "wall": wall, "rtf": simulated / wall, "timers": timers}
+
+
+def _timed_function(function, timers: Timers, label: str):
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            timers.seconds[label] = timers.seconds.get(label, 0.0) + time.perf_counter() - start
+            timers.calls[label] = timers.calls.get(label, 0) + 1
+
+    return timed
+
+
+def bare_world(skill: str, n_beans: int, seed: int) -> dict:
+    config = load_session(ROOT / "sessions" / f"{skill}.toml")
+    from dataclasses import replace
+
+    world_config = replace(config.world_config(), n_beans=n_beans)
+    if skill == "pour" and n_beans == 0:
+        world_config = replace(world_config, spoon_load=0)
+    world = TeachingWorld(world_config)
+    try:
+        script = teacher_script(skill, None, world.object_frame, seed,
+                                variation=Variation(**config.teacher.variation_kwargs()))
+        run = run_script(world, script, record_every=10**9)
+    finally:
+        world.close()
+    return {"rtf": run.real_time_factor}
+
+
+def recording_cost(steps: int) -> dict:
+    """Interleaved per-step timing of step, state and the writer."""
+    config = load_session(ROOT / "sessions" / "place.toml")
+    world = TeachingWorld(config.world_config())
+    totals = {"step": 0.0, "state": 0.0, "writer": 0.0, "close": 0.0}
+    with tempfile.TemporaryDirectory() as directory:
+        writer = DemoWriter(Path(directory) / "000.mcap", {"skill": "place"}, Path(world.urdf_path).read_text(),
+                            world.joint_names, world.base_link_name, world.object_frame, world.time)
+        p0, q0 = world.tool_pose()
+        clock = time.perf_counter
+        for k in range(steps):
+            target = (p0 + np.array([0.0, 0.0, 0.03 * np.sin(k / 120)]), q0)
+            a = clock()
+            world.step(hand_target=target)
+            b = clock()
+            state = world.state()
+            c = clock()
+            writer.write_state(state)
+            d = clock()
+            totals["step"] += b - a
+            totals["state"] += c - b
+            totals["writer"] += d - c
+        a = clock()
+        writer.close({"status": "complete"})
+        totals["close"] = clock() - a
+        size = writer.path.stat().st_size
+    world.close()
+    per_step = {k: v / steps * 1e6 for k, v in totals.items()}
+    per_step["bytes_per_second"] = size / (steps * world.time_step)
+    return per_step
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--beans", type=int, default=450, help="beans for the loaded measurement")
+    parser.add_argument("--steps", type=int, default=4800, help="steps of the recording-cost measurement")
+    parser.add_argument("--skip-beans", action="store_true", help="skip the 450-bean run (slow)")
+    args = parser.parse_args()
+
+    print("1. teaching without beans, through the API, recording on (simulated s per wall s)")
+    for skill in ("scoop", "pour", "place"):
+        api = [teach_through_api(skill, 0, 7 + r)["rtf"] for r in range(args.repeats)]
+        bare = [bare_world(skill, 0, 7 + r)["rtf"] for r in range(args.repeats)]
+        print(f"   {skill:6s} API+recording {statistics.median(api):5.1f}x real time   "
+              f"(bare world, no API/recording {statistics.median(bare):5.1f}x)   runs: "
+              + ", ".join(f"{x:.1f}" for x in api))
+
+    print("\n3. recording cost per physics step (place world, no beans, interleaved)")
+    costs = [recording_cost(args.steps) for _ in range(args.repeats)]
+    med = {k: statistics.median(c[k] for c in costs) for k in costs[0]}
+    teaching_step = med["step"] + med["state"]
+    print(f"   world.step {med['step']:.1f} us, world.state() {med['state']:.1f} us, "
+          f"MCAP writer {med['writer']:.1f} us (amortised: flushes, encoding, compression, /tf)")
+    print(f"   writer / (step + state) = {med['writer'] / teaching_step:.1%};  writer / step alone = "
+          f"{med['writer'] / med['step']:.1%}")
+    print(f"   close (summary + fsync + rename) {med['close'] / 1e3:.1f} ms once;  file {med['bytes_per_second'] / 1024:.0f} KiB "
+          f"per simulated second")
+
+    if not args.skip_beans:
+        print(f"\n2. scooping with {args.beans} beans through the API (one demonstration)")
+        run = teach_through_api("scoop", args.beans, 7, breakdown=True)
+        print(f"   {run['wall'] / run['simulated']:.2f} wall s per simulated s ({run['rtf']:.2f}x real time), "
+              f"{run['simulated']:.1f} s simulated")
+        timed = sum(run["timers"].seconds.values())
+        for label, seconds in sorted(run["timers"].seconds.items(), key=lambda kv: -kv[1]):
+            print(f"   {label:20s} {seconds / run['wall']:6.1%} of wall time  "
+                  f"({seconds / run['timers'].calls[label] * 1e6:8.1f} us a call)")
+        print(f"   {'rest (API, locking)':20s} {(run['wall'] - timed) / run['wall']:6.1%}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
