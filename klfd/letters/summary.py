@@ -102,20 +102,20 @@ def findings(a, b) -> list[Finding]:
         ))
     else:
         result.append(Finding("(a) KLfD versus GMM+GMR versus demonstrations", None, "no letter has both models"))
-    judged = [(letter, row["best"]) for letter, row in b.iterrows() if letter in PAPER_BEST_INPUT and row["best"]]
+    judged = [(letter, row["best"]) for letter, row in b.iterrows()
+              if letter in PAPER_BEST_INPUT and np.isfinite(row[list(INPUT_NAMES)].to_numpy(dtype=float)).all()]
     if judged:
         matches = [letter for letter, best in judged if best == PAPER_BEST_INPUT[letter]]
         detail = "; ".join(
             f"{letter}: {INPUT_NAMES[best]} (paper {INPUT_NAMES[PAPER_BEST_INPUT[letter]]})" for letter, best in judged
         )
-        full = all(np.isfinite(b.loc[letter, list(INPUT_NAMES)]).all() for letter, _ in judged)
         result.append(Finding(
             "(b) best input: hybrid for P, B, D; keyframe for M; trajectory for O, G",
-            len(matches) == len(judged) == len(PAPER_BEST_INPUT) and full,
+            len(matches) == len(judged) == len(PAPER_BEST_INPUT),
             f"{len(matches)} of {len(judged)} letters as in the paper — {detail}",
         ))
     else:
-        result.append(Finding("(b) best input type per letter", None, "no letter of the paper with all input types"))
+        result.append(Finding("(b) best input type per letter", None, "no letter of the paper has KLfD from all three input types"))
     return result
 
 
