@@ -116,11 +116,13 @@ def play_script(client: DaemonClient, script, time_step: float, start_facts: dic
 class _DaemonProcess:
     """A `klfd daemon` subprocess serving ``out_dir`` on a free loopback port."""
 
-    def __init__(self, out_dir: Path, session_file: Path, small: bool) -> None:
+    def __init__(self, out_dir: Path, session_file: Path, small: bool, live_recording: bool) -> None:
         command = [sys.executable, "-m", "klfd.cli.main", "daemon", "--out", str(out_dir),
                    "--session", str(session_file), "--port", "0", "--pace", "fast"]
         if small:
             command.append("--small")
+        if not live_recording:
+            command.append("--no-rrd")
         address_file = out_dir / "daemon.json"
         if address_file.exists():
             address_file.unlink()
@@ -144,12 +146,15 @@ class _DaemonProcess:
 
 
 def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = False, small: bool = False,
-                  progress: bool = True, observers=None) -> TeachSummary:
+                  progress: bool = True, attach=None, live_recording: bool = True) -> TeachSummary:
     """Teach every demonstration of ``config`` into ``out_dir``.
 
     ``subprocess_daemon``: run the daemon as a `klfd daemon` subprocess
     (needs ``config.source`` to be the session file) instead of a server
-    thread in this process. Returns a :class:`TeachSummary`.
+    thread in this process; it writes its own ``teach.rrd`` unless
+    ``live_recording`` is False. ``attach(daemon)``: called with the
+    in-process daemon before teaching, e.g. to add observers (the live
+    ``teach.rrd``). Returns a :class:`TeachSummary`.
     """
     from recorder.teacher import Variation, teacher_script  # noqa: PLC0415
 
@@ -158,15 +163,20 @@ def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = F
     plan = config.demo_plan()
     server = daemon = process = None
     if subprocess_daemon:
-        process = _DaemonProcess(out_dir, Path(config.source), small)
+        process = _DaemonProcess(out_dir, Path(config.source), small, live_recording)
         client = DaemonClient(port=process.port)
     else:
         from recorder.daemon import TeachingDaemon  # noqa: PLC0415
         from recorder.server import ControlServer  # noqa: PLC0415
 
-        daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast",
-                                observers=observers)
-        server = ControlServer(daemon.handle, port=0)
+        daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast")
+        try:
+            if attach is not None:
+                attach(daemon)
+            server = ControlServer(daemon.handle, port=0)
+        except BaseException:
+            daemon.close("could not start")
+            raise
         server.start_thread()
         client = DaemonClient(port=server.address[1])
     summary = TeachSummary(out_dir)

@@ -68,3 +68,8 @@ def test_klfd_teach_with_a_daemon_subprocess(tmp_path):
     assert [d.demonstration.kind for d in demos] == ["KD", "KD"]
     assert all(len(d.keyframe_samples) == 5 and "release" in [e["event"] for e in d.events] for d in demos)
     assert not (out / "daemon.json").exists()
+    import rerun.chunk as rc  # the daemon's live teaching recording, closed cleanly
+
+    assert (out / "teach.rrd").exists() and not (out / "teach.rrd.part").exists()
+    paths = {str(chunk.entity_path) for chunk in rc.RrdReader(out / "teach.rrd").stream()}
+    assert "/events" in paths

@@ -33,6 +33,9 @@ def configure(parser) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="loopback address only: 127.0.0.1, ::1 or localhost")
     parser.add_argument("--pace", choices=("realtime", "fast"), default="realtime",
                         help="default pacing of hand streams (realtime for people, fast for scripts)")
+    parser.add_argument("--no-rrd", action="store_true", help="do not write the live DIR/teach.rrd")
+    parser.add_argument("--viewer", metavar="URL", default=None,
+                        help="also stream live to a Rerun viewer on 127.0.0.1 (rerun+http://127.0.0.1:PORT/proxy)")
 
 
 def _world_and_session(args):
@@ -78,6 +81,11 @@ def run(args) -> int:
         print(f"klfd daemon: recovered {result.path} ({result.messages} messages, stopped at: {result.stopped_at})",
               file=sys.stderr)
     try:
+        if not args.no_rrd:
+            from viewer_blueprints.teaching_recording import attach_teaching_recording
+
+            live = attach_teaching_recording(daemon, viewer_url=args.viewer)
+            print(f"klfd daemon: live recording {live.path}", file=sys.stderr)
         if args.socket:
             server = ControlServer(daemon.handle, socket_path=args.socket)
             address = {"socket": str(Path(args.socket).resolve())}

@@ -22,6 +22,7 @@ def configure(parser) -> None:
     parser.add_argument("--small", action="store_true", help="apply the session's [small] overrides (fast)")
     parser.add_argument("--subprocess", action="store_true",
                         help="run the daemon as a 'klfd daemon' subprocess (default: a server thread)")
+    parser.add_argument("--no-rrd", action="store_true", help="do not write the live DIR/teach.rrd")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -32,8 +33,13 @@ def run(args) -> int:
     from recorder.teach_session import teach_session
 
     config = load_session(args.session, small=args.small)
+    attach = None
+    if not args.no_rrd and not args.subprocess:
+        from viewer_blueprints.teaching_recording import attach_teaching_recording
+
+        attach = attach_teaching_recording
     summary = teach_session(config, args.out, subprocess_daemon=args.subprocess, small=args.small,
-                            progress=not args.quiet)
+                            progress=not args.quiet, attach=attach, live_recording=not args.no_rrd)
     for demo in summary.demos:
         print(f"demo {demo['index']:3d}  {demo['demo_type']:10s}  location {demo['location']}  "
               f"goal ({demo['goal_xy'][0]:.3f}, {demo['goal_xy'][1]:.3f})  {demo['status']:9s}  "
