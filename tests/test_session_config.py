@@ -91,3 +91,14 @@ def test_the_command_line_prints_the_error_as_one_line(tmp_path):
     missing = subprocess.run([sys.executable, "-m", "klfd.cli.main", "teach", str(tmp_path / "none.toml"), "--out",
                               str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert missing.returncode == 2 and "session file not found" in missing.stderr
+
+
+@pytest.mark.parametrize("name", ["scoop", "pour", "place"])
+def test_shipped_goal_locations_are_the_worlds_reachable_ones(name):
+    from recorder.goals import EVALUATION_GOAL, TEACHING_GOALS
+
+    config = load_session(SESSIONS / f"{name}.toml")
+    assert config.teaching_goals == tuple(TEACHING_GOALS[name])
+    assert config.evaluation_goal == tuple(EVALUATION_GOAL[name])
+    small = load_session(SESSIONS / f"{name}.toml", small=True)
+    assert set(small.teaching_goals) <= set(config.teaching_goals)

@@ -41,6 +41,38 @@ def test_script_chunks_cut_at_events_and_hold_the_script_targets():
     np.testing.assert_allclose(np.array(targets), expected, atol=1e-12)
 
 
+def test_streaming_through_the_api_reproduces_the_direct_run_exactly(tmp_path):
+    """The same script played on a bare world (recorder.script_runner) and
+    through the daemon ends in bit-identical states: the API adds nothing
+    to the physics."""
+    from recorder.client import DaemonClient
+    from recorder.daemon import TeachingDaemon
+    from recorder.script_runner import run_script
+    from recorder.server import ControlServer
+    from recorder.teach_session import play_script
+    from recorder.world import TeachingWorld, WorldConfig
+
+    config = WorldConfig(skill="place", goal_xy=(0.62, -0.12), n_beans=0, settle_time=0.0, seed=4)
+    world = TeachingWorld(config)
+    script = teacher_script("place", "hybrid", world.object_frame, seed=9, tempo=3.0)
+    direct = run_script(world, script, tail=0.3).final
+    world.close()
+    daemon = TeachingDaemon(tmp_path / "s", config, pace="fast")
+    server = ControlServer(daemon.handle, port=0)
+    server.start_thread()
+    try:
+        with DaemonClient(port=server.address[1]) as client:
+            end = play_script(client, script, config.time_step, tail=0.3)
+            streamed = daemon.world.state()
+    finally:
+        server.close()
+        daemon.close()
+    assert end["status"] == "complete" and end["keyframes"] == len(script.event_times("keyframe"))
+    assert streamed.t == direct.t
+    np.testing.assert_array_equal(streamed.q, direct.q)
+    np.testing.assert_array_equal(streamed.block_position, direct.block_position)
+
+
 @pytest.mark.slow
 def test_small_scoop_session_records_beans(tmp_path):
     config = load_session(SESSIONS / "scoop.toml", small=True)
