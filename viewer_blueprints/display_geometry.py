@@ -75,6 +75,30 @@ def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
+def matrices_to_quaternions(rotations: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`matrix_to_quaternion`: rotations (..., 3, 3) to unit
+    quaternions [x, y, z, w] (..., 4) with w >= 0. Each uses the best
+    conditioned of the four standard formulas (largest diagonal term)."""
+    m = np.asarray(rotations, dtype=float)
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    # 4·q_k² for k = w, x, y, z; the largest picks the formula
+    squares = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], axis=-1)
+    pick = np.argmax(squares, axis=-1)
+    root = np.sqrt(np.maximum(np.take_along_axis(squares, pick[..., None], axis=-1)[..., 0], 1e-300))
+    s = 0.5 / root
+    d21, d02, d10 = m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]
+    s01, s02, s12 = m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1]
+    candidates = np.stack([
+        np.stack([d21 * s, d02 * s, d10 * s, 0.5 * root], axis=-1),
+        np.stack([0.5 * root, s01 * s, s02 * s, d21 * s], axis=-1),
+        np.stack([s01 * s, 0.5 * root, s12 * s, d02 * s], axis=-1),
+        np.stack([s02 * s, s12 * s, 0.5 * root, d10 * s], axis=-1),
+    ], axis=-2)
+    q = np.take_along_axis(candidates, pick[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., 3:4] < 0, -q, q)
+
+
 def quaternion_to_matrix(quaternion: np.ndarray) -> np.ndarray:
     """Quaternions [x, y, z, w] (..., 4), normalised first, to rotation
     matrices (..., 3, 3)."""

@@ -117,9 +117,8 @@ def log_alignment(rec: rr.RecordingStream, paths: LearningPaths, sequences, alig
     rec.log(paths("alignment", "average"), rr.Points3D.from_fields(radii=[3 * radius], colors=[AVERAGE_COLOR]),
             rr.LineStrips3D.from_fields(radii=[radius], colors=[AVERAGE_COLOR]), static=True)
     rec.send_columns(paths("alignment", "average"), indexes=index,
-                     columns=rr.Points3D.columns(positions=np.concatenate(average_pts)).partition(average_len))
-    rec.send_columns(paths("alignment", "average"), indexes=index,
-                     columns=rr.LineStrips3D.columns(strips=average_pts))
+                     columns=[*rr.Points3D.columns(positions=np.concatenate(average_pts)).partition(average_len),
+                              *rr.LineStrips3D.columns(strips=average_pts)])
     rec.log(paths("alignment", "cost"), rr.SeriesLines(names=["pairwise DTW cost of the join"]), static=True)
     rec.send_columns(paths("alignment", "cost"), indexes=step_index, columns=rr.Scalars.columns(scalars=costs))
     rec.send_columns(paths("alignment", "log"), indexes=index,

@@ -5,11 +5,15 @@ The URDF is loaded with Rerun's own URDF loader (``rerun.urdf.UrdfTree``);
 meshes become ``/<robot>/visual_geometries/**`` and
 ``/<robot>/collision_geometries/**`` (blueprints hide the collision ones,
 which z-fight with the visuals). Joint motion is sent as ``Transform3D``
-rows between named link frames, one entity per joint under
-:data:`JOINT_TRANSFORMS`, computed by Rerun from the joint values and sent
-as columns. The URDF root link frame is tied to the recording's root frame
-by an identity transform, so everything logged in the robot base frame under
-``/world`` lines up with the arm.
+rows between the named link frames (parent link → child link), all joints
+on one entity, :data:`JOINT_TRANSFORMS`, in one ``send_columns`` call per
+batch: each joint's transform is its URDF origin (xyz, rpy) followed by the
+motion about (revolute, continuous) or along (prismatic) its axis, the same
+as ``rerun.urdf.UrdfJoint.compute_transform`` (the tests compare them), but
+computed for every joint and time at once in numpy, which is ~10× cheaper
+than one Rerun call per joint. The URDF root link frame is tied to the
+recording's root frame by an identity transform, so everything logged in
+the robot base frame lines up with the arm.
 """
 
 from __future__ import annotations
@@ -17,13 +21,15 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 from rerun.urdf import UrdfTree
 
 from klfd.errors import UserError
+from viewer_blueprints.display_geometry import matrices_to_quaternions
 
-#: Parent entity of the per-joint transforms (``/robot_joints/<joint name>``).
-JOINT_TRANSFORMS = "/robot_joints"
+#: Entity carrying every joint's transform over time (rows per time: one per joint).
+JOINT_TRANSFORMS = "/robot_joints/transforms"
 #: Entity that ties the URDF root link frame to the recording's root.
 ROBOT_ROOT = "/robot_root"
 
@@ -56,6 +62,17 @@ class RobotModel:
             if missing:
                 raise UserError(f"{path}: joints {missing} not in the URDF (it has {sorted(by_name)})")
             self.joints = [by_name[n] for n in joint_names]
+        for joint in self.joints:
+            if joint.joint_type not in ("revolute", "continuous", "prismatic"):
+                raise UserError(f"{path}: joint {joint.name!r} is {joint.joint_type}; only revolute, continuous "
+                                f"and prismatic joints can be animated")
+        self._origin_t = np.array([j.origin_xyz for j in self.joints], dtype=float).reshape(-1, 3)
+        self._origin_r = np.array([_rpy_matrix(*j.origin_rpy) for j in self.joints]).reshape(-1, 3, 3)
+        axes = np.array([j.axis for j in self.joints], dtype=float).reshape(-1, 3)
+        self._axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
+        self._prismatic = np.array([j.joint_type == "prismatic" for j in self.joints])
+        self._children = [j.child_link for j in self.joints]
+        self._parents = [j.parent_link for j in self.joints]
 
     @property
     def name(self) -> str:
@@ -80,9 +97,24 @@ class RobotModel:
         rec.log_file_from_path(self.urdf_path, static=True)
         rec.log(ROBOT_ROOT, rr.Transform3D(parent_frame="tf#/", child_frame=self.root_link), static=True)
 
+    def joint_transforms(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Parent-to-child transforms of every joint at joint values ``q``
+        (n, n_joints): translations (n, n_joints, 3) and x-y-z-w quaternions
+        (n, n_joints, 4)."""
+        q = np.asarray(q, dtype=float)
+        n, J = q.shape
+        angle = np.where(self._prismatic, 0.0, q)
+        shift = np.where(self._prismatic, q, 0.0)
+        motion = _axis_angle_matrices(np.broadcast_to(self._axes, (n, J, 3)), angle)
+        rotation = np.einsum("jab,njbc->njac", self._origin_r, motion)
+        translation = self._origin_t + np.einsum("jab,jb,nj->nja", self._origin_r, self._axes, shift)
+        quaternion = matrices_to_quaternions(rotation)
+        return translation, quaternion
+
     def log_joint_positions(self, rec: rr.RecordingStream, index: rr.TimeColumn, q: np.ndarray) -> None:
-        """Send joint values ``q`` (n, n_joints), radians, as transform columns
-        on the time column ``index`` (n rows).
+        """Send joint values ``q`` (n, n_joints), radians (metres for
+        prismatic joints), as transform columns on the time column ``index``
+        (n rows; n × n_joints rows are sent on :data:`JOINT_TRANSFORMS`).
 
         Only over time: Rerun refuses a second *static* transform for a link
         frame the URDF loader already defined statically (its zero pose), so a
@@ -93,6 +125,43 @@ class RobotModel:
             q = q[None, :]
         if q.ndim != 2 or q.shape[1] != len(self.joints):
             raise ValueError(f"joint positions: expected {len(self.joints)} columns ({self.joint_names}), got shape {q.shape}")
-        for k, joint in enumerate(self.joints):
-            columns = joint.compute_transform_columns(q[:, k].tolist(), clamp=False)
-            rec.send_columns(f"{JOINT_TRANSFORMS}/{joint.name}", indexes=[index], columns=columns)
+        n, J = q.shape
+        translation, quaternion = self.joint_transforms(q)
+        repeated = _repeat_time_column(index, J)
+        rec.send_columns(JOINT_TRANSFORMS, indexes=[repeated], columns=rr.Transform3D.columns(
+            translation=translation.reshape(-1, 3), quaternion=quaternion.reshape(-1, 4),
+            child_frame=self._children * n, parent_frame=self._parents * n))
+
+
+def _repeat_time_column(index: rr.TimeColumn, count: int) -> rr.TimeColumn:
+    """The time column with every value repeated ``count`` times in a row."""
+    values = index.as_arrow_array()
+    raw = np.repeat(values.cast(pa.int64()).to_numpy(zero_copy_only=False), count)
+    name = index.timeline_name()
+    if pa.types.is_duration(values.type):
+        return rr.TimeColumn(name, duration=raw.astype("timedelta64[ns]"))
+    if pa.types.is_timestamp(values.type):
+        return rr.TimeColumn(name, timestamp=raw.astype("datetime64[ns]"))
+    return rr.TimeColumn(name, sequence=raw)
+
+
+def _rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def _axis_angle_matrices(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rodrigues: rotations (..., 3, 3) by ``angles`` (...) about unit ``axes`` (..., 3)."""
+    x, y, z = axes[..., 0], axes[..., 1], axes[..., 2]
+    c, s = np.cos(angles), np.sin(angles)
+    C = 1 - c
+    return np.stack([
+        np.stack([c + x * x * C, x * y * C - z * s, x * z * C + y * s], axis=-1),
+        np.stack([y * x * C + z * s, c + y * y * C, y * z * C - x * s], axis=-1),
+        np.stack([z * x * C - y * s, z * y * C + x * s, c + z * z * C], axis=-1),
+    ], axis=-2)

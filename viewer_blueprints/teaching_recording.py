@@ -18,7 +18,7 @@ frame is logged again from there.
 Entities (all in the robot base frame, metres, newtons):
 
 - ``/lbr_iiwa/**`` (the URDF's robot name) the arm, static meshes; joint
-  transforms under ``/robot_joints/<joint>`` (see :mod:`.robot_model`);
+  transforms on ``/robot_joints/transforms`` (see :mod:`.robot_model`);
 - ``/world/tool``, ``/world/hand``: tool pose and the teacher hand's target
   pose as moving frames (``Transform3D`` + axes);
 - ``/world/hand_force``: the teacher's force on the tool as an arrow at the
