@@ -128,6 +128,7 @@ class DemoWriter:
         self.config = config or RecordingConfig()
         if self.path.exists():
             raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
+        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
         self._stream = open(self.part, "xb")
         self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
         schemas = {name: self._file.add_schema(name, "ros2msg", text.encode()) for name, text in DEFINITIONS.items()}
@@ -143,7 +144,6 @@ class DemoWriter:
         self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
         self._groups = {False: RecordGroup(step),
                         True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
-        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))
         self._context_group = RecordGroup([
             (ch["/tf"], cdr.tf_message_layout(self._kinematics.frames)),
             (ch["/beans"], cdr.bean_counts_layout(base_frame))])

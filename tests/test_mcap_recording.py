@@ -238,11 +238,12 @@ def test_an_existing_recording_is_never_overwritten(recorded, tmp_path):
     directory, _, _ = recorded
     existing = directory / "demos" / "000.mcap"
     before = existing.read_bytes()
+    robot = '<robot name="r"><link name="base"/></robot>'
+    frame = (np.zeros(3), np.array([0, 0, 0, 1.0]))
     with pytest.raises(FileExistsError, match="never overwritten"):
-        DemoWriter(existing, {}, "<robot/>", ["j"] * 7, "base", (np.zeros(3), np.array([0, 0, 0, 1.0])), 0.0)
+        DemoWriter(existing, {}, robot, ["j"] * 7, "base", frame, 0.0)
     assert existing.read_bytes() == before
     (tmp_path / "001.mcap.part").write_bytes(b"half a take")
     with pytest.raises(FileExistsError):
-        DemoWriter(tmp_path / "001.mcap", {}, "<robot/>", ["j"] * 7, "base",
-                   (np.zeros(3), np.array([0, 0, 0, 1.0])), 0.0)
+        DemoWriter(tmp_path / "001.mcap", {}, robot, ["j"] * 7, "base", frame, 0.0)
     assert (tmp_path / "001.mcap.part").read_bytes() == b"half a take"

@@ -101,6 +101,7 @@ def run(args) -> int:
     os.replace(temporary, address_file)
 
     def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second signal must not break the clean close
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, stop)
