@@ -77,30 +77,31 @@ def main() -> int:
     args = parser.parse_args()
 
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start")
-    per_trial = {}
+    per_trial, per_trial_cpu = {}, {}
     for skill in args.skills.split(","):
         specs = _specs(skill, args.trials, args.session, args.beans)
         print(f"\n{skill}: {specs[0].n_beans} beans, skill {specs[0].t[-1]:.1f} s ({specs[0].source}), "
               f"goal {specs[0].goal_xy}")
-        walls, sims, parts = [], [], {p: [] for p in PARTS}
+        walls, cpus, sims, parts = [], [], [], {p: [] for p in PARTS}
         for spec in specs:
-            start = time.perf_counter()
             result = run_trial(spec)
-            walls.append(time.perf_counter() - start)
+            walls.append(result.timings["wall"])
+            cpus.append(result.timings["cpu"])
             sims.append(_sim_seconds(result))
             for part in PARTS:
                 parts[part].append(result.timings.get(part, 0.0))
-            print(f"  trial {spec.trial}: {walls[-1]:6.1f} s wall, {sims[-1]:.2f} s simulated, "
+            print(f"  trial {spec.trial}: {walls[-1]:6.1f} s wall, {cpus[-1]:6.1f} s CPU, {sims[-1]:.2f} s simulated, "
                   f"{result.row['grams']:.1f} g, tracking {result.row['tracking_error_m'] * 1000:.2f} mm"
                   + ("" if result.row["completed"] else f"  NOT COMPLETED: {result.row['reason']}"))
         wall = float(np.mean(walls))
         other = wall - sum(np.mean(parts[p]) for p in PARTS)
-        print(f"  mean wall per trial {wall:.1f} s; " + ", ".join(
+        print(f"  mean per trial: wall {wall:.1f} s, CPU {np.mean(cpus):.1f} s; " + ", ".join(
             f"{p} {np.mean(parts[p]):.2f} s ({100 * np.mean(parts[p]) / wall:.0f} %)" for p in PARTS)
             + f", other {other:.2f} s")
         print(f"  physics per simulated second {np.mean(parts['physics']) / np.mean(sims):.2f} s "
               f"(replay, settle excluded)")
         per_trial[skill] = wall
+        per_trial_cpu[skill] = float(np.mean(cpus))
 
     speedup = 1.0
     if not args.no_parallel and args.workers > 1:
@@ -114,8 +115,11 @@ def main() -> int:
               f"({wall / len(specs):.1f} s per trial, speed-up {speedup:.2f}x over sequential)")
 
     total = sum(FULL_TRIALS_PER_SKILL * wall for wall in per_trial.values()) / speedup
+    ideal = sum(FULL_TRIALS_PER_SKILL * cpu for cpu in per_trial_cpu.values()) / max(1, args.workers)
     print(f"\nestimate, full default evaluation of {', '.join(per_trial)} ({FULL_TRIALS_PER_SKILL} trials each): "
-          f"{total / 60:.1f} min at speed-up {speedup:.2f}x -> {'under' if total < 1200 else 'OVER'} 20 min")
+          f"{total / 60:.1f} min from measured wall time at speed-up {speedup:.2f}x "
+          f"-> {'under' if total < 1200 else 'OVER'} 20 min; "
+          f"{ideal / 60:.1f} min from CPU time on {args.workers} otherwise idle cores")
     print(f"load average at end {os.getloadavg()[0]:.2f}")
     return 0
 

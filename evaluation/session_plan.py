@@ -59,6 +59,16 @@ def parse_methods(text: str) -> list[str]:
     return [m for m in METHODS if m in names]
 
 
+def default_methods(directory) -> list[str]:
+    """demos and klfd, plus gmm_gmr where its model file exists (``klfd learn``
+    fits the baseline only on trajectory sessions, §6.2: GMM+GMR is not made
+    for sparse keyframe demonstrations)."""
+    methods = ["demos", "klfd"]
+    if (Path(directory) / MODEL_FILES["gmm_gmr"]).is_file():
+        methods.append("gmm_gmr")
+    return methods
+
+
 def location_label(kind: str, goal_xy) -> str:
     return f"{kind} ({goal_xy[0]:.3f}, {goal_xy[1]:.3f})"
 

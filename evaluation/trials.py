@@ -139,13 +139,18 @@ def _row(spec: TrialSpec, **values) -> dict:
 
 
 def run_trial(spec: TrialSpec) -> TrialResult:
-    """Run one trial; never raises (failures become a not-completed row)."""
+    """Run one trial; never raises (failures become a not-completed row).
+
+    ``timings`` also holds "wall" and "cpu" (this process's CPU seconds) for the whole trial."""
+    wall, cpu = time.perf_counter(), time.process_time()
     try:
-        return _run(spec)
+        result = _run(spec)
     except Exception as error:  # a trial's failure is data; the others run on
         where = traceback.extract_tb(error.__traceback__)[-1]
         reason = f"{type(error).__name__}: {error} (at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
-        return TrialResult(_row(spec, reason=reason), {}, {})
+        result = TrialResult(_row(spec, reason=reason), {}, {})
+    result.timings.update(wall=time.perf_counter() - wall, cpu=time.process_time() - cpu)
+    return result
 
 
 def _run(spec: TrialSpec) -> TrialResult:

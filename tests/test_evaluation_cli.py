@@ -14,7 +14,6 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-import klfd
 from evaluation.report import COLUMNS, VERSION_COLUMNS
 from klfd.cli.main import main
 
@@ -26,12 +25,8 @@ def session(tmp_path_factory):
     """A small scooping session (2 demos, 24 beans) with both models learned from it."""
     directory = tmp_path_factory.mktemp("scoop-small")
     assert main(["teach", str(REPO / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0
-    from recorder.session_reader import read_session
-
-    demos = [d.demonstration for d in read_session(directory)]
-    (directory / "model").mkdir(exist_ok=True)
-    klfd.learn(demos, quaternion_start=3).save(directory / "model/klfd.spd.json")
-    klfd.GMMGMR(n_components=4, quaternion_start=3).fit(demos).save(directory / "model/gmm_gmr.json")
+    assert main(["learn", str(directory), "--no-recording"]) == 0
+    assert (directory / "model/klfd.spd.json").is_file() and (directory / "model/gmm_gmr.json").is_file()
     return directory
 
 

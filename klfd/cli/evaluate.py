@@ -24,8 +24,9 @@ EXAMPLES = """examples:
 def configure(parser) -> None:
     parser.add_argument("directory", metavar="DIR", help="session directory (manifest.json, demos/, model/)")
     parser.add_argument("--trials", type=int, default=10, help="trials per learned method (default 10)")
-    parser.add_argument("--methods", default="demos,klfd,gmm_gmr",
-                        help="comma-separated methods: demos, klfd, gmm_gmr (default all three)")
+    parser.add_argument("--methods", default=None,
+                        help="comma-separated methods: demos, klfd, gmm_gmr (default: demos, klfd, and gmm_gmr "
+                             "when DIR/model/gmm_gmr.json exists, as 'klfd learn' writes it for trajectory sessions)")
     parser.add_argument("--replays", type=int, default=3,
                         help="replays of each demonstration at its own location (default 3)")
     parser.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
@@ -57,10 +58,10 @@ def run(args) -> int:
 
     from evaluation.executors import run_trials
     from evaluation.report import format_table, metrics_frame, write_metrics
-    from evaluation.session_plan import parse_methods, plan_session
+    from evaluation.session_plan import default_methods, parse_methods, plan_session
     from klfd.errors import UserError
 
-    methods = parse_methods(args.methods)
+    methods = parse_methods(args.methods) if args.methods else default_methods(args.directory)
     if args.beans is not None and args.beans < 0:
         raise UserError(f"--beans: expected a non-negative number, got {args.beans}")
     started = time.perf_counter()
@@ -90,7 +91,8 @@ def run(args) -> int:
               f"{row['reason']}", file=sys.stderr)
     timings = [r.timings for r in results if r.timings]
     if timings:
-        parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings) for key in ("world", "ik", "physics", "control")}
+        parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
+                 for key in ("wall", "cpu", "world", "ik", "physics", "control")}
         print("mean wall seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
               + f"; total {time.perf_counter() - started:.1f} s", file=sys.stderr)
     print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
