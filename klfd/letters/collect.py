@@ -142,8 +142,10 @@ class _Handler(BaseHTTPRequestHandler):
         self._json(HTTPStatus.OK, {"saved": path.name})
 
 
-def serve(out_dir, port: int = 8765, log=print) -> None:
-    """Serve the page until interrupted (Ctrl-C)."""
+def serve(out_dir, port: int = 8765, log=None) -> None:
+    """Serve the page until interrupted (Ctrl-C); ``log`` defaults to
+    printing each line at once."""
+    log = log or (lambda line: print(line, flush=True))
     with CollectionServer(out_dir, port, log) as server:
         log(f"collecting demonstrations into {server.out_dir}; open {server.url} (Ctrl-C to stop)")
         server.serve_forever()
