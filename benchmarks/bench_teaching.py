@@ -157,7 +157,8 @@ def recording_cost(steps: int) -> dict:
         totals["close"] = clock() - a
         size = writer.path.stat().st_size
     world.close()
-    per_step = {k: v / steps * 1e6 for k, v in totals.items()}
+    per_step = {k: v / steps * 1e6 for k, v in totals.items() if k != "close"}
+    per_step["close_ms"] = totals["close"] * 1e3
     per_step["bytes_per_second"] = size / (steps * world.time_step)
     return per_step
 
@@ -186,7 +187,7 @@ def main() -> int:
           f"MCAP writer {med['writer']:.1f} us (amortised: flushes, encoding, compression, /tf)")
     print(f"   writer / (step + state) = {med['writer'] / teaching_step:.1%};  writer / step alone = "
           f"{med['writer'] / med['step']:.1%}")
-    print(f"   close (summary + fsync + rename) {med['close'] / 1e3:.1f} ms once;  file {med['bytes_per_second'] / 1024:.0f} KiB "
+    print(f"   close (summary + fsync + rename) {med['close_ms']:.1f} ms once;  file {med['bytes_per_second'] / 1024:.0f} KiB "
           f"per simulated second")
 
     if not args.skip_beans:

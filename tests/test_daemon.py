@@ -271,3 +271,14 @@ def test_klfd_demo_prints_the_reply_and_fails_on_an_error_reply(daemon):
     nobody = subprocess.run([sys.executable, "-m", "klfd.cli.main", "demo", "--port", "1", "status"],
                             capture_output=True, text=True, timeout=60)
     assert nobody.returncode == 2 and "no daemon" in nobody.stderr
+
+
+def test_klfd_daemon_refuses_a_non_loopback_host(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "never"
+    result = subprocess.run([sys.executable, "-m", "klfd.cli.main", "daemon", "--out", str(out), "--host", "0.0.0.0",
+                             "--port", "0"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "not a loopback address" in result.stderr
+    assert not out.exists()
