@@ -148,6 +148,7 @@ def test_two_clients_at_once(daemon, client):
         mark = other.call("keyframe")
     thread.join()
     assert results["hand"]["steps"] == 240
+    assert results["hand"]["wall_seconds"] >= 0.999  # real-time pace: simulated time never runs ahead
     assert 0 < mark["sample_index"] < client.call("status")["demo"]["samples"] - 1
     assert 0.0 < mark["time"] < 1.0
 
