@@ -65,8 +65,10 @@ class Timers:
         setattr(obj, name, timed)
 
 
-def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = False) -> dict:
-    """One demonstration of ``skill`` streamed through the API, recorded."""
+def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = False, record: bool = True) -> dict:
+    """One demonstration of ``skill`` streamed through the API, recorded
+    (``record=False``: the same hand stream without start/end, so nothing is
+    recorded and no state is read per step)."""
     config = load_session(ROOT / "sessions" / f"{skill}.toml")
     world_config = config.world_config()
     from dataclasses import replace
@@ -89,6 +91,8 @@ def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = Fal
                 status = client.call("status")
                 frame = (np.array(status["object_frame"][0]), np.array(status["object_frame"][1]))
                 script = teacher_script(skill, None, frame, seed, variation=Variation(**config.teacher.variation_kwargs()))
+                if not record:
+                    script = _without_events(script)
                 start = time.perf_counter()
                 play_script(client, script, status["time_step"])
                 wall = time.perf_counter() - start
@@ -99,6 +103,12 @@ def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = Fal
             server.close()
             daemon.close()
     return {"simulated": simulated, "wall": wall, "rtf": simulated / wall, "timers": timers}
+
+
+def _without_events(script):
+    from dataclasses import replace
+
+    return replace(script, events=[])
 
 
 def _timed_function(function, timers: Timers, label: str):
@@ -173,11 +183,14 @@ def main() -> int:
 
     print("1. teaching without beans, through the API, recording on (simulated s per wall s)")
     for skill in ("scoop", "pour", "place"):
-        api = [teach_through_api(skill, 0, 7 + r)["rtf"] for r in range(args.repeats)]
-        bare = [bare_world(skill, 0, 7 + r)["rtf"] for r in range(args.repeats)]
-        print(f"   {skill:6s} API+recording {statistics.median(api):5.1f}x real time   "
-              f"(bare world, no API/recording {statistics.median(bare):5.1f}x)   runs: "
-              + ", ".join(f"{x:.1f}" for x in api))
+        api, idle, bare = [], [], []
+        for r in range(args.repeats):  # interleaved, so load changes hit all three alike
+            api.append(teach_through_api(skill, 0, 7 + r)["rtf"])
+            idle.append(teach_through_api(skill, 0, 7 + r, record=False)["rtf"])
+            bare.append(bare_world(skill, 0, 7 + r)["rtf"])
+        print(f"   {skill:6s} API + recording {statistics.median(api):5.1f}x real time   "
+              f"API, not recording {statistics.median(idle):5.1f}x   bare world {statistics.median(bare):5.1f}x   "
+              f"(API + recording runs: " + ", ".join(f"{x:.1f}" for x in api) + ")")
 
     print("\n3. recording cost per physics step (place world, no beans, interleaved)")
     costs = [recording_cost(args.steps) for _ in range(args.repeats)]
