@@ -46,8 +46,11 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert list(frame.columns) == COLUMNS + VERSION_COLUMNS
     assert list(frame["method"]) == ["demos", "demos", "klfd", "klfd", "gmm_gmr", "gmm_gmr"]
     assert frame["completed"].all(), list(frame["reason"])
-    assert set(frame.loc[frame["method"] == "klfd", "location"]) == {"held-out (0.760, 0.040)"}
-    assert set(frame.loc[frame["method"] == "demos", "location"]) == {"teach (0.740, -0.080)", "teach (0.780, 0.000)"}
+    facts = json.loads((directory / "manifest.json").read_text())["session"]
+    held_out = "held-out ({:.3f}, {:.3f})".format(*facts["evaluation_goal"])
+    taught = {"teach ({:.3f}, {:.3f})".format(*goal) for goal in facts["teaching_goals"]}
+    assert set(frame.loc[frame["method"] != "demos", "location"]) == {held_out}
+    assert set(frame.loc[frame["method"] == "demos", "location"]) == taught
     assert list(frame.loc[frame["method"] == "demos", "source"]) == ["demos/000.mcap", "demos/001.mcap"]
     # the demonstrations replayed where they were taught follow their path closely; learned skills at the
     # held-out goal may touch the bowl on the way (contact shows in their tracking error)
@@ -116,4 +119,4 @@ def test_unreachable_goal_is_recorded_as_not_completed_with_its_reason(session, 
     frame = pd.read_csv(directory / "metrics.csv")
     assert not frame["completed"].any()
     assert "reach" in frame["reason"][0]
-    assert "not completed: klfd at held-out (1.600, 0.000)" in err
+    assert "not completed: klfd at held-out (1.600, 0.000)" in err and "reach" in err
