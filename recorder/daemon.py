@@ -31,9 +31,7 @@ observer that raises is dropped with a warning; recording goes on.
 
 from __future__ import annotations
 
-import fcntl
 import json
-import os
 import sys
 import threading
 import time
@@ -44,9 +42,9 @@ import numpy as np
 
 from recorder.hand_path import step_targets
 from recorder.manifest import SessionManifest
-from recorder.mcap_writer import PART_SUFFIX, DemoWriter, RecordingConfig
+from recorder.mcap_writer import DemoWriter, RecordingConfig
 from recorder.protocol import PACES, Request, error_reply, ok_reply
-from recorder.recovery import recover_partial
+from recorder.session_directory import lock_directory, recover_leftovers
 from recorder.state_machine import CommandRejected, TeachingStateMachine
 from recorder.versions import software_versions
 
@@ -76,7 +74,7 @@ class TeachingDaemon:
         self.out_dir = Path(out_dir)
         self.demos_dir = self.out_dir / "demos"
         self.demos_dir.mkdir(parents=True, exist_ok=True)
-        self._lock_file = _lock_directory(self.out_dir)
+        self._lock_file = lock_directory(self.out_dir)
         self.pace = pace
         self.recording = recording or RecordingConfig()
         self.observers = list(observers or [])
@@ -84,7 +82,7 @@ class TeachingDaemon:
         self.manifest = SessionManifest.load(self.out_dir)
         if session:
             self.manifest.session.update(session)
-        self.recovered = self._recover_leftovers()
+        self.recovered = recover_leftovers(self.out_dir, self.manifest)
         self.manifest.save()
 
         self._lock = threading.RLock()
@@ -105,36 +103,6 @@ class TeachingDaemon:
         from recorder.world import TeachingWorld  # noqa: PLC0415 - pybullet only when a daemon runs
 
         return TeachingWorld(config)
-
-    def _recover_leftovers(self) -> list:
-        """Turn every ``demos/NNN.mcap.part`` into ``NNN.mcap`` marked recovered;
-        settle manifest entries left at ``recording``."""
-        results = []
-        for part in sorted(self.demos_dir.glob("*.mcap" + PART_SUFFIX)):
-            stem = part.name.split(".")[0]
-            if not stem.isdigit():
-                continue
-            index = int(stem)
-            final = part.with_name(part.name[: -len(PART_SUFFIX)])
-            if final.exists():
-                print(f"klfd daemon: warning: {part} left alone, {final.name} exists", file=sys.stderr)
-                continue
-            result = recover_partial(part, final)
-            counts = result.topic_counts
-            self.manifest.upsert(
-                index, file=f"demos/{final.name}", status="recovered", usable=False,
-                samples=counts.get("/joint_states", 0), events=list(result.events),
-                end_time=result.last_time, recovery=result.stopped_at[:200],
-            )
-            results.append(result)
-        for demo in self.manifest.demos:
-            if demo.get("status") == "recording":
-                final = self.out_dir / demo.get("file", f"demos/{demo['index']:03d}.mcap")
-                demo["status"] = "recovered" if final.exists() else "interrupted"
-                demo["usable"] = False
-                if not final.exists():
-                    demo["note"] = "file missing"
-        return results
 
     # ------------------------------------------------------------- dispatching
     def handle(self, request: Request) -> dict:
@@ -305,13 +273,15 @@ class TeachingDaemon:
             return self._close_demo("discarded", usable=False, reason=reason)
 
     def _close_demo(self, status: str, usable: bool, **extra) -> dict:
+        """Close the open file with ``status`` (complete, discarded or
+        interrupted) and record it in the manifest; ``extra`` goes to both."""
         demo = self.machine.end() if status == "complete" else self.machine.discard()
         writer, self._writer = self._writer, None
         summary = {
             "status": status, "samples": self._samples, "keyframes": len(demo.keyframes),
             "segments": len(demo.segments), "end_time": self.world.time,
         }
-        path = writer.close({**summary, "demo_index": demo.index, "demo_type": demo.demo_type,
+        path = writer.close({**summary, **extra, "demo_index": demo.index, "demo_type": demo.demo_type,
                              "message_counts": json.dumps(writer.message_counts)})
         entry = self.manifest.entry(demo.index) or {}
         duration = self.world.time - float(entry.get("start_time", self.world.time))
@@ -407,7 +377,7 @@ class TeachingDaemon:
             if self.machine.demo is not None and self._writer is not None:
                 interrupted = self.machine.demo.index
                 self._event("interrupted", detail=reason)
-                self._close_demo_interrupted(reason)
+                self._close_demo("interrupted", usable=False, reason=reason)
             self.closed = True
             for observer in self.observers:
                 close = getattr(observer, "close", None)
@@ -420,15 +390,6 @@ class TeachingDaemon:
             self.manifest.save()
             self._lock_file.close()
             return interrupted
-
-    def _close_demo_interrupted(self, reason: str) -> None:
-        demo = self.machine.discard()
-        writer, self._writer = self._writer, None
-        summary = {"status": "interrupted", "samples": self._samples, "keyframes": len(demo.keyframes),
-                   "segments": len(demo.segments), "end_time": self.world.time}
-        writer.close({**summary, "demo_index": demo.index, "demo_type": demo.demo_type, "reason": reason})
-        self.manifest.upsert(demo.index, usable=False, reason=reason, keyframe_samples=list(demo.keyframes),
-                             segment_samples=[list(s) for s in demo.segments], **summary)
 
 
 def _object_to_base(object_frame, poses: np.ndarray) -> np.ndarray:
@@ -445,19 +406,3 @@ def _jsonable(value):
     if is_dataclass(value):
         value = asdict(value)
     return json.loads(json.dumps(value, default=str))
-
-
-def _lock_directory(directory: Path):
-    """Hold an exclusive lock on ``directory/.daemon.lock`` for the daemon's
-    life (released by the OS even after SIGKILL)."""
-    handle = open(directory / ".daemon.lock", "a+")
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        handle.close()
-        raise ValueError(f"{directory}: another daemon is recording into this directory") from None
-    handle.seek(0)
-    handle.truncate()
-    handle.write(str(os.getpid()))
-    handle.flush()
-    return handle
