@@ -12,6 +12,7 @@ HELP = "run a scripted teaching session against the daemon"
 EXAMPLES = """examples:
   klfd teach sessions/scoop.toml --out runs/scoop
   klfd teach sessions/place.toml --out runs/place-small --small      # few beans, short demos
+  klfd teach sessions/scoop.toml --out runs/scoop-200 --beans 200     # a lighter bowl
   klfd teach sessions/pour.toml --out runs/pour --subprocess         # daemon as a separate process
 """
 
@@ -20,6 +21,8 @@ def configure(parser) -> None:
     parser.add_argument("session", metavar="SESSION.toml", help="session file (sessions/*.toml)")
     parser.add_argument("--out", required=True, metavar="DIR", help="session directory (created if missing)")
     parser.add_argument("--small", action="store_true", help="apply the session's [small] overrides (fast)")
+    parser.add_argument("--beans", type=int, default=None, metavar="N",
+                        help="beans in the bowl instead of the session's n_beans (scooping)")
     parser.add_argument("--subprocess", action="store_true",
                         help="run the daemon as a 'klfd daemon' subprocess (default: a server thread)")
     parser.add_argument("--no-rrd", action="store_true", help="do not write the live DIR/teach.rrd")
@@ -33,6 +36,12 @@ def run(args) -> int:
     from recorder.teach_session import teach_session
 
     config = load_session(args.session, small=args.small)
+    if args.beans is not None:
+        from dataclasses import replace
+
+        if args.beans < 0:
+            raise ValueError(f"--beans: expected a count >= 0, got {args.beans}")
+        config = replace(config, n_beans=args.beans)
     attach = None
     if not args.no_rrd and not args.subprocess:
         from viewer_blueprints.teaching_recording import attach_teaching_recording
