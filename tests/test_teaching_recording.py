@@ -217,3 +217,43 @@ def test_bad_rates_are_refused(tmp_path):
         TeachingRecording(tmp_path / "x.rrd", rate_hz=0)
     with pytest.raises(ValueError, match="flush_period"):
         TeachingRecording(tmp_path / "x.rrd", flush_period=float("nan"))
+
+
+def _has_mesa() -> bool:
+    return subprocess.run(["dpkg", "-s", "mesa-vulkan-drivers"], capture_output=True).returncode == 0
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no headless viewer")
+def test_streams_live_to_a_viewer_on_loopback(tmp_path):
+    from rerun.experimental import ViewerClient
+
+    from viewer_blueprints.viewer_process import free_port, start_viewer, stop_group, wait_for_port
+
+    port = free_port()
+    viewer = start_viewer([sys.executable, "-m", "rerun_cli", "--headless", "--bind", "127.0.0.1", "--port", str(port)],
+                          quiet=True)
+    try:
+        assert wait_for_port(port, viewer), "headless viewer did not start"
+        url = f"rerun+http://127.0.0.1:{port}/proxy"
+        daemon = TeachingDaemon(tmp_path / "s", SCOOP, pace="fast")
+        recording = attach_teaching_recording(daemon, viewer_url=url)
+        try:
+            assert daemon.handle(Request("start", {"type": "trajectory"}))["ok"]
+            _move(daemon, 0.25, 0.01)
+            recording.flush()
+            recording.rec.flush()
+            client = ViewerClient.connect(url)
+            deadline = time.monotonic() + 20
+            seen = []
+            while time.monotonic() < deadline:
+                seen = [r for r in client.get_state().recordings if r.store_id.startswith("Recording:klfd_teach:")]
+                if seen and any(t.name == "sim_time" and t.end > 0 for t in seen[0].timelines):
+                    break
+                time.sleep(0.2)
+            assert seen and any(t.name == "sim_time" and t.end > 0 for t in seen[0].timelines), seen
+        finally:
+            daemon.close()
+        assert recording.path.is_file()  # the file is written as well
+    finally:
+        stop_group(viewer)

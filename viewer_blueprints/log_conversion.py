@@ -53,15 +53,6 @@ def thin_path(points: np.ndarray, max_points: int) -> np.ndarray:
     return points[keep]
 
 
-def _derivatives(demo, config):
-    """The velocity and acceleration the conversion used, if the core
-    exposes them (saves re-smoothing at every shown iteration)."""
-    from klfd import conversion
-
-    helper = getattr(conversion, "conversion_derivatives", None)
-    return helper(demo, config) if helper is not None else (None, None)
-
-
 def log_conversion(rec: rr.RecordingStream, paths: LearningPaths, demonstrations, traces, config, radius: float,
                    max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS,
                    max_path_points: int = DEFAULT_MAX_PATH_POINTS) -> dict:
@@ -77,7 +68,7 @@ def log_conversion(rec: rr.RecordingStream, paths: LearningPaths, demonstrations
     -------
     dict with per-demonstration ``iterations`` and ``reproductions`` counts.
     """
-    from klfd.conversion import reproduce_through
+    from klfd.conversion import conversion_derivatives, reproduce_through
 
     counts = {"iterations": [], "reproductions": []}
     last_iteration = 0
@@ -102,7 +93,7 @@ def log_conversion(rec: rr.RecordingStream, paths: LearningPaths, demonstrations
                          columns=rr.Scalars.columns(scalars=np.asarray(trace.max_errors, dtype=float)[: n_iter + 1]))
 
         shown = shown_iterations(n_iter, max_reproductions)
-        velocity, acceleration = _derivatives(demo, config)
+        velocity, acceleration = conversion_derivatives(demo, config)  # as the conversion used them
         strips = []
         for k in shown:
             reproduction = reproduce_through(demo, keyframe_sets[k], config, velocity=velocity, acceleration=acceleration)
