@@ -201,3 +201,10 @@ def test_headless_screenshot_of_learn_rrd_with_its_blueprint_is_not_blank(learne
     _screenshot(empty, tmp_path / "empty.rbl", blank)
     drawn, baseline = _colourful_pixels(shot), _colourful_pixels(blank)
     assert drawn > 2000 and drawn > 10 * max(baseline, 1), (drawn, baseline)
+
+
+@pytest.mark.parametrize(("option", "value"), [("--threshold", "-1"), ("--cutoff-hz", "0"), ("--keyframe-speed", "nan"),
+                                               ("--quaternion-weight", "-0.5"), ("--gmm-components", "0")])
+def test_bad_parameters_are_named_before_anything_is_read(tmp_path, capsys, option, value):
+    code, _, err = _learn(capsys, tmp_path / "not-even-a-session", option, value)
+    assert code == 2 and err.startswith(f"klfd learn: {option}: expected") and len(err.strip().splitlines()) == 1

@@ -22,10 +22,10 @@ numbers, "determined empirically"):
 
 - state ``[px, py, pz, qx, qy, qz, qw]``, ``quaternion_start`` = 3;
 - weights 1 on positions (metres) and ``quaternion_weight`` = 0.1 on each
-  quaternion component, so a weighted unit is a metre of position or, for
-  small rotations (|Δq| ≈ θ/2), 20 m per radian: 1 cm ≈ 5.7°;
+  quaternion component; a rotation by θ changes the quaternion by
+  |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
 - ``threshold`` = 0.005: conversion stops when the spline through the
-  keyframes stays within 5 mm (or ≈ 3° of tool orientation, or a mix) of
+  keyframes stays within 5 mm (or ≈ 5.7° of tool orientation, or a mix) of
   the smoothed demonstration;
 - ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
   times (keyframe demonstrations, §4.3);
@@ -172,7 +172,13 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
         notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.cutoff_hz} Hz "
                  f"Gaussian filter); robot shown replaying {result.used[0].path.name}"]
         notes += [f"warning: {line}" for line in result.skipped + result.notes]
-        log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes, gmm_skipped=result.gmm_skipped)
+        try:
+            log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes,
+                         gmm_skipped=result.gmm_skipped)
+        except BaseException:
+            rec.disconnect()
+            temporary.unlink(missing_ok=True)
+            raise
         finish(rec, temporary, path)
     finally:
         if urdf_file is not None:

@@ -19,7 +19,7 @@ EXAMPLES = """examples:
   klfd view runs/scoop/learn.rrd --web              # then look at every stage
 
 parameters (robot states [px py pz qx qy qz qw] in the object frame):
-  --threshold 0.005 weighted units: 5 mm of position, or about 3 degrees of
+  --threshold 0.005 weighted units: 5 mm of position, or about 5.7 degrees of
   tool orientation with --quaternion-weight 0.1 (|dq| ~ angle/2).
 """
 
@@ -44,10 +44,16 @@ def run(args) -> int:
     from klfd.errors import UserError
     from viewer_blueprints.learn_session import LearnSettings, learn_session
 
+    import math
+
     if args.gmm_components < 1:
         raise UserError(f"--gmm-components: expected a positive integer, got {args.gmm_components}")
-    if not args.quaternion_weight >= 0:
+    if not (math.isfinite(args.quaternion_weight) and args.quaternion_weight >= 0):
         raise UserError(f"--quaternion-weight: expected a non-negative number, got {args.quaternion_weight}")
+    for option in ("threshold", "cutoff_hz", "keyframe_speed"):
+        value = getattr(args, option)
+        if not (math.isfinite(value) and value > 0):
+            raise UserError(f"--{option.replace('_', '-')}: expected a positive number, got {value}")
     settings = LearnSettings(threshold=args.threshold, quaternion_weight=args.quaternion_weight,
                              cutoff_hz=args.cutoff_hz, keyframe_speed=args.keyframe_speed,
                              gmm_components=args.gmm_components, gmm_seed=args.seed,
