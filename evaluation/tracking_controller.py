@@ -182,8 +182,8 @@ class ExecutionLog:
         Times (s) of the observations below (every ``observe_every`` steps).
     observed_q : ndarray, shape (k, 7)
         Joint positions (rad) at those times.
-    observations : list
-        Whatever ``observe`` returned at those times.
+    observed_tool : ndarray, shape (k, 3)
+        Tool positions (m, base frame) at those times.
     timings : dict
         Wall seconds spent in "physics" (world steps) and "control".
     """
@@ -192,7 +192,7 @@ class ExecutionLog:
     tracking_error_max_m: float
     observed_t: np.ndarray
     observed_q: np.ndarray
-    observations: list = field(default_factory=list)
+    observed_tool: np.ndarray
     timings: dict = field(default_factory=dict)
 
 
@@ -202,29 +202,36 @@ def execute(
     step: Callable[[np.ndarray], None],
     tool_link: int,
     *,
-    observe: Callable[[], object] | None = None,
+    observe: Callable[[], None] | None = None,
     observe_every: int = 10,
     on_step: Callable[[int], None] | None = None,
 ) -> ExecutionLog:
     """Track ``plan`` with ``controller``, calling ``step(torque)`` once per physics step.
 
-    ``on_step(k)`` (optional) runs after step ``k`` (e.g. to release a block).
+    ``observe()`` (optional) runs before every ``observe_every``-th step and
+    the last, when joints and tool are recorded; ``on_step(k)`` (optional)
+    runs after step ``k`` (e.g. to release a block).
     """
     client, body = controller.client, controller.body
     errors = []
-    obs_t, obs_q, observations = [], [], []
+    obs_t, obs_q, obs_tool = [], [], []
     physics = control = 0.0
     for k in range(plan.n_steps):
         start = time.perf_counter()
         q, qd = controller.joint_state()
-        if k % observe_every == 0 or k == plan.n_steps - 1:
+        observing = k % observe_every == 0 or k == plan.n_steps - 1
+        tool = None
+        if observing or plan.skill_start <= k < plan.skill_stop:
+            tool = np.asarray(pybullet.getLinkState(body, tool_link, computeForwardKinematics=True,
+                                                    physicsClientId=client)[4])
+        if observing:
             obs_t.append(plan.t[k])
             obs_q.append(q)
+            obs_tool.append(tool)
             if observe is not None:
-                observations.append(observe())
+                observe()
         if plan.skill_start <= k < plan.skill_stop:
-            tool = pybullet.getLinkState(body, tool_link, computeForwardKinematics=True, physicsClientId=client)[4]
-            errors.append(float(np.linalg.norm(np.asarray(tool) - plan.tool_position[k])))
+            errors.append(float(np.linalg.norm(tool - plan.tool_position[k])))
         tau = controller.torque(q, qd, plan.q[k], plan.qd[k], plan.qdd[k])
         middle = time.perf_counter()
         step(tau)
@@ -238,6 +245,6 @@ def execute(
         tracking_error_max_m=float(np.max(errors)),
         observed_t=np.asarray(obs_t),
         observed_q=np.asarray(obs_q),
-        observations=observations,
+        observed_tool=np.asarray(obs_tool),
         timings={"physics": physics, "control": control},
     )

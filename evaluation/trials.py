@@ -52,8 +52,8 @@ class TrialSettings:
     approach_speed_rad_s, approach_min_s: the move from the world's start
     joints to the skill's first pose. brake_s, hold_s: coming to rest after
     the skill, then still time before measuring. kp, kd: computed-torque
-    gains. observe_hz: rate of the joint and bean series returned for
-    logging. max_end_error_m: a trial whose tool ends farther than this from
+    gains. observe_hz: rate of the joint, tool and grams series returned
+    for logging; bean_hz: rate of the bean positions among them. max_end_error_m: a trial whose tool ends farther than this from
     its planned end pose did not finish (stuck on the bowl, say) and is not
     completed; contact on the way only shows in the tracking error.
     """
@@ -66,6 +66,7 @@ class TrialSettings:
     kp: float = 400.0
     kd: float = 40.0
     observe_hz: float = 30.0
+    bean_hz: float = 5.0
     max_end_error_m: float = 0.02
 
 
@@ -105,8 +106,10 @@ class TrialResult:
 
     row: dict with skill, method, location, trial, seed, grams,
     placement_error_m, tracking_error_m, tracking_error_max_m, completed,
-    reason, source. series: "t" (k,) s, "q" (k, 7) rad, "grams_in_spoon" (k,),
-    "grams_in_cup" (k,), "bean_positions" (N, 3) m at the end, "goal_xy".
+    reason, source. series: "t" (k,) s, "q" (k, 7) rad, "tool_position"
+    (k, 3) m, "grams_in_spoon" (k,), "grams_in_cup" (k,), "bean_t" (b,) s
+    with "bean_frames" (b arrays (N, 3) float32 m), "bean_positions" (N, 3)
+    m at the end, "planned_path" (n, 3) m, "object_frame" (7,), "goal_xy".
     timings: wall seconds per part (world, ik, physics, control, measure).
     """
 
@@ -193,12 +196,19 @@ def _run(spec: TrialSpec) -> TrialResult:
             if k == release_step:
                 world.release_block()
 
+        observe_every = max(1, int(round(1.0 / (settings.observe_hz * world.time_step))))
+        bean_every = max(1, int(round(settings.observe_hz / settings.bean_hz)))
+        grams_series, bean_t, bean_frames = [], [], []
+
         def observe():
             state = world.state()
-            return state.grams_in_spoon, state.grams_in_cup
+            if len(grams_series) % bean_every == 0:
+                bean_t.append(state.t)
+                bean_frames.append(world.bean_positions().astype(np.float32))
+            grams_series.append((state.grams_in_spoon, state.grams_in_cup))
 
         log = execute(plan, controller, lambda tau: world.step(joint_torque=tau), world.tool_link,
-                      observe=observe, observe_every=max(1, int(round(1.0 / (settings.observe_hz * world.time_step)))),
+                      observe=observe, observe_every=observe_every,
                       on_step=on_step if release_step is not None else None)
         timings.update(log.timings)
 
@@ -215,9 +225,12 @@ def _run(spec: TrialSpec) -> TrialResult:
         completed = bool(end_error <= settings.max_end_error_m)
         reason = "" if completed else (f"did not finish: the tool ended {end_error * 1000:.0f} mm from its planned "
                                        f"end (> {settings.max_end_error_m * 1000:.0f} mm)")
-        observed = np.asarray(log.observations, dtype=float).reshape(-1, 2)
-        series = dict(t=log.observed_t, q=log.observed_q, grams_in_spoon=observed[:, 0],
-                      grams_in_cup=observed[:, 1], bean_positions=np.asarray(world.bean_positions()),
+        observed = np.asarray(grams_series, dtype=float).reshape(-1, 2)
+        series = dict(t=log.observed_t, q=log.observed_q, tool_position=log.observed_tool,
+                      grams_in_spoon=observed[:, 0], grams_in_cup=observed[:, 1],
+                      bean_t=np.asarray(bean_t), bean_frames=bean_frames,
+                      bean_positions=np.asarray(world.bean_positions()), planned_path=targets[:, :3],
+                      object_frame=np.concatenate([position, quaternion]),
                       goal_xy=np.asarray(spec.goal_xy, dtype=float), skill_start_s=plan.t[plan.skill_start])
         timings["measure"] = time.perf_counter() - start
         row = _row(spec, grams=grams, placement_error_m=placement, tracking_error_m=log.tracking_error_mean_m,

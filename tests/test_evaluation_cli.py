@@ -61,14 +61,19 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert "Demonstrations" in captured.out and "Learned skills (KLfD)" in captured.out
     assert "scoop (g)" in captured.out
 
+    from viewer_blueprints.robot_model import JOINT_TRANSFORMS
     from viewer_blueprints.rrd_contents import blueprint_views, entity_rows, timeline_names
 
     rrd = directory / "evaluate.rrd"
     assert {"trial", "sim_time"} <= timeline_names(rrd)
     rows = entity_rows(rrd)
-    assert rows["/trials"] == 6 and rows["/world/beans"] == 6
-    assert rows["/beans/grams_in_spoon"] > 6 * 10
-    assert any(path.startswith("/robot_joints/") for path in rows)
+    per_trial = entity_rows(rrd, "trial")
+    assert per_trial["/trials"] == 6 and per_trial["/world/planned_path"] == 6
+    assert rows["/world/beans"] > 6 * 2  # frames during every trial and one at its end
+    over_time = entity_rows(rrd, "sim_time")
+    assert over_time["/beans/grams_in_spoon"] > 6 * 10
+    assert over_time["/world/tool"] == over_time["/beans/grams_in_spoon"]
+    assert any(path == JOINT_TRANSFORMS or path.startswith(JOINT_TRANSFORMS + "/") for path in rows)
     kinds = {view["kind"] for view in blueprint_views(directory / "evaluate.rbl")}
     assert {"3D", "TimeSeries", "TextLog"} <= kinds
     verify = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True)

@@ -12,8 +12,11 @@ Entities (base frame = the recording's root, metres):
 - the robot (URDF, static) and its joints over ``sim_time``
   (:class:`viewer_blueprints.robot_model.RobotModel`);
 - ``/beans/grams_in_spoon``, ``/beans/grams_in_cup``: grams over ``sim_time``;
-- ``/world/beans``: bean positions at the end of each trial, ``/world/goal``:
-  the goal location of each trial (both on ``trial`` and ``sim_time``);
+- ``/world/beans``: bean positions over ``sim_time`` (a few frames a second)
+  and at the end of each trial (also on ``trial``);
+- ``/world/tool``: the tool position over ``sim_time``; ``/world/planned_path``
+  (the skill placed at the goal) and ``/world/object_frame`` (the goal
+  object's frame) per trial, on both timelines;
 - ``/outcome/<skill>/<method>``: each trial's measure (grams, or mm for
   placing) and ``/tracking_error_mm/<method>``, on both timelines;
 - ``/trials``: one text line per trial (method, location, seed, result, reason).
@@ -86,6 +89,10 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
         robot.log_static(rec)
     for method, color in METHOD_COLORS.items():
         rec.log(f"/tracking_error_mm/{method}", rr.SeriesLines(colors=[color], names=[method]), static=True)
+    rec.log("/world/beans", rr.Points3D.from_fields(radii=[0.005], colors=[(110, 70, 40)]), static=True)
+    rec.log("/world/goal", rr.Points3D.from_fields(radii=[0.01], colors=[(220, 30, 30)]), static=True)
+    rec.log("/world/tool", rr.Points3D.from_fields(radii=[0.006], colors=[(250, 170, 40)]), static=True)
+    rec.log("/world/planned_path", rr.LineStrips3D.from_fields(colors=[(40, 200, 90)], radii=[0.002]), static=True)
     skills = {row["skill"] for row in rows}
     for skill in skills:
         for method, color in METHOD_COLORS.items():
@@ -102,14 +109,23 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
                 robot.log_joint_positions(rec, rr.TimeColumn("sim_time", duration=t), data["q"])
             _columns(rec, "/beans/grams_in_spoon", number, t, data["grams_in_spoon"])
             _columns(rec, "/beans/grams_in_cup", number, t, data["grams_in_cup"])
+            rec.send_columns("/world/tool", indexes=[rr.TimeColumn("sim_time", duration=t)],
+                             columns=rr.Points3D.columns(positions=np.asarray(data["tool_position"])))
+            rec.set_time("trial", sequence=number)
+            for bean_t, frame in zip(data["bean_t"], data["bean_frames"]):
+                rec.set_time("sim_time", duration=offset + float(bean_t))
+                rec.log("/world/beans", rr.Points3D(frame))
+            rec.set_time("sim_time", duration=offset)
+            rec.log("/world/planned_path", rr.LineStrips3D([np.asarray(data["planned_path"])]))
+            frame = np.asarray(data["object_frame"], dtype=float)
+            rec.log("/world/object_frame", rr.Transform3D(translation=frame[:3], quaternion=frame[3:]),
+                    rr.TransformAxes3D(0.05))
         rec.set_time("trial", sequence=number)
         rec.set_time("sim_time", duration=end)
         if data:
-            rec.log("/world/beans", rr.Points3D(np.asarray(data["bean_positions"]), radii=0.005,
-                                                colors=[(110, 70, 40)]))
+            rec.log("/world/beans", rr.Points3D(np.asarray(data["bean_positions"])))
             goal = np.asarray(data["goal_xy"], dtype=float)
-            rec.log("/world/goal", rr.Points3D([[goal[0], goal[1], 0.0]], radii=0.01, colors=[(220, 30, 30)],
-                                               labels=[row["location"]]))
+            rec.log("/world/goal", rr.Points3D([[goal[0], goal[1], 0.0]], labels=[row["location"]]))
         measure = row["placement_error_m"] * 1000 if row["skill"] == "place" else row["grams"]
         if np.isfinite(measure):
             rec.log(f"/outcome/{row['skill']}/{row['method']}", rr.Scalars([measure]))
