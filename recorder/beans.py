@@ -44,7 +44,8 @@ def create_beans(client: int, positions: np.ndarray) -> list[int]:
         return []
     shape = p.createCollisionShape(p.GEOM_SPHERE, radius=BEAN_RADIUS, physicsClientId=client)
     ids = p.createMultiBody(
-        BEAN_MASS, shape, -1, batchPositions=positions.tolist(), physicsClientId=client
+        BEAN_MASS, shape, -1, batchPositions=positions.tolist(), useMaximalCoordinates=True,
+        physicsClientId=client,
     )
     ids = [ids] if isinstance(ids, int) else list(ids)
     for body in ids:
@@ -99,7 +100,8 @@ def spoon_load_positions(
             collisionFramePositions=[list(c) for c, _ in boxes], physicsClientId=client,
         )
         origin = np.array([0.0, 0.0, 1.0])
-        scoop = p.createMultiBody(0.0, col, -1, origin.tolist(), list(tool_quaternion), physicsClientId=client)
+        scoop = p.createMultiBody(0.0, col, -1, origin.tolist(), list(tool_quaternion), useMaximalCoordinates=True,
+                                  physicsClientId=client)
         p.changeDynamics(scoop, -1, lateralFriction=objects.OBJECT_FRICTION, physicsClientId=client)
         rng = np.random.default_rng(0)
         local = grid_in_box(n, (assets.SCOOP_LENGTH, assets.SCOOP_WIDTH), BEAN_RADIUS + 0.0005, rng)

@@ -22,8 +22,11 @@ import pybullet as p
 
 from recorder import assets
 
-BOWL_INNER = (0.16, 0.11)
-"""Inner length (along the object x axis) and width of the bowl (m)."""
+BOWL_INNER = (0.18, 0.09)
+"""Inner length (along the object x axis) and width of the bowl (m): long
+and narrow, so that 450 beans lie about 2.5 cm deep and one 9 cm pass of
+the spoon gathers what the paper's demonstrations did (38 g); a 16 × 11 cm
+bowl gave about 32 g."""
 BOWL_WALL_HEIGHT = 0.07
 BOWL_WALL_THICKNESS = 0.01
 CUP_INNER = (0.09, 0.09)
@@ -71,7 +74,8 @@ def _walled_box(client: int, position, orientation, inner, height, thickness, rg
         [p.GEOM_BOX] * 4, halfExtents=half, visualFramePositions=offsets, rgbaColors=[rgba] * 4,
         physicsClientId=client,
     )
-    body = p.createMultiBody(0.0, col, vis, list(position), list(orientation), physicsClientId=client)
+    body = p.createMultiBody(0.0, col, vis, list(position), list(orientation), useMaximalCoordinates=True,
+                             physicsClientId=client)
     p.changeDynamics(body, -1, lateralFriction=OBJECT_FRICTION, restitution=0.0, physicsClientId=client)
     return body
 

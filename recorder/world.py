@@ -180,7 +180,8 @@ class TeachingWorld:
         )
         # a thick box, not GEOM_PLANE: a yawed box resting on a plane sank 2 mm and crept
         ground = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 3.0, 0.05], physicsClientId=c)
-        self.ground = p.createMultiBody(0.0, ground, -1, [0.0, 0.0, -0.05], physicsClientId=c)
+        self.ground = p.createMultiBody(0.0, ground, -1, [0.0, 0.0, -0.05], useMaximalCoordinates=True,
+                                        physicsClientId=c)
         p.changeDynamics(self.ground, -1, lateralFriction=objects.OBJECT_FRICTION, physicsClientId=c)
 
         self.arm = p.loadURDF(self.urdf_path, useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
