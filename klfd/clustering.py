@@ -24,7 +24,17 @@ Decisions where the paper is silent:
   two components could be ordered differently by two sequences; such
   components (a cycle of "comes before" between them) are merged again,
   and the remaining order is a topological order of "comes before",
-  ties broken by mean average index.
+  ties broken by mean average index, then by the members' mean *phase*
+  when ``phases`` are given (``klfd.learn`` passes each keyframe's time
+  as a fraction of its demonstration's duration). Split components that
+  no sequence orders (alternatives for one stretch of the average, each
+  from other demonstrations) often share one mean average index; without
+  the phase their order was their component number, which could send the
+  reproduction back and forth along a stroke.
+
+:func:`clusters_from_labels` turns any labelling of the keyframes into
+ordered clusters by these rules; the §4.2.1 graph-cut split
+(``klfd.graph_cut``) uses it too.
 """
 
 from __future__ import annotations
@@ -111,8 +121,8 @@ def _merge_order_cycles(labels: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return np.unique(strong[labels], return_inverse=True)[1].ravel()
 
 
-def _topological_order(count: int, before: np.ndarray, after: np.ndarray, position: np.ndarray) -> list[int]:
-    """Kahn's algorithm over "comes before" edges, lowest position first."""
+def _topological_order(count: int, before: np.ndarray, after: np.ndarray, position: np.ndarray, phase: np.ndarray) -> list[int]:
+    """Kahn's algorithm over "comes before" edges, lowest (position, phase) first."""
     successors: list[set[int]] = [set() for _ in range(count)]
     for b, a in zip(before.tolist(), after.tolist()):
         successors[b].add(a)
@@ -120,21 +130,116 @@ def _topological_order(count: int, before: np.ndarray, after: np.ndarray, positi
     for targets in successors:
         for a in targets:
             indegree[a] += 1
-    ready = [(position[c], c) for c in range(count) if indegree[c] == 0]
+    ready = [(position[c], phase[c], c) for c in range(count) if indegree[c] == 0]
     heapq.heapify(ready)
     order = []
     while ready:
-        _, component = heapq.heappop(ready)
+        _, _, component = heapq.heappop(ready)
         order.append(component)
         for a in successors[component]:
             indegree[a] -= 1
             if indegree[a] == 0:
-                heapq.heappush(ready, (position[a], a))
+                heapq.heappush(ready, (position[a], phase[a], a))
     return order
 
 
+def keyframe_offsets(alignment: MultiSequenceAlignment) -> tuple[list[int], np.ndarray]:
+    """Keyframe counts k_i of the aligned sequences and the node offsets
+    (N+1,) int64: node ``offsets[i] + k`` is keyframe k of sequence i."""
+    keyframe_counts = [int(path[-1, 0]) + 1 for path in alignment.paths]
+    return keyframe_counts, np.concatenate([[0], np.cumsum(keyframe_counts)]).astype(np.int64)
+
+
+def _checked_phases(phases, keyframe_counts: list[int]) -> np.ndarray:
+    """Phases of every node, shape (sum k_i,); zeros when ``phases`` is None."""
+    if phases is None:
+        return np.zeros(int(sum(keyframe_counts)))
+    if len(phases) != len(keyframe_counts):
+        raise ValueError(f"phases: expected {len(keyframe_counts)} arrays like the alignment, got {len(phases)}")
+    arrays = []
+    for index, (phase, count) in enumerate(zip(phases, keyframe_counts)):
+        array = np.asarray(phase, dtype=float).reshape(-1)
+        if array.size != count or not np.all(np.isfinite(array)):
+            raise ValueError(f"phases[{index}]: expected {count} finite numbers, got shape {np.shape(phase)}")
+        arrays.append(array)
+    return np.concatenate(arrays)
+
+
+def average_position(alignment: MultiSequenceAlignment, members) -> float:
+    """Mean index on ``alignment.average`` over the (keyframe, average index)
+    pairs of ``members`` (M, 2) (sequence, keyframe)."""
+    total, count = 0.0, 0
+    for sequence, keyframe in np.asarray(members, dtype=np.int64).reshape(-1, 2):
+        path = alignment.paths[int(sequence)]
+        on_average = path[path[:, 0] == keyframe, 1]
+        total += float(on_average.sum())
+        count += on_average.size
+    return total / count
+
+
+def clusters_from_labels(alignment: MultiSequenceAlignment, labels, phases=None) -> list[Cluster]:
+    """Ordered clusters from component labels of every keyframe.
+
+    Parameters
+    ----------
+    alignment : MultiSequenceAlignment
+    labels : array-like of int, shape (sum k_i,)
+        Component of node ``offsets[i] + k`` (:func:`keyframe_offsets`).
+    phases : sequence of array-like, each shape (k_i,), optional
+        Tie-break of the order (module docstring).
+
+    Returns
+    -------
+    list of Cluster in order; components that sequences visit in
+    contradictory order are merged first (module docstring).
+    """
+    paths = alignment.paths
+    keyframe_counts, offsets = keyframe_offsets(alignment)
+    node_phase = _checked_phases(phases, keyframe_counts)
+    labels = np.unique(np.asarray(labels, dtype=np.int64), return_inverse=True)[1].ravel()
+    labels = _merge_order_cycles(labels, offsets)
+    component_count = int(labels.max()) + 1
+    pair_labels = labels[np.concatenate([offsets[i] + path[:, 0] for i, path in enumerate(paths)])]
+    pair_positions = np.concatenate([path[:, 1] for path in paths]).astype(float)
+    pair_counts = np.bincount(pair_labels, None, component_count)
+    position = np.bincount(pair_labels, pair_positions, component_count) / pair_counts
+    phase = np.bincount(labels, node_phase, component_count) / np.bincount(labels, None, component_count)
+    order = _topological_order(component_count, *_precedence(labels, offsets), position, phase)
+
+    node_count = int(offsets[-1])
+    sequence_of_node = np.repeat(np.arange(len(paths)), keyframe_counts)
+    keyframe_of_node = np.arange(node_count) - np.repeat(offsets[:-1], keyframe_counts)
+    clusters = []
+    for component in order:
+        nodes = np.flatnonzero(labels == component)
+        members = np.column_stack([sequence_of_node[nodes], keyframe_of_node[nodes]]).astype(np.int64)
+        clusters.append(Cluster(members=members, average_position=float(position[component])))
+    return clusters
+
+
+def alignment_edges(alignment: MultiSequenceAlignment) -> tuple[np.ndarray, np.ndarray]:
+    """Graph edges (source node, target node), each (E,) int64: keyframes of
+    different sequences mapped to a common average index (nodes as in
+    :func:`keyframe_offsets`)."""
+    paths = alignment.paths
+    _, offsets = keyframe_offsets(alignment)
+    sources, targets = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
+    for s in range(len(paths)):
+        for t in range(s + 1, len(paths)):
+            keyframe_s, keyframe_t = _edges_between(paths[s], paths[t])
+            sources.append(offsets[s] + keyframe_s)
+            targets.append(offsets[t] + keyframe_t)
+    return np.concatenate(sources), np.concatenate(targets)
+
+
+def node_positions(alignment: MultiSequenceAlignment, sequences) -> np.ndarray:
+    """The checked ``sequences`` stacked as node states, shape (sum k_i, d)."""
+    keyframe_counts, _ = keyframe_offsets(alignment)
+    return np.concatenate(_checked_sequences(sequences, keyframe_counts))
+
+
 def cluster_keyframes(
-    alignment: MultiSequenceAlignment, distance_threshold: float | None = None, sequences=None
+    alignment: MultiSequenceAlignment, distance_threshold: float | None = None, sequences=None, phases=None
 ) -> list[Cluster]:
     """Connected components of keyframes aligned together, in order (§4.2).
 
@@ -147,6 +252,9 @@ def cluster_keyframes(
         keeps every edge.
     sequences : sequence of array-like, each shape (k_i, d), optional
         The aligned sequences; required with ``distance_threshold``.
+    phases : sequence of array-like, each shape (k_i,), optional
+        Each keyframe's time as a fraction of its sequence's duration; breaks
+        ties in the order of split components (module docstring).
 
     Returns
     -------
@@ -154,45 +262,20 @@ def cluster_keyframes(
         Ordered along the average; every keyframe is in exactly one cluster,
         and each sequence's keyframes appear in non-decreasing cluster order.
     """
-    paths = alignment.paths
-    keyframe_counts = [int(path[-1, 0]) + 1 for path in paths]
-    offsets = np.concatenate([[0], np.cumsum(keyframe_counts)]).astype(np.int64)
+    keyframe_counts, offsets = keyframe_offsets(alignment)
     if distance_threshold is not None:
         valid = isinstance(distance_threshold, numbers.Real) and math.isfinite(distance_threshold)
         if not (valid and distance_threshold >= 0):
             raise ValueError(f"distance_threshold: expected a finite number >= 0 or None, got {distance_threshold!r}")
         if sequences is None:
             raise ValueError("sequences: required with distance_threshold (edge lengths are keyframe distances)")
-    arrays = _checked_sequences(sequences, keyframe_counts) if sequences is not None else None
+    nodes = node_positions(alignment, sequences) if sequences is not None else None
 
-    sources, targets = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
-    for s in range(len(paths)):
-        for t in range(s + 1, len(paths)):
-            keyframe_s, keyframe_t = _edges_between(paths[s], paths[t])
-            if distance_threshold is not None:
-                length = np.linalg.norm(arrays[s][keyframe_s] - arrays[t][keyframe_t], axis=1)
-                keep = length <= distance_threshold
-                keyframe_s, keyframe_t = keyframe_s[keep], keyframe_t[keep]
-            sources.append(offsets[s] + keyframe_s)
-            targets.append(offsets[t] + keyframe_t)
-    sources, targets = np.concatenate(sources), np.concatenate(targets)
+    sources, targets = alignment_edges(alignment)
+    if distance_threshold is not None:
+        keep = np.linalg.norm(nodes[sources] - nodes[targets], axis=1) <= distance_threshold
+        sources, targets = sources[keep], targets[keep]
     node_count = int(offsets[-1])
     graph = coo_matrix((np.ones(len(sources)), (sources, targets)), shape=(node_count, node_count)).tocsr()
     _, labels = connected_components(graph, directed=False)
-
-    labels = _merge_order_cycles(labels, offsets)
-    component_count = int(labels.max()) + 1
-    pair_labels = labels[np.concatenate([offsets[i] + path[:, 0] for i, path in enumerate(paths)])]
-    pair_positions = np.concatenate([path[:, 1] for path in paths]).astype(float)
-    pair_counts = np.bincount(pair_labels, None, component_count)
-    position = np.bincount(pair_labels, pair_positions, component_count) / pair_counts
-    order = _topological_order(component_count, *_precedence(labels, offsets), position)
-
-    sequence_of_node = np.repeat(np.arange(len(paths)), keyframe_counts)
-    keyframe_of_node = np.arange(node_count) - np.repeat(offsets[:-1], keyframe_counts)
-    clusters = []
-    for component in order:
-        nodes = np.flatnonzero(labels == component)
-        members = np.column_stack([sequence_of_node[nodes], keyframe_of_node[nodes]]).astype(np.int64)
-        clusters.append(Cluster(members=members, average_position=float(position[component])))
-    return clusters
+    return clusters_from_labels(alignment, labels, phases)

@@ -23,10 +23,19 @@ members in both whose keyframes from its first member in k to its last member
 in k+1 are joined by timed intervals (all inside trajectory segments), the
 difference of its members' mean times; the duration is the average over such
 demonstrations. Mean times (rather than last-to-first) keep the total
-duration when a demonstration has several keyframes in one cluster. Where no
-demonstration gives a timed sample, the duration is the weighted distance
-‖w ⊙ (μ_{k+1} − μ_k)‖ divided by ``keyframe_speed``, at least
-``min_keyframe_duration``.
+duration when a demonstration has several keyframes in one cluster.
+
+Where no demonstration has members in both k and k+1 (split clusters,
+§4.2.1: alternatives drawn by different demonstrations, or a keyframe only
+some demonstrations have), a trajectory demonstration can still time the
+interval: with a its last cluster up to k and b its first from k+1 on, and
+timed intervals all the way, its time from a to b is shared among the
+intervals a…b in proportion to the distances ‖w ⊙ (μ_{i+1} − μ_i)‖
+(equally if they are all zero), and interval k gets its share; the
+duration is the mean over such demonstrations ("spanning"). Only where no
+trajectory times the interval either is the duration the weighted distance
+divided by ``keyframe_speed``, at least ``min_keyframe_duration`` (§4.3:
+keyframe demonstrations assume a constant average velocity).
 """
 
 from __future__ import annotations
@@ -81,6 +90,24 @@ def _interval_duration(sequences, by_sequence_k, by_sequence_next):
     return float(np.mean(samples)) if samples else None
 
 
+def _spanning_duration(sequences, grouped, k, distances):
+    """Interval k's share of demonstrations' timed spans over it (module docstring), or None."""
+    samples = []
+    for s in set().union(*grouped[: k + 1]) & set().union(*grouped[k + 1 :]):
+        a = max(i for i in range(k + 1) if s in grouped[i])
+        b = min(i for i in range(k + 1, len(grouped)) if s in grouped[i])
+        first, following = grouped[a][s], grouped[b][s]
+        lo, hi = int(first.min()), int(following.max())
+        if hi <= lo or not np.all(sequences[s].timed_interval[lo:hi]):
+            continue
+        span = float(sequences[s].t[following].mean() - sequences[s].t[first].mean())
+        total = float(distances[a:b].sum())
+        share = distances[k] / total if total > 0 else 1.0 / (b - a)
+        if span > 0:
+            samples.append(span * share)
+    return float(np.mean(samples)) if samples else None
+
+
 def estimate_spd(
     sequences: list[KeyframeSequence],
     cluster_members: list[np.ndarray],
@@ -111,7 +138,7 @@ def estimate_spd(
         Seconds; lower bound of speed-based durations.
     metadata : dict, optional
         Stored in the SPD; ``duration_sources`` is added (one of
-        "demonstrated" / "keyframe_speed" per interval).
+        "demonstrated" / "spanning" / "keyframe_speed" per interval).
 
     Returns
     -------
@@ -144,14 +171,18 @@ def estimate_spd(
         covariances *= flip[:, :, None] * flip[:, None, :]
     durations = np.empty(K - 1)
     sources = []
+    distances = np.linalg.norm(w * np.diff(means, axis=0), axis=1)
     for k in range(K - 1):
         demonstrated = _interval_duration(sequences, grouped[k], grouped[k + 1])
+        spanning = None if demonstrated is not None else _spanning_duration(sequences, grouped, k, distances)
         if demonstrated is not None:
             durations[k] = demonstrated
             sources.append("demonstrated")
+        elif spanning is not None and spanning > 0:
+            durations[k] = max(spanning, min_keyframe_duration)
+            sources.append("spanning")
         else:
-            distance = float(np.linalg.norm(w * (means[k + 1] - means[k])))
-            durations[k] = max(distance / keyframe_speed, min_keyframe_duration)
+            durations[k] = max(float(distances[k]) / keyframe_speed, min_keyframe_duration)
             sources.append("keyframe_speed")
     info = dict(metadata or {})
     info["duration_sources"] = sources

@@ -95,3 +95,28 @@ def test_empty_clusters_are_rejected():
         estimate_spd([a], [np.array([[0, 0]]), np.zeros((0, 2), int)])
     with pytest.raises(ValueError, match="at least one cluster"):
         estimate_spd([a], [])
+
+
+def test_an_interval_no_demo_has_both_ends_of_is_timed_by_the_trajectories_spanning_it():
+    # Split clusters: demo a passes 0 -> 1 -> 3, demo b passes 0 -> 2 -> 3; the
+    # middle clusters hold one each, so no demo has members in clusters 1 and 2.
+    # Each demo's time over the span 0.5 s is shared by distance, not taken
+    # from the keyframe speed (the paper times trajectory intervals by the
+    # demonstrations).
+    a = _sequence([[0.0], [1.0], [3.0]], t=[0.0, 1.0, 2.0], from_trajectory=[True] * 3, timed=[True, True])
+    b = _sequence([[0.0], [2.0], [3.0]], t=[0.0, 1.5, 2.5], from_trajectory=[True] * 3, timed=[True, True])
+    members = [np.array([[0, 0], [1, 0]]), np.array([[0, 1]]), np.array([[1, 1]]), np.array([[0, 2], [1, 2]])]
+    spd = estimate_spd([a, b], members, keyframe_speed=100.0)
+    # a spans clusters 1 -> 3 in 1.0 s over distances |2-1| + |3-2| = 2: interval 1->2 gets 0.5 s;
+    # b spans 0 -> 2 in 1.5 s over |1-0| + |2-1| = 2: interval 1->2 gets 0.75 s.
+    assert spd.metadata["duration_sources"] == ["demonstrated", "spanning", "demonstrated"]
+    np.testing.assert_allclose(spd.durations, [1.0, (0.5 + 0.75) / 2, 1.0])
+
+
+def test_untimed_spans_still_fall_back_to_the_keyframe_speed():
+    a = _sequence([[0.0], [1.0], [3.0]])  # marked keyframes: no timed interval
+    b = _sequence([[0.0], [2.0], [3.0]])
+    members = [np.array([[0, 0], [1, 0]]), np.array([[0, 1]]), np.array([[1, 1]]), np.array([[0, 2], [1, 2]])]
+    spd = estimate_spd([a, b], members, keyframe_speed=2.0)
+    assert spd.metadata["duration_sources"] == ["keyframe_speed"] * 3
+    np.testing.assert_allclose(spd.durations, [0.5, 0.5, 0.5])
