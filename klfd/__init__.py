@@ -44,6 +44,7 @@ _EXPORTS = {
     "MultiSequenceAlignment": "klfd.alignment",
     "cluster_keyframes": "klfd.clustering",
     "Cluster": "klfd.clustering",
+    "cluster_with": "klfd.cluster_methods",
     "SPD": "klfd.spd",
     "LearningConfig": "klfd.learning",
     "LearningStages": "klfd.learning",

@@ -3,7 +3,8 @@
     demonstrations ──► preprocess (quaternion sign continuity, Gaussian filter at cutoff_hz, derivatives)
                    ──► conversion (§4.1, trajectory segments → keyframes)
                    ──► alignment (§4.2, DTW multi-sequence alignment of weighted keyframe positions)
-                   ──► clustering (§4.2, connected components, optional distance threshold)
+                   ──► clustering (§4.2, connected components, optional distance threshold;
+                       or a §4.2.1 alternative, ``LearningConfig.clustering``)
                    ──► statistics (§4.2/§4.3, per-cluster μ_k, Σ_k, velocity, acceleration, durations) ──► SPD
 
 ``learn_stages`` returns every intermediate (for logging each stage) and the
@@ -24,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from klfd.cluster_methods import check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
@@ -66,6 +68,12 @@ class LearningConfig:
         Seconds; lower bound of such durations (duplicated keyframes).
     cluster_distance_threshold : float or None
         §4.2.1 split of coarse clusters (weighted units); None = off.
+        Works with ``clustering`` "connected" and "ordered-split".
+    clustering : str
+        How keyframes become clusters (``klfd.cluster_methods``):
+        "connected" (default, the paper's §4.2 connected components),
+        "ordered-split", "graph-cut", "median-count" or "max-count" (the
+        §4.2.1 alternatives).
     quaternion_start : int or None
         Column of the x-y-z-w quaternion in the state (3 for
         [px, py, pz, qx, qy, qz, qw]); None when there is none.
@@ -81,6 +89,7 @@ class LearningConfig:
     keyframe_speed: float = 0.1
     min_keyframe_duration: float = 0.05
     cluster_distance_threshold: float | None = None
+    clustering: str = "connected"
     quaternion_start: int | None = None
     covariance_regularization: float = 1e-6
     reproduction_rate_hz: float = DEFAULT_RATE_HZ
@@ -92,6 +101,7 @@ class LearningConfig:
         set_("keyframe_speed", _positive("keyframe_speed", self.keyframe_speed))
         set_("min_keyframe_duration", _positive("min_keyframe_duration", self.min_keyframe_duration))
         set_("cluster_distance_threshold", _positive("cluster_distance_threshold", self.cluster_distance_threshold, allow_none=True))
+        check_clustering(self.clustering, self.cluster_distance_threshold, "LearningConfig.clustering")
         set_("covariance_regularization", _positive("covariance_regularization", self.covariance_regularization))
         set_("reproduction_rate_hz", _positive("reproduction_rate_hz", self.reproduction_rate_hz))
         if self.weights is not None:
@@ -179,6 +189,14 @@ def _check_demonstrations(demos) -> list[Demonstration]:
     return demos
 
 
+def keyframe_phases(sequence: KeyframeSequence) -> np.ndarray:
+    """Each keyframe's time as a fraction of the sequence's duration, shape
+    (k,) in [0, 1] (zeros for a single keyframe); the order tie-break of
+    split clusters (``klfd.cluster_keyframes``)."""
+    span = float(sequence.t[-1] - sequence.t[0])
+    return (sequence.t - sequence.t[0]) / span if span > 0 else np.zeros(sequence.n_keyframes)
+
+
 def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_counter) -> LearningStages:
     """Run the KLfD chain (module docstring) and keep every stage.
 
@@ -195,7 +213,7 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     LearningStages
     """
     from klfd.alignment import align_sequences
-    from klfd.clustering import cluster_keyframes
+    from klfd.cluster_methods import cluster_with
 
     config = LearningConfig() if config is None else config
     demos = _check_demonstrations(demos)
@@ -219,7 +237,9 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     alignment = align_sequences(weighted)
     timings["alignment"] = clock() - started
     started = clock()
-    clusters = cluster_keyframes(alignment, distance_threshold=config.cluster_distance_threshold, sequences=weighted)
+    clusters = cluster_with(
+        config.clustering, alignment, weighted, config.cluster_distance_threshold, [keyframe_phases(s) for s in sequences]
+    )
     timings["clustering"] = clock() - started
     members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
 
