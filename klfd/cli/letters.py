@@ -28,6 +28,7 @@ EXAMPLES = """examples:
   klfd letters collect --out runs/my-demos               # then open the printed address
   klfd letters --out runs/mine --source runs/my-demos    # learn from what was collected
   klfd letters --out runs/quick --letters P,O --demos 2 --no-figures
+  klfd letters --out runs/split --clustering connected,ordered-split,median-count   # paper's clustering and §4.2.1 alternatives
 """
 
 RESULT_FILES = ("letters.csv", "letters.parquet", "letters.rrd")
@@ -46,6 +47,10 @@ def configure(parser) -> None:
     parser.add_argument("--threshold", type=float, default=None, metavar="PX", help="conversion threshold in pixels (default 4)")
     parser.add_argument("--cluster-distance-threshold", type=float, default=None, metavar="PX",
                         help="split clusters whose keyframes are farther apart (§4.2.1; default off, as in the paper)")
+    parser.add_argument("--clustering", default="connected", metavar="NAME[,NAME]",
+                        help="keyframe clustering(s): connected (default, the paper's §4.2), ordered-split, graph-cut, "
+                             "median-count, max-count (§4.2.1); the first is the experiment's KLfD, further ones are "
+                             "scored as klfd:NAME and get their own tables")
     parser.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
     parser.add_argument("--no-recording", action="store_true", help="do not write letters.rrd")
     parser.add_argument("--port", type=int, default=8765, help="collect: port on 127.0.0.1 (default 8765; 0 picks a free one)")
@@ -72,7 +77,18 @@ def _config(args):
         unknown = [letter for letter in letters if letter not in LASA_LETTERS]
         if unknown:
             raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_LETTERS)}")
-    config = ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed)
+    from klfd.cluster_methods import CLUSTERINGS, check_clustering
+
+    clusterings = tuple(p.strip() for p in args.clustering.split(",") if p.strip())
+    unknown = [name for name in clusterings if name not in CLUSTERINGS]
+    if not clusterings or unknown or len(set(clusterings)) != len(clusterings):
+        raise UserError(f"--clustering: expected distinct names among {', '.join(CLUSTERINGS)}, got {args.clustering!r}")
+    if args.cluster_distance_threshold is not None:
+        try:
+            check_clustering(clusterings[0], args.cluster_distance_threshold, "--clustering")
+        except ValueError as error:
+            raise UserError(str(error)) from None
+    config = ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed, clusterings=clusterings)
     if args.threshold is not None:
         config = dataclasses.replace(config, threshold_px=args.threshold)
     if args.cluster_distance_threshold is not None:
@@ -136,7 +152,7 @@ def run(args) -> int:
         written += write_letters_recording(out / "letters.rrd", result, skeletons)
         seconds["recording"] = time.perf_counter() - started
 
-    print(format_summary(result.rows, result.scoring))
+    print(format_summary(result.rows, result.scoring, config.clusterings[0]))
     print()
     print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
     total = time.perf_counter() - clock

@@ -22,6 +22,13 @@ Two ways of scoring, by source:
 The learning parameters are the experiment's, fixed for every letter
 (:class:`ExperimentConfig`); the paper says only that they were chosen
 empirically, per domain.
+
+Clusterings. ``ExperimentConfig.clusterings`` names one or more ways of
+clustering keyframes (``klfd.cluster_methods``: the paper's connected
+components and the §4.2.1 alternatives). The first is *the* KLfD of the
+experiment: ``method="klfd"`` rows, the figures and the recording. Every
+further one is learned from the same demonstrations and scored the same
+way under ``method="klfd:<clustering>"`` (e.g. ``klfd:ordered-split``).
 """
 
 from __future__ import annotations
@@ -37,6 +44,12 @@ from klfd.letters.teacher import MouseTeacherModel
 
 COLUMNS = ("letter", "input", "method", "demo", "cost")
 METHODS = ("demos", "klfd", "gmm_gmr")
+ALTERNATIVE_PREFIX = "klfd:"
+
+
+def alternative_method(clustering: str) -> str:
+    """The ``method`` of rows learned with a further clustering, e.g. ``klfd:graph-cut``."""
+    return ALTERNATIVE_PREFIX + clustering
 
 
 @dataclass(frozen=True)
@@ -59,7 +72,11 @@ class ExperimentConfig:
         a typical speed of careful mouse drawing.
     cluster_distance_px : float or None
         §4.2.1's distance threshold splitting coarse clusters, pixels; None
-        (the paper's method: plain connected components).
+        (the paper's method: plain connected components). Applies to the
+        clusterings that take one ("connected", "ordered-split").
+    clusterings : tuple of str
+        Keyframe clusterings to learn with (module docstring); the first is
+        the experiment's KLfD. Default ("connected",), the paper's §4.2.
     cutoff_hz : float
         Gaussian smoothing cut-off (the paper's 2 Hz).
     gmm_components : tuple of int
@@ -81,6 +98,7 @@ class ExperimentConfig:
     threshold_px: float = 4.0
     keyframe_speed_px_s: float = 250.0
     cluster_distance_px: float | None = None
+    clusterings: tuple[str, ...] = ("connected",)
     cutoff_hz: float = 2.0
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
@@ -91,12 +109,26 @@ class ExperimentConfig:
             raise ValueError(f"ExperimentConfig.n_demos: expected at least 1, got {self.n_demos}")
         if self.letters is not None:
             object.__setattr__(self, "letters", tuple(str(letter).upper() for letter in self.letters))
+        clusterings = (self.clusterings,) if isinstance(self.clusterings, str) else tuple(self.clusterings)
+        if not clusterings or len(set(clusterings)) != len(clusterings):
+            raise ValueError(f"ExperimentConfig.clusterings: expected distinct clustering names, got {clusterings!r}")
+        from klfd.cluster_methods import check_clustering
 
-    def learning_config(self):
+        for clustering in clusterings:
+            check_clustering(clustering, None, "ExperimentConfig.clusterings")
+        object.__setattr__(self, "clusterings", clusterings)
+
+    def learning_config(self, clustering: str | None = None):
+        """The ``klfd.LearningConfig`` of ``clustering`` (default the first of
+        ``clusterings``); the distance threshold goes only to clusterings
+        that take one."""
+        from klfd.cluster_methods import WITH_DISTANCE_THRESHOLD
         from klfd.learning import LearningConfig
 
+        clustering = self.clusterings[0] if clustering is None else clustering
+        threshold = self.cluster_distance_px if clustering in WITH_DISTANCE_THRESHOLD else None
         return LearningConfig(threshold=self.threshold_px, keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
-                              cluster_distance_threshold=self.cluster_distance_px)
+                              cluster_distance_threshold=threshold, clustering=clustering)
 
 
 @dataclass(eq=False)
@@ -114,6 +146,8 @@ class Cell:
         The SPD's reproduction (x in pixels).
     gmm : klfd.GMMGMR or None
     gmm_trajectory : klfd.Trajectory or None
+    alternatives : dict
+        Further clustering name -> (klfd.LearningStages, klfd.Trajectory).
     """
 
     letter: str
@@ -124,6 +158,7 @@ class Cell:
     klfd: object = None
     gmm: object = None
     gmm_trajectory: object = None
+    alternatives: dict = field(default_factory=dict)
 
 
 @dataclass(eq=False)
@@ -172,6 +207,9 @@ def learn_cell(cell: Cell, config: ExperimentConfig) -> Cell:
 
     cell.stages = learn_stages(cell.demos, config.learning_config())
     cell.klfd = cell.stages.spd.reproduce()
+    for clustering in config.clusterings[1:]:
+        stages = learn_stages(cell.demos, config.learning_config(clustering))
+        cell.alternatives[clustering] = (stages, stages.spd.reproduce())
     if cell.input == "TD":
         cell.gmm = fit_gmm_gmr(cell.stages.demonstrations, config)
         cell.gmm_trajectory = cell.gmm.reproduce()
@@ -191,6 +229,8 @@ def score_against_template(cell: Cell) -> list[dict]:
     rows = [_row(cell.letter, cell.input, "demos", i, normalized_dtw_cost(d.x, reference)) for i, d in enumerate(cell.demos)]
     if cell.klfd is not None:
         rows.append(_row(cell.letter, cell.input, "klfd", None, normalized_dtw_cost(cell.klfd.x, reference)))
+    for clustering, (_, trajectory) in cell.alternatives.items():
+        rows.append(_row(cell.letter, cell.input, alternative_method(clustering), None, normalized_dtw_cost(trajectory.x, reference)))
     if cell.gmm_trajectory is not None:
         rows.append(_row(cell.letter, cell.input, "gmm_gmr", None, normalized_dtw_cost(cell.gmm_trajectory.x, reference)))
     return rows
@@ -208,6 +248,8 @@ def score_leave_one_out(cell: Cell, config: ExperimentConfig) -> list[dict]:
         fold = learn_cell(Cell(cell.letter, cell.input, others, []), config)
         rows.append(_row(cell.letter, cell.input, "demos", i, np.mean([normalized_dtw_cost(d.x, reference) for d in others])))
         rows.append(_row(cell.letter, cell.input, "klfd", i, normalized_dtw_cost(fold.klfd.x, reference)))
+        for clustering, (_, trajectory) in fold.alternatives.items():
+            rows.append(_row(cell.letter, cell.input, alternative_method(clustering), i, normalized_dtw_cost(trajectory.x, reference)))
         if fold.gmm_trajectory is not None:
             rows.append(_row(cell.letter, cell.input, "gmm_gmr", i, normalized_dtw_cost(fold.gmm_trajectory.x, reference)))
     return rows

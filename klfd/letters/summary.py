@@ -16,6 +16,10 @@ The findings checked:
   both score lower than the demonstrations (mean cost);
 - (b) the best input type is hybrid for P, B and D, keyframe for M and
   trajectory for O and G.
+
+Rows of further clusterings (``method="klfd:<clustering>"``,
+:mod:`klfd.letters.experiment`) get the same two tables and findings each,
+after the experiment's own KLfD.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from klfd.letters.experiment import ALTERNATIVE_PREFIX
 
 PAPER_BEST_INPUT = {"P": "HD", "B": "HD", "D": "HD", "M": "KD", "O": "TD", "G": "TD"}
 """§6.3: the input type that gave the lowest cost per letter in the paper."""
@@ -130,11 +136,38 @@ def _format_table(table, columns: list[str], headers: list[str]) -> str:
     return "\n".join(lines).replace(" nan", "   -")
 
 
-def format_summary(rows, scoring: str = "template") -> str:
-    """The two tables and the findings as text."""
+def alternative_clusterings(rows) -> list[str]:
+    """Names of the further clusterings that have rows, in order of appearance."""
+    methods = dict.fromkeys(str(m) for m in rows["method"])
+    return [m[len(ALTERNATIVE_PREFIX):] for m in methods if m.startswith(ALTERNATIVE_PREFIX)]
+
+
+def rows_as_klfd(rows, clustering: str):
+    """``rows`` with the rows of a further clustering in place of ``klfd``'s."""
+    import pandas as pd
+
+    method = ALTERNATIVE_PREFIX + clustering
+    kept = rows[(rows["method"] != "klfd") & ~rows["method"].astype(str).str.startswith(ALTERNATIVE_PREFIX)]
+    chosen = rows[rows["method"] == method].copy()
+    chosen["method"] = "klfd"
+    return pd.concat([kept, chosen], ignore_index=True)
+
+
+def format_summary(rows, scoring: str = "template", clustering: str | None = None) -> str:
+    """The two tables and the findings as text; ``clustering`` names the
+    clustering of the ``klfd`` rows (printed when given), and every further
+    clustering in ``rows`` gets its own tables and findings."""
+    parts = [_format_one(rows, scoring, clustering)]
+    for other in alternative_clusterings(rows):
+        parts += ["", f"=== KLfD with clustering {other} ===", _format_one(rows_as_klfd(rows, other), scoring, other)]
+    return "\n".join(parts)
+
+
+def _format_one(rows, scoring: str, clustering: str | None) -> str:
     a, b = table_a(rows), table_b(rows)
     unit = "mean normalised DTW cost, px" + (" (leave-one-out against held-out demonstrations)" if scoring != "template" else " against the skeleton")
-    parts = [
+    parts = [] if clustering is None else [f"KLfD clustering: {clustering}"]
+    parts += [
         f"Fig. 14(a) trajectory input — {unit}",
         _format_table(a, ["demos", "demos_sd", "gmm_gmr", "klfd"], ["demos", "demos sd", "GMM+GMR", "KLfD"]),
     ]
