@@ -71,29 +71,24 @@ def run(args) -> int:
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
     results = run_trials(plan.specs, workers=args.workers, dask_address=args.dask, progress=not args.quiet)
     frame = metrics_frame([r.row for r in results])
-    csv_path, parquet_path = write_metrics(frame, plan.directory)
-    written = [csv_path, parquet_path]
-    if not args.no_recording:
-        from recorder.world import TeachingWorld, WorldConfig
-        from viewer_blueprints.evaluate_log import write_evaluation_recording
-
-        world = TeachingWorld(WorldConfig(skill=plan.skill, goal_xy=plan.held_out_xy, n_beans=0, mode="replay"))
-        try:
-            urdf, joints = world.urdf_path, list(world.joint_names)
-        finally:
-            world.close()
-        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
-                                                  [r.series for r in results], urdf, joints))
+    written = list(write_metrics(frame, plan.directory))
     print(format_table(frame))
-    failed = frame[~frame["completed"]]
-    for _, row in failed.iterrows():
+    for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
               f"{row['reason']}", file=sys.stderr)
     timings = [r.timings for r in results if r.timings]
     if timings:
         parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
                  for key in ("wall", "cpu", "world", "ik", "physics", "control")}
-        print("mean wall seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
-              + f"; total {time.perf_counter() - started:.1f} s", file=sys.stderr)
+        print("mean seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
+              + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    if not args.no_recording:
+        from recorder.assets import robot_urdf_path
+        from recorder.world import WorldConfig
+        from viewer_blueprints.evaluate_log import write_evaluation_recording
+
+        urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
+        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
+                                                  [r.series for r in results], str(urdf)))
     print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
     return 0 if frame["completed"].any() else 1
