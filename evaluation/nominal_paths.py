@@ -32,11 +32,9 @@ def nominal_path(skill: str, rate_hz: float = 100.0, speed: float = 1.0) -> tupl
         poses.append(np.concatenate([waypoint.position, quaternion_multiply(reference, local)]))
     times, rows = [0.0], [poses[0]]
     clock = 0.0
-    step = 1.0 / rate_hz
     for waypoint, start, end in zip(PLANS[skill].waypoints[1:], poses[:-1], poses[1:]):
         duration = waypoint.duration / speed
-        tau = np.arange(1, int(np.ceil(duration * rate_hz)) + 1) * step / duration
-        tau = np.minimum(tau, 1.0)
+        tau = np.linspace(0.0, 1.0, max(1, round(duration * rate_hz)) + 1)[1:]
         s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
         position = start[:3] + s[:, None] * (end[:3] - start[:3])
         orientation = slerp(np.tile(start[3:], (len(s), 1)), np.tile(end[3:], (len(s), 1)), s)
@@ -44,8 +42,9 @@ def nominal_path(skill: str, rate_hz: float = 100.0, speed: float = 1.0) -> tupl
         rows.extend(np.hstack([position, orientation]))
         clock += duration
         if waypoint.dwell > 0:
-            count = int(np.ceil(waypoint.dwell / speed * rate_hz))
-            times.extend(clock + np.arange(1, count + 1) * step)
+            dwell = waypoint.dwell / speed
+            count = max(1, round(dwell * rate_hz))
+            times.extend(clock + np.linspace(0.0, dwell, count + 1)[1:])
             rows.extend(np.tile(rows[-1], (count, 1)))
-            clock = times[-1]
+            clock += dwell
     return np.asarray(times), np.asarray(rows)
