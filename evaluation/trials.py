@@ -185,8 +185,9 @@ def _run(spec: TrialSpec) -> TrialResult:
                                      approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,
                                      hold_s=settings.hold_s)
             planned_end = ik.tool_pose(plan.q[-1])[:3]
+            joints = ik.joint_indices  # the same URDF as the world's arm
         timings["ik"] = time.perf_counter() - start
-        controller = ComputedTorque(world.client, world.arm, _arm_joints(world), settings.kp, settings.kd)
+        controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         release_step = None
         if spec.skill == "place":
             lowest = int(np.argmin(x_ik[:, 2]))
@@ -239,10 +240,3 @@ def _run(spec: TrialSpec) -> TrialResult:
     finally:
         world.close()
 
-
-def _arm_joints(world) -> list[int]:
-    """Indices of the arm's movable joints in the world's client."""
-    import pybullet
-
-    return [j for j in range(pybullet.getNumJoints(world.arm, physicsClientId=world.client))
-            if pybullet.getJointInfo(world.arm, j, physicsClientId=world.client)[2] != pybullet.JOINT_FIXED]
