@@ -22,12 +22,8 @@ compensated, nothing more is said):
   stay where it is let go). ``mode="replay"``: no friction, so a replay
   controller's model is exact.
 - ``joint_torque`` given: applied as is (no compensation added).
-- The virtual teacher's hand (``HandConfig``) pulls the tool frame towards
-  ``hand_target``: force ``Kp·e + Kd·(v_target - v)`` at the tool frame
-  origin and torque ``Ko·e_rot + Do·(w_target - w)``, both capped, world
-  frame (``applyExternalForce``/``Torque``). The target's own velocity is
-  estimated from successive distinct targets (a hand that follows a moving
-  path); it falls to zero when the target stops changing.
+- The virtual teacher's hand (``recorder.hand``) pulls the tool frame
+  towards ``hand_target`` with a capped spring-damper force and torque.
 
 Determinism: ``fixedTimeStep`` and ``deterministicOverlappingPairs=1``; the
 same config and seed give bit-identical states. The seed enters only the
@@ -48,10 +44,13 @@ import numpy as np
 import pybullet as p
 
 from recorder import assets, beans, objects
+from recorder.hand import HandConfig, VirtualHand
 from recorder.poses import (
     compose, inverse, pack, quaternion_error_scalar, quaternion_from_euler, yaw_quaternion,
 )
 from recorder.world_state import WorldState
+
+__all__ = ["HandConfig", "REST_POSE_OBJECT", "TeachingWorld", "WorldConfig", "WorldState"]
 
 SKILLS = ("scoop", "pour", "place")
 MODES = ("teach", "replay")
@@ -81,25 +80,6 @@ turned 90° so the scoop's width lies across that plane."""
 
 
 @dataclass(frozen=True)
-class HandConfig:
-    """The virtual teacher's hand: a capped spring-damper on the tool frame.
-
-    Translation gains as measured under bean load (notes/sim.md). The
-    rotational damping ``do`` must stay below about ``2·I/dt`` for the
-    explicit external torque to be stable, where I ≈ 0.0015 kg m² is the
-    inertia of the last joint with the spoon: 1.5 N m s/rad made the wrist
-    spin up at dt = 1/240 s, 0.3 is near critical damping with ``ko`` = 40
-    on that joint (the arm's own damping damps the heavy axes)."""
-
-    kp: float = 1000.0  # N/m
-    kd: float = 60.0  # N s/m
-    ko: float = 40.0  # N m/rad
-    do: float = 0.3  # N m s/rad
-    max_force: float = 60.0  # N
-    max_torque: float = 6.0  # N m
-
-
-@dataclass(frozen=True)
 class WorldConfig:
     """Configuration of a ``TeachingWorld``.
 
@@ -111,6 +91,7 @@ class WorldConfig:
     settle_time: s simulated at reset so beans come to rest (the clock is
     then set to 0). solver_iterations, contact_breaking_threshold: physics
     engine parameters. object_yaw: rad, None = face the robot base.
+    hand: ``HandConfig`` (or a dict of its fields).
     """
 
     skill: str = "scoop"
@@ -140,6 +121,12 @@ class WorldConfig:
         if self.n_beans < 0 or self.spoon_load < 0:
             raise ValueError("n_beans, spoon_load: expected non-negative counts")
         object.__setattr__(self, "goal_xy", (float(self.goal_xy[0]), float(self.goal_xy[1])))
+        if isinstance(self.hand, dict):  # e.g. from a session file
+            unknown = set(self.hand) - set(HandConfig.__dataclass_fields__)
+            if unknown:
+                raise ValueError(f"hand: unknown keys {sorted(unknown)}, expected some of "
+                                 f"{sorted(HandConfig.__dataclass_fields__)}")
+            object.__setattr__(self, "hand", HandConfig(**self.hand))
 
     @property
     def tool(self) -> str:
@@ -238,17 +225,13 @@ class TeachingWorld:
 
         self._zero = [0.0] * N_ARM_JOINTS
         self._effort = tuple(self._zero)
-        self._wrench = (0.0,) * 6
-        self._hand_target = None
-        self._target_track = None  # (p, q, t_changed, v, w, interval)
+        self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link)
         self.time = 0.0
         hold = (tuple(self.rest_pose[0]), tuple(self.rest_pose[1]))
         for _ in range(int(round(cfg.settle_time / self.time_step))):
             self.step(hand_target=hold)
         self.time = 0.0
-        self._hand_target = None
-        self._target_track = None
-        self._wrench = (0.0,) * 6
+        self.hand.let_go()
 
     def solve_ik(self, position, quaternion, seed_q=None, iterations: int = 100,
                  tolerance: float = 1e-7) -> np.ndarray:
@@ -310,52 +293,11 @@ class TeachingWorld:
         p.setJointMotorControlArray(arm, self._joints, p.TORQUE_CONTROL, forces=tau, physicsClientId=c)
         self._effort = tau
         if hand_target is not None:
-            self._apply_hand(hand_target)
-        elif self._hand_target is not None:
-            self._hand_target = None
-            self._target_track = None
-            self._wrench = (0.0,) * 6
+            self.hand.pull(hand_target, self.time)
+        elif self.hand.target is not None:
+            self.hand.let_go()
         p.stepSimulation(physicsClientId=c)
         self.time += self.time_step
-
-    def _apply_hand(self, hand_target) -> None:
-        pt = tuple(float(v) for v in hand_target[0])
-        qt = tuple(float(v) for v in hand_target[1])
-        track = self._target_track
-        now = self.time
-        if track is None:
-            track = (pt, qt, now, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
-        elif pt != track[0] or qt != track[1]:
-            dt = now - track[2]
-            if 0.0 < dt <= 0.25:
-                vt = tuple((a - b) / dt for a, b in zip(pt, track[0]))
-                wt = tuple(e / dt for e in quaternion_error_scalar(qt, track[1]))
-            else:
-                vt = wt = (0.0, 0.0, 0.0)
-            track = (pt, qt, now, vt, wt, dt)
-        elif now - track[2] > 1.5 * track[5] + 1e-9 and track[3] != (0.0, 0.0, 0.0):
-            track = (pt, qt, track[2], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), track[5])
-        self._target_track = track
-        self._hand_target = (pt, qt)
-        vt, wt = track[3], track[4]
-        h = self.config.hand
-        ls = p.getLinkState(self.arm, self.tool_link, computeLinkVelocity=1, computeForwardKinematics=1,
-                            physicsClientId=self.client)
-        com, pos, orn, vcom, w = ls[0], ls[4], ls[5], ls[6], ls[7]
-        rx, ry, rz = pos[0] - com[0], pos[1] - com[1], pos[2] - com[2]
-        v = (vcom[0] + w[1] * rz - w[2] * ry, vcom[1] + w[2] * rx - w[0] * rz, vcom[2] + w[0] * ry - w[1] * rx)
-        f = [h.kp * (pt[i] - pos[i]) + h.kd * (vt[i] - v[i]) for i in range(3)]
-        e = quaternion_error_scalar(qt, orn)
-        t = [h.ko * e[i] + h.do * (wt[i] - w[i]) for i in range(3)]
-        fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-        if fn > h.max_force:
-            f = [x * (h.max_force / fn) for x in f]
-        tn = math.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
-        if tn > h.max_torque:
-            t = [x * (h.max_torque / tn) for x in t]
-        p.applyExternalForce(self.arm, self.tool_link, f, pos, p.WORLD_FRAME, physicsClientId=self.client)
-        p.applyExternalTorque(self.arm, self.tool_link, t, p.WORLD_FRAME, physicsClientId=self.client)
-        self._wrench = (*f, *t)
 
     # ------------------------------------------------------------------ queries
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -393,8 +335,8 @@ class TeachingWorld:
             effort=np.array(self._effort, dtype=float),
             tool_pose_base=pack(tool),
             tool_pose_object=pack(tool_object),
-            hand_wrench=np.array(self._wrench, dtype=float),
-            hand_target=None if self._hand_target is None else np.array(self._hand_target[0] + self._hand_target[1]),
+            hand_wrench=np.array(self.hand.wrench, dtype=float),
+            hand_target=None if self.hand.target is None else np.array(self.hand.target[0] + self.hand.target[1]),
             beans_in_spoon=in_spoon,
             beans_in_cup=in_cup,
             grams_in_spoon=in_spoon * grams,

@@ -139,10 +139,21 @@ def test_released_block_lands_near_the_target():
         assert "tool" in names and "block" in names and "object" in names
 
 
+def test_beans_are_counted_by_their_centre_inside_the_region():
+    lower, upper = objects.CUP_REGION
+    inside = (lower + upper) / 2
+    points = np.array([inside, lower, upper, upper + 1e-4, [0.0, 0.0, -0.001], [0.2, 0.0, 0.01]])
+    assert objects.count_inside(points, objects.CUP_REGION) == 3
+    assert objects.count_inside(np.zeros((0, 3)), objects.SPOON_REGION) == 0
+
+
 def test_bad_configuration_is_rejected_with_the_field_name():
     with pytest.raises(ValueError, match="skill"):
         WorldConfig(skill="stir")
     with pytest.raises(ValueError, match="mode"):
         WorldConfig(mode="play")
+    with pytest.raises(ValueError, match="hand"):
+        WorldConfig(hand={"stiffness": 3.0})
+    assert WorldConfig(hand={"kp": 500.0}).hand.kp == 500.0
     with pytest.raises(ValueError, match="reach"):
         _world(goal_xy=(2.0, 0.0))
