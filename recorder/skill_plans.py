@@ -3,10 +3,11 @@ object frame: a sequence of tool poses (waypoints) with nominal timing.
 
 A waypoint is the tool frame pose (``recorder.assets``: origin at the scoop
 floor's centre or the block's centre) as position (m) and Euler angles
-(rad): ``roll`` about the tool's x axis, ``pitch`` about y (positive tips
-the scoop's front down), ``yaw`` about z, composed ``Rz(yaw)·Ry(pitch)·Rx(roll)``
-relative to the skill's reference orientation (``REFERENCE_EULER``: level
-scoop pointing away from the robot; block holder pointing down).
+(rad) about the object frame's axes, applied to the skill's reference
+orientation: ``R = Rz(yaw)·Ry(pitch)·Rx(roll)·R_ref`` (``REFERENCE_EULER``:
+level scoop pointing away from the robot, so ``pitch`` > 0 tips the scoop's
+front down and ``roll`` > 0 turns its opening towards -y; block holder
+pointing down).
 ``duration`` is the nominal time (s) to reach it from the previous waypoint,
 ``dwell`` a nominal stop there (s) even in trajectory mode, ``event`` an
 action done after arriving (``"release"`` lets go of the block).
@@ -65,7 +66,7 @@ SCOOP = SkillPlan(
         Waypoint("start", (-0.03, 0.0, 0.14), pitch=D(5), duration=1.0),
         Waypoint("above_back", (-0.045, 0.0, 0.08), pitch=D(40), duration=1.0),
         Waypoint("dip", (-0.042, 0.0, 0.018), pitch=D(38), duration=0.9),
-        Waypoint("drag", (0.02, 0.0, 0.010), pitch=D(8), duration=1.3, key=False),
+        Waypoint("drag", (0.02, 0.0, 0.010), pitch=D(8), duration=1.3),
         Waypoint("scoop_up", (0.045, 0.0, 0.03), pitch=D(-20), duration=0.9),
         Waypoint("lift", (0.03, 0.0, 0.12), pitch=D(-15), duration=1.1),
         Waypoint("hold", (-0.01, 0.0, 0.16), pitch=D(-10), duration=1.0, dwell=0.8),

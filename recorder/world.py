@@ -32,7 +32,21 @@ bean drop positions.
 Frames: the base frame is the arm's ``lbr_iiwa_link_0`` and coincides with
 the world frame. The object frame is ``(goal_x, goal_y, 0)`` turned by
 ``object_yaw`` (None: ``atan2(goal_y, goal_x)``, the object faces the
-robot).
+robot). The tool frame is defined in ``recorder.assets``.
+
+Speed: beans and static objects are maximal-coordinate rigid bodies (half
+the cost of one-link multibodies); the arm's Python per step is one
+``getJointStates``, one inverse dynamics, one torque command and, with a
+hand, one ``getLinkState`` and two external wrenches
+(``benchmarks/bench_world.py``).
+
+Beyond the shared contract (additions only): ``WorldState.block_held``;
+``TeachingWorld.rest_pose`` / ``rest_q`` (the episode's start tool pose in
+the base frame and its joint angles), ``solve_ik``, ``tool_pose``,
+``hand`` (``VirtualHand``), ``link_names``, ``base_link_name``, the body
+ids ``ground``, ``bowl``, ``cup``, ``target``, ``block`` (None when
+absent); ``release_block()`` returns whether a block was let go.
+``WorldConfig.spoon_load`` etc. as documented there.
 """
 
 from __future__ import annotations
@@ -66,9 +80,9 @@ REST_POSE_OBJECT = {
 every episode starts; the arm is put there by inverse kinematics at reset.
 Scoop: level scoop above the back of the bowl. Pour: loaded scoop tipped
 10° back, above the cup. Place: block 10 cm behind the target, 16 cm up,
-flange pointing down (tool x towards the robot). (The bent spoon keeps the wrist about 23 cm behind
-and 20 cm above a level scoop; poses closer to the base hit the elbow
-limit.)"""
+flange pointing down (tool x towards the robot). The bent spoon keeps the
+wrist about 23 cm behind and 20 cm above a level scoop; poses closer to the
+base hit the elbow limit."""
 
 IK_SEED_POSTURE = {
     "spoon": (0.0, 0.6, 0.0, -1.5, 0.0, 1.0, math.pi / 2),
