@@ -14,11 +14,17 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   ``converge_tolerance_m`` (1e-5 m) or ``max_rounds`` rounds have run. Each
   sample is warm-started from the previous sample's solution, so the arm
   stays on one branch along the trajectory.
-- A solution outside the URDF joint limits is retried once with pybullet's
-  null-space IK (limits, ranges and rest pose = the warm start); if that is
-  still outside, or the tool misses by more than ``reach_tolerance_m``
-  (1 mm) or ``reach_tolerance_rad`` (1°), the sample is *unreachable* and
-  reported with its index and error. Joints are never silently clipped.
+- pybullet's IK knows no joint limits in this form, and along a trajectory
+  the 7-DoF arm's free (null-space) motion can drift into a limit. A
+  solution outside the URDF limits is therefore re-solved by damped least
+  squares that pins joints at their limits (residual = position error and
+  ``orientation_weight_m`` × rotation-vector error, Jacobian from pybullet),
+  warm-started from the previous sample (then from pybullet's answer pulled
+  inside). If the tool then misses by more than ``reach_tolerance_m``
+  (5 mm) or ``reach_tolerance_rad`` (3°), the sample is *unreachable* and
+  reported with its index and error; a smaller miss is executed and shows in
+  the tracking error, which is measured against the target. Joints are
+  never silently clipped.
 - IK runs in its own pybullet DIRECT client holding only the arm, so a
   world's physics state is never touched.
 """
@@ -142,6 +148,12 @@ class InverseKinematics:
         Outer rounds (reset joints, call pybullet IK) per sample.
     inner_iterations : int
         ``maxNumIterations`` of each pybullet call.
+    orientation_weight_m : float
+        Metres per radian of orientation error in the bounded fallback.
+    limit_margin_rad : float
+        Allowance beyond the URDF limits (default 0: the limits as written).
+        pybullet's joint limits are soft: a demonstration pushed against a
+        stop can be recorded a few degrees past it.
     """
 
     def __init__(
@@ -150,10 +162,12 @@ class InverseKinematics:
         tool_link: int = IIWA_FLANGE_LINK,
         *,
         converge_tolerance_m: float = 1e-5,
-        reach_tolerance_m: float = 1e-3,
-        reach_tolerance_rad: float = np.radians(1.0),
+        reach_tolerance_m: float = 5e-3,
+        reach_tolerance_rad: float = np.radians(3.0),
         max_rounds: int = 20,
         inner_iterations: int = 50,
+        orientation_weight_m: float = 0.1,
+        limit_margin_rad: float = 0.0,
     ) -> None:
         self.tool_link = int(tool_link)
         self.converge_tolerance_m = float(converge_tolerance_m)
@@ -161,6 +175,7 @@ class InverseKinematics:
         self.reach_tolerance_rad = float(reach_tolerance_rad)
         self.max_rounds = int(max_rounds)
         self.inner_iterations = int(inner_iterations)
+        self.orientation_weight_m = float(orientation_weight_m)
         self._client = pybullet.connect(pybullet.DIRECT)
         try:
             self._body = pybullet.loadURDF(urdf_path, useFixedBase=True, physicsClientId=self._client)
@@ -171,8 +186,9 @@ class InverseKinematics:
                   range(pybullet.getNumJoints(self._body, physicsClientId=self._client))]
         movable = [info for info in joints if info[2] != pybullet.JOINT_FIXED]
         self.joint_indices = [info[0] for info in movable]
-        self.lower = np.array([info[8] for info in movable])
-        self.upper = np.array([info[9] for info in movable])
+        self.limit_margin_rad = float(limit_margin_rad)
+        self.lower = np.array([info[8] for info in movable]) - self.limit_margin_rad
+        self.upper = np.array([info[9] for info in movable]) + self.limit_margin_rad
         if not 0 <= self.tool_link < len(joints):
             self.close()
             raise UserError(f"inverse kinematics: tool link {tool_link} not in {urdf_path} ({len(joints)} links)")
@@ -189,26 +205,63 @@ class InverseKinematics:
                                       physicsClientId=self._client)
         return np.concatenate([state[4], state[5]])
 
-    def _ik_call(self, position, quaternion, rest: np.ndarray | None) -> np.ndarray:
-        extra = {}
-        if rest is not None:
-            extra = dict(lowerLimits=self.lower.tolist(), upperLimits=self.upper.tolist(),
-                         jointRanges=(self.upper - self.lower).tolist(), restPoses=rest.tolist())
+    def _ik_call(self, position, quaternion) -> np.ndarray:
         return np.array(pybullet.calculateInverseKinematics(
             self._body, self.tool_link, position, quaternion, maxNumIterations=self.inner_iterations,
-            residualThreshold=self.converge_tolerance_m * 0.1, physicsClientId=self._client, **extra))
+            residualThreshold=self.converge_tolerance_m * 0.1, physicsClientId=self._client))
 
-    def _solve_one(self, target: np.ndarray, start: np.ndarray, rest: np.ndarray | None):
+    def _solve_one(self, target: np.ndarray, start: np.ndarray):
         q = start
         error = np.inf
         rounds = 0
         self._set(q)
         for rounds in range(1, self.max_rounds + 1):
-            q = self._ik_call(target[:3], target[3:], rest)
+            q = self._ik_call(target[:3], target[3:])
             error = float(np.linalg.norm(self.tool_pose(q)[:3] - target[:3]))  # leaves joints at q
             if error < self.converge_tolerance_m:
                 break
         return q, error, rounds
+
+    def _solve_bounded(self, target: np.ndarray, start: np.ndarray):
+        """Damped least squares inside the joint limits, from ``start`` (clipped in).
+
+        Each step solves ``J dq = e`` (e = position error and
+        ``orientation_weight_m`` × rotation-vector error) with damping
+        ``damping_m``; joints the step would push through a limit are pinned
+        there and the step is solved again without them (the clamping loop
+        of Baerlocher & Boulic), so the free joints make up for them.
+        """
+        goal_rotation = Rotation.from_quat(target[3:])
+        weight = self.orientation_weight_m
+        zeros = [0.0] * len(self.joint_indices)
+        q = np.clip(start, self.lower, self.upper)
+        damping = 1e-3
+        error = np.inf
+        steps = 0
+        for steps in range(1, 20 * self.max_rounds + 1):
+            pose = self.tool_pose(q)
+            position_error = target[:3] - pose[:3]
+            error = float(np.linalg.norm(position_error))
+            rotation_error = (goal_rotation * Rotation.from_quat(pose[3:]).inv()).as_rotvec()
+            residual = np.concatenate([position_error, weight * rotation_error])
+            if error < self.converge_tolerance_m and np.linalg.norm(rotation_error) < 1e-4:
+                break
+            linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0], list(q),
+                                                         zeros, zeros, physicsClientId=self._client)
+            jacobian = np.vstack([np.asarray(linear), weight * np.asarray(angular)])
+            free = np.ones(q.shape[0], dtype=bool)
+            for _ in range(q.shape[0]):
+                active = jacobian[:, free]
+                step = np.zeros_like(q)
+                step[free] = active.T @ np.linalg.solve(active @ active.T + damping**2 * np.eye(6), residual)
+                through = free & ((q + step < self.lower) | (q + step > self.upper))
+                if not through.any():
+                    break
+                free &= ~through
+                if not free.any():
+                    break
+            q = np.clip(q + step, self.lower, self.upper)
+        return q, error, steps
 
     def _inside(self, q: np.ndarray) -> bool:
         return bool(np.all(q >= self.lower - 1e-9) and np.all(q <= self.upper + 1e-9))
@@ -234,12 +287,17 @@ class InverseKinematics:
         inside = np.empty(n, dtype=bool)
         rounds = np.empty(n, dtype=int)
         for i, target in enumerate(poses_base):
-            q, error, used = self._solve_one(target, q_prev, None)
+            q, error, used = self._solve_one(target, q_prev)
             if not self._inside(q):
-                q_limited, error_limited, used_limited = self._solve_one(target, q_prev, q_prev)
-                used += used_limited
-                if self._inside(q_limited) or error_limited < error:
-                    q, error = q_limited, error_limited
+                best = None
+                for start in (q_prev, q):  # the previous sample, then pybullet's answer pulled inside
+                    candidate = self._solve_bounded(target, start)
+                    used += candidate[2]
+                    if best is None or candidate[1] < best[1]:
+                        best = candidate
+                    if best[1] <= self.reach_tolerance_m:
+                        break
+                q, error = best[0], best[1]
             q_all[i] = q
             position_error[i] = error
             angle_error[i] = orientation_error(self.tool_pose(q)[3:], target[3:])

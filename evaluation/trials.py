@@ -49,6 +49,10 @@ class TrialSettings:
     """Execution parameters of every trial (decisions; the paper is silent).
 
     ik_rate_hz: trajectory samples per second solved by IK (then splined).
+    joint_limit_margin_rad: IK accepts joints this far past the URDF
+    limits, because pybullet's limits are soft: the teaching world records
+    demonstrations up to ~3.6° past joint 7's stop (pouring), which the
+    replay world then also allows; 4° keeps them replayable.
     approach_speed_rad_s, approach_min_s: the move from the world's start
     joints to the skill's first pose. brake_s, hold_s: coming to rest after
     the skill, then still time before measuring. kp, kd: computed-torque
@@ -59,6 +63,7 @@ class TrialSettings:
     """
 
     ik_rate_hz: float = 50.0
+    joint_limit_margin_rad: float = float(np.radians(4.0))
     approach_speed_rad_s: float = 0.6
     approach_min_s: float = 0.5
     brake_s: float = 0.3
@@ -174,7 +179,8 @@ def _run(spec: TrialSpec) -> TrialResult:
         position, quaternion = world.object_frame
         targets = place_in_base(x_ik, position, quaternion)
         first = world.state()
-        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+        with InverseKinematics(world.urdf_path, world.tool_link,
+                               limit_margin_rad=settings.joint_limit_margin_rad) as ik:
             solution = ik.solve(targets, first.q)
             if not solution.ok:
                 timings["ik"] = time.perf_counter() - start

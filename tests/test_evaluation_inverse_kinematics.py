@@ -66,6 +66,27 @@ def test_unreachable_samples_are_reported_with_index_and_error(ik):
     assert result.reachable[43:].all()
 
 
+def test_limits_are_kept_and_a_margin_admits_poses_just_past_them(ik):
+    """Poses made with joint 7 a little past its stop: without a margin every
+    answer stays inside the URDF limits (the bounded fallback finds one or the
+    sample is reported); with a margin they are solved."""
+    upper7 = ik.upper[6]
+    q = Q_HOME.copy()
+    targets = []
+    for angle in np.linspace(upper7 - 0.1, upper7 + 0.04, 15):
+        q[6] = angle
+        targets.append(ik.tool_pose(q))
+    q_start = Q_HOME.copy()
+    q_start[6] = upper7 - 0.1
+    strict = ik.solve(np.array(targets), q_start)
+    inside = strict.reachable
+    assert np.all(strict.q[inside] <= ik.upper + 1e-9) and np.all(strict.q[inside] >= ik.lower - 1e-9)
+    with InverseKinematics(limit_margin_rad=np.radians(4.0)) as loose:
+        assert loose.upper[6] == pytest.approx(upper7 + np.radians(4.0))
+        result = loose.solve(np.array(targets), q_start)
+    assert result.ok and result.position_error.max() < 1e-4
+
+
 def test_place_in_base_composes_frame_and_pose():
     rotation = Rotation.from_euler("z", 90, degrees=True)
     pose_object = np.array([[0.1, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0]])
