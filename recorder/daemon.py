@@ -27,6 +27,14 @@ Observers (hook for live viewers, e.g. the ``teach.rrd`` logger): callables
 (``{"event": "keyframe", "demo_index": 3, "demo_type": "keyframe", ...}``);
 an observer's optional ``close()`` is called when the daemon closes. An
 observer that raises is dropped with a warning; recording goes on.
+
+Bean counts (decision, for speed): counting the beans in the spoon and cup
+is the costly part of a world state with hundreds of beans, and the MCAP
+file records them only on ``/beans`` (``RecordingConfig.context_period``,
+60 Hz). Without observers the daemon therefore counts only for the steps
+that go to ``/beans`` (``DemoWriter.context_due``); the other recorded
+states repeat the last counts, which nothing writes. With observers every
+step is counted (an observer may read the counts at any step).
 """
 
 from __future__ import annotations
@@ -131,7 +139,9 @@ class TeachingDaemon:
         writer = self._writer
         if writer is None and not self.observers:
             return
-        state = world.state()
+        # bean counts (costly with many beans) only when recorded: at /beans samples, or for observers
+        count = bool(self.observers) or (writer is not None and writer.context_due(world.time))
+        state = world.state(count_beans=count)
         if writer is not None:
             writer.write_state(state)
             self._samples += 1
@@ -203,7 +213,8 @@ class TeachingDaemon:
             world = self.world
             meta = self._facts(index, type, facts or {})
             self._writer = DemoWriter(path, meta, Path(world.urdf_path).read_text(), world.joint_names,
-                                      world.base_link_name, world.object_frame, world.time, self.recording)
+                                      world.base_link_name, world.object_frame, world.time, self.recording,
+                                      block_frame=getattr(world, "block", None) is not None)
             self.machine.start(type, index)
             self._samples = 0
             state = world.state()
@@ -324,8 +335,8 @@ class TeachingDaemon:
             if frame == "object":
                 rows = np.hstack((rows[:, :1], _object_to_base(self.world.object_frame, rows[:, 1:])))
             start = self._last_target
-            if start is None or self.world.state().hand_target is None:
-                start = self.world.state().tool_pose_base
+            if start is None or self.world.hand.target is None:
+                start = self.world.state(count_beans=False).tool_pose_base
             else:
                 start = np.concatenate(start)
             targets = step_targets(start, rows, self.world.time_step, duration, interpolation)

@@ -18,7 +18,8 @@ holds the tool), ``/teacher_wrench`` (the hand's force and torque on the
 tool, world frame = base frame), ``/beans`` (beans and grams in the spoon and
 the cup), ``/block_position`` (place skill: the block's centre, base frame),
 ``/tf`` (every link of the arm and tool, from the joint positions and the
-URDF: ``recorder.urdf_kinematics``), ``/tf_static`` (base → object),
+URDF: ``recorder.urdf_kinematics``; with ``block_frame`` also the block's
+pose relative to the world frame), ``/tf_static`` (base → object),
 ``/robot_description`` (the URDF text), ``/events``.
 
 Decisions (the paper records "time stamped coordinates and rotation
@@ -54,8 +55,9 @@ import numpy as np
 
 from recorder import cdr
 from recorder.mcap_batch import McapFile, RecordGroup
-from recorder.ros2_messages import DEFINITIONS, OBJECT_FRAME, TOPICS
+from recorder.ros2_messages import BLOCK_FRAME, DEFINITIONS, OBJECT_FRAME, TOPICS
 from recorder.urdf_kinematics import UrdfKinematics
+from recorder.world_state import PACKED_SIZE, PACKED_SLICES
 
 PART_SUFFIX = ".part"
 FACTS_METADATA = "klfd.demo"
@@ -120,9 +122,14 @@ class DemoWriter:
     start_time : float
         Simulated seconds at the start (stamp of the static messages).
     config : RecordingConfig, optional
+    block_frame : str or True, optional
+        Put the block on ``/tf`` under this frame name (True:
+        ``ros2_messages.BLOCK_FRAME``), from every context state's
+        ``block_position`` and ``block_orientation`` (place skill).
     """
 
-    def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None):
+    def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None,
+                 block_frame=None):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.config = config or RecordingConfig()
@@ -144,8 +151,12 @@ class DemoWriter:
         self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
         self._groups = {False: RecordGroup(step),
                         True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
+        self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
+        self.tf_frames = list(self._kinematics.frames)
+        if self.block_frame:
+            self.tf_frames.append((self.block_frame, self._kinematics.world_frame))
         self._context_group = RecordGroup([
-            (ch["/tf"], cdr.tf_message_layout(self._kinematics.frames)),
+            (ch["/tf"], cdr.tf_message_layout(self.tf_frames)),
             (ch["/beans"], cdr.bean_counts_layout(base_frame))])
         self._block_group = RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
         self._steps: list = []
@@ -167,8 +178,14 @@ class DemoWriter:
         self._file.add_message(self._channels[topic], t_ns, data, self.message_counts[topic])
         self.message_counts[topic] += 1
 
+    def context_due(self, t: float) -> bool:
+        """True if a state at time ``t`` (s) will also be written on ``/tf``,
+        ``/beans`` and ``/block_position``: its bean counts must be fresh."""
+        return t >= self._next_context - 1e-9
+
     def write_state(self, state) -> None:
-        """Record one physics step (``state``: a ``recorder.world_state.WorldState``)."""
+        """Record one physics step (``state``: a ``recorder.world_state.WorldState``;
+        its bean counts are read only when :meth:`context_due`)."""
         self._steps.append(state)
         if state.t >= self._next_context - 1e-9:
             self._contexts.append(state)
@@ -202,8 +219,17 @@ class DemoWriter:
         t_ns = np.round(np.array([s.t for s in steps]) * 1e9).astype(np.int64)
         n = len(steps)
 
-        def column(name: str, width: int) -> np.ndarray:  # concatenate is the fastest stack of small arrays
-            return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
+        packed = [s.packed for s in steps]
+        if all(v is not None for v in packed):  # one stack for all per-step fields
+            matrix = np.concatenate(packed).reshape(n, PACKED_SIZE)
+
+            def column(name: str, width: int) -> np.ndarray:
+                if name in PACKED_SLICES:
+                    return matrix[:, PACKED_SLICES[name]]
+                return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
+        else:
+            def column(name: str, width: int) -> np.ndarray:  # concatenate: the fastest stack of small arrays
+                return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
 
         values = {
             (0, "position"): column("q", 7),
@@ -226,6 +252,11 @@ class DemoWriter:
         q = np.concatenate([s.q for s in contexts]).reshape(n, -1)
         transforms = self._kinematics.transforms(q)
         values = {(0, f"transform{i}"): transforms[:, i] for i in range(transforms.shape[1])}
+        if self.block_frame:
+            if any(s.block_position is None or s.block_orientation is None for s in contexts):
+                raise ValueError(f"{self.path}: block_frame set but a state has no block pose")
+            values[(0, f"transform{transforms.shape[1]}")] = np.array(
+                [np.concatenate((s.block_position, s.block_orientation)) for s in contexts])
         values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s in contexts])
         values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s in contexts])
         rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)

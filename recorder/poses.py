@@ -15,31 +15,17 @@ import math
 
 import numpy as np
 
+from klfd.quaternion import conjugate as quaternion_conjugate
+from klfd.quaternion import multiply as quaternion_multiply
+
+__all__ = [
+    "IDENTITY_QUATERNION", "compose", "compose_scalar", "inverse", "inverse_scalar", "matrix_from_quaternion",
+    "pack", "quaternion_conjugate", "quaternion_error_scalar", "quaternion_from_euler", "quaternion_from_rotvec",
+    "quaternion_multiply", "quaternion_multiply_scalar", "rotate", "rotate_scalar", "rotvec_from_quaternion",
+    "unpack", "yaw_quaternion",
+]
+
 IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
-
-
-def quaternion_multiply(a, b) -> np.ndarray:
-    """Hamilton product ``a ⊗ b`` of x-y-z-w quaternions; shapes (..., 4)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
-
-
-def quaternion_conjugate(q) -> np.ndarray:
-    """Inverse of a unit quaternion; shape (..., 4)."""
-    q = np.array(q, dtype=float)
-    q[..., :3] *= -1.0
-    return q
 
 
 def rotate(q, v) -> np.ndarray:
@@ -141,3 +127,41 @@ def quaternion_error_scalar(target, current) -> tuple[float, float, float]:
         return 2.0 * x, 2.0 * y, 2.0 * z
     k = 2.0 * math.atan2(s, w) / s
     return k * x, k * y, k * z
+
+
+def quaternion_multiply_scalar(a, b) -> tuple[float, float, float, float]:
+    """``a ⊗ b`` of two x-y-z-w quaternions given as 4 floats (the same
+    arithmetic as ``quaternion_multiply``)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+def rotate_scalar(q, v) -> tuple[float, float, float]:
+    """Rotate the vector ``v`` (3 floats) by the unit quaternion ``q`` (4
+    floats); the same arithmetic as ``rotate``."""
+    ux, uy, uz, w = q
+    vx, vy, vz = v
+    tx, ty, tz = 2.0 * (uy * vz - uz * vy), 2.0 * (uz * vx - ux * vz), 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + (uy * tz - uz * ty),
+            vy + w * ty + (uz * tx - ux * tz),
+            vz + w * tz + (ux * ty - uy * tx))
+
+
+def compose_scalar(a, b) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """``T_a · T_b`` for poses ``(p (3 floats), q (4 floats))``."""
+    pa, qa = a
+    pb, qb = b
+    r = rotate_scalar(qa, pb)
+    return (pa[0] + r[0], pa[1] + r[1], pa[2] + r[2]), quaternion_multiply_scalar(qa, qb)
+
+
+def inverse_scalar(a) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """``T_a⁻¹`` of a pose ``(p (3 floats), q (4 floats))``."""
+    p, (x, y, z, w) = a
+    qi = (-x, -y, -z, w)
+    r = rotate_scalar(qi, p)
+    return (-r[0], -r[1], -r[2]), qi

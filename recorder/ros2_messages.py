@@ -124,3 +124,5 @@ TOPICS: dict[str, str] = {
 
 OBJECT_FRAME = "object"
 """tf frame name of the goal object (bowl, cup or target area)."""
+BLOCK_FRAME = "block"
+"""tf frame name of the block (place skill), child of the world frame on ``/tf``."""

@@ -18,15 +18,7 @@ import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 
-
-def _quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of x-y-z-w quaternions, broadcasting over leading axes."""
-    ax, ay, az, aw = (a[..., i] for i in range(4))
-    bx, by, bz, bw = (b[..., i] for i in range(4))
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+from klfd.quaternion import multiply as _quaternion_multiply
 
 
 def _rpy_quaternion(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -81,6 +73,7 @@ class UrdfKinematics:
         self.world_frame = world_frame
         self.frames = [(self.root, world_frame)] + [(child, parent) for child, parent, *_ in self._joints]
         """(child, parent) of every transform, in the order :meth:`transforms` returns them."""
+        self._prepare()
 
     def transforms(self, q: np.ndarray) -> np.ndarray:
         """Parent-relative transforms of every frame for joint positions ``q``.
@@ -91,15 +84,28 @@ class UrdfKinematics:
         q = np.atleast_2d(np.asarray(q, dtype=float))
         n = q.shape[0]
         out = np.empty((n, len(self.frames), 7))
-        out[:, 0] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
-        for k, (_, _, xyz, rpy, axis, column) in enumerate(self._joints, start=1):
-            out[:, k, :3] = xyz
-            if axis is None:
-                out[:, k, 3:] = rpy
-            else:
-                half = 0.5 * q[:, column]
-                rotation = np.empty((n, 4))
-                rotation[:, :3] = np.sin(half)[:, None] * axis
-                rotation[:, 3] = np.cos(half)
-                out[:, k, 3:] = _quaternion_multiply(rpy, rotation)
+        out[:] = self._fixed
+        if self._moving.size:  # all revolute joints at once: Rot(rpy) ⊗ Rot(axis, q)
+            half = 0.5 * q[:, self._columns]
+            rotation = np.empty((n, self._moving.size, 4))
+            rotation[..., :3] = np.sin(half)[..., None] * self._axes
+            rotation[..., 3] = np.cos(half)
+            out[:, self._moving, 3:] = _quaternion_multiply(self._rpys, rotation)
         return out
+
+    def _prepare(self) -> None:
+        """Constant parts of :meth:`transforms`: rows of the fixed frames,
+        and the frame index, column, origin rotation and axis of every
+        moving joint."""
+        self._fixed = np.empty((len(self.frames), 7))
+        self._fixed[0] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+        moving = []
+        for k, (_, _, xyz, rpy, axis, column) in enumerate(self._joints, start=1):
+            self._fixed[k, :3] = xyz
+            self._fixed[k, 3:] = rpy
+            if axis is not None:
+                moving.append((k, column, rpy, axis))
+        self._moving = np.array([m[0] for m in moving], dtype=np.intp)
+        self._columns = np.array([m[1] for m in moving], dtype=np.intp)
+        self._rpys = np.array([m[2] for m in moving]).reshape(-1, 4)
+        self._axes = np.array([m[3] for m in moving]).reshape(-1, 3)

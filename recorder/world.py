@@ -40,7 +40,14 @@ the cost of one-link multibodies); the arm's Python per step is one
 hand, one ``getLinkState`` and two external wrenches
 (``benchmarks/bench_world.py``).
 
-Beyond the shared contract (additions only): ``WorldState.block_held``;
+``state()`` reads the joints and the tool once and does its pose arithmetic
+on plain floats (``recorder.poses.*_scalar``); bean counts come from
+``recorder.bean_counting`` (only the beans near the spoon or cup are read),
+and ``state(count_beans=False)`` skips them (the daemon counts only for the
+steps whose counts are recorded).
+
+Beyond the shared contract (additions only): ``WorldState.block_held``,
+``block_orientation``, ``beans_counted_at``; ``state(count_beans=...)``;
 ``TeachingWorld.rest_pose`` / ``rest_q`` (the episode's start tool pose in
 the base frame and its joint angles), ``solve_ik``, ``tool_pose``,
 ``hand`` (``VirtualHand``), ``link_names``, ``base_link_name``, the body
@@ -58,10 +65,13 @@ import numpy as np
 import pybullet as p
 
 from recorder import assets, beans, objects
+from recorder.bean_counting import BeanCounter
 from recorder.hand import HandConfig, VirtualHand
 from recorder.poses import (
-    compose, inverse, pack, quaternion_error_scalar, quaternion_from_euler, yaw_quaternion,
+    compose, compose_scalar, inverse, inverse_scalar, quaternion_error_scalar, quaternion_from_euler,
+    yaw_quaternion,
 )
+from recorder.world_state import PACKED_SLICES as _PACKED
 from recorder.world_state import WorldState
 
 __all__ = ["HandConfig", "REST_POSE_OBJECT", "TeachingWorld", "WorldConfig", "WorldState"]
@@ -205,6 +215,8 @@ class TeachingWorld:
         yaw = cfg.object_yaw if cfg.object_yaw is not None else math.atan2(cfg.goal_xy[1], cfg.goal_xy[0])
         self.object_yaw = float(yaw)
         self.object_frame = (np.array([cfg.goal_xy[0], cfg.goal_xy[1], 0.0]), yaw_quaternion(yaw))
+        self._object_inverse = inverse_scalar((tuple(self.object_frame[0].tolist()),
+                                               tuple(self.object_frame[1].tolist())))
         self.rest_pose = compose(self.object_frame, REST_POSE_OBJECT[cfg.skill])
         self.rest_q = self.solve_ik(*self.rest_pose)
         for j, qj in zip(self._joints, self.rest_q):
@@ -237,6 +249,7 @@ class TeachingWorld:
                 physicsClientId=c)
             p.changeConstraint(self._block_constraint, maxForce=500.0, physicsClientId=c)
 
+        self._counter = BeanCounter(c, self._bean_ids) if self._bean_ids else None
         self._zero = [0.0] * N_ARM_JOINTS
         self._effort = tuple(self._zero)
         self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link)
@@ -246,6 +259,7 @@ class TeachingWorld:
             self.step(hand_target=hold)
         self.time = 0.0
         self.hand.let_go()
+        self._count_beans(self.tool_pose())
 
     def solve_ik(self, position, quaternion, seed_q=None, iterations: int = 100,
                  tolerance: float = 1e-7) -> np.ndarray:
@@ -323,41 +337,59 @@ class TeachingWorld:
         """Bean centres (N, 3) m in the base frame."""
         return beans.positions_of(self.client, self._bean_ids)
 
-    def state(self) -> WorldState:
-        """A snapshot of the world at ``time`` (see ``WorldState``)."""
+    def state(self, count_beans: bool = True) -> WorldState:
+        """A snapshot of the world at ``time`` (see ``WorldState``).
+
+        count_beans: count the beans in the spoon and in the cup now (the
+        costly part with many beans); False repeats the last counts
+        (``WorldState.beans_counted_at`` is when they were taken), for steps
+        whose counts nobody reads."""
         c = self.client
         states = p.getJointStates(self.arm, self._joints, physicsClientId=c)
-        tool = self.tool_pose()
-        tool_object = compose(inverse(self.object_frame), tool)
-        in_spoon = in_cup = 0
-        if self._bean_ids:
-            pts = self.bean_positions()
-            if self.config.tool == "spoon":
-                local = compose(inverse(tool), (pts, tool[1]))[0]
-                in_spoon = objects.count_inside(local, objects.SPOON_REGION)
-            if self.cup is not None:
-                local = compose(inverse(self.object_frame), (pts, tool[1]))[0]
-                in_cup = objects.count_inside(local, objects.CUP_REGION)
-        block = None
+        ls = p.getLinkState(self.arm, self.tool_link, computeForwardKinematics=1, physicsClientId=c)
+        tool = (ls[4], ls[5])
+        if count_beans:
+            self._count_beans(tool)
+        in_spoon, in_cup, counted_at = self._bean_counts
+        object_p, object_q = compose_scalar(self._object_inverse, tool)
+        # one array (WorldState.packed), fields are views: numpy's per-call cost dominates arrays this small
+        values = np.array([*(s[0] for s in states), *(s[1] for s in states), *self._effort, *ls[4], *ls[5],
+                           *object_p, *object_q, *self.hand.wrench], dtype=float)
+        block = block_orientation = None
         if self.block is not None:
-            block = np.array(p.getBasePositionAndOrientation(self.block, physicsClientId=c)[0])
+            bp, bq = p.getBasePositionAndOrientation(self.block, physicsClientId=c)
+            block, block_orientation = np.array(bp), np.array(bq)
+        target = self.hand.target
         grams = beans.BEAN_MASS * 1000.0
         return WorldState(
             t=self.time,
-            q=np.array([s[0] for s in states]),
-            qd=np.array([s[1] for s in states]),
-            effort=np.array(self._effort, dtype=float),
-            tool_pose_base=pack(tool),
-            tool_pose_object=pack(tool_object),
-            hand_wrench=np.array(self.hand.wrench, dtype=float),
-            hand_target=None if self.hand.target is None else np.array(self.hand.target[0] + self.hand.target[1]),
+            q=values[_PACKED["q"]],
+            qd=values[_PACKED["qd"]],
+            effort=values[_PACKED["effort"]],
+            tool_pose_base=values[_PACKED["tool_pose_base"]],
+            tool_pose_object=values[_PACKED["tool_pose_object"]],
+            hand_wrench=values[_PACKED["hand_wrench"]],
+            hand_target=None if target is None else np.array(target[0] + target[1]),
             beans_in_spoon=in_spoon,
             beans_in_cup=in_cup,
             grams_in_spoon=in_spoon * grams,
             grams_in_cup=in_cup * grams,
             block_position=block,
             block_held=self._block_constraint is not None,
+            block_orientation=block_orientation,
+            beans_counted_at=counted_at,
+            packed=values,
         )
+
+    def _count_beans(self, tool) -> None:
+        """Count the beans in the spoon (tool frame pose ``tool``) and the cup now."""
+        in_spoon = in_cup = 0
+        if self._counter is not None:
+            if self.config.tool == "spoon":
+                in_spoon = self._counter.count(tool, objects.SPOON_REGION)
+            if self.cup is not None:
+                in_cup = self._counter.count(self.object_frame, objects.CUP_REGION)
+        self._bean_counts = (in_spoon, in_cup, self.time)
 
     def link_poses(self) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
         """Transforms for /tf: ``(child, parent, position (3,), quaternion (4,))``

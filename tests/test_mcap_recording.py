@@ -190,8 +190,18 @@ def test_tf_matches_the_world_link_frames(recorded):
     finally:
         world.close()
     directory, _, _ = recorded
-    tf = [m for topic, _, m in _read(directory / "demos" / "000.mcap")[4] if topic == "/tf"]
-    assert [(t.child_frame_id, t.header.frame_id) for t in tf[0].transforms] == kinematics.frames
+    messages = _read(directory / "demos" / "000.mcap")[4]
+    tf = [m for topic, _, m in messages if topic == "/tf"]
+    assert [(t.child_frame_id, t.header.frame_id) for t in tf[0].transforms] == kinematics.frames + [("block", "world")]
+    # the block's tf frame is where /block_position puts it, turning with the block
+    points = [m.point for topic, _, m in messages if topic == "/block_position"]
+    blocks = [m.transforms[-1].transform for m in tf]
+    assert len(points) == len(blocks)
+    np.testing.assert_array_equal([[b.translation.x, b.translation.y, b.translation.z] for b in blocks],
+                                  [[p.x, p.y, p.z] for p in points])
+    quaternions = np.array([[b.rotation.x, b.rotation.y, b.rotation.z, b.rotation.w] for b in blocks])
+    np.testing.assert_allclose(np.linalg.norm(quaternions, axis=1), 1.0, atol=1e-9)
+    assert np.ptp(quaternions, axis=0).max() > 1e-4  # released, it settles on the ground in its own way
 
 
 def test_rerun_reads_the_joint_states(recorded):

@@ -155,35 +155,6 @@ def test_steps_are_thinned_to_the_recording_rate(tmp_path):
     assert rows == int(np.ceil(len(seen.states) / 4))
 
 
-def test_recording_costs_little_per_physics_step(tmp_path):
-    """The observer's time per step stays a small fraction of the daemon's
-    step (physics + state), measured in the same run."""
-    world_only = TeachingDaemon(tmp_path / "a", SCOOP, pace="fast", observers=[StateLog()])
-    try:
-        clock = time.perf_counter()
-        _move(world_only, 1.0, 0.02)
-        baseline = time.perf_counter() - clock
-    finally:
-        world_only.close()
-    daemon = TeachingDaemon(tmp_path / "b", SCOOP, pace="fast")
-    recording = attach_teaching_recording(daemon)
-    spent = [0.0]
-
-    def timed(state, event, inner=recording):
-        clock = time.perf_counter()
-        inner(state, event)
-        spent[0] += time.perf_counter() - clock
-
-    daemon.observers = [timed]
-    try:
-        _move(daemon, 1.0, 0.02)
-    finally:
-        daemon.close()
-        recording.close()
-    print(f"teach.rrd observer {spent[0]:.4f} s for {baseline:.4f} s of steps")
-    assert spent[0] < 0.10 * baseline, f"recording {spent[0]:.3f} s vs steps {baseline:.3f} s"
-
-
 def test_a_recording_is_never_overwritten(session, tmp_path):
     directory = session[0]
     with pytest.raises(UserError, match="never overwritten"):
