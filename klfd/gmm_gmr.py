@@ -40,14 +40,13 @@ ignored); pass smoothed trajectory demonstrations for the paper's baseline.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from klfd import quaternion
+from klfd.atomic_files import write_text
 from klfd.dtw import dtw
 from klfd.errors import ModelFormatError
 from klfd.gaussian_mixture import fit_gaussian_mixture
@@ -331,16 +330,7 @@ class GMMGMR:
         """Write the model as JSON to ``path`` (a temporary file in the same
         directory, then renamed over it). Returns the path."""
         path = Path(path)
-        text = json.dumps(self.to_dict(), separators=(",", ":"))
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".part")
-        try:
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(text)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
-        return path
+        return write_text(path, json.dumps(self.to_dict(), separators=(",", ":")))
 
     @classmethod
     def load(cls, path) -> GMMGMR:

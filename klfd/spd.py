@@ -18,13 +18,12 @@ numbers as lists, loadable without pickle.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from klfd.atomic_files import write_text
 from klfd.errors import ModelFormatError
 from klfd.quaternion import normalize_with_derivatives
 from klfd.quintic import evaluate_quintic, evaluate_spline, quintic_coefficients
@@ -195,17 +194,7 @@ class SPD:
         """Write the model as JSON to ``path`` (temporary file, then rename)."""
         path = Path(path)
         text = json.dumps(self.to_json_dict(), allow_nan=False, indent=1, default=_json_value)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as handle:
-                handle.write(text + "\n")
-            os.replace(temporary, path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
-        return path
+        return write_text(path, text + "\n")
 
     @classmethod
     def load(cls, path) -> SPD:

@@ -66,7 +66,7 @@ PROFILES = {
     # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
     "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3),
     # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests
-    "tiny": Profile("tiny", teach_beans=None, evaluate_beans=24, trials=1, replays=1, small_sessions=True,
+    "tiny": Profile("tiny", teach_beans=None, evaluate_beans=None, trials=1, replays=1, small_sessions=True,
                     letters="P,M", letter_demos=2),
 }
 

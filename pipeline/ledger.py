@@ -10,10 +10,10 @@ parameters changed (another profile) runs again.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from klfd.atomic_files import write_text
 
 LEDGER_NAME = "run.json"
 LEDGER_VERSION = 1
@@ -52,9 +52,4 @@ class Ledger:
         self._write()
 
     def _write(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        payload = json.dumps({"version": LEDGER_VERSION, "stages": self.stages}, indent=2)
-        handle, temporary = tempfile.mkstemp(dir=self.path.parent, prefix=".run.", suffix=".json")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(payload)
-        os.replace(temporary, self.path)
+        write_text(self.path, json.dumps({"version": LEDGER_VERSION, "stages": self.stages}, indent=2))

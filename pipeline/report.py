@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.atomic_files import replacing, write_text
+
 PAPER_FIG14_NOTE = ("The paper gives Fig. 14 as bar charts without numbers; its findings are (a) KLfD from "
                     "trajectories scores lower than GMM+GMR on all six letters and both lower than the "
                     "demonstrations, (b) the best input type is hybrid for P, B and D, keyframe for M and "
@@ -31,12 +33,6 @@ def _version(name: str) -> str:
         return metadata.version(name)
     except metadata.PackageNotFoundError:
         return "not installed"
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    temporary = path.with_name(f".{path.name}.part")
-    temporary.write_text(text)
-    os.replace(temporary, path)
 
 
 def _relative(path: Path, run_dir: Path) -> str:
@@ -64,9 +60,8 @@ def _box_plot(frame, skill: str, path: Path) -> Path | None:
     axes.set_ylabel(unit)
     axes.set_title(f"{skill}: {len(done)} completed trials")
     figure.tight_layout()
-    temporary = path.with_name(f".{path.name}.part")
-    figure.savefig(temporary, format="png")
-    os.replace(temporary, path)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, format="png")
     return path
 
 
@@ -231,6 +226,6 @@ def write_report(run_dir, profile, stages: dict, skills) -> list[Path]:
     run_dir = Path(run_dir)
     blocks = build_blocks(run_dir, profile, stages, skills)
     markdown_path, html_path = run_dir / "report.md", run_dir / "report.html"
-    _atomic_write(markdown_path, render_markdown(blocks))
-    _atomic_write(html_path, render_html(blocks))
+    write_text(markdown_path, render_markdown(blocks))
+    write_text(html_path, render_html(blocks))
     return [markdown_path, html_path]

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from klfd.alignment import align_sequences
+from klfd.demonstration import Demonstration
 from klfd.cluster_methods import CLUSTERINGS, cluster_with
 from klfd.clustering import cluster_keyframes
 from klfd.count_clustering import cluster_by_keyframe_count, selected_count
@@ -163,7 +164,7 @@ def test_learning_config_takes_the_clustering_and_rejects_bad_combinations():
     assert LearningConfig(clustering="ordered-split", cluster_distance_threshold=1.0).cluster_distance_threshold == 1.0
 
 
-def _circle_drag(seed: int) -> "klfd.Demonstration":
+def _circle_drag(seed: int) -> Demonstration:
     """A circle of radius 80 drawn in about 2.5 s, minimum-jerk in angle,
     with slow drift of the radius, so keyframes land at different angles."""
     from klfd.demonstration import Demonstration

@@ -21,6 +21,8 @@ import uuid
 from pathlib import Path
 
 import rerun as rr
+
+from klfd.atomic_files import replacing
 import rerun.blueprint as rrb
 
 #: Application id of each stage's recording (blueprints must match it).
@@ -65,9 +67,8 @@ def blueprint_path(rrd_path: str | Path, view: str | None = None) -> Path:
 def save_blueprint(blueprint: rrb.Blueprint, app_id: str, path: str | Path) -> Path:
     """Write one ``.rbl`` (through a temporary name)."""
     path = Path(path)
-    temporary = partial_path(path)
-    blueprint.save(app_id, str(temporary))
-    os.replace(temporary, path)
+    with replacing(path) as temporary:
+        blueprint.save(app_id, str(temporary))
     return path
 
 

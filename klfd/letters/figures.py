@@ -19,11 +19,11 @@ name and renamed.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from klfd.atomic_files import replacing
 from klfd.letters import INPUT_TYPES
 
 METHOD_COLOURS = {"demos": "#9e9e9e", "gmm_gmr": "#e08a2c", "klfd": "#2c6fbb"}
@@ -40,9 +40,8 @@ def _figure(width: float, height: float):
 
 
 def _save(figure, path: Path) -> Path:
-    temporary = path.with_name(f".{path.name}.part")
-    figure.savefig(temporary, format="png")
-    os.replace(temporary, path)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, format="png")
     return path
 
 

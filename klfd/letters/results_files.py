@@ -9,9 +9,9 @@ written under a temporary name and renamed.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
+from klfd.atomic_files import replacing
 from klfd.errors import UserError
 from klfd.letters.experiment import COLUMNS
 
@@ -24,12 +24,11 @@ def write_tables(rows, out_dir) -> list[Path]:
     written = []
     for name in TABLE_NAMES:
         path = out_dir / name
-        temporary = path.with_name(f".{name}.part")
-        if name.endswith(".csv"):
-            rows.to_csv(temporary, index=False, columns=list(COLUMNS))
-        else:
-            rows.to_parquet(temporary, index=False)
-        os.replace(temporary, path)
+        with replacing(path) as temporary:
+            if name.endswith(".csv"):
+                rows.to_csv(temporary, index=False, columns=list(COLUMNS))
+            else:
+                rows.to_parquet(temporary, index=False)
         written.append(path)
     return written
 
