@@ -236,8 +236,8 @@ class InverseKinematics:
         zeros = [0.0] * len(self.joint_indices)
         q = np.clip(start, self.lower, self.upper)
         damping = 1e-3
-        error = np.inf
-        steps = 0
+        error = best = np.inf
+        steps = last_gain = 0
         for steps in range(1, 20 * self.max_rounds + 1):
             pose = self.tool_pose(q)
             position_error = target[:3] - pose[:3]
@@ -245,6 +245,11 @@ class InverseKinematics:
             rotation_error = (goal_rotation * Rotation.from_quat(pose[3:]).inv()).as_rotvec()
             residual = np.concatenate([position_error, weight * rotation_error])
             if error < self.converge_tolerance_m and np.linalg.norm(rotation_error) < 1e-4:
+                break
+            cost = float(residual @ residual)
+            if cost < best * (1.0 - 1e-6):
+                best, last_gain = cost, steps
+            elif steps - last_gain > 20:  # stalled: at a limit or out of reach
                 break
             linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0], list(q),
                                                          zeros, zeros, physicsClientId=self._client)
