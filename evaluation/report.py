@@ -13,13 +13,14 @@ of a few trials usually are; it is NaN for a single trial.
 
 from __future__ import annotations
 
-import os
 import platform
 from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from klfd.atomic_files import replacing
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source"]
@@ -57,18 +58,14 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
     return frame
 
 
-def _atomic(path: Path, write) -> None:
-    temporary = path.with_name(path.name + ".part")
-    write(temporary)
-    os.replace(temporary, path)
-
-
 def write_metrics(frame: pd.DataFrame, directory) -> tuple[Path, Path]:
     """Write ``metrics.csv`` and ``metrics.parquet`` into ``directory`` (each via a temporary name)."""
     directory = Path(directory)
     csv_path, parquet_path = directory / "metrics.csv", directory / "metrics.parquet"
-    _atomic(csv_path, lambda p: frame.to_csv(p, index=False))
-    _atomic(parquet_path, lambda p: frame.to_parquet(p, index=False))
+    with replacing(csv_path) as temporary:
+        frame.to_csv(temporary, index=False)
+    with replacing(parquet_path) as temporary:
+        frame.to_parquet(temporary, index=False)
     return csv_path, parquet_path
 
 
