@@ -80,12 +80,14 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert verify.returncode == 0, verify.stderr
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_unknown_method_is_named(session, capsys):
     assert main(["evaluate", str(session), "--methods", "klfd,dmp"]) == 2
     err = capsys.readouterr().err
     assert "--methods" in err and "'dmp'" in err and "gmm_gmr" in err
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_missing_model_file_names_it(session, tmp_path, capsys):
     directory = _copy(session, tmp_path)
     (directory / "model/gmm_gmr.json").unlink()
@@ -94,6 +96,7 @@ def test_missing_model_file_names_it(session, tmp_path, capsys):
     assert "gmm_gmr.json" in err and "klfd learn" in err
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_malformed_model_file_names_it(session, tmp_path, capsys):
     directory = _copy(session, tmp_path)
     document = json.loads((directory / "model/klfd.spd.json").read_text())
@@ -107,6 +110,7 @@ def test_malformed_model_file_names_it(session, tmp_path, capsys):
     assert "klfd.spd.json" in capsys.readouterr().err
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_missing_session_and_bad_goal_are_named(tmp_path, session, capsys):
     assert main(["evaluate", str(tmp_path / "nowhere")]) == 2
     assert "nowhere" in capsys.readouterr().err

@@ -34,6 +34,7 @@ def test_parse_methods_keeps_table_order_and_names_unknown_ones():
         parse_methods(" , ")
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_plan_places_models_at_the_held_out_goal_and_demos_at_their_own(session):
     facts = json.loads((session / "manifest.json").read_text())["session"]
     plan = plan_session(session, ["demos", "klfd", "gmm_gmr"], trials=3, replays=2)
@@ -53,6 +54,7 @@ def test_plan_places_models_at_the_held_out_goal_and_demos_at_their_own(session)
     assert {s.source for s in learned} == {"model/klfd.spd.json", "model/gmm_gmr.json"}
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_a_demo_replays_its_whole_recording_from_start_to_end(session):
     from recorder.session_reader import read_session
 
@@ -64,6 +66,7 @@ def test_a_demo_replays_its_whole_recording_from_start_to_end(session):
     np.testing.assert_allclose(np.linalg.norm(x[:, 3:], axis=1), 1.0, atol=1e-6)
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_default_methods_follow_the_model_files(session, tmp_path):
     assert default_methods(session) == ["demos", "klfd", "gmm_gmr"]
     copy = tmp_path / "copy"
@@ -72,6 +75,7 @@ def test_default_methods_follow_the_model_files(session, tmp_path):
     assert default_methods(copy) == ["demos", "klfd"]
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_missing_held_out_goal_is_named(session, tmp_path):
     copy = tmp_path / "copy"
     shutil.copytree(session, copy)
@@ -83,6 +87,7 @@ def test_missing_held_out_goal_is_named(session, tmp_path):
     assert plan_session(copy, ["klfd"], trials=1, goal_xy=(0.75, 0.0)).held_out_xy == (0.75, 0.0)
 
 
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_bad_counts_and_missing_session_are_named(session, tmp_path):
     with pytest.raises(UserError, match="--trials"):
         plan_session(session, ["klfd"], trials=0)
