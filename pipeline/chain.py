@@ -61,8 +61,8 @@ class Profile:
 
 
 PROFILES = {
-    # about 10 minutes on 2 cores: fewer beans, 3 trials, one replay per demo
-    "quick": Profile("quick", teach_beans=200, evaluate_beans=200, trials=3, replays=1),
+    # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo
+    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1),
     # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
     "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3),
     # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests

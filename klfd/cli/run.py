@@ -17,7 +17,7 @@ EXAMPLES = """examples:
   klfd run --out runs/quick                 # again after an interruption: resumes
 
 profiles:
-  quick  200 beans, 3 trials per learned method, each demonstration replayed once
+  quick  450 beans, 3 trials per learned method, each demonstration replayed once
   paper  450 beans, 10 trials per learned method, each demonstration replayed 3 times
   tiny   the sessions' [small] settings, one trial, letters P and M: checks an install in about a minute
 """
