@@ -5,3 +5,29 @@ import os
 for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(variable, "1")
 os.environ.setdefault("RERUN_DISABLE_ANALYTICS", "1")
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def _pristine_learned_small_scoop(tmp_path_factory):
+    """``klfd teach sessions/scoop.toml --small`` then ``klfd learn --no-recording``, once per test run."""
+    from klfd.cli.main import main
+
+    directory = tmp_path_factory.mktemp("pristine") / "scoop-small"
+    assert main(["teach", str(REPOSITORY / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0
+    assert main(["learn", str(directory), "--no-recording"]) == 0
+    return directory
+
+
+@pytest.fixture(scope="module")
+def learned_small_scoop(_pristine_learned_small_scoop, tmp_path_factory):
+    """A copy of the small scooping session with both models learned, for one test module to change freely."""
+    target = tmp_path_factory.mktemp("scoop-small") / "session"
+    shutil.copytree(_pristine_learned_small_scoop, target)
+    return target

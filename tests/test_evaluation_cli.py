@@ -21,11 +21,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory):
-    """A small scooping session (2 demos, 24 beans) with both models learned from it."""
-    directory = tmp_path_factory.mktemp("scoop-small")
-    assert main(["teach", str(REPO / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0
-    assert main(["learn", str(directory), "--no-recording"]) == 0
+def session(learned_small_scoop):
+    """A small scooping session with both models learned from it (tests/conftest.py)."""
+    directory = learned_small_scoop
     assert (directory / "model/klfd.spd.json").is_file() and (directory / "model/gmm_gmr.json").is_file()
     return directory
 

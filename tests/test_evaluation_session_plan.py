@@ -12,18 +12,14 @@ import numpy as np
 import pytest
 
 from evaluation.session_plan import default_methods, parse_methods, plan_session, recorded_path
-from klfd.cli.main import main
 from klfd.errors import UserError
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory):
-    directory = tmp_path_factory.mktemp("scoop-small")
-    assert main(["teach", str(REPO / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0
-    assert main(["learn", str(directory), "--no-recording"]) == 0
-    return directory
+def session(learned_small_scoop):
+    return learned_small_scoop
 
 
 def test_parse_methods_keeps_table_order_and_names_unknown_ones():
