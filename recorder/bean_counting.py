@@ -23,7 +23,7 @@ from recorder.beans import positions_of
 from recorder.objects import count_inside
 from recorder.poses import matrix_from_quaternion
 
-BROADPHASE_MARGIN = 0.02
+BROADPHASE_MARGIN = 0.005
 """Metres the query box is widened by on every side (see the module docstring)."""
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
-    Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex,
+    Attachment, AttachmentIndex, Channel, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex,
     Schema, Statistics, SummaryOffset,
 )
 
@@ -40,16 +40,19 @@ MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEADER = 31  # opcode 1, length 8, channel 2, sequence 4, log time 8, publish time 8
 
 
-def _compress(data: bytes, compression: str) -> bytes:
+def _compressor(compression: str):
+    """A function bytes -> bytes for the chunk compression ("zstd" level 1,
+    "lz4" or "none"); the zstd context is made once per file (making one
+    costs about as much as compressing a chunk)."""
     if compression == "zstd":
         import zstandard  # noqa: PLC0415
 
-        return zstandard.ZstdCompressor(level=1).compress(data)
+        return zstandard.ZstdCompressor(level=1).compress
     if compression == "lz4":
         import lz4.frame  # noqa: PLC0415
 
-        return lz4.frame.compress(data)
-    return data
+        return lz4.frame.compress
+    return bytes
 
 
 class RecordGroup:
@@ -88,6 +91,7 @@ class RecordGroup:
         self.row_size = len(template)
         self.template = np.frombuffer(bytes(template), dtype=np.uint8)
         self.dtype = np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": self.row_size})
+        self._field_names()
 
     def encode(self, t_ns: np.ndarray, sequences: list[int], values: dict) -> np.ndarray:
         """Rows for times ``t_ns`` (n,) int64; member ``i``'s sequence numbers
@@ -99,17 +103,28 @@ class RecordGroup:
         rows = raw.reshape(-1).view(self.dtype)
         sec, nsec = np.divmod(t_ns, 1_000_000_000)
         steps = np.arange(n, dtype=np.uint32)
-        for i, message in enumerate(self.messages):
-            rows[f"{i}.seq"] = steps + np.uint32(sequences[i])
-            rows[f"{i}.log"] = t_ns
-            rows[f"{i}.pub"] = t_ns
-            for name in message.fields:
-                if message.fields[name].code == "iI":
-                    rows[f"{i}.{name}.sec"] = sec
-                    rows[f"{i}.{name}.nsec"] = nsec
-                else:
-                    rows[f"{i}.{name}"] = values[(i, name)]
+        for name, i in self._sequence_fields:
+            rows[name] = steps + np.uint32(sequences[i])
+        for name in self._time_fields:
+            rows[name] = t_ns
+        for sec_name, nsec_name in self._stamp_fields:
+            rows[sec_name] = sec
+            rows[nsec_name] = nsec
+        for name, key in self._value_fields:
+            rows[name] = values[key]
         return rows
+
+    def _field_names(self) -> None:
+        """Names in the row dtype of every field :meth:`encode` fills, by kind."""
+        self._sequence_fields, self._time_fields, self._stamp_fields, self._value_fields = [], [], [], []
+        for i, message in enumerate(self.messages):
+            self._sequence_fields.append((f"{i}.seq", i))
+            self._time_fields += [f"{i}.log", f"{i}.pub"]
+            for name, f in message.fields.items():
+                if f.code == "iI":
+                    self._stamp_fields.append((f"{i}.{name}.sec", f"{i}.{name}.nsec"))
+                else:
+                    self._value_fields.append((f"{i}.{name}", (i, name)))
 
 
 class McapFile:
@@ -118,6 +133,7 @@ class McapFile:
     def __init__(self, stream, profile: str = "ros2", library: str = "", compression: str = "zstd") -> None:
         self._stream = stream
         self.compression = compression
+        self._compress = _compressor(compression)
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
@@ -176,14 +192,15 @@ class McapFile:
     # ----------------------------------------------------------- messages
     def add_rows(self, group: RecordGroup, rows: np.ndarray) -> None:
         """Queue encoded rows of a group for the next chunk."""
-        if len(rows) == 0:
+        n = len(rows)
+        if n == 0:
             return
+        times = rows["0.log"].astype(np.uint64)  # every member of a row has the row's time
+        starts = np.arange(n, dtype=np.uint64) * np.uint64(group.row_size)
         index = {}
-        times = rows["0.log"]
-        for i, channel in enumerate(group.channels):
-            offsets = np.arange(len(rows), dtype=np.uint64) * np.uint64(group.row_size) + np.uint64(group.bases[i])
-            index[channel] = (rows[f"{i}.log"].astype(np.uint64), offsets)
-            self._counts[channel] += len(rows)
+        for channel, base in zip(group.channels, group.bases):
+            index[channel] = (times, starts + np.uint64(base))
+            self._counts[channel] += n
         self._queue(rows.tobytes(), index, int(times.min()), int(times.max()))
 
     def add_message(self, channel: int, t_ns: int, data: bytes, sequence: int) -> None:
@@ -213,26 +230,35 @@ class McapFile:
         data = b"".join(part for part, _, _ in self._pending)
         per_channel: dict[int, list] = defaultdict(list)
         for _, index, base in self._pending:
-            for channel, (times, offsets) in index.items():
-                per_channel[channel].append((times, offsets + np.uint64(base)))
-        compressed = _compress(data, self.compression)
-        chunk = Chunk(compression="" if self.compression == "none" else self.compression, data=compressed,
-                      message_start_time=self._chunk_start, message_end_time=self._chunk_end,
-                      uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data))
-        chunk_length, chunk_offset = self._write_record(chunk)
+            for channel, entry in index.items():
+                per_channel[channel].append((entry, base))
+        compressed = self._compress(data)
+        compression = "" if self.compression == "none" else self.compression
+        name = compression.encode()
+        # the Chunk record (mcap.records.Chunk's layout), written without copying the compressed bytes again
+        header = (struct.pack("<BQQQQI", Opcode.CHUNK, 8 + 8 + 8 + 4 + 4 + len(name) + 8 + len(compressed),
+                              self._chunk_start, self._chunk_end, len(data), zlib.crc32(data))
+                  + struct.pack("<I", len(name)) + name + struct.pack("<Q", len(compressed)))
+        chunk_offset = self._stream.tell()
+        self._stream.write(header)
+        self._stream.write(compressed)
+        chunk_length = len(header) + len(compressed)
         index_start = self._stream.tell()
         index_offsets = {}
         blocks = []
         position = index_start
         for channel in sorted(per_channel):
-            times = np.concatenate([t for t, _ in per_channel[channel]])
-            offsets = np.concatenate([o for _, o in per_channel[channel]])
-            order = np.argsort(times, kind="stable")
-            pairs = np.empty((len(times), 2), dtype="<u8")
-            pairs[:, 0] = times[order]
-            pairs[:, 1] = offsets[order]
-            body = struct.pack("<HI", channel, pairs.nbytes) + pairs.tobytes()
-            block = struct.pack("<BQ", Opcode.MESSAGE_INDEX, len(body)) + body
+            parts = per_channel[channel]
+            pairs = np.empty((sum(len(times) for (times, _), _ in parts), 2), dtype="<u8")
+            k = 0
+            for (times, offsets), base in parts:  # queued in time order, each part in time order
+                pairs[k:k + len(times), 0] = times
+                pairs[k:k + len(times), 1] = offsets
+                pairs[k:k + len(times), 1] += np.uint64(base)
+                k += len(times)
+            if len(parts) > 1 and np.any(pairs[1:, 0] < pairs[:-1, 0]):
+                pairs = pairs[np.argsort(pairs[:, 0], kind="stable")]
+            block = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + pairs.nbytes, channel, pairs.nbytes) + pairs.tobytes()
             index_offsets[channel] = position
             position += len(block)
             blocks.append(block)
@@ -240,7 +266,7 @@ class McapFile:
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=self._chunk_start, message_end_time=self._chunk_end, chunk_start_offset=chunk_offset,
             chunk_length=chunk_length, message_index_offsets=index_offsets,
-            message_index_length=position - index_start, compression=chunk.compression,
+            message_index_length=position - index_start, compression=compression,
             compressed_size=len(compressed), uncompressed_size=len(data)))
         self._pending.clear()
         self._pending_size = 0

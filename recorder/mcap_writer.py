@@ -204,11 +204,11 @@ class DemoWriter:
 
     def _encode_buffered(self) -> None:
         steps, self._steps = self._steps, []
-        if steps:
-            present = np.array([s.hand_target is not None for s in steps])
-            cuts = np.flatnonzero(np.diff(present.view(np.int8))) + 1
-            for run in np.split(np.arange(len(steps)), cuts):
-                self._encode_steps([steps[i] for i in run], bool(present[run[0]]))
+        start = 0
+        for k in range(1, len(steps) + 1):  # runs of steps with and without a hand target
+            if k == len(steps) or (steps[k].hand_target is None) != (steps[start].hand_target is None):
+                self._encode_steps(steps[start:k], steps[start].hand_target is not None)
+                start = k
         contexts, self._contexts = self._contexts, []
         if contexts:
             self._encode_contexts(contexts)
@@ -255,8 +255,10 @@ class DemoWriter:
         if self.block_frame:
             if any(s.block_position is None or s.block_orientation is None for s in contexts):
                 raise ValueError(f"{self.path}: block_frame set but a state has no block pose")
-            values[(0, f"transform{transforms.shape[1]}")] = np.array(
-                [np.concatenate((s.block_position, s.block_orientation)) for s in contexts])
+            block = np.empty((n, 7))
+            block[:, :3] = [s.block_position for s in contexts]
+            block[:, 3:] = [s.block_orientation for s in contexts]
+            values[(0, f"transform{transforms.shape[1]}")] = block
         values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s in contexts])
         values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s in contexts])
         rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)

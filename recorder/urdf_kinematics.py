@@ -85,18 +85,16 @@ class UrdfKinematics:
         n = q.shape[0]
         out = np.empty((n, len(self.frames), 7))
         out[:] = self._fixed
-        if self._moving.size:  # all revolute joints at once: Rot(rpy) ⊗ Rot(axis, q)
+        if self._moving.size:  # Rot(rpy) ⊗ Rot(axis, q) = cos(q/2)·rpy + sin(q/2)·(rpy ⊗ [axis, 0]), all joints at once
             half = 0.5 * q[:, self._columns]
-            rotation = np.empty((n, self._moving.size, 4))
-            rotation[..., :3] = np.sin(half)[..., None] * self._axes
-            rotation[..., 3] = np.cos(half)
-            out[:, self._moving, 3:] = _quaternion_multiply(self._rpys, rotation)
+            out[:, self._moving, 3:] = (np.cos(half)[..., None] * self._rpys
+                                        + np.sin(half)[..., None] * self._rpy_axes)
         return out
 
     def _prepare(self) -> None:
         """Constant parts of :meth:`transforms`: rows of the fixed frames,
-        and the frame index, column, origin rotation and axis of every
-        moving joint."""
+        and for every moving joint its frame index, column, origin rotation
+        ``rpy`` and ``rpy ⊗ [axis, 0]``."""
         self._fixed = np.empty((len(self.frames), 7))
         self._fixed[0] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
         moving = []
@@ -108,4 +106,5 @@ class UrdfKinematics:
         self._moving = np.array([m[0] for m in moving], dtype=np.intp)
         self._columns = np.array([m[1] for m in moving], dtype=np.intp)
         self._rpys = np.array([m[2] for m in moving]).reshape(-1, 4)
-        self._axes = np.array([m[3] for m in moving]).reshape(-1, 3)
+        axes = np.array([m[3] for m in moving]).reshape(-1, 3)
+        self._rpy_axes = _quaternion_multiply(self._rpys, np.hstack((axes, np.zeros((len(axes), 1)))))
