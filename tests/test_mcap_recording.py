@@ -257,3 +257,36 @@ def test_an_existing_recording_is_never_overwritten(recorded, tmp_path):
     with pytest.raises(FileExistsError):
         DemoWriter(tmp_path / "001.mcap", {}, robot, ["j"] * 7, "base", frame, 0.0)
     assert (tmp_path / "001.mcap.part").read_bytes() == b"half a take"
+
+
+def test_beans_on_the_file_are_the_worlds_counts_at_their_steps(tmp_path):
+    """Without observers the daemon counts beans only for the states that go
+    to /beans; those counts equal the same pour played on a bare world and
+    counted at every step."""
+    from recorder.script_runner import run_script
+    from recorder.teach_session import play_script
+    from recorder.teacher import teacher_script
+
+    config = WorldConfig(skill="pour", goal_xy=(0.72, 0.08), spoon_load=30, settle_time=0.2)
+    world = TeachingWorld(config)
+    try:
+        script = teacher_script("pour", "trajectory", world.object_frame, seed=6, tempo=3.0)
+        direct = run_script(world, script, record_every=1, tail=0.0)
+    finally:
+        world.close()
+    expected = {round(t * 1e9): (s, c) for t, s, c in zip(direct.t, direct.beans_in_spoon, direct.beans_in_cup)}
+    daemon = TeachingDaemon(tmp_path / "s", config, pace="fast")
+    server = ControlServer(daemon.handle, port=0)
+    server.start_thread()
+    try:
+        with DaemonClient(port=server.address[1]) as client:
+            assert play_script(client, script, config.time_step, tail=0.0)["status"] == "complete"
+    finally:
+        server.close()
+        daemon.close()
+    recorded = {t: (m.beans_in_spoon, m.beans_in_cup)
+                for topic, t, m in _read(tmp_path / "s" / "demos" / "000.mcap")[4] if topic == "/beans"}
+    common = [t for t in recorded if t in expected]
+    assert len(common) >= len(recorded) - 2 and len(common) > 60
+    assert [recorded[t] for t in common] == [expected[t] for t in common]
+    assert max(c for _, c in recorded.values()) > 0  # beans reached the cup while recording

@@ -157,3 +157,69 @@ def test_bad_configuration_is_rejected_with_the_field_name():
     assert WorldConfig(hand={"kp": 500.0}).hand.kp == 500.0
     with pytest.raises(ValueError, match="reach"):
         _world(goal_xy=(2.0, 0.0))
+
+
+def _play(world, script, every: int, check) -> None:
+    """Step through a teacher script (zero-order hold), calling ``check()`` every ``every`` steps."""
+    times = script.t.tolist()
+    targets = [(tuple(p), tuple(q)) for p, q in zip(script.position.tolist(), script.quaternion.tolist())]
+    k = 0
+    for step in range(int(script.duration / world.time_step)):
+        while k + 1 < len(times) and times[k + 1] <= world.time + 1e-9:
+            k += 1
+        world.step(hand_target=targets[k])
+        if step % every == 0:
+            check()
+
+
+@pytest.mark.parametrize("skill, goal, beans_kw", [("scoop", (0.74, -0.08), {"n_beans": 200}),
+                                                   ("pour", (0.72, 0.08), {"spoon_load": 40})])
+def test_bean_counts_from_the_broadphase_equal_counting_every_bean(skill, goal, beans_kw):
+    """The counts in ``state()`` read only the beans the broadphase finds near
+    the spoon or cup; along a whole demonstration they equal testing every
+    bean, and beans do get counted."""
+    from recorder.teacher import teacher_script
+
+    with _world(skill=skill, goal_xy=goal, settle_time=0.3, **beans_kw) as w:
+        counter = w._counter
+        seen = []
+
+        def check():
+            state = w.state()
+            tool = (state.tool_pose_base[:3], state.tool_pose_base[3:])
+            spoon = counter.count_all(tool, objects.SPOON_REGION)
+            cup = counter.count_all(w.object_frame, objects.CUP_REGION) if skill == "pour" else 0
+            assert (state.beans_in_spoon, state.beans_in_cup) == (spoon, cup), state.t
+            seen.append((spoon, cup, len(counter.candidates(tool, objects.SPOON_REGION))))
+
+        _play(w, teacher_script(skill, "trajectory", w.object_frame, seed=3, tempo=3.0), 3, check)
+    assert max(s for s, _, _ in seen) >= 5
+    assert min(n for _, _, n in seen) < len(counter.bean_ids)  # the shortcut did skip beans
+    if skill == "pour":
+        assert max(c for _, c, _ in seen) >= 5
+
+
+def test_state_without_counting_repeats_the_last_counts():
+    with _world(skill="pour", goal_xy=(0.72, 0.08), spoon_load=20, settle_time=0.2) as w:
+        first = w.state()
+        assert first.beans_in_spoon > 0 and first.beans_counted_at == first.t == 0.0
+        for _ in range(5):
+            w.step()
+        later = w.state(count_beans=False)
+        assert later.t > 0 and later.beans_counted_at == 0.0
+        assert (later.beans_in_spoon, later.grams_in_spoon) == (first.beans_in_spoon, first.grams_in_spoon)
+        fresh = w.state()
+        assert fresh.beans_counted_at == fresh.t
+        np.testing.assert_array_equal(fresh.packed[:7], fresh.q)
+        np.testing.assert_array_equal(fresh.packed[-6:], fresh.hand_wrench)
+
+
+def test_state_has_the_block_pose():
+    with _world(skill="place", goal_xy=(0.62, -0.05)) as w:
+        s = w.state()
+        links = {child: (p, q) for child, _, p, q in w.link_poses()}
+        np.testing.assert_array_equal(s.block_position, links["block"][0])
+        np.testing.assert_array_equal(s.block_orientation, links["block"][1])
+        assert np.linalg.norm(s.block_orientation) == pytest.approx(1.0)
+    with _world() as w:
+        assert w.state().block_orientation is None and w.state().block_position is None
