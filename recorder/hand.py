@@ -68,8 +68,8 @@ class VirtualHand:
     def pull(self, hand_target, now: float) -> None:
         """Apply the hand's wrench towards ``hand_target`` = (position (3,),
         quaternion (4,)) base frame, at simulation time ``now`` (s)."""
-        pt = tuple(float(v) for v in hand_target[0])
-        qt = tuple(float(v) for v in hand_target[1])
+        pt = tuple(map(float, hand_target[0]))
+        qt = tuple(map(float, hand_target[1]))
         track = self._track
         if track is None:
             track = (pt, qt, now, ZERO3, ZERO3, 0.0)
@@ -92,9 +92,11 @@ class VirtualHand:
         com, pos, orn, vcom, w = ls[0], ls[4], ls[5], ls[6], ls[7]
         rx, ry, rz = pos[0] - com[0], pos[1] - com[1], pos[2] - com[2]
         v = (vcom[0] + w[1] * rz - w[2] * ry, vcom[1] + w[2] * rx - w[0] * rz, vcom[2] + w[0] * ry - w[1] * rx)
-        f = [h.kp * (pt[i] - pos[i]) + h.kd * (vt[i] - v[i]) for i in range(3)]
+        kp, kd, ko, do = h.kp, h.kd, h.ko, h.do
+        f = [kp * (pt[0] - pos[0]) + kd * (vt[0] - v[0]), kp * (pt[1] - pos[1]) + kd * (vt[1] - v[1]),
+             kp * (pt[2] - pos[2]) + kd * (vt[2] - v[2])]
         e = quaternion_error_scalar(qt, orn)
-        t = [h.ko * e[i] + h.do * (wt[i] - w[i]) for i in range(3)]
+        t = [ko * e[0] + do * (wt[0] - w[0]), ko * e[1] + do * (wt[1] - w[1]), ko * e[2] + do * (wt[2] - w[2])]
         fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
         if fn > h.max_force:
             f = [x * (h.max_force / fn) for x in f]
