@@ -6,7 +6,11 @@ array ``(7,) = [px, py, pz, qx, qy, qz, qw]``. ``compose(a, b)`` is
 pose in the object frame, the result is the tool pose in the base frame.
 
 The ``*_scalar`` functions work on plain tuples of floats: the world calls them
-every physics step, where numpy's per-call overhead would dominate.
+every physics step, where numpy's per-call overhead would dominate; they do
+the same arithmetic in the same order as the array versions, so both give
+bit-identical results. ``quaternion_multiply`` and ``quaternion_conjugate``
+are ``klfd.quaternion.multiply`` and ``conjugate`` under the names the
+teaching side uses.
 """
 
 from __future__ import annotations
