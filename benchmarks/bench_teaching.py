@@ -21,12 +21,15 @@ Four measurements (run ``python benchmarks/bench_teaching.py``):
    does) and of ``world.step`` alone.
 
 Times are medians over ``--repeats`` runs; the machine is shared, so ratios
-within one run are the figures to trust.
+within one run are the figures to trust. Each timed run starts after a full
+garbage collection: the first full collection of a fresh process (all the
+imported modules' objects, about 50 ms) would otherwise land in one run.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import statistics
 import sys
 import tempfile
@@ -107,6 +110,7 @@ def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = Fal
                 script = teacher_script(skill, None, frame, seed, variation=Variation(**config.teacher.variation_kwargs()))
                 if not record:
                     script = _without_events(script)
+                gc.collect()
                 start = time.perf_counter()
                 play_script(client, script, status["time_step"])
                 wall = time.perf_counter() - start
@@ -127,6 +131,7 @@ def klfd_teach(skill: str) -> dict:
     from dataclasses import replace
 
     config = replace(load_session(ROOT / "sessions" / f"{skill}.toml"), n_beans=0, spoon_load=0)
+    gc.collect()
     with tempfile.TemporaryDirectory() as directory:
         summary = teach_session(config, Path(directory) / "session", progress=False, attach=attach_teaching_recording)
     return {"rtf": summary.real_time_factor, "simulated": summary.simulated_seconds, "demos": len(summary.demos)}
@@ -161,6 +166,7 @@ def bare_world(skill: str, n_beans: int, seed: int) -> dict:
     try:
         script = teacher_script(skill, None, world.object_frame, seed,
                                 variation=Variation(**config.teacher.variation_kwargs()))
+        gc.collect()
         run = run_script(world, script, record_every=10**9)
     finally:
         world.close()
@@ -181,6 +187,7 @@ def recording_cost(steps: int) -> dict:
                                      joint_names=list(world.joint_names), bean_source=world.bean_positions,
                                      object_frame_source=lambda: world.object_frame)
         p0, q0 = world.tool_pose()
+        gc.collect()
         clock = time.perf_counter
         for k in range(steps):
             target = (p0 + np.array([0.0, 0.0, 0.03 * np.sin(k / 120)]), q0)

@@ -39,9 +39,10 @@ quaternions of the end-effector", §5.2.2; the rest is ours):
   summary, fsyncs and renames ``.part`` to ``.mcap``; a crash leaves the
   ``.part`` for :mod:`recorder.recovery`.
 - Cost: :meth:`DemoWriter.write_state` only keeps references to the step's
-  arrays (a ``WorldState`` is an immutable snapshot); at each flush the
-  buffered steps are encoded together with numpy (``recorder.mcap_batch``),
-  a few microseconds per step in all.
+  arrays (``WorldState.packed`` and the hand target; a state is an immutable
+  snapshot) and, for ``/tf`` and ``/beans`` samples, the counts, not the
+  state objects. At each flush the buffered steps are encoded together with
+  numpy (``recorder.mcap_batch``), a few microseconds per step in all.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ from recorder import cdr
 from recorder.mcap_batch import McapFile, RecordGroup
 from recorder.ros2_messages import BLOCK_FRAME, DEFINITIONS, OBJECT_FRAME, TOPICS
 from recorder.urdf_kinematics import UrdfKinematics
-from recorder.world_state import PACKED_SIZE, PACKED_SLICES
+from recorder.world_state import PACKED_FIELDS, PACKED_SIZE, PACKED_SLICES
 
 PART_SUFFIX = ".part"
 FACTS_METADATA = "klfd.demo"
@@ -159,8 +160,7 @@ class DemoWriter:
             (ch["/tf"], cdr.tf_message_layout(self.tf_frames)),
             (ch["/beans"], cdr.bean_counts_layout(base_frame))])
         self._block_group = RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
-        self._steps: list = []
-        self._contexts: list = []
+        self._reset_buffers()
 
         start_ns = seconds_to_ns(start_time)
         self._file.add_metadata(FACTS_METADATA, {str(k): str(v) for k, v in facts.items()})
@@ -186,12 +186,22 @@ class DemoWriter:
     def write_state(self, state) -> None:
         """Record one physics step (``state``: a ``recorder.world_state.WorldState``;
         its bean counts are read only when :meth:`context_due`)."""
-        self._steps.append(state)
-        if state.t >= self._next_context - 1e-9:
-            self._contexts.append(state)
-            self._next_context = max(self._next_context + self.config.context_period, state.t)
-        if state.t - self._last_flush >= self.config.flush_period - 1e-9:
-            self.flush(state.t)
+        packed = state.packed
+        if packed is None:
+            packed = np.concatenate([np.asarray(getattr(state, name), dtype=float) for name, _ in PACKED_FIELDS])
+        t = state.t
+        self._steps_t.append(t)
+        self._steps_packed.append(packed)
+        self._steps_hand.append(state.hand_target)
+        if t >= self._next_context - 1e-9:
+            self._contexts_t.append(t)
+            self._contexts_q.append(packed[PACKED_SLICES["q"]])
+            self._contexts_beans.append((state.beans_in_spoon, state.beans_in_cup, state.grams_in_spoon,
+                                         state.grams_in_cup))
+            self._contexts_block.append((state.block_position, getattr(state, "block_orientation", None)))
+            self._next_context = max(self._next_context + self.config.context_period, t)
+        if t - self._last_flush >= self.config.flush_period - 1e-9:
+            self.flush(t)
 
     def write_event(self, t: float, event: str, demo_type: str, demo_index: int, keyframe_count: int,
                     segment_count: int, sample_index: int, detail: str = "") -> None:
@@ -202,76 +212,74 @@ class DemoWriter:
                                                           segment_count, sample_index, detail))
         self.flush(t)
 
-    def _encode_buffered(self) -> None:
-        steps, self._steps = self._steps, []
-        start = 0
-        for k in range(1, len(steps) + 1):  # runs of steps with and without a hand target
-            if k == len(steps) or (steps[k].hand_target is None) != (steps[start].hand_target is None):
-                self._encode_steps(steps[start:k], steps[start].hand_target is not None)
-                start = k
-        contexts, self._contexts = self._contexts, []
-        if contexts:
-            self._encode_contexts(contexts)
+    def _reset_buffers(self) -> None:
+        self._steps_t: list[float] = []
+        self._steps_packed: list[np.ndarray] = []
+        self._steps_hand: list[np.ndarray | None] = []
+        self._contexts_t: list[float] = []
+        self._contexts_q: list[np.ndarray] = []
+        self._contexts_beans: list[tuple] = []
+        self._contexts_block: list[tuple] = []
 
-    def _encode_steps(self, steps, with_hand: bool) -> None:
+    def _encode_buffered(self) -> None:
+        times, packed, hand = self._steps_t, self._steps_packed, self._steps_hand
+        contexts = (self._contexts_t, self._contexts_q, self._contexts_beans, self._contexts_block)
+        self._reset_buffers()
+        start = 0
+        for k in range(1, len(times) + 1):  # runs of steps with and without a hand target
+            if k == len(times) or (hand[k] is None) != (hand[start] is None):
+                self._encode_steps(times[start:k], packed[start:k], hand[start:k] if hand[start] is not None else None)
+                start = k
+        if contexts[0]:
+            self._encode_contexts(*contexts)
+
+    def _encode_steps(self, times: list, packed: list, hand: list | None) -> None:
+        """Steps with (``hand`` a list of (7,) targets) or without a hand target."""
+        with_hand = hand is not None
         group = self._groups[with_hand]
         topics = self._step_topics + (["/hand_target"] if with_hand else [])
-        t_ns = np.round(np.array([s.t for s in steps]) * 1e9).astype(np.int64)
-        n = len(steps)
-
-        packed = [s.packed for s in steps]
-        if all(v is not None for v in packed):  # one stack for all per-step fields
-            matrix = np.concatenate(packed).reshape(n, PACKED_SIZE)
-
-            def column(name: str, width: int) -> np.ndarray:
-                if name in PACKED_SLICES:
-                    return matrix[:, PACKED_SLICES[name]]
-                return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
-        else:
-            def column(name: str, width: int) -> np.ndarray:  # concatenate: the fastest stack of small arrays
-                return np.concatenate([getattr(s, name) for s in steps]).reshape(n, width)
-
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        n = len(times)
+        matrix = np.concatenate(packed).reshape(n, PACKED_SIZE)
         values = {
-            (0, "position"): column("q", 7),
-            (0, "velocity"): column("qd", 7),
-            (0, "effort"): column("effort", 7),
-            (1, "pose"): column("tool_pose_base", 7),
-            (2, "pose"): column("tool_pose_object", 7),
-            (3, "wrench"): column("hand_wrench", 6),
+            (0, "position"): matrix[:, PACKED_SLICES["q"]],
+            (0, "velocity"): matrix[:, PACKED_SLICES["qd"]],
+            (0, "effort"): matrix[:, PACKED_SLICES["effort"]],
+            (1, "pose"): matrix[:, PACKED_SLICES["tool_pose_base"]],
+            (2, "pose"): matrix[:, PACKED_SLICES["tool_pose_object"]],
+            (3, "wrench"): matrix[:, PACKED_SLICES["hand_wrench"]],
         }
         if with_hand:
-            values[(4, "pose")] = column("hand_target", 7)
+            values[(4, "pose")] = np.concatenate(hand).reshape(n, 7)
         rows = group.encode(t_ns, [self.message_counts[t] for t in topics], values)
         self._file.add_rows(group, rows)
         for topic in topics:
-            self.message_counts[topic] += len(steps)
+            self.message_counts[topic] += n
 
-    def _encode_contexts(self, contexts) -> None:
-        n = len(contexts)
-        t_ns = np.round(np.array([s.t for s in contexts]) * 1e9).astype(np.int64)
-        q = np.concatenate([s.q for s in contexts]).reshape(n, -1)
-        transforms = self._kinematics.transforms(q)
+    def _encode_contexts(self, times: list, q: list, beans: list, block: list) -> None:
+        n = len(times)
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        transforms = self._kinematics.transforms(np.concatenate(q).reshape(n, -1))
         values = {(0, f"transform{i}"): transforms[:, i] for i in range(transforms.shape[1])}
         if self.block_frame:
-            if any(s.block_position is None or s.block_orientation is None for s in contexts):
+            if any(position is None or orientation is None for position, orientation in block):
                 raise ValueError(f"{self.path}: block_frame set but a state has no block pose")
-            block = np.empty((n, 7))
-            block[:, :3] = [s.block_position for s in contexts]
-            block[:, 3:] = [s.block_orientation for s in contexts]
-            values[(0, f"transform{transforms.shape[1]}")] = block
-        values[(1, "counts")] = np.array([(s.beans_in_spoon, s.beans_in_cup) for s in contexts])
-        values[(1, "grams")] = np.array([(s.grams_in_spoon, s.grams_in_cup) for s in contexts])
+            values[(0, f"transform{transforms.shape[1]}")] = np.array(
+                [(*position, *orientation) for position, orientation in block], dtype=float)
+        counts = np.array(beans, dtype=float)
+        values[(1, "counts")] = counts[:, :2]
+        values[(1, "grams")] = counts[:, 2:]
         rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)
         self._file.add_rows(self._context_group, rows)
         self.message_counts["/tf"] += n
         self.message_counts["/beans"] += n
-        blocks = [k for k, s in enumerate(contexts) if s.block_position is not None]
-        if blocks:
-            points = np.array([contexts[k].block_position for k in blocks], dtype=float)
-            rows = self._block_group.encode(t_ns[blocks], [self.message_counts["/block_position"]],
+        with_block = [k for k, (position, _) in enumerate(block) if position is not None]
+        if with_block:
+            points = np.array([block[k][0] for k in with_block], dtype=float)
+            rows = self._block_group.encode(t_ns[with_block], [self.message_counts["/block_position"]],
                                             {(0, "point"): points})
             self._file.add_rows(self._block_group, rows)
-            self.message_counts["/block_position"] += len(blocks)
+            self.message_counts["/block_position"] += len(with_block)
 
     def flush(self, t: float | None = None) -> None:
         """Encode the buffered steps, close the chunk and hand the bytes to the
