@@ -28,13 +28,10 @@ Observers (hook for live viewers, e.g. the ``teach.rrd`` logger): callables
 an observer's optional ``close()`` is called when the daemon closes. An
 observer that raises is dropped with a warning; recording goes on.
 
-Bean counts (decision, for speed): counting the beans in the spoon and cup
-is the costly part of a world state with hundreds of beans, and the MCAP
-file records them only on ``/beans`` (``RecordingConfig.context_period``,
-60 Hz). Without observers the daemon therefore counts only for the steps
-that go to ``/beans`` (``DemoWriter.context_due``); the other recorded
-states repeat the last counts, which nothing writes. With observers every
-step is counted (an observer may read the counts at any step).
+Bean counts (decision, for speed): the files record them only on ``/beans``
+(60 Hz), so without observers the daemon counts beans only for the steps
+``DemoWriter.context_due`` names; the other states repeat the last counts,
+which nothing writes. With observers every step is counted.
 """
 
 from __future__ import annotations

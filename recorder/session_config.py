@@ -28,7 +28,7 @@ evaluation. Example (``sessions/scoop.toml``)::
     settle_s = [0.4, 0.8]             # keyframe settle time range
 
     [small]                           # `klfd teach --small`: a fast version for tests
-    n_beans = 30
+    n_beans = 200
     demos_per_location = 1
     [small.teacher]
     tempo = 2.0
