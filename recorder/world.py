@@ -102,6 +102,14 @@ the vertical plane through the goal, elbow up; for the spoon the flange is
 turned 90° so the scoop's width lies across that plane."""
 
 
+SPOON_LOAD_JITTER = 1e-5
+"""m, standard deviation of the seeded offset of each bean of the pour's spoon
+load. The load is the same beans in the same settled arrangement every time
+(§5.2.1: "the initial content of the spoon is always the same"); pouring is
+chaotic, so this hundredth of a millimetre is enough for each trial's seed to
+give its own, reproducible outcome."""
+
+
 class TeachingWorld:
     """One pybullet DIRECT simulation of the arm, its tool and the goal object.
 
@@ -183,6 +191,7 @@ class TeachingWorld:
             self.cup = objects.create_cup(c, pos, orn)
             rest_local_q = tuple(float(v) for v in REST_POSE_OBJECT["pour"][1])
             load = beans.spoon_load_positions(cfg.spoon_load, rest_local_q, self.time_step, cfg.solver_iterations)
+            load = load + rng.normal(0.0, SPOON_LOAD_JITTER, load.shape)
             self._bean_ids = beans.create_beans(c, compose(self.rest_pose, (load, self.rest_pose[1]))[0])
         else:
             self.target = objects.create_target(c, pos, orn)

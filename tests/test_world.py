@@ -120,6 +120,18 @@ def test_pour_starts_with_the_same_spoon_load_at_every_cup():
     assert counts == [(load, 0, load)] * 2
 
 
+def test_each_seed_offsets_the_spoon_load_by_a_hundredth_of_a_millimetre_reproducibly():
+    def load(seed):
+        with _world(skill="pour", goal_xy=(0.68, 0.16), spoon_load=20, seed=seed) as w:
+            return w.bean_positions()
+
+    first, again, other = load(1), load(1), load(2)
+    np.testing.assert_array_equal(first, again)
+    offset = np.linalg.norm(first - other, axis=1)
+    assert offset.max() > 0.0
+    assert offset.max() < 1e-4  # the same arrangement, well under a bean's 5 mm radius
+
+
 def test_released_block_lands_near_the_target():
     with _world(skill="place", goal_xy=(0.62, -0.05)) as w:
         p0, q0 = w.tool_pose()
