@@ -105,7 +105,9 @@ def test_report_shows_tables_figures_and_how_to_open_each_recording(resumed_run)
     page = (run_dir / "report.html").read_text()
     assert "Learned skills (KLfD)" in report and "paper 38.4 (7.3)" in report
     assert "(a) Trajectory input" in report and "(b) KLfD by input type" in report
-    for recording in sorted(run_dir.rglob("*.rrd")):
+    recordings = [r for r in sorted(run_dir.rglob("*.rrd")) if ".incomplete-" not in str(r.relative_to(run_dir))]
+    assert len(recordings) == 3 * len(SKILLS) + 1  # teach, learn, evaluate per skill; letters
+    for recording in recordings:
         assert f"klfd view {recording}" in report
     for image in (run_dir / "letters" / "fig14a.png", run_dir / "fig15_scoop.png"):
         assert image.exists() and os.path.relpath(image, run_dir) in report
