@@ -220,6 +220,18 @@ def _row(letter, kind, method, demo, cost) -> dict:
     return {"letter": letter, "input": kind, "method": method, "demo": demo, "cost": float(cost)}
 
 
+def _model_rows(learned: Cell, demo, reference) -> list[dict]:
+    """Rows of every model ``learned`` holds (KLfD, further clusterings,
+    GMM+GMR), each scored against ``reference`` (r, 2) and tagged ``demo``."""
+    from klfd.metrics import normalized_dtw_cost
+
+    models = [("klfd", learned.klfd)]
+    models += [(alternative_method(name), trajectory) for name, (_, trajectory) in learned.alternatives.items()]
+    models.append(("gmm_gmr", learned.gmm_trajectory))
+    return [_row(learned.letter, learned.input, method, demo, normalized_dtw_cost(trajectory.x, reference))
+            for method, trajectory in models if trajectory is not None]
+
+
 def score_against_template(cell: Cell) -> list[dict]:
     """Rows of a learned cell scored against its letter's skeleton path."""
     from klfd.letters.skeleton import ground_truth
@@ -227,13 +239,7 @@ def score_against_template(cell: Cell) -> list[dict]:
 
     reference = ground_truth(cell.letter).path
     rows = [_row(cell.letter, cell.input, "demos", i, normalized_dtw_cost(d.x, reference)) for i, d in enumerate(cell.demos)]
-    if cell.klfd is not None:
-        rows.append(_row(cell.letter, cell.input, "klfd", None, normalized_dtw_cost(cell.klfd.x, reference)))
-    for clustering, (_, trajectory) in cell.alternatives.items():
-        rows.append(_row(cell.letter, cell.input, alternative_method(clustering), None, normalized_dtw_cost(trajectory.x, reference)))
-    if cell.gmm_trajectory is not None:
-        rows.append(_row(cell.letter, cell.input, "gmm_gmr", None, normalized_dtw_cost(cell.gmm_trajectory.x, reference)))
-    return rows
+    return rows + _model_rows(cell, None, reference)
 
 
 def score_leave_one_out(cell: Cell, config: ExperimentConfig) -> list[dict]:
@@ -247,11 +253,7 @@ def score_leave_one_out(cell: Cell, config: ExperimentConfig) -> list[dict]:
         others = [d for j, d in enumerate(cell.demos) if j != i]
         fold = learn_cell(Cell(cell.letter, cell.input, others, []), config)
         rows.append(_row(cell.letter, cell.input, "demos", i, np.mean([normalized_dtw_cost(d.x, reference) for d in others])))
-        rows.append(_row(cell.letter, cell.input, "klfd", i, normalized_dtw_cost(fold.klfd.x, reference)))
-        for clustering, (_, trajectory) in fold.alternatives.items():
-            rows.append(_row(cell.letter, cell.input, alternative_method(clustering), i, normalized_dtw_cost(trajectory.x, reference)))
-        if fold.gmm_trajectory is not None:
-            rows.append(_row(cell.letter, cell.input, "gmm_gmr", i, normalized_dtw_cost(fold.gmm_trajectory.x, reference)))
+        rows += _model_rows(fold, i, reference)
     return rows
 
 
