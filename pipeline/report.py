@@ -56,7 +56,7 @@ def _box_plot(frame, skill: str, path: Path) -> Path | None:
     FigureCanvasAgg(figure)
     axes = figure.add_subplot(1, 1, 1)
     data = [done[done["method"] == m][measure].to_numpy(dtype=float) * scale for m in methods]
-    axes.boxplot(data, tick_labels=[METHOD_LABELS[m].replace("Learned skills ", "") for m in methods])
+    axes.boxplot(data, tick_labels=[METHOD_LABELS[m].removeprefix("Learned skills ").strip("()") for m in methods])
     axes.set_ylabel(unit)
     axes.set_title(f"{skill}: {len(done)} completed trials")
     figure.tight_layout()
