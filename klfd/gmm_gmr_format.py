@@ -19,6 +19,7 @@ import numpy as np
 
 from klfd.errors import ModelFormatError
 from klfd.gaussian_mixture import INITIALISATIONS
+from klfd.versioned_documents import check_header
 
 FORMAT = "klfd.gmm_gmr"
 VERSION = 1
@@ -114,12 +115,7 @@ def read_document(document, source: str) -> tuple[dict, dict]:
     ``fitted`` holds the arrays and counters under the names of the fields;
     ``source`` (the file name) starts every error message.
     """
-    if not isinstance(document, dict):
-        raise ModelFormatError(f"{source}: expected a JSON object at the top level, got {type(document).__name__}")
-    if document.get("format") != FORMAT:
-        raise ModelFormatError(f"{source}: field 'format': expected {FORMAT!r}, got {document.get('format')!r}")
-    if document.get("version") != VERSION:
-        raise ModelFormatError(f"{source}: field 'version': expected {VERSION}, got {document.get('version')!r}")
+    check_header(document, source, FORMAT, VERSION)
     missing = [name for name in FIELDS if name not in document]
     if missing:
         raise ModelFormatError(f"{source}: field {missing[0]!r} is missing")

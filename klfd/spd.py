@@ -28,6 +28,7 @@ from klfd.errors import ModelFormatError
 from klfd.quaternion import normalize_with_derivatives
 from klfd.quintic import evaluate_quintic, evaluate_spline, quintic_coefficients
 from klfd.trajectory import Trajectory
+from klfd.versioned_documents import check_header
 
 FORMAT = "klfd.spd"
 VERSION = 1
@@ -217,14 +218,7 @@ class SPD:
 
     @classmethod
     def from_json_dict(cls, document, source: str = "SPD model") -> SPD:
-        if not isinstance(document, dict):
-            raise ModelFormatError(f"{source}: expected a JSON object at the top level")
-        if document.get("format") != FORMAT:
-            raise ModelFormatError(f"{source}: field 'format': expected {FORMAT!r}, got {document.get('format')!r}")
-        if document.get("version") != VERSION:
-            raise ModelFormatError(
-                f"{source}: field 'version': unknown version {document.get('version')!r} (this reader knows {VERSION})"
-            )
+        check_header(document, source, FORMAT, VERSION)
         fields = {}
         for name in ("means", "covariances", "velocities", "accelerations", "durations", "member_counts"):
             if name not in document:

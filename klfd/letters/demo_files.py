@@ -42,6 +42,7 @@ from klfd.demonstration import Demonstration
 from klfd.errors import UserError
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import CANVAS_HEIGHT, CANVAS_WIDTH
+from klfd.versioned_documents import check_header
 
 FORMAT = "klfd.letters.demonstration"
 VERSION = 1
@@ -87,12 +88,7 @@ def document_to_demonstration(document, source: str = "demonstration") -> tuple[
     klfd.errors.UserError
         Naming ``source`` and the field.
     """
-    if not isinstance(document, dict):
-        raise UserError(f"{source}: expected a JSON object")
-    if document.get("format") != FORMAT:
-        raise UserError(f"{source}: field 'format' must be {FORMAT!r}, got {document.get('format')!r}")
-    if document.get("version") != VERSION:
-        raise UserError(f"{source}: unknown version {document.get('version')!r}; this program reads version {VERSION}")
+    check_header(document, source, FORMAT, VERSION, error=UserError)
     letter, kind = document.get("letter"), document.get("type")
     if letter not in LETTERS:
         raise UserError(f"{source}: field 'letter' must be one of {', '.join(LETTERS)}, got {letter!r}")
