@@ -60,18 +60,20 @@ class Timers:
         self.seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
 
-    def wrap(self, obj, name: str, label: str) -> None:
-        method = getattr(obj, name)
-
+    def timed(self, function, label: str):
+        """``function`` wrapped so its calls add to ``label``'s seconds and count."""
         def timed(*args, **kwargs):
             start = time.perf_counter()
             try:
-                return method(*args, **kwargs)
+                return function(*args, **kwargs)
             finally:
                 self.seconds[label] = self.seconds.get(label, 0.0) + time.perf_counter() - start
                 self.calls[label] = self.calls.get(label, 0) + 1
 
-        setattr(obj, name, timed)
+        return timed
+
+    def wrap(self, obj, name: str, label: str) -> None:
+        setattr(obj, name, self.timed(getattr(obj, name), label))
 
 
 def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = False, record: bool = True,
@@ -93,14 +95,14 @@ def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = Fal
         if live_recording:
             recording = attach_teaching_recording(daemon)
             if breakdown:
-                daemon.observers[-1] = _timed_function(recording, timers, "teach.rrd observer")
+                daemon.observers[-1] = timers.timed(recording, "teach.rrd observer")
         if breakdown:
             timers.wrap(daemon.world, "step", "physics step")
             timers.wrap(daemon.world, "_count_beans", "bean counting")
             timers.wrap(daemon.world, "state", "world.state()")
             timers.wrap(daemon.world, "bean_positions", "bean snapshots")
             original = DemoWriter.write_state
-            DemoWriter.write_state = _timed_function(original, timers, "MCAP writer")
+            DemoWriter.write_state = timers.timed(original, "MCAP writer")
         server = ControlServer(daemon.handle, port=0)
         server.start_thread()
         try:
@@ -141,18 +143,6 @@ def _without_events(script):
     from dataclasses import replace
 
     return replace(script, events=[])
-
-
-def _timed_function(function, timers: Timers, label: str):
-    def timed(*args, **kwargs):
-        start = time.perf_counter()
-        try:
-            return function(*args, **kwargs)
-        finally:
-            timers.seconds[label] = timers.seconds.get(label, 0.0) + time.perf_counter() - start
-            timers.calls[label] = timers.calls.get(label, 0) + 1
-
-    return timed
 
 
 def bare_world(skill: str, n_beans: int, seed: int) -> dict:

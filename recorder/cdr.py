@@ -124,28 +124,27 @@ def joint_state_layout(joint_names: Sequence[str], frame_id: str = "") -> FixedM
     return layout.build()
 
 
-def pose_stamped_layout(frame_id: str) -> FixedMessage:
-    """``geometry_msgs/msg/PoseStamped``: field pose (7,) [px, py, pz, qx, qy, qz, qw]."""
+def _stamped_layout(frame_id: str, field: str, size: int) -> FixedMessage:
+    """A header followed by one field of ``size`` float64 values."""
     layout = _Layout()
     layout.header(frame_id)
-    layout.variable("pose", "d", 7)
+    layout.variable(field, "d", size)
     return layout.build()
+
+
+def pose_stamped_layout(frame_id: str) -> FixedMessage:
+    """``geometry_msgs/msg/PoseStamped``: field pose (7,) [px, py, pz, qx, qy, qz, qw]."""
+    return _stamped_layout(frame_id, "pose", 7)
 
 
 def point_stamped_layout(frame_id: str) -> FixedMessage:
     """``geometry_msgs/msg/PointStamped``: field point (3,) [x, y, z] (m)."""
-    layout = _Layout()
-    layout.header(frame_id)
-    layout.variable("point", "d", 3)
-    return layout.build()
+    return _stamped_layout(frame_id, "point", 3)
 
 
 def wrench_stamped_layout(frame_id: str) -> FixedMessage:
     """``geometry_msgs/msg/WrenchStamped``: field wrench (6,) [fx, fy, fz, tx, ty, tz] (N, N·m)."""
-    layout = _Layout()
-    layout.header(frame_id)
-    layout.variable("wrench", "d", 6)
-    return layout.build()
+    return _stamped_layout(frame_id, "wrench", 6)
 
 
 def bean_counts_layout(frame_id: str = "") -> FixedMessage:
