@@ -67,6 +67,7 @@ import pybullet as p
 from recorder import assets, beans, objects
 from recorder.bean_counting import BeanCounter
 from recorder.hand import HandConfig, VirtualHand
+from recorder.resting_beans import RestingBeans
 from recorder.poses import (
     compose, compose_scalar, inverse, inverse_scalar, quaternion_error_scalar, quaternion_from_euler,
     yaw_quaternion,
@@ -204,6 +205,11 @@ class TeachingWorld:
             p.changeConstraint(self._block_constraint, maxForce=500.0, physicsClientId=c)
 
         self._counter = BeanCounter(c, self._bean_ids) if self._bean_ids else None
+        self._resting = None
+        if self._bean_ids and cfg.resting_beans:
+            tool_links = [(self.arm, self.link_names.index(name)) for name in ("tool", "spoon_handle")
+                          if name in self.link_names]
+            self._resting = RestingBeans(c, self._bean_ids, tool_links, self.time_step)
         self._zero = [0.0] * N_ARM_JOINTS
         self._effort = tuple(self._zero)
         self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link)
@@ -279,6 +285,8 @@ class TeachingWorld:
         elif self.hand.target is not None:
             self.hand.let_go()
         p.stepSimulation(physicsClientId=c)
+        if self._resting is not None:
+            self._resting.after_step()
         self.time += self.time_step
 
     # ------------------------------------------------------------------ queries

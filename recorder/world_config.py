@@ -42,6 +42,7 @@ class WorldConfig:
     contact_breaking_threshold: float = 0.002
     object_yaw: float | None = None
     hand: HandConfig = field(default_factory=HandConfig)
+    resting_beans: bool = True
 
     def __post_init__(self):
         if self.skill not in SKILLS:

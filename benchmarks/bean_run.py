@@ -1,0 +1,94 @@
+"""One bean-world run for ``benchmarks/bench_beans.py``, in its own process so
+the code under test can be today's checkout or this one (``--root``).
+
+    python benchmarks/bean_run.py --root DIR --kind demo|trial --skill scoop|pour --seed K
+
+Prints one JSON line: ``cpu_s`` and ``wall_s`` of the run (demo: the
+scripted demonstration after the world's reset; trial: the whole
+``run_trial``, world build, settle, IK and replay), ``simulated_s``,
+``reset_s`` (demo), ``grams`` (in the spoon after scooping, in the cup after
+pouring) and ``sunk`` (beans whose centre ended below ``SUNK_Z``: fell
+through the bowl's floor, the ground).
+
+A demonstration at seed k is ``benchmarks/demo_outcomes.py``'s demo
+``k % 2`` at teaching goal ``k // 2`` (world seed ``100·goal + demo``,
+teacher seed + 50); a trial at seed k replays the teacher's intended path
+(``evaluation.nominal_paths``) at the held-out goal with trial seed
+``trial_seed(0, skill, location, k)``, as ``benchmarks/bench_evaluation.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+SUNK_Z = 0.004
+"""m: a resting bean's centre is at its radius, 0.005 m, above the ground."""
+
+
+def _demo(skill: str, k: int) -> dict:
+    import numpy as np
+
+    from recorder.goals import TEACHING_GOALS
+    from recorder.script_runner import run_script
+    from recorder.teacher import teacher_script
+    from recorder.world import TeachingWorld, WorldConfig
+
+    goal_index, demo = divmod(k, 2)
+    goal = TEACHING_GOALS[skill][goal_index % len(TEACHING_GOALS[skill])]
+    seed = 100 * goal_index + demo
+    start = time.perf_counter()
+    with TeachingWorld(WorldConfig(skill=skill, goal_xy=goal, n_beans=450, seed=seed)) as world:
+        reset = time.perf_counter() - start
+        script = teacher_script(skill, None, world.object_frame, seed + 50)
+        cpu, wall = time.process_time(), time.perf_counter()
+        run = run_script(world, script, record_every=24)
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+        z = np.asarray(world.bean_positions())[:, 2]
+    grams = run.final.grams_in_spoon if skill == "scoop" else run.final.grams_in_cup
+    return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, reset_s=reset, grams=float(grams),
+                sunk=int((z < SUNK_Z).sum()))
+
+
+def _trial(skill: str, k: int) -> dict:
+    import numpy as np
+
+    from evaluation.nominal_paths import nominal_path
+    from evaluation.trials import TrialSpec, run_trial, trial_seed
+    from recorder.goals import EVALUATION_GOAL
+
+    t, x = nominal_path(skill)
+    goal = EVALUATION_GOAL[skill]
+    location = f"held-out {goal}"
+    spec = TrialSpec(skill=skill, method="klfd", location=location, goal_xy=goal, trial=k,
+                     seed=trial_seed(0, skill, location, k), t=t, x=x, n_beans=450)
+    result = run_trial(spec)
+    z = np.asarray(result.series["bean_positions"])[:, 2]
+    return dict(cpu_s=result.timings["cpu"], wall_s=result.timings["wall"],
+                simulated_s=float(result.series["t"][-1]), grams=float(result.row["grams"]),
+                sunk=int((z < SUNK_Z).sum()), completed=bool(result.row["completed"]))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--root", required=True, help="the checkout whose code runs")
+    parser.add_argument("--kind", choices=("demo", "trial"), required=True)
+    parser.add_argument("--skill", choices=("scoop", "pour"), required=True)
+    parser.add_argument("--seed", type=int, required=True)
+    args = parser.parse_args()
+    sys.path.insert(0, args.root)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        out = (_demo if args.kind == "demo" else _trial)(args.skill, args.seed)
+    import recorder
+
+    out["code"] = str(recorder.__file__)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,162 @@
+"""Resting beans far from the tool become static, so the solver skips them
+(the bean world in real time, §5.2's scooping and pouring with a full bowl).
+
+The cost of a bean world is the constraint solver over every bean contact;
+pybullet skips contacts between two static bodies (mass 0) and builds no
+island across them. Most of a 450-bean bowl lies still while the spoon works
+one end of it, so a :class:`RestingBeans` keeps only the beans that can move
+dynamic:
+
+- every ``check_every`` physics steps it reads the velocities of the
+  dynamic beans (about 3 µs a bean; the static ones do not move), and the
+  positions of those moving fast or about to become static;
+- a dynamic bean that stayed slower than ``rest_speed`` for ``rest_time`` s,
+  farther than ``tool_margin`` from the tool's links, becomes static: its
+  velocity is zeroed and its mass set to 0 (``changeDynamics``);
+- a static bean becomes dynamic again (mass ``BEAN_MASS``, velocity 0, which
+  it had) when its bounding box comes within ``tool_margin`` of the
+  bounding box of a tool link (one broadphase query per link,
+  ``getOverlappingObjects``), or its centre within
+  ``2 · BEAN_RADIUS + neighbour_margin`` of a dynamic bean moving faster
+  than ``wake_speed`` (a bean falling on it, the support taken from under
+  it).
+
+Margins are chosen so nothing can reach a static bean between two checks:
+the spoon moves below 0.5 m/s (2 mm a step at 1/240 s, 8 mm in 4 steps)
+and beans pushed or falling move below 1 m/s. The decisions depend only on
+the simulated state, so equal seeds still give bit-identical worlds.
+``benchmarks/bench_beans.py`` measures the speed and the grams beside the
+all-dynamic world.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from recorder.beans import BEAN_MASS, BEAN_RADIUS
+
+
+DYNAMIC_GROUP, DYNAMIC_MASK = 1, -1
+"""Collision filter of a dynamic bean: pybullet's default for a body with mass."""
+STATIC_GROUP, STATIC_MASK = 2, 1
+"""Collision filter of a static bean: it is in the static group and collides
+only with the default (dynamic) group, so the broadphase drops its pairs with
+other static beans and the bowl (``(group_a & mask_b) and (group_b & mask_a)``)."""
+
+
+@dataclass(frozen=True)
+class RestingConfig:
+    """Thresholds of :class:`RestingBeans` (see the module docstring).
+
+    check_every: physics steps between checks. rest_speed: m/s below which
+    a bean counts as resting; rest_time: s it must rest before it becomes
+    static. wake_speed: m/s above which a dynamic bean wakes the static
+    beans it is about to touch; neighbour_margin: m added to the contact
+    distance for that. tool_margin: m around the tool links' bounding boxes
+    within which every bean is dynamic."""
+
+    check_every: int = 4
+    rest_speed: float = 0.01
+    rest_time: float = 0.1
+    wake_speed: float = 0.02
+    neighbour_margin: float = 0.01
+    tool_margin: float = 0.03
+
+
+class RestingBeans:
+    """Makes resting beans far from the tool links static and wakes them.
+
+    client: pybullet client; bean_ids: body ids of the beans (all dynamic
+    now); tool_links: ``(body, link index)`` pairs whose bounding boxes wake
+    beans; time_step: s of one physics step."""
+
+    def __init__(self, client: int, bean_ids, tool_links, time_step: float,
+                 config: RestingConfig | None = None) -> None:
+        self.client = client
+        self.config = config or RestingConfig()
+        self.ids = np.asarray(list(bean_ids), dtype=np.int64)
+        self._index = {int(b): i for i, b in enumerate(self.ids)}
+        self.tool_links = list(tool_links)
+        self.dynamic = np.ones(len(self.ids), dtype=bool)
+        self.positions = np.zeros((len(self.ids), 3))
+        self._rest_checks = np.zeros(len(self.ids), dtype=np.int64)
+        cfg = self.config
+        self._checks_to_rest = max(1, int(round(cfg.rest_time / (cfg.check_every * time_step))))
+        self._steps = 0
+        self.changes = 0
+
+    def _read_positions(self, indices: np.ndarray) -> None:
+        """Refresh ``positions`` of the beans ``indices``."""
+        if len(indices):
+            get, c = p.getBasePositionAndOrientation, self.client
+            self.positions[indices] = [get(b, physicsClientId=c)[0] for b in self.ids[indices].tolist()]
+
+    def _make_static(self, body: int) -> None:
+        c = self.client
+        p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=c)
+        p.changeDynamics(body, -1, mass=0.0, physicsClientId=c)
+        p.setCollisionFilterGroupMask(body, -1, STATIC_GROUP, STATIC_MASK, physicsClientId=c)
+
+    def _make_dynamic(self, body: int) -> None:
+        c = self.client
+        p.changeDynamics(body, -1, mass=BEAN_MASS, physicsClientId=c)
+        p.setCollisionFilterGroupMask(body, -1, DYNAMIC_GROUP, DYNAMIC_MASK, physicsClientId=c)
+
+    @property
+    def n_dynamic(self) -> int:
+        return int(self.dynamic.sum())
+
+    def after_step(self) -> None:
+        """Call after every ``stepSimulation``; checks every ``check_every`` steps."""
+        self._steps += 1
+        if self._steps % self.config.check_every:
+            return
+        self.check()
+
+    def near_tool(self) -> np.ndarray:
+        """Indices of the beans whose bounding boxes are within ``tool_margin``
+        of a tool link's bounding box (broadphase, sorted, unique)."""
+        c, margin, index = self.client, self.config.tool_margin, self._index
+        found: set[int] = set()
+        for body, link in self.tool_links:
+            lower, upper = p.getAABB(body, link, physicsClientId=c)
+            hits = p.getOverlappingObjects([v - margin for v in lower], [v + margin for v in upper],
+                                           physicsClientId=c) or ()
+            found.update(index[b] for b, _ in hits if b in index)
+        return np.array(sorted(found), dtype=np.int64)
+
+    def check(self) -> None:
+        """One check: read the dynamic beans, make resting ones static, wake
+        the static ones the tool or a moving bean comes near."""
+        c, cfg = self.client, self.config
+        moving = np.flatnonzero(self.dynamic)
+        fast = moving[:0]
+        if len(moving):
+            get_velocity = p.getBaseVelocity
+            velocity = np.array([get_velocity(b, physicsClientId=c)[0] for b in self.ids[moving].tolist()])
+            speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
+            self._rest_checks[moving] = np.where(speed < cfg.rest_speed, self._rest_checks[moving] + 1, 0)
+            fast = moving[speed > cfg.wake_speed]
+        wake = np.zeros(len(self.ids), dtype=bool)
+        wake[self.near_tool()] = True
+        still = np.flatnonzero(~self.dynamic)
+        if len(fast) and len(still):
+            self._read_positions(fast)
+            reach = 2.0 * BEAN_RADIUS + cfg.neighbour_margin
+            d = self.positions[still, None, :] - self.positions[None, fast, :]
+            close = np.einsum("ijk,ijk->ij", d, d).min(axis=1) < reach * reach
+            wake[still[close]] = True
+        to_wake = np.flatnonzero(wake & ~self.dynamic)
+        to_rest = np.flatnonzero(self.dynamic & ~wake & (self._rest_checks >= self._checks_to_rest))
+        for i in to_wake.tolist():
+            self._make_dynamic(int(self.ids[i]))
+        self._read_positions(to_rest)
+        for i in to_rest.tolist():
+            self._make_static(int(self.ids[i]))
+        self.dynamic[to_wake] = True
+        self._rest_checks[to_wake] = 0
+        self.dynamic[to_rest] = False
+        self.changes += len(to_wake) + len(to_rest)
