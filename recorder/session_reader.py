@@ -18,6 +18,15 @@
   frame, joint positions, velocities and efforts, the teacher's wrench, bean
   counts over time, the events, the file's metadata.
 
+Speed (``benchmarks/bench_session_read.py``): a file is read whole and only
+the channels asked for are decoded, in bulk (``recorder.mcap_bulk_reader``:
+numpy over the CDR payloads, ``recorder.cdr_reader`` for the layouts). A
+reader builds each demonstration from ``/tool_pose/object`` and ``/events``
+(what learning needs, read at once); the other channels are decoded together
+the first time one of their attributes is used. The sample clock is the log
+time of ``/tool_pose/object``, which the writer records in the same row as
+``/joint_states`` for every recorded physics step.
+
 Which demonstrations: status ``complete`` always; ``interrupted`` or
 ``recovered`` ones only if the manifest marks them ``usable`` (or with
 ``include_unusable=True``); ``discarded`` never. A file that is missing,
@@ -27,50 +36,61 @@ truncated or corrupt is skipped with a warning naming it.
 from __future__ import annotations
 
 import json
+import struct
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from klfd.demonstration import Demonstration
+from recorder.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.manifest import SessionManifest
+from recorder.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
 from recorder.mcap_writer import END_METADATA, FACTS_METADATA
 from recorder.recovery import RECOVERY_METADATA
 
-_TOPICS = ("/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench", "/beans", "/events")
+
+_LEARNING_TOPICS = ("/tool_pose/object", "/events")
+"""What learning needs: the tool in the object frame and the teaching events."""
+_RAW_TOPICS = ("/joint_states", "/tool_pose/base", "/teacher_wrench", "/beans")
+"""Decoded on first use of the matching attribute (``inspect``, the
+evaluation's replays, the teaching station, the learning recording's robot)."""
+
+_JOINT_ATTRIBUTES = {"position": "joint_positions", "velocity": "joint_velocities", "effort": "joint_efforts"}
 
 
-@dataclass(frozen=True, eq=False)
+class DemoFileError(ValueError):
+    """A demonstration file that cannot be read (message names the file)."""
+
+
 class RecordedDemonstration:
-    """One recorded demonstration. Raw arrays have one row per recorded
-    physics step (``n`` samples); ``times`` are seconds since ``start``."""
+    """One recorded demonstration (see the module docstring).
 
-    path: Path
-    index: int
-    demo_type: str
-    status: str
-    usable: bool
-    skill: str
-    goal_xy: tuple[float, float]
-    demonstration: Demonstration
-    times: np.ndarray
-    tool_pose_base: np.ndarray
-    tool_pose_object: np.ndarray
-    joint_positions: np.ndarray
-    joint_velocities: np.ndarray
-    joint_efforts: np.ndarray
-    hand_wrench: np.ndarray
-    keyframe_samples: np.ndarray
-    segments: list[tuple[int, int]]
-    bean_times: np.ndarray
-    beans_in_spoon: np.ndarray
-    beans_in_cup: np.ndarray
-    grams_in_spoon: np.ndarray
-    grams_in_cup: np.ndarray
-    events: list[dict] = field(default_factory=list)
-    metadata: dict = field(default_factory=dict)
-    start_time: float = 0.0
+    Read at construction: ``path``, ``index``, ``demo_type``, ``status``,
+    ``usable``, ``skill``, ``goal_xy``, ``demonstration``, ``times`` (n,) s
+    since ``start`` (one per recorded physics step), ``tool_pose_object``
+    (n, 7), ``keyframe_samples``, ``segments``, ``events``, ``metadata``,
+    ``start_time`` (s). Decoded in bulk on first access (and then kept):
+    ``tool_pose_base`` (n, 7), ``joint_positions``, ``joint_velocities``,
+    ``joint_efforts`` (n, 7), ``hand_wrench`` (n, 6) (NaN rows where a
+    sample has none), ``bean_times`` (b,) s, ``beans_in_spoon``,
+    ``beans_in_cup`` (b,) int64, ``grams_in_spoon``, ``grams_in_cup`` (b,).
+    """
+
+    def __init__(self, path: Path, index: int, demo_type: str, status: str, usable: bool, skill: str,
+                 goal_xy: tuple[float, float], demonstration: Demonstration, times: np.ndarray,
+                 tool_pose_object: np.ndarray, keyframe_samples: np.ndarray, segments: list[tuple[int, int]],
+                 events: list[dict], metadata: dict, start_time: float, raw) -> None:
+        self.path, self.index, self.demo_type, self.status, self.usable = path, index, demo_type, status, usable
+        self.skill, self.goal_xy, self.demonstration = skill, goal_xy, demonstration
+        self.times, self.tool_pose_object = times, tool_pose_object
+        self.keyframe_samples, self.segments, self.events = keyframe_samples, segments, events
+        self.metadata, self.start_time = metadata, start_time
+        self._raw = raw  # () -> (McapContents of _RAW_TOPICS, sample log times (n,) ns)
+        self._decoded: dict[str, np.ndarray] | None = None
+
+    def __repr__(self) -> str:
+        return f"RecordedDemonstration({self.path.name}, {self.demo_type}, {self.status}, {len(self.times)} samples)"
 
     @property
     def object_frame(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -81,71 +101,112 @@ class RecordedDemonstration:
         position, quaternion = json.loads(raw)
         return np.array(position), np.array(quaternion)
 
+    def _channel(self, name: str) -> np.ndarray:
+        if self._decoded is None:
+            self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+        return self._decoded[name]
 
-class DemoFileError(ValueError):
-    """A demonstration file that cannot be read (message names the file)."""
+    tool_pose_base = property(lambda self: self._channel("tool_pose_base"))
+    joint_positions = property(lambda self: self._channel("joint_positions"))
+    joint_velocities = property(lambda self: self._channel("joint_velocities"))
+    joint_efforts = property(lambda self: self._channel("joint_efforts"))
+    hand_wrench = property(lambda self: self._channel("hand_wrench"))
+    bean_times = property(lambda self: self._channel("bean_times"))
+    beans_in_spoon = property(lambda self: self._channel("beans_in_spoon"))
+    beans_in_cup = property(lambda self: self._channel("beans_in_cup"))
+    grams_in_spoon = property(lambda self: self._channel("grams_in_spoon"))
+    grams_in_cup = property(lambda self: self._channel("grams_in_cup"))
 
 
-def _read_messages(path: Path) -> tuple[dict, dict[str, list]]:
-    from mcap.reader import make_reader  # noqa: PLC0415
-    from mcap_ros2.decoder import DecoderFactory  # noqa: PLC0415
-
-    messages: dict[str, list] = {topic: [] for topic in _TOPICS}
-    with open(path, "rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        metadata = {record.name: dict(record.metadata) for record in reader.iter_metadata()}
-        for _, channel, message, decoded in reader.iter_decoded_messages(topics=list(_TOPICS), log_time_order=True):
-            messages[channel.topic].append((message.log_time, decoded))
-    return metadata, messages
+def _read(path: Path, topics) -> McapContents:
+    try:
+        return read_mcap(path, topics)
+    except Exception as error:  # noqa: BLE001 - any reader failure means the file is unreadable
+        raise DemoFileError(f"{path}: unreadable MCAP ({type(error).__name__}: {str(error)[:200]})") from None
 
 
-def _pose(decoded) -> list[float]:
-    p, q = decoded.pose.position, decoded.pose.orientation
-    return [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
+def _aligned(messages: ChannelMessages | None, t_ns: np.ndarray, offset_of, width: int) -> np.ndarray:
+    """(n, width) float64 of a stamped channel on the sample clock ``t_ns``
+    (NaN where a sample has no message)."""
+    out = np.full((len(t_ns), width), np.nan)
+    if messages is None or not len(messages):
+        return out
+    values = _fixed(messages).float64(offset_of(messages.first()), width)
+    k = np.searchsorted(t_ns, messages.log_time)
+    hit = (k < len(t_ns)) & (t_ns[np.minimum(k, len(t_ns) - 1)] == messages.log_time)
+    out[k[hit]] = values[hit]
+    return out
+
+
+def _fixed(messages: ChannelMessages) -> ChannelMessages:
+    if not messages.fixed:
+        raise DemoFileError(f"{messages.topic}: messages of different sizes (not a fixed layout)")
+    return messages
+
+
+def _decode_raw(path: Path, contents: McapContents, t_ns: np.ndarray, start_time: float) -> dict[str, np.ndarray]:
+    """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
+    channels = contents.channels
+    joints = channels.get("/joint_states")
+    out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
+           "hand_wrench": _aligned(channels.get("/teacher_wrench"), t_ns, stamped_offset, 6)}
+    if joints is not None and len(joints):
+        n, offsets = joint_state_offsets(_fixed(joints).first())
+        if not np.array_equal(joints.log_time, t_ns):
+            raise DemoFileError(f"{path}: /joint_states and /tool_pose/object are not sampled together")
+        for name, attribute in _JOINT_ATTRIBUTES.items():
+            out[attribute] = joints.float64(offsets[name], n)
+    else:
+        for attribute in _JOINT_ATTRIBUTES.values():
+            out[attribute] = np.zeros((0, 7))
+    beans = channels.get("/beans")
+    if beans is not None and len(beans):
+        counts_at, grams_at = bean_counts_offsets(_fixed(beans).first())
+        counts = beans.column(counts_at, "<u4", 2).astype(np.int64)
+        grams = beans.float64(grams_at, 2)
+        out.update(bean_times=(beans.log_time - int(round(start_time * 1e9))) * 1e-9,
+                   beans_in_spoon=counts[:, 0], beans_in_cup=counts[:, 1],
+                   grams_in_spoon=grams[:, 0], grams_in_cup=grams[:, 1])
+    else:
+        out.update(bean_times=np.zeros(0), beans_in_spoon=np.zeros(0, dtype=np.int64),
+                   beans_in_cup=np.zeros(0, dtype=np.int64), grams_in_spoon=np.zeros(0), grams_in_cup=np.zeros(0))
+    return out
 
 
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
                    goal_xy=None) -> RecordedDemonstration:
-    """Read one ``NNN.mcap``; raises :class:`DemoFileError` if it cannot."""
+    """Read one ``NNN.mcap`` (the learning channels now, the others on first
+    use); raises :class:`DemoFileError` if it cannot."""
     path = Path(path)
-    try:
-        metadata, messages = _read_messages(path)
-    except Exception as error:  # noqa: BLE001 - any reader failure means the file is unreadable
-        raise DemoFileError(f"{path}: unreadable MCAP ({type(error).__name__}: {str(error)[:200]})") from None
+    contents = _read(path, _LEARNING_TOPICS)
+    metadata = contents.metadata
     facts = metadata.get(FACTS_METADATA, {})
-    joints = messages["/joint_states"]
-    if not joints:
-        raise DemoFileError(f"{path}: no joint states recorded")
-    t_ns = np.array([t for t, _ in joints], dtype=np.int64)
-    by_time = {t: k for k, t in enumerate(t_ns.tolist())}
-
-    def aligned(topic: str, extract, width: int) -> np.ndarray:
-        out = np.full((len(t_ns), width), np.nan)
-        for t, decoded in messages[topic]:
-            k = by_time.get(t)
-            if k is not None:
-                out[k] = extract(decoded)
-        return out
-
-    wrench = aligned("/teacher_wrench", lambda m: [m.wrench.force.x, m.wrench.force.y, m.wrench.force.z,
-                                                    m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z], 6)
-    pose_base = aligned("/tool_pose/base", _pose, 7)
-    pose_object = aligned("/tool_pose/object", _pose, 7)
-    if np.isnan(pose_object).any():
-        raise DemoFileError(f"{path}: /tool_pose/object does not cover every joint-state sample")
+    poses = contents.channels.get("/tool_pose/object")
+    if poses is None or not len(poses):
+        raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
+    t_ns = poses.log_time
+    try:
+        pose_object = _fixed(poses).float64(stamped_offset(poses.first()), 7)
+    except (ValueError, struct.error) as error:
+        raise DemoFileError(f"{path}: /tool_pose/object is not a PoseStamped ({error})") from None
+    if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
+        raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
     events = []
-    for t, m in messages["/events"]:
+    for t, payload in _payloads(contents.channels.get("/events")):
+        try:
+            m = decode_demo_event(payload)
+        except (ValueError, struct.error, UnicodeDecodeError) as error:
+            raise DemoFileError(f"{path}: undecodable /events message ({error})") from None
         sample = int(np.searchsorted(t_ns, t, side="right")) - 1
-        events.append({"event": m.event, "time_ns": t, "sample_index": sample, "recorded_sample_index": m.sample_index,
-                       "demo_type": m.demo_type, "demo_index": m.demo_index, "keyframe_count": m.keyframe_count,
-                       "segment_count": m.segment_count, "detail": m.detail})
+        events.append({"event": m["event"], "time_ns": t, "sample_index": sample,
+                       "recorded_sample_index": m["sample_index"], "demo_type": m["demo_type"],
+                       "demo_index": m["demo_index"], "keyframe_count": m["keyframe_count"],
+                       "segment_count": m["segment_count"], "detail": m["detail"]})
     start_ns = next((e["time_ns"] for e in events if e["event"] == "start"), int(t_ns[0]))
     demo_type = facts.get("demo_type") or next((e["demo_type"] for e in events), "trajectory")
     keyframes, segments = _marks(events)
     times = (t_ns - start_ns) * 1e-9
     demonstration = _demonstration(path, demo_type, times, pose_object, keyframes, segments)
-    beans = messages["/beans"]
-    bean_t = np.array([t for t, _ in beans], dtype=np.int64)
     if status is None:
         end = metadata.get(END_METADATA, {})
         status = end.get("status") or ("recovered" if RECOVERY_METADATA in metadata else "interrupted")
@@ -156,18 +217,20 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         index=int(facts.get("demo_index", -1)) if index is None else int(index),
         demo_type=demo_type, status=status, usable=(status == "complete") if usable is None else bool(usable),
         skill=facts.get("skill", ""), goal_xy=(float(goal_xy[0]), float(goal_xy[1])),
-        demonstration=demonstration, times=times, tool_pose_base=pose_base, tool_pose_object=pose_object,
-        joint_positions=np.array([m.position for _, m in joints]),
-        joint_velocities=np.array([m.velocity for _, m in joints]),
-        joint_efforts=np.array([m.effort for _, m in joints]), hand_wrench=wrench,
+        demonstration=demonstration, times=times, tool_pose_object=pose_object,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,
-        bean_times=(bean_t - start_ns) * 1e-9,
-        beans_in_spoon=np.array([m.beans_in_spoon for _, m in beans], dtype=np.int64),
-        beans_in_cup=np.array([m.beans_in_cup for _, m in beans], dtype=np.int64),
-        grams_in_spoon=np.array([m.grams_in_spoon for _, m in beans]),
-        grams_in_cup=np.array([m.grams_in_cup for _, m in beans]),
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
+        raw=lambda: (_read(path, _RAW_TOPICS), t_ns),
     )
+
+
+def _payloads(messages: ChannelMessages | None):
+    """(log time ns, payload bytes) of every message of a channel."""
+    if messages is None:
+        return []
+    if messages.fixed:
+        return [(int(t), row.tobytes()) for t, row in zip(messages.log_time, messages.payloads)]
+    return list(zip(messages.log_time.tolist(), messages.payload_list))
 
 
 def _marks(events: list[dict]) -> tuple[list[int], list[tuple[int, int]]]:

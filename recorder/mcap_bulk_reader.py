@@ -1,0 +1,246 @@
+"""Read the messages of chosen MCAP channels in bulk, with numpy.
+
+``mcap``'s reader with the ROS 2 decoder costs tens of microseconds per
+message in Python; a six-demonstration session has about 100 000 messages.
+A demonstration file's recorded channels have one byte layout per channel
+(their strings and array lengths never change within a file, see
+``recorder.cdr``), so their payloads can be cut out of the decompressed
+chunks as one ``(n, size)`` byte array per channel and their numbers read as
+columns of it.
+
+:func:`read_mcap` reads the whole file once: Channel and Metadata records, every
+Chunk, and the Channel records of the summary (writers such as ``mcap``'s
+put a channel's first definition inside a chunk); the MessageIndex records after a chunk give each
+channel's message offsets inside it (both this project's writer and the
+``mcap`` library's write them; a chunk without them is scanned record by
+record). Only chunks that hold a wanted channel are decompressed (zstd,
+lz4 or none). Messages outside chunks are read too. Record layout: the MCAP
+specification (https://mcap.dev/spec), opcodes in ``mcap.opcode``.
+
+:class:`ChannelMessages` holds one channel's messages in log-time order:
+``log_time`` (n,) int64 ns and, when every payload has the same size,
+``payloads`` (n, size) uint8; :meth:`ChannelMessages.float64` reads ``count``
+float64 values at a byte offset of every payload as an (n, count) array.
+Where payload sizes differ, ``payload_list`` gives them one by one.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MAGIC = b"\x89MCAP0\r\n"
+_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _METADATA, _DATA_END, _FOOTER = 3, 4, 5, 6, 7, 12, 15, 2
+_MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8
+"""Bytes of a Message record before its payload: opcode, length, channel,
+sequence, log time, publish time."""
+_U64 = struct.Struct("<Q")
+_U32 = struct.Struct("<I")
+_U16 = struct.Struct("<H")
+
+
+class McapFormatError(ValueError):
+    """The bytes are not a complete, well-formed MCAP file."""
+
+
+@dataclass
+class ChannelMessages:
+    """One channel's messages in log-time order (see the module docstring)."""
+
+    topic: str
+    log_time: np.ndarray
+    payloads: np.ndarray | None
+    payload_list: list[bytes]
+
+    def __len__(self) -> int:
+        return len(self.log_time)
+
+    @property
+    def fixed(self) -> bool:
+        """Every payload has the same size (``payloads`` is set)."""
+        return self.payloads is not None
+
+    def first(self) -> bytes:
+        """The first payload (raises IndexError when there is none)."""
+        if self.payloads is not None:
+            return self.payloads[0].tobytes()
+        return self.payload_list[0]
+
+    def column(self, offset: int, dtype: str, count: int) -> np.ndarray:
+        """``count`` values of ``dtype`` (e.g. "<f8") at byte ``offset`` of every
+        payload: an (n, count) array (needs ``fixed``)."""
+        size = np.dtype(dtype).itemsize * count
+        block = np.ascontiguousarray(self.payloads[:, offset:offset + size])
+        return block.view(dtype).reshape(len(self.log_time), count)
+
+    def float64(self, offset: int, count: int) -> np.ndarray:
+        """(n, count) float64 values at byte ``offset`` of every payload."""
+        return self.column(offset, "<f8", count).astype(float, copy=False)
+
+
+@dataclass
+class McapContents:
+    """What :func:`read_mcap` found: ``metadata`` {name: {key: value}},
+    ``topics`` {topic: channel id}, ``channels`` {topic: ChannelMessages}
+    for the wanted topics present."""
+
+    metadata: dict[str, dict[str, str]]
+    topics: dict[str, int]
+    channels: dict[str, ChannelMessages]
+
+
+def _string(data, at: int) -> tuple[str, int]:
+    n = _U32.unpack_from(data, at)[0]
+    return bytes(data[at + 4:at + 4 + n]).decode("utf-8"), at + 4 + n
+
+
+def _string_map(data, at: int) -> dict[str, str]:
+    end = at + 4 + _U32.unpack_from(data, at)[0]
+    at += 4
+    out = {}
+    while at < end:
+        key, at = _string(data, at)
+        value, at = _string(data, at)
+        out[key] = value
+    return out
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == "":
+        return bytes(data)
+    if compression == "zstd":
+        import zstandard  # noqa: PLC0415 - only files that use it pay the import
+
+        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+    if compression == "lz4":
+        import lz4.frame  # noqa: PLC0415
+
+        return lz4.frame.decompress(data)
+    raise McapFormatError(f"unknown chunk compression {compression!r}")
+
+
+class _Chunk:
+    """One chunk: where its records are in the file, and the message offsets
+    per channel from the MessageIndex records after it."""
+
+    def __init__(self, data, body: int, end: int) -> None:
+        self.uncompressed_size = _U64.unpack_from(data, body + 16)[0]
+        self.compression, at = _string(data, body + 28)
+        size = _U64.unpack_from(data, at)[0]
+        self.records = (at + 8, at + 8 + size)
+        if at + 8 + size > end:
+            raise McapFormatError("chunk records overrun the chunk")
+        self.index: dict[int, np.ndarray] = {}
+        self._buffer: np.ndarray | None = None
+
+    def buffer(self, data) -> np.ndarray:
+        if self._buffer is None:
+            start, end = self.records
+            raw = _decompress(self.compression, data[start:end], self.uncompressed_size)
+            self._buffer = np.frombuffer(raw, dtype=np.uint8)
+        return self._buffer
+
+    def scan(self, data) -> dict[int, list[int]]:
+        """Message record offsets per channel, found by walking the records."""
+        buffer = self.buffer(data).tobytes()
+        out: dict[int, list[int]] = {}
+        at = 0
+        while at + 9 <= len(buffer):
+            opcode, length = buffer[at], _U64.unpack_from(buffer, at + 1)[0]
+            if opcode == _MESSAGE:
+                out.setdefault(_U16.unpack_from(buffer, at + 9)[0], []).append(at)
+            at += 9 + length
+        return out
+
+
+def read_mcap(path, topics) -> McapContents:
+    """Metadata, channel ids and the messages of ``topics`` (iterable of
+    names) of the MCAP file ``path``; raises :class:`McapFormatError` (or
+    OSError) when the file cannot be read."""
+    data = memoryview(Path(path).read_bytes())
+    if bytes(data[:8]) != MAGIC:
+        raise McapFormatError("not an MCAP file (bad magic)")
+    wanted = set(topics)
+    metadata: dict[str, dict[str, str]] = {}
+    channel_topics: dict[int, str] = {}
+    chunks: list[_Chunk] = []
+    loose: dict[int, list[tuple[int, bytes]]] = {}
+    at, size, ended = 8, len(data), False
+    while at + 9 <= size:
+        opcode, length = data[at], _U64.unpack_from(data, at + 1)[0]
+        body, end = at + 9, at + 9 + length
+        if end > size:
+            raise McapFormatError(f"record at byte {at} is cut off (truncated file)")
+        if opcode == _CHANNEL:
+            topic, _ = _string(data, body + 4)
+            channel_topics[_U16.unpack_from(data, body)[0]] = topic
+        elif opcode == _METADATA and not ended:
+            name, after = _string(data, body)
+            metadata[name] = _string_map(data, after)
+        elif opcode == _CHUNK and not ended:
+            chunks.append(_Chunk(data, body, end))
+        elif opcode == _MESSAGE_INDEX and chunks and not ended:
+            channel = _U16.unpack_from(data, body)[0]
+            pairs = np.frombuffer(data[body + 6:end], dtype="<u8").reshape(-1, 2)
+            chunks[-1].index[channel] = pairs
+        elif opcode == _MESSAGE and not ended:
+            channel = _U16.unpack_from(data, body)[0]
+            loose.setdefault(channel, []).append((_U64.unpack_from(data, body + 6)[0], bytes(data[body + 22:end])))
+        elif opcode == _DATA_END:
+            ended = True  # the summary after it repeats the channels (some writers define them in chunks)
+        elif opcode == _FOOTER:
+            ended = True
+            break
+        at = end
+    if not ended:
+        raise McapFormatError("no data-end record (truncated file)")
+    ids = {topic: channel for channel, topic in channel_topics.items()}
+    channels = {}
+    for topic in wanted & set(ids):
+        channels[topic] = _gather(data, topic, ids[topic], chunks, loose.get(ids[topic], []))
+    return McapContents(metadata=metadata, topics=ids, channels=channels)
+
+
+def _gather(data, topic: str, channel: int, chunks: list[_Chunk], loose) -> ChannelMessages:
+    """One channel's messages from every chunk (and outside chunks), in log-time order."""
+    times, blocks, singles = [], [], []
+    for chunk in chunks:
+        if chunk.index:
+            pairs = chunk.index.get(channel)
+            if pairs is None or not len(pairs):
+                continue
+            offsets = pairs[:, 1].astype(np.int64)
+        else:
+            found = chunk.scan(data).get(channel)
+            if not found:
+                continue
+            offsets = np.asarray(found, dtype=np.int64)
+        buffer = chunk.buffer(data)
+        if int(offsets.max()) + _MESSAGE_HEAD > len(buffer):
+            raise McapFormatError(f"{topic}: message index points past its chunk")
+        head = buffer[offsets[:, None] + np.arange(_MESSAGE_HEAD)]
+        lengths = head[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64) - (_MESSAGE_HEAD - 9)
+        times.append(head[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64))
+        start = offsets + _MESSAGE_HEAD
+        if np.all(lengths == lengths[0]) and int(start.max() + lengths[0]) <= len(buffer):
+            blocks.append(buffer[start[:, None] + np.arange(int(lengths[0]))])
+        else:
+            blocks.append([buffer[s:s + n].tobytes() for s, n in zip(start.tolist(), lengths.tolist())])
+    if loose:
+        times.append(np.array([t for t, _ in loose], dtype=np.int64))
+        blocks.append([payload for _, payload in loose])
+    if not times:
+        return ChannelMessages(topic, np.zeros(0, dtype=np.int64), np.zeros((0, 0), dtype=np.uint8), [])
+    log_time = np.concatenate(times)
+    order = np.argsort(log_time, kind="stable")
+    sizes = {b.shape[1] for b in blocks if isinstance(b, np.ndarray)}
+    if all(isinstance(b, np.ndarray) for b in blocks) and len(sizes) == 1:
+        payloads = np.concatenate(blocks)[order]
+        return ChannelMessages(topic, log_time[order], payloads, [])
+    listed: list[bytes] = []
+    for b in blocks:
+        listed += [row.tobytes() for row in b] if isinstance(b, np.ndarray) else list(b)
+    return ChannelMessages(topic, log_time[order], None, [listed[k] for k in order.tolist()])
