@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from evaluation.executors import run_local  # noqa: E402
 from evaluation.nominal_paths import nominal_path  # noqa: E402
 from evaluation.trials import TrialSpec, run_trial, trial_seed  # noqa: E402
-from recorder.session_config import load_session  # noqa: E402
+from recorder.teacher.session_config import load_session  # noqa: E402
 
 SESSIONS = Path(__file__).resolve().parents[1] / "sessions"
 PARTS = ("world", "ik", "physics", "control", "measure")
@@ -48,7 +48,7 @@ def _specs(skill: str, trials: int, session_dir: str | None, beans: int | None) 
     facts = config.to_dict()
     world_options = {key: facts[key] for key in ("time_step", "settle_time", "spoon_load") if key in facts}
     if session_dir:
-        from recorder.session_reader import read_session
+        from recorder.files.session_reader import read_session
 
         demo = read_session(session_dir)[0]
         t, x, source = np.asarray(demo.demonstration.t), np.asarray(demo.demonstration.x), str(demo.path)

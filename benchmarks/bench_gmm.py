@@ -29,8 +29,8 @@ from threadpoolctl import threadpool_limits
 
 import klfd
 from klfd import quaternion
-from klfd.gaussian_mixture import fit_gaussian_mixture, mixture_log_likelihood
-from klfd.gmm_gmr import align_in_time, prepare_states
+from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture, mixture_log_likelihood
+from klfd.gmm_gmr.gmm_gmr import align_in_time, prepare_states
 
 RATE_HZ = 240.0
 DURATION_S = 10.0

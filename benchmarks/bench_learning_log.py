@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 os.environ.setdefault("RERUN_DISABLE_ANALYTICS", "1")
 
 
@@ -36,7 +35,7 @@ def main() -> None:
 
     import klfd
     import rerun as rr
-    from test_learning_recording import ROBOT_CONFIG, robot_demo
+    from tests.viewer_blueprints.test_learning_recording import ROBOT_CONFIG, robot_demo
     from viewer_blueprints.learning_recording import log_learning
     from viewer_blueprints.recording_files import new_recording
 

@@ -6,7 +6,7 @@ Four measurements (run ``python benchmarks/bench_teaching.py``):
    through the API (loopback socket, in-process daemon, fast pace) with
    recording on; simulated seconds per wall second (target >= 20x).
    Beside it the same stream not recording, and the same script played on a
-   bare world (``recorder.script_runner``, no API, no recording).
+   bare world (``recorder.teacher.script_runner``, no API, no recording).
    ``klfd teach``: a whole session per skill without beans, as the command
    runs it (MCAP files and the live ``teach.rrd`` observer).
 2. Scooping with 450 beans: wall seconds per simulated second, and where the
@@ -41,15 +41,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from recorder.client import DaemonClient  # noqa: E402
-from recorder.daemon import TeachingDaemon  # noqa: E402
-from recorder.mcap_writer import DemoWriter  # noqa: E402
-from recorder.script_runner import run_script  # noqa: E402
-from recorder.server import ControlServer  # noqa: E402
-from recorder.session_config import load_session  # noqa: E402
-from recorder.teach_session import play_script, teach_session  # noqa: E402
-from recorder.teacher import Variation, teacher_script  # noqa: E402
-from recorder.world import TeachingWorld  # noqa: E402
+from recorder.daemon.client import DaemonClient  # noqa: E402
+from recorder.daemon.daemon import TeachingDaemon  # noqa: E402
+from recorder.files.mcap_writer import DemoWriter  # noqa: E402
+from recorder.teacher.script_runner import run_script  # noqa: E402
+from recorder.daemon.server import ControlServer  # noqa: E402
+from recorder.teacher.session_config import load_session  # noqa: E402
+from recorder.teacher.teach_session import play_script, teach_session  # noqa: E402
+from recorder.teacher.teacher import Variation, teacher_script  # noqa: E402
+from recorder.world.world import TeachingWorld  # noqa: E402
 from viewer_blueprints.teaching_recording import TeachingRecording, attach_teaching_recording  # noqa: E402
 
 

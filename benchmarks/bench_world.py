@@ -1,4 +1,4 @@
-"""Speed of the teaching world (recorder/world.py), not a test.
+"""Speed of the teaching world (recorder/world/world.py), not a test.
 
     python benchmarks/bench_world.py            # everything, ~2 min
     python benchmarks/bench_world.py --quick    # no 450-bean demonstration
@@ -26,10 +26,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import pybullet  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
-from recorder.goals import TEACHING_GOALS  # noqa: E402
-from recorder.script_runner import run_script  # noqa: E402
-from recorder.teacher import teacher_script  # noqa: E402
-from recorder.world import TeachingWorld, WorldConfig  # noqa: E402
+from recorder.teacher.goals import TEACHING_GOALS  # noqa: E402
+from recorder.teacher.script_runner import run_script  # noqa: E402
+from recorder.teacher.teacher import teacher_script  # noqa: E402
+from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 
 def _rate(fn, n: int, repeats: int = 3) -> float:

@@ -6,7 +6,7 @@
     python benchmarks/demo_outcomes.py --skill scoop --mode hybrid --demos 1
 
 Runs each demonstration directly against a fresh ``TeachingWorld`` at every
-teaching goal and the evaluation goal of ``recorder.goals`` (world seed
+teaching goal and the evaluation goal of ``recorder.teacher.goals`` (world seed
 ``100·location + demo``, teacher seed that + 50) and prints grams moved (or
 the block's distance from the target), with mean and standard deviation.
 """
@@ -22,10 +22,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from recorder.goals import EVALUATION_GOAL, TEACHING_GOALS  # noqa: E402
-from recorder.script_runner import run_script  # noqa: E402
-from recorder.teacher import teacher_script  # noqa: E402
-from recorder.world import TeachingWorld, WorldConfig  # noqa: E402
+from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS  # noqa: E402
+from recorder.teacher.script_runner import run_script  # noqa: E402
+from recorder.teacher.teacher import teacher_script  # noqa: E402
+from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 
 def outcome(skill: str, goal, world_seed: int, teacher_seed: int, mode: str | None, n_beans: int) -> tuple[float, float]:

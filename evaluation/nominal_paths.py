@@ -1,6 +1,6 @@
 """The teacher's intended path of a skill as an object-frame trajectory.
 
-``recorder.skill_plans`` lists, per skill, the waypoints the virtual teacher
+``recorder.teacher.skill_plans`` lists, per skill, the waypoints the virtual teacher
 means to show (tool poses in the object frame with nominal durations and
 dwells). :func:`nominal_path` joins them with rest-to-rest minimum-jerk
 moves (positions) and slerp (orientations, on the same minimum-jerk clock),
@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from recorder.hand_path import slerp
-from recorder.poses import quaternion_from_euler, quaternion_multiply
-from recorder.skill_plans import PLANS, REFERENCE_EULER
+from recorder.world.hand_path import slerp
+from recorder.world.poses import quaternion_from_euler, quaternion_multiply
+from recorder.teacher.skill_plans import PLANS, REFERENCE_EULER
 
 
 def nominal_path(skill: str, rate_hz: float = 100.0, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:

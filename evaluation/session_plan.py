@@ -31,7 +31,7 @@ from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_s
 from klfd.errors import UserError
 
 MODEL_FILES = {"klfd": "model/klfd.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
-#: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.session_config.
+#: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
 HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
 #: Session facts that configure the trial worlds as they configured the teaching world.
@@ -74,7 +74,7 @@ def location_label(kind: str, goal_xy) -> str:
 
 
 def _session_facts(directory: Path) -> dict:
-    from recorder.manifest import SessionManifest
+    from recorder.files.manifest import SessionManifest
 
     if not (directory / "manifest.json").is_file():
         raise UserError(f"{directory}: not a session directory (no manifest.json); record one with 'klfd teach'")
@@ -111,7 +111,7 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
 
 
 def _demonstrations(directory: Path):
-    from recorder.session_reader import read_session
+    from recorder.files.session_reader import read_session
 
     demos = read_session(directory)
     if not demos:

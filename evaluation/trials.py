@@ -165,7 +165,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.inverse_kinematics import InverseKinematics, place_in_base
     from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
-    from recorder.world import TeachingWorld, WorldConfig
+    from recorder.world.world import TeachingWorld, WorldConfig
 
     settings = spec.settings
     timings = {}

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from klfd.cluster_methods import check_clustering
+from klfd.clustering.cluster_methods import check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
@@ -70,7 +70,7 @@ class LearningConfig:
         §4.2.1 split of coarse clusters (weighted units); None = off.
         Works with ``clustering`` "connected" and "ordered-split".
     clustering : str
-        How keyframes become clusters (``klfd.cluster_methods``):
+        How keyframes become clusters (``klfd.clustering.cluster_methods``):
         "connected" (default, the paper's §4.2 connected components),
         "ordered-split", "graph-cut", "median-count" or "max-count" (the
         §4.2.1 alternatives).
@@ -213,7 +213,7 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     LearningStages
     """
     from klfd.alignment import align_sequences
-    from klfd.cluster_methods import cluster_with
+    from klfd.clustering.cluster_methods import cluster_with
 
     config = LearningConfig() if config is None else config
     demos = _check_demonstrations(demos)

@@ -17,7 +17,7 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="session")
 def _pristine_learned_small_scoop(tmp_path_factory):
     """``klfd teach sessions/scoop.toml --small`` then ``klfd learn --no-recording``, once per test run."""
-    from klfd.cli.main import main
+    from workstation.cli.main import main
 
     directory = tmp_path_factory.mktemp("pristine") / "scoop-small"
     assert main(["teach", str(REPOSITORY / "sessions/scoop.toml"), "--out", str(directory), "--small", "--quiet"]) == 0

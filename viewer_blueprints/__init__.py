@@ -11,8 +11,8 @@ Recordings (one ``.rrd`` per stage, blueprints ``.rbl`` beside it,
   with :mod:`.log_trajectories`, :mod:`.log_conversion`,
   :mod:`.log_alignment`, :mod:`.log_clusters`; entity table in
   :mod:`.learning_layout`; blueprints per view in :mod:`.learning_views`),
-  written by ``klfd learn`` (:mod:`.learn_session`) and, for letters, by
-  :mod:`.letters_log`;
+  written by ``klfd learn`` (:mod:`workstation.learn_session`) and, for
+  letters, by :mod:`.letters_log`;
 - ``evaluate.rrd``: evaluation trials (:mod:`.evaluate_log`).
 
 Shared pieces: the robot from its URDF (:mod:`.robot_model`), geometry for

@@ -19,7 +19,7 @@ table in :mod:`.learning_layout`):
   frame, so object-frame data sit where the robot worked.
 
 Everything is logged as columns; a six-demonstration session takes well
-under a second (``tests/test_learning_recording.py`` measures it).
+under a second (``tests/viewer_blueprints/test_learning_recording.py`` measures it).
 
 Letters (d = 2) use the same entities, embedded at z = 0, with image view
 coordinates (x right, y down) at the root so letters read upright.

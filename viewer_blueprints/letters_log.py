@@ -55,7 +55,7 @@ def _score_lines(rows, letter: str, kind: str) -> list[str]:
 
 def write_letters_recording(path, result, skeletons: dict | None = None) -> list[Path]:
     """Write ``path`` (``letters.rrd``) and ``letters.rbl`` for an experiment
-    result (``klfd.letters.experiment.ExperimentResult``).
+    result (``workstation.letters.experiment.ExperimentResult``).
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """The live teaching recording ``DIR/teach.rrd`` (``sim_time`` timeline).
 
 A :class:`TeachingRecording` is a daemon observer
-(``recorder.daemon.TeachingDaemon(observers=[...])``): called as
+(``recorder.daemon.daemon.TeachingDaemon(observers=[...])``): called as
 ``recording(state, event)`` after every physics step (``event`` None) and
 every teaching event (``event`` a dict with ``event``, ``time``,
 ``demo_index``, ``demo_type``, ``detail``); its ``close()`` is called when
@@ -325,7 +325,7 @@ class TeachingRecording:
 
 
 def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, **options) -> TeachingRecording:
-    """Create a :class:`TeachingRecording` for a ``recorder.daemon.TeachingDaemon``
+    """Create a :class:`TeachingRecording` for a ``recorder.daemon.daemon.TeachingDaemon``
     and add it to its observers. ``path`` defaults to ``DIR/teach.rrd`` (or
     ``DIR/teach-2.rrd``, ... when that exists: a recording is never
     overwritten); its blueprint ``teach.rbl`` is written beside it."""

@@ -20,11 +20,11 @@ Notation, used throughout the sub-package:
   time in seconds; clicks are keyframes, drag samples trajectory segments.
   Sources: the simulated mouse teacher (:mod:`klfd.letters.teacher`), files
   saved by the browser page (:mod:`klfd.letters.demo_files`,
-  :mod:`klfd.letters.collect`), and LASA handwriting (:mod:`klfd.letters.lasa`).
+  :mod:`workstation.letters.collect`), and LASA handwriting (:mod:`klfd.letters.lasa`).
 - experiment: learning and scoring every letter and input type
-  (:mod:`klfd.letters.experiment`), the Fig. 14 tables and findings
-  (:mod:`klfd.letters.summary`), figures (:mod:`klfd.letters.figures`) and
-  the result table files (:mod:`klfd.letters.results_files`).
+  (:mod:`workstation.letters.experiment`), the Fig. 14 tables and findings
+  (:mod:`workstation.letters.summary`), figures (:mod:`workstation.letters.figures`) and
+  the result table files (:mod:`workstation.letters.results_files`).
 
 The sub-package is pure (numpy, scipy, scikit-image, matplotlib): it never
 imports pybullet, rerun or mcap.

@@ -1,6 +1,6 @@
 """Mouse demonstrations saved as files, one JSON document each (§5.1.2).
 
-The browser page (:mod:`klfd.letters.collect`) saves what the teacher did
+The browser page (:mod:`workstation.letters.collect`) saves what the teacher did
 as a list of events: a click is one keyframe, a drag the pointer samples
 of one trajectory segment. Version 1 of the document::
 

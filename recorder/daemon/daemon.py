@@ -1,0 +1,416 @@
+"""The teaching daemon: one simulated world, one session directory, the
+control API (``recorder.daemon.protocol``) and the recording of every demonstration.
+
+::
+
+    client (klfd demo / klfd teach / teleoperation) ──JSON lines──► ControlServer
+        └─► TeachingDaemon.handle(request)
+              ├─ TeachingStateMachine     which command is allowed now
+              ├─ TeachingWorld            physics, stepped only by hand/settle requests
+              ├─ DemoWriter               DIR/demos/NNN.mcap(.part)
+              ├─ SessionManifest          DIR/manifest.json
+              └─ observers                observer(state, event) each step and event
+
+Pacing (decision): simulated time advances only while a ``hand`` (or
+``settle``) request is being carried out; between requests the world waits.
+``pace="realtime"`` sleeps so simulated time never runs ahead of the wall
+clock (a person watching or a teleoperation device streaming targets);
+``pace="fast"`` steps as fast as the computer can (scripted sessions). Each
+request may override the daemon's default pace. The world lock is taken per
+physics step, so a ``keyframe`` or ``status`` from a second client acts
+between two steps of a running hand stream; only one hand stream runs at a
+time (a second gets an error).
+
+Observers (hook for live viewers, e.g. the ``teach.rrd`` logger): callables
+``observer(state, event)`` called after every physics step with
+``event=None`` and after every teaching event with the event as a dict
+(``{"event": "keyframe", "demo_index": 3, "demo_type": "keyframe", ...}``);
+an observer's optional ``close()`` is called when the daemon closes. An
+observer that raises is dropped with a warning; recording goes on.
+
+Bean counts (decision, for speed): the files record them only on ``/beans``
+(60 Hz), so without observers the daemon counts beans only for the steps
+``DemoWriter.context_due`` names; the other states repeat the last counts,
+which nothing writes. With observers every step is counted.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import threading
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from recorder.world.hand_path import step_targets
+from recorder.files.manifest import SessionManifest
+from recorder.files.mcap_writer import DemoWriter, RecordingConfig
+from recorder.daemon.protocol import PACES, Request, error_reply, ok_reply
+from recorder.files.session_directory import lock_directory, recover_leftovers
+from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
+from recorder.files.versions import software_versions
+
+
+class TeachingDaemon:
+    """Holds the world and records demonstrations into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Session directory (created). ``demos/`` holds one MCAP per
+        demonstration; ``manifest.json`` lists them. Leftover ``.part`` files
+        are recovered at construction.
+    world_config : recorder.world.world.WorldConfig
+        The world to build (skill, first goal location, beans, time step).
+    session : dict, optional
+        Session facts stored in the manifest and each file's metadata.
+    pace : "realtime" | "fast"
+        Default pacing of hand and settle requests.
+    recording : RecordingConfig, optional
+    observers : list of callables ``(state, event)``, optional
+    """
+
+    def __init__(self, out_dir, world_config, session=None, pace="realtime", recording=None, observers=None):
+        if pace not in PACES:
+            raise ValueError(f"pace: expected one of {PACES}, got {pace!r}")
+        self.out_dir = Path(out_dir)
+        self.demos_dir = self.out_dir / "demos"
+        self.demos_dir.mkdir(parents=True, exist_ok=True)
+        self._lock_file = lock_directory(self.out_dir)
+        self.pace = pace
+        self.recording = recording or RecordingConfig()
+        self.observers = list(observers or [])
+        self.machine = TeachingStateMachine()
+        self.manifest = SessionManifest.load(self.out_dir)
+        if session:
+            self.manifest.session.update(session)
+        self.recovered = recover_leftovers(self.out_dir, self.manifest)
+        self.manifest.save()
+
+        self._lock = threading.RLock()
+        self._hand_busy = threading.Lock()
+        self._stopping = threading.Event()
+        self.stop_requested = threading.Event()
+        self.world_config = world_config
+        self.world = self._build_world(world_config)
+        self._writer: DemoWriter | None = None
+        self._samples = 0
+        self._last_target = None
+        self._versions = software_versions()
+        self.closed = False
+
+    # ------------------------------------------------------------------ setup
+    @staticmethod
+    def _build_world(config):
+        from recorder.world.world import TeachingWorld  # noqa: PLC0415 - pybullet only when a daemon runs
+
+        return TeachingWorld(config)
+
+    # ------------------------------------------------------------- dispatching
+    def handle(self, request: Request) -> dict:
+        """Carry out one request; never raises (errors become error replies)."""
+        method = getattr(self, "_cmd_" + request.cmd, None)
+        if method is None:
+            return error_reply(request.cmd, f"unknown command {request.cmd!r}", request.id)
+        if self.closed:
+            return error_reply(request.cmd, f"{request.cmd}: the daemon is shutting down", request.id)
+        try:
+            fields = method(**request.args) or {}
+        except CommandRejected as error:
+            return error_reply(request.cmd, str(error), request.id)
+        except (ValueError, OSError) as error:
+            return error_reply(request.cmd, f"{request.cmd}: {error}", request.id)
+        except Exception as error:  # noqa: BLE001 - a daemon keeps serving
+            traceback.print_exc(file=sys.stderr)
+            return error_reply(request.cmd, f"{request.cmd}: internal error {type(error).__name__}: {error}", request.id)
+        return ok_reply(request.cmd, request.id, **fields)
+
+    # ----------------------------------------------------------------- stepping
+    def _step(self, hand_target) -> None:
+        """One physics step (caller holds the lock); records and notifies."""
+        world = self.world
+        world.step(hand_target=hand_target)
+        writer = self._writer
+        if writer is None and not self.observers:
+            return
+        # bean counts (costly with many beans) only when recorded: at /beans samples, or for observers
+        count = bool(self.observers) or (writer is not None and writer.context_due(world.time))
+        state = world.state(count_beans=count)
+        if writer is not None:
+            writer.write_state(state)
+            self._samples += 1
+        for observer in self.observers:
+            self._notify(observer, state, None)
+
+    def _notify(self, observer, state, event) -> None:
+        try:
+            observer(state, event)
+        except Exception as error:  # noqa: BLE001
+            print(f"klfd daemon: warning: observer {observer!r} failed ({error}); removed", file=sys.stderr)
+            self.observers.remove(observer)
+
+    def _run_targets(self, targets, pace: str) -> dict:
+        """Step once per target: ``targets`` (n, 7) base frame, or a list of
+        (position, quaternion) or None ("no hand"); returns timing facts."""
+        if not self._hand_busy.acquire(blocking=False):
+            raise CommandRejected("hand: another client is streaming hand targets; wait for it to finish")
+        try:
+            dt = self.world.time_step
+            if isinstance(targets, np.ndarray):
+                targets = [(tuple(row[:3]), tuple(row[3:])) for row in targets.tolist()]
+            wall0 = time.perf_counter()
+            steps = 0
+            for target in targets:
+                if self._stopping.is_set():
+                    break
+                with self._lock:
+                    if self.closed:
+                        break
+                    self._step(target)
+                    if target is not None:
+                        self._last_target = target
+                steps += 1
+                if pace == "realtime":
+                    ahead = steps * dt - (time.perf_counter() - wall0)
+                    if ahead > 0:
+                        time.sleep(ahead)
+            wall = time.perf_counter() - wall0
+            return {"steps": steps, "time": self.world.time, "wall_seconds": wall,
+                    "realtime_factor": steps * dt / wall if wall > 0 else None}
+        finally:
+            self._hand_busy.release()
+
+    # ------------------------------------------------------------------ events
+    def _event(self, event: str, detail: str = "", sample: int | None = None) -> dict:
+        """Record an event in the open file (if any) and tell the observers."""
+        demo = self.machine.demo
+        sample_index = self._samples - 1 if sample is None else sample
+        info = {"event": event, "time": self.world.time, "sample_index": sample_index, "detail": detail}
+        if demo is not None:
+            info.update(demo_index=demo.index, demo_type=demo.demo_type,
+                        keyframe_count=len(demo.keyframes), segment_count=len(demo.segments))
+        if self._writer is not None and demo is not None:
+            self._writer.write_event(self.world.time, event, demo.demo_type, demo.index, len(demo.keyframes),
+                                     len(demo.segments), sample_index, detail)
+        if self.observers:
+            state = self.world.state()
+            for observer in list(self.observers):
+                self._notify(observer, state, info)
+        return info
+
+    # ---------------------------------------------------------------- commands
+    def _cmd_start(self, type: str, facts=None) -> dict:  # noqa: A002 - protocol field name
+        with self._lock:
+            self.machine.require_idle("start")
+            index = self.manifest.next_index()
+            path = self.demos_dir / f"{index:03d}.mcap"
+            world = self.world
+            meta = self._facts(index, type, facts or {})
+            self._writer = DemoWriter(path, meta, Path(world.urdf_path).read_text(), world.joint_names,
+                                      world.base_link_name, world.object_frame, world.time, self.recording,
+                                      block_frame=getattr(world, "block", None) is not None)
+            self.machine.start(type, index)
+            self._samples = 0
+            state = world.state()
+            self._writer.write_state(state)
+            self._samples = 1
+            self.manifest.upsert(
+                index, file=f"demos/{path.name}", status="recording", usable=False, demo_type=type,
+                skill=world.config.skill, goal_xy=list(world.config.goal_xy), seed=world.config.seed,
+                start_time=world.time, started_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                facts=dict(facts or {}),
+            )
+            self.manifest.save()
+            self._event("start")
+            return {"state": self.machine.state, "demo_index": index, "demo_type": type, "file": str(path)}
+
+    def _facts(self, index: int, demo_type: str, client_facts: dict) -> dict:
+        world = self.world
+        config = world.config
+        facts = {
+            "skill": config.skill,
+            "demo_index": index,
+            "demo_type": demo_type,
+            "goal_xy": json.dumps(list(config.goal_xy)),
+            "object_frame": json.dumps([world.object_frame[0].tolist(), world.object_frame[1].tolist()]),
+            "seed": config.seed,
+            "time_step": repr(world.time_step),
+            "n_beans": getattr(config, "n_beans", ""),
+            "world_config": json.dumps(_jsonable(config)),
+            "session": json.dumps(self.manifest.session),
+            "recording": json.dumps(_jsonable(self.recording)),
+        }
+        facts.update({f"version.{name}": value for name, value in self._versions.items()})
+        facts.update({f"client.{key}": str(value) for key, value in client_facts.items()})
+        return facts
+
+    def _cmd_keyframe(self) -> dict:
+        with self._lock:
+            count = self.machine.keyframe(self._samples - 1)
+            self._event("keyframe")
+            return {"keyframes": count, "sample_index": self._samples - 1, "time": self.world.time}
+
+    def _cmd_segment(self, state: str) -> dict:
+        with self._lock:
+            sample = self._samples - 1
+            if state == "on":
+                count = self.machine.segment_on(sample)
+                self._event("segment_on")
+            else:
+                count = self.machine.segment_off(sample)
+                self._event("segment_off")
+            return {"segment": state, "segments": count, "sample_index": sample, "time": self.world.time}
+
+    def _cmd_end(self) -> dict:
+        with self._lock:
+            sample = self._samples - 1
+            if self.machine.check_end(sample):
+                self.machine.segment_off(sample)
+                self._event("segment_off", detail="closed by end")
+            self._event("end")
+            return self._close_demo("complete", usable=True)
+
+    def _cmd_discard(self, reason: str = "") -> dict:
+        with self._lock:
+            if self.machine.demo is None:
+                raise CommandRejected("discard: no demonstration is being recorded")
+            self._event("discard", detail=reason)
+            return self._close_demo("discarded", usable=False, reason=reason)
+
+    def _close_demo(self, status: str, usable: bool, **extra) -> dict:
+        """Close the open file with ``status`` (complete, discarded or
+        interrupted) and record it in the manifest; ``extra`` goes to both."""
+        demo = self.machine.end() if status == "complete" else self.machine.discard()
+        writer, self._writer = self._writer, None
+        summary = {
+            "status": status, "samples": self._samples, "keyframes": len(demo.keyframes),
+            "segments": len(demo.segments), "end_time": self.world.time,
+        }
+        path = writer.close({**summary, **extra, "demo_index": demo.index, "demo_type": demo.demo_type,
+                             "message_counts": json.dumps(writer.message_counts)})
+        entry = self.manifest.entry(demo.index) or {}
+        duration = self.world.time - float(entry.get("start_time", self.world.time))
+        self.manifest.upsert(demo.index, usable=usable, duration=duration, keyframe_samples=list(demo.keyframes),
+                             segment_samples=[list(s) for s in demo.segments], **summary, **extra)
+        self.manifest.save()
+        return {"state": self.machine.state, "demo_index": demo.index, "file": str(path), **summary}
+
+    def _cmd_status(self) -> dict:
+        with self._lock:
+            state = self.world.state()
+            demo = self.machine.demo
+            return {
+                "state": self.machine.state,
+                "skill": self.world.config.skill,
+                "goal_xy": list(self.world.config.goal_xy),
+                "seed": self.world.config.seed,
+                "time": state.t,
+                "time_step": self.world.time_step,
+                "object_frame": [self.world.object_frame[0].tolist(), self.world.object_frame[1].tolist()],
+                "pace": self.pace,
+                "hand_streaming": self._hand_busy.locked(),
+                "demo": None if demo is None else {
+                    "index": demo.index, "type": demo.demo_type, "samples": self._samples,
+                    "keyframes": len(demo.keyframes), "segments": len(demo.segments),
+                    "segment_open": demo.open_segment is not None,
+                },
+                "demos_recorded": len(self.manifest.demos),
+                "tool_pose_base": state.tool_pose_base.tolist(),
+                "tool_pose_object": state.tool_pose_object.tolist(),
+                "beans_in_spoon": state.beans_in_spoon, "beans_in_cup": state.beans_in_cup,
+                "grams_in_spoon": state.grams_in_spoon, "grams_in_cup": state.grams_in_cup,
+                "block_held": bool(getattr(state, "block_held", False)),
+            }
+
+    def _cmd_hand(self, waypoints, frame: str = "base", interpolation: str = "linear", duration: float | None = None,
+                  pace: str | None = None) -> dict:
+        with self._lock:
+            rows = np.asarray(waypoints, dtype=float)
+            if frame == "object":
+                rows = np.hstack((rows[:, :1], _object_to_base(self.world.object_frame, rows[:, 1:])))
+            start = self._last_target
+            if start is None or self.world.hand.target is None:
+                start = self.world.state(count_beans=False).tool_pose_base
+            else:
+                start = np.concatenate(start)
+            targets = step_targets(start, rows, self.world.time_step, duration, interpolation)
+        return self._run_targets(targets, pace or self.pace)
+
+    def _cmd_settle(self, seconds: float, pace: str | None = None) -> dict:
+        n = max(1, int(round(seconds / self.world.time_step)))
+        self._last_target = None
+        return self._run_targets([None] * n, pace or self.pace)
+
+    def _cmd_release(self) -> dict:
+        with self._lock:
+            if self.world.config.skill != "place":
+                raise CommandRejected(f"release: only the place skill holds a block (this world: {self.world.config.skill})")
+            if not self.world.release_block():
+                raise CommandRejected("release: the block was already released")
+            self._event("release")
+            return {"time": self.world.time}
+
+    def _cmd_reset(self, goal_xy, seed: int = 0) -> dict:
+        from dataclasses import replace  # noqa: PLC0415
+
+        with self._lock:
+            self.machine.require_idle("reset")
+            if self._hand_busy.locked():
+                raise CommandRejected("reset: a hand stream is running")
+            config = replace(self.world_config, goal_xy=tuple(goal_xy), seed=int(seed))
+            world = self._build_world(config)
+            self.world.close()
+            self.world, self.world_config = world, config
+            self._last_target = None
+            return {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
+
+    def _cmd_shutdown(self) -> dict:
+        interrupted = self.close("shutdown")
+        self.stop_requested.set()
+        return {"interrupted_demo": interrupted}
+
+    # ------------------------------------------------------------------ closing
+    def close(self, reason: str = "interrupted") -> int | None:
+        """Close an open demonstration cleanly (status ``interrupted``), the
+        observers and the world. Returns the interrupted demo's index, if any.
+        Safe to call from a signal handler's context and more than once."""
+        self._stopping.set()
+        with self._lock:
+            if self.closed:
+                return None
+            interrupted = None
+            if self.machine.demo is not None and self._writer is not None:
+                interrupted = self.machine.demo.index
+                self._event("interrupted", detail=reason)
+                self._close_demo("interrupted", usable=False, reason=reason)
+            self.closed = True
+            for observer in self.observers:
+                close = getattr(observer, "close", None)
+                if close is not None:
+                    try:
+                        close()
+                    except Exception as error:  # noqa: BLE001
+                        print(f"klfd daemon: warning: observer close failed ({error})", file=sys.stderr)
+            self.world.close()
+            self.manifest.save()
+            self._lock_file.close()
+            return interrupted
+
+
+def _object_to_base(object_frame, poses: np.ndarray) -> np.ndarray:
+    """Poses (n, 7) in the object frame → base frame."""
+    from recorder.world.poses import compose  # noqa: PLC0415
+
+    position, quaternion = compose(object_frame, (poses[:, :3], poses[:, 3:]))
+    return np.hstack((position, quaternion))
+
+
+def _jsonable(value):
+    from dataclasses import asdict, is_dataclass  # noqa: PLC0415
+
+    if is_dataclass(value):
+        value = asdict(value)
+    return json.loads(json.dumps(value, default=str))

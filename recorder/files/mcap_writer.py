@@ -1,0 +1,321 @@
+"""One demonstration, one MCAP file (ROS 2 profile: ros2msg schemas, CDR).
+
+::
+
+    DemoWriter(path=DIR/demos/007.mcap, facts, urdf_text, joint_names, frames)
+      │ opens 007.mcap.part (never an existing name), writes header, schemas,
+      │ the facts as metadata record "klfd.demo", the URDF as attachment
+      │ "robot.urdf" and on /robot_description, the object frame on /tf_static
+      ├── write_state(state)               every recorded physics step
+      ├── write_event(t, "keyframe", ...)   flushed at once
+      └── close(status)                     summary, fsync, rename to 007.mcap
+
+Topics (types in ``recorder.files.ros2_messages.TOPICS``): ``/joint_states``
+(position, velocity, effort), ``/tool_pose/base`` and ``/tool_pose/object``
+(tool frame in the arm base frame and in the goal object's frame),
+``/hand_target`` (the teacher hand's target, base frame; only while the hand
+holds the tool), ``/teacher_wrench`` (the hand's force and torque on the
+tool, world frame = base frame), ``/beans`` (beans and grams in the spoon and
+the cup), ``/block_position`` (place skill: the block's centre, base frame),
+``/tf`` (every link of the arm and tool, from the joint positions and the
+URDF: ``recorder.world.urdf_kinematics``; with ``block_frame`` also the block's
+pose relative to the world frame), ``/tf_static`` (base → object),
+``/robot_description`` (the URDF text), ``/events``.
+
+Decisions (the paper records "time stamped coordinates and rotation
+quaternions of the end-effector", §5.2.2; the rest is ours):
+
+- Clock: ``log_time`` and header stamps are simulated time in nanoseconds
+  (the world's clock), not wall time; read with Rerun's
+  ``timeline_type="duration_ns"`` or as plain numbers.
+- Rates: the learning data (joint states, poses, wrench, hand target) is
+  recorded every physics step; ``/tf``, ``/beans`` and ``/block_position``
+  are context for viewers and change slowly, so they are written every
+  ``context_period`` seconds (default 1/60 s), a visible parameter of
+  :class:`RecordingConfig`.
+- Crash safety (``notes/rerun-mcap.md``): data reaches the file only when a
+  chunk is flushed, so the writer flushes every ``flush_period`` seconds of
+  simulated time (default 0.5 s) and at every event. A clean close writes the
+  summary, fsyncs and renames ``.part`` to ``.mcap``; a crash leaves the
+  ``.part`` for :mod:`recorder.files.recovery`.
+- Cost: :meth:`DemoWriter.write_state` only keeps references to the step's
+  arrays (``WorldState.packed`` and the hand target; a state is an immutable
+  snapshot) and, for ``/tf`` and ``/beans`` samples, the counts, not the
+  state objects. At each flush the buffered steps are encoded together with
+  numpy (``recorder.files.mcap_batch``), a few microseconds per step in all.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from recorder.files import cdr
+from recorder.files.mcap_batch import McapFile, RecordGroup
+from recorder.files.ros2_messages import BLOCK_FRAME, DEFINITIONS, OBJECT_FRAME, TOPICS
+from recorder.world.urdf_kinematics import UrdfKinematics
+from recorder.world.world_state import PACKED_FIELDS, PACKED_SIZE, PACKED_SLICES
+
+PART_SUFFIX = ".part"
+FACTS_METADATA = "klfd.demo"
+END_METADATA = "klfd.demo_end"
+URDF_ATTACHMENT = "robot.urdf"
+LIBRARY = "klfd-recorder"
+
+
+@dataclass(frozen=True)
+class RecordingConfig:
+    """How a demonstration is written.
+
+    flush_period : float
+        Seconds of simulated time between chunk flushes (crash safety bound, <= 0.5).
+    context_period : float
+        Seconds of simulated time between ``/tf`` and ``/beans`` messages.
+    compression : str
+        Chunk compression: ``"zstd"`` (level 1), ``"lz4"`` or ``"none"``.
+    """
+
+    flush_period: float = 0.5
+    context_period: float = 1.0 / 60.0
+    compression: str = "zstd"
+
+    def __post_init__(self) -> None:
+        if not 0 < self.flush_period <= 0.5:
+            raise ValueError(f"RecordingConfig.flush_period: expected 0 < seconds <= 0.5, got {self.flush_period}")
+        if not self.context_period > 0:
+            raise ValueError(f"RecordingConfig.context_period: expected seconds > 0, got {self.context_period}")
+        if self.compression not in ("zstd", "lz4", "none"):
+            raise ValueError(f"RecordingConfig.compression: expected zstd, lz4 or none, got {self.compression!r}")
+
+
+def seconds_to_ns(t: float) -> int:
+    """Simulated seconds to integer nanoseconds (rounded), the files' clock."""
+    return int(round(t * 1e9))
+
+
+def part_path(path: Path) -> Path:
+    return path.with_name(path.name + PART_SUFFIX)
+
+
+class DemoWriter:
+    """Writes one demonstration to ``path`` (via ``path.part``).
+
+    Parameters
+    ----------
+    path : Path
+        Final file name, e.g. ``DIR/demos/003.mcap``. Neither it nor its
+        ``.part`` may exist.
+    facts : dict[str, str]
+        Session facts for the metadata record (skill, demo index and type,
+        goal location, seed, time step, software versions).
+    urdf_text : str
+        The arm + tool URDF (absolute mesh paths).
+    joint_names : sequence of str, length 7
+    base_frame : str
+        tf name of the arm base (frame of the base-frame poses and wrench;
+        it coincides with the world frame).
+    object_pose : (position (3,), quaternion xyzw (4,))
+        The goal object's frame in the base frame (written on /tf_static).
+    start_time : float
+        Simulated seconds at the start (stamp of the static messages).
+    config : RecordingConfig, optional
+    block_frame : str or True, optional
+        Put the block on ``/tf`` under this frame name (True:
+        ``ros2_messages.BLOCK_FRAME``), from every context state's
+        ``block_position`` and ``block_orientation`` (place skill).
+    """
+
+    def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None,
+                 block_frame=None):
+        self.path = Path(path)
+        self.part = part_path(self.path)
+        self.config = config or RecordingConfig()
+        if self.path.exists():
+            raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
+        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
+        self._stream = open(self.part, "xb")
+        self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
+        schemas = {name: self._file.add_schema(name, "ros2msg", text.encode()) for name, text in DEFINITIONS.items()}
+        self._channels = {topic: self._file.add_channel(topic, "cdr", schemas[kind]) for topic, kind in TOPICS.items()}
+        self.base_frame = base_frame
+        self.message_counts = {topic: 0 for topic in TOPICS}
+        self.closed = False
+        ch = self._channels
+        step = [(ch["/joint_states"], cdr.joint_state_layout(list(joint_names), base_frame)),
+                (ch["/tool_pose/base"], cdr.pose_stamped_layout(base_frame)),
+                (ch["/tool_pose/object"], cdr.pose_stamped_layout(OBJECT_FRAME)),
+                (ch["/teacher_wrench"], cdr.wrench_stamped_layout(base_frame))]
+        self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
+        self._groups = {False: RecordGroup(step),
+                        True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
+        self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
+        self.tf_frames = list(self._kinematics.frames)
+        if self.block_frame:
+            self.tf_frames.append((self.block_frame, self._kinematics.world_frame))
+        self._context_group = RecordGroup([
+            (ch["/tf"], cdr.tf_message_layout(self.tf_frames)),
+            (ch["/beans"], cdr.bean_counts_layout(base_frame))])
+        self._block_group = RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
+        self._reset_buffers()
+
+        start_ns = seconds_to_ns(start_time)
+        self._file.add_metadata(FACTS_METADATA, {str(k): str(v) for k, v in facts.items()})
+        self._file.add_attachment(time.time_ns(), start_ns, URDF_ATTACHMENT, "application/xml", urdf_text.encode())
+        self._add("/robot_description", start_ns, cdr.encode_string(urdf_text))
+        position, quaternion = object_pose
+        static = cdr.tf_message_layout([(OBJECT_FRAME, base_frame)])
+        pose = [*map(float, position), *map(float, quaternion)]
+        self._add("/tf_static", start_ns, static.encode(start_ns, transform0=pose))
+        self._last_flush = start_time
+        self._next_context = start_time
+        self.flush()
+
+    def _add(self, topic: str, t_ns: int, data: bytes) -> None:
+        self._file.add_message(self._channels[topic], t_ns, data, self.message_counts[topic])
+        self.message_counts[topic] += 1
+
+    def context_due(self, t: float) -> bool:
+        """True if a state at time ``t`` (s) will also be written on ``/tf``,
+        ``/beans`` and ``/block_position``: its bean counts must be fresh."""
+        return t >= self._next_context - 1e-9
+
+    def write_state(self, state) -> None:
+        """Record one physics step (``state``: a ``recorder.world.world_state.WorldState``;
+        its bean counts are read only when :meth:`context_due`)."""
+        packed = state.packed
+        if packed is None:
+            packed = np.concatenate([np.asarray(getattr(state, name), dtype=float) for name, _ in PACKED_FIELDS])
+        t = state.t
+        self._steps_t.append(t)
+        self._steps_packed.append(packed)
+        self._steps_hand.append(state.hand_target)
+        if t >= self._next_context - 1e-9:
+            self._contexts_t.append(t)
+            self._contexts_q.append(packed[PACKED_SLICES["q"]])
+            self._contexts_beans.append((state.beans_in_spoon, state.beans_in_cup, state.grams_in_spoon,
+                                         state.grams_in_cup))
+            self._contexts_block.append((state.block_position, getattr(state, "block_orientation", None)))
+            self._next_context = max(self._next_context + self.config.context_period, t)
+        if t - self._last_flush >= self.config.flush_period - 1e-9:
+            self.flush(t)
+
+    def write_event(self, t: float, event: str, demo_type: str, demo_index: int, keyframe_count: int,
+                    segment_count: int, sample_index: int, detail: str = "") -> None:
+        """Record one teaching event and flush, so no event is lost in a crash."""
+        self._encode_buffered()
+        t_ns = seconds_to_ns(t)
+        self._add("/events", t_ns, cdr.encode_demo_event(t_ns, event, demo_type, demo_index, keyframe_count,
+                                                          segment_count, sample_index, detail))
+        self.flush(t)
+
+    def _reset_buffers(self) -> None:
+        self._steps_t: list[float] = []
+        self._steps_packed: list[np.ndarray] = []
+        self._steps_hand: list[np.ndarray | None] = []
+        self._contexts_t: list[float] = []
+        self._contexts_q: list[np.ndarray] = []
+        self._contexts_beans: list[tuple] = []
+        self._contexts_block: list[tuple] = []
+
+    def _encode_buffered(self) -> None:
+        times, packed, hand = self._steps_t, self._steps_packed, self._steps_hand
+        contexts = (self._contexts_t, self._contexts_q, self._contexts_beans, self._contexts_block)
+        self._reset_buffers()
+        start = 0
+        for k in range(1, len(times) + 1):  # runs of steps with and without a hand target
+            if k == len(times) or (hand[k] is None) != (hand[start] is None):
+                self._encode_steps(times[start:k], packed[start:k], hand[start:k] if hand[start] is not None else None)
+                start = k
+        if contexts[0]:
+            self._encode_contexts(*contexts)
+
+    def _encode_steps(self, times: list, packed: list, hand: list | None) -> None:
+        """Steps with (``hand`` a list of (7,) targets) or without a hand target."""
+        with_hand = hand is not None
+        group = self._groups[with_hand]
+        topics = self._step_topics + (["/hand_target"] if with_hand else [])
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        n = len(times)
+        matrix = np.concatenate(packed).reshape(n, PACKED_SIZE)
+        values = {
+            (0, "position"): matrix[:, PACKED_SLICES["q"]],
+            (0, "velocity"): matrix[:, PACKED_SLICES["qd"]],
+            (0, "effort"): matrix[:, PACKED_SLICES["effort"]],
+            (1, "pose"): matrix[:, PACKED_SLICES["tool_pose_base"]],
+            (2, "pose"): matrix[:, PACKED_SLICES["tool_pose_object"]],
+            (3, "wrench"): matrix[:, PACKED_SLICES["hand_wrench"]],
+        }
+        if with_hand:
+            values[(4, "pose")] = np.concatenate(hand).reshape(n, 7)
+        rows = group.encode(t_ns, [self.message_counts[t] for t in topics], values)
+        self._file.add_rows(group, rows)
+        for topic in topics:
+            self.message_counts[topic] += n
+
+    def _encode_contexts(self, times: list, q: list, beans: list, block: list) -> None:
+        n = len(times)
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        transforms = self._kinematics.transforms(np.concatenate(q).reshape(n, -1))
+        values = {(0, f"transform{i}"): transforms[:, i] for i in range(transforms.shape[1])}
+        if self.block_frame:
+            if any(position is None or orientation is None for position, orientation in block):
+                raise ValueError(f"{self.path}: block_frame set but a state has no block pose")
+            values[(0, f"transform{transforms.shape[1]}")] = np.array(
+                [(*position, *orientation) for position, orientation in block], dtype=float)
+        counts = np.array(beans, dtype=float)
+        values[(1, "counts")] = counts[:, :2]
+        values[(1, "grams")] = counts[:, 2:]
+        rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)
+        self._file.add_rows(self._context_group, rows)
+        self.message_counts["/tf"] += n
+        self.message_counts["/beans"] += n
+        with_block = [k for k, (position, _) in enumerate(block) if position is not None]
+        if with_block:
+            points = np.array([block[k][0] for k in with_block], dtype=float)
+            rows = self._block_group.encode(t_ns[with_block], [self.message_counts["/block_position"]],
+                                            {(0, "point"): points})
+            self._file.add_rows(self._block_group, rows)
+            self.message_counts["/block_position"] += len(with_block)
+
+    def flush(self, t: float | None = None) -> None:
+        """Encode the buffered steps, close the chunk and hand the bytes to the
+        operating system (no fsync: a killed process loses nothing the OS has)."""
+        self._encode_buffered()
+        self._file.flush()
+        if t is not None:
+            self._last_flush = t
+
+    def close(self, end_facts: dict[str, str] | None = None) -> Path:
+        """Write the summary (and ``end_facts`` as metadata "klfd.demo_end"),
+        fsync, and rename the ``.part`` to the final name. Returns that path."""
+        if self.closed:
+            return self.path
+        self.flush()
+        if end_facts:
+            self._file.add_metadata(END_METADATA, {str(k): str(v) for k, v in end_facts.items()})
+        self._file.finish()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        if self.path.exists():
+            raise FileExistsError(f"{self.path}: appeared while recording; the new take stays in {self.part}")
+        os.rename(self.part, self.path)
+        _fsync_directory(self.path.parent)
+        self.closed = True
+        return self.path
+
+
+def _fsync_directory(directory: Path) -> None:
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

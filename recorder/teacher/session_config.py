@@ -1,0 +1,251 @@
+"""Scripted teaching sessions (``sessions/*.toml``), typed and validated.
+
+A session is what §5.2.2 describes: one skill, three goal locations taught
+with two demonstrations each, and one more location held out for
+evaluation. Example (``sessions/scoop.toml``)::
+
+    skill = "scoop"                   # scoop | pour | place
+    demo_types = ["trajectory"]       # cycled over the demonstrations
+    demos_per_location = 2
+    seed = 100                        # world and teacher seeds derive from it
+    n_beans = 450                     # beans in the bowl (scoop)
+    spoon_load = 84                   # beans in the spoon before pouring (pour)
+    settle_time = 1.0                 # s the beans settle when the world is built
+    time_step = 0.004166666666666667  # s (1/240)
+    teaching_goals = [[0.74, -0.06], [0.78, 0.0], [0.74, 0.06]]   # m, base frame
+    evaluation_goal = [0.76, 0.03]
+
+    [teacher]                         # the virtual teacher (recorder.teacher.teacher.Variation)
+    tempo = 1.0                       # > 1 shows the skill faster
+    rate_hz = 100.0                   # hand targets per second
+    tempo_sd = 0.10                   # log-normal sd of the overall tempo
+    duration_sd = 0.08                # ... and of each move's duration
+    position_sd = 0.003               # m, per-waypoint offsets
+    angle_sd_deg = 2.0
+    tremor_position = 0.0008          # m rms, low-pass filtered hand tremor
+    tremor_angle_deg = 0.4
+    tremor_cutoff_hz = 3.0
+    settle_s = [0.4, 0.8]             # keyframe settle time range
+
+    [small]                           # `klfd teach --small`: a fast version for tests
+    n_beans = 200
+    demos_per_location = 1
+    [small.teacher]
+    tempo = 2.0
+
+Seeds (decision): demonstration ``j`` at location ``i`` (both from 0) uses
+world seed ``seed + 100·i + j`` and teacher seed ``seed + 100·i + j + 50``, so
+every demonstration is reproducible on its own.
+
+Every problem is reported as one line naming the file and the key:
+``sessions/x.toml: key 'n_beans': expected an integer >= 0, got 'many'``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+from klfd.errors import UserError
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+SKILLS = ("scoop", "pour", "place")
+DEMO_TYPES = ("trajectory", "keyframe", "hybrid")
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """The scripted teacher's settings (``recorder.teacher.teacher.teacher_script``
+    and its ``Variation``); angles in degrees here, radians there."""
+
+    tempo: float = 1.0
+    rate_hz: float = 100.0
+    tempo_sd: float = 0.10
+    duration_sd: float = 0.08
+    position_sd: float = 0.003
+    angle_sd_deg: float = 2.0
+    tremor_position: float = 0.0008
+    tremor_angle_deg: float = 0.4
+    tremor_cutoff_hz: float = 3.0
+    settle_s: tuple[float, float] = (0.4, 0.8)
+
+    def variation_kwargs(self) -> dict:
+        """Keyword arguments of ``recorder.teacher.teacher.Variation``."""
+        return {
+            "tempo_sd": self.tempo_sd, "duration_sd": self.duration_sd, "position_sd": self.position_sd,
+            "angle_sd": math.radians(self.angle_sd_deg), "tremor_position": self.tremor_position,
+            "tremor_angle": math.radians(self.tremor_angle_deg), "tremor_cutoff_hz": self.tremor_cutoff_hz,
+            "settle_s": tuple(self.settle_s),
+        }
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """One scripted session; see the module docstring for every key."""
+
+    skill: str
+    demo_types: tuple[str, ...]
+    demos_per_location: int
+    seed: int
+    teaching_goals: tuple[tuple[float, float], ...]
+    evaluation_goal: tuple[float, float]
+    n_beans: int = 450
+    time_step: float = 1.0 / 240.0
+    spoon_load: int = 84
+    settle_time: float = 1.0
+    name: str = ""
+    teacher: TeacherConfig = field(default_factory=TeacherConfig)
+    source: str = ""
+
+    @property
+    def n_demos(self) -> int:
+        return len(self.teaching_goals) * self.demos_per_location
+
+    def demo_plan(self) -> list[dict]:
+        """Every demonstration in order: location index and goal, demo index
+        at the location, demo type, world seed, teacher seed."""
+        plan = []
+        for i, goal in enumerate(self.teaching_goals):
+            for j in range(self.demos_per_location):
+                k = len(plan)
+                plan.append({
+                    "location": i, "goal_xy": goal, "repeat": j,
+                    "demo_type": self.demo_types[k % len(self.demo_types)],
+                    "world_seed": self.seed + 100 * i + j, "teacher_seed": self.seed + 100 * i + j + 50,
+                })
+        return plan
+
+    def world_config(self, goal_xy=None, seed: int | None = None):
+        """The ``recorder.world.world.WorldConfig`` of one demonstration (default:
+        the first teaching goal and the first world seed)."""
+        from recorder.world.world import WorldConfig  # noqa: PLC0415 - pybullet only when a world is built
+
+        plan = self.demo_plan()[0]
+        return WorldConfig(
+            skill=self.skill, goal_xy=tuple(goal_xy or plan["goal_xy"]), n_beans=self.n_beans,
+            time_step=self.time_step, seed=plan["world_seed"] if seed is None else int(seed),
+            spoon_load=self.spoon_load, settle_time=self.settle_time,
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name, "skill": self.skill, "demo_types": list(self.demo_types),
+            "demos_per_location": self.demos_per_location, "seed": self.seed, "n_beans": self.n_beans,
+            "time_step": self.time_step, "spoon_load": self.spoon_load, "settle_time": self.settle_time,
+            "teaching_goals": [list(g) for g in self.teaching_goals],
+            "evaluation_goal": list(self.evaluation_goal),
+            "teacher": {f.name: _plain(getattr(self.teacher, f.name)) for f in fields(TeacherConfig)},
+            "source": self.source,
+        }
+
+
+def _plain(value):
+    return list(value) if isinstance(value, tuple) else value
+
+
+# --------------------------------------------------------------------- checks
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _goal(v) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(_is_number(x) and abs(x) <= 2.0 for x in v)
+
+
+_CHECKS = {
+    # key: (check, expected, converter)
+    "skill": (lambda v: v in SKILLS, f"one of {', '.join(SKILLS)}", str),
+    "demo_types": (lambda v: isinstance(v, list) and v and all(t in DEMO_TYPES for t in v),
+                   f"a non-empty list of {', '.join(DEMO_TYPES)}", tuple),
+    "demos_per_location": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 100,
+                           "an integer from 1 to 100", int),
+    "seed": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2**31,
+             "an integer >= 0", int),
+    "teaching_goals": (lambda v: isinstance(v, list) and v and all(_goal(g) for g in v),
+                       "a non-empty list of [x, y] goal locations in metres",
+                       lambda v: tuple((float(a), float(b)) for a, b in v)),
+    "evaluation_goal": (_goal, "[x, y] in metres", lambda v: (float(v[0]), float(v[1]))),
+    "n_beans": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 5000,
+                "an integer from 0 to 5000", int),
+    "time_step": (lambda v: _is_number(v) and 0 < v <= 0.01, "seconds, 0 < time_step <= 0.01", float),
+    "spoon_load": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 500,
+                   "an integer from 0 to 500 (beans in the spoon before pouring)", int),
+    "settle_time": (lambda v: _is_number(v) and 0 <= v <= 10, "seconds from 0 to 10", float),
+    "name": (lambda v: isinstance(v, str) and len(v) <= 100, "a string", str),
+}
+def _fraction_sd(v) -> bool:
+    return _is_number(v) and 0 <= v <= 1
+
+
+_TEACHER_CHECKS = {
+    "tempo": (lambda v: _is_number(v) and 0.1 <= v <= 10, "a factor from 0.1 to 10", float),
+    "rate_hz": (lambda v: _is_number(v) and 10 <= v <= 1000, "hertz from 10 to 1000", float),
+    "tempo_sd": (_fraction_sd, "a log-normal sd from 0 to 1", float),
+    "duration_sd": (_fraction_sd, "a log-normal sd from 0 to 1", float),
+    "position_sd": (lambda v: _is_number(v) and 0 <= v <= 0.05, "metres from 0 to 0.05", float),
+    "angle_sd_deg": (lambda v: _is_number(v) and 0 <= v <= 30, "degrees from 0 to 30", float),
+    "tremor_position": (lambda v: _is_number(v) and 0 <= v <= 0.02, "metres from 0 to 0.02", float),
+    "tremor_angle_deg": (lambda v: _is_number(v) and 0 <= v <= 10, "degrees from 0 to 10", float),
+    "tremor_cutoff_hz": (lambda v: _is_number(v) and 0.1 <= v <= 50, "hertz from 0.1 to 50", float),
+    "settle_s": (lambda v: isinstance(v, list) and len(v) == 2 and all(_is_number(x) and 0 <= x <= 10 for x in v)
+                 and v[0] <= v[1], "[low, high] seconds, 0 <= low <= high <= 10", lambda v: (float(v[0]), float(v[1]))),
+}
+_REQUIRED = ("skill", "demo_types", "demos_per_location", "seed", "teaching_goals", "evaluation_goal")
+
+
+def _checked(source: str, table: dict, checks: dict, prefix: str, allowed_tables=()) -> dict:
+    out = {}
+    for key, value in table.items():
+        if key in allowed_tables:
+            continue
+        if key not in checks:
+            expected = ", ".join(list(checks) + list(allowed_tables))
+            raise UserError(f"{source}: unknown key '{prefix}{key}' (expected one of: {expected})")
+        check, expected, convert = checks[key]
+        if not check(value):
+            raise UserError(f"{source}: key '{prefix}{key}': expected {expected}, got {value!r}"[:300])
+        out[key] = convert(value)
+    return out
+
+
+def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherConfig:
+    if not isinstance(table, dict):
+        raise UserError(f"{source}: key '{prefix}': expected a table")
+    return replace(base, **_checked(source, table, _TEACHER_CHECKS, prefix + "."))
+
+
+def parse_session(data: dict, source: str = "<session>", small: bool = False) -> SessionConfig:
+    """Validate a parsed TOML table; ``small`` applies the ``[small]`` overrides."""
+    values = _checked(source, data, _CHECKS, "", allowed_tables=("teacher", "small"))
+    missing = [key for key in _REQUIRED if key not in values]
+    if missing:
+        raise UserError(f"{source}: missing key '{missing[0]}' ({_CHECKS[missing[0]][1]})")
+    teacher = _teacher(source, data.get("teacher", {}), TeacherConfig(), "teacher")
+    small_table = data.get("small", {})
+    if not isinstance(small_table, dict):
+        raise UserError(f"{source}: key 'small': expected a table")
+    small_values = _checked(source, small_table, _CHECKS, "small.", allowed_tables=("teacher",))
+    if small:
+        values.update(small_values)
+        teacher = _teacher(source, small_table.get("teacher", {}), teacher, "small.teacher")
+    values.setdefault("name", Path(source).stem + ("-small" if small else ""))
+    return SessionConfig(**values, teacher=teacher, source=str(source))
+
+
+def load_session(path, small: bool = False) -> SessionConfig:
+    """Read and validate a session file (raises UserError with a one-line reason)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise UserError(f"{path}: session file not found") from None
+    except OSError as error:
+        raise UserError(f"{path}: cannot read ({error.strerror})") from None
+    except tomllib.TOMLDecodeError as error:
+        raise UserError(f"{path}: not valid TOML ({error})") from None
+    return parse_session(data, str(path), small=small)

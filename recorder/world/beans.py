@@ -1,0 +1,118 @@
+"""Coffee beans (§5.2: the success measure of scooping and pouring is the
+weight of beans moved, in grams).
+
+A bean is a sphere of radius ``BEAN_RADIUS`` and mass ``BEAN_MASS``
+(0.35 g: the bulk-density equivalent of a coffee bean of that size, so grams =
+count × 0.35). All beans of a world are created in one
+``createMultiBody(batchPositions=...)`` call.
+
+The pour skill starts with the same spoon load every time (§5.2.1, "the
+initial content of the spoon is always the same"). ``spoon_load_positions``
+computes that load once per configuration: beans dropped into a static copy of
+the scoop, held at the pour start orientation, settled, and kept if they
+stayed in the spoon; their positions in the tool frame are cached and placed
+into the spoon at every reset. Because the start orientation relative to
+gravity is the same for every cup location, the load is an equilibrium
+everywhere and identical in count and arrangement.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pybullet as p
+
+from recorder.world import assets, objects
+from recorder.world.poses import quaternion_conjugate, rotate
+
+BEAN_RADIUS = objects.BEAN_RADIUS
+BEAN_MASS = 0.00035
+"""kg per bean."""
+BEAN_DYNAMICS = dict(
+    lateralFriction=0.5, rollingFriction=0.002, spinningFriction=0.001, restitution=0.0,
+    linearDamping=0.04, angularDamping=0.04,
+)
+BEAN_SPACING = 2.0 * BEAN_RADIUS + 0.001
+"""Spacing (m) of the grid beans are dropped from."""
+
+
+def create_beans(client: int, positions: np.ndarray) -> list[int]:
+    """Create one bean per row of ``positions`` (N, 3) m; returns body ids."""
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    if len(positions) == 0:
+        return []
+    shape = p.createCollisionShape(p.GEOM_SPHERE, radius=BEAN_RADIUS, physicsClientId=client)
+    ids = p.createMultiBody(
+        BEAN_MASS, shape, -1, batchPositions=positions.tolist(), useMaximalCoordinates=True,
+        physicsClientId=client,
+    )
+    ids = [ids] if isinstance(ids, int) else list(ids)
+    for body in ids:
+        p.changeDynamics(body, -1, physicsClientId=client, **BEAN_DYNAMICS)
+    return ids
+
+
+def positions_of(client: int, ids: list[int]) -> np.ndarray:
+    """Centres (N, 3) m of the beans ``ids`` in the world (= base) frame."""
+    get = p.getBasePositionAndOrientation
+    return np.array([get(b, physicsClientId=client)[0] for b in ids], dtype=float).reshape(-1, 3)
+
+
+def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: float = 0.0008) -> np.ndarray:
+    """``n`` drop positions (n, 3) in a box frame: a square grid of pitch
+    ``BEAN_SPACING`` filling the inner ``size_xy`` (m) layer by layer from
+    height ``z0``, each jittered by up to ``jitter`` m in x and y (seeded)."""
+    nx = max(1, int((size_xy[0] - 2 * BEAN_RADIUS) // BEAN_SPACING) + 1)
+    ny = max(1, int((size_xy[1] - 2 * BEAN_RADIUS) // BEAN_SPACING) + 1)
+    xs = (np.arange(nx) - (nx - 1) / 2) * BEAN_SPACING
+    ys = (np.arange(ny) - (ny - 1) / 2) * BEAN_SPACING
+    layers = -(-n // (nx * ny))
+    zs = z0 + np.arange(layers) * BEAN_SPACING
+    z, y, x = np.meshgrid(zs, ys, xs, indexing="ij")
+    pts = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)[:n]
+    pts[:, :2] += rng.uniform(-jitter, jitter, size=(len(pts), 2))
+    return pts
+
+
+@functools.lru_cache(maxsize=8)
+def spoon_load_positions(
+    n: int, tool_quaternion: tuple[float, float, float, float], time_step: float,
+    solver_iterations: int, settle_time: float = 1.5,
+) -> np.ndarray:
+    """Settled positions (m, tool frame) of the pour skill's spoon load.
+
+    ``n`` beans are dropped into a static scoop whose tool frame has
+    orientation ``tool_quaternion`` (x-y-z-w, relative to a z-up gravity
+    frame) and settled for ``settle_time`` s in a private DIRECT client;
+    beans that left the spoon region are dropped. Returns (m, 3), m <= n,
+    the same for equal arguments (deterministic, cached)."""
+    client = p.connect(p.DIRECT)
+    try:
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=time_step, numSolverIterations=solver_iterations, deterministicOverlappingPairs=1,
+            physicsClientId=client,
+        )
+        boxes = assets.scoop_boxes()
+        col = p.createCollisionShapeArray(
+            [p.GEOM_BOX] * len(boxes), halfExtents=[[s / 2 for s in size] for _, size in boxes],
+            collisionFramePositions=[list(c) for c, _ in boxes], physicsClientId=client,
+        )
+        origin = np.array([0.0, 0.0, 1.0])
+        scoop = p.createMultiBody(0.0, col, -1, origin.tolist(), list(tool_quaternion), useMaximalCoordinates=True,
+                                  physicsClientId=client)
+        p.changeDynamics(scoop, -1, lateralFriction=objects.OBJECT_FRICTION, physicsClientId=client)
+        rng = np.random.default_rng(0)
+        local = grid_in_box(n, (assets.SCOOP_LENGTH, assets.SCOOP_WIDTH), BEAN_RADIUS + 0.0005, rng)
+        ids = create_beans(client, origin + rotate(np.asarray(tool_quaternion), local))
+        for _ in range(int(round(settle_time / time_step))):
+            p.stepSimulation(physicsClientId=client)
+        settled = rotate(quaternion_conjugate(tool_quaternion), positions_of(client, ids) - origin)
+    finally:
+        p.disconnect(client)
+    lower, upper = objects.SPOON_REGION
+    keep = np.all((settled >= lower) & (settled <= upper), axis=1)
+    out = settled[keep]
+    out.setflags(write=False)
+    return out

@@ -1,0 +1,166 @@
+"""The chain ``klfd run`` executes, stage by stage, resumably.
+
+Stages, in order (each one command of the ``klfd`` tool, run in this
+process with the arguments of the chosen profile)::
+
+    teach-scoop   klfd teach sessions/scoop.toml --out DIR/scoop [--beans N]
+    teach-pour    klfd teach sessions/pour.toml  --out DIR/pour
+    teach-place   klfd teach sessions/place.toml --out DIR/place
+    learn-scoop   klfd learn DIR/scoop            (likewise pour, place)
+    evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R [--beans N] --seed S
+    letters       klfd letters --out DIR/letters --seed S
+    report        DIR/report.md and DIR/report.html
+
+Resuming (decision): the ledger (:mod:`workstation.ledger`) records a stage as
+done once its command returned 0. A later run skips done stages whose
+parameters are unchanged. A teaching stage that was interrupted left a
+partial session directory; it is moved aside to ``DIR/<skill>.incomplete-N``
+(recordings are never deleted or overwritten) and the stage runs afresh.
+Learning, evaluation and the letters experiment rewrite their own outputs
+through temporary names, so they simply run again.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from klfd.errors import UserError
+from workstation.ledger import Ledger
+
+SKILLS = ("scoop", "pour", "place")
+REPOSITORY = Path(__file__).resolve().parents[1]
+DEFAULT_SESSIONS = REPOSITORY / "sessions"
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Sizes of one ``klfd run``.
+
+    ``teach_beans`` / ``evaluate_beans``: beans in the bowl (None = the
+    session file's 450); ``trials``: runs per learned method; ``replays``:
+    replays of each demonstration at its own location (the paper: 3, so 18
+    per skill); ``small_sessions``: teach with the session files' ``[small]``
+    tables (few beans, one demonstration per location); ``letters`` and
+    ``letter_demos``: a subset of letters and demonstrations per type (None =
+    all six, four each); ``seed``: base seed of evaluation trials and of the
+    letters' simulated teacher.
+    """
+
+    name: str
+    teach_beans: int | None
+    evaluate_beans: int | None
+    trials: int
+    replays: int
+    small_sessions: bool = False
+    letters: str | None = None
+    letter_demos: int | None = None
+    seed: int = 0
+
+
+PROFILES = {
+    # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo
+    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1),
+    # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
+    "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3),
+    # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests
+    "tiny": Profile("tiny", teach_beans=None, evaluate_beans=None, trials=1, replays=1, small_sessions=True,
+                    letters="P,M", letter_demos=2),
+}
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of the chain: its name, the ``klfd`` arguments, and the
+    session directory it fills (teaching stages only)."""
+
+    name: str
+    argv: tuple[str, ...]
+    session_dir: Path | None = None
+
+
+def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS) -> list[Stage]:
+    """The stages of a run, in order (the report is added by :func:`run_chain`)."""
+    stages = []
+    for skill in skills:
+        session_file = sessions_dir / f"{skill}.toml"
+        if not session_file.exists():
+            raise UserError(f"{session_file}: session file not found (--sessions names the folder)")
+        argv = ["teach", str(session_file), "--out", str(run_dir / skill)] + (["--small"] if profile.small_sessions else [])
+        if profile.teach_beans is not None and skill == "scoop":
+            argv += ["--beans", str(profile.teach_beans)]
+        stages.append(Stage(f"teach-{skill}", tuple(argv), session_dir=run_dir / skill))
+    for skill in skills:
+        stages.append(Stage(f"learn-{skill}", ("learn", str(run_dir / skill))))
+    for skill in skills:
+        argv = ["evaluate", str(run_dir / skill), "--trials", str(profile.trials), "--replays", str(profile.replays),
+                "--seed", str(profile.seed)]
+        if profile.evaluate_beans is not None and skill == "scoop":
+            argv += ["--beans", str(profile.evaluate_beans)]
+        stages.append(Stage(f"evaluate-{skill}", tuple(argv)))
+    argv = ["letters", "--out", str(run_dir / "letters"), "--seed", str(profile.seed)]
+    if profile.letters:
+        argv += ["--letters", profile.letters]
+    if profile.letter_demos:
+        argv += ["--demos", str(profile.letter_demos)]
+    stages.append(Stage("letters", tuple(argv)))
+    return stages
+
+
+def _move_aside(directory: Path) -> Path | None:
+    if not directory.exists():
+        return None
+    for number in range(1, 10_000):
+        target = directory.with_name(f"{directory.name}.incomplete-{number}")
+        if not target.exists():
+            directory.rename(target)
+            return target
+    raise UserError(f"{directory}: too many incomplete copies beside it; remove some")
+
+
+def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS,
+              debug: bool = False, *, run_command: Callable[[list[str]], int]) -> dict:
+    """Run every stage not yet done; returns the ledger's stage records.
+
+    ``run_command(argv) -> exit code`` runs one ``klfd`` sub-command (the
+    command line passes its own entry point, so the chain does not import it).
+
+    Raises :class:`UserError` naming the stage that failed (completed stages
+    stay recorded, so the next run resumes there).
+    """
+    from workstation.report import write_report
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    ledger = Ledger.open(run_dir)
+    stages = plan(run_dir, profile, sessions_dir, skills)
+    parameters_of = {stage.name: {"argv": list(stage.argv), "profile": asdict(profile)} for stage in stages}
+    for number, stage in enumerate(stages, start=1):
+        parameters = parameters_of[stage.name]
+        heading = f"[{number}/{len(stages) + 1}] {stage.name}"
+        if ledger.is_done(stage.name, parameters):
+            print(f"{heading}: done earlier, kept", file=sys.stderr, flush=True)
+            continue
+        if stage.session_dir is not None:
+            moved = _move_aside(stage.session_dir)
+            if moved is not None:
+                print(f"{heading}: moved the incomplete {stage.session_dir.name}/ aside to {moved.name}/",
+                      file=sys.stderr, flush=True)
+        print(f"{heading}: klfd {' '.join(stage.argv)}", file=sys.stderr, flush=True)
+        started = time.perf_counter()
+        code = run_command(list(stage.argv) + (["--debug"] if debug else []))
+        seconds = time.perf_counter() - started
+        if code != 0:
+            ledger.mark_failed(stage.name, parameters, f"exit code {code}")
+            raise UserError(f"stage {stage.name} failed (exit code {code}); fix it and run again to resume there")
+        ledger.mark_done(stage.name, parameters, seconds)
+        print(f"{heading}: done in {seconds:.1f} s", file=sys.stderr, flush=True)
+    heading = f"[{len(stages) + 1}/{len(stages) + 1}] report"
+    started = time.perf_counter()
+    paths = write_report(run_dir, profile, ledger.stages, skills)
+    print(f"{heading}: {', '.join(str(p) for p in paths)} in {time.perf_counter() - started:.1f} s",
+          file=sys.stderr, flush=True)
+    return ledger.stages

@@ -1,0 +1,94 @@
+"""Replay learned skills (and the demonstrations) in the simulated world and measure them.
+
+Per method the skill, a tool-pose trajectory in the object frame, is placed at
+the held-out goal location, turned into joint targets by iterative inverse
+kinematics and executed under computed-torque control (§6.2.2). The
+demonstrations are replayed at their own teaching locations, three times
+each (the paper's 18-sample reference row). Every trial resets the beans
+with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and
+DIR/evaluate.rrd (+ .rbl), and prints a table like the paper's Table 1.
+"""
+
+from __future__ import annotations
+
+HELP = "replay learned skills at a held-out goal and measure them"
+
+EXAMPLES = """examples:
+  klfd evaluate runs/scoop                       # demos x3, klfd and gmm_gmr x10, all cores
+  klfd evaluate runs/scoop --trials 3 --beans 150 --workers 2
+  klfd evaluate runs/pour --methods klfd,gmm_gmr --goal 0.62,-0.25
+  klfd evaluate runs/scoop --dask tcp://127.0.0.1:8786   # trials on a Dask cluster
+"""
+
+
+def configure(parser) -> None:
+    parser.add_argument("directory", metavar="DIR", help="session directory (manifest.json, demos/, model/)")
+    parser.add_argument("--trials", type=int, default=10, help="trials per learned method (default 10)")
+    parser.add_argument("--methods", default=None,
+                        help="comma-separated methods: demos, klfd, gmm_gmr (default: demos, klfd, and gmm_gmr "
+                             "when DIR/model/gmm_gmr.json exists, as 'klfd learn' writes it for trajectory sessions)")
+    parser.add_argument("--replays", type=int, default=3,
+                        help="replays of each demonstration at its own location (default 3)")
+    parser.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
+    parser.add_argument("--dask", metavar="ADDRESS", default=None,
+                        help="run trials on the Dask scheduler at ADDRESS instead of local processes")
+    parser.add_argument("--beans", type=int, default=None, help="beans per trial (default: the session's)")
+    parser.add_argument("--seed", type=int, default=0, help="base seed of every trial's beans (default 0)")
+    parser.add_argument("--goal", default=None, metavar="X,Y",
+                        help="held-out goal location in metres (default: from the session manifest)")
+    parser.add_argument("--no-recording", action="store_true", help="do not write evaluate.rrd")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _parse_goal(text):
+    if text is None:
+        return None
+    from klfd.errors import UserError
+
+    try:
+        x, y = (float(part) for part in text.split(","))
+    except ValueError:
+        raise UserError(f"--goal: expected X,Y in metres (e.g. 0.62,-0.25), got {text!r}") from None
+    return (x, y)
+
+
+def run(args) -> int:
+    import sys
+    import time
+
+    from evaluation.executors import run_trials
+    from evaluation.report import format_table, metrics_frame, write_metrics
+    from evaluation.session_plan import default_methods, parse_methods, plan_session
+    from klfd.errors import UserError
+
+    methods = parse_methods(args.methods) if args.methods else default_methods(args.directory)
+    if args.beans is not None and args.beans < 0:
+        raise UserError(f"--beans: expected a non-negative number, got {args.beans}")
+    started = time.perf_counter()
+    plan = plan_session(args.directory, methods, trials=args.trials, replays=args.replays, n_beans=args.beans,
+                        base_seed=args.seed, goal_xy=_parse_goal(args.goal))
+    print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
+          f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
+    results = run_trials(plan.specs, workers=args.workers, dask_address=args.dask, progress=not args.quiet)
+    frame = metrics_frame([r.row for r in results])
+    written = list(write_metrics(frame, plan.directory))
+    print(format_table(frame))
+    for _, row in frame[~frame["completed"]].iterrows():
+        print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
+              f"{row['reason']}", file=sys.stderr)
+    timings = [r.timings for r in results if r.timings]
+    if timings:
+        parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
+                 for key in ("wall", "cpu", "world", "ik", "physics", "control")}
+        print("mean seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
+              + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    if not args.no_recording:
+        from recorder.world.assets import robot_urdf_path
+        from recorder.world.world import WorldConfig
+        from viewer_blueprints.evaluate_log import write_evaluation_recording
+
+        urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
+        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
+                                                  [r.series for r in results], str(urdf)))
+    print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    return 0 if frame["completed"].any() else 1

@@ -1,0 +1,111 @@
+"""Summarise what is in a session directory, an MCAP demonstration or a model file.
+
+- a session directory: its facts, every demonstration with status, samples,
+  keyframes and beans, and which models and recordings exist;
+- ``NNN.mcap``: channels with message counts, metadata records, attachments
+  (or that the file has no summary, i.e. it was not closed);
+- ``*.spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from klfd.errors import UserError
+
+HELP = "summarise a session directory, an MCAP file or a model"
+
+EXAMPLES = """examples:
+  klfd inspect runs/quick/scoop
+  klfd inspect runs/quick/scoop/demos/000.mcap
+  klfd inspect runs/quick/scoop/model/klfd.spd.json
+"""
+
+SESSION_FILES = ("teach.rrd", "learn.rrd", "evaluate.rrd", "model/klfd.spd.json", "model/gmm_gmr.json", "metrics.csv")
+
+
+def configure(parser) -> None:
+    parser.add_argument("path", metavar="PATH", help="session directory, .mcap file or model .json")
+
+
+def run(args) -> int:
+    path = Path(args.path)
+    if not path.exists():
+        raise UserError(f"{path}: no such file or directory")
+    if path.is_dir():
+        _inspect_session(path)
+    elif path.suffix == ".mcap":
+        _inspect_mcap(path)
+    elif path.suffix == ".json":
+        _inspect_model(path)
+    else:
+        raise UserError(f"{path}: expected a session directory, a .mcap file or a model .json")
+    return 0
+
+
+def _inspect_session(directory: Path) -> None:
+    from recorder.files.manifest import SessionManifest
+
+    manifest = SessionManifest.load(directory)
+    if not manifest.demos and not (directory / "demos").is_dir():
+        raise UserError(f"{directory}: not a session directory (no manifest.json and no demos/)")
+    facts = manifest.session
+    print(f"session {directory}: skill {facts.get('skill', '?')}, {len(manifest.demos)} demonstrations")
+    for key in sorted(k for k in facts if k != "skill"):
+        print(f"  {key}: {facts[key]}")
+    print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file")
+    for demo in manifest.demos:
+        print(f"  {demo['index']:5d}  {str(demo.get('demo_type', '?')):10}  {str(demo.get('status', '?')):11}  "
+              f"{str(demo.get('usable', '?')):6}  {demo.get('samples', '?')!s:>7}  {demo.get('keyframes', '?')!s:>9}  "
+              f"{demo.get('file', '')}")
+    for name in SESSION_FILES:
+        target = directory / name
+        state = f"{target.stat().st_size / 1e6:.2f} MB" if target.exists() else "absent"
+        print(f"  {name:20} {state}")
+
+
+def _inspect_mcap(path: Path) -> None:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        try:
+            summary = reader.get_summary()
+        except Exception as error:  # noqa: BLE001 - any failure means the summary is unreadable
+            raise UserError(f"{path}: unreadable MCAP summary ({type(error).__name__}); the file was not closed "
+                            "cleanly, restart the daemon on its session to recover it") from None
+        if summary is None or summary.statistics is None:
+            raise UserError(f"{path}: no MCAP summary (the file was not closed cleanly)")
+        statistics = summary.statistics
+        print(f"{path}: {statistics.message_count} messages, "
+              f"{(statistics.message_end_time - statistics.message_start_time) * 1e-9:.2f} s")
+        for channel_id, channel in sorted(summary.channels.items()):
+            schema = summary.schemas.get(channel.schema_id)
+            count = statistics.channel_message_counts.get(channel_id, 0)
+            print(f"  {channel.topic:24} {schema.name if schema else '?':32} {count:7d}")
+        for record in reader.iter_metadata():
+            print(f"  metadata {record.name}: {json.dumps(dict(record.metadata))[:300]}")
+        for attachment in reader.iter_attachments():
+            print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
+
+
+def _inspect_model(path: Path) -> None:
+    try:
+        kind = json.loads(path.read_text()).get("format")
+    except (OSError, ValueError, AttributeError) as error:
+        raise UserError(f"{path}: not a readable JSON model ({error})") from None
+    if kind == "klfd.spd":
+        from klfd.spd import SPD
+
+        model = SPD.load(path)
+        print(f"{path}: SPD with {len(model.means)} clusters over {model.means.shape[1]} state dimensions, "
+              f"{float(sum(model.durations)):.2f} s, members per cluster {list(map(int, model.member_counts))}")
+    elif kind == "klfd.gmm_gmr":
+        from klfd.gmm_gmr.gmm_gmr import GMMGMR
+
+        model = GMMGMR.load(path)
+        print(f"{path}: GMM+GMR with {len(model.priors)} components over time and {model.means.shape[1] - 1} "
+              f"state dimensions, trained on {len(model.aligned_states)} aligned demonstrations")
+    else:
+        raise UserError(f"{path}: 'format' is {kind!r}, expected 'klfd.spd' or 'klfd.gmm_gmr.gmm_gmr'")

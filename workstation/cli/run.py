@@ -1,0 +1,47 @@
+"""Run the whole chain on the default sessions and write a results report.
+
+Teaches scooping, pouring and placing with the scripted teacher (MCAP
+recordings and teach.rrd), learns each skill (learn.rrd, models), evaluates
+every method at the held-out goal (evaluate.rrd, metrics), runs the letters
+experiment, and writes DIR/report.md and DIR/report.html. An interrupted run
+keeps its completed stages; running the same command again resumes.
+"""
+
+from __future__ import annotations
+
+HELP = "the whole chain on the default sessions, with a report"
+
+EXAMPLES = """examples:
+  klfd run                                  # quick profile into runs/quick (about 10 minutes)
+  klfd run --profile paper --out runs/paper # the paper's sizes: 450 beans, 10 trials, 18 replays
+  klfd run --out runs/quick                 # again after an interruption: resumes
+
+profiles:
+  quick  450 beans, 3 trials per learned method, each demonstration replayed once
+  paper  450 beans, 10 trials per learned method, each demonstration replayed 3 times
+  tiny   the sessions' [small] settings, one trial, letters P and M: checks an install in about a minute
+"""
+
+
+def configure(parser) -> None:
+    parser.add_argument("--profile", choices=("quick", "paper", "tiny"), default="quick", help="sizes of the run (default quick; tiny takes about a minute)")
+    parser.add_argument("--out", default=None, metavar="DIR", help="run directory (default runs/PROFILE)")
+    parser.add_argument("--sessions", default=None, metavar="DIR", help="folder of scoop/pour/place.toml (default: the project's sessions/)")
+    parser.add_argument("--seed", type=int, default=None, help="base seed of evaluation trials and the letters teacher (default 0)")
+
+
+def run(args) -> int:
+    from dataclasses import replace
+    from pathlib import Path
+
+    from workstation.chain import DEFAULT_SESSIONS, PROFILES, run_chain
+    from workstation.cli.main import main
+
+    profile = PROFILES[args.profile]
+    if args.seed is not None:
+        profile = replace(profile, seed=args.seed)
+    out = Path(args.out or f"runs/{profile.name}")
+    run_chain(out, profile, Path(args.sessions) if args.sessions else DEFAULT_SESSIONS, debug=args.debug,
+              run_command=main)
+    print(f"klfd run: report at {out / 'report.md'} and {out / 'report.html'}")
+    return 0

@@ -1,0 +1,219 @@
+"""``klfd learn DIR``: learn both skills of a recorded session and log every
+stage (paper §4, §5.2.2, §6).
+
+::
+
+    DIR/demos/NNN.mcap ──read_session──► usable demonstrations (object frame)
+        ──klfd.learn_stages (Gaussian filter at 2 Hz, §4.1 conversion, §4.2 alignment + clusters)──► SPD
+        ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
+        ──► DIR/model/klfd.spd.json, DIR/model/gmm_gmr.json, DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
+
+Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
+and recovered or interrupted ones only where the manifest marks them usable;
+a missing, truncated or corrupt file is skipped with a warning naming it.
+Fewer than two usable demonstrations is an error.
+
+Preprocessing (§5.2.2): the reader gives the tool pose in the goal object's
+frame; ``klfd.learn_stages`` applies the Gaussian filter (``cutoff_hz``, 2 Hz)
+and quaternion sign continuity.
+
+Robot learning parameters (:class:`LearnSettings`; the paper gives no
+numbers, "determined empirically"):
+
+- state ``[px, py, pz, qx, qy, qz, qw]``, ``quaternion_start`` = 3;
+- weights 1 on positions (metres) and ``quaternion_weight`` = 0.1 on each
+  quaternion component; a rotation by θ changes the quaternion by
+  |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
+- ``threshold`` = 0.005: conversion stops when the spline through the
+  keyframes stays within 5 mm (or ≈ 5.7° of tool orientation, or a mix) of
+  the smoothed demonstration;
+- ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
+  times (keyframe demonstrations, §4.3);
+- no cluster distance threshold (the paper's plain connected components).
+
+GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
+(same filter), when there are at least two; a keyframe-only or mostly
+keyframe session skips it and says why (§6 compares on trajectories only).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from klfd.errors import UserError
+
+
+@dataclass(frozen=True)
+class LearnSettings:
+    """Parameters of ``klfd learn`` (module docstring explains the choices)."""
+
+    threshold: float = 0.005
+    quaternion_weight: float = 0.1
+    cutoff_hz: float | None = 2.0
+    keyframe_speed: float = 0.1
+    gmm_components: int = 10
+    gmm_seed: int = 0
+    write_recording: bool = True
+
+    def learning_config(self):
+        """The ``klfd.LearningConfig`` for 7-D robot states."""
+        from klfd import LearningConfig
+
+        w = float(self.quaternion_weight)
+        return LearningConfig(threshold=self.threshold, weights=(1.0, 1.0, 1.0, w, w, w, w), cutoff_hz=self.cutoff_hz,
+                              keyframe_speed=self.keyframe_speed, quaternion_start=3)
+
+
+@dataclass
+class LearnResult:
+    """What ``learn_session`` did."""
+
+    directory: Path
+    used: list = field(default_factory=list)           # RecordedDemonstration, in learning order
+    skipped: list[str] = field(default_factory=list)   # warning lines naming skipped files
+    notes: list[str] = field(default_factory=list)     # other warnings
+    stages: object = None
+    gmm: object = None
+    gmm_skipped: str | None = None
+    written: list[Path] = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)
+
+    def summary_lines(self) -> list[str]:
+        """The short printed summary."""
+        stages = self.stages
+        lines = [f"demonstrations used: {len(self.used)} "
+                 f"({', '.join(f'{r.path.name} {r.demonstration.kind}' for r in self.used)})"]
+        if self.skipped:
+            lines.append(f"skipped: {len(self.skipped)} file(s)")
+        lines.append("keyframes per demonstration: " + ", ".join(str(s.n_keyframes) for s in stages.keyframe_sequences))
+        spd = stages.spd
+        lines.append(f"SPD: {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        if self.gmm is not None:
+            lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
+                         f"trajectory demonstrations")
+        else:
+            lines.append(f"GMM+GMR: skipped ({self.gmm_skipped})")
+        lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.seconds.items()))
+        lines.append("wrote " + ", ".join(str(p) for p in self.written))
+        return lines
+
+
+def read_usable(directory: Path):
+    """Usable demonstrations of a session and the warnings about skipped files."""
+    from recorder.files.session_reader import read_session
+
+    if not directory.is_dir():
+        raise UserError(f"{directory}: not a directory (expected a session directory with demos/)")
+    if not (directory / "demos").is_dir() and not (directory / "manifest.json").is_file():
+        raise UserError(f"{directory}: no demos/ folder or manifest.json; not a recorded session")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        recorded = read_session(directory)
+    skipped = [str(w.message) for w in caught]
+    recorded = sorted(recorded, key=lambda r: r.index)
+    if len(recorded) < 2:
+        detail = f"; skipped: {'; '.join(skipped)}" if skipped else ""
+        raise UserError(f"{directory}: {len(recorded)} usable demonstration(s), at least two are needed{detail}")
+    return recorded, skipped
+
+
+def fit_baseline(stages, settings: LearnSettings):
+    """(GMMGMR or None, reason it was skipped or None)."""
+    from klfd import GMMGMR
+
+    trajectories = [demo for demo in stages.demonstrations if demo.kind == "TD"]
+    if len(trajectories) < 2:
+        kinds = sorted({demo.kind for demo in stages.demonstrations})
+        what = "a keyframe-only session" if kinds == ["KD"] else f"{len(trajectories)} trajectory demonstration(s)"
+        return None, f"GMM+GMR needs at least two trajectory demonstrations; this is {what} ({'/'.join(kinds)})"
+    samples = min(demo.n_samples for demo in trajectories)
+    components = max(1, min(settings.gmm_components, samples // 2))
+    return GMMGMR(n_components=components, seed=settings.gmm_seed, quaternion_start=3).fit(trajectories), None
+
+
+def _robot_context(first):
+    """RobotContext from the first demonstration's file (URDF attachment,
+    joint positions, object frame), or None when the file has no URDF."""
+    from mcap.reader import make_reader
+
+    from recorder.files.mcap_writer import URDF_ATTACHMENT
+    from viewer_blueprints.learning_recording import RobotContext
+
+    with open(first.path, "rb") as stream:
+        urdf = next((a.data for a in make_reader(stream).iter_attachments() if a.name == URDF_ATTACHMENT), None)
+    if urdf is None or first.joint_positions.size == 0:
+        return None, None
+    handle = tempfile.NamedTemporaryFile("wb", suffix=".urdf", delete=False)
+    with handle:
+        handle.write(urdf)
+    return RobotContext(handle.name, first.times, first.joint_positions, first.object_frame), Path(handle.name)
+
+
+def write_learning_recording(directory: Path, result: LearnResult, settings: LearnSettings) -> list[Path]:
+    """``DIR/learn.rrd`` and its blueprints; returns the files written."""
+    from viewer_blueprints.learning_layout import dimension_names
+    from viewer_blueprints.learning_recording import log_learning
+    from viewer_blueprints.learning_views import learning_blueprints
+    from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprints
+    from viewer_blueprints.robot_model import RobotModel
+
+    robot, urdf_file = _robot_context(result.used[0])
+    try:
+        robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
+        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name)
+        path = directory / "learn.rrd"
+        temporary = partial_path(path)
+        rec = new_recording("learn")
+        rec.save(str(temporary), default_blueprint=default)
+        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.cutoff_hz} Hz "
+                 f"Gaussian filter); robot shown replaying {result.used[0].path.name}"]
+        notes += [f"warning: {line}" for line in result.skipped + result.notes]
+        try:
+            log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes,
+                         gmm_skipped=result.gmm_skipped)
+        except BaseException:
+            rec.disconnect()
+            temporary.unlink(missing_ok=True)
+            raise
+        finish(rec, temporary, path)
+    finally:
+        if urdf_file is not None:
+            urdf_file.unlink(missing_ok=True)
+    return [path, *save_blueprints(path, application_id("learn"), default, views)]
+
+
+def learn_session(directory, settings: LearnSettings | None = None) -> LearnResult:
+    """Learn SPD and GMM+GMR from the session in ``directory`` and write the
+    models and the learning recording (module docstring)."""
+    from klfd import learn_stages
+
+    settings = settings or LearnSettings()
+    directory = Path(directory)
+    result = LearnResult(directory=directory)
+    clock = time.perf_counter()
+    result.used, result.skipped = read_usable(directory)
+    result.seconds["read"] = time.perf_counter() - clock
+
+    clock = time.perf_counter()
+    result.stages = learn_stages([r.demonstration for r in result.used], settings.learning_config())
+    result.seconds["KLfD"] = time.perf_counter() - clock
+    clock = time.perf_counter()
+    result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
+    result.seconds["GMM+GMR"] = time.perf_counter() - clock
+
+    models = directory / "model"
+    models.mkdir(exist_ok=True)
+    result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
+    if result.gmm is not None:
+        result.written.append(result.gmm.save(models / "gmm_gmr.json"))
+    elif (models / "gmm_gmr.json").exists():
+        result.notes.append(f"{models / 'gmm_gmr.json'}: left from an earlier run, not updated ({result.gmm_skipped})")
+    if settings.write_recording:
+        clock = time.perf_counter()
+        result.written += write_learning_recording(directory, result, settings)
+        result.seconds["recording"] = time.perf_counter() - clock
+    return result

@@ -1,0 +1,180 @@
+"""The two tables of Fig. 14 and the paper's findings, from the result rows.
+
+Rows are ``letter, input, method, demo, cost`` (:mod:`workstation.letters.experiment`).
+
+- Table (a), Fig. 14(a) / §6.2.1: per letter, the trajectory demonstrations'
+  mean cost (and standard deviation), GMM+GMR and KLfD, all from TD input.
+- Table (b), Fig. 14(b) / §6.3: per letter, KLfD's cost from TD, KD and HD
+  input, and the input type with the lowest cost.
+
+For leave-one-out rows (LASA) every figure is the mean over the held-out
+demonstrations.
+
+The findings checked:
+
+- (a) KLfD from trajectories scores lower than GMM+GMR on every letter, and
+  both score lower than the demonstrations (mean cost);
+- (b) the best input type is hybrid for P, B and D, keyframe for M and
+  trajectory for O and G.
+
+Rows of further clusterings (``method="klfd:<clustering>"``,
+:mod:`workstation.letters.experiment`) get the same two tables and findings each,
+after the experiment's own KLfD.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workstation.letters.experiment import ALTERNATIVE_PREFIX
+
+PAPER_BEST_INPUT = {"P": "HD", "B": "HD", "D": "HD", "M": "KD", "O": "TD", "G": "TD"}
+"""§6.3: the input type that gave the lowest cost per letter in the paper."""
+INPUT_NAMES = {"TD": "trajectory", "KD": "keyframe", "HD": "hybrid"}
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One of the paper's claims and whether the measurement supports it
+    (``held`` None when the data cannot decide, e.g. a missing letter)."""
+
+    claim: str
+    held: bool | None
+    detail: str
+
+
+def _letters(rows) -> list[str]:
+    return list(dict.fromkeys(rows["letter"]))
+
+
+def _model_cost(rows, letter, kind, method) -> float:
+    picked = rows[(rows["letter"] == letter) & (rows["input"] == kind) & (rows["method"] == method)]
+    return float(picked["cost"].mean()) if len(picked) else np.nan
+
+
+def table_a(rows):
+    """Fig. 14(a): DataFrame indexed by letter with columns
+    ``demos``, ``demos_sd``, ``gmm_gmr``, ``klfd`` (pixels)."""
+    import pandas as pd
+
+    records = []
+    for letter in _letters(rows):
+        demos = rows[(rows["letter"] == letter) & (rows["input"] == "TD") & (rows["method"] == "demos")]["cost"]
+        records.append({
+            "letter": letter,
+            "demos": float(demos.mean()) if len(demos) else np.nan,
+            "demos_sd": float(demos.std(ddof=1)) if len(demos) > 1 else np.nan,
+            "gmm_gmr": _model_cost(rows, letter, "TD", "gmm_gmr"),
+            "klfd": _model_cost(rows, letter, "TD", "klfd"),
+        })
+    return pd.DataFrame.from_records(records, index="letter", columns=["letter", "demos", "demos_sd", "gmm_gmr", "klfd"])
+
+
+def table_b(rows):
+    """Fig. 14(b): DataFrame indexed by letter with KLfD's cost per input
+    type (``TD``, ``KD``, ``HD``) and ``best``, the cheapest available one."""
+    import pandas as pd
+
+    records = []
+    for letter in _letters(rows):
+        costs = {kind: _model_cost(rows, letter, kind, "klfd") for kind in INPUT_NAMES}
+        present = {k: v for k, v in costs.items() if np.isfinite(v)}
+        records.append({"letter": letter, **costs, "best": min(present, key=present.get) if present else None})
+    return pd.DataFrame.from_records(records, index="letter", columns=["letter", "TD", "KD", "HD", "best"])
+
+
+def findings(a, b) -> list[Finding]:
+    """The paper's findings (a) and (b) checked against tables ``a`` and ``b``."""
+    result = []
+    complete = a.dropna(subset=["klfd", "gmm_gmr"])
+    if len(complete):
+        losers = [letter for letter, row in complete.iterrows() if not row["klfd"] < row["gmm_gmr"]]
+        result.append(Finding(
+            "(a) KLfD from trajectories scores lower than GMM+GMR on every letter",
+            not losers and len(complete) == len(a),
+            f"KLfD lower on {len(complete) - len(losers)} of {len(complete)}" + (f"; not on {', '.join(losers)}" if losers else ""),
+        ))
+        worse = [
+            f"{letter} ({', '.join(m for m in ('klfd', 'gmm_gmr') if not row[m] < row['demos'])})"
+            for letter, row in complete.iterrows()
+            if not (row["klfd"] < row["demos"] and row["gmm_gmr"] < row["demos"])
+        ]
+        result.append(Finding(
+            "(a) both learners score lower than the demonstrations",
+            not worse and len(complete) == len(a),
+            "on every letter" if not worse else f"not on {', '.join(worse)}",
+        ))
+    else:
+        result.append(Finding("(a) KLfD versus GMM+GMR versus demonstrations", None, "no letter has both models"))
+    judged = [(letter, row["best"]) for letter, row in b.iterrows()
+              if letter in PAPER_BEST_INPUT and np.isfinite(row[list(INPUT_NAMES)].to_numpy(dtype=float)).all()]
+    if judged:
+        matches = [letter for letter, best in judged if best == PAPER_BEST_INPUT[letter]]
+        detail = "; ".join(
+            f"{letter}: {INPUT_NAMES[best]} (paper {INPUT_NAMES[PAPER_BEST_INPUT[letter]]})" for letter, best in judged
+        )
+        result.append(Finding(
+            "(b) best input: hybrid for P, B, D; keyframe for M; trajectory for O, G",
+            len(matches) == len(judged) == len(PAPER_BEST_INPUT),
+            f"{len(matches)} of {len(judged)} letters as in the paper — {detail}",
+        ))
+    else:
+        result.append(Finding("(b) best input type per letter", None, "no letter of the paper has KLfD from all three input types"))
+    return result
+
+
+def _format_table(table, columns: list[str], headers: list[str]) -> str:
+    lines = ["letter  " + "".join(f"{h:>10}" for h in headers)]
+    for letter, row in table.iterrows():
+        cells = []
+        for column in columns:
+            value = row[column]
+            cells.append(f"{value:>10}" if isinstance(value, str) or value is None else f"{value:>10.2f}")
+        lines.append(f"{letter:<8}" + "".join(cells))
+    return "\n".join(lines).replace(" nan", "   -")
+
+
+def alternative_clusterings(rows) -> list[str]:
+    """Names of the further clusterings that have rows, in order of appearance."""
+    methods = dict.fromkeys(str(m) for m in rows["method"])
+    return [m[len(ALTERNATIVE_PREFIX):] for m in methods if m.startswith(ALTERNATIVE_PREFIX)]
+
+
+def rows_as_klfd(rows, clustering: str):
+    """``rows`` with the rows of a further clustering in place of ``klfd``'s."""
+    import pandas as pd
+
+    method = ALTERNATIVE_PREFIX + clustering
+    kept = rows[(rows["method"] != "klfd") & ~rows["method"].astype(str).str.startswith(ALTERNATIVE_PREFIX)]
+    chosen = rows[rows["method"] == method].copy()
+    chosen["method"] = "klfd"
+    return pd.concat([kept, chosen], ignore_index=True)
+
+
+def format_summary(rows, scoring: str = "template", clustering: str | None = None) -> str:
+    """The two tables and the findings as text; ``clustering`` names the
+    clustering of the ``klfd`` rows (printed when given), and every further
+    clustering in ``rows`` gets its own tables and findings."""
+    parts = [_format_one(rows, scoring, clustering)]
+    for other in alternative_clusterings(rows):
+        parts += ["", f"=== KLfD with clustering {other} ===", _format_one(rows_as_klfd(rows, other), scoring, other)]
+    return "\n".join(parts)
+
+
+def _format_one(rows, scoring: str, clustering: str | None) -> str:
+    a, b = table_a(rows), table_b(rows)
+    unit = "mean normalised DTW cost, px" + (" (leave-one-out against held-out demonstrations)" if scoring != "template" else " against the skeleton")
+    parts = [] if clustering is None else [f"KLfD clustering: {clustering}"]
+    parts += [
+        f"Fig. 14(a) trajectory input — {unit}",
+        _format_table(a, ["demos", "demos_sd", "gmm_gmr", "klfd"], ["demos", "demos sd", "GMM+GMR", "KLfD"]),
+    ]
+    if b[["KD", "HD"]].notna().any().any():
+        parts += ["", f"Fig. 14(b) KLfD by input type — {unit}", _format_table(b, ["TD", "KD", "HD", "best"], ["TD", "KD", "HD", "best"])]
+    parts += ["", "Findings of the paper:"]
+    for finding in findings(a, b):
+        verdict = {True: "held", False: "did not hold", None: "undecided"}[finding.held]
+        parts.append(f"  {finding.claim}: {verdict} ({finding.detail})")
+    return "\n".join(parts)
