@@ -28,13 +28,25 @@ SUNK_Z = 0.004
 """m: a resting bean's centre is at its radius, 0.005 m, above the ground."""
 
 
+def _imports():
+    """The teaching world's names in this layout or in today's flat one."""
+    try:
+        from recorder.teacher.goals import TEACHING_GOALS
+        from recorder.teacher.script_runner import run_script
+        from recorder.teacher.teacher import teacher_script
+        from recorder.world.world import TeachingWorld, WorldConfig
+    except ImportError:  # today's checkout, before the layout redesign
+        from recorder.goals import TEACHING_GOALS
+        from recorder.script_runner import run_script
+        from recorder.teacher import teacher_script
+        from recorder.world import TeachingWorld, WorldConfig
+    return TEACHING_GOALS, run_script, teacher_script, TeachingWorld, WorldConfig
+
+
 def _demo(skill: str, k: int) -> dict:
     import numpy as np
 
-    from recorder.goals import TEACHING_GOALS
-    from recorder.script_runner import run_script
-    from recorder.teacher import teacher_script
-    from recorder.world import TeachingWorld, WorldConfig
+    TEACHING_GOALS, run_script, teacher_script, TeachingWorld, WorldConfig = _imports()
 
     goal_index, demo = divmod(k, 2)
     goal = TEACHING_GOALS[skill][goal_index % len(TEACHING_GOALS[skill])]
@@ -57,7 +69,10 @@ def _trial(skill: str, k: int) -> dict:
 
     from evaluation.nominal_paths import nominal_path
     from evaluation.trials import TrialSpec, run_trial, trial_seed
-    from recorder.goals import EVALUATION_GOAL
+    try:
+        from recorder.teacher.goals import EVALUATION_GOAL
+    except ImportError:  # today's checkout
+        from recorder.goals import EVALUATION_GOAL
 
     t, x = nominal_path(skill)
     goal = EVALUATION_GOAL[skill]
