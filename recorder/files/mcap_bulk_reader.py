@@ -81,15 +81,25 @@ class ChannelMessages:
         return self.column(offset, "<f8", count).astype(float, copy=False)
 
 
-@dataclass
 class McapContents:
     """What :func:`read_mcap` found: ``metadata`` {name: {key: value}},
     ``topics`` {topic: channel id}, ``channels`` {topic: ChannelMessages}
-    for the wanted topics present."""
+    for the wanted topics present. :meth:`gather` reads more channels from
+    the bytes already read and decompressed (kept while this object lives)."""
 
-    metadata: dict[str, dict[str, str]]
-    topics: dict[str, int]
-    channels: dict[str, ChannelMessages]
+    def __init__(self, data, metadata, topics, chunks, loose) -> None:
+        self.metadata: dict[str, dict[str, str]] = metadata
+        self.topics: dict[str, int] = topics
+        self.channels: dict[str, ChannelMessages] = {}
+        self._data, self._chunks, self._loose = data, chunks, loose
+
+    def gather(self, topics) -> dict[str, ChannelMessages]:
+        """ChannelMessages of those ``topics`` the file has (also added to ``channels``)."""
+        for topic in set(topics) & set(self.topics):
+            if topic not in self.channels:
+                channel = self.topics[topic]
+                self.channels[topic] = _gather(self._data, topic, channel, self._chunks, self._loose.get(channel, []))
+        return {topic: self.channels[topic] for topic in topics if topic in self.channels}
 
 
 def _string(data, at: int) -> tuple[str, int]:
@@ -163,7 +173,7 @@ def read_mcap(path, topics) -> McapContents:
     data = memoryview(Path(path).read_bytes())
     if bytes(data[:8]) != MAGIC:
         raise McapFormatError("not an MCAP file (bad magic)")
-    wanted = set(topics)
+    wanted = list(topics)
     metadata: dict[str, dict[str, str]] = {}
     channel_topics: dict[int, str] = {}
     chunks: list[_Chunk] = []
@@ -198,10 +208,24 @@ def read_mcap(path, topics) -> McapContents:
     if not ended:
         raise McapFormatError("no data-end record (truncated file)")
     ids = {topic: channel for channel, topic in channel_topics.items()}
-    channels = {}
-    for topic in wanted & set(ids):
-        channels[topic] = _gather(data, topic, ids[topic], chunks, loose.get(ids[topic], []))
-    return McapContents(metadata=metadata, topics=ids, channels=channels)
+    contents = McapContents(data, metadata, ids, chunks, loose)
+    contents.gather(wanted)
+    return contents
+
+
+def _rows(buffer: np.ndarray, starts: np.ndarray, size: int) -> np.ndarray:
+    """(len(starts), size) uint8 copy of ``buffer[start:start + size]`` for each
+    start. Evenly spaced starts (this project's writer lays a channel's
+    records out at a fixed stride) are copied through a strided view, the
+    rest by fancy indexing."""
+    n = len(starts)
+    if n > 1:
+        stride = int(starts[1] - starts[0])
+        if stride >= size and np.all(np.diff(starts) == stride):
+            view = np.lib.stride_tricks.as_strided(buffer[int(starts[0]):], shape=(n, size), strides=(stride, 1),
+                                                   writeable=False)
+            return view.copy()
+    return buffer[starts[:, None] + np.arange(size)]
 
 
 def _gather(data, topic: str, channel: int, chunks: list[_Chunk], loose) -> ChannelMessages:
@@ -221,12 +245,12 @@ def _gather(data, topic: str, channel: int, chunks: list[_Chunk], loose) -> Chan
         buffer = chunk.buffer(data)
         if int(offsets.max()) + _MESSAGE_HEAD > len(buffer):
             raise McapFormatError(f"{topic}: message index points past its chunk")
-        head = buffer[offsets[:, None] + np.arange(_MESSAGE_HEAD)]
+        head = _rows(buffer, offsets, _MESSAGE_HEAD)
         lengths = head[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64) - (_MESSAGE_HEAD - 9)
         times.append(head[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64))
         start = offsets + _MESSAGE_HEAD
         if np.all(lengths == lengths[0]) and int(start.max() + lengths[0]) <= len(buffer):
-            blocks.append(buffer[start[:, None] + np.arange(int(lengths[0]))])
+            blocks.append(_rows(buffer, start, int(lengths[0])))
         else:
             blocks.append([buffer[s:s + n].tobytes() for s, n in zip(start.tolist(), lengths.tolist())])
     if loose:

@@ -22,8 +22,8 @@ Speed (``benchmarks/bench_session_read.py``): a file is read whole and only
 the channels asked for are decoded, in bulk (``recorder.files.mcap_bulk_reader``:
 numpy over the CDR payloads, ``recorder.files.cdr_reader`` for the layouts). A
 reader builds each demonstration from ``/tool_pose/object`` and ``/events``
-(what learning needs, read at once); the other channels are decoded together
-the first time one of their attributes is used. The sample clock is the log
+(what learning needs, read at once); the other channels are decoded together,
+from the bytes already read, the first time one of their attributes is used. The sample clock is the log
 time of ``/tool_pose/object``, which the writer records in the same row as
 ``/joint_states`` for every recorded physics step.
 
@@ -86,7 +86,7 @@ class RecordedDemonstration:
         self.times, self.tool_pose_object = times, tool_pose_object
         self.keyframe_samples, self.segments, self.events = keyframe_samples, segments, events
         self.metadata, self.start_time = metadata, start_time
-        self._raw = raw  # () -> (McapContents of _RAW_TOPICS, sample log times (n,) ns)
+        self._raw = raw  # () -> ({topic: ChannelMessages} of _RAW_TOPICS, sample log times (n,) ns)
         self._decoded: dict[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
@@ -144,9 +144,9 @@ def _fixed(messages: ChannelMessages) -> ChannelMessages:
     return messages
 
 
-def _decode_raw(path: Path, contents: McapContents, t_ns: np.ndarray, start_time: float) -> dict[str, np.ndarray]:
+def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
+                start_time: float) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
-    channels = contents.channels
     joints = channels.get("/joint_states")
     out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
            "hand_wrench": _aligned(channels.get("/teacher_wrench"), t_ns, stamped_offset, 6)}
@@ -220,7 +220,7 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
-        raw=lambda: (_read(path, _RAW_TOPICS), t_ns),
+        raw=lambda: (contents.gather(_RAW_TOPICS), t_ns),
     )
 
 
