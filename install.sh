@@ -14,3 +14,8 @@ if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
 fi
 
 python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
+
+# Compile the DTW kernels into numba's on-disk cache now (klfd/__pycache__ of
+# this checkout, or numba's user cache if that is read-only), so the first
+# 'klfd learn' loads them instead of compiling them (docs/cold-start.md).
+python3 -c "from klfd.dtw import compile_kernels; compile_kernels()"

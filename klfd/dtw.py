@@ -302,3 +302,14 @@ def pairwise_dtw_costs(sequences, n_threads: int = 1) -> np.ndarray:
             raise ValueError(f"sequences[{p}] or sequences[{q}]: DTW cost is {cost}; NaN or inf samples (or overflow)")
         matrix[p, q] = matrix[q, p] = cost
     return matrix
+
+
+def compile_kernels() -> None:
+    """Compile the kernels for the inputs every caller passes (float64,
+    C-contiguous, (n, d)) and write them to numba's on-disk cache, so the
+    first DTW of a fresh installation loads them instead of compiling
+    (``install.sh`` runs this; ``docs/cold-start.md``)."""
+    a = np.zeros((3, 2))
+    b = np.ones((2, 2))
+    dtw(a, b)
+    dtw_cost(a, b)

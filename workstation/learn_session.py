@@ -189,6 +189,8 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
 def learn_session(directory, settings: LearnSettings | None = None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
     models and the learning recording (module docstring)."""
+    from threadpoolctl import threadpool_limits
+
     from klfd import learn_stages
 
     settings = settings or LearnSettings()
@@ -198,12 +200,13 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.used, result.skipped = read_usable(directory)
     result.seconds["read"] = time.perf_counter() - clock
 
-    clock = time.perf_counter()
-    result.stages = learn_stages([r.demonstration for r in result.used], settings.learning_config())
-    result.seconds["KLfD"] = time.perf_counter() - clock
-    clock = time.perf_counter()
-    result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
-    result.seconds["GMM+GMR"] = time.perf_counter() - clock
+    with threadpool_limits(1):  # small linear algebra: threads only contend (docs/cold-start.md)
+        clock = time.perf_counter()
+        result.stages = learn_stages([r.demonstration for r in result.used], settings.learning_config())
+        result.seconds["KLfD"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
+        result.seconds["GMM+GMR"] = time.perf_counter() - clock
 
     models = directory / "model"
     models.mkdir(exist_ok=True)
