@@ -40,14 +40,22 @@ MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEADER = 31  # opcode 1, length 8, channel 2, sequence 4, log time 8, publish time 8
 
 
+ZSTD_LEVEL = -3
+"""zstd's fast mode: on a demonstration's chunks 2.5× less CPU than level 1
+for files 8 % larger (2.6 MB of records: 3.3 ms and 910 kB against 8.4 ms
+and 839 kB; compression was the largest part of the recording's cost,
+``benchmarks/bench_recording.py``). Readers need nothing new: the level is
+not part of the format."""
+
+
 def _compressor(compression: str):
-    """A function bytes -> bytes for the chunk compression ("zstd" level 1,
-    "lz4" or "none"); the zstd context is made once per file (making one
-    costs about as much as compressing a chunk)."""
+    """A function bytes -> bytes for the chunk compression ("zstd" at
+    ``ZSTD_LEVEL``, "lz4" or "none"); the zstd context is made once per file
+    (making one costs about as much as compressing a chunk)."""
     if compression == "zstd":
         import zstandard  # noqa: PLC0415
 
-        return zstandard.ZstdCompressor(level=1).compress
+        return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
     if compression == "lz4":
         import lz4.frame  # noqa: PLC0415
 

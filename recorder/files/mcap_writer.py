@@ -76,7 +76,7 @@ class RecordingConfig:
     context_period : float
         Seconds of simulated time between ``/tf`` and ``/beans`` messages.
     compression : str
-        Chunk compression: ``"zstd"`` (level 1), ``"lz4"`` or ``"none"``.
+        Chunk compression: ``"zstd"`` (fast mode, ``mcap_batch.ZSTD_LEVEL``), ``"lz4"`` or ``"none"``.
     """
 
     flush_period: float = 0.5
