@@ -75,3 +75,16 @@ def test_bad_worker_count_and_unreachable_scheduler_are_reported():
         run_local(_specs()[:1], workers=0, progress=False)
     with pytest.raises(OSError, match="--dask tcp://127.0.0.1:9"):
         run_dask(_specs()[:1], "tcp://127.0.0.1:9", progress=False, connect_timeout_s=1.0)
+
+
+@pytest.mark.slow
+def test_dask_scheduler_and_worker_processes_give_the_same_table(local_results):
+    pytest.importorskip("distributed")
+    from distributed import Client
+
+    from evaluation.dask_processes import worker_processes
+
+    with worker_processes(2) as address:
+        with Client(address) as client:
+            assert len(client.scheduler_info()["workers"]) == 2
+        _same(run_dask(_specs(), address, progress=False), local_results)
