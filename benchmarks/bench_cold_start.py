@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -45,17 +46,22 @@ def archive(commit: str, directory: Path) -> Path:
     return directory
 
 
-def timed(command: list[str], root: Path) -> float:
-    """Wall seconds of ``command`` run with ``root`` first on the import path."""
+def timed(command: list[str], root: Path) -> tuple[float, float]:
+    """(wall, CPU) seconds of ``command`` run with ``root`` first on the import
+    path; CPU is the child's user + system time, what a quiet machine's wall
+    time would be for single-threaded work."""
     env = {**os.environ, "PYTHONPATH": str(root), "NUMBA_CACHE_DIR": str(root / ".numba-cache")}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(command, check=True, capture_output=True, env=env, cwd=root)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def one_install(name: str, code: Path, session: Path, scratch: Path) -> dict:
     python = sys.executable
-    out = {"install": 0.0}
+    out = {"install": (0.0, 0.0)}
     if name == "now":
         out["install"] = timed([python, "-c", "from klfd.dtw import compile_kernels; compile_kernels()"], code)
     out["help"] = timed([python, "-m", CLI[name], "--help"], code)
@@ -76,7 +82,7 @@ def main() -> int:
     session = Path(args.session).resolve()
     print(f"session {session}; load average {os.getloadavg()[0]:.1f} at start")
     runs = {"today": [], "now": []}
-    bare = []
+    bare: list[tuple[float, float]] = []
     for k in range(args.repeats):
         for name in (("today", "now") if k % 2 == 0 else ("now", "today")):
             with tempfile.TemporaryDirectory() as scratch:
@@ -84,13 +90,15 @@ def main() -> int:
                 code = archive(TODAY if name == "today" else "HEAD", scratch / "code")
                 runs[name].append(one_install(name, code, session, scratch))
         bare.append(timed([sys.executable, "-c", "pass"], ROOT))
-    print(f"python -c pass: {statistics.median(bare):.2f} s (the interpreter alone)")
+    print(f"python -c pass: {statistics.median(b[0] for b in bare):.2f} s wall, "
+          f"{statistics.median(b[1] for b in bare):.2f} s CPU (the interpreter alone)")
+    print("   seconds: wall / CPU (user + system of the process)")
     for key, label in (("install", "install-time warm-up"), ("help", "klfd --help"),
                        ("first", "first klfd learn (fresh copy)"), ("second", "second klfd learn")):
-        old = statistics.median(r[key] for r in runs["today"])
-        new = statistics.median(r[key] for r in runs["now"])
-        ratio = f"ratio {old / new:5.2f}x" if new > 0 and old > 0 else ""
-        print(f"   {label:30s} today {old:6.2f} s   now {new:6.2f} s   {ratio}")
+        old = [statistics.median(r[key][i] for r in runs["today"]) for i in (0, 1)]
+        new = [statistics.median(r[key][i] for r in runs["now"]) for i in (0, 1)]
+        ratio = f"ratio {old[0] / new[0]:5.2f}x wall, {old[1] / new[1]:5.2f}x CPU" if min(*old, *new) > 0 else ""
+        print(f"   {label:30s} today {old[0]:6.2f} / {old[1]:6.2f}   now {new[0]:6.2f} / {new[1]:6.2f}   {ratio}")
     print(f"load average at end {os.getloadavg()[0]:.1f}")
     return 0
 
