@@ -88,6 +88,15 @@ class RestingBeans:
         self._steps = 0
         self.changes = 0
 
+    def track(self, bean_ids) -> None:
+        """Also manage ``bean_ids``, beans created later (dynamic now)."""
+        new = np.asarray(list(bean_ids), dtype=np.int64)
+        self._index.update({int(b): len(self.ids) + k for k, b in enumerate(new)})
+        self.ids = np.concatenate([self.ids, new])
+        self.dynamic = np.concatenate([self.dynamic, np.ones(len(new), dtype=bool)])
+        self.positions = np.vstack([self.positions, np.zeros((len(new), 3))])
+        self._rest_checks = np.concatenate([self._rest_checks, np.zeros(len(new), dtype=np.int64)])
+
     def _read_positions(self, indices: np.ndarray) -> None:
         """Refresh ``positions`` of the beans ``indices``."""
         if len(indices):
