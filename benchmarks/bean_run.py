@@ -23,19 +23,29 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 SUNK_Z = 0.004
 """m: a resting bean's centre is at its radius, 0.005 m, above the ground."""
 
 
+def _new_layout() -> bool:
+    """Whether the code on the path has the redesigned layout (decided by its
+    folders: with an editable install, a failed import can fall through to
+    the installed tree)."""
+    import recorder
+
+    return (Path(recorder.__file__).parent / "files").is_dir()
+
+
 def _imports():
     """The teaching world's names in this layout or in today's flat one."""
-    try:
+    if _new_layout():
         from recorder.teacher.goals import TEACHING_GOALS
         from recorder.teacher.script_runner import run_script
         from recorder.teacher.teacher import teacher_script
         from recorder.world.world import TeachingWorld, WorldConfig
-    except ImportError:  # today's checkout, before the layout redesign
+    else:  # today's checkout, before the layout redesign
         from recorder.goals import TEACHING_GOALS
         from recorder.script_runner import run_script
         from recorder.teacher import teacher_script
@@ -69,9 +79,9 @@ def _trial(skill: str, k: int) -> dict:
 
     from evaluation.nominal_paths import nominal_path
     from evaluation.trials import TrialSpec, run_trial, trial_seed
-    try:
+    if _new_layout():
         from recorder.teacher.goals import EVALUATION_GOAL
-    except ImportError:  # today's checkout
+    else:  # today's checkout
         from recorder.goals import EVALUATION_GOAL
 
     t, x = nominal_path(skill)

@@ -46,9 +46,11 @@ def build_specs(skills, trials: int, demos: int, replays: int, sessions=None) ->
     from evaluation.nominal_paths import nominal_path
     from evaluation.trials import TrialSpec, trial_seed
 
-    try:
+    import recorder
+
+    if (Path(recorder.__file__).parent / "files").is_dir():  # by the folders: see bean_run._new_layout
         from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS
-    except ImportError:  # today's layout
+    else:  # today's layout
         from recorder.goals import EVALUATION_GOAL, TEACHING_GOALS
     if sessions:
         from evaluation.session_plan import default_methods, plan_session

@@ -37,11 +37,11 @@ root, steps = sys.argv[1], int(sys.argv[2])
 sys.path.insert(0, root)
 import numpy as np
 from pathlib import Path
-try:
+if (Path(root) / "recorder" / "files").is_dir():  # by the layout of root, not by trying imports
     from recorder.files.mcap_writer import DemoWriter
     from recorder.teacher.session_config import load_session
     from recorder.world.world import TeachingWorld
-except ImportError:  # today's layout
+else:  # today's flat layout
     from recorder.mcap_writer import DemoWriter
     from recorder.session_config import load_session
     from recorder.world import TeachingWorld

@@ -35,9 +35,10 @@ _CHILD = r"""
 import json, pickle, sys, time
 root, directory, dump = sys.argv[1:4]
 sys.path.insert(0, root)
-try:
+from pathlib import Path
+if (Path(root) / "recorder" / "files").is_dir():  # by the layout of root, not by trying imports
     from recorder.files.session_reader import read_session
-except ImportError:  # today's layout
+else:  # today's flat layout
     from recorder.session_reader import read_session
 start = time.perf_counter()
 demos = read_session(directory)
@@ -89,9 +90,9 @@ def main() -> int:
             same = _same(pickle.load(a), pickle.load(b))
     first = runs["now"][0]
     print(f"{first['demos']} demonstrations, {first['samples']} samples; medians of {args.repeats} fresh processes")
-    for key, label in (("read_s", "read_session (learning)"), ("rest_s", "raw channels, first use")):
-        old = statistics.median(r[key] for r in runs["today"])
-        new = statistics.median(r[key] for r in runs["now"])
+    for key, label in (("read_s", "read_session (learning)"), ("all_s", "every channel")):
+        old = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["today"])
+        new = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["now"])
         print(f"   {label:26s} today {old * 1000:8.1f} ms   now {new * 1000:7.1f} ms   ratio {old / max(new, 1e-9):6.1f}x")
     print(f"   identical arrays and events: {'yes' if same else 'NO'}; load average {os.getloadavg()[0]:.1f}")
     return 0 if same else 1

@@ -138,13 +138,10 @@ def fit_baseline(stages, settings: LearnSettings):
 def _robot_context(first):
     """RobotContext from the first demonstration's file (URDF attachment,
     joint positions, object frame), or None when the file has no URDF."""
-    from mcap.reader import make_reader
-
-    from recorder.files.mcap_writer import URDF_ATTACHMENT
+    from recorder.files.record_names import URDF_ATTACHMENT
     from viewer_blueprints.learning_recording import RobotContext
 
-    with open(first.path, "rb") as stream:
-        urdf = next((a.data for a in make_reader(stream).iter_attachments() if a.name == URDF_ATTACHMENT), None)
+    urdf = first.attachments.get(URDF_ATTACHMENT)
     if urdf is None or first.joint_positions.size == 0:
         return None, None
     handle = tempfile.NamedTemporaryFile("wb", suffix=".urdf", delete=False)

@@ -8,7 +8,7 @@ A demonstration file's recorded channels have one byte layout per channel
 chunks as one ``(n, size)`` byte array per channel and their numbers read as
 columns of it.
 
-:func:`read_mcap` reads the whole file once: Channel and Metadata records, every
+:func:`read_mcap` reads the whole file once: Channel, Metadata and Attachment records, every
 Chunk, and the Channel records of the summary (writers such as ``mcap``'s
 put a channel's first definition inside a chunk); the MessageIndex records after a chunk give each
 channel's message offsets inside it (both this project's writer and the
@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 MAGIC = b"\x89MCAP0\r\n"
-_SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _METADATA, _DATA_END, _FOOTER = 3, 4, 5, 6, 7, 12, 15, 2
+_CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _ATTACHMENT, _METADATA, _DATA_END, _FOOTER = 4, 5, 6, 7, 9, 12, 15, 2
 _MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8
 """Bytes of a Message record before its payload: opcode, length, channel,
 sequence, log time, publish time."""
@@ -84,13 +84,14 @@ class ChannelMessages:
 class McapContents:
     """What :func:`read_mcap` found: ``metadata`` {name: {key: value}},
     ``topics`` {topic: channel id}, ``channels`` {topic: ChannelMessages}
-    for the wanted topics present. :meth:`gather` reads more channels from
+    for the wanted topics present, ``attachments`` {name: bytes}. :meth:`gather` reads more channels from
     the bytes already read and decompressed (kept while this object lives)."""
 
     def __init__(self, data, metadata, topics, chunks, loose) -> None:
         self.metadata: dict[str, dict[str, str]] = metadata
         self.topics: dict[str, int] = topics
         self.channels: dict[str, ChannelMessages] = {}
+        self.attachments: dict[str, bytes] = {}
         self._data, self._chunks, self._loose = data, chunks, loose
 
     def gather(self, topics) -> dict[str, ChannelMessages]:
@@ -177,6 +178,7 @@ def read_mcap(path, topics) -> McapContents:
     metadata: dict[str, dict[str, str]] = {}
     channel_topics: dict[int, str] = {}
     chunks: list[_Chunk] = []
+    attachments: dict[str, bytes] = {}
     loose: dict[int, list[tuple[int, bytes]]] = {}
     at, size, ended = 8, len(data), False
     while at + 9 <= size:
@@ -192,6 +194,11 @@ def read_mcap(path, topics) -> McapContents:
             metadata[name] = _string_map(data, after)
         elif opcode == _CHUNK and not ended:
             chunks.append(_Chunk(data, body, end))
+        elif opcode == _ATTACHMENT and not ended:
+            name, after = _string(data, body + 16)
+            _, after = _string(data, after)  # media type
+            length_of_data = _U64.unpack_from(data, after)[0]
+            attachments[name] = bytes(data[after + 8:after + 8 + length_of_data])
         elif opcode == _MESSAGE_INDEX and chunks and not ended:
             channel = _U16.unpack_from(data, body)[0]
             pairs = np.frombuffer(data[body + 6:end], dtype="<u8").reshape(-1, 2)
@@ -209,6 +216,7 @@ def read_mcap(path, topics) -> McapContents:
         raise McapFormatError("no data-end record (truncated file)")
     ids = {topic: channel for channel, topic in channel_topics.items()}
     contents = McapContents(data, metadata, ids, chunks, loose)
+    contents.attachments = attachments
     contents.gather(wanted)
     return contents
 

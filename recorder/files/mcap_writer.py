@@ -56,14 +56,12 @@ import numpy as np
 
 from recorder.files import cdr
 from recorder.files.mcap_batch import McapFile, RecordGroup
+from recorder.files.record_names import END_METADATA, FACTS_METADATA, URDF_ATTACHMENT  # noqa: F401 - re-exported
 from recorder.files.ros2_messages import BLOCK_FRAME, DEFINITIONS, OBJECT_FRAME, TOPICS
 from recorder.world.urdf_kinematics import UrdfKinematics
 from recorder.world.world_state import PACKED_FIELDS, PACKED_SIZE, PACKED_SLICES
 
 PART_SUFFIX = ".part"
-FACTS_METADATA = "klfd.demo"
-END_METADATA = "klfd.demo_end"
-URDF_ATTACHMENT = "robot.urdf"
 LIBRARY = "klfd-recorder"
 
 

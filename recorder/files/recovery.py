@@ -28,7 +28,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
-RECOVERY_METADATA = "klfd.recovery"
+from recorder.files.record_names import RECOVERY_METADATA  # noqa: F401 - re-exported
 
 
 @dataclass(frozen=True)

@@ -46,8 +46,7 @@ from klfd.demonstration import Demonstration
 from recorder.files.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
-from recorder.files.mcap_writer import END_METADATA, FACTS_METADATA
-from recorder.files.recovery import RECOVERY_METADATA
+from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
 
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
@@ -70,7 +69,8 @@ class RecordedDemonstration:
     ``usable``, ``skill``, ``goal_xy``, ``demonstration``, ``times`` (n,) s
     since ``start`` (one per recorded physics step), ``tool_pose_object``
     (n, 7), ``keyframe_samples``, ``segments``, ``events``, ``metadata``,
-    ``start_time`` (s). Decoded in bulk on first access (and then kept):
+    ``start_time`` (s), ``attachments`` ({name: bytes}, e.g. the URDF
+    ``record_names.URDF_ATTACHMENT``). Decoded in bulk on first access (and then kept):
     ``tool_pose_base`` (n, 7), ``joint_positions``, ``joint_velocities``,
     ``joint_efforts`` (n, 7), ``hand_wrench`` (n, 6) (NaN rows where a
     sample has none), ``bean_times`` (b,) s, ``beans_in_spoon``,
@@ -80,12 +80,13 @@ class RecordedDemonstration:
     def __init__(self, path: Path, index: int, demo_type: str, status: str, usable: bool, skill: str,
                  goal_xy: tuple[float, float], demonstration: Demonstration, times: np.ndarray,
                  tool_pose_object: np.ndarray, keyframe_samples: np.ndarray, segments: list[tuple[int, int]],
-                 events: list[dict], metadata: dict, start_time: float, raw) -> None:
+                 events: list[dict], metadata: dict, start_time: float, raw, attachments=None) -> None:
         self.path, self.index, self.demo_type, self.status, self.usable = path, index, demo_type, status, usable
         self.skill, self.goal_xy, self.demonstration = skill, goal_xy, demonstration
         self.times, self.tool_pose_object = times, tool_pose_object
         self.keyframe_samples, self.segments, self.events = keyframe_samples, segments, events
         self.metadata, self.start_time = metadata, start_time
+        self.attachments: dict[str, bytes] = dict(attachments or {})
         self._raw = raw  # () -> ({topic: ChannelMessages} of _RAW_TOPICS, sample log times (n,) ns)
         self._decoded: dict[str, np.ndarray] | None = None
 
@@ -220,7 +221,7 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
-        raw=lambda: (contents.gather(_RAW_TOPICS), t_ns),
+        raw=lambda: (contents.gather(_RAW_TOPICS), t_ns), attachments=contents.attachments,
     )
 
 
