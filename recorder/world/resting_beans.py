@@ -12,7 +12,9 @@ dynamic:
   positions of those moving fast or about to become static;
 - a dynamic bean that stayed slower than ``rest_speed`` for ``rest_time`` s,
   farther than ``tool_margin`` from the tool's links, becomes static: its
-  velocity is zeroed and its mass set to 0 (``changeDynamics``);
+  velocity is zeroed, its mass set to 0 (``changeDynamics``) and its
+  collision filter to ``STATIC_GROUP``/``STATIC_MASK``, so the broadphase
+  makes no pairs between static beans (nor with the bowl);
 - a static bean becomes dynamic again (mass ``BEAN_MASS``, velocity 0, which
   it had) when its bounding box comes within ``tool_margin`` of the
   bounding box of a tool link (one broadphase query per link,
@@ -21,10 +23,12 @@ dynamic:
   than ``wake_speed`` (a bean falling on it, the support taken from under
   it).
 
-Margins are chosen so nothing can reach a static bean between two checks:
-the spoon moves below 0.5 m/s (2 mm a step at 1/240 s, 8 mm in 4 steps)
-and beans pushed or falling move below 1 m/s. The decisions depend only on
-the simulated state, so equal seeds still give bit-identical worlds.
+A static bean still collides with every dynamic body (the spoon, moving
+beans): it only cannot move. A late wake-up therefore never lets anything
+pass through it; it holds it fixed for at most ``check_every`` steps
+(1/60 s). The tool margin covers what the spoon travels in that time
+(below 0.5 m/s: 8 mm against 30 mm). The decisions depend only on the
+simulated state, so equal seeds still give bit-identical worlds.
 ``benchmarks/bench_beans.py`` measures the speed and the grams beside the
 all-dynamic world.
 """
