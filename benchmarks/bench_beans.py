@@ -24,6 +24,7 @@ Today's code comes from ``git archive TODAY`` into a temporary directory
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import statistics
@@ -38,14 +39,17 @@ TODAY = "0266462"
 """The commit the bean-world work started from."""
 
 
-def checkout_today(directory: Path) -> Path:
-    """Extract commit ``TODAY`` of this repository into ``directory``."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", TODAY], check=True, capture_output=True).stdout
-    import io
-
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+def archive(commit: str, directory: Path) -> Path:
+    """Extract ``commit`` of this repository (``git archive``) into ``directory``."""
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", commit], check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
         tar.extractall(directory)
     return directory
+
+
+def checkout_today(directory: Path) -> Path:
+    """Extract commit ``TODAY`` into ``directory`` (the code these benchmarks compare with)."""
+    return archive(TODAY, directory)
 
 
 def one_run(root: Path, kind: str, skill: str, seed: int) -> dict:

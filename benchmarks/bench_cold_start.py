@@ -22,28 +22,22 @@ no code change can remove) and the load average.
 from __future__ import annotations
 
 import argparse
-import io
 import os
 import resource
 import shutil
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TODAY = "0266462"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from bench_beans import TODAY, archive  # noqa: E402
+
 CLI = {"today": "klfd.cli.main", "now": "workstation.cli.main"}
-
-
-def archive(commit: str, directory: Path) -> Path:
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", commit], check=True, capture_output=True).stdout
-    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-        tar.extractall(directory)
-    return directory
 
 
 def timed(command: list[str], root: Path) -> tuple[float, float]:

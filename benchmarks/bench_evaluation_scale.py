@@ -39,6 +39,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TODAY = "0266462"
+"""The commit compared with (``bench_beans.TODAY``)."""
 
 
 def build_specs(skills, trials: int, demos: int, replays: int, sessions=None) -> list:
