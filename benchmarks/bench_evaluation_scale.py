@@ -109,8 +109,8 @@ def _print_run(name: str, summary: dict) -> None:
     import numpy as np
 
     n = len(summary["rows"])
-    print(f"   {name:22s} {summary['wall']:8.1f} s wall for {n} trials; per trial {np.mean(summary['trial_wall']):6.1f} s "
-          f"wall, {np.mean(summary['trial_cpu']):6.1f} s CPU")
+    print(f"   {name:22s} {summary['wall']:8.1f} s wall for {n} trials; per trial "
+          f"{np.mean(summary['trial_wall']):6.1f} s wall, {np.mean(summary['trial_cpu']):6.1f} s CPU")
 
 
 def main() -> int:

@@ -101,7 +101,8 @@ def main() -> int:
         med = {key: statistics.median(r[key] for r in rows) for key in rows[0]}
         print(f"   {name:5s}: step {med['step'] * 1e6:6.1f} us + state {med['state'] * 1e6:5.1f} us CPU; writer "
               f"{med['writer'] * 1e6:5.1f} us/step (+ close {med['close'] * 1e3:.0f} ms) = {share[name]:5.1%} of "
-              f"step + state (runs: " + ", ".join(f"{f:.1%}" for f in fractions) + f"); file {med['bytes'] / 1e6:.2f} MB")
+              f"step + state (runs: " + ", ".join(f"{f:.1%}" for f in fractions)
+              + f"); file {med['bytes'] / 1e6:.2f} MB")
     print(f"   writer share today / now: {share['today'] / share['now']:.2f}x; goal < 10 %: "
           f"{'met' if share['now'] < 0.10 else 'NOT met'}; load average {os.getloadavg()[0]:.1f}")
     return 0

@@ -93,7 +93,8 @@ def main() -> int:
     for key, label in (("read_s", "read_session (learning)"), ("all_s", "every channel")):
         old = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["today"])
         new = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["now"])
-        print(f"   {label:26s} today {old * 1000:8.1f} ms   now {new * 1000:7.1f} ms   ratio {old / max(new, 1e-9):6.1f}x")
+        print(f"   {label:26s} today {old * 1000:8.1f} ms   now {new * 1000:7.1f} ms   "
+              f"ratio {old / max(new, 1e-9):6.1f}x")
     print(f"   identical arrays and events: {'yes' if same else 'NO'}; load average {os.getloadavg()[0]:.1f}")
     return 0 if same else 1
 

@@ -51,7 +51,8 @@ def worker_processes(n_workers: int, timeout_s: float = 120.0):
         raise ValueError(f"n_workers: expected a positive number, got {n_workers}")
     from distributed import Client
 
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)}
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env = {**os.environ, "PYTHONPATH": path}
     processes: list[subprocess.Popen] = []
     with tempfile.TemporaryDirectory() as directory:
         scheduler_file = Path(directory) / "scheduler.json"
