@@ -30,7 +30,8 @@ pass through it; it holds it fixed for at most ``check_every`` steps
 (below 0.5 m/s: 8 mm against 30 mm). The decisions depend only on the
 simulated state, so equal seeds still give bit-identical worlds.
 ``benchmarks/bench_beans.py`` measures the speed and the grams beside the
-all-dynamic world.
+all-dynamic world; the pybullet facts used here are in
+``docs/bean-world-speed.md``.
 """
 
 from __future__ import annotations
