@@ -110,7 +110,8 @@ def time_conversion_scaling(repetitions: int):
         seconds = []
         for _ in range(repetitions):
             start = time.thread_time()
-            sequence, _ = demonstration_to_keyframes(demo, CONFIG)
+            sequence, _ = demonstration_to_keyframes(demo, CONFIG.threshold, CONFIG.weight_vector(demo.n_dims), CONFIG.cutoff_hz,
+                                                      CONFIG.quaternion_start)
             seconds.append(time.thread_time() - start)
         rows.append((samples, sequence.n_keyframes, float(np.median(seconds))))
     return rows

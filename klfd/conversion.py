@@ -21,7 +21,7 @@ is zero.
 
 Velocities and accelerations. The demonstration's own ``velocity`` and
 ``acceleration`` where it carries them, else smoothed derivatives of each
-trajectory segment (``klfd.preprocessing``, cut-off ``config.cutoff_hz``). The
+trajectory segment (``klfd.preprocessing``, cut-off ``cutoff_hz``). The
 target positions are the demonstration's ``x`` as given (``klfd.learn``
 passes demonstrations it has already smoothed).
 
@@ -189,15 +189,12 @@ def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weig
     return _convert(t, x, v, a, _weights(weights, x.shape[1]), _check_threshold(threshold), [(0, t.size)])
 
 
-def _setting(config, name: str, default):
-    return default if config is None else getattr(config, name, default)
-
-
-def conversion_derivatives(demo, config=None) -> tuple[np.ndarray, np.ndarray]:
+def conversion_derivatives(demo, cutoff_hz: float | None, quaternion_start: int | None) -> tuple[np.ndarray, np.ndarray]:
     """Velocity and acceleration (n, d) the conversion uses: the demonstration's
     own where it carries both, else smoothed derivatives per trajectory segment
-    (``klfd.preprocessing.smooth_demonstration``); zero at marked keyframes and
-    one-sample segments."""
+    (``klfd.preprocessing.smooth_demonstration`` at ``cutoff_hz``, None = no
+    smoothing, with the quaternion at column ``quaternion_start``, None = none);
+    zero at marked keyframes and one-sample segments."""
     if demo.velocity is not None and demo.acceleration is not None:
         v = demo.velocity.copy()
         a = demo.acceleration.copy()
@@ -205,34 +202,37 @@ def conversion_derivatives(demo, config=None) -> tuple[np.ndarray, np.ndarray]:
         v[fixed] = 0.0
         a[fixed] = 0.0
         return v, a
-    smoothed = smooth_demonstration(
-        demo, _setting(config, "cutoff_hz", 2.0), _setting(config, "quaternion_start", None)
-    )
+    smoothed = smooth_demonstration(demo, cutoff_hz, quaternion_start)
     return smoothed.velocity, smoothed.acceleration
 
 
-def demonstration_to_keyframes(demo, config=None) -> tuple[KeyframeSequence, ConversionTrace]:
+def demonstration_to_keyframes(demo, threshold: float, weights: np.ndarray, cutoff_hz: float | None,
+                               quaternion_start: int | None) -> tuple[KeyframeSequence, ConversionTrace]:
     """Keyframes of one demonstration (§4.1; hybrid rules in the module docstring).
+
+    The parameters are the fields of a ``klfd.LearningConfig`` of the same
+    names, already checked by it (``weights`` as ``config.weight_vector(d)``);
+    they are not checked again here.
 
     Parameters
     ----------
-    demo : klfd.Demonstration
-    config : klfd.LearningConfig, optional
-        Uses ``threshold``, ``weights``, ``cutoff_hz`` and ``quaternion_start``;
-        default ``LearningConfig()``.
+    demo : klfd.Demonstration, ``d``-dimensional states
+    threshold : float
+        Weighted state units (``LearningConfig.threshold``).
+    weights : ndarray, shape (d,)
+        Per-dimension factors of the error.
+    cutoff_hz : float or None
+        Cut-off of the derivatives' smoothing when the demonstration carries none.
+    quaternion_start : int or None
+        Column of the x-y-z-w quaternion in the state.
 
     Returns
     -------
     (KeyframeSequence, ConversionTrace)
     """
-    if config is None:
-        from klfd.learning import LearningConfig
-
-        config = LearningConfig()
-    weights = _weights(config.weights, demo.n_dims)
     segments, fixed = motion_segments(demo)
-    v, a = conversion_derivatives(demo, config)
-    trace = _convert(demo.t, demo.x, v, a, weights, _check_threshold(config.threshold), segments, fixed)
+    v, a = conversion_derivatives(demo, cutoff_hz, quaternion_start)
+    trace = _convert(demo.t, demo.x, v, a, np.asarray(weights, dtype=float), float(threshold), segments, fixed)
     index = trace.final_indices
     segment_of = np.full(demo.n_samples, -1, dtype=np.int64)
     for number, (start, stop) in enumerate(segments):
@@ -250,7 +250,7 @@ def demonstration_to_keyframes(demo, config=None) -> tuple[KeyframeSequence, Con
     return sequence, trace
 
 
-def reproduce_through(demo, indices, config=None, velocity=None, acceleration=None) -> Trajectory:
+def reproduce_through(demo, indices, velocity, acceleration) -> Trajectory:
     """The quintic reproduction of ``demo`` through the keyframes at ``indices``
     (any step of a :class:`ConversionTrace`), on the demonstration's sample times.
 
@@ -260,10 +260,8 @@ def reproduce_through(demo, indices, config=None, velocity=None, acceleration=No
     indices : array-like of int, shape (k,)
         Keyframe sample indices including the first and last sample (as every
         ``trace.indices_at(i)`` does).
-    config : klfd.LearningConfig, optional
-        For ``cutoff_hz`` / ``quaternion_start`` when derivatives must be estimated.
-    velocity, acceleration : array-like, shape (n, d), optional
-        The derivatives the conversion used; default :func:`conversion_derivatives`.
+    velocity, acceleration : array-like, shape (n, d)
+        The derivatives the conversion used (:func:`conversion_derivatives`).
 
     Returns
     -------
@@ -272,10 +270,6 @@ def reproduce_through(demo, indices, config=None, velocity=None, acceleration=No
     index = np.unique(np.asarray(indices, dtype=np.int64))
     if index.size < 2 or index[0] != 0 or index[-1] != demo.n_samples - 1:
         raise ValueError(f"indices: expected at least the first (0) and last ({demo.n_samples - 1}) sample")
-    if velocity is None or acceleration is None:
-        v, a = conversion_derivatives(demo, config)
-        velocity = v if velocity is None else velocity
-        acceleration = a if acceleration is None else acceleration
     velocity = np.asarray(velocity, dtype=float)
     acceleration = np.asarray(acceleration, dtype=float)
     i, j = index[:-1], index[1:]

@@ -227,7 +227,9 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     timings["preprocess"] = clock() - started
 
     started = clock()
-    converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
+    converted = [
+        demonstration_to_keyframes(demo, config.threshold, w, config.cutoff_hz, config.quaternion_start) for demo in prepared
+    ]
     sequences = [sequence for sequence, _ in converted]
     traces = [trace for _, trace in converted]
     timings["conversion"] = clock() - started

@@ -21,8 +21,6 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 LAYERS = ("klfd", "recorder", "evaluation", "viewer_blueprints", "workstation")
 FORBIDDEN_IN_KLFD = ("pybullet", "rerun", "mcap", "foxglove")
 """Top-level names ``klfd`` never imports (``mcap`` covers every ``mcap*``)."""
-KNOWN_CYCLES: set[frozenset[str]] = {frozenset({"klfd.conversion", "klfd.learning"})}
-"""Cycles not yet broken; each one listed here is a defect to remove."""
 
 
 def _module_name(path: Path) -> str:
@@ -190,7 +188,7 @@ def test_klfd_imports_no_simulation_viewer_or_file_format_package():
 
 def test_no_import_cycles_between_modules():
     _, edges, _, _ = _import_graph()
-    cycles = [component for component in _cycles(edges) if frozenset(component) not in KNOWN_CYCLES]
+    cycles = _cycles(edges)
     assert cycles == [], "import cycles:\n" + "\n".join(" -> ".join(_loop_through(c, edges)) for c in cycles)
 
 

@@ -62,7 +62,7 @@ def log_conversion(rec: rr.RecordingStream, paths: LearningPaths, demonstrations
     ----------
     demonstrations : list of klfd.Demonstration, as used for learning
     traces : list of klfd.conversion.ConversionTrace, one per demonstration
-    config : klfd.LearningConfig (for ``reproduce_through``)
+    config : klfd.LearningConfig (its ``cutoff_hz`` and ``quaternion_start``, as the conversion used them)
 
     Returns
     -------
@@ -93,10 +93,10 @@ def log_conversion(rec: rr.RecordingStream, paths: LearningPaths, demonstrations
                          columns=rr.Scalars.columns(scalars=np.asarray(trace.max_errors, dtype=float)[: n_iter + 1]))
 
         shown = shown_iterations(n_iter, max_reproductions)
-        velocity, acceleration = conversion_derivatives(demo, config)  # as the conversion used them
+        velocity, acceleration = conversion_derivatives(demo, config.cutoff_hz, config.quaternion_start)
         strips = []
         for k in shown:
-            reproduction = reproduce_through(demo, keyframe_sets[k], config, velocity=velocity, acceleration=acceleration)
+            reproduction = reproduce_through(demo, keyframe_sets[k], velocity, acceleration)
             strips.append(thin_path(embed_3d(reproduction.x), max_path_points))
         rec.log(paths("conversion", "reproduction", name), rr.LineStrips3D.from_fields(colors=[color], radii=[radius]),
                 static=True)

@@ -7,13 +7,26 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from klfd.conversion import demonstration_to_keyframes, reproduce_through, trajectory_to_keyframes
+from klfd.conversion import conversion_derivatives, demonstration_to_keyframes, reproduce_through, trajectory_to_keyframes
 from klfd.demonstration import Demonstration
 from klfd.learning import LearningConfig
 
 
+def _keyframes(demo, config=None):
+    """``demonstration_to_keyframes`` with the parameters of ``config`` (default ``LearningConfig()``)."""
+    config = LearningConfig() if config is None else config
+    return demonstration_to_keyframes(demo, config.threshold, config.weight_vector(demo.n_dims), config.cutoff_hz,
+                                      config.quaternion_start)
+
+
+def _reproduce(demo, indices):
+    """``reproduce_through`` with the derivatives the conversion uses by default."""
+    config = LearningConfig()
+    return reproduce_through(demo, indices, *conversion_derivatives(demo, config.cutoff_hz, config.quaternion_start))
+
+
 def _weighted_max_error(demo, indices, weights=None):
-    reproduction = reproduce_through(demo, indices)
+    reproduction = _reproduce(demo, indices)
     w = np.ones(demo.n_dims) if weights is None else np.asarray(weights)
     return float(np.max(np.linalg.norm((reproduction.x - demo.x) * w, axis=1)))
 
@@ -30,7 +43,7 @@ def _wavy(n, seed=0, noise=0.0, rate=240.0, d=3):
 def test_a_straight_line_at_constant_speed_converts_to_its_two_end_points():
     t = np.arange(480) / 240.0
     x = np.array([0.1, 0.2, 0.3]) + np.outer(t, [0.05, -0.02, 0.01])
-    sequence, trace = demonstration_to_keyframes(Demonstration(t, x), LearningConfig(threshold=1e-6))
+    sequence, trace = _keyframes(Demonstration(t, x), LearningConfig(threshold=1e-6))
     np.testing.assert_array_equal(sequence.sample_index, [0, 479])
     assert trace.n_iterations == 0 and trace.max_errors[-1] < 1e-9
     np.testing.assert_allclose(sequence.velocity, [[0.05, -0.02, 0.01]] * 2, atol=1e-9)
@@ -43,7 +56,7 @@ def test_a_rest_to_rest_straight_line_converts_to_its_two_end_points():
     x = np.outer(fraction, [0.3, -0.1])  # 0.32 long
     # The 2 Hz filter smears the start and end accelerations (about 0.03 instead
     # of 0), which bends the two-keyframe reproduction by about 3e-3.
-    sequence, _ = demonstration_to_keyframes(Demonstration(t, x), LearningConfig(threshold=5e-3))
+    sequence, _ = _keyframes(Demonstration(t, x), LearningConfig(threshold=5e-3))
     np.testing.assert_array_equal(sequence.sample_index, [0, 719])
 
 
@@ -55,10 +68,10 @@ def test_a_quintic_with_its_own_derivatives_is_reproduced_exactly_by_two_keyfram
     v = (powers[1:] * t[:, None] ** (powers[1:] - 1)) @ c[1:]
     a = (powers[2:] * (powers[2:] - 1) * t[:, None] ** (powers[2:] - 2)) @ c[2:]
     demo = Demonstration(t, x, velocity=v, acceleration=a)
-    sequence, trace = demonstration_to_keyframes(demo, LearningConfig(threshold=1e-9))
+    sequence, trace = _keyframes(demo, LearningConfig(threshold=1e-9))
     np.testing.assert_array_equal(sequence.sample_index, [0, 300])
     assert trace.max_errors[0] < 1e-12
-    np.testing.assert_allclose(reproduce_through(demo, [0, 300]).x, x, atol=1e-12)
+    np.testing.assert_allclose(_reproduce(demo, [0, 300]).x, x, atol=1e-12)
 
 
 @settings(max_examples=40, deadline=None)
@@ -66,7 +79,7 @@ def test_a_quintic_with_its_own_derivatives_is_reproduced_exactly_by_two_keyfram
 def test_conversion_always_ends_under_its_threshold(n, seed, threshold, noise):
     t, x = _wavy(n, seed, noise)
     demo = Demonstration(t, x)
-    sequence, trace = demonstration_to_keyframes(demo, LearningConfig(threshold=threshold))
+    sequence, trace = _keyframes(demo, LearningConfig(threshold=threshold))
     assert trace.max_errors[-1] <= threshold
     assert np.all(trace.max_errors[:-1] > threshold)
     assert _weighted_max_error(demo, sequence.sample_index) <= threshold
@@ -76,7 +89,7 @@ def test_conversion_always_ends_under_its_threshold(n, seed, threshold, noise):
 def test_every_step_of_the_trace_can_be_reproduced_with_its_error():
     t, x = _wavy(600, seed=3, noise=1e-3)
     demo = Demonstration(t, x)
-    _, trace = demonstration_to_keyframes(demo, LearningConfig(threshold=2e-3))
+    _, trace = _keyframes(demo, LearningConfig(threshold=2e-3))
     assert trace.n_iterations >= 3
     for iteration, (indices, error) in enumerate(trace.iterations):
         assert len(indices) == 2 + iteration
@@ -87,8 +100,8 @@ def test_every_step_of_the_trace_can_be_reproduced_with_its_error():
 def test_the_added_sample_is_the_worst_one():
     t, x = _wavy(300, seed=4)
     demo = Demonstration(t, x)
-    _, trace = demonstration_to_keyframes(demo, LearningConfig(threshold=1e-3))
-    first = reproduce_through(demo, trace.indices_at(0))
+    _, trace = _keyframes(demo, LearningConfig(threshold=1e-3))
+    first = _reproduce(demo, trace.indices_at(0))
     assert trace.added_indices[0] == int(np.argmax(np.linalg.norm(first.x - demo.x, axis=1)))
 
 
@@ -96,7 +109,7 @@ def test_weights_scale_the_error_and_a_zero_weight_ignores_a_dimension():
     rng = np.random.default_rng(5)
     t = np.arange(480) / 240.0
     x = np.column_stack([0.1 * t, 0.05 * np.sin(40 * t) + rng.normal(scale=0.01, size=480)])
-    sequence, _ = demonstration_to_keyframes(Demonstration(t, x), LearningConfig(threshold=1e-4, weights=(1.0, 0.0)))
+    sequence, _ = _keyframes(Demonstration(t, x), LearningConfig(threshold=1e-4, weights=(1.0, 0.0)))
     assert sequence.n_keyframes == 2
     trace_1 = trajectory_to_keyframes(t, x, np.zeros_like(x), np.zeros_like(x), 1e-3, weights=[1.0, 1.0])
     trace_3 = trajectory_to_keyframes(t, x, np.zeros_like(x), np.zeros_like(x), 3e-3, weights=[3.0, 3.0])
@@ -117,7 +130,7 @@ def _hybrid():
 
 def test_hybrid_demos_keep_marked_keyframes_and_convert_each_segment():
     demo = _hybrid()
-    sequence, trace = demonstration_to_keyframes(demo, LearningConfig(threshold=1e-3))
+    sequence, trace = _keyframes(demo, LearningConfig(threshold=1e-3))
     index = list(sequence.sample_index)
     for kept in (0, 1, 100, 101, 102, 103, 104, 183):
         assert kept in index
@@ -140,7 +153,7 @@ def test_hybrid_demos_keep_marked_keyframes_and_convert_each_segment():
 def test_a_keyframe_demo_is_its_keyframes_with_zero_velocity():
     t = np.array([0.0, 2.0, 5.0])
     x = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.0]])
-    sequence, trace = demonstration_to_keyframes(Demonstration(t, x, keyframe=np.ones(3, bool)))
+    sequence, trace = _keyframes(Demonstration(t, x, keyframe=np.ones(3, bool)))
     np.testing.assert_array_equal(sequence.x, x)
     np.testing.assert_array_equal(sequence.velocity, 0.0)
     assert not sequence.from_trajectory.any() and not sequence.timed_interval.any()
@@ -150,7 +163,7 @@ def test_a_keyframe_demo_is_its_keyframes_with_zero_velocity():
 def test_measured_derivatives_are_used_where_the_demo_carries_them():
     t, x = _wavy(200, seed=7)
     v = np.full_like(x, 0.25)
-    sequence, _ = demonstration_to_keyframes(Demonstration(t, x, velocity=v, acceleration=np.zeros_like(x)))
+    sequence, _ = _keyframes(Demonstration(t, x, velocity=v, acceleration=np.zeros_like(x)))
     np.testing.assert_array_equal(sequence.velocity, 0.25)
 
 
@@ -162,7 +175,7 @@ def test_cost_grows_about_linearly_with_trajectory_length():
         best = np.inf
         for _ in range(3):
             start = time.perf_counter()
-            sequence, _ = demonstration_to_keyframes(demo, LearningConfig(threshold=1e-3))
+            sequence, _ = _keyframes(demo, LearningConfig(threshold=1e-3))
             best = min(best, time.perf_counter() - start)
         return best, sequence.n_keyframes
 
@@ -180,8 +193,8 @@ def test_bad_arguments_are_rejected():
         trajectory_to_keyframes(t, x, x, x, 0.1, weights=[1.0, 1.0])
     with pytest.raises(ValueError, match="velocity"):
         trajectory_to_keyframes(t, x, x[:5], x, 0.1)
-    _, trace = demonstration_to_keyframes(Demonstration(t, x))
+    _, trace = _keyframes(Demonstration(t, x))
     with pytest.raises(ValueError, match="iteration"):
         trace.indices_at(trace.n_iterations + 1)
     with pytest.raises(ValueError, match="indices"):
-        reproduce_through(Demonstration(t, x), [1, 9])
+        _reproduce(Demonstration(t, x), [1, 9])
