@@ -47,6 +47,10 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.signal import fftconvolve
 
 #: σ (seconds) = SIGMA_TIMES_CUTOFF / cut-off (Hz), the −3 dB relation.
+PAPER_CUTOFF_HZ = 2.0
+"""The paper's cut-off (§5.2.2: "a Gaussian filter with the cut-off frequency
+chosen as 2Hz"), Hz; the default of ``klfd.LearningConfig.cutoff_hz``."""
+
 SIGMA_TIMES_CUTOFF = math.sqrt(math.log(2.0)) / (2.0 * math.pi)
 
 
@@ -117,7 +121,7 @@ def _smooth_in_time(t, x, cutoff_hz):
     return x_bar + delta * (v_bar + 0.5 * delta * a_bar), v_bar + delta * a_bar, a_bar
 
 
-def gaussian_smooth(t, x, cutoff_hz: float = 2.0) -> np.ndarray:
+def gaussian_smooth(t, x, cutoff_hz: float) -> np.ndarray:
     """Low-pass ``x`` with a Gaussian whose −3 dB point is ``cutoff_hz``.
 
     Parameters
@@ -127,7 +131,7 @@ def gaussian_smooth(t, x, cutoff_hz: float = 2.0) -> np.ndarray:
     x : array-like, shape (n,) or (n, d)
         Samples; each column is filtered independently.
     cutoff_hz : float
-        Cut-off frequency in Hz (the paper uses 2 Hz).
+        Cut-off frequency in Hz (the paper uses :data:`PAPER_CUTOFF_HZ`).
 
     Returns
     -------
@@ -148,7 +152,7 @@ def time_derivative(t, x) -> np.ndarray:
     return np.gradient(x, t, axis=0, edge_order=1 if t.size < 3 else 2)
 
 
-def smoothed_derivatives(t, x, cutoff_hz: float = 2.0):
+def smoothed_derivatives(t, x, cutoff_hz: float):
     """Smoothed positions with their first and second time derivatives (§4.1).
 
     Positions, times and their derivatives are smoothed and evaluated at the

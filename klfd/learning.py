@@ -28,6 +28,7 @@ import numpy as np
 from klfd.clustering.cluster_methods import check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
+from klfd.filtering import PAPER_CUTOFF_HZ
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
 from klfd.spd import DEFAULT_RATE_HZ, SPD
@@ -60,7 +61,8 @@ class LearningConfig:
         Per-dimension factors of the Euclidean distance (conversion error,
         DTW cost, keyframe-speed distance); None = all ones.
     cutoff_hz : float or None
-        Gaussian filter cut-off (§5.2.2: 2 Hz); None = no smoothing.
+        Gaussian filter cut-off, Hz (§5.2.2: ``klfd.filtering.PAPER_CUTOFF_HZ``,
+        2 Hz); None = no smoothing.
     keyframe_speed : float
         Weighted state units per second; duration of intervals no trajectory
         demonstrates (§4.3 "constant average velocity").
@@ -85,7 +87,7 @@ class LearningConfig:
 
     threshold: float = 0.01
     weights: tuple[float, ...] | None = None
-    cutoff_hz: float | None = 2.0
+    cutoff_hz: float | None = PAPER_CUTOFF_HZ
     keyframe_speed: float = 0.1
     min_keyframe_duration: float = 0.05
     cluster_distance_threshold: float | None = None

@@ -60,7 +60,7 @@ def _segment_motion(t, x, v, a, cutoff_hz):
 
 def smooth_demonstration(
     demo: Demonstration,
-    cutoff_hz: float | None = 2.0,
+    cutoff_hz: float | None,
     quaternion_start: int | None = None,
 ) -> Demonstration:
     """The demonstration smoothed per trajectory segment, with velocity and
@@ -70,7 +70,7 @@ def smooth_demonstration(
     ----------
     demo : klfd.Demonstration, n samples × d
     cutoff_hz : float or None
-        Gaussian cut-off in Hz (paper: 2 Hz); None = no smoothing.
+        Gaussian cut-off in Hz (``klfd.LearningConfig.cutoff_hz``); None = no smoothing.
     quaternion_start : int, optional
         Column of an x-y-z-w quaternion to renormalise after smoothing.
 
@@ -124,7 +124,7 @@ def with_continuous_quaternions(demo: Demonstration, quaternion_start: int, refe
     )
 
 
-def prepare_demonstrations(demos, cutoff_hz=2.0, quaternion_start=None) -> list[Demonstration]:
+def prepare_demonstrations(demos, cutoff_hz: float | None, quaternion_start: int | None = None) -> list[Demonstration]:
     """Sign continuity (within and across, reference from the first
     demonstration) then smoothing, for a list of demonstrations."""
     prepared = list(demos)
