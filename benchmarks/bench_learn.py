@@ -10,8 +10,9 @@ varied per demo in place and timing) and a unit x-y-z-w quaternion turning
 with it, plus sensor noise (0.5 mm, 0.001 per quaternion component). One
 demo writes its quaternions with the other sign from the middle on.
 
-Configuration: threshold 5 mm, weights 1 for position and 0.1 for the
-quaternion components, 2 Hz cut-off, quaternion at column 3.
+Configuration: the robot preset (``workstation.presets.ROBOT``): threshold
+5 mm, weights 1 for position and 0.1 for the quaternion components, 2 Hz
+cut-off, quaternion at column 3.
 
 Timed: ``klfd.learn_stages`` (preprocess → conversion → alignment →
 clustering → statistics) under ``threadpoolctl.threadpool_limits(1)``, after
@@ -36,15 +37,16 @@ from threadpoolctl import threadpool_limits
 
 from klfd.conversion import demonstration_to_keyframes
 from klfd.demonstration import Demonstration
-from klfd.learning import LearningConfig, learn_stages
+from klfd.learning import learn_stages
 from klfd.preprocessing import prepare_demonstrations
+from workstation.presets import ROBOT
 
 SEED = 0
 RATE_HZ = 240.0
 SECONDS = 10.0
 N_DEMOS = 6
 TARGET_SECONDS = 0.100
-CONFIG = LearningConfig(threshold=0.005, weights=(1, 1, 1, 0.1, 0.1, 0.1, 0.1), cutoff_hz=2.0, quaternion_start=3)
+CONFIG = ROBOT
 
 # via points of a scoop in the bowl frame: above, dip in, drag, lift, above the side (m)
 VIA_POSITIONS = np.array([[0.0, -0.15, 0.20], [0.0, -0.06, 0.05], [0.0, 0.05, 0.03], [0.0, 0.10, 0.12], [0.05, 0.0, 0.25]])
@@ -106,7 +108,8 @@ def time_conversion_scaling(repetitions: int):
     for factor in (1, 4, 16):
         rng = np.random.default_rng(SEED)
         samples = int(SECONDS * RATE_HZ) * factor
-        demo = prepare_demonstrations([robot_demonstration(rng, samples, RATE_HZ * factor)], 2.0, 3)[0]
+        demo = prepare_demonstrations([robot_demonstration(rng, samples, RATE_HZ * factor)], CONFIG.cutoff_hz,
+                                      CONFIG.quaternion_start)[0]
         seconds = []
         for _ in range(repetitions):
             start = time.thread_time()

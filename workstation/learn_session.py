@@ -17,19 +17,10 @@ Preprocessing (§5.2.2): the reader gives the tool pose in the goal object's
 frame; ``klfd.learn_stages`` applies the Gaussian filter (``cutoff_hz``, 2 Hz)
 and quaternion sign continuity.
 
-Robot learning parameters (:class:`LearnSettings`; the paper gives no
-numbers, "determined empirically"):
-
-- state ``[px, py, pz, qx, qy, qz, qw]``, ``quaternion_start`` = 3;
-- weights 1 on positions (metres) and ``quaternion_weight`` = 0.1 on each
-  quaternion component; a rotation by θ changes the quaternion by
-  |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
-- ``threshold`` = 0.005: conversion stops when the spline through the
-  keyframes stays within 5 mm (or ≈ 5.7° of tool orientation, or a mix) of
-  the smoothed demonstration;
-- ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
-  times (keyframe demonstrations, §4.3);
-- no cluster distance threshold (the paper's plain connected components).
+Learning parameters: ``LearnSettings.learning``, by default the robot
+preset (``workstation.presets.ROBOT``, whose docstring gives the choices:
+state ``[px, py, pz, qx, qy, qz, qw]``, threshold 5 mm, quaternion weight
+0.1, keyframe speed 0.1 m/s).
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -45,27 +36,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from klfd.errors import UserError
+from klfd.learning import LearningConfig
+from workstation.presets import ROBOT
 
 
 @dataclass(frozen=True)
 class LearnSettings:
-    """Parameters of ``klfd learn`` (module docstring explains the choices)."""
+    """Parameters of ``klfd learn``: the learning configuration of the SPD
+    (``learning``, the robot preset by default), the GMM+GMR baseline's
+    largest number of components and its seed, and whether to write
+    ``learn.rrd``; checked on creation."""
 
-    threshold: float = 0.005
-    quaternion_weight: float = 0.1
-    cutoff_hz: float | None = 2.0
-    keyframe_speed: float = 0.1
+    learning: LearningConfig = ROBOT
     gmm_components: int = 10
     gmm_seed: int = 0
     write_recording: bool = True
 
-    def learning_config(self):
-        """The ``klfd.LearningConfig`` for 7-D robot states."""
-        from klfd import LearningConfig
-
-        w = float(self.quaternion_weight)
-        return LearningConfig(threshold=self.threshold, weights=(1.0, 1.0, 1.0, w, w, w, w), cutoff_hz=self.cutoff_hz,
-                              keyframe_speed=self.keyframe_speed, quaternion_start=3)
+    def __post_init__(self) -> None:
+        count = self.gmm_components
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"LearnSettings.gmm_components: expected a positive integer, got {count!r}")
 
 
 @dataclass
@@ -132,7 +122,8 @@ def fit_baseline(stages, settings: LearnSettings):
         return None, f"GMM+GMR needs at least two trajectory demonstrations; this is {what} ({'/'.join(kinds)})"
     samples = min(demo.n_samples for demo in trajectories)
     components = max(1, min(settings.gmm_components, samples // 2))
-    return GMMGMR(n_components=components, seed=settings.gmm_seed, quaternion_start=3).fit(trajectories), None
+    return GMMGMR(n_components=components, seed=settings.gmm_seed,
+                  quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
 def _robot_context(first):
@@ -169,7 +160,7 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
         temporary = partial_path(path)
         rec = new_recording("learn")
         rec.save(str(temporary), default_blueprint=default)
-        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.cutoff_hz} Hz "
+        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.learning.cutoff_hz} Hz "
                  f"Gaussian filter); robot shown replaying {result.used[0].path.name}"]
         notes += [f"warning: {line}" for line in result.skipped + result.notes]
         try:
@@ -199,7 +190,7 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.seconds["read"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
-    result.stages = learn_stages([r.demonstration for r in result.used], settings.learning_config())
+    result.stages = learn_stages([r.demonstration for r in result.used], settings.learning)
     result.seconds["KLfD"] = time.perf_counter() - clock
     clock = time.perf_counter()
     result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)

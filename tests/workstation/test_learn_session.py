@@ -207,4 +207,5 @@ def test_headless_screenshot_of_learn_rrd_with_its_blueprint_is_not_blank(learne
                                                ("--quaternion-weight", "-0.5"), ("--gmm-components", "0")])
 def test_bad_parameters_are_named_before_anything_is_read(tmp_path, capsys, option, value):
     code, _, err = _learn(capsys, tmp_path / "not-even-a-session", option, value)
-    assert code == 2 and err.startswith(f"klfd learn: {option}: expected") and len(err.strip().splitlines()) == 1
+    assert code == 2 and err.startswith(f"klfd learn: {option}: ") and "expected" in err
+    assert len(err.strip().splitlines()) == 1

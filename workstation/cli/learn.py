@@ -18,23 +18,30 @@ EXAMPLES = """examples:
   klfd learn runs/pour --no-recording               # models only
   klfd view runs/scoop/learn.rrd --web              # then look at every stage
 
-parameters (robot states [px py pz qx qy qz qw] in the object frame):
-  --threshold 0.005 weighted units: 5 mm of position, or about 5.7 degrees of
-  tool orientation with --quaternion-weight 0.1 (|dq| ~ angle/2).
+parameters (robot states [px py pz qx qy qz qw] in the object frame): the
+robot preset of workstation/presets.py; --threshold 0.005 weighted units is
+5 mm of position, or about 5.7 degrees of tool orientation with
+--quaternion-weight 0.1 (|dq| ~ angle/2).
 """
 
 
 def configure(parser) -> None:
+    from workstation.learn_session import LearnSettings
+    from workstation.presets import ROBOT, ROBOT_QUATERNION_WEIGHT
+
     parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
-    parser.add_argument("--threshold", type=float, default=0.005,
-                        help="conversion error threshold, weighted units (default 0.005)")
-    parser.add_argument("--quaternion-weight", type=float, default=0.1,
-                        help="weight of each quaternion component against metres (default 0.1)")
-    parser.add_argument("--cutoff-hz", type=float, default=2.0, help="Gaussian filter cut-off in Hz (default 2)")
-    parser.add_argument("--keyframe-speed", type=float, default=0.1,
-                        help="weighted units per second between untimed keyframes (default 0.1)")
-    parser.add_argument("--gmm-components", type=int, default=10, help="GMM components (default 10)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the GMM initialisation (default 0)")
+    parser.add_argument("--threshold", type=float, default=None,
+                        help=f"conversion error threshold, weighted units (default {ROBOT.threshold:g})")
+    parser.add_argument("--quaternion-weight", type=float, default=None,
+                        help=f"weight of each quaternion component against metres (default {ROBOT_QUATERNION_WEIGHT:g})")
+    parser.add_argument("--cutoff-hz", type=float, default=None,
+                        help=f"Gaussian filter cut-off in Hz (default {ROBOT.cutoff_hz:g})")
+    parser.add_argument("--keyframe-speed", type=float, default=None,
+                        help=f"weighted units per second between untimed keyframes (default {ROBOT.keyframe_speed:g})")
+    parser.add_argument("--gmm-components", type=int, default=LearnSettings.gmm_components,
+                        help=f"GMM components (default {LearnSettings.gmm_components})")
+    parser.add_argument("--seed", type=int, default=LearnSettings.gmm_seed,
+                        help=f"seed of the GMM initialisation (default {LearnSettings.gmm_seed})")
     parser.add_argument("--no-recording", action="store_true", help="do not write learn.rrd")
 
 
@@ -42,22 +49,22 @@ def run(args) -> int:
     import sys
 
     from klfd.errors import UserError
+    from workstation.cli.learning_options import with_options
     from workstation.learn_session import LearnSettings, learn_session
+    from workstation.presets import ROBOT, robot_weights
 
-    import math
-
-    if args.gmm_components < 1:
-        raise UserError(f"--gmm-components: expected a positive integer, got {args.gmm_components}")
-    if not (math.isfinite(args.quaternion_weight) and args.quaternion_weight >= 0):
-        raise UserError(f"--quaternion-weight: expected a non-negative number, got {args.quaternion_weight}")
-    for option in ("threshold", "cutoff_hz", "keyframe_speed"):
-        value = getattr(args, option)
-        if not (math.isfinite(value) and value > 0):
-            raise UserError(f"--{option.replace('_', '-')}: expected a positive number, got {value}")
-    settings = LearnSettings(threshold=args.threshold, quaternion_weight=args.quaternion_weight,
-                             cutoff_hz=args.cutoff_hz, keyframe_speed=args.keyframe_speed,
-                             gmm_components=args.gmm_components, gmm_seed=args.seed,
-                             write_recording=not args.no_recording)
+    weights = None if args.quaternion_weight is None else robot_weights(args.quaternion_weight)
+    learning = with_options(ROBOT, {
+        "--threshold": ("threshold", args.threshold),
+        "--quaternion-weight": ("weights", weights),
+        "--cutoff-hz": ("cutoff_hz", args.cutoff_hz),
+        "--keyframe-speed": ("keyframe_speed", args.keyframe_speed),
+    })
+    try:
+        settings = LearnSettings(learning=learning, gmm_components=args.gmm_components, gmm_seed=args.seed,
+                                 write_recording=not args.no_recording)
+    except ValueError as error:  # the only field LearnSettings itself checks
+        raise UserError(f"--gmm-components: {error}") from None
     result = learn_session(args.directory, settings)
     for line in result.skipped:
         print(f"klfd learn: warning: {line}", file=sys.stderr)

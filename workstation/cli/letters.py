@@ -44,7 +44,8 @@ def configure(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated teacher and of GMM initialisation (default 0)")
     parser.add_argument("--letters", default=None, metavar="L,L", help="comma-separated subset of letters (default all of the source)")
     parser.add_argument("--demos", type=int, default=4, help="simulated demonstrations per letter and type (default 4, as in the paper)")
-    parser.add_argument("--threshold", type=float, default=None, metavar="PX", help="conversion threshold in pixels (default 4)")
+    parser.add_argument("--threshold", type=float, default=None, metavar="PX",
+                        help="conversion threshold in pixels (default: the letters preset's)")
     parser.add_argument("--cluster-distance-threshold", type=float, default=None, metavar="PX",
                         help="split clusters whose keyframes are farther apart (§4.2.1; default off, as in the paper)")
     parser.add_argument("--clustering", default="connected", metavar="NAME[,NAME]",
@@ -57,8 +58,6 @@ def configure(parser) -> None:
 
 
 def _config(args):
-    import dataclasses
-
     from klfd.errors import UserError
     from workstation.letters.experiment import ExperimentConfig
 
@@ -77,24 +76,20 @@ def _config(args):
         unknown = [letter for letter in letters if letter not in LASA_LETTERS]
         if unknown:
             raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_LETTERS)}")
-    from klfd.clustering.cluster_methods import CLUSTERINGS, check_clustering
+    from klfd.clustering.cluster_methods import CLUSTERINGS
+    from workstation.cli.learning_options import with_options
+    from workstation.presets import LETTERS as LETTERS_PRESET
 
     clusterings = tuple(p.strip() for p in args.clustering.split(",") if p.strip())
     unknown = [name for name in clusterings if name not in CLUSTERINGS]
     if not clusterings or unknown or len(set(clusterings)) != len(clusterings):
         raise UserError(f"--clustering: expected distinct names among {', '.join(CLUSTERINGS)}, got {args.clustering!r}")
-    if args.cluster_distance_threshold is not None:
-        try:
-            check_clustering(clusterings[0], args.cluster_distance_threshold, "--clustering")
-        except ValueError as error:
-            raise UserError(str(error)) from None
-    config = ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed, clusterings=clusterings)
-    if args.threshold is not None:
-        config = dataclasses.replace(config, threshold_px=args.threshold)
-    if args.cluster_distance_threshold is not None:
-        config = dataclasses.replace(config, cluster_distance_px=args.cluster_distance_threshold)
-    config.learning_config()  # validates the learning parameters before any work
-    return config
+    learning = with_options(LETTERS_PRESET, {
+        "--clustering": ("clustering", clusterings[0]),
+        "--threshold": ("threshold", args.threshold),
+        "--cluster-distance-threshold": ("cluster_distance_threshold", args.cluster_distance_threshold),
+    })
+    return ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed, learning=learning, clusterings=clusterings)
 
 
 def run(args) -> int:

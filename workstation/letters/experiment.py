@@ -20,7 +20,8 @@ Two ways of scoring, by source:
   skeleton path. Rows: one per held-out ``i`` and method, ``demo = i``.
 
 The learning parameters are the experiment's, fixed for every letter
-(:class:`ExperimentConfig`); the paper says only that they were chosen
+(``ExperimentConfig.learning``, by default the letters preset of
+``workstation.presets``); the paper says only that they were chosen
 empirically, per domain.
 
 Clusterings. ``ExperimentConfig.clusterings`` names one or more ways of
@@ -39,8 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.learning import LearningConfig
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.teacher import MouseTeacherModel
+from workstation.presets import LETTERS as LETTERS_PRESET
 
 COLUMNS = ("letter", "input", "method", "demo", "cost")
 METHODS = ("demos", "klfd", "gmm_gmr")
@@ -64,21 +67,17 @@ class ExperimentConfig:
         Simulated demonstrations per letter and type (the paper: 4).
     seed : int
         Seed of the simulated teacher and of GMM initialisation.
-    threshold_px : float
-        §4.1 conversion threshold, pixels: 4 px, about a tenth of the
-        38-px stroke.
-    keyframe_speed_px_s : float
-        §4.3 average speed for keyframe intervals, pixels per second: 250,
-        a typical speed of careful mouse drawing.
-    cluster_distance_px : float or None
-        §4.2.1's distance threshold splitting coarse clusters, pixels; None
-        (the paper's method: plain connected components). Applies to the
-        clusterings that take one ("connected", "ordered-split").
+    learning : klfd.LearningConfig
+        The learning parameters, the same for every letter; default the
+        letters preset (``workstation.presets.LETTERS``: threshold 4 px,
+        keyframe speed 250 px/s, the paper's 2 Hz filter, no cluster
+        distance threshold). Its ``clustering`` gives way to each of
+        ``clusterings`` in turn, and its ``cluster_distance_threshold``
+        (pixels) goes only to the clusterings that take one ("connected",
+        "ordered-split").
     clusterings : tuple of str
         Keyframe clusterings to learn with (module docstring); the first is
         the experiment's KLfD. Default ("connected",), the paper's §4.2.
-    cutoff_hz : float
-        Gaussian smoothing cut-off (the paper's 2 Hz).
     gmm_components : tuple of int
         Candidate numbers of components of the GMM+GMR baseline; the one
         with the lowest BIC on the aligned data is kept, as Calinon et al.
@@ -95,11 +94,8 @@ class ExperimentConfig:
     letters: tuple[str, ...] | None = None
     n_demos: int = 4
     seed: int = 0
-    threshold_px: float = 4.0
-    keyframe_speed_px_s: float = 250.0
-    cluster_distance_px: float | None = None
+    learning: LearningConfig = LETTERS_PRESET
     clusterings: tuple[str, ...] = ("connected",)
-    cutoff_hz: float = 2.0
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
     teacher: MouseTeacherModel = field(default_factory=MouseTeacherModel)
@@ -118,17 +114,15 @@ class ExperimentConfig:
             check_clustering(clustering, None, "ExperimentConfig.clusterings")
         object.__setattr__(self, "clusterings", clusterings)
 
-    def learning_config(self, clustering: str | None = None):
+    def learning_config(self, clustering: str | None = None) -> LearningConfig:
         """The ``klfd.LearningConfig`` of ``clustering`` (default the first of
-        ``clusterings``); the distance threshold goes only to clusterings
-        that take one."""
+        ``clusterings``): :attr:`learning` with that clustering, and its
+        distance threshold only for clusterings that take one."""
         from klfd.clustering.cluster_methods import WITH_DISTANCE_THRESHOLD
-        from klfd.learning import LearningConfig
 
         clustering = self.clusterings[0] if clustering is None else clustering
-        threshold = self.cluster_distance_px if clustering in WITH_DISTANCE_THRESHOLD else None
-        return LearningConfig(threshold=self.threshold_px, keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
-                              cluster_distance_threshold=threshold, clustering=clustering)
+        threshold = self.learning.cluster_distance_threshold if clustering in WITH_DISTANCE_THRESHOLD else None
+        return self.learning.replace(clustering=clustering, cluster_distance_threshold=threshold)
 
 
 @dataclass(eq=False)
