@@ -13,18 +13,20 @@ of a few trials usually are; it is NaN for a single trial.
 
 from __future__ import annotations
 
-import platform
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from klfd.atomic_files import replacing
+from recorder.files.versions import software_versions
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source"]
-VERSION_COLUMNS = ["version_klfd", "version_python", "version_numpy", "version_pybullet"]
+VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "python", "version_numpy": "numpy",
+                    "version_pybullet": "pybullet"}
+"""Version column -> the distribution it names (``recorder.files.versions.package_version``)."""
+VERSION_COLUMNS = list(VERSION_PACKAGES)
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "gmm_gmr": "Learned skills (GMM+GMR)"}
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10.
 PAPER_TABLE_1 = {("scoop", "demos"): (38.4, 7.3), ("pour", "demos"): (26.2, 5.8),
@@ -32,18 +34,10 @@ PAPER_TABLE_1 = {("scoop", "demos"): (38.4, 7.3), ("pour", "demos"): (26.2, 5.8)
                  ("scoop", "gmm_gmr"): (37.8, 1.4), ("pour", "gmm_gmr"): (27.8, 2.3)}
 
 
-def software_versions() -> dict:
-    """Versions of the packages the numbers depend on (one value each)."""
-    def version(name: str) -> str:
-        try:
-            return metadata.version(name)
-        except metadata.PackageNotFoundError:
-            return "unknown"
-
-    import klfd
-
-    return {"version_klfd": klfd.__version__, "version_python": platform.python_version(),
-            "version_numpy": np.__version__, "version_pybullet": version("pybullet")}
+def version_columns() -> dict:
+    """The :data:`VERSION_COLUMNS` and their values (``recorder.files.versions``)."""
+    versions = software_versions(tuple(VERSION_PACKAGES.values()))
+    return {column: versions[name] for column, name in VERSION_PACKAGES.items()}
 
 
 def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFrame:
@@ -53,7 +47,7 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
                           "grams": float, "placement_error_m": float, "tracking_error_m": float,
                           "tracking_error_max_m": float, "completed": bool, "reason": str,
                           "source": str})
-    for name, value in (versions or software_versions()).items():
+    for name, value in (versions or version_columns()).items():
         frame[name] = value
     return frame
 

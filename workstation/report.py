@@ -15,7 +15,6 @@ import json
 import os
 from dataclasses import asdict
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +25,6 @@ PAPER_FIG14_NOTE = ("The paper gives Fig. 14 as bar charts without numbers; its 
                     "trajectories scores lower than GMM+GMR on all six letters and both lower than the "
                     "demonstrations, (b) the best input type is hybrid for P, B and D, keyframe for M and "
                     "trajectory for O and G.")
-
-
-def _version(name: str) -> str:
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return "not installed"
 
 
 def _relative(path: Path, run_dir: Path) -> str:
@@ -66,11 +58,12 @@ def _box_plot(frame, skill: str, path: Path) -> Path | None:
 
 
 def _run_section(run_dir: Path, profile, stages: dict, skills) -> list:
-    from evaluation.report import software_versions
+    from evaluation.report import version_columns
+    from recorder.files.versions import package_version
 
-    versions = dict(software_versions())
-    versions.update({"version_rerun_sdk": _version("rerun-sdk"), "version_mcap": _version("mcap"),
-                     "version_scipy": _version("scipy")})
+    versions = dict(version_columns())
+    versions.update({"version_rerun_sdk": package_version("rerun-sdk"), "version_mcap": package_version("mcap"),
+                     "version_scipy": package_version("scipy")})
     blocks = [("h2", "What was run"),
               ("p", f"Profile `{profile.name}` ({', '.join(f'{k}={v}' for k, v in asdict(profile).items() if k != 'name')}), "
                     f"report written {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}."),

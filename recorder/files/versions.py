@@ -1,4 +1,6 @@
-"""Software versions stored with every recording (session facts, §5.2.2 data)."""
+"""Software versions: stored with every recording (session facts, §5.2.2
+data), as columns of the metrics table (``evaluation.report``) and in the run
+report (``workstation.report``). The one place versions are looked up."""
 
 from __future__ import annotations
 
@@ -6,19 +8,26 @@ import platform
 from importlib import metadata
 
 PACKAGES = ("klfd-workstation", "numpy", "pybullet", "mcap", "mcap-ros2-support", "rerun-sdk")
+"""Distributions whose versions a recording stores."""
 
 
-def software_versions() -> dict[str, str]:
-    """``{"python": "3.11.7", "numpy": "2.4.0", ...}``; "unknown" where a
-    package's metadata is missing."""
-    versions = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "unknown"
-    if versions["klfd-workstation"] == "unknown":
-        import klfd  # noqa: PLC0415
+def package_version(name: str) -> str:
+    """Installed version of distribution ``name``; ``"python"`` gives the
+    interpreter's; "unknown" where the metadata is missing (for
+    ``klfd-workstation`` run from a source tree: ``klfd.__version__``)."""
+    if name == "python":
+        return platform.python_version()
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        if name == "klfd-workstation":
+            import klfd  # noqa: PLC0415
 
-        versions["klfd-workstation"] = klfd.__version__
-    return versions
+            return klfd.__version__
+        return "unknown"
+
+
+def software_versions(packages=PACKAGES) -> dict[str, str]:
+    """``{"python": "3.11.7", "klfd-workstation": "0.1.0", "numpy": "2.4.0", ...}``
+    for the interpreter and each of ``packages``."""
+    return {"python": package_version("python"), **{name: package_version(name) for name in packages}}
