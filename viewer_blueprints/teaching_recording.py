@@ -51,6 +51,7 @@ import numpy as np
 import rerun as rr
 
 from klfd.errors import UserError
+from recorder.daemon.loopback import loopback_address
 from viewer_blueprints.recording_files import finish, new_recording, partial_path
 from viewer_blueprints.robot_model import RobotModel
 
@@ -61,7 +62,6 @@ AXIS_LENGTH = 0.08
 #: Seconds of session clock between the last step before a world reset and
 #: the first one after it.
 RESET_GAP = 0.5
-LOOPBACK_HOSTS = {"127.0.0.1", "localhost", "::1"}
 
 _STATE_OF_EVENT = {
     "start": "recording",
@@ -77,11 +77,12 @@ _STATE_OF_EVENT = {
 
 def check_loopback_url(url: str) -> str:
     """Accept only ``rerun+http://127.0.0.1:PORT/proxy``-style URLs on the
-    loopback interface; raise :class:`UserError` otherwise."""
+    loopback interface (``recorder.daemon.loopback``); raise
+    :class:`UserError` otherwise."""
     parsed = urlparse(url)
     if parsed.scheme not in ("rerun", "rerun+http", "rerun+https") or parsed.path != "/proxy":
         raise UserError(f"viewer URL {url!r}: expected rerun+http://127.0.0.1:PORT/proxy")
-    if parsed.hostname not in LOOPBACK_HOSTS:
+    if loopback_address(parsed.hostname) is None:
         raise UserError(f"viewer URL {url!r}: only a viewer on 127.0.0.1 may be streamed to")
     return url
 

@@ -25,8 +25,8 @@ from pathlib import Path
 from urllib.parse import quote
 
 from klfd.errors import UserError
+from recorder.daemon.loopback import LOOPBACK
 
-LOOPBACK = "127.0.0.1"
 
 
 def has_display(environ=None) -> bool:

@@ -21,22 +21,23 @@ import socketserver
 import threading
 from pathlib import Path
 
+from recorder.daemon.loopback import loopback_address
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, ProtocolError, encode_message, error_reply, parse_request
 
 MAX_CLIENTS = 16
 
 
 def loopback_host(host: str) -> str:
-    """Return the numeric loopback address for ``host`` or raise ValueError."""
-    if host == "localhost":
-        return "127.0.0.1"
+    """Return the numeric loopback address for ``host`` or raise ValueError
+    naming the daemon's ``--host`` (``recorder.daemon.loopback``)."""
+    numeric = loopback_address(host)
+    if numeric is not None:
+        return numeric
     try:
-        address = ipaddress.ip_address(host)
+        ipaddress.ip_address(host)
     except ValueError:
         raise ValueError(f"--host {host!r}: the daemon listens on loopback only (127.0.0.1, ::1 or localhost)") from None
-    if not address.is_loopback:
-        raise ValueError(f"--host {host}: not a loopback address; the daemon listens on 127.0.0.1 or ::1 only")
-    return str(address)
+    raise ValueError(f"--host {host}: not a loopback address; the daemon listens on 127.0.0.1 or ::1 only")
 
 
 class _Handler(socketserver.StreamRequestHandler):
@@ -141,7 +142,7 @@ class ControlServer:
             cls = _TCPServer6 if ":" in numeric else _TCPServer
             self._server = cls((numeric, int(port)), _Handler)
             bound = self._server.server_address
-            if not ipaddress.ip_address(bound[0]).is_loopback:  # belt and braces
+            if loopback_address(bound[0]) is None:  # belt and braces
                 self._server.server_close()
                 raise RuntimeError(f"bound to non-loopback address {bound[0]}")
             self.address = (bound[0], bound[1])

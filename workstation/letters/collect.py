@@ -31,8 +31,9 @@ from pathlib import Path
 from klfd.errors import UserError
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import CANVAS_HEIGHT, CANVAS_WIDTH
+from recorder.daemon.loopback import LOOPBACK
 
-HOST = "127.0.0.1"
+HOST = LOOPBACK
 MAX_BODY_BYTES = 5_000_000
 """Largest demonstration accepted (about 100 000 pointer samples)."""
 
