@@ -157,22 +157,32 @@ def conjugate(q) -> np.ndarray:
     return q * np.array([-1.0, -1.0, -1.0, 1.0])
 
 
-def log_map(q, reference) -> np.ndarray:
-    """Rotation vectors (radians, shape (..., 3)) of ``reference⁻¹ ⊗ q`` (shortest way)."""
-    relative = multiply(conjugate(normalize(reference)), normalize(q))
-    relative = np.where(relative[..., 3:4] < 0.0, -relative, relative)
-    vector = relative[..., :3]
+def to_rotation_vector(q) -> np.ndarray:
+    """Rotation vectors (axis × angle, radians, shape (..., 3)) of unit
+    quaternions ``q`` (..., 4), the shortest way: angle in [0, π]."""
+    q = np.asarray(q, dtype=float)
+    q = np.where(q[..., 3:4] < 0.0, -q, q)
+    vector = q[..., :3]
     sin_half = np.linalg.norm(vector, axis=-1, keepdims=True)
-    angle = 2.0 * np.arctan2(sin_half, relative[..., 3:4])
+    angle = 2.0 * np.arctan2(sin_half, q[..., 3:4])
     scale = np.where(sin_half > 1e-12, angle / np.maximum(sin_half, 1e-300), 2.0)
     return vector * scale
 
 
-def exp_map(rotation_vector, reference) -> np.ndarray:
-    """Inverse of :func:`log_map`: ``reference ⊗ exp(rotation_vector)``, shape (..., 4)."""
+def from_rotation_vector(rotation_vector) -> np.ndarray:
+    """Unit quaternions (..., 4) of rotation vectors (axis × angle, radians, (..., 3))."""
     rotation_vector = np.asarray(rotation_vector, dtype=float)
     angle = np.linalg.norm(rotation_vector, axis=-1, keepdims=True)
     half = 0.5 * angle
     scale = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-300), 0.5)
-    delta = np.concatenate((rotation_vector * scale, np.cos(half)), axis=-1)
-    return multiply(normalize(reference), delta)
+    return np.concatenate((rotation_vector * scale, np.cos(half)), axis=-1)
+
+
+def log_map(q, reference) -> np.ndarray:
+    """Rotation vectors (radians, shape (..., 3)) of ``reference⁻¹ ⊗ q`` (shortest way)."""
+    return to_rotation_vector(multiply(conjugate(normalize(reference)), normalize(q)))
+
+
+def exp_map(rotation_vector, reference) -> np.ndarray:
+    """Inverse of :func:`log_map`: ``reference ⊗ exp(rotation_vector)``, shape (..., 4)."""
+    return multiply(normalize(reference), from_rotation_vector(rotation_vector))

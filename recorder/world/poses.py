@@ -8,9 +8,10 @@ pose in the object frame, the result is the tool pose in the base frame.
 The ``*_scalar`` functions work on plain tuples of floats: the world calls them
 every physics step, where numpy's per-call overhead would dominate; they do
 the same arithmetic in the same order as the array versions, so both give
-bit-identical results. ``quaternion_multiply`` and ``quaternion_conjugate``
-are ``klfd.quaternion.multiply`` and ``conjugate`` under the names the
-teaching side uses.
+bit-identical results. ``quaternion_multiply``, ``quaternion_conjugate``,
+``quaternion_from_rotvec`` and ``rotvec_from_quaternion`` are
+``klfd.quaternion.multiply``, ``conjugate``, ``from_rotation_vector`` and
+``to_rotation_vector`` under the names the teaching side uses.
 """
 
 from __future__ import annotations
@@ -20,7 +21,9 @@ import math
 import numpy as np
 
 from klfd.quaternion import conjugate as quaternion_conjugate
+from klfd.quaternion import from_rotation_vector as quaternion_from_rotvec
 from klfd.quaternion import multiply as quaternion_multiply
+from klfd.quaternion import to_rotation_vector as rotvec_from_quaternion
 
 __all__ = [
     "IDENTITY_QUATERNION", "compose", "compose_scalar", "inverse", "inverse_scalar", "matrix_from_quaternion",
@@ -52,25 +55,6 @@ def matrix_from_quaternion(q) -> np.ndarray:
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def quaternion_from_rotvec(r) -> np.ndarray:
-    """Unit quaternion (..., 4) of rotation vectors ``r`` (..., 3) (axis × angle, rad)."""
-    r = np.asarray(r, dtype=float)
-    angle = np.linalg.norm(r, axis=-1, keepdims=True)
-    half = 0.5 * angle
-    scale = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-300), 0.5)
-    return np.concatenate([r * scale, np.cos(half)], axis=-1)
-
-
-def rotvec_from_quaternion(q) -> np.ndarray:
-    """Rotation vectors (..., 3) of unit quaternions (..., 4), angle in [0, π]."""
-    q = np.asarray(q, dtype=float)
-    q = np.where(q[..., 3:4] < 0.0, -q, q)
-    s = np.linalg.norm(q[..., :3], axis=-1, keepdims=True)
-    angle = 2.0 * np.arctan2(s, q[..., 3:4])
-    scale = np.where(s > 1e-12, angle / np.maximum(s, 1e-300), 2.0)
-    return q[..., :3] * scale
 
 
 def quaternion_from_euler(roll: float, pitch: float, yaw: float) -> np.ndarray:
