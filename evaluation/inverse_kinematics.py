@@ -9,7 +9,7 @@ into joint positions of the 7-DoF arm.
 Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
 
 - pybullet's ``calculateInverseKinematics`` misses by centimetres in one call
-  (``notes/sim.md``). Each sample is solved by repeating it, joints reset to
+  (``docs/simulation.md``). Each sample is solved by repeating it, joints reset to
   the previous answer each round, until the tool position is within
   ``converge_tolerance_m`` (1e-5 m) or ``max_rounds`` rounds have run. Each
   sample is warm-started from the previous sample's solution, so the arm

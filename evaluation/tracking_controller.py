@@ -16,7 +16,7 @@ follows it under torque control:
 - :class:`ComputedTorque`: τ = ID(q, q̇, q̈_ref + Kp (q_ref − q) + Kd (q̇_ref − q̇))
   with pybullet's inverse dynamics of the arm in the world's own client
   (tool mass included, bean load not). Kp 400, Kd 40 tracked to ~0.01 mm in
-  free space (``notes/sim.md``); joint friction motors must be off (the world's
+  free space (``docs/simulation.md``); joint friction motors must be off (the world's
   replay mode), since unmodelled friction cost 15–19 mm.
 - :func:`execute`: steps the world once per physics step with the torque and
   measures the tracking error, the tool position's distance (m) from the

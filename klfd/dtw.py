@@ -7,7 +7,7 @@ cost is the minimum, over monotone warping paths from ``(0, 0)`` to
 *sum* of local costs along the path (each step counted once, diagonals
 included). This is not the ``sqrt(Σ‖·‖²)`` variant some libraries use by
 default; it equals ``dtaidistance.dtw_cc.warping_path_ndim(...,
-inner_dist='euclidean')``.
+inner_dist='euclidean')`` (definitions and speeds measured: ``docs/performance.md``).
 
 Implementation: one compiled kernel (numba) sweeps the cost matrix row by
 row, keeping two rows of accumulated cost (O(m) floats) and, when the path

@@ -6,7 +6,7 @@
   --bind 127.0.0.1 ...``, serving the page and the data on the loopback
   interface only; the address to open is printed. (The Python
   ``serve_grpc`` / ``serve_web_viewer`` functions bind every interface and
-  are never used.)
+  are never used; ``docs/rerun-mcap.md``.)
 
 Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
 in its own process group; stopping (Ctrl-C) terminates the whole group,

@@ -33,7 +33,7 @@ quaternions of the end-effector", §5.2.2; the rest is ours):
   are context for viewers and change slowly, so they are written every
   ``context_period`` seconds (default 1/60 s), a visible parameter of
   :class:`RecordingConfig`.
-- Crash safety (``notes/rerun-mcap.md``): data reaches the file only when a
+- Crash safety (``docs/rerun-mcap.md``): data reaches the file only when a
   chunk is flushed, so the writer flushes every ``flush_period`` seconds of
   simulated time (default 0.5 s) and at every event. A clean close writes the
   summary, fsyncs and renames ``.part`` to ``.mcap``; a crash leaves the

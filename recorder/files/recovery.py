@@ -2,7 +2,7 @@
 
 A writer killed mid-demonstration leaves a file without summary or footer;
 seeking readers refuse it. Recovery is a streaming rewrite
-(``notes/rerun-mcap.md``): read records front to back with
+(``docs/rerun-mcap.md``): read records front to back with
 ``mcap.stream_reader.StreamReader``, copy schemas, channels, messages,
 metadata and attachments into a new file, and stop at the first incomplete
 or corrupt record. Everything flushed before the crash (at most

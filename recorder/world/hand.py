@@ -32,7 +32,7 @@ ZERO3 = (0.0, 0.0, 0.0)
 class HandConfig:
     """The virtual teacher's hand: a capped spring-damper on the tool frame.
 
-    Translation gains as measured under bean load (notes/sim.md). The
+    Translation gains as measured under bean load (docs/simulation.md). The
     rotational damping ``do`` must stay below about ``2·I/dt`` for the
     explicit external torque to be stable, where I ≈ 0.0015 kg m² is the
     inertia of the last joint with the spoon: 1.5 N m s/rad made the wrist

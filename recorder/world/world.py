@@ -26,7 +26,7 @@ compensated, nothing more is said):
   towards ``hand_target`` with a capped spring-damper force and torque.
 
 Determinism: ``fixedTimeStep`` and ``deterministicOverlappingPairs=1``; the
-same config and seed give bit-identical states. The seed enters only the
+same config and seed give bit-identical states (``docs/simulation.md``). The seed enters only the
 bean drop positions.
 
 Frames: the base frame is the arm's ``lbr_iiwa_link_0`` and coincides with
@@ -46,7 +46,7 @@ on plain floats (``recorder.world.poses.*_scalar``); bean counts come from
 and ``state(count_beans=False)`` skips them (the daemon counts only for the
 steps whose counts are recorded).
 
-Beyond the shared contract (additions only): ``WorldState.block_held``,
+Beyond ``reset`` / ``step`` / ``state`` (what every user of the world needs): ``WorldState.block_held``,
 ``block_orientation``, ``beans_counted_at``; ``state(count_beans=...)``;
 ``TeachingWorld.rest_pose`` / ``rest_q`` (the episode's start tool pose in
 the base frame and its joint angles), ``solve_ik``, ``tool_pose``,
