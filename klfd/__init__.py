@@ -16,8 +16,30 @@ Notation, used throughout the package:
   (Sequential Pose Distributions).
 - reproduction (§4.3): quintic splines between consecutive μ_k.
 
-The package is pure: it never imports pybullet, rerun or mcap. Names are
-loaded lazily so ``import klfd`` is cheap.
+Modules, by the paper's chain:
+
+- :mod:`klfd.demonstration` (§3), :mod:`klfd.keyframes`,
+  :mod:`klfd.trajectory`: the data types;
+- :mod:`klfd.filtering`, :mod:`klfd.quaternion`, :mod:`klfd.preprocessing`:
+  the 2 Hz Gaussian filter, quaternion sign continuity, derivatives (§4.1,
+  §5.2.2);
+- :mod:`klfd.quintic` (§4.3) and :mod:`klfd.conversion` (§4.1, trajectory
+  segments to keyframes);
+- :mod:`klfd.dtw` and :mod:`klfd.alignment` (§4.2, multi-sequence alignment);
+- :mod:`klfd.clustering` (§4.2, §4.2.1: connected components and the
+  alternatives);
+- :mod:`klfd.spd_estimation` and :mod:`klfd.spd` (§4.2, §4.3: the SPD model,
+  its reproduction and its file);
+- :mod:`klfd.learning`: the whole chain, ``LearningConfig``, ``learn``;
+- :mod:`klfd.gmm_gmr` (§6): the GMM+GMR baseline;
+- :mod:`klfd.metrics` (§5.1) and :mod:`klfd.letters` (§5.1): the letters
+  domain's data and scoring;
+- :mod:`klfd.atomic_files`, :mod:`klfd.versioned_documents`,
+  :mod:`klfd.errors`: writing files whole, file headers, user errors.
+
+The package is pure: it never imports pybullet, rerun, mcap or any package
+of the layers above it (``tests/test_layers.py``). Names are loaded lazily
+so ``import klfd`` is cheap.
 """
 
 from __future__ import annotations

@@ -22,6 +22,10 @@ Choices, where the paper is silent
   covariance of the whole state), after the members are put on the mean's
   hemisphere. :func:`log_map` / :func:`exp_map` give the rotation-vector
   (tangent) coordinates for anyone who wants a 3×3 orientation covariance.
+- *Rotation vectors.* :func:`to_rotation_vector` and
+  :func:`from_rotation_vector` (axis × angle, radians) are the project's one
+  conversion; the teaching side uses them under its own names
+  (``recorder.world.poses``).
 """
 
 from __future__ import annotations

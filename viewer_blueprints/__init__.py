@@ -19,5 +19,6 @@ Shared pieces: the robot from its URDF (:mod:`.robot_model`), geometry for
 display (:mod:`.display_geometry`), reading files back (:mod:`.rrd_contents`)
 and starting a viewer on 127.0.0.1 (:mod:`.viewer_process`).
 
-Everything over time is sent as columns (``send_columns``), never row by row.
+Everything over time is sent as columns (``send_columns``), never row by row
+(30–400× faster than a ``log`` per row, ``docs/rerun-mcap.md``).
 """

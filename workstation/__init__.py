@@ -1,6 +1,7 @@
 """The application: the ``klfd`` command line and the stage runners.
 
 - :mod:`workstation.cli`: the ``klfd`` command, one module per sub-command;
+- :mod:`.presets`: the learning configuration of each domain (robot, letters);
 - :mod:`.learn_session`: the robot learn stage (read a session, learn SPD and
   GMM+GMR, save, log ``learn.rrd``);
 - :mod:`.chain` and :mod:`.ledger`: ``klfd run``, the whole chain (teach →

@@ -19,15 +19,21 @@ Notation, used throughout the sub-package:
 - demonstration: a ``klfd.Demonstration`` with state ``[x, y]`` in pixels and
   time in seconds; clicks are keyframes, drag samples trajectory segments.
   Sources: the simulated mouse teacher (:mod:`klfd.letters.teacher`), files
-  saved by the browser page (:mod:`klfd.letters.demo_files`,
-  :mod:`workstation.letters.collect`), and LASA handwriting (:mod:`klfd.letters.lasa`).
-- experiment: learning and scoring every letter and input type
-  (:mod:`workstation.letters.experiment`), the Fig. 14 tables and findings
-  (:mod:`workstation.letters.summary`), figures (:mod:`workstation.letters.figures`) and
-  the result table files (:mod:`workstation.letters.results_files`).
+  saved by the browser page (:mod:`klfd.letters.demo_files`; the page itself
+  is :mod:`workstation.letters.collect`), and LASA handwriting
+  (:mod:`klfd.letters.lasa`).
+- scoring: ``klfd.normalized_dtw_cost`` (:mod:`klfd.metrics`) of a path
+  against the ground truth of :mod:`klfd.letters.skeleton`.
 
-The sub-package is pure (numpy, scipy, scikit-image, matplotlib): it never
-imports pybullet, rerun or mcap.
+Modules: :mod:`.geometry` (letter designs, templates), :mod:`.skeleton`
+(thinning, the depth-first ground-truth path), :mod:`.teacher` (the
+simulated mouse teacher, §5.1.2), :mod:`.demo_files` (collected
+demonstration files), :mod:`.lasa` (LASA handwriting shapes). The
+experiment that learns and scores every letter, its tables, figures and
+the collection page are the application's (:mod:`workstation.letters`).
+
+The sub-package is pure (numpy, scipy, scikit-image): it never imports
+pybullet, rerun or mcap.
 """
 
 from __future__ import annotations
