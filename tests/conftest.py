@@ -14,6 +14,14 @@ import pytest
 REPOSITORY = Path(__file__).resolve().parents[1]
 
 
+def pytest_collection_modifyitems(items):
+    """Every test that uses the taught and learned session below teaches a
+    session (the first one to run pays for it): marked slow."""
+    for item in items:
+        if "learned_small_scoop" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def _pristine_learned_small_scoop(tmp_path_factory):
     """``klfd teach sessions/scoop.toml --small`` then ``klfd learn --no-recording``, once per test run."""

@@ -259,6 +259,7 @@ def test_an_existing_recording_is_never_overwritten(recorded, tmp_path):
     assert (tmp_path / "001.mcap.part").read_bytes() == b"half a take"
 
 
+@pytest.mark.slow
 def test_beans_on_the_file_are_the_worlds_counts_at_their_steps(tmp_path):
     """Without observers the daemon counts beans only for the states that go
     to /beans; those counts equal the same pour played on a bare world and

@@ -41,6 +41,7 @@ def test_script_chunks_cut_at_events_and_hold_the_script_targets():
     np.testing.assert_allclose(np.array(targets), expected, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_streaming_through_the_api_reproduces_the_direct_run_exactly(tmp_path):
     """The same script played on a bare world (recorder.teacher.script_runner) and
     through the daemon ends in bit-identical states: the API adds nothing

@@ -105,6 +105,7 @@ def test_goal_constants_cover_every_skill_with_three_teaching_goals():
         assert len(goals) == 3 and EVALUATION_GOAL[skill] not in goals
 
 
+@pytest.mark.slow
 def test_keyframe_placement_demonstration_puts_the_block_on_the_target():
     goal = TEACHING_GOALS["place"][0]
     with TeachingWorld(WorldConfig(skill="place", goal_xy=goal, n_beans=0)) as w:
@@ -126,6 +127,7 @@ def test_a_short_scoop_gathers_beans_and_keeps_them():
         assert run.final.beans_in_cup == 0
 
 
+@pytest.mark.slow
 def test_pour_moves_most_of_the_spoon_load_into_the_cup():
     goal = EVALUATION_GOAL["pour"]
     with TeachingWorld(WorldConfig(skill="pour", goal_xy=goal, spoon_load=24, settle_time=0.3)) as w:
