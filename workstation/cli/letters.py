@@ -35,15 +35,19 @@ RESULT_FILES = ("letters.csv", "letters.parquet", "letters.rrd")
 
 
 def configure(parser) -> None:
+    from workstation.letters.experiment import ExperimentConfig
+
     parser.add_argument("action", nargs="?", choices=("run", "collect"), default="run",
                         help="run the experiment (default) or collect demonstrations in the browser")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="results directory (run) or where demonstrations are saved (collect)")
     parser.add_argument("--source", default="synthetic", metavar="synthetic|lasa|DIR",
                         help="demonstrations: the simulated teacher (default), LASA handwriting, or a directory of collected files")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated teacher and of GMM initialisation (default 0)")
+    parser.add_argument("--seed", type=int, default=ExperimentConfig.seed,
+                        help=f"seed of the simulated teacher and of GMM initialisation (default {ExperimentConfig.seed})")
     parser.add_argument("--letters", default=None, metavar="L,L", help="comma-separated subset of letters (default all of the source)")
-    parser.add_argument("--demos", type=int, default=4, help="simulated demonstrations per letter and type (default 4, as in the paper)")
+    parser.add_argument("--demos", type=int, default=ExperimentConfig.n_demos,
+                        help=f"simulated demonstrations per letter and type (default {ExperimentConfig.n_demos}, as in the paper)")
     parser.add_argument("--threshold", type=float, default=None, metavar="PX",
                         help="conversion threshold in pixels (default: the letters preset's)")
     parser.add_argument("--cluster-distance-threshold", type=float, default=None, metavar="PX",
