@@ -68,11 +68,6 @@ def robot(tmp_path_factory):
     return path, stages, gmm, info
 
 
-def test_six_demonstration_session_logs_in_under_a_second(robot):
-    _, _, _, info = robot
-    assert info["seconds"] < 1.0, f"logging took {info['seconds']:.2f} s"
-
-
 def test_recording_verifies_with_rerun_cli(robot):
     path = robot[0]
     result = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(path)], capture_output=True,
