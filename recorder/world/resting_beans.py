@@ -31,7 +31,8 @@ pass through it; it holds it fixed for at most ``check_every`` steps
 simulated state, so equal seeds still give bit-identical worlds.
 ``benchmarks/bench_beans.py`` measures the speed and the grams beside the
 all-dynamic world; the pybullet facts used here are in
-``docs/bean-world-speed.md``.
+``docs/bean-world-speed.md`` (and the earlier lever table in
+``docs/simulation.md``).
 """
 
 from __future__ import annotations
