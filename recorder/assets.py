@@ -25,9 +25,15 @@ Tool frame (decision, the paper does not define one):
   holder: origin at the held block's centre; axes parallel to the flange
   frame (z along the flange axis, pointing away from the arm).
 
-Mesh paths are made absolute (into ``pybullet_data``) and the joints'
-``damping`` is set to 0 (the world adds its own damping; see
-``recorder.world``). The generated files are written to a cache directory
+For the simulation, mesh paths are made absolute (into ``pybullet_data``)
+and the joints' ``damping`` is set to 0 (the world adds its own damping; see
+``recorder.world``). For the recordings, :func:`description_urdf_text`
+gives the same robot as a viewer needs it on any machine: meshes named by
+``package://klfd_description/meshes/...`` URIs of the description package
+the project ships (``ros_packages``; its meshes are ``pybullet_data``'s
+visual meshes, unchanged), and no ``<collision>`` elements (viewers that
+draw both, as Rerun's URDF loader does, show them on top of each other;
+the collision shapes are the simulation's, not part of the record). The generated files are written to a cache directory
 (``$KLFD_CACHE_DIR`` or ``~/.cache/klfd/assets``) under a name that contains
 a hash of their text, by writing a temporary file and renaming it, so
 concurrent processes never see a half-written file.
@@ -198,6 +204,36 @@ def robot_urdf_text(tool: str) -> str:
     extra = _spoon_links() if tool == "spoon" else _holder_links()
     head, tail = text.rsplit("</robot>", 1)
     return head + extra + "</robot>" + tail
+
+
+DESCRIPTION_MESHES = "meshes"
+"""Folder of the visual meshes in the description package."""
+_COLLISION = re.compile(r"[ \t]*<collision>.*?</collision>[ \t]*\n?", re.DOTALL)
+_MESH_FILE = re.compile(r'filename="([^"]*)"')
+
+
+def description_urdf_text(tool: str) -> str:
+    """The URDF of the arm with ``tool`` as the recordings carry it (see the
+    module docstring): visual meshes by ``package://`` URI, no collision
+    elements. Joints, links, inertials and tool geometry equal
+    :func:`robot_urdf_text`'s."""
+    from ros_packages import DESCRIPTION_PACKAGE, package_dir, package_uri  # noqa: PLC0415
+
+    text = _COLLISION.sub("", robot_urdf_text(tool))
+    meshes = package_dir(DESCRIPTION_PACKAGE) / DESCRIPTION_MESHES
+
+    def portable(match: re.Match) -> str:
+        name = Path(match.group(1)).name
+        if not (meshes / name).is_file():
+            raise FileNotFoundError(f"{meshes / name}: mesh {name} of the {tool} URDF is not in the description package")
+        return f'filename="{package_uri(DESCRIPTION_PACKAGE, f"{DESCRIPTION_MESHES}/{name}")}"'
+
+    return _MESH_FILE.sub(portable, text)
+
+
+def description_urdf_name(tool: str) -> str:
+    """File name of the ``tool``'s URDF in the description package's ``urdf/``."""
+    return f"iiwa_{tool}.urdf"
 
 
 def cache_dir() -> Path:

@@ -209,7 +209,7 @@ class TeachingDaemon:
             path = self.demos_dir / f"{index:03d}.mcap"
             world = self.world
             meta = self._facts(index, type, facts or {})
-            self._writer = DemoWriter(path, meta, Path(world.urdf_path).read_text(), world.joint_names,
+            self._writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
                                       world.base_link_name, world.object_frame, world.time, self.recording,
                                       block_frame=getattr(world, "block", None) is not None)
             self.machine.start(type, index)

@@ -169,9 +169,10 @@ class McapFile:
         self._write_record(schema)
         return schema.id
 
-    def add_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
+    def add_channel(self, topic: str, message_encoding: str, schema_id: int,
+                    metadata: dict[str, str] | None = None) -> int:
         channel = Channel(id=len(self._channels) + 1, topic=topic, message_encoding=message_encoding,
-                          schema_id=schema_id, metadata={})
+                          schema_id=schema_id, metadata=dict(metadata or {}))
         self._channels.append(channel)
         self._write_record(channel)
         return channel.id
@@ -218,6 +219,11 @@ class McapFile:
         self._end_time = max(self._end_time, end)
         self._chunk_start = start if self._chunk_start is None else min(self._chunk_start, start)
         self._chunk_end = max(self._chunk_end, end)
+
+    @property
+    def time_range(self) -> tuple[int, int]:
+        """(first, last) message log time queued or written so far (ns); (0, 0) before any."""
+        return (self._start_time or 0, self._end_time)
 
     @property
     def pending_bytes(self) -> int:

@@ -20,7 +20,15 @@ the cup), ``/block_position`` (place skill: the block's centre, base frame),
 ``/tf`` (every link of the arm and tool, from the joint positions and the
 URDF: ``recorder.urdf_kinematics``; with ``block_frame`` also the block's
 pose relative to the world frame), ``/tf_static`` (base → object),
-``/robot_description`` (the URDF text), ``/events``.
+``/robot_description`` (the URDF text), ``/events``. A file declares only
+the channels it writes: ``/block_position`` only with ``block_frame``.
+
+Metadata for ROS 2 tools (``recorder.rosbag2_metadata``): every channel
+carries the ``offered_qos_profiles`` rosbag2 writes (``/tf_static`` and
+``/robot_description`` latched: ``transient_local``, depth 1), and
+:meth:`DemoWriter.close` adds the ``rosbag2`` metadata record. The URDF on
+file names its meshes by ``package://klfd_description/...`` URIs
+(``recorder.assets.description_urdf_text``, ``ros_packages``).
 
 Decisions (the paper records "time stamped coordinates and rotation
 quaternions of the end-effector", §5.2.2; the rest is ours):
@@ -54,9 +62,9 @@ from pathlib import Path
 
 import numpy as np
 
-from recorder import cdr
+from recorder import cdr, rosbag2_metadata
 from recorder.mcap_batch import McapFile, RecordGroup
-from recorder.ros2_messages import BLOCK_FRAME, DEFINITIONS, OBJECT_FRAME, TOPICS
+from recorder.ros2_messages import BLOCK_FRAME, BLOCK_TOPICS, DEFINITIONS, LATCHED_TOPICS, OBJECT_FRAME, TOPICS
 from recorder.urdf_kinematics import UrdfKinematics
 from recorder.world_state import PACKED_FIELDS, PACKED_SIZE, PACKED_SLICES
 
@@ -113,7 +121,8 @@ class DemoWriter:
         Session facts for the metadata record (skill, demo index and type,
         goal location, seed, time step, software versions).
     urdf_text : str
-        The arm + tool URDF (absolute mesh paths).
+        The arm + tool URDF written on file (``TeachingWorld.description_urdf``:
+        meshes by ``package://`` URI).
     joint_names : sequence of str, length 7
     base_frame : str
         tf name of the arm base (frame of the base-frame poses and wrench;
@@ -139,10 +148,16 @@ class DemoWriter:
         self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
         self._stream = open(self.part, "xb")
         self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
-        schemas = {name: self._file.add_schema(name, "ros2msg", text.encode()) for name, text in DEFINITIONS.items()}
-        self._channels = {topic: self._file.add_channel(topic, "cdr", schemas[kind]) for topic, kind in TOPICS.items()}
+        self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
+        self.topics = {topic: kind for topic, kind in TOPICS.items() if self.block_frame or topic not in BLOCK_TOPICS}
+        """Topic → type of every channel this file declares (each is written)."""
+        used_types = sorted(set(self.topics.values()))
+        schemas = {name: self._file.add_schema(name, "ros2msg", DEFINITIONS[name].encode()) for name in used_types}
+        self._channels = {topic: self._file.add_channel(topic, "cdr", schemas[kind], {
+            rosbag2_metadata.QOS_KEY: rosbag2_metadata.offered_qos_profiles(topic in LATCHED_TOPICS)})
+            for topic, kind in self.topics.items()}
         self.base_frame = base_frame
-        self.message_counts = {topic: 0 for topic in TOPICS}
+        self.message_counts = {topic: 0 for topic in self.topics}
         self.closed = False
         ch = self._channels
         step = [(ch["/joint_states"], cdr.joint_state_layout(list(joint_names), base_frame)),
@@ -152,14 +167,14 @@ class DemoWriter:
         self._step_topics = ["/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench"]
         self._groups = {False: RecordGroup(step),
                         True: RecordGroup(step + [(ch["/hand_target"], cdr.pose_stamped_layout(base_frame))])}
-        self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
         self.tf_frames = list(self._kinematics.frames)
         if self.block_frame:
             self.tf_frames.append((self.block_frame, self._kinematics.world_frame))
         self._context_group = RecordGroup([
             (ch["/tf"], cdr.tf_message_layout(self.tf_frames)),
             (ch["/beans"], cdr.bean_counts_layout(base_frame))])
-        self._block_group = RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
+        self._block_group = (RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
+                             if self.block_frame else None)
         self._reset_buffers()
 
         start_ns = seconds_to_ns(start_time)
@@ -274,7 +289,7 @@ class DemoWriter:
         self.message_counts["/tf"] += n
         self.message_counts["/beans"] += n
         with_block = [k for k, (position, _) in enumerate(block) if position is not None]
-        if with_block:
+        if with_block and self._block_group is not None:
             points = np.array([block[k][0] for k in with_block], dtype=float)
             rows = self._block_group.encode(t_ns[with_block], [self.message_counts["/block_position"]],
                                             {(0, "point"): points})
@@ -297,6 +312,7 @@ class DemoWriter:
         self.flush()
         if end_facts:
             self._file.add_metadata(END_METADATA, {str(k): str(v) for k, v in end_facts.items()})
+        self._add_rosbag2_metadata()
         self._file.finish()
         os.fsync(self._stream.fileno())
         self._stream.close()
@@ -306,6 +322,15 @@ class DemoWriter:
         _fsync_directory(self.path.parent)
         self.closed = True
         return self.path
+
+
+    def _add_rosbag2_metadata(self) -> None:
+        """The "rosbag2" metadata record (``recorder.rosbag2_metadata``)."""
+        start, end = self._file.time_range
+        topics = [(topic, kind, topic in LATCHED_TOPICS, self.message_counts[topic]) for topic, kind in self.topics.items()]
+        self._file.add_metadata(rosbag2_metadata.RECORD_NAME, {
+            "ROS_DISTRO": rosbag2_metadata.ROS_DISTRO,
+            "serialized_metadata": rosbag2_metadata.bag_metadata_yaml(self.path.name, topics, start, end)})
 
 
 def _fsync_directory(directory: Path) -> None:

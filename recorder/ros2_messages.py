@@ -3,7 +3,9 @@
 Each MCAP schema record carries the full definition of its type followed by
 the definitions it depends on, separated by ``=`` lines and ``MSG: pkg/Type``
 headers, the way ROS 2 bag writers store them. Standard types are used where
-ROS 2 has one; two project types carry what it lacks:
+ROS 2 has one; two project types carry what it lacks, defined by the message
+files of the shipped ROS package ``ros_packages/klfd_msgs`` (their one
+source: these schemas are those files' text):
 
 - ``klfd_msgs/DemoEvent``: one teaching event (start, keyframe, segment_on,
   segment_off, end, discard, release, interrupted) with the demonstration
@@ -12,9 +14,14 @@ ROS 2 has one; two project types carry what it lacks:
 - ``klfd_msgs/BeanCounts``: beans (and grams) in the spoon and in the cup.
 
 ``TOPICS`` maps every topic of a demonstration file to its message type.
+``LATCHED_TOPICS`` are written once and offered as latched
+(``transient_local``); ``BLOCK_TOPICS`` are declared only in files of a
+skill with a block.
 """
 
 from __future__ import annotations
+
+from ros_packages import message_definition
 
 _SEPARATOR = "=" * 80
 
@@ -86,23 +93,12 @@ DEFINITIONS: dict[str, str] = {
     ),
     "std_msgs/msg/String": "string data\n",
     "klfd_msgs/msg/DemoEvent": _definition(
-        "std_msgs/Header header\n"
-        "string event\n"
-        "string demo_type\n"
-        "uint32 demo_index\n"
-        "uint32 keyframe_count\n"
-        "uint32 segment_count\n"
-        "int64 sample_index\n"
-        "string detail\n",
+        message_definition("klfd_msgs/msg/DemoEvent"),
         "std_msgs/Header",
         "builtin_interfaces/Time",
     ),
     "klfd_msgs/msg/BeanCounts": _definition(
-        "std_msgs/Header header\n"
-        "uint32 beans_in_spoon\n"
-        "uint32 beans_in_cup\n"
-        "float64 grams_in_spoon\n"
-        "float64 grams_in_cup\n",
+        message_definition("klfd_msgs/msg/BeanCounts"),
         "std_msgs/Header",
         "builtin_interfaces/Time",
     ),
@@ -121,6 +117,11 @@ TOPICS: dict[str, str] = {
     "/beans": "klfd_msgs/msg/BeanCounts",
     "/block_position": "geometry_msgs/msg/PointStamped",
 }
+
+LATCHED_TOPICS = frozenset({"/tf_static", "/robot_description"})
+"""Topics written once at the start and offered latched, as ROS publishes them."""
+BLOCK_TOPICS = frozenset({"/block_position"})
+"""Topics only a skill with a block (place) writes."""
 
 OBJECT_FRAME = "object"
 """tf frame name of the goal object (bowl, cup or target area)."""

@@ -114,7 +114,9 @@ class TeachingWorld:
     """One pybullet DIRECT simulation of the arm, its tool and the goal object.
 
     Attributes: ``time`` (s since reset), ``time_step`` (s), ``urdf_path``
-    (str, arm + tool URDF with absolute mesh paths), ``joint_names`` (7),
+    (str, arm + tool URDF with absolute mesh paths), ``description_urdf``
+    (str, the same robot as the recordings carry it:
+    ``assets.description_urdf_text``), ``joint_names`` (7),
     ``object_frame`` (position (3,), quaternion (4,)) in the base frame,
     ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
     frame), ``config``.
@@ -124,6 +126,7 @@ class TeachingWorld:
         self.config = config or WorldConfig()
         self.time_step = float(self.config.time_step)
         self.urdf_path = str(assets.robot_urdf_path(self.config.tool))
+        self.description_urdf = assets.description_urdf_text(self.config.tool)
         self.client = p.connect(p.DIRECT)
         self._closed = False
         self.reset(self.config.seed)

@@ -98,7 +98,7 @@ def recorded(tmp_path_factory):
         c.call("hand", waypoints=[[1.0, *low]])
         replies["trajectory"] = c.call("end")
     server.close()
-    urdf = Path(daemon.world.urdf_path).read_text()
+    urdf = daemon.world.description_urdf
     daemon.close()
     return directory, replies, urdf
 

@@ -18,6 +18,9 @@ the robot base frame lines up with the arm.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +43,8 @@ class RobotModel:
     Parameters
     ----------
     urdf_path : path
-        URDF with absolute (or resolvable relative) mesh paths.
+        URDF with absolute (or resolvable relative) mesh paths, or with
+        ``package://`` URIs of the shipped ROS packages (``ros_packages``).
     joint_names : sequence of str, optional
         Names of the joints whose values will be given, in that order
         (e.g. ``TeachingWorld.joint_names``). Default: every movable joint of
@@ -51,8 +55,11 @@ class RobotModel:
         path = Path(urdf_path)
         if not path.is_file():
             raise UserError(f"{path}: URDF file not found")
-        self.urdf_path = path
-        self.tree = UrdfTree.from_file_path(path)
+        self.source_path = path
+        self.urdf_path = _with_package_files(path)
+        """The URDF Rerun loads: ``urdf_path`` itself, or a copy whose
+        ``package://`` URIs of the shipped ROS packages are absolute paths."""
+        self.tree = UrdfTree.from_file_path(self.urdf_path)
         movable = [j for j in self.tree.joints() if j.joint_type != "fixed"]
         if joint_names is None:
             self.joints = movable
@@ -131,6 +138,29 @@ class RobotModel:
         rec.send_columns(JOINT_TRANSFORMS, indexes=[repeated], columns=rr.Transform3D.columns(
             translation=translation.reshape(-1, 3), quaternion=quaternion.reshape(-1, 4),
             child_frame=self._children * n, parent_frame=self._parents * n))
+
+
+def _with_package_files(path: Path) -> Path:
+    """``path``, or, if its URDF names files by ``package://`` URIs (a
+    recording's ``robot.urdf``), a copy in the asset cache with the URIs of
+    the shipped packages (``ros_packages``) resolved to absolute paths:
+    Rerun's URDF loader finds ``package://`` files only through
+    ``ROS_PACKAGE_PATH``, which need not be set."""
+    from recorder.assets import cache_dir  # noqa: PLC0415
+    from ros_packages import resolve_package_uris  # noqa: PLC0415
+
+    text = path.read_text()
+    if "package://" not in text:
+        return path
+    resolved = resolve_package_uris(text)
+    digest = hashlib.sha256(resolved.encode()).hexdigest()[:12]
+    copy = cache_dir() / f"{path.stem}_{digest}.urdf"
+    if not copy.exists():
+        fd, temporary = tempfile.mkstemp(dir=copy.parent, prefix=copy.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as stream:
+            stream.write(resolved)
+        os.replace(temporary, copy)
+    return copy
 
 
 def _repeat_time_column(index: rr.TimeColumn, count: int) -> rr.TimeColumn:
