@@ -87,6 +87,29 @@ def test_teach_rrd_and_its_blueprint_are_written_beside_the_demos(session):
     assert result.returncode == 0, result.stderr[-2000:]
 
 
+def test_teach_rrd_opened_alone_shows_the_visual_meshes_with_collision_hidden(session):
+    """The recording carries its own blueprint (a viewer given teach.rrd alone,
+    or streamed to live, shows the same): the 3D view leaves out the collision
+    meshes, which are in the file (they can be shown) and lie on the visual ones."""
+    from rerun.chunk import RrdReader
+
+    directory, recording, _, _ = session
+    robot = recording.robot.name
+    views = {v["name"]: v for v in blueprint_views(recording.path)}
+    assert views.keys() == {v["name"] for v in blueprint_views(directory / "teach.rbl")}
+    scene = views["Teaching scene"]
+    assert scene["kind"] == "3D" and f"- /{robot}/collision_geometries/**" in scene["contents"]
+    assert not any(c.startswith("-") and "visual_geometries" in c for c in scene["contents"])
+    kinds: dict[str, set[str]] = {}
+    for chunk in RrdReader(str(recording.path)).stream().to_chunks():
+        kinds.setdefault(chunk.entity_path, set()).update(
+            n.split(":")[0] for n in chunk.to_record_batch().schema.names if ":" in n)
+    links = [f"lbr_iiwa_link_{i}" for i in range(8)]
+    for group in ("visual_geometries", "collision_geometries"):
+        meshes = {e.split("/")[-2] for e, k in kinds.items() if e.startswith(f"/{robot}/{group}/") and "Asset3D" in k}
+        assert meshes == set(links), group
+
+
 def test_every_step_is_one_row_of_robot_tool_force_and_plots(session):
     _, recording, seen, _ = session
     rows = entity_rows(recording.path, "sim_time")

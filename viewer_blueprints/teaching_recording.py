@@ -38,7 +38,11 @@ the 240 Hz physics; the viewer shows no difference and the file is four
 times smaller); events are always kept. The file is written as
 ``teach.rrd.part`` and renamed on :meth:`~TeachingRecording.close`; a
 killed daemon leaves the ``.part`` file, which Rerun still reads. Optional
-live streaming goes to a viewer on the loopback interface only.
+live streaming goes to a viewer on the loopback interface only. The
+teaching blueprint (:mod:`.teaching_view`, which leaves out the collision
+meshes: drawn on the visual ones they flicker) is sent into the recording
+itself as its default, so the file opened alone and a live viewer show the
+same layout as ``teach.rrd`` opened with ``teach.rbl``.
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ import rerun as rr
 from klfd.errors import UserError
 from viewer_blueprints.recording_files import finish, new_recording, partial_path
 from viewer_blueprints.robot_model import RobotModel
+from viewer_blueprints.teaching_view import teaching_blueprint
 
 #: Metres of arrow per newton of hand force.
 FORCE_ARROW_SCALE = 0.005
@@ -136,6 +141,10 @@ class TeachingRecording:
             sinks.append(rr.GrpcSink(check_loopback_url(viewer_url)))
         self.rec.set_sinks(*sinks)
         self.robot = RobotModel(urdf_path, joint_names) if urdf_path is not None else None
+        # the layout goes into the file and to a live viewer too, so teach.rrd opened alone (or streamed)
+        # also shows only the visual meshes: the collision meshes lie on them and flicker
+        self.rec.send_blueprint(teaching_blueprint(self.robot.name if self.robot is not None else None),
+                                make_active=True, make_default=True)
         self._log_static()
         if object_frame is not None:
             self.set_object_frame(*object_frame)
@@ -329,7 +338,6 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
     and add it to its observers. ``path`` defaults to ``DIR/teach.rrd`` (or
     ``DIR/teach-2.rrd``, ... when that exists: a recording is never
     overwritten); its blueprint ``teach.rbl`` is written beside it."""
-    from viewer_blueprints.teaching_view import teaching_blueprint
     from viewer_blueprints.recording_files import application_id, save_blueprints
 
     world = daemon.world
