@@ -146,7 +146,7 @@ def _with_package_files(path: Path) -> Path:
     the shipped packages (``ros_packages``) resolved to absolute paths:
     Rerun's URDF loader finds ``package://`` files only through
     ``ROS_PACKAGE_PATH``, which need not be set."""
-    from recorder.assets import cache_dir  # noqa: PLC0415
+    from recorder.world.assets import cache_dir  # noqa: PLC0415
     from ros_packages import resolve_package_uris  # noqa: PLC0415
 
     text = path.read_text()
