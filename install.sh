@@ -14,3 +14,9 @@ if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
 fi
 
 python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
+
+# Foxglove's MCAP and ROS 2 message libraries, for the test that reads the
+# recordings as Foxglove does (skipped where there is no npm)
+if command -v npm >/dev/null 2>&1; then
+  npm ci --silent --no-audit --no-fund --prefix tests/recorder/files/foxglove_reader
+fi

@@ -1,6 +1,7 @@
 """Demonstration files open in tools other than ours (issue 14, items 11-14;
-docs/ros-interop.md): read by rosbags (an independent ROS 2 bag library) and
-by Rerun's own MCAP loader, the robot description resolved through
+docs/ros-interop.md): read by rosbags (an independent ROS 2 bag library), by
+Foxglove's MCAP and ROS 2 message libraries (node) and by Rerun's own MCAP
+loader, the robot description resolved through
 ROS_PACKAGE_PATH as Rerun and Foxglove resolve it, on a copy of the shipped
 package folder (another machine has no pybullet_data at our path).
 
@@ -172,6 +173,28 @@ def test_message_package_files_are_the_schemas_and_decode_the_files(recordings):
     for (topic, a), (_, b) in zip(sorted(ours, key=lambda x: (x[0], x[1].header.stamp.sec, x[1].header.stamp.nanosec)),
                                   sorted(reference, key=lambda x: (x[0], x[1].header.stamp.sec, x[1].header.stamp.nanosec))):
         assert [getattr(a, f) for f in fields[topic]] == [getattr(b, f) for f in fields[topic]]
+
+
+FOXGLOVE_READER = Path(__file__).with_name("foxglove_reader")
+
+
+@pytest.mark.skipif(shutil.which("node") is None or not (FOXGLOVE_READER / "node_modules" / "@mcap" / "core").is_dir(),
+                    reason="Foxglove's libraries are not installed (install.sh runs npm ci in tests/recorder/files/foxglove_reader)")
+def test_foxglove_libraries_decode_every_message_with_the_written_schemas(recordings):
+    import json  # noqa: PLC0415
+
+    for skill, path in recordings.items():
+        result = subprocess.run(["node", str(FOXGLOVE_READER / "read_mcap.mjs"), str(path)], capture_output=True,
+                                text=True, timeout=120)
+        assert result.returncode == 0, result.stderr[-2000:]
+        seen = json.loads(result.stdout)
+        summary, _ = _summary(path)
+        counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
+        assert seen["counts"] == counts, skill
+        assert [e["event"] for e in seen["events"]] == ["start", "keyframe", "keyframe", "end"], skill
+        assert seen["events"][-1]["keyframe_count"] == 2 and seen["events"][-1]["demo_type"] == "keyframe"
+        assert set(seen["beans"]) == {"header", "beans_in_spoon", "beans_in_cup", "grams_in_spoon", "grams_in_cup"}
+        assert seen["durability"] == {t: "transient_local" if t in LATCHED_TOPICS else "volatile" for t in counts}
 
 
 # ----------------------------------------------------------------- item 11
