@@ -18,9 +18,6 @@ the robot base frame lines up with the arm.
 
 from __future__ import annotations
 
-import hashlib
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -146,21 +143,13 @@ def _with_package_files(path: Path) -> Path:
     the shipped packages (``ros_packages``) resolved to absolute paths:
     Rerun's URDF loader finds ``package://`` files only through
     ``ROS_PACKAGE_PATH``, which need not be set."""
-    from recorder.world.assets import cache_dir  # noqa: PLC0415
+    from recorder.world.assets import cached_urdf  # noqa: PLC0415
     from ros_packages import resolve_package_uris  # noqa: PLC0415
 
     text = path.read_text()
     if "package://" not in text:
         return path
-    resolved = resolve_package_uris(text)
-    digest = hashlib.sha256(resolved.encode()).hexdigest()[:12]
-    copy = cache_dir() / f"{path.stem}_{digest}.urdf"
-    if not copy.exists():
-        fd, temporary = tempfile.mkstemp(dir=copy.parent, prefix=copy.name, suffix=".tmp")
-        with os.fdopen(fd, "w") as stream:
-            stream.write(resolved)
-        os.replace(temporary, copy)
-    return copy
+    return cached_urdf(path.stem, resolve_package_uris(text))
 
 
 def _repeat_time_column(index: rr.TimeColumn, count: int) -> rr.TimeColumn:

@@ -251,9 +251,14 @@ def cache_dir() -> Path:
 
 def robot_urdf_path(tool: str) -> Path:
     """Write (once) and return the path of the arm-with-``tool`` URDF."""
-    text = robot_urdf_text(tool)
+    return cached_urdf(f"iiwa_{tool}", robot_urdf_text(tool))
+
+
+def cached_urdf(stem: str, text: str) -> Path:
+    """``text`` as the cache file ``STEM_HASH.urdf`` (``HASH`` from the text),
+    written once, through a temporary name."""
     digest = hashlib.sha256(text.encode()).hexdigest()[:12]
-    path = cache_dir() / f"iiwa_{tool}_{digest}.urdf"
+    path = cache_dir() / f"{stem}_{digest}.urdf"
     if not path.exists():
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
