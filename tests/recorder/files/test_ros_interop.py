@@ -225,6 +225,16 @@ def test_recorded_urdf_names_every_mesh_by_a_package_uri_the_package_holds(recor
             assert (ROS_PACKAGE_PATH / uri[len("package://"):]).is_file(), uri
 
 
+def _mesh_blobs(rrd: Path) -> dict[str, bytes]:
+    """Link name -> bytes of its visual ``Asset3D``."""
+    blobs = {}
+    for chunk in RrdReader(str(rrd)).stream().to_chunks():
+        batch = chunk.to_record_batch()
+        if "/visual_geometries/" in chunk.entity_path and "Asset3D:blob" in batch.schema.names:
+            blobs[chunk.entity_path.split("/")[3]] = bytes(batch.column("Asset3D:blob").to_pylist()[0][0])
+    return blobs
+
+
 def _archetypes(rrd: Path) -> dict[str, set[str]]:
     """Entity path -> archetype names of its columns."""
     found: dict[str, set[str]] = {}
@@ -258,6 +268,9 @@ def test_rerun_mcap_loader_draws_every_arm_link_from_a_copied_package_folder(rec
         boxes = [e for e, kinds in found.items() if e.startswith(robot) and "Boxes3D" in kinds]
         assert len(boxes) == tool_visuals, skill
         assert not any("collision_geometries" in e for e in found), skill
+    meshes = elsewhere / DESCRIPTION_PACKAGE / "meshes"
+    assert _mesh_blobs(tmp_path / "place.rrd") == {f"lbr_iiwa_link_{i}": (meshes / f"link_{i}.obj").read_bytes()
+                                                   for i in range(8)}
     # without the package on ROS_PACKAGE_PATH the arm's meshes are not found: the file does not lean on this install
     bare = _convert_with_rerun(recordings["place"], tmp_path / "bare.rrd", None)
     assert not any("Asset3D" in kinds for kinds in bare.values())
