@@ -330,9 +330,8 @@ class DemoWriter:
         """The "rosbag2" metadata record (``recorder.files.rosbag2_metadata``)."""
         start, end = self._file.time_range
         topics = [(topic, kind, topic in LATCHED_TOPICS, self.message_counts[topic]) for topic, kind in self.topics.items()]
-        self._file.add_metadata(rosbag2_metadata.RECORD_NAME, {
-            "ROS_DISTRO": rosbag2_metadata.ROS_DISTRO,
-            "serialized_metadata": rosbag2_metadata.bag_metadata_yaml(self.path.name, topics, start, end)})
+        self._file.add_metadata(rosbag2_metadata.RECORD_NAME,
+                                rosbag2_metadata.bag_record(self.path.name, topics, start, end))
 
 
 def _fsync_directory(directory: Path) -> None:

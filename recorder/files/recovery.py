@@ -12,8 +12,9 @@ every event) survives.
 The rewrite goes to ``NNN.mcap.recovering``, is fsynced, checked with the
 seeking reader, and renamed to ``NNN.mcap``; then the ``.part`` is deleted
 (its remaining bytes are the torn record). A metadata record
-``klfd.recovery`` says what happened. Existing ``NNN.mcap`` files are never
-touched.
+``klfd.recovery`` says what happened; the ``rosbag2`` record a clean close
+writes (``recorder.files.rosbag2_metadata``) is added for what was kept when
+the ``.part`` has none. Existing ``NNN.mcap`` files are never touched.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata,
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
+
+from recorder.files import rosbag2_metadata
+from recorder.files.ros2_messages import LATCHED_TOPICS
 
 RECOVERY_METADATA = "klfd.recovery"
 
@@ -76,7 +80,10 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
     topic_counts: dict[str, int] = {}
     event_decoder = None
     event_channel = None
+    channel_types: dict[str, str] = {}
+    metadata_names: set[str] = set()
     messages = 0
+    first_ns = None
     last_ns = None
     events: list[str] = []
     stopped = "end of file"
@@ -99,6 +106,7 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
                     record.topic, record.message_encoding, schema_map.get(record.schema_id, 0), record.metadata
                 )
                 channel_topics[record.id] = record.topic
+                channel_types[record.topic] = schemas[record.schema_id].name if record.schema_id in schemas else ""
                 if record.topic == "/events" and record.schema_id in schemas:
                     event_channel = record.id
                     event_decoder = decoders.decoder_for(record.message_encoding, schemas[record.schema_id])
@@ -110,15 +118,22 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
                 topic = channel_topics[record.channel_id]
                 topic_counts[topic] = topic_counts.get(topic, 0) + 1
                 last_ns = record.log_time if last_ns is None else max(last_ns, record.log_time)
+                first_ns = record.log_time if first_ns is None else min(first_ns, record.log_time)
                 if record.channel_id == event_channel and event_decoder is not None:
                     events.append(str(event_decoder(record.data).event))
             elif isinstance(record, Metadata):
                 writer.add_metadata(record.name, dict(record.metadata))
+                metadata_names.add(record.name)
             elif isinstance(record, Attachment):
                 writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
         if writer is None:
             writer = Writer(stream, compression=CompressionType.ZSTD)
             writer.start(profile="ros2", library="klfd-recorder (recovered)")
+        if rosbag2_metadata.RECORD_NAME not in metadata_names and channel_types:
+            topics = [(topic, kind, topic in LATCHED_TOPICS, topic_counts.get(topic, 0))
+                      for topic, kind in channel_types.items()]
+            writer.add_metadata(rosbag2_metadata.RECORD_NAME,
+                                rosbag2_metadata.bag_record(final.name, topics, first_ns or 0, last_ns or 0))
         writer.add_metadata(
             RECOVERY_METADATA,
             {"source": part.name, "messages": str(messages), "stopped_at": stopped[:500],

@@ -108,3 +108,8 @@ def bag_metadata_yaml(file_name: str, topics: list[tuple[str, str, bool, int]], 
         f"  ros_distro: {ROS_DISTRO}",
     ]
     return "\n".join(lines) + "\n"
+
+
+def bag_record(file_name: str, topics: list[tuple[str, str, bool, int]], start_ns: int, end_ns: int) -> dict[str, str]:
+    """The ``rosbag2`` metadata record's fields (arguments as for :func:`bag_metadata_yaml`)."""
+    return {"ROS_DISTRO": ROS_DISTRO, "serialized_metadata": bag_metadata_yaml(file_name, topics, start_ns, end_ns)}

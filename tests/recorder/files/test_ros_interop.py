@@ -29,6 +29,7 @@ from rerun.chunk import RrdReader
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
 from recorder.daemon.server import ControlServer
+from recorder.files import rosbag2_metadata
 from recorder.files.mcap_writer import URDF_ATTACHMENT
 from recorder.files.ros2_messages import DEFINITIONS, LATCHED_TOPICS, TOPICS
 from recorder.world.assets import TOOLS, description_urdf_name, description_urdf_text
@@ -133,6 +134,36 @@ def test_the_rosbag2_record_describes_the_file_as_jazzy_metadata_version_9(recor
     assert bag["duration"]["nanoseconds"] == summary.statistics.message_end_time - summary.statistics.message_start_time
     static = next(t for t in bag["topics_with_message_count"] if t["topic_metadata"]["name"] == "/tf_static")
     assert parse_qos(static["topic_metadata"]["offered_qos_profiles"])[0].durability.name == "TRANSIENT_LOCAL"
+
+
+def test_a_file_recovered_from_a_crash_gets_the_rosbag2_record_of_what_it_kept(tmp_path):
+    from ruamel.yaml import YAML  # noqa: PLC0415
+
+    from recorder.files.mcap_writer import DemoWriter  # noqa: PLC0415
+    from recorder.files.recovery import recover_partial  # noqa: PLC0415
+    from recorder.world.world import TeachingWorld  # noqa: PLC0415
+
+    world = TeachingWorld(SKILLS["place"])
+    try:
+        writer = DemoWriter(tmp_path / "000.mcap", {"skill": "place"}, world.description_urdf, world.joint_names,
+                            world.base_link_name, world.object_frame, world.time, block_frame=True)
+        for _ in range(150):
+            world.step()
+            writer.write_state(world.state())
+        crashed = tmp_path / "copy" / "000.mcap.part"
+        crashed.parent.mkdir()
+        shutil.copy(writer.part, crashed)
+        writer.close()
+    finally:
+        world.close()
+    result = recover_partial(crashed, crashed.with_name("000.mcap"))
+    summary, metadata = _summary(result.path)
+    bag = YAML(typ="safe").load(metadata["rosbag2"]["serialized_metadata"])["rosbag2_bagfile_information"]
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in bag["topics_with_message_count"]} == \
+        {c.topic: result.topic_counts.get(c.topic, 0) for c in summary.channels.values()}
+    assert 0 < bag["message_count"] == result.messages < 5 * 151
+    assert [c.metadata["offered_qos_profiles"] for c in summary.channels.values() if c.topic == "/tf_static"] == \
+        [rosbag2_metadata.offered_qos_profiles(True)]
 
 
 # ----------------------------------------------------------------- item 13
