@@ -10,7 +10,10 @@
 
 Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
 in its own process group; stopping (Ctrl-C) terminates the whole group,
-since ``rerun_cli`` starts the real viewer as a child process.
+since ``rerun_cli`` starts the real viewer as a child process. Its
+environment puts the shipped ROS packages (``ros_packages``) first on
+``ROS_PACKAGE_PATH``, so a demonstration file (``.mcap``) shows the arm's
+meshes (``docs/ros-interop.md``).
 """
 
 from __future__ import annotations
@@ -100,9 +103,20 @@ def stop_group(process: subprocess.Popen, timeout: float = 5.0) -> None:
         process.wait()
 
 
+def viewer_environment(environ=None) -> dict[str, str]:
+    """``environ`` (default ``os.environ``) with analytics off and the
+    shipped ROS packages first on ``ROS_PACKAGE_PATH``."""
+    from ros_packages import ROS_PACKAGE_PATH  # noqa: PLC0415
+
+    environment = dict(os.environ if environ is None else environ, RERUN_DISABLE_ANALYTICS="1")
+    entries = [e for e in environment.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if e and e != str(ROS_PACKAGE_PATH)]
+    environment["ROS_PACKAGE_PATH"] = os.pathsep.join([str(ROS_PACKAGE_PATH), *entries])
+    return environment
+
+
 def start_viewer(command: list[str], quiet: bool = False) -> subprocess.Popen:
-    """Start ``command`` in a new process group (analytics off)."""
-    environment = dict(os.environ, RERUN_DISABLE_ANALYTICS="1")
+    """Start ``command`` in a new process group (:func:`viewer_environment`)."""
+    environment = viewer_environment()
     output = subprocess.DEVNULL if quiet else None
     return subprocess.Popen(command, env=environment, start_new_session=True, stdout=output, stderr=output)
 

@@ -1,4 +1,6 @@
-"""Open a .rrd recording with its saved blueprint (the .rbl beside it).
+"""Open a .rrd recording with its saved blueprint (the .rbl beside it), or a
+demonstration file (.mcap; the arm's meshes come from the shipped ROS
+packages, put on the viewer's ROS_PACKAGE_PATH).
 
 Uses the native Rerun viewer where there is a display (DISPLAY or
 WAYLAND_DISPLAY set); otherwise, or with --web, serves the web viewer on
@@ -8,12 +10,13 @@ the viewer and everything it started.
 
 from __future__ import annotations
 
-HELP = "open a .rrd recording with its blueprint"
+HELP = "open a .rrd recording with its blueprint, or a demonstration .mcap"
 
 EXAMPLES = """examples:
   klfd view runs/scoop/learn.rrd                       # native viewer, learn.rbl (all views as tabs)
   klfd view runs/scoop/learn.rrd --view alignment      # learn.alignment.rbl
   klfd view runs/scoop/teach.rrd --web --port 9090     # browser: open the printed http://127.0.0.1:9090/... address
+  klfd view runs/scoop/demos/000.mcap                  # one demonstration file, the arm from its URDF
 
 views of learn.rrd: overview, conversion, alignment, clusters, reproduction
 (over ssh: ssh -L 9090:127.0.0.1:9090 -L GRPC:127.0.0.1:GRPC host, then open the address)
@@ -21,7 +24,7 @@ views of learn.rrd: overview, conversion, alignment, clusters, reproduction
 
 
 def configure(parser) -> None:
-    parser.add_argument("file", metavar="FILE.rrd", help="recording to open")
+    parser.add_argument("file", metavar="FILE", help="recording to open (.rrd, or a demonstration .mcap)")
     parser.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1 instead of a window")
     parser.add_argument("--port", type=int, default=9090, help="web viewer HTTP port (default 9090)")
     parser.add_argument("--grpc-port", type=int, default=None,
@@ -41,14 +44,16 @@ def run(args) -> int:
     path = Path(args.file)
     if not path.is_file():
         raise UserError(f"{path}: no such recording")
-    if path.suffix != ".rrd":
-        raise UserError(f"{path}: expected a .rrd recording")
+    if path.suffix not in (".rrd", ".mcap"):
+        raise UserError(f"{path}: expected a .rrd recording or a .mcap demonstration file")
     for name in ("port", "grpc_port"):
         value = getattr(args, name)
         if value is not None and not 1 <= value <= 65535:
             raise UserError(f"--{name.replace('_', '-')}: expected a port number 1-65535, got {value}")
-    blueprint = vp.blueprint_for(path, args.view)
-    if blueprint is None:
+    if path.suffix == ".mcap" and args.view is not None:
+        raise UserError("--view: a demonstration file has no saved views; open it without --view")
+    blueprint = vp.blueprint_for(path, args.view) if path.suffix == ".rrd" else None
+    if blueprint is None and path.suffix == ".rrd":
         print(f"klfd view: no {path.with_suffix('.rbl').name} beside {path.name}; using the recording's own layout",
               file=sys.stderr)
     web = args.web or not vp.has_display()

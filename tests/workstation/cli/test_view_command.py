@@ -152,7 +152,7 @@ def test_address_points_the_web_viewer_at_the_local_data_server():
 
 @pytest.mark.parametrize(("arguments", "message"), [
     (["missing.rrd"], "no such recording"),
-    (["{dir}/teach.rbl"], "expected a .rrd recording"),
+    (["{dir}/teach.rbl"], "expected a .rrd recording or a .mcap demonstration file"),
     (["{dir}/teach.rrd", "--view", "nope"], "no blueprint for view 'nope' (found: teach.scene.rbl)"),
     (["{dir}/teach.rrd", "--web", "--port", "0"], "--port: expected a port number"),
 ])
@@ -160,6 +160,24 @@ def test_bad_input_is_a_one_line_error(recording, capsys, arguments, message):
     code = main(["view", *[a.format(dir=recording.parent) for a in arguments]])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0] and err[0].startswith("klfd view: ")
+
+
+def test_the_viewer_finds_the_shipped_ros_packages_first(monkeypatch):
+    from ros_packages import ROS_PACKAGE_PATH
+
+    environment = vp.viewer_environment({"ROS_PACKAGE_PATH": f"/opt/ws/src{os.pathsep}{ROS_PACKAGE_PATH}", "A": "b"})
+    assert environment["ROS_PACKAGE_PATH"].split(os.pathsep) == [str(ROS_PACKAGE_PATH), "/opt/ws/src"]
+    assert environment["A"] == "b" and environment["RERUN_DISABLE_ANALYTICS"] == "1"
+    assert vp.viewer_environment({})["ROS_PACKAGE_PATH"] == str(ROS_PACKAGE_PATH)
+
+
+def test_a_demonstration_file_is_accepted_without_views(tmp_path, capsys):
+    demo = tmp_path / "000.mcap"
+    demo.write_bytes(b"")
+    assert main(["view", str(demo), "--view", "alignment"]) == 2
+    assert "a demonstration file has no saved views" in capsys.readouterr().err
+    assert main(["view", str(demo), "--web", "--port", "0"]) == 2  # past the file checks, stopped at the port
+    assert "--port: expected a port number" in capsys.readouterr().err
 
 
 def test_a_busy_web_port_is_reported(recording, capsys):
