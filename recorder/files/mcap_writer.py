@@ -325,7 +325,6 @@ class DemoWriter:
         self.closed = True
         return self.path
 
-
     def _add_rosbag2_metadata(self) -> None:
         """The "rosbag2" metadata record (``recorder.files.rosbag2_metadata``)."""
         start, end = self._file.time_range
