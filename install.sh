@@ -19,3 +19,9 @@ python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
 # this checkout, or numba's user cache if that is read-only), so the first
 # 'klfd learn' loads them instead of compiling them (docs/cold-start.md).
 python3 -c "from klfd.dtw import compile_kernels; compile_kernels()"
+
+# Foxglove's MCAP and ROS 2 message libraries, for the test that reads the
+# recordings as Foxglove does (skipped where there is no npm)
+if command -v npm >/dev/null 2>&1; then
+  npm ci --silent --no-audit --no-fund --prefix tests/recorder/files/foxglove_reader
+fi

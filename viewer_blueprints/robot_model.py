@@ -40,7 +40,8 @@ class RobotModel:
     Parameters
     ----------
     urdf_path : path
-        URDF with absolute (or resolvable relative) mesh paths.
+        URDF with absolute (or resolvable relative) mesh paths, or with
+        ``package://`` URIs of the shipped ROS packages (``ros_packages``).
     joint_names : sequence of str, optional
         Names of the joints whose values will be given, in that order
         (e.g. ``TeachingWorld.joint_names``). Default: every movable joint of
@@ -51,8 +52,11 @@ class RobotModel:
         path = Path(urdf_path)
         if not path.is_file():
             raise UserError(f"{path}: URDF file not found")
-        self.urdf_path = path
-        self.tree = UrdfTree.from_file_path(path)
+        self.source_path = path
+        self.urdf_path = _with_package_files(path)
+        """The URDF Rerun loads: ``urdf_path`` itself, or a copy whose
+        ``package://`` URIs of the shipped ROS packages are absolute paths."""
+        self.tree = UrdfTree.from_file_path(self.urdf_path)
         movable = [j for j in self.tree.joints() if j.joint_type != "fixed"]
         if joint_names is None:
             self.joints = movable
@@ -131,6 +135,21 @@ class RobotModel:
         rec.send_columns(JOINT_TRANSFORMS, indexes=[repeated], columns=rr.Transform3D.columns(
             translation=translation.reshape(-1, 3), quaternion=quaternion.reshape(-1, 4),
             child_frame=self._children * n, parent_frame=self._parents * n))
+
+
+def _with_package_files(path: Path) -> Path:
+    """``path``, or, if its URDF names files by ``package://`` URIs (a
+    recording's ``robot.urdf``), a copy in the asset cache with the URIs of
+    the shipped packages (``ros_packages``) resolved to absolute paths:
+    Rerun's URDF loader finds ``package://`` files only through
+    ``ROS_PACKAGE_PATH``, which need not be set."""
+    from recorder.world.assets import cached_urdf  # noqa: PLC0415
+    from ros_packages import resolve_package_uris  # noqa: PLC0415
+
+    text = path.read_text()
+    if "package://" not in text:
+        return path
+    return cached_urdf(path.stem, resolve_package_uris(text))
 
 
 def _repeat_time_column(index: rr.TimeColumn, count: int) -> rr.TimeColumn:
