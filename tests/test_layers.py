@@ -1,11 +1,12 @@
 """The layers of the repository, read from the import graph.
 
-Bottom to top: ``klfd`` (the pure library) < ``recorder`` < ``evaluation`` <
+Bottom to top: ``ros_packages`` (the shipped ROS packages, standard library
+only) < ``klfd`` (the pure library) < ``recorder`` < ``evaluation`` <
 ``viewer_blueprints`` < ``workstation`` (the application). Every import of
 every module counts, also those inside functions and
 ``importlib.import_module("...")`` with a literal name: a module imports only
-its own layer and layers below it, ``klfd`` imports none of pybullet, rerun,
-mcap* or foxglove, and no two modules import each other, directly or round a
+its own layer and layers below it, ``ros_packages`` and ``klfd`` import none
+of pybullet, rerun, mcap* or foxglove, and no two modules import each other, directly or round a
 longer loop. Importing ``klfd`` (and each of its public names) and the command
 line's entry point also loads none of those packages at run time.
 """
@@ -18,9 +19,10 @@ import sys
 from pathlib import Path
 
 REPOSITORY = Path(__file__).resolve().parents[1]
-LAYERS = ("klfd", "recorder", "evaluation", "viewer_blueprints", "workstation")
+LAYERS = ("ros_packages", "klfd", "recorder", "evaluation", "viewer_blueprints", "workstation")
+PURE_LAYERS = ("ros_packages", "klfd")
 FORBIDDEN_IN_KLFD = ("pybullet", "rerun", "mcap", "foxglove")
-"""Top-level names ``klfd`` never imports (``mcap`` covers every ``mcap*``)."""
+"""Top-level names the pure layers never import (``mcap`` covers every ``mcap*``)."""
 
 
 def _module_name(path: Path) -> str:
@@ -179,7 +181,7 @@ def test_klfd_imports_no_simulation_viewer_or_file_format_package():
     found = [
         f"{files[module].relative_to(REPOSITORY)}:{line}: {module} imports {name}"
         for module in sorted(external)
-        if _layer(module) == 0
+        if module.split(".")[0] in PURE_LAYERS
         for name, line in sorted(external[module])
         if name.startswith(FORBIDDEN_IN_KLFD)
     ]
