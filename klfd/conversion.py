@@ -160,7 +160,7 @@ def _check_threshold(threshold) -> float:
     return threshold
 
 
-def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weights=None) -> ConversionTrace:
+def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weights=None, fixed=()) -> ConversionTrace:
     """Convert one trajectory to keyframes (§4.1).
 
     Parameters
@@ -172,6 +172,10 @@ def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weig
     threshold : float
         Stop when every sample's weighted error is ≤ this (weighted state units).
     weights : array-like, shape (d,), optional
+    fixed : array-like of int, optional
+        Sample indices that are keyframes from the start (besides the first
+        and last), e.g. marked keyframes used as anchors; the trajectory is
+        reproduced piecewise between them.
 
     Returns
     -------
@@ -186,7 +190,11 @@ def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weig
     for name, array in (("velocity", v), ("acceleration", a)):
         if array.shape != x.shape:
             raise ValueError(f"{name}: expected shape {x.shape}, got {array.shape}")
-    return _convert(t, x, v, a, _weights(weights, x.shape[1]), _check_threshold(threshold), [(0, t.size)])
+    cuts = np.unique(np.concatenate(([0, t.size - 1], np.asarray(fixed, dtype=np.int64).reshape(-1))))
+    if cuts[0] < 0 or cuts[-1] > t.size - 1:
+        raise ValueError(f"fixed: expected sample indices in 0..{t.size - 1}, got {np.asarray(fixed).tolist()}")
+    segments = [(int(lo), int(hi) + 1) for lo, hi in zip(cuts[:-1], cuts[1:])]
+    return _convert(t, x, v, a, _weights(weights, x.shape[1]), _check_threshold(threshold), segments)
 
 
 def _setting(config, name: str, default):

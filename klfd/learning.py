@@ -34,6 +34,11 @@ from klfd.spd import DEFAULT_RATE_HZ, SPD
 from klfd.spd_estimation import estimate_spd
 
 
+LEARNERS = ("paper", "aligned")
+"""KLfD learners: the paper's §4.1-§4.3 chain, and joint keyframes after a
+dense alignment (``klfd.aligned_learning``)."""
+
+
 def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = False):
     if value is None and allow_none:
         return None
@@ -81,6 +86,26 @@ class LearningConfig:
         Added to each Σ_k diagonal (state units squared), > 0.
     reproduction_rate_hz : float
         Default sample rate of ``SPD.reproduce``.
+    learner : str
+        "paper" (default here; the paper's chain, module docstring) or
+        "aligned" (keyframes chosen jointly after a dense alignment,
+        ``klfd.aligned_learning``; the domains' presets choose it).
+    alignment_velocity_weight : float
+        "aligned": seconds; weight of the velocity features of the dense
+        alignment (0 = positions only).
+    alignment_samples : int
+        "aligned": at most this many samples per demonstration enter the
+        dense alignment (thinned evenly; marked keyframes always).
+    barycenter_iterations : int
+        "aligned": DTW barycenter averaging updates (``klfd.barycenter``).
+    correspondence_smoothing : float
+        "aligned": σ, in average points, of the corresponding times
+        (``klfd.correspondence``).
+    keyframe_velocities : bool
+        Both learners: estimate velocities and accelerations at clusters
+        whose members are all marked keyframes from the neighbouring
+        clusters and the durations (``klfd.keyframe_velocities``) instead
+        of §4.3's zeros.
     """
 
     threshold: float = 0.01
@@ -93,6 +118,12 @@ class LearningConfig:
     quaternion_start: int | None = None
     covariance_regularization: float = 1e-6
     reproduction_rate_hz: float = DEFAULT_RATE_HZ
+    learner: str = "paper"
+    alignment_velocity_weight: float = 0.2
+    alignment_samples: int = 300
+    barycenter_iterations: int = 5
+    correspondence_smoothing: float = 2.0
+    keyframe_velocities: bool = False
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -104,6 +135,18 @@ class LearningConfig:
         check_clustering(self.clustering, self.cluster_distance_threshold, "LearningConfig.clustering")
         set_("covariance_regularization", _positive("covariance_regularization", self.covariance_regularization))
         set_("reproduction_rate_hz", _positive("reproduction_rate_hz", self.reproduction_rate_hz))
+        if self.learner not in LEARNERS:
+            raise ValueError(f"LearningConfig.learner: expected one of {', '.join(LEARNERS)}, got {self.learner!r}")
+        set_("alignment_velocity_weight", _positive("alignment_velocity_weight", self.alignment_velocity_weight, allow_zero=True))
+        set_("correspondence_smoothing", _positive("correspondence_smoothing", self.correspondence_smoothing, allow_zero=True))
+        for name, lowest in (("alignment_samples", 2), ("barycenter_iterations", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lowest:
+                raise ValueError(f"LearningConfig.{name}: expected an integer >= {lowest}, got {value!r}")
+            set_(name, int(value))
+        if not isinstance(self.keyframe_velocities, (bool, np.bool_)):
+            raise ValueError(f"LearningConfig.keyframe_velocities: expected true or false, got {self.keyframe_velocities!r}")
+        set_("keyframe_velocities", bool(self.keyframe_velocities))
         if self.weights is not None:
             try:
                 weights = tuple(float(w) for w in np.asarray(self.weights, dtype=float).reshape(-1))
@@ -162,6 +205,11 @@ class LearningStages:
     timings : dict
         Stage name -> seconds ("preprocess", "conversion", "alignment",
         "clustering", "statistics").
+    learner : str
+        The learner that ran ("paper" or "aligned"; keyframe-only input is
+        always learned by "paper").
+    dense_alignment : klfd.aligned_learning.DenseAlignment or None
+        "aligned": the dense alignment, corresponding times and aligned mean.
     """
 
     config: LearningConfig
@@ -173,6 +221,8 @@ class LearningStages:
     cluster_members: list[np.ndarray]
     spd: SPD
     timings: dict = field(default_factory=dict)
+    learner: str = "paper"
+    dense_alignment: object = None
 
 
 def _check_demonstrations(demos) -> list[Demonstration]:
@@ -226,26 +276,39 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     prepared = prepare_demonstrations(demos, config.cutoff_hz, config.quaternion_start)
     timings["preprocess"] = clock() - started
 
-    started = clock()
-    converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
-    sequences = [sequence for sequence, _ in converted]
-    traces = [trace for _, trace in converted]
-    timings["conversion"] = clock() - started
+    learner = config.learner
+    if learner == "aligned" and all(demo.kind == "KD" for demo in prepared):
+        learner = "paper"  # nothing to align densely (klfd.aligned_learning)
+    dense = None
+    if learner == "aligned":
+        from klfd.aligned_learning import aligned_keyframes
 
-    weighted = [sequence.x * w for sequence in sequences]
-    started = clock()
-    alignment = align_sequences(weighted)
-    timings["alignment"] = clock() - started
-    started = clock()
-    clusters = cluster_with(
-        config.clustering, alignment, weighted, config.cluster_distance_threshold, [keyframe_phases(s) for s in sequences]
-    )
-    timings["clustering"] = clock() - started
+        started = clock()
+        joint = aligned_keyframes(prepared, config, w)
+        timings["alignment"] = clock() - started
+        dense, sequences, traces, alignment, clusters = joint.dense, joint.sequences, joint.traces, joint.alignment, joint.clusters
+    else:
+        started = clock()
+        converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
+        sequences = [sequence for sequence, _ in converted]
+        traces = [trace for _, trace in converted]
+        timings["conversion"] = clock() - started
+
+        weighted = [sequence.x * w for sequence in sequences]
+        started = clock()
+        alignment = align_sequences(weighted)
+        timings["alignment"] = clock() - started
+        started = clock()
+        clusters = cluster_with(
+            config.clustering, alignment, weighted, config.cluster_distance_threshold, [keyframe_phases(s) for s in sequences]
+        )
+        timings["clustering"] = clock() - started
     members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]
 
     started = clock()
     metadata = {
         "config": config.to_dict(),
+        "learner": learner,
         "n_demonstrations": len(demos),
         "demonstration_kinds": [demo.kind for demo in demos],
         "keyframes_per_demonstration": [sequence.n_keyframes for sequence in sequences],
@@ -261,6 +324,10 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
         min_keyframe_duration=config.min_keyframe_duration,
         metadata=metadata,
     )
+    if config.keyframe_velocities:
+        from klfd.keyframe_velocities import with_keyframe_velocities
+
+        spd = with_keyframe_velocities(spd, sequences, members)
     timings["statistics"] = clock() - started
     return LearningStages(
         config=config,
@@ -272,6 +339,8 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
         cluster_members=members,
         spd=spd,
         timings=timings,
+        learner=learner,
+        dense_alignment=dense,
     )
 
 

@@ -72,11 +72,11 @@ def _config(args):
         if unknown:
             raise UserError(f"--letters: {', '.join(unknown)} has no template; expected some of {', '.join(LETTERS)}")
     if args.source == "lasa" and letters:
-        from klfd.letters.lasa import LASA_LETTERS
+        from klfd.letters.lasa import LASA_SHAPES
 
-        unknown = [letter for letter in letters if letter not in LASA_LETTERS]
+        unknown = [letter for letter in letters if letter not in LASA_SHAPES]
         if unknown:
-            raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_LETTERS)}")
+            raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_SHAPES)}")
     from klfd.cluster_methods import CLUSTERINGS, check_clustering
 
     clusterings = tuple(p.strip() for p in args.clustering.split(",") if p.strip())

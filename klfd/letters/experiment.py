@@ -289,10 +289,10 @@ def directory_cells(directory, config: ExperimentConfig) -> tuple[list[Cell], li
 
 def lasa_cells(config: ExperimentConfig) -> list[Cell]:
     """LASA shapes as trajectory-demonstration cells."""
-    from klfd.letters.lasa import LASA_LETTERS, load_shape
+    from klfd.letters.lasa import LASA_SHAPES, load_shape
 
-    letters = config.letters or tuple(LASA_LETTERS)
-    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_LETTERS[letter]} #{i}" for i in range(7)]) for letter in letters]
+    letters = config.letters or tuple(LASA_SHAPES)
+    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_SHAPES[letter]} #{i}" for i in range(7)]) for letter in letters]
 
 
 def run_experiment(source: str = "synthetic", config: ExperimentConfig | None = None, progress=None) -> ExperimentResult:

@@ -1,0 +1,269 @@
+"""The ``aligned`` learner: keyframes chosen jointly across demonstrations
+after a dense alignment (an alternative to the paper's §4.1-§4.2, giving the
+same kind of SPD).
+
+The paper converts each demonstration to keyframes on its own (§4.1), so
+keyframes of different demonstrations fall at points that do not
+correspond, and then clusters them (§4.2). Here correspondence comes first:
+
+1. *Dense alignment.* Every prepared demonstration (smoothed, with
+   velocities) is thinned to at most ``alignment_samples`` samples (every
+   s-th sample, marked keyframes, first and last kept) and described by the
+   features ``[w ⊙ x, alignment_velocity_weight · w ⊙ v]`` (the velocity
+   term, in seconds, tells a stroke from its way back over the same pixels).
+   DTW barycenter averaging (``klfd.barycenter``, ``barycenter_iterations``)
+   gives an average of L points and each demonstration's warping path onto
+   it.
+2. *Corresponding times.* Each path becomes a strictly increasing clock
+   τ_i(j) of demonstration i at every average point j
+   (``klfd.correspondence``, ``correspondence_smoothing``); τ_i(0) and
+   τ_i(L − 1) are its first and last sample. A hybrid demonstration's marked
+   keyframes are *anchors*: the average point their sample meets reads
+   their time exactly and is a keyframe of every demonstration.
+3. *The aligned mean.* States, velocities and accelerations of every
+   demonstration at τ_i(j) (linear interpolation; zero velocity and
+   acceleration where the point is not inside one trajectory segment, §4.3);
+   their mean over demonstrations m(j), v(j), a(j) (the quaternion part
+   renormalised), on the mean clock t(j) = mean_i (τ_i(j) − τ_i(0)).
+4. *Joint keyframes.* §4.1's error-driven insertion (``klfd.conversion``),
+   run once on the mean with ``threshold``, the anchors and both ends fixed:
+   it picks average points where the quintic through the mean (with the
+   mean velocities and accelerations and the mean durations) misses the
+   mean by the most.
+5. *Clusters.* Each chosen point j_k is one cluster holding exactly one
+   keyframe per demonstration, the demonstration at τ_i(j_k): clusters never
+   join different phases, keep time order, and the first and last hold
+   every demonstration's first and last sample.
+6. *Statistics* as for the paper (``klfd.spd_estimation``): means,
+   covariances, mean velocities and accelerations of corresponding samples,
+   durations the mean time between them. The SPD's reproduction is then the
+   insertion's final reproduction, within ``threshold`` of the aligned mean.
+
+Where demonstrations agree, the mean follows them tightly; where they
+disagree, it is their average at corresponding phases rather than a mix of
+neighbouring phases.
+
+Keyframe-only input (no trajectory segment in any demonstration) has no
+motion to align densely; ``klfd.learning`` learns it with the paper's chain.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from klfd.alignment import AlignmentStep, MultiSequenceAlignment
+from klfd.barycenter import Barycenter, dtw_barycenter
+from klfd.clustering import Cluster
+from klfd.conversion import ConversionTrace, trajectory_to_keyframes
+from klfd.correspondence import corresponding_times, states_at
+from klfd.demonstration import Demonstration
+from klfd.keyframes import KeyframeSequence
+from klfd.quaternion import normalize
+
+
+@dataclass(frozen=True, eq=False)
+class DenseAlignment:
+    """What steps 1-4 of the module docstring computed.
+
+    Attributes
+    ----------
+    barycenter : klfd.barycenter.Barycenter
+        Of the thinned feature sequences.
+    sample_indices : list of ndarray of int, each (n'_i,)
+        Which samples of demonstration i the features were taken from.
+    times : ndarray, shape (N, L)
+        τ_i(j), seconds in each demonstration's clock.
+    mean_times : ndarray, shape (L,)
+        t(j), seconds from 0.
+    mean, mean_velocity, mean_acceleration : ndarray, shape (L, d)
+    anchors : ndarray of int, shape (a,)
+        Average points fixed by marked keyframes.
+    keyframe_points : ndarray of int, shape (K,)
+        The average points chosen as keyframes (step 4), increasing.
+    trace : klfd.ConversionTrace
+        Of the joint insertion, in average points.
+    """
+
+    barycenter: Barycenter
+    sample_indices: list
+    times: np.ndarray
+    mean_times: np.ndarray
+    mean: np.ndarray
+    mean_velocity: np.ndarray
+    mean_acceleration: np.ndarray
+    anchors: np.ndarray
+    keyframe_points: np.ndarray
+    trace: ConversionTrace
+
+
+def _segment_of_samples(demo: Demonstration) -> np.ndarray:
+    """Per sample: the number of its trajectory segment (≥ 2 samples), −1 elsewhere."""
+    from klfd.preprocessing import motion_segments
+
+    owner = np.full(demo.n_samples, -1, dtype=np.int64)
+    for number, (start, stop) in enumerate(motion_segments(demo)[0]):
+        owner[start:stop] = number
+    return owner
+
+
+def thinned_indices(demo: Demonstration, max_samples: int) -> np.ndarray:
+    """Every s-th sample (s the smallest stride leaving at most
+    ``max_samples``), plus marked keyframes and the last sample; sorted (n',)."""
+    stride = max(1, int(np.ceil(demo.n_samples / max_samples)))
+    kept = np.arange(0, demo.n_samples, stride)
+    return np.unique(np.concatenate((kept, demo.keyframe_indices, [demo.n_samples - 1])))
+
+
+def _features(demo: Demonstration, indices: np.ndarray, w: np.ndarray, velocity_weight: float) -> np.ndarray:
+    columns = [demo.x[indices] * w]
+    if velocity_weight > 0:
+        columns.append(velocity_weight * demo.velocity[indices] * w)
+    return np.ascontiguousarray(np.hstack(columns))
+
+
+def _anchor_pins(demo: Demonstration, indices: np.ndarray, path: np.ndarray, taken: set) -> dict[int, float]:
+    """Average point -> time of each marked keyframe of ``demo``: the median
+    average point its sample is paired with; a point already taken by an
+    earlier mark of the same demonstration is skipped."""
+    pins: dict[int, float] = {}
+    position = {int(s): p for p, s in enumerate(indices)}
+    for sample in demo.keyframe_indices:
+        paired = path[path[:, 1] == position[int(sample)], 0]
+        point = int(paired[len(paired) // 2])
+        if point in pins or point in (0, int(path[-1, 0])):
+            continue
+        pins[point] = float(demo.t[sample])
+        taken.add(point)
+    return pins
+
+
+def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.ndarray, hi_time: np.ndarray) -> np.ndarray:
+    """For each time span [lo, hi]: do all samples from the one at or before
+    lo to the one at or after hi belong to one trajectory segment?"""
+    n = len(sample_times)
+    first = np.clip(np.searchsorted(sample_times, lo_time, side="right") - 1, 0, n - 1)
+    last = np.clip(np.searchsorted(sample_times, hi_time, side="left"), 0, n - 1)
+    inside = np.empty(len(lo_time), dtype=bool)
+    for k, (a, b) in enumerate(zip(first, last)):
+        span = owner[a : b + 1]
+        inside[k] = bool(span[0] >= 0 and np.all(span == span[0]))
+    return inside
+
+
+def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> DenseAlignment:
+    """Steps 1-4 of the module docstring for prepared demonstrations
+    (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig."""
+    indices = [thinned_indices(demo, config.alignment_samples) for demo in prepared]
+    features = [_features(demo, i, w, config.alignment_velocity_weight) for demo, i in zip(prepared, indices)]
+    barycenter = dtw_barycenter(features, config.barycenter_iterations)
+    length = len(barycenter.average)
+    taken: set = set()
+    pins = [_anchor_pins(demo, i, path, taken) for demo, i, path in zip(prepared, indices, barycenter.paths)]
+    times = np.stack([
+        corresponding_times(path, demo.t[i], length, config.correspondence_smoothing, pinned)
+        for demo, i, path, pinned in zip(prepared, indices, barycenter.paths, pins)
+    ])
+    states, velocities, accelerations = [], [], []
+    for demo, tau in zip(prepared, times):
+        owner = _segment_of_samples(demo)
+        moving = _inside_segment(owner, demo.t, tau, tau)[:, None]
+        states.append(states_at(tau, demo.t, demo.x))
+        velocities.append(np.where(moving, states_at(tau, demo.t, demo.velocity), 0.0))
+        accelerations.append(np.where(moving, states_at(tau, demo.t, demo.acceleration), 0.0))
+    mean = np.mean(states, axis=0)
+    q0 = config.quaternion_start
+    if q0 is not None:
+        mean[:, q0 : q0 + 4] = normalize(mean[:, q0 : q0 + 4])
+    mean_velocity, mean_acceleration = np.mean(velocities, axis=0), np.mean(accelerations, axis=0)
+    mean_times = np.mean(times - times[:, :1], axis=0)
+    anchors = np.array(sorted(taken), dtype=np.int64)
+    trace = trajectory_to_keyframes(mean_times, mean, mean_velocity, mean_acceleration, config.threshold, w, fixed=anchors)
+    return DenseAlignment(
+        barycenter=barycenter,
+        sample_indices=indices,
+        times=times,
+        mean_times=mean_times,
+        mean=mean,
+        mean_velocity=mean_velocity,
+        mean_acceleration=mean_acceleration,
+        anchors=anchors,
+        keyframe_points=trace.final_indices,
+        trace=trace,
+    )
+
+
+def _keyframe_sequence(demo: Demonstration, tau: np.ndarray, quaternion_start) -> KeyframeSequence:
+    """Demonstration ``demo`` at its corresponding times ``tau`` (K,) as keyframes."""
+    owner = _segment_of_samples(demo)
+    moving = _inside_segment(owner, demo.t, tau, tau)
+    timed = _inside_segment(owner, demo.t, tau[:-1], tau[1:])
+    x = states_at(tau, demo.t, demo.x)
+    if quaternion_start is not None:
+        part = slice(quaternion_start, quaternion_start + 4)
+        x[:, part] = normalize(x[:, part])
+    velocity = np.where(moving[:, None], states_at(tau, demo.t, demo.velocity), 0.0)
+    acceleration = np.where(moving[:, None], states_at(tau, demo.t, demo.acceleration), 0.0)
+    nearest = np.clip(np.searchsorted(demo.t, tau), 0, demo.n_samples - 1)
+    before = np.clip(nearest - 1, 0, demo.n_samples - 1)
+    nearest = np.where(np.abs(demo.t[before] - tau) < np.abs(demo.t[nearest] - tau), before, nearest)
+    return KeyframeSequence(t=tau, x=x, velocity=velocity, acceleration=acceleration, from_trajectory=moving,
+                            timed_interval=timed, sample_index=nearest)
+
+
+def _demo_trace(dense: DenseAlignment, sequence: KeyframeSequence) -> ConversionTrace:
+    """The joint insertion as seen by one demonstration: its samples nearest
+    to the initial and to each added average point."""
+    position = {int(p): k for k, p in enumerate(dense.keyframe_points)}
+    samples = sequence.sample_index
+    return ConversionTrace(
+        initial_indices=np.unique(samples[[position[int(p)] for p in dense.trace.initial_indices]]),
+        added_indices=samples[[position[int(p)] for p in dense.trace.added_indices]],
+        max_errors=dense.trace.max_errors,
+        threshold=dense.trace.threshold,
+    )
+
+
+def _keyframe_alignment(dense: DenseAlignment, sequences: list[KeyframeSequence], w: np.ndarray) -> MultiSequenceAlignment:
+    """The correspondence of step 5 in the shape of §4.2's alignment: every
+    demonstration's keyframe k on point k of the weighted mean keyframes;
+    the medoid first, the others joining it (costs: dense DTW costs)."""
+    centres = np.mean([s.x for s in sequences], axis=0) * w
+    k = len(centres)
+    identity = np.column_stack([np.arange(k), np.arange(k)]).astype(np.int64)
+    medoid = dense.barycenter.medoid
+    order = [medoid] + [i for i in range(len(sequences)) if i != medoid]
+    steps = [
+        AlignmentStep(joined=i, nearest=-1 if s == 0 else medoid,
+                      cost=0.0 if s == 0 else float(dense.barycenter.pairwise_cost[i, medoid]),
+                      average_cost=float(dense.barycenter.costs[i]), average=centres, path=identity, pool=order[: s + 1])
+        for s, i in enumerate(order)
+    ]
+    return MultiSequenceAlignment(pairwise_cost=dense.barycenter.pairwise_cost, order=order, steps=steps, average=centres,
+                                  paths=[identity.copy() for _ in sequences])
+
+
+@dataclass(frozen=True, eq=False)
+class AlignedKeyframes:
+    """Steps 1-5: per-demonstration keyframes and their clusters, in the
+    shapes ``klfd.LearningStages`` holds."""
+
+    dense: DenseAlignment
+    sequences: list
+    traces: list
+    alignment: MultiSequenceAlignment
+    clusters: list
+
+
+def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray) -> AlignedKeyframes:
+    """Joint keyframes of prepared demonstrations (module docstring, steps 1-5)."""
+    dense = dense_alignment(prepared, config, w)
+    points = dense.keyframe_points
+    sequences = [_keyframe_sequence(demo, tau[points], config.quaternion_start) for demo, tau in zip(prepared, dense.times)]
+    traces = [_demo_trace(dense, sequence) for sequence in sequences]
+    n = len(prepared)
+    clusters = [Cluster(members=np.column_stack([np.arange(n), np.full(n, k)]).astype(np.int64), average_position=float(k))
+                for k in range(len(points))]
+    return AlignedKeyframes(dense=dense, sequences=sequences, traces=traces, alignment=_keyframe_alignment(dense, sequences, w),
+                            clusters=clusters)
