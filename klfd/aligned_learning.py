@@ -124,18 +124,25 @@ def _features(demo: Demonstration, indices: np.ndarray, w: np.ndarray, velocity_
 
 
 def _anchor_pins(demo: Demonstration, indices: np.ndarray, path: np.ndarray, taken: set) -> dict[int, float]:
-    """Average point -> time of each marked keyframe of ``demo``: the median
-    average point its sample is paired with; a point already taken by an
-    earlier mark of the same demonstration is skipped."""
+    """Average point -> time of each marked keyframe of ``demo`` between its
+    first and last sample: the median average point its sample is paired
+    with. A mark whose point is not after the previous mark's (or is an end
+    point of the average) is left out; the first and last sample are
+    pinned to the ends anyway."""
     pins: dict[int, float] = {}
     position = {int(s): p for p, s in enumerate(indices)}
+    last_point = int(path[-1, 0])
+    previous = 0
     for sample in demo.keyframe_indices:
+        if sample in (0, demo.n_samples - 1):
+            continue
         paired = path[path[:, 1] == position[int(sample)], 0]
         point = int(paired[len(paired) // 2])
-        if point in pins or point in (0, int(path[-1, 0])):
+        if point <= previous or point >= last_point:
             continue
         pins[point] = float(demo.t[sample])
         taken.add(point)
+        previous = point
     return pins
 
 

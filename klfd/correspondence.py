@@ -8,7 +8,9 @@ strictly increasing clock reading τ(j) of the demonstration for every
 average point j:
 
 1. τ(j) = the mean time of the samples paired with j;
-2. a Gaussian filter of ``smoothing`` average points (σ) rounds the stairs;
+2. a Gaussian filter of ``smoothing`` average points (σ) rounds the stairs
+   (applied to the difference from the straight line between the end
+   times, so an evenly paced clock stays exactly as it is);
 3. ``pinned`` points (marked keyframes of a hybrid demonstration, at the
    average point their sample meets) get their sample's time exactly; the
    first and last average points get the first and last sample time, so
@@ -65,7 +67,8 @@ def corresponding_times(path, times, length: int, smoothing: float = 2.0, pinned
     times = np.asarray(times, dtype=float)
     tau = mean_paired_times(path, times, length)
     if smoothing > 0 and length > 1:
-        tau = gaussian_filter_nearest(tau[:, None], smoothing)[:, 0]
+        line = np.linspace(tau[0], tau[-1], length)
+        tau = line + gaussian_filter_nearest((tau - line)[:, None], smoothing)[:, 0]
     pins = {0: float(times[0]), length - 1: float(times[-1])}
     for index, value in (pinned or {}).items():
         pins[int(index)] = float(value)
@@ -77,6 +80,7 @@ def corresponding_times(path, times, length: int, smoothing: float = 2.0, pinned
         inner = np.maximum.accumulate(inner)
         line = np.linspace(t_lo, t_hi, hi - lo + 1)
         tau[lo : hi + 1] = (1.0 - STRICTNESS) * inner + STRICTNESS * line
+    tau[anchors] = values  # exactly, without the blend's rounding
     return tau
 
 
