@@ -55,7 +55,7 @@ import numpy as np
 
 from klfd.alignment import AlignmentStep, MultiSequenceAlignment
 from klfd.barycenter import Barycenter, dtw_barycenter
-from klfd.clustering import Cluster
+from klfd.clustering.clustering import Cluster
 from klfd.conversion import ConversionTrace, trajectory_to_keyframes
 from klfd.correspondence import corresponding_times, states_at
 from klfd.demonstration import Demonstration
