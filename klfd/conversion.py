@@ -53,6 +53,10 @@ from klfd.quintic import evaluate_spline, quintic_coefficients, segment_position
 from klfd.trajectory import Trajectory
 
 
+DEFAULT_THRESHOLD = 0.01
+"""Default conversion threshold (weighted state units; ``LearningConfig.threshold``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class ConversionTrace:
     """How one demonstration's keyframes were chosen.
@@ -227,20 +231,18 @@ def demonstration_to_keyframes(demo, config=None) -> tuple[KeyframeSequence, Con
     demo : klfd.Demonstration
     config : klfd.LearningConfig, optional
         Uses ``threshold``, ``weights``, ``cutoff_hz`` and ``quaternion_start``;
-        default ``LearningConfig()``.
+        default ``LearningConfig()``'s values (threshold :data:`DEFAULT_THRESHOLD`,
+        no weights, 2 Hz, no quaternion).
 
     Returns
     -------
     (KeyframeSequence, ConversionTrace)
     """
-    if config is None:
-        from klfd.learning import LearningConfig
-
-        config = LearningConfig()
-    weights = _weights(config.weights, demo.n_dims)
+    weights = _weights(_setting(config, "weights", None), demo.n_dims)
     segments, fixed = motion_segments(demo)
     v, a = conversion_derivatives(demo, config)
-    trace = _convert(demo.t, demo.x, v, a, weights, _check_threshold(config.threshold), segments, fixed)
+    threshold = _check_threshold(_setting(config, "threshold", DEFAULT_THRESHOLD))
+    trace = _convert(demo.t, demo.x, v, a, weights, threshold, segments, fixed)
     index = trace.final_indices
     segment_of = np.full(demo.n_samples, -1, dtype=np.int64)
     for number, (start, stop) in enumerate(segments):

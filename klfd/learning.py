@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from klfd.clustering.cluster_methods import check_clustering
-from klfd.conversion import ConversionTrace, demonstration_to_keyframes
+from klfd.conversion import DEFAULT_THRESHOLD, ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
@@ -108,7 +108,7 @@ class LearningConfig:
         of §4.3's zeros.
     """
 
-    threshold: float = 0.01
+    threshold: float = DEFAULT_THRESHOLD
     weights: tuple[float, ...] | None = None
     cutoff_hz: float | None = 2.0
     keyframe_speed: float = 0.1

@@ -21,7 +21,7 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 LAYERS = ("klfd", "recorder", "evaluation", "viewer_blueprints", "workstation")
 FORBIDDEN_IN_KLFD = ("pybullet", "rerun", "mcap", "foxglove")
 """Top-level names ``klfd`` never imports (``mcap`` covers every ``mcap*``)."""
-KNOWN_CYCLES: set[frozenset[str]] = {frozenset({"klfd.conversion", "klfd.learning"})}
+KNOWN_CYCLES: set[frozenset[str]] = set()
 """Cycles not yet broken; each one listed here is a defect to remove."""
 
 
