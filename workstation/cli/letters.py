@@ -29,6 +29,7 @@ EXAMPLES = """examples:
   klfd letters --out runs/mine --source runs/my-demos    # learn from what was collected
   klfd letters --out runs/quick --letters P,O --demos 2 --no-figures
   klfd letters --out runs/split --clustering connected,ordered-split,median-count   # paper's clustering and §4.2.1 alternatives
+  klfd letters --out runs/paper --learner paper          # the paper's chain as the experiment's KLfD
 """
 
 RESULT_FILES = ("letters.csv", "letters.parquet", "letters.rrd")
@@ -44,7 +45,11 @@ def configure(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated teacher and of GMM initialisation (default 0)")
     parser.add_argument("--letters", default=None, metavar="L,L", help="comma-separated subset of letters (default all of the source)")
     parser.add_argument("--demos", type=int, default=4, help="simulated demonstrations per letter and type (default 4, as in the paper)")
-    parser.add_argument("--threshold", type=float, default=None, metavar="PX", help="conversion threshold in pixels (default 4)")
+    parser.add_argument("--learner", default="aligned", choices=("aligned", "paper"),
+                        help="the experiment's KLfD: aligned (default; joint keyframes after a dense alignment) or paper "
+                             "(§4.1-§4.3 as published); the other one is always scored too, the paper's as klfd:paper")
+    parser.add_argument("--threshold", type=float, default=None, metavar="PX",
+                        help="threshold of the experiment's learner in pixels (default 1 for aligned, 4 for paper)")
     parser.add_argument("--cluster-distance-threshold", type=float, default=None, metavar="PX",
                         help="split clusters whose keyframes are farther apart (§4.2.1; default off, as in the paper)")
     parser.add_argument("--clustering", default="connected", metavar="NAME[,NAME]",
@@ -88,9 +93,10 @@ def _config(args):
             check_clustering(clusterings[0], args.cluster_distance_threshold, "--clustering")
         except ValueError as error:
             raise UserError(str(error)) from None
-    config = ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed, clusterings=clusterings)
+    config = ExperimentConfig(letters=letters, n_demos=args.demos, seed=args.seed, clusterings=clusterings, learner=args.learner)
     if args.threshold is not None:
-        config = dataclasses.replace(config, threshold_px=args.threshold)
+        field = "aligned_threshold_px" if args.learner == "aligned" else "threshold_px"
+        config = dataclasses.replace(config, **{field: args.threshold})
     if args.cluster_distance_threshold is not None:
         config = dataclasses.replace(config, cluster_distance_px=args.cluster_distance_threshold)
     config.learning_config()  # validates the learning parameters before any work
@@ -152,7 +158,8 @@ def run(args) -> int:
         written += write_letters_recording(out / "letters.rrd", result, skeletons)
         seconds["recording"] = time.perf_counter() - started
 
-    print(format_summary(result.rows, result.scoring, config.clusterings[0]))
+    print(format_summary(result.rows, result.scoring, f"learner {config.learner}" + (
+        f", clustering {config.clusterings[0]}" if config.learner == "paper" else "")))
     print()
     print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
     total = time.perf_counter() - clock

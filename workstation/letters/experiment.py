@@ -23,12 +23,26 @@ The learning parameters are the experiment's, fixed for every letter
 (:class:`ExperimentConfig`); the paper says only that they were chosen
 empirically, per domain.
 
-Clusterings. ``ExperimentConfig.clusterings`` names one or more ways of
-clustering keyframes (``klfd.clustering.cluster_methods``: the paper's connected
-components and the §4.2.1 alternatives). The first is *the* KLfD of the
-experiment: ``method="klfd"`` rows, the figures and the recording. Every
-further one is learned from the same demonstrations and scored the same
-way under ``method="klfd:<clustering>"`` (e.g. ``klfd:ordered-split``).
+Learners and clusterings. ``ExperimentConfig.learner`` is *the* KLfD of
+the experiment: ``method="klfd"`` rows, the figures and the recording;
+by default the ``aligned`` learner (``klfd.aligned_learning``). Every
+further variant is learned from the same demonstrations and scored the same
+way under ``method="klfd:<name>"`` (:meth:`ExperimentConfig.variants`):
+
+- ``klfd:paper``: the paper's chain (§4.1 per demonstration, §4.2 pool
+  alignment and the first of ``clusterings``, §4.3), with the paper's
+  parameters (``threshold_px``), when the experiment's learner is another;
+- ``klfd:keyframe-velocities``: the experiment's learner with velocities
+  estimated at keyframe clusters (``LearningConfig.keyframe_velocities``;
+  §4.3 sets them to zero), when ``compare_keyframe_velocities``;
+- ``klfd:<clustering>``: the paper's chain with each further clustering of
+  ``clusterings`` (``klfd.clustering.cluster_methods``: the §4.2.1
+  alternatives), e.g. ``klfd:ordered-split``.
+
+Parameters, chosen once per domain (``docs/learning-parameters.md``): the
+paper's chain keeps the experiment's 4 px threshold; the aligned learner's
+1 px threshold (``aligned_threshold_px``) was chosen on the synthetic
+teacher (seeds 0-2) and checked on LASA, never per letter or shape.
 """
 
 from __future__ import annotations
@@ -75,8 +89,17 @@ class ExperimentConfig:
         (the paper's method: plain connected components). Applies to the
         clusterings that take one ("connected", "ordered-split").
     clusterings : tuple of str
-        Keyframe clusterings to learn with (module docstring); the first is
-        the experiment's KLfD. Default ("connected",), the paper's §4.2.
+        Keyframe clusterings of the paper's chain (module docstring); the
+        first is the paper variant's. Default ("connected",), the paper's §4.2.
+    learner : str
+        The experiment's KLfD (``klfd.learning.LEARNERS``): "aligned"
+        (default) or "paper".
+    aligned_threshold_px : float
+        The aligned learner's threshold on the aligned mean, pixels (1 px;
+        module docstring).
+    compare_keyframe_velocities : bool
+        Also score the experiment's learner with keyframe velocities
+        (``klfd:keyframe-velocities`` rows).
     cutoff_hz : float
         Gaussian smoothing cut-off (the paper's 2 Hz).
     gmm_components : tuple of int
@@ -99,6 +122,9 @@ class ExperimentConfig:
     keyframe_speed_px_s: float = 250.0
     cluster_distance_px: float | None = None
     clusterings: tuple[str, ...] = ("connected",)
+    learner: str = "aligned"
+    aligned_threshold_px: float = 1.0
+    compare_keyframe_velocities: bool = True
     cutoff_hz: float = 2.0
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
@@ -117,18 +143,40 @@ class ExperimentConfig:
         for clustering in clusterings:
             check_clustering(clustering, None, "ExperimentConfig.clusterings")
         object.__setattr__(self, "clusterings", clusterings)
+        from klfd.learning import LEARNERS
 
-    def learning_config(self, clustering: str | None = None):
-        """The ``klfd.LearningConfig`` of ``clustering`` (default the first of
+        if self.learner not in LEARNERS:
+            raise ValueError(f"ExperimentConfig.learner: expected one of {', '.join(LEARNERS)}, got {self.learner!r}")
+        names = list(self.variants())
+        if len(set(names)) != len(names):
+            raise ValueError(f"ExperimentConfig: variant names collide: {names}")
+
+    def learning_config(self, clustering: str | None = None, learner: str | None = None):
+        """The ``klfd.LearningConfig`` of ``learner`` (default the
+        experiment's) with ``clustering`` (default the first of
         ``clusterings``); the distance threshold goes only to clusterings
         that take one."""
         from klfd.clustering.cluster_methods import WITH_DISTANCE_THRESHOLD
         from klfd.learning import LearningConfig
 
+        learner = self.learner if learner is None else learner
         clustering = self.clusterings[0] if clustering is None else clustering
         threshold = self.cluster_distance_px if clustering in WITH_DISTANCE_THRESHOLD else None
-        return LearningConfig(threshold=self.threshold_px, keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
-                              cluster_distance_threshold=threshold, clustering=clustering)
+        return LearningConfig(threshold=self.aligned_threshold_px if learner == "aligned" else self.threshold_px,
+                              keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
+                              cluster_distance_threshold=threshold, clustering=clustering, learner=learner)
+
+    def variants(self) -> dict:
+        """Further variant name -> ``klfd.LearningConfig``, in scoring order
+        (module docstring); the experiment's own KLfD is not among them."""
+        found = {}
+        if self.learner != "paper":
+            found["paper"] = self.learning_config(learner="paper")
+        if self.compare_keyframe_velocities:
+            found["keyframe-velocities"] = self.learning_config().replace(keyframe_velocities=True)
+        for clustering in self.clusterings[1:]:
+            found[clustering] = self.learning_config(clustering, learner="paper")
+        return found
 
 
 @dataclass(eq=False)
@@ -147,7 +195,8 @@ class Cell:
     gmm : klfd.GMMGMR or None
     gmm_trajectory : klfd.Trajectory or None
     alternatives : dict
-        Further clustering name -> (klfd.LearningStages, klfd.Trajectory).
+        Further variant name (:meth:`ExperimentConfig.variants`) ->
+        (klfd.LearningStages, klfd.Trajectory).
     """
 
     letter: str
@@ -207,9 +256,11 @@ def learn_cell(cell: Cell, config: ExperimentConfig) -> Cell:
 
     cell.stages = learn_stages(cell.demos, config.learning_config())
     cell.klfd = cell.stages.spd.reproduce()
-    for clustering in config.clusterings[1:]:
-        stages = learn_stages(cell.demos, config.learning_config(clustering))
-        cell.alternatives[clustering] = (stages, stages.spd.reproduce())
+    for name, learning in config.variants().items():
+        if name == "keyframe-velocities" and cell.input == "TD":
+            continue  # no keyframe cluster to change
+        stages = learn_stages(cell.demos, learning)
+        cell.alternatives[name] = (stages, stages.spd.reproduce())
     if cell.input == "TD":
         cell.gmm = fit_gmm_gmr(cell.stages.demonstrations, config)
         cell.gmm_trajectory = cell.gmm.reproduce()

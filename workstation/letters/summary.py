@@ -17,9 +17,11 @@ The findings checked:
 - (b) the best input type is hybrid for P, B and D, keyframe for M and
   trajectory for O and G.
 
-Rows of further clusterings (``method="klfd:<clustering>"``,
-:mod:`workstation.letters.experiment`) get the same two tables and findings each,
-after the experiment's own KLfD.
+Rows of further variants (``method="klfd:<name>"``: the paper's learner,
+keyframe velocities, further clusterings; :mod:`workstation.letters.experiment`)
+get the same two tables and findings each, after the experiment's own KLfD.
+:func:`learners_table` sets the experiment's KLfD beside ``klfd:paper`` and
+GMM+GMR from trajectories, with their cost ratios.
 """
 
 from __future__ import annotations
@@ -137,7 +139,7 @@ def _format_table(table, columns: list[str], headers: list[str]) -> str:
 
 
 def alternative_clusterings(rows) -> list[str]:
-    """Names of the further clusterings that have rows, in order of appearance."""
+    """Names of the further variants (learners, clusterings) that have rows, in order of appearance."""
     methods = dict.fromkeys(str(m) for m in rows["method"])
     return [m[len(ALTERNATIVE_PREFIX):] for m in methods if m.startswith(ALTERNATIVE_PREFIX)]
 
@@ -153,20 +155,65 @@ def rows_as_klfd(rows, clustering: str):
     return pd.concat([kept, chosen], ignore_index=True)
 
 
-def format_summary(rows, scoring: str = "template", clustering: str | None = None) -> str:
-    """The two tables and the findings as text; ``clustering`` names the
-    clustering of the ``klfd`` rows (printed when given), and every further
-    clustering in ``rows`` gets its own tables and findings."""
-    parts = [_format_one(rows, scoring, clustering)]
+def learners_table(rows):
+    """Trajectory input, per letter: ``gmm_gmr``, ``klfd`` (the experiment's
+    learner), ``paper`` (``klfd:paper``) and the ratios ``klfd_ratio``,
+    ``paper_ratio`` to GMM+GMR; None when there are no ``klfd:paper`` rows."""
+    import pandas as pd
+
+    paper = ALTERNATIVE_PREFIX + "paper"
+    if not (rows["method"] == paper).any():
+        return None
+    records = []
+    for letter in _letters(rows):
+        gmm = _model_cost(rows, letter, "TD", "gmm_gmr")
+        klfd, other = _model_cost(rows, letter, "TD", "klfd"), _model_cost(rows, letter, "TD", paper)
+        records.append({"letter": letter, "gmm_gmr": gmm, "klfd": klfd, "paper": other,
+                        "klfd_ratio": klfd / gmm, "paper_ratio": other / gmm})
+    return pd.DataFrame.from_records(records, index="letter")
+
+
+def _ratio_line(name: str, ratios) -> str:
+    ratios = np.asarray(ratios, dtype=float)
+    ratios = ratios[np.isfinite(ratios)]
+    if not ratios.size:
+        return f"  {name}: no letter with both"
+    return (f"  {name}: at most GMM+GMR's cost on {int(np.sum(ratios <= 1.0))} of {ratios.size}; "
+            f"geometric-mean ratio {float(np.exp(np.mean(np.log(ratios)))):.3f}")
+
+
+def format_learners(rows, label: str = "KLfD") -> str:
+    """:func:`learners_table` as text with its ratio counts ('' without paper rows)."""
+    table = learners_table(rows)
+    if table is None:
+        return ""
+    lines = [
+        f"KLfD learners from trajectories beside GMM+GMR — {label} and the paper's chain (cost, ratio to GMM+GMR)",
+        _format_table(table, ["gmm_gmr", "klfd", "paper", "klfd_ratio", "paper_ratio"], ["GMM+GMR", "KLfD", "paper", "KLfD/GMM", "paper/GMM"]),
+        _ratio_line(label, table["klfd_ratio"]),
+        _ratio_line("paper", table["paper_ratio"]),
+    ]
+    return "\n".join(lines)
+
+
+def format_summary(rows, scoring: str = "template", label: str | None = None) -> str:
+    """The two tables and the findings as text; ``label`` names the
+    experiment's KLfD (printed when given; e.g. "learner aligned"), every
+    further variant in ``rows`` gets its own tables and findings, and the
+    learners table (:func:`format_learners`) closes the text."""
+    parts = [_format_one(rows, scoring, label)]
     for other in alternative_clusterings(rows):
-        parts += ["", f"=== KLfD with clustering {other} ===", _format_one(rows_as_klfd(rows, other), scoring, other)]
+        parts += ["", f"=== KLfD variant {other} ===", _format_one(rows_as_klfd(rows, other), scoring, other)]
+    learners = format_learners(rows, label or "KLfD")
+    if learners:
+        parts += ["", learners]
     return "\n".join(parts)
 
 
-def _format_one(rows, scoring: str, clustering: str | None) -> str:
+def _format_one(rows, scoring: str, label: str | None) -> str:
     a, b = table_a(rows), table_b(rows)
     unit = "mean normalised DTW cost, px" + (" (leave-one-out against held-out demonstrations)" if scoring != "template" else " against the skeleton")
-    parts = [] if clustering is None else [f"KLfD clustering: {clustering}"]
+    parts = [] if label is None else [f"KLfD: {label}"]
     parts += [
         f"Fig. 14(a) trajectory input — {unit}",
         _format_table(a, ["demos", "demos_sd", "gmm_gmr", "klfd"], ["demos", "demos sd", "GMM+GMR", "KLfD"]),

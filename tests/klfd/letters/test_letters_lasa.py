@@ -5,13 +5,13 @@ import pytest
 
 from klfd.errors import UserError
 from workstation.letters.experiment import Cell, ExperimentConfig, score_leave_one_out
-from klfd.letters.lasa import LASA_LETTERS, lasa_directory, load_shape, read_shape_mm
+from klfd.letters.lasa import LASA_LETTERS, LASA_SHAPES, lasa_directory, load_shape, read_shape_mm
 
 
 def test_the_data_files_ship_with_the_installed_package():
     directory = lasa_directory()
-    for name in LASA_LETTERS.values():
-        assert (directory / f"{name}.mat").is_file()
+    assert len(LASA_SHAPES) == 30 and set(LASA_LETTERS.items()) <= set(LASA_SHAPES.items())
+    assert sorted(LASA_SHAPES.values()) == sorted(path.stem for path in directory.glob("*.mat"))
 
 
 def test_a_shape_has_seven_demonstrations_of_1000_samples_in_millimetres():
@@ -49,7 +49,7 @@ def test_unknown_letter_names_the_shapes():
 def test_leave_one_out_scores_every_held_out_demonstration():
     demos = load_shape("J")[:3]
     rows = score_leave_one_out(Cell("J", "TD", demos, ["a", "b", "c"]), ExperimentConfig(gmm_components=(5,)))
-    assert [(r["method"], r["demo"]) for r in rows] == [(m, i) for i in range(3) for m in ("demos", "klfd", "gmm_gmr")]
+    assert [(r["method"], r["demo"]) for r in rows] == [(m, i) for i in range(3) for m in ("demos", "klfd", "klfd:paper", "gmm_gmr")]
     costs = np.array([r["cost"] for r in rows])
     # handwriting repeats itself to within a few pixels on a 220-px shape
     assert np.all(np.isfinite(costs)) and np.all(costs > 0) and np.all(costs < 30)

@@ -12,8 +12,9 @@ from workstation.letters.summary import format_summary
 
 @pytest.fixture(scope="module")
 def both():
-    config = ExperimentConfig(letters=("O",), n_demos=2, seed=1, clusterings=("connected", "ordered-split"))
-    return run_experiment("synthetic", config), run_experiment("synthetic", ExperimentConfig(letters=("O",), n_demos=2, seed=1))
+    paper = dict(letters=("O",), n_demos=2, seed=1, learner="paper", compare_keyframe_velocities=False)
+    config = ExperimentConfig(clusterings=("connected", "ordered-split"), **paper)
+    return run_experiment("synthetic", config), run_experiment("synthetic", ExperimentConfig(**paper))
 
 
 def test_a_further_clustering_adds_its_own_rows_and_leaves_the_experiment_s_klfd_alone(both):
@@ -31,8 +32,8 @@ def test_a_further_clustering_adds_its_own_rows_and_leaves_the_experiment_s_klfd
 
 def test_the_summary_prints_tables_and_findings_for_every_clustering(both):
     text = format_summary(both[0].rows, "template", "connected")
-    first, _, second = text.partition("=== KLfD with clustering ordered-split ===")
-    assert "KLfD clustering: connected" in first and "KLfD clustering: ordered-split" in second
+    first, _, second = text.partition("=== KLfD variant ordered-split ===")
+    assert "KLfD: connected" in first and "KLfD: ordered-split" in second
     for part in (first, second):
         assert "Fig. 14(a)" in part and "Fig. 14(b)" in part and part.count("  (a)") == 2
     split_cost = both[0].rows.query("method == 'klfd:ordered-split' and input == 'TD'")["cost"].iloc[0]
@@ -45,9 +46,10 @@ def test_the_command_writes_rows_of_every_clustering_named(tmp_path, capsys):
                  "--clustering", "connected,graph-cut,max-count"])
     assert code == 0
     table = read_table(out / "letters.csv")
-    assert {"klfd", "klfd:graph-cut", "klfd:max-count"} <= set(table["method"])
+    assert {"klfd", "klfd:paper", "klfd:graph-cut", "klfd:max-count"} <= set(table["method"])
     printed = capsys.readouterr().out
-    assert "=== KLfD with clustering graph-cut ===" in printed and "=== KLfD with clustering max-count ===" in printed
+    assert "=== KLfD variant graph-cut ===" in printed and "=== KLfD variant max-count ===" in printed
+    assert "=== KLfD variant paper ===" in printed and "KLfD learners from trajectories beside GMM+GMR" in printed
 
 
 def test_bad_clusterings_are_one_line_errors(tmp_path, capsys):

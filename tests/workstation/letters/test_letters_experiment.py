@@ -37,7 +37,11 @@ def test_the_command_succeeds_and_prints_both_tables_and_the_findings(synthetic_
     assert code == 0
     assert "Fig. 14(a)" in printed and "Fig. 14(b)" in printed
     findings = [line.strip() for line in printed.splitlines() if line.startswith("  (")]
-    assert [line[:3] for line in findings] == ["(a)", "(a)", "(b)"]  # the two parts of (a), then (b)
+    # the two parts of (a), then (b): for the experiment's KLfD and klfd:paper; keyframe velocities
+    # change no trajectory model, so (a) is undecided there
+    assert [line[:3] for line in findings] == ["(a)", "(a)", "(b)"] * 2 + ["(a)", "(b)"]
+    assert "=== KLfD variant paper ===" in printed and "=== KLfD variant keyframe-velocities ===" in printed
+    assert "KLfD learners from trajectories beside GMM+GMR — learner aligned" in printed
     assert all(re.search(r": (held|did not hold) \(", line) for line in findings)
     assert "letter x input cells" in printed
 
@@ -133,8 +137,9 @@ def test_collected_directory_with_bad_files_names_them_and_runs_the_rest(tmp_pat
                          ("still_drag.json", "no movement")):
         assert any(name in line and reason in line for line in err.splitlines()), name
     table = read_table(out / "letters.csv")
-    assert set(zip(table["input"], table["method"])) == {("TD", "demos"), ("TD", "klfd"), ("TD", "gmm_gmr"),
-                                                          ("KD", "demos"), ("KD", "klfd")}
+    assert set(zip(table["input"], table["method"])) == {("TD", "demos"), ("TD", "klfd"), ("TD", "klfd:paper"), ("TD", "gmm_gmr"),
+                                                          ("KD", "demos"), ("KD", "klfd"), ("KD", "klfd:paper"),
+                                                          ("KD", "klfd:keyframe-velocities")}
     assert (out / "letters.rrd").exists()
 
 
@@ -151,7 +156,9 @@ def test_bad_command_line_values_are_one_line_errors(tmp_path, capsys):
 def test_models_are_scored_against_the_skeleton_and_beat_a_shifted_copy():
     cell = learn_cell(Cell("P", "KD", demonstrations("P", "KD", 2, seed=1), ["a", "b"]), ExperimentConfig())
     rows = score_against_template(cell)
-    assert [(r["method"], r["demo"]) for r in rows] == [("demos", 0), ("demos", 1), ("klfd", None)]
+    assert [(r["method"], r["demo"]) for r in rows] == [("demos", 0), ("demos", 1), ("klfd", None), ("klfd:paper", None),
+                                                        ("klfd:keyframe-velocities", None)]
+    rows = rows[:3]
     from klfd.letters.skeleton import ground_truth
     from klfd.metrics import normalized_dtw_cost
 
