@@ -42,7 +42,8 @@ def test_the_command_succeeds_and_prints_both_tables_and_the_findings(synthetic_
     assert [line[:3] for line in findings] == ["(a)", "(a)", "(b)"] * 2 + ["(a)", "(b)"]
     assert "=== KLfD variant paper ===" in printed and "=== KLfD variant keyframe-velocities ===" in printed
     assert "KLfD learners from trajectories beside GMM+GMR — learner aligned" in printed
-    assert all(re.search(r": (held|did not hold) \(", line) for line in findings)
+    assert all(re.search(r": (held|did not hold|undecided) \(", line) for line in findings)
+    assert sum("undecided" in line for line in findings) == 1
     assert "letter x input cells" in printed
 
 
