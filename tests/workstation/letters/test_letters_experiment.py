@@ -38,12 +38,12 @@ def test_the_command_succeeds_and_prints_both_tables_and_the_findings(synthetic_
     assert "Fig. 14(a)" in printed and "Fig. 14(b)" in printed
     findings = [line.strip() for line in printed.splitlines() if line.startswith("  (")]
     # the two parts of (a), then (b): for the experiment's KLfD and klfd:paper; keyframe velocities
-    # change no trajectory model, so (a) is undecided there
+    # change no trajectory model, so (a) and (b) are undecided there
     assert [line[:3] for line in findings] == ["(a)", "(a)", "(b)"] * 2 + ["(a)", "(b)"]
     assert "=== KLfD variant paper ===" in printed and "=== KLfD variant keyframe-velocities ===" in printed
     assert "KLfD learners from trajectories beside GMM+GMR — learner aligned" in printed
     assert all(re.search(r": (held|did not hold|undecided) \(", line) for line in findings)
-    assert sum("undecided" in line for line in findings) == 1
+    assert sum("undecided" in line for line in findings) == 2  # (a) and (b) of keyframe-velocities (no TD row)
     assert "letter x input cells" in printed
 
 
