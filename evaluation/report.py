@@ -25,10 +25,12 @@ from klfd.atomic_files import replacing
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source"]
 VERSION_COLUMNS = ["version_klfd", "version_python", "version_numpy", "version_pybullet"]
-METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "gmm_gmr": "Learned skills (GMM+GMR)"}
+METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "klfd_paper": "Learned skills (KLfD, paper)",
+                 "gmm_gmr": "Learned skills (GMM+GMR)"}
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10.
 PAPER_TABLE_1 = {("scoop", "demos"): (38.4, 7.3), ("pour", "demos"): (26.2, 5.8),
                  ("scoop", "klfd"): (41.5, 2.0), ("pour", "klfd"): (23.0, 1.7),
+                 ("scoop", "klfd_paper"): (41.5, 2.0), ("pour", "klfd_paper"): (23.0, 1.7),
                  ("scoop", "gmm_gmr"): (37.8, 1.4), ("pour", "gmm_gmr"): (27.8, 2.3)}
 
 

@@ -4,6 +4,8 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 
 - ``klfd``: the SPD of ``DIR/model/klfd.spd.json`` reproduced (§4.3) and
   executed ``trials`` times at the held-out goal location;
+- ``klfd_paper``: the SPD of the paper's chain, ``DIR/model/klfd_paper.spd.json``
+  (``klfd learn`` writes it beside the default learner's), the same way;
 - ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
 - ``demos``: every usable recorded demonstration's object-frame tool
   path (:func:`recorded_path`) replayed ``replays`` times (default 3) *at its own teaching
@@ -30,7 +32,7 @@ import numpy as np
 from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
 from klfd.errors import UserError
 
-MODEL_FILES = {"klfd": "model/klfd.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
+MODEL_FILES = {"klfd": "model/klfd.spd.json", "klfd_paper": "model/klfd_paper.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
 HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
@@ -60,12 +62,13 @@ def parse_methods(text: str) -> list[str]:
 
 
 def default_methods(directory) -> list[str]:
-    """demos and klfd, plus gmm_gmr where its model file exists (``klfd learn``
-    fits the baseline only on trajectory sessions, §6.2: GMM+GMR is not made
-    for sparse keyframe demonstrations)."""
+    """demos and klfd, plus klfd_paper and gmm_gmr where their model files
+    exist (``klfd learn`` fits the baseline only on trajectory sessions,
+    §6.2: GMM+GMR is not made for sparse keyframe demonstrations)."""
     methods = ["demos", "klfd"]
-    if (Path(directory) / MODEL_FILES["gmm_gmr"]).is_file():
-        methods.append("gmm_gmr")
+    for optional in ("klfd_paper", "gmm_gmr"):
+        if (Path(directory) / MODEL_FILES[optional]).is_file():
+            methods.append(optional)
     return methods
 
 
@@ -102,7 +105,7 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
     path = directory / relative
     if not path.is_file():
         raise UserError(f"{path}: {method} model file not found; run 'klfd learn {directory}' first")
-    model = klfd.SPD.load(path) if method == "klfd" else klfd.GMMGMR.load(path)
+    model = klfd.GMMGMR.load(path) if method == "gmm_gmr" else klfd.SPD.load(path)
     trajectory = model.reproduce(rate_hz=REPRODUCTION_RATE_HZ)
     x = np.asarray(trajectory.x, dtype=float)
     if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):

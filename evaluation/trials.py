@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 SKILLS = ("scoop", "pour", "place")
-METHODS = ("demos", "klfd", "gmm_gmr")
+METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr")
 
 
 def trial_seed(base_seed: int, skill: str, location: str, trial: int) -> int:

@@ -327,7 +327,7 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     if config.keyframe_velocities:
         from klfd.keyframe_velocities import with_keyframe_velocities
 
-        spd = with_keyframe_velocities(spd, sequences, members)
+        spd = with_keyframe_velocities(spd, sequences, members, w)
     timings["statistics"] = clock() - started
     return LearningStages(
         config=config,

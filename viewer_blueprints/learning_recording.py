@@ -86,7 +86,8 @@ def log_text_rows(rec: rr.RecordingStream, entity: str, lines: list[str], level:
 def describe(stages, gmm=None, gmm_skipped: str | None = None) -> list[str]:
     """Parameters and decisions of one learning run, one line each."""
     config = stages.config
-    lines = ["KLfD parameters: " + ", ".join(f"{k}={v}" for k, v in config.to_dict().items())]
+    lines = [f"KLfD learner: {getattr(stages, 'learner', config.learner)}",
+             "KLfD parameters: " + ", ".join(f"{k}={v}" for k, v in config.to_dict().items())]
     for i, (demo, sequence, trace) in enumerate(zip(stages.demonstrations, stages.keyframe_sequences, stages.conversion_traces)):
         lines.append(f"demo {i}: {demo.kind}, {demo.n_samples} samples over {demo.duration:.2f} s, "
                      f"{len(trace.initial_indices)} initial keyframes + {trace.n_iterations} added = "

@@ -82,13 +82,14 @@ def alignment_view(paths: LearningPaths) -> rrb.Container:
     return rrb.Horizontal(scene, side, column_shares=[3, 2], name="Alignment")
 
 
-def clusters_view(paths: LearningPaths) -> rrb.Container:
+def clusters_view(paths: LearningPaths, name: str = "Clusters") -> rrb.Container:
+    """Members coloured by cluster, means numbered in order and joined, covariances."""
     scene = rrb.Spatial3DView(
-        name="Clusters: means, covariances, orientations",
+        name="Clusters: members by cluster, means in order, covariances, orientations",
         origin="/",
         contents=[f"+ {paths('clusters')}/**", f"+ {paths('demos', 'path')}/**"],
     )
-    return rrb.Horizontal(scene, _log(paths), column_shares=[3, 1], name="Clusters")
+    return rrb.Horizontal(scene, _log(paths), column_shares=[3, 1], name=name)
 
 
 def reproduction_view(paths: LearningPaths, dimensions: list[str], robot_name: str | None = None) -> rrb.Container:
@@ -112,13 +113,17 @@ def learning_views(prefix: str, dimensions: list[str], robot_name: str | None = 
     }
 
 
-def learning_blueprints(prefix: str, dimensions: list[str], robot_name: str | None = None) -> tuple[rrb.Blueprint, dict[str, rrb.Blueprint]]:
+def learning_blueprints(prefix: str, dimensions: list[str], robot_name: str | None = None,
+                        compared: dict[str, str] | None = None) -> tuple[rrb.Blueprint, dict[str, rrb.Blueprint]]:
     """(default blueprint with every view as a tab, {view name: blueprint of
-    that view alone}) for a skill logged under ``prefix``."""
+    that view alone}) for a skill logged under ``prefix``; ``compared``
+    (tab name -> prefix) adds a clusters tab for each further learning
+    logged in the same recording."""
     def single(name: str) -> rrb.Blueprint:
         view = learning_views(prefix, dimensions, robot_name)[name]
         return rrb.Blueprint(view, rrb.TimePanel(timeline=VIEW_TIMELINES[name]), collapse_panels=True)
 
-    default = rrb.Blueprint(rrb.Tabs(*learning_views(prefix, dimensions, robot_name).values()),
-                            rrb.TimePanel(timeline="time"), collapse_panels=True)
+    tabs = list(learning_views(prefix, dimensions, robot_name).values())
+    tabs += [clusters_view(LearningPaths(other), name) for name, other in (compared or {}).items()]
+    default = rrb.Blueprint(rrb.Tabs(*tabs), rrb.TimePanel(timeline="time"), collapse_panels=True)
     return default, {name: single(name) for name in VIEW_TIMELINES}

@@ -4,9 +4,11 @@ stage (paper §4, §5.2.2, §6).
 ::
 
     DIR/demos/NNN.mcap ──read_session──► usable demonstrations (object frame)
-        ──klfd.learn_stages (Gaussian filter at 2 Hz, §4.1 conversion, §4.2 alignment + clusters)──► SPD
+        ──klfd.learn_stages, learner "aligned" (joint keyframes after a dense alignment)──► SPD
+        ──klfd.learn_stages, learner "paper" (§4.1 conversion, §4.2 alignment + clusters, §4.3)──► SPD (paper)
         ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
-        ──► DIR/model/klfd.spd.json, DIR/model/gmm_gmr.json, DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
+        ──► DIR/model/klfd.spd.json, DIR/model/klfd_paper.spd.json, DIR/model/gmm_gmr.json,
+            DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
 
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
 and recovered or interrupted ones only where the manifest marks them usable;
@@ -24,9 +26,15 @@ numbers, "determined empirically"):
 - weights 1 on positions (metres) and ``quaternion_weight`` = 0.1 on each
   quaternion component; a rotation by θ changes the quaternion by
   |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
-- ``threshold`` = 0.005: conversion stops when the spline through the
-  keyframes stays within 5 mm (or ≈ 5.7° of tool orientation, or a mix) of
-  the smoothed demonstration;
+- ``learner`` = "aligned" (``klfd.aligned_learning``) for ``model/klfd.spd.json``;
+  the paper's chain is always learned too, into ``model/klfd_paper.spd.json``
+  (evaluated as ``klfd_paper``; with ``--learner paper`` both files hold it);
+- ``threshold`` = 0.005 for the paper's chain: conversion stops when the
+  spline through the keyframes stays within 5 mm (or ≈ 5.7° of tool
+  orientation, or a mix) of the smoothed demonstration;
+- ``aligned_threshold`` = 0.00125 for the aligned learner: a quarter of the
+  paper's, the ratio chosen on the synthetic letters (1 px against 4 px,
+  ``docs/learning-parameters.md``), not tuned on the robot;
 - ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
   times (keyframe demonstrations, §4.3);
 - no cluster distance threshold (the paper's plain connected components).
@@ -52,6 +60,8 @@ class LearnSettings:
     """Parameters of ``klfd learn`` (module docstring explains the choices)."""
 
     threshold: float = 0.005
+    aligned_threshold: float = 0.00125
+    learner: str = "aligned"
     quaternion_weight: float = 0.1
     cutoff_hz: float | None = 2.0
     keyframe_speed: float = 0.1
@@ -59,13 +69,17 @@ class LearnSettings:
     gmm_seed: int = 0
     write_recording: bool = True
 
-    def learning_config(self):
-        """The ``klfd.LearningConfig`` for 7-D robot states."""
+    def learning_config(self, learner: str | None = None):
+        """The ``klfd.LearningConfig`` for 7-D robot states of ``learner``
+        (default ``self.learner``)."""
         from klfd import LearningConfig
 
+        learner = self.learner if learner is None else learner
         w = float(self.quaternion_weight)
-        return LearningConfig(threshold=self.threshold, weights=(1.0, 1.0, 1.0, w, w, w, w), cutoff_hz=self.cutoff_hz,
-                              keyframe_speed=self.keyframe_speed, quaternion_start=3)
+        return LearningConfig(threshold=self.aligned_threshold if learner == "aligned" else self.threshold,
+                              weights=(1.0, 1.0, 1.0, w, w, w, w), cutoff_hz=self.cutoff_hz,
+                              keyframe_speed=self.keyframe_speed, quaternion_start=3, learner=learner)
+
 
 
 @dataclass
@@ -77,6 +91,7 @@ class LearnResult:
     skipped: list[str] = field(default_factory=list)   # warning lines naming skipped files
     notes: list[str] = field(default_factory=list)     # other warnings
     stages: object = None
+    paper_stages: object = None                        # the paper's chain (``stages`` too when learner is paper)
     gmm: object = None
     gmm_skipped: str | None = None
     written: list[Path] = field(default_factory=list)
@@ -91,7 +106,10 @@ class LearnResult:
             lines.append(f"skipped: {len(self.skipped)} file(s)")
         lines.append("keyframes per demonstration: " + ", ".join(str(s.n_keyframes) for s in stages.keyframe_sequences))
         spd = stages.spd
-        lines.append(f"SPD: {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        lines.append(f"SPD ({stages.learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        if self.paper_stages is not None and self.paper_stages is not stages:
+            paper = self.paper_stages.spd
+            lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")
         if self.gmm is not None:
             lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
                          f"trajectory demonstrations")
@@ -153,6 +171,10 @@ def _robot_context(first):
     return RobotContext(handle.name, first.times, first.joint_positions, first.object_frame), Path(handle.name)
 
 
+PAPER_PREFIX = "learn_paper"
+"""Entity prefix of the paper chain's stages in ``learn.rrd`` (when it is not the learner under ``learn``)."""
+
+
 def write_learning_recording(directory: Path, result: LearnResult, settings: LearnSettings) -> list[Path]:
     """``DIR/learn.rrd`` and its blueprints; returns the files written."""
     from viewer_blueprints.learning_layout import dimension_names
@@ -164,7 +186,9 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
     robot, urdf_file = _robot_context(result.used[0])
     try:
         robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
-        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name)
+        paper = result.paper_stages if result.paper_stages is not result.stages else None
+        compared = {"Clusters (paper)": PAPER_PREFIX} if paper is not None else None
+        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name, compared=compared)
         path = directory / "learn.rrd"
         temporary = partial_path(path)
         rec = new_recording("learn")
@@ -175,6 +199,9 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
         try:
             log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes,
                          gmm_skipped=result.gmm_skipped)
+            if paper is not None:
+                log_learning(rec, paper, None, PAPER_PREFIX, notes=["the paper's chain, saved as model/klfd_paper.spd.json"],
+                             gmm_skipped="logged under learn")
         except BaseException:
             rec.disconnect()
             temporary.unlink(missing_ok=True)
@@ -199,8 +226,14 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.seconds["read"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
-    result.stages = learn_stages([r.demonstration for r in result.used], settings.learning_config())
+    demonstrations = [r.demonstration for r in result.used]
+    result.stages = learn_stages(demonstrations, settings.learning_config())
     result.seconds["KLfD"] = time.perf_counter() - clock
+    result.paper_stages = result.stages
+    if settings.learner != "paper":
+        clock = time.perf_counter()
+        result.paper_stages = learn_stages(demonstrations, settings.learning_config("paper"))
+        result.seconds["KLfD paper"] = time.perf_counter() - clock
     clock = time.perf_counter()
     result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
     result.seconds["GMM+GMR"] = time.perf_counter() - clock
@@ -208,6 +241,7 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     models = directory / "model"
     models.mkdir(exist_ok=True)
     result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
+    result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
     elif (models / "gmm_gmr.json").exists():

@@ -121,7 +121,7 @@ def _robot_section(run_dir: Path, skills) -> list:
 
 def _letters_section(run_dir: Path) -> list:
     from workstation.letters.results_files import read_table
-    from workstation.letters.summary import PAPER_BEST_INPUT, findings, table_a, table_b
+    from workstation.letters.summary import PAPER_BEST_INPUT, alternative_clusterings, findings, rows_as_klfd, table_a, table_b
 
     letters_dir = run_dir / "letters"
     blocks = [("h2", "Letters (Fig. 14)")]
@@ -130,19 +130,35 @@ def _letters_section(run_dir: Path) -> list:
         return blocks + [("p", "The letters experiment has not run.")]
     rows = read_table(csv_path)
     a, b = table_a(rows), table_b(rows)
+    variants = alternative_clusterings(rows)
+    paper_a = paper_b = velocities_b = None
+    if "paper" in variants:
+        paper_rows = rows_as_klfd(rows, "paper")
+        paper_a, paper_b = table_a(paper_rows), table_b(paper_rows)
+    if "keyframe-velocities" in variants:
+        velocities_b = table_b(rows_as_klfd(rows, "keyframe-velocities"))
     fmt = lambda value: "–" if value is None or (isinstance(value, float) and not np.isfinite(value)) else (  # noqa: E731
         f"{value:.2f}" if isinstance(value, float) else str(value))
-    blocks += [("p", "Mean normalised DTW cost against the letter's skeleton, pixels (lower is better). " + PAPER_FIG14_NOTE),
+    column = lambda table, letter, name: None if table is None or letter not in table.index else table.loc[letter, name]  # noqa: E731
+    blocks += [("p", "Mean normalised DTW cost against the letter's skeleton, pixels (lower is better). " + PAPER_FIG14_NOTE
+                + " KLfD is the default learner (joint keyframes after a dense alignment); KLfD (paper) is the paper's "
+                  "chain (§4.1 per demonstration, §4.2 pool alignment and connected components, §4.3)."),
                ("p", "(a) Trajectory input:"),
-               ("table", ["letter", "demonstrations", "demos sd", "GMM+GMR", "KLfD"],
-                [[letter] + [fmt(row[c]) for c in ("demos", "demos_sd", "gmm_gmr", "klfd")] for letter, row in a.iterrows()]),
-               ("p", "(b) KLfD by input type:"),
-               ("table", ["letter", "TD", "KD", "HD", "best", "paper's best"],
-                [[letter] + [fmt(row[c]) for c in ("TD", "KD", "HD", "best")] +
-                 [PAPER_BEST_INPUT.get(letter, "–")]
+               ("table", ["letter", "demonstrations", "demos sd", "GMM+GMR", "KLfD", "KLfD (paper)"],
+                [[letter] + [fmt(row[c]) for c in ("demos", "demos_sd", "gmm_gmr", "klfd")] + [fmt(column(paper_a, letter, "klfd"))]
+                 for letter, row in a.iterrows()]),
+               ("p", "(b) KLfD by input type (KD + velocities: keyframe clusters with velocities estimated from their "
+                     "neighbours instead of §4.3's zeros):"),
+               ("table", ["letter", "TD", "KD", "HD", "best", "paper TD", "paper KD", "paper HD", "paper best",
+                          "KD + velocities", "paper's best"],
+                [[letter] + [fmt(row[c]) for c in ("TD", "KD", "HD", "best")]
+                 + [fmt(column(paper_b, letter, c)) for c in ("TD", "KD", "HD", "best")]
+                 + [fmt(column(velocities_b, letter, "KD")), PAPER_BEST_INPUT.get(letter, "–")]
                  for letter, row in b.iterrows()]),
-               ("table", ["finding", "held", "measured"],
-                [[f.claim, {True: "yes", False: "no", None: "undecided"}[f.held], f.detail] for f in findings(a, b)])]
+               ("table", ["learner", "finding", "held", "measured"],
+                [[name, f.claim, {True: "yes", False: "no", None: "undecided"}[f.held], f.detail]
+                 for name, (ta, tb) in (("KLfD", (a, b)), ("KLfD (paper)", (paper_a, paper_b)))
+                 if ta is not None for f in findings(ta, tb)])]
     for name, caption in (("fig14a.png", "Fig. 14(a)"), ("fig14b.png", "Fig. 14(b)"),
                           ("fig09_trajectory.png", "Fig. 9: KLfD and GMM+GMR from trajectories"),
                           ("fig10_keyframe.png", "Fig. 10: KLfD from keyframes"),

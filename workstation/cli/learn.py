@@ -1,8 +1,12 @@
 """Learn the KLfD skill (SPD) and the GMM+GMR baseline from a recorded
 session, and write every learning stage to DIR/learn.rrd.
 
+Two KLfD learners: the default ``aligned`` (joint keyframes after a dense
+alignment, DIR/model/klfd.spd.json) and the paper's chain (§4.1-§4.3,
+DIR/model/klfd_paper.spd.json, evaluated as ``klfd_paper``).
+
 Reads DIR/demos/*.mcap (skipping unreadable files with a warning naming
-them), filters at 2 Hz in the object frame, and writes DIR/model/klfd.spd.json,
+them), filters at 2 Hz in the object frame, and writes DIR/model/klfd.spd.json, klfd_paper.spd.json,
 DIR/model/gmm_gmr.json (trajectory sessions), DIR/learn.rrd with its
 blueprints (learn.rbl and one learn.<view>.rbl per view). Prints the
 demonstrations used, keyframes per demonstration, clusters and time taken.
@@ -26,8 +30,13 @@ parameters (robot states [px py pz qx qy qz qw] in the object frame):
 
 def configure(parser) -> None:
     parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
+    parser.add_argument("--learner", default="aligned", choices=("aligned", "paper"),
+                        help="learner of model/klfd.spd.json: aligned (default; joint keyframes after a dense alignment) "
+                             "or paper (§4.1-§4.3 as published); the paper's is always written to model/klfd_paper.spd.json")
     parser.add_argument("--threshold", type=float, default=0.005,
-                        help="conversion error threshold, weighted units (default 0.005)")
+                        help="the paper chain's conversion error threshold, weighted units (default 0.005)")
+    parser.add_argument("--aligned-threshold", type=float, default=0.00125,
+                        help="the aligned learner's threshold on the aligned mean, weighted units (default 0.00125)")
     parser.add_argument("--quaternion-weight", type=float, default=0.1,
                         help="weight of each quaternion component against metres (default 0.1)")
     parser.add_argument("--cutoff-hz", type=float, default=2.0, help="Gaussian filter cut-off in Hz (default 2)")
@@ -50,11 +59,12 @@ def run(args) -> int:
         raise UserError(f"--gmm-components: expected a positive integer, got {args.gmm_components}")
     if not (math.isfinite(args.quaternion_weight) and args.quaternion_weight >= 0):
         raise UserError(f"--quaternion-weight: expected a non-negative number, got {args.quaternion_weight}")
-    for option in ("threshold", "cutoff_hz", "keyframe_speed"):
+    for option in ("threshold", "aligned_threshold", "cutoff_hz", "keyframe_speed"):
         value = getattr(args, option)
         if not (math.isfinite(value) and value > 0):
             raise UserError(f"--{option.replace('_', '-')}: expected a positive number, got {value}")
-    settings = LearnSettings(threshold=args.threshold, quaternion_weight=args.quaternion_weight,
+    settings = LearnSettings(threshold=args.threshold, aligned_threshold=args.aligned_threshold, learner=args.learner,
+                             quaternion_weight=args.quaternion_weight,
                              cutoff_hz=args.cutoff_hz, keyframe_speed=args.keyframe_speed,
                              gmm_components=args.gmm_components, gmm_seed=args.seed,
                              write_recording=not args.no_recording)
