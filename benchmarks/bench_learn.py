@@ -1,4 +1,5 @@
-"""Learning an SPD from 6 trajectory demonstrations, conversion included, on one core.
+"""Learning an SPD from 6 trajectory demonstrations, conversion included, on one core:
+the default learner ("aligned") beside the paper's chain, measured in the same run.
 
     python benchmarks/bench_learn.py            # default repetitions
     python benchmarks/bench_learn.py --quick    # fewer repetitions
@@ -10,8 +11,10 @@ varied per demo in place and timing) and a unit x-y-z-w quaternion turning
 with it, plus sensor noise (0.5 mm, 0.001 per quaternion component). One
 demo writes its quaternions with the other sign from the middle on.
 
-Configuration: threshold 5 mm, weights 1 for position and 0.1 for the
-quaternion components, 2 Hz cut-off, quaternion at column 3.
+Configuration: weights 1 for position and 0.1 for the quaternion
+components, 2 Hz cut-off, quaternion at column 3; threshold 5 mm for the
+paper's chain and 1.25 mm for the aligned learner (the robot settings of
+``klfd learn``).
 
 Timed: ``klfd.learn_stages`` (preprocess → conversion → alignment →
 clustering → statistics) under ``threadpoolctl.threadpool_limits(1)``, after
@@ -19,8 +22,9 @@ one warm-up call (which compiles the DTW kernel; its time is printed as
 "first call"). Stages are timed in CPU time of the thread
 (``time.thread_time``), which on this shared 2-core machine does not count
 the time other processes hold the core; wall-clock medians and best times
-are printed beside it. The target is a median under 100 ms; the script exits
-1 when the CPU median is over it. A second table times the conversion alone at 1×, 4×
+are printed beside it. The target is a median under 50 ms for the default
+learner; the script exits 1 when its CPU median is over it. The ratio
+default / paper is printed (load-independent). A second table times the conversion alone at 1×, 4×
 and 16× the samples of the same motion, to show it grows about linearly.
 """
 
@@ -43,8 +47,9 @@ SEED = 0
 RATE_HZ = 240.0
 SECONDS = 10.0
 N_DEMOS = 6
-TARGET_SECONDS = 0.100
+TARGET_SECONDS = 0.050
 CONFIG = LearningConfig(threshold=0.005, weights=(1, 1, 1, 0.1, 0.1, 0.1, 0.1), cutoff_hz=2.0, quaternion_start=3)
+LEARNERS = {"aligned": CONFIG.replace(learner="aligned", threshold=0.00125), "paper": CONFIG}
 
 # via points of a scoop in the bowl frame: above, dip in, drag, lift, above the side (m)
 VIA_POSITIONS = np.array([[0.0, -0.15, 0.20], [0.0, -0.06, 0.05], [0.0, 0.05, 0.03], [0.0, 0.10, 0.12], [0.05, 0.0, 0.25]])
@@ -84,15 +89,15 @@ def demonstrations(seed: int = SEED) -> list[Demonstration]:
     return demos
 
 
-def time_learning(demos, repetitions: int):
+def time_learning(demos, repetitions: int, config=CONFIG):
     """First-call wall seconds; per repetition wall and CPU seconds, and per-stage CPU seconds."""
     start = time.perf_counter()
-    stages = learn_stages(demos, CONFIG)
+    stages = learn_stages(demos, config)
     first_call = time.perf_counter() - start
     wall, cpu, per_stage = [], [], {name: [] for name in stages.timings}
     for _ in range(repetitions):
         start_wall, start_cpu = time.perf_counter(), time.thread_time()
-        stages = learn_stages(demos, CONFIG, clock=time.thread_time)
+        stages = learn_stages(demos, config, clock=time.thread_time)
         cpu.append(time.thread_time() - start_cpu)
         wall.append(time.perf_counter() - start_wall)
         for name, seconds in stages.timings.items():
@@ -123,20 +128,26 @@ def main(argv=None) -> int:
     repetitions = 5 if args.quick else 30
     demos = demonstrations()
     with threadpool_limits(1):
-        first_call, wall, cpu, stages_seconds, stages = time_learning(demos, repetitions)
+        measured = {name: time_learning(demos, repetitions, config) for name, config in LEARNERS.items()}
         scaling = time_conversion_scaling(3 if args.quick else 10)
 
-    median = float(np.median(cpu))
-    print(f"learn_stages: {N_DEMOS} trajectory demos × {demos[0].n_samples} samples × {demos[0].n_dims} dims, one thread")
-    print(f"  keyframes per demo: {[s.n_keyframes for s in stages.keyframe_sequences]}, clusters: {stages.spd.n_clusters}")
-    print(f"  {'stage':<12} {'CPU ms':>8}   (medians of {repetitions})")
-    for name, seconds in stages_seconds.items():
-        print(f"  {name:<12} {seconds * 1e3:>8.2f}")
-    print(f"  {'total':<12} {median * 1e3:>8.2f}   target < {TARGET_SECONDS * 1e3:.0f} ms")
-    print(
-        f"  wall clock: median {np.median(wall) * 1e3:.2f} ms, best {wall.min() * 1e3:.2f} ms;"
-        f" first call {first_call * 1e3:.0f} ms (compiles the DTW kernel)"
-    )
+    medians = {}
+    for name, (first_call, wall, cpu, stages_seconds, stages) in measured.items():
+        medians[name] = float(np.median(cpu))
+        print(f"learn_stages, learner {name}: {N_DEMOS} trajectory demos × {demos[0].n_samples} samples × "
+              f"{demos[0].n_dims} dims, one thread")
+        print(f"  keyframes per demo: {[s.n_keyframes for s in stages.keyframe_sequences]}, clusters: {stages.spd.n_clusters}")
+        print(f"  {'stage':<12} {'CPU ms':>8}   (medians of {repetitions})")
+        for stage, seconds in stages_seconds.items():
+            print(f"  {stage:<12} {seconds * 1e3:>8.2f}")
+        print(f"  {'total':<12} {medians[name] * 1e3:>8.2f}")
+        print(
+            f"  wall clock: median {np.median(wall) * 1e3:.2f} ms, best {wall.min() * 1e3:.2f} ms;"
+            f" first call {first_call * 1e3:.0f} ms (compiles the DTW kernel)"
+        )
+    median = medians["aligned"]
+    print(f"default (aligned) {median * 1e3:.2f} ms, paper {medians['paper'] * 1e3:.2f} ms: "
+          f"ratio default / paper {median / medians['paper']:.2f}; target default < {TARGET_SECONDS * 1e3:.0f} ms")
     print("conversion alone, same motion sampled finer:")
     print(f"  {'samples':>8} {'keyframes':>10} {'CPU ms':>10} {'ms per 1000 samples':>20}")
     for samples, keyframes, seconds in scaling:

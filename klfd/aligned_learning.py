@@ -148,15 +148,21 @@ def _anchor_pins(demo: Demonstration, indices: np.ndarray, path: np.ndarray, tak
 
 def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.ndarray, hi_time: np.ndarray) -> np.ndarray:
     """For each time span [lo, hi]: do all samples from the one at or before
-    lo to the one at or after hi belong to one trajectory segment?"""
+    lo to the one at or after hi belong to one trajectory segment? (Segments
+    are contiguous runs, so the two end samples being in the same one says so.)"""
     n = len(sample_times)
     first = np.clip(np.searchsorted(sample_times, lo_time, side="right") - 1, 0, n - 1)
     last = np.clip(np.searchsorted(sample_times, hi_time, side="left"), 0, n - 1)
-    inside = np.empty(len(lo_time), dtype=bool)
-    for k, (a, b) in enumerate(zip(first, last)):
-        span = owner[a : b + 1]
-        inside[k] = bool(span[0] >= 0 and np.all(span == span[0]))
-    return inside
+    return (owner[first] >= 0) & (owner[first] == owner[last])
+
+
+def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """State, velocity, acceleration (m, d) of ``demo`` at times ``tau`` (m,);
+    zero velocity and acceleration where the time is not inside one segment."""
+    d = demo.n_dims
+    rows = states_at(tau, demo.t, np.hstack((demo.x, demo.velocity, demo.acceleration)))
+    moving = _inside_segment(owner, demo.t, tau, tau)[:, None]
+    return rows[:, :d], np.where(moving, rows[:, d : 2 * d], 0.0), np.where(moving, rows[:, 2 * d :], 0.0)
 
 
 def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> DenseAlignment:
@@ -172,13 +178,8 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         corresponding_times(path, demo.t[i], length, config.correspondence_smoothing, pinned)
         for demo, i, path, pinned in zip(prepared, indices, barycenter.paths, pins)
     ])
-    states, velocities, accelerations = [], [], []
-    for demo, tau in zip(prepared, times):
-        owner = _segment_of_samples(demo)
-        moving = _inside_segment(owner, demo.t, tau, tau)[:, None]
-        states.append(states_at(tau, demo.t, demo.x))
-        velocities.append(np.where(moving, states_at(tau, demo.t, demo.velocity), 0.0))
-        accelerations.append(np.where(moving, states_at(tau, demo.t, demo.acceleration), 0.0))
+    motion = [_motion_at(demo, _segment_of_samples(demo), tau) for demo, tau in zip(prepared, times)]
+    states, velocities, accelerations = zip(*motion)
     mean = np.mean(states, axis=0)
     q0 = config.quaternion_start
     if q0 is not None:
@@ -206,12 +207,10 @@ def _keyframe_sequence(demo: Demonstration, tau: np.ndarray, quaternion_start) -
     owner = _segment_of_samples(demo)
     moving = _inside_segment(owner, demo.t, tau, tau)
     timed = _inside_segment(owner, demo.t, tau[:-1], tau[1:])
-    x = states_at(tau, demo.t, demo.x)
+    x, velocity, acceleration = _motion_at(demo, owner, tau)
     if quaternion_start is not None:
         part = slice(quaternion_start, quaternion_start + 4)
         x[:, part] = normalize(x[:, part])
-    velocity = np.where(moving[:, None], states_at(tau, demo.t, demo.velocity), 0.0)
-    acceleration = np.where(moving[:, None], states_at(tau, demo.t, demo.acceleration), 0.0)
     nearest = np.clip(np.searchsorted(demo.t, tau), 0, demo.n_samples - 1)
     before = np.clip(nearest - 1, 0, demo.n_samples - 1)
     nearest = np.where(np.abs(demo.t[before] - tau) < np.abs(demo.t[nearest] - tau), before, nearest)

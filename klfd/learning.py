@@ -120,8 +120,8 @@ class LearningConfig:
     reproduction_rate_hz: float = DEFAULT_RATE_HZ
     learner: str = "paper"
     alignment_velocity_weight: float = 0.2
-    alignment_samples: int = 300
-    barycenter_iterations: int = 5
+    alignment_samples: int = 200
+    barycenter_iterations: int = 3
     correspondence_smoothing: float = 2.0
     keyframe_velocities: bool = False
 

@@ -25,7 +25,7 @@ def configure(parser) -> None:
     parser.add_argument("directory", metavar="DIR", help="session directory (manifest.json, demos/, model/)")
     parser.add_argument("--trials", type=int, default=10, help="trials per learned method (default 10)")
     parser.add_argument("--methods", default=None,
-                        help="comma-separated methods: demos, klfd, gmm_gmr (default: demos, klfd, and gmm_gmr "
+                        help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr (default: demos, klfd, and klfd_paper and gmm_gmr "
                              "when DIR/model/gmm_gmr.json exists, as 'klfd learn' writes it for trajectory sessions)")
     parser.add_argument("--replays", type=int, default=3,
                         help="replays of each demonstration at its own location (default 3)")
