@@ -159,7 +159,7 @@ def _letters_section(run_dir: Path) -> list:
                 [[name, f.claim, {True: "yes", False: "no", None: "undecided"}[f.held], f.detail]
                  for name, (ta, tb) in (("KLfD", (a, b)), ("KLfD (paper)", (paper_a, paper_b)))
                  if ta is not None for f in findings(ta, tb)])]
-    for name, caption in (("fig14a.png", "Fig. 14(a)"), ("fig14b.png", "Fig. 14(b)"),
+    for name, caption in (("fig14a.png", "Fig. 14(a)"), ("fig14b.png", "Fig. 14(b)"), ("fig14b_paper.png", "Fig. 14(b), KLfD (paper)"),
                           ("fig09_trajectory.png", "Fig. 9: KLfD and GMM+GMR from trajectories"),
                           ("fig10_keyframe.png", "Fig. 10: KLfD from keyframes"),
                           ("fig11_hybrid.png", "Fig. 11: KLfD from hybrid demonstrations")):

@@ -81,7 +81,12 @@ def test_models_are_written_and_load(learned, learn_output):
     gmm = klfd.GMMGMR.load(learned / "model" / "gmm_gmr.json")
     assert spd.means.shape[1] == 7 and spd.quaternion_start == 3
     assert gmm.aligned_states.shape[0] == 3 and gmm.means.shape[1] == 8
-    assert f"SPD: {spd.means.shape[0]} clusters" in learn_output[1]
+    assert f"SPD (aligned): {spd.means.shape[0]} clusters" in learn_output[1]
+    paper = klfd.SPD.load(learned / "model" / "klfd_paper.spd.json")
+    assert spd.metadata["learner"] == "aligned" and paper.metadata["learner"] == "paper"
+    assert f"SPD (paper): {paper.means.shape[0]} clusters" in learn_output[1]
+    # the aligned learner: one keyframe of every demonstration in every cluster
+    assert np.all(spd.member_counts == 3)
     reproduction = spd.reproduce()
     np.testing.assert_allclose(np.linalg.norm(reproduction.x[:, 3:], axis=1), 1.0, atol=1e-6)
 
@@ -100,7 +105,13 @@ def test_learn_rrd_holds_every_stage_of_the_demonstrations_used(learned, learn_o
     assert any(entity.endswith("/visual_geometries") or "/visual_geometries/" in entity for entity in rows)
     _, lines = column_values(path, "/learn/log", "TextLog:text", "time")
     text = "\n".join(line[0] for line in lines)
-    assert "003.mcap" in text and "threshold=0.005" in text
+    assert "003.mcap" in text and "KLfD learner: aligned" in text and "threshold=0.00125" in text
+    # the paper's chain beside it: its clusters (members coloured by cluster, means in order) and its log
+    for entity in ("/learn_paper/clusters/members", "/learn_paper/clusters/means", "/learn_paper/clusters/order", "/learn_paper/log"):
+        assert entity in rows, entity
+    _, lines = column_values(path, "/learn_paper/log", "TextLog:text", "time")
+    text = "\n".join(line[0] for line in lines)
+    assert "KLfD learner: paper" in text and "threshold=0.005" in text
     names = sorted(p.name for p in learned.glob("learn*.rbl"))
     assert names == sorted(["learn.rbl"] + [f"learn.{v}.rbl" for v in
                                             ("overview", "conversion", "alignment", "clusters", "reproduction")])

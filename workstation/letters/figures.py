@@ -2,7 +2,9 @@
 
 - ``fig14a.png``: bars per letter for the trajectory demonstrations (mean,
   with one standard deviation), GMM+GMR and KLfD (Fig. 14(a)).
-- ``fig14b.png``: bars per letter for KLfD from TD, KD and HD (Fig. 14(b)).
+- ``fig14b.png``: bars per letter for KLfD from TD, KD and HD (Fig. 14(b));
+  ``fig14b_paper.png`` the same for the paper's chain (``klfd:paper`` rows).
+  Fig. 14(a) and Fig. 9 show ``klfd:paper`` beside the experiment's KLfD.
 - ``fig09_trajectory.png``: KLfD (top row) and GMM+GMR (bottom row)
   reproductions from TD input for every letter (Fig. 9).
 - ``fig10_keyframe.png``: KLfD from KD input (Fig. 10).
@@ -26,7 +28,7 @@ import numpy as np
 from klfd.atomic_files import replacing
 from klfd.letters import INPUT_TYPES
 
-METHOD_COLOURS = {"demos": "#9e9e9e", "gmm_gmr": "#e08a2c", "klfd": "#2c6fbb"}
+METHOD_COLOURS = {"demos": "#9e9e9e", "gmm_gmr": "#e08a2c", "klfd": "#2c6fbb", "paper": "#8e44ad"}
 INPUT_COLOURS = {"TD": "#2c6fbb", "KD": "#5aa65a", "HD": "#b04fa0"}
 
 
@@ -75,13 +77,18 @@ def _bars(ax, letters, series: dict, colours: dict, errors: dict | None = None) 
     ax.legend(frameon=False)
 
 
-def bar_chart_a(table, path: Path, title: str) -> Path:
-    """Fig. 14(a) from :func:`workstation.letters.summary.table_a`."""
+def bar_chart_a(table, path: Path, title: str, paper=None) -> Path:
+    """Fig. 14(a) from :func:`workstation.letters.summary.table_a`; ``paper``
+    (the ``klfd`` column of the paper chain's table, by letter) adds its bars."""
     figure = _figure(7, 3.6)
     ax = figure.add_subplot()
     series = {"demos": table["demos"].to_numpy(), "gmm_gmr": table["gmm_gmr"].to_numpy(), "klfd": table["klfd"].to_numpy()}
+    names = ["demonstrations", "GMM+GMR", "KLfD"]
+    if paper is not None:
+        series["paper"] = paper.reindex(table.index).to_numpy(dtype=float)
+        names.append("KLfD (paper)")
     _bars(ax, list(table.index), series, METHOD_COLOURS, {"demos": np.nan_to_num(table["demos_sd"].to_numpy())})
-    for text, name in zip(ax.get_legend().get_texts(), ("demonstrations", "GMM+GMR", "KLfD")):
+    for text, name in zip(ax.get_legend().get_texts(), names):
         text.set_text(name)
     ax.set_title(title)
     figure.tight_layout()
@@ -100,7 +107,8 @@ def bar_chart_b(table, path: Path, title: str) -> Path:
 
 def _row_of_letters(cells, rows: list[tuple[str, str]], path: Path, with_template: bool, title: str) -> Path:
     """Panels: one column per letter, one row per (input type, what) with
-    what in {"klfd", "gmm_gmr", "demos+klfd"}."""
+    what in {"klfd", "paper", "gmm_gmr", "demos+klfd"} ("paper": the
+    cell's ``klfd:paper`` variant)."""
     letters = list(dict.fromkeys(cell.letter for cell in cells))
     by_key = {(cell.letter, cell.input): cell for cell in cells}
     figure = _figure(2.2 * len(letters), 2.4 * len(rows) + 0.4)
@@ -110,12 +118,17 @@ def _row_of_letters(cells, rows: list[tuple[str, str]], path: Path, with_templat
             cell = by_key.get((letter, kind))
             demos = cell.demos if cell is not None and (what == "demos+klfd" or not with_template) else ()
             _letter_axes(ax, letter, with_template, demos)
-            trajectory = None if cell is None else (cell.gmm_trajectory if what == "gmm_gmr" else cell.klfd)
+            trajectory = None
+            if cell is not None:
+                trajectory = {"gmm_gmr": cell.gmm_trajectory,
+                              "paper": cell.alternatives.get("paper", (None, None))[1]}.get(what, cell.klfd)
             if trajectory is not None:
                 style = {"ls": "none", "marker": ".", "ms": 2} if what == "demos+klfd" else {"lw": 2.2}
-                ax.plot(trajectory.x[:, 0], trajectory.x[:, 1], color=METHOD_COLOURS["gmm_gmr" if what == "gmm_gmr" else "klfd"], **style)
+                colour = METHOD_COLOURS[what if what in ("gmm_gmr", "paper") else "klfd"]
+                ax.plot(trajectory.x[:, 0], trajectory.x[:, 1], color=colour, **style)
             if c == 0:
-                ax.set_ylabel({"klfd": "KLfD", "gmm_gmr": "GMM+GMR", "demos+klfd": "demos, KLfD"}[what] + f" ({kind})")
+                label = {"klfd": "KLfD", "paper": "KLfD (paper)", "gmm_gmr": "GMM+GMR", "demos+klfd": "demos, KLfD"}[what]
+                ax.set_ylabel(label + f" ({kind})")
             if r == 0:
                 ax.set_title(letter)
     figure.suptitle(title)
@@ -158,7 +171,7 @@ def stages_figure(cell, path: Path, with_template: bool) -> Path:
 def write_figures(result, out_dir) -> list[Path]:
     """Every figure of the module docstring for an experiment result; letters
     or inputs absent from the result are left out. Returns the files written."""
-    from workstation.letters.summary import table_a, table_b
+    from workstation.letters.summary import alternative_clusterings, rows_as_klfd, table_a, table_b
 
     out_dir = Path(out_dir)
     with_template = result.scoring == "template"
@@ -166,14 +179,22 @@ def write_figures(result, out_dir) -> list[Path]:
     learned = [cell for cell in result.cells if cell.klfd is not None]
     what = "against the skeleton" if with_template else "leave-one-out against held-out demonstrations"
     written = []
+    has_paper = len(rows) and "paper" in alternative_clusterings(rows)
     if len(rows):
-        written.append(bar_chart_a(table_a(rows), out_dir / "fig14a.png", f"Trajectory input: {what}"))
+        paper_rows = rows_as_klfd(rows, "paper") if has_paper else None
+        paper = table_a(paper_rows)["klfd"] if has_paper else None
+        written.append(bar_chart_a(table_a(rows), out_dir / "fig14a.png", f"Trajectory input: {what}", paper))
         if rows["input"].isin(["KD", "HD"]).any():
             written.append(bar_chart_b(table_b(rows), out_dir / "fig14b.png", f"KLfD by input type: {what}"))
+            if has_paper:
+                written.append(bar_chart_b(table_b(paper_rows), out_dir / "fig14b_paper.png",
+                                           f"KLfD (paper) by input type: {what}"))
     kinds = {cell.input for cell in learned}
     if "TD" in kinds:
-        written.append(_row_of_letters(learned, [("TD", "klfd"), ("TD", "gmm_gmr")], out_dir / "fig09_trajectory.png",
-                                       with_template, "Trajectory input: KLfD (top), GMM+GMR (bottom) (Fig. 9)"))
+        rows_shown = [("TD", "klfd")] + ([("TD", "paper")] if has_paper else []) + [("TD", "gmm_gmr")]
+        title = ("Trajectory input: KLfD (top), KLfD (paper) (middle), GMM+GMR (bottom) (Fig. 9)" if has_paper
+                 else "Trajectory input: KLfD (top), GMM+GMR (bottom) (Fig. 9)")
+        written.append(_row_of_letters(learned, rows_shown, out_dir / "fig09_trajectory.png", with_template, title))
     if "KD" in kinds:
         written.append(_row_of_letters(learned, [("KD", "klfd")], out_dir / "fig10_keyframe.png", with_template,
                                        "Keyframe input: KLfD (Fig. 10)"))

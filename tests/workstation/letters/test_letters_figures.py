@@ -23,8 +23,8 @@ def _grey_pixels(path):
 @pytest.mark.slow
 def test_every_figure_is_written_for_a_full_result(result, tmp_path):
     names = [p.name for p in write_figures(result, tmp_path)]
-    assert names == ["fig14a.png", "fig14b.png", "fig09_trajectory.png", "fig10_keyframe.png", "fig11_hybrid.png",
-                     "fig03_stages_D.png"]
+    assert names == ["fig14a.png", "fig14b.png", "fig14b_paper.png", "fig09_trajectory.png", "fig10_keyframe.png",
+                     "fig11_hybrid.png", "fig03_stages_D.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)  # no temporary left
     assert _grey_pixels(tmp_path / "fig09_trajectory.png") > 2000
 
