@@ -85,7 +85,7 @@ def alignment_view(paths: LearningPaths) -> rrb.Container:
 def clusters_view(paths: LearningPaths, name: str = "Clusters") -> rrb.Container:
     """Members coloured by cluster, means numbered in order and joined, covariances."""
     scene = rrb.Spatial3DView(
-        name="Clusters: members by cluster, means in order, covariances, orientations",
+        name="Clusters: means, covariances, orientations",
         origin="/",
         contents=[f"+ {paths('clusters')}/**", f"+ {paths('demos', 'path')}/**"],
     )
