@@ -11,10 +11,10 @@ varied per demo in place and timing) and a unit x-y-z-w quaternion turning
 with it, plus sensor noise (0.5 mm, 0.001 per quaternion component). One
 demo writes its quaternions with the other sign from the middle on.
 
-Configuration: weights 1 for position and 0.1 for the quaternion
-components, 2 Hz cut-off, quaternion at column 3; threshold 5 mm for the
-paper's chain and 1.25 mm for the aligned learner (the robot settings of
-``klfd learn``).
+Configuration: the robot presets (``workstation.presets.ROBOT``, the aligned
+learner with threshold 1.25 mm, and ``ROBOT_PAPER``, the paper's chain with
+5 mm): weights 1 for position and 0.1 for the quaternion components, 2 Hz
+cut-off, quaternion at column 3.
 
 Timed: ``klfd.learn_stages`` (preprocess → conversion → alignment →
 clustering → statistics) under ``threadpoolctl.threadpool_limits(1)``, after
@@ -24,7 +24,8 @@ one warm-up call (which compiles the DTW kernel; its time is printed as
 the time other processes hold the core; wall-clock medians and best times
 are printed beside it. The target is a median under 50 ms for the default
 learner; the script exits 1 when its CPU median is over it. The ratio
-default / paper is printed (load-independent). A second table times the conversion alone at 1×, 4×
+default / paper is printed (load-independent). A second table times the
+paper chain's conversion alone at 1×, 4×
 and 16× the samples of the same motion, to show it grows about linearly.
 """
 
@@ -40,16 +41,17 @@ from threadpoolctl import threadpool_limits
 
 from klfd.conversion import demonstration_to_keyframes
 from klfd.demonstration import Demonstration
-from klfd.learning import LearningConfig, learn_stages
+from klfd.learning import learn_stages
 from klfd.preprocessing import prepare_demonstrations
+from workstation.presets import ROBOT, ROBOT_PAPER
 
 SEED = 0
 RATE_HZ = 240.0
 SECONDS = 10.0
 N_DEMOS = 6
 TARGET_SECONDS = 0.050
-CONFIG = LearningConfig(threshold=0.005, weights=(1, 1, 1, 0.1, 0.1, 0.1, 0.1), cutoff_hz=2.0, quaternion_start=3)
-LEARNERS = {"aligned": CONFIG.replace(learner="aligned", threshold=0.00125), "paper": CONFIG}
+CONFIG = ROBOT_PAPER
+LEARNERS = {"aligned": ROBOT, "paper": ROBOT_PAPER}
 
 # via points of a scoop in the bowl frame: above, dip in, drag, lift, above the side (m)
 VIA_POSITIONS = np.array([[0.0, -0.15, 0.20], [0.0, -0.06, 0.05], [0.0, 0.05, 0.03], [0.0, 0.10, 0.12], [0.05, 0.0, 0.25]])
@@ -111,11 +113,13 @@ def time_conversion_scaling(repetitions: int):
     for factor in (1, 4, 16):
         rng = np.random.default_rng(SEED)
         samples = int(SECONDS * RATE_HZ) * factor
-        demo = prepare_demonstrations([robot_demonstration(rng, samples, RATE_HZ * factor)], 2.0, 3)[0]
+        demo = prepare_demonstrations([robot_demonstration(rng, samples, RATE_HZ * factor)], CONFIG.cutoff_hz,
+                                      CONFIG.quaternion_start)[0]
         seconds = []
         for _ in range(repetitions):
             start = time.thread_time()
-            sequence, _ = demonstration_to_keyframes(demo, CONFIG)
+            sequence, _ = demonstration_to_keyframes(demo, CONFIG.threshold, CONFIG.weight_vector(demo.n_dims), CONFIG.cutoff_hz,
+                                                      CONFIG.quaternion_start)
             seconds.append(time.thread_time() - start)
         rows.append((samples, sequence.n_keyframes, float(np.median(seconds))))
     return rows

@@ -4,7 +4,7 @@ stage (paper §4, §5.2.2, §6).
 ::
 
     DIR/demos/NNN.mcap ──read_session──► usable demonstrations (object frame)
-        ──klfd.learn_stages, learner "aligned" (joint keyframes after a dense alignment)──► SPD
+        ──klfd.learn_stages, the settings' learner (default "aligned": joint keyframes after a dense alignment)──► SPD
         ──klfd.learn_stages, learner "paper" (§4.1 conversion, §4.2 alignment + clusters, §4.3)──► SPD (paper)
         ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
         ──► DIR/model/klfd.spd.json, DIR/model/klfd_paper.spd.json, DIR/model/gmm_gmr.json,
@@ -19,25 +19,14 @@ Preprocessing (§5.2.2): the reader gives the tool pose in the goal object's
 frame; ``klfd.learn_stages`` applies the Gaussian filter (``cutoff_hz``, 2 Hz)
 and quaternion sign continuity.
 
-Robot learning parameters (:class:`LearnSettings`; the paper gives no
-numbers, "determined empirically"):
-
-- state ``[px, py, pz, qx, qy, qz, qw]``, ``quaternion_start`` = 3;
-- weights 1 on positions (metres) and ``quaternion_weight`` = 0.1 on each
-  quaternion component; a rotation by θ changes the quaternion by
-  |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
-- ``learner`` = "aligned" (``klfd.aligned_learning``) for ``model/klfd.spd.json``;
-  the paper's chain is always learned too, into ``model/klfd_paper.spd.json``
-  (evaluated as ``klfd_paper``; with ``--learner paper`` both files hold it);
-- ``threshold`` = 0.005 for the paper's chain: conversion stops when the
-  spline through the keyframes stays within 5 mm (or ≈ 5.7° of tool
-  orientation, or a mix) of the smoothed demonstration;
-- ``aligned_threshold`` = 0.00125 for the aligned learner: a quarter of the
-  paper's, the ratio chosen on the synthetic letters (1 px against 4 px,
-  ``docs/learning-parameters.md``), not tuned on the robot;
-- ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
-  times (keyframe demonstrations, §4.3);
-- no cluster distance threshold (the paper's plain connected components).
+Learning parameters: ``LearnSettings.learning``, by default the robot
+preset (``workstation.presets.ROBOT``, whose docstring gives the choices:
+state ``[px, py, pz, qx, qy, qz, qw]``, the aligned learner with threshold
+1.25 mm, quaternion weight 0.1, keyframe speed 0.1 m/s). The paper's chain
+is always learned beside it (``workstation.presets.paper_variant``,
+threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
+``klfd_paper``; when the settings' learner is the paper's, both files hold
+the same model.
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -53,33 +42,26 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from klfd.errors import UserError
+from klfd.learning import LearningConfig
+from workstation.presets import ROBOT
 
 
 @dataclass(frozen=True)
 class LearnSettings:
-    """Parameters of ``klfd learn`` (module docstring explains the choices)."""
+    """Parameters of ``klfd learn``: the learning configuration of the SPD
+    (``learning``, the robot preset by default), the GMM+GMR baseline's
+    largest number of components and its seed, and whether to write
+    ``learn.rrd``; checked on creation."""
 
-    threshold: float = 0.005
-    aligned_threshold: float = 0.00125
-    learner: str = "aligned"
-    quaternion_weight: float = 0.1
-    cutoff_hz: float | None = 2.0
-    keyframe_speed: float = 0.1
+    learning: LearningConfig = ROBOT
     gmm_components: int = 10
     gmm_seed: int = 0
     write_recording: bool = True
 
-    def learning_config(self, learner: str | None = None):
-        """The ``klfd.LearningConfig`` for 7-D robot states of ``learner``
-        (default ``self.learner``)."""
-        from klfd import LearningConfig
-
-        learner = self.learner if learner is None else learner
-        w = float(self.quaternion_weight)
-        return LearningConfig(threshold=self.aligned_threshold if learner == "aligned" else self.threshold,
-                              weights=(1.0, 1.0, 1.0, w, w, w, w), cutoff_hz=self.cutoff_hz,
-                              keyframe_speed=self.keyframe_speed, quaternion_start=3, learner=learner)
-
+    def __post_init__(self) -> None:
+        count = self.gmm_components
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ValueError(f"LearnSettings.gmm_components: expected a positive integer, got {count!r}")
 
 
 @dataclass
@@ -150,7 +132,8 @@ def fit_baseline(stages, settings: LearnSettings):
         return None, f"GMM+GMR needs at least two trajectory demonstrations; this is {what} ({'/'.join(kinds)})"
     samples = min(demo.n_samples for demo in trajectories)
     components = max(1, min(settings.gmm_components, samples // 2))
-    return GMMGMR(n_components=components, seed=settings.gmm_seed, quaternion_start=3).fit(trajectories), None
+    return GMMGMR(n_components=components, seed=settings.gmm_seed,
+                  quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
 def _robot_context(first):
@@ -193,7 +176,7 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
         temporary = partial_path(path)
         rec = new_recording("learn")
         rec.save(str(temporary), default_blueprint=default)
-        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.cutoff_hz} Hz "
+        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.learning.cutoff_hz} Hz "
                  f"Gaussian filter); robot shown replaying {result.used[0].path.name}"]
         notes += [f"warning: {line}" for line in result.skipped + result.notes]
         try:
@@ -226,13 +209,15 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.seconds["read"] = time.perf_counter() - clock
 
     clock = time.perf_counter()
+    from workstation.presets import paper_variant
+
     demonstrations = [r.demonstration for r in result.used]
-    result.stages = learn_stages(demonstrations, settings.learning_config())
+    result.stages = learn_stages(demonstrations, settings.learning)
     result.seconds["KLfD"] = time.perf_counter() - clock
     result.paper_stages = result.stages
-    if settings.learner != "paper":
+    if settings.learning.learner != "paper":
         clock = time.perf_counter()
-        result.paper_stages = learn_stages(demonstrations, settings.learning_config("paper"))
+        result.paper_stages = learn_stages(demonstrations, paper_variant(settings.learning, "robot"))
         result.seconds["KLfD paper"] = time.perf_counter() - clock
     clock = time.perf_counter()
     result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)

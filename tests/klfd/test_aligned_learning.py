@@ -33,7 +33,7 @@ def test_identical_demonstrations_give_their_own_keyframes():
     demo = td(t, curve(t / 3.0))
     stages = learn_stages([demo, demo, demo], LETTERS)
     prepared = prepare_demonstrations([demo], LETTERS.cutoff_hz)[0]
-    own, _ = demonstration_to_keyframes(prepared, LETTERS)
+    own, _ = demonstration_to_keyframes(prepared, LETTERS.threshold, np.ones(2), LETTERS.cutoff_hz, None)
     assert stages.learner == "aligned"
     for sequence in stages.keyframe_sequences:
         np.testing.assert_array_equal(sequence.sample_index, own.sample_index)

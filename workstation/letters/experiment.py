@@ -20,29 +20,30 @@ Two ways of scoring, by source:
   skeleton path. Rows: one per held-out ``i`` and method, ``demo = i``.
 
 The learning parameters are the experiment's, fixed for every letter
-(:class:`ExperimentConfig`); the paper says only that they were chosen
+(``ExperimentConfig.learning``, by default the letters preset of
+``workstation.presets``); the paper says only that they were chosen
 empirically, per domain.
 
-Learners and clusterings. ``ExperimentConfig.learner`` is *the* KLfD of
+Learners and clusterings. ``ExperimentConfig.learning`` is *the* KLfD of
 the experiment: ``method="klfd"`` rows, the figures and the recording;
-by default the ``aligned`` learner (``klfd.aligned_learning``). Every
-further variant is learned from the same demonstrations and scored the same
-way under ``method="klfd:<name>"`` (:meth:`ExperimentConfig.variants`):
+by default the letters preset, the ``aligned`` learner
+(``klfd.aligned_learning``). Every further variant is learned from the same
+demonstrations and scored the same way under ``method="klfd:<name>"``
+(:meth:`ExperimentConfig.variants`):
 
 - ``klfd:paper``: the paper's chain (§4.1 per demonstration, §4.2 pool
-  alignment and the first of ``clusterings``, §4.3), with the paper's
-  parameters (``threshold_px``), when the experiment's learner is another;
+  alignment and the first of ``clusterings``, §4.3) with the paper's
+  threshold (``workstation.presets.paper_variant``), when the experiment's
+  learner is another;
 - ``klfd:keyframe-velocities``: the experiment's learner with velocities
   estimated at keyframe clusters (``LearningConfig.keyframe_velocities``;
-  §4.3 sets them to zero), when ``compare_keyframe_velocities``;
+  §4.3 sets them to zero), for keyframe and hybrid input, when
+  ``compare_keyframe_velocities``;
 - ``klfd:<clustering>``: the paper's chain with each further clustering of
   ``clusterings`` (``klfd.clustering.cluster_methods``: the §4.2.1
   alternatives), e.g. ``klfd:ordered-split``.
 
-Parameters, chosen once per domain (``docs/learning-parameters.md``): the
-paper's chain keeps the experiment's 4 px threshold; the aligned learner's
-1 px threshold (``aligned_threshold_px``) was chosen on the synthetic
-teacher (seeds 0-2) and checked on LASA, never per letter or shape.
+Parameters are chosen once per domain (``docs/learning-parameters.md``).
 """
 
 from __future__ import annotations
@@ -53,8 +54,10 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.learning import LearningConfig
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.teacher import MouseTeacherModel
+from workstation.presets import LETTERS as LETTERS_PRESET
 
 COLUMNS = ("letter", "input", "method", "demo", "cost")
 METHODS = ("demos", "klfd", "gmm_gmr")
@@ -78,30 +81,21 @@ class ExperimentConfig:
         Simulated demonstrations per letter and type (the paper: 4).
     seed : int
         Seed of the simulated teacher and of GMM initialisation.
-    threshold_px : float
-        §4.1 conversion threshold, pixels: 4 px, about a tenth of the
-        38-px stroke.
-    keyframe_speed_px_s : float
-        §4.3 average speed for keyframe intervals, pixels per second: 250,
-        a typical speed of careful mouse drawing.
-    cluster_distance_px : float or None
-        §4.2.1's distance threshold splitting coarse clusters, pixels; None
-        (the paper's method: plain connected components). Applies to the
-        clusterings that take one ("connected", "ordered-split").
+    learning : klfd.LearningConfig
+        The learning parameters, the same for every letter; default the
+        letters preset (``workstation.presets.LETTERS``: the aligned
+        learner, threshold 1 px, keyframe speed 250 px/s, the paper's 2 Hz
+        filter, no cluster distance threshold). Its ``clustering`` gives way
+        to each of ``clusterings`` in turn, and its
+        ``cluster_distance_threshold`` (pixels) goes only to the clusterings
+        that take one ("connected", "ordered-split").
     clusterings : tuple of str
         Keyframe clusterings of the paper's chain (module docstring); the
-        first is the paper variant's. Default ("connected",), the paper's §4.2.
-    learner : str
-        The experiment's KLfD (``klfd.learning.LEARNERS``): "aligned"
-        (default) or "paper".
-    aligned_threshold_px : float
-        The aligned learner's threshold on the aligned mean, pixels (1 px;
-        module docstring).
+        first is the experiment's KLfD's (when it is the paper's) or the
+        paper variant's. Default ("connected",), the paper's §4.2.
     compare_keyframe_velocities : bool
         Also score the experiment's learner with keyframe velocities
         (``klfd:keyframe-velocities`` rows).
-    cutoff_hz : float
-        Gaussian smoothing cut-off (the paper's 2 Hz).
     gmm_components : tuple of int
         Candidate numbers of components of the GMM+GMR baseline; the one
         with the lowest BIC on the aligned data is kept, as Calinon et al.
@@ -118,14 +112,9 @@ class ExperimentConfig:
     letters: tuple[str, ...] | None = None
     n_demos: int = 4
     seed: int = 0
-    threshold_px: float = 4.0
-    keyframe_speed_px_s: float = 250.0
-    cluster_distance_px: float | None = None
+    learning: LearningConfig = LETTERS_PRESET
     clusterings: tuple[str, ...] = ("connected",)
-    learner: str = "aligned"
-    aligned_threshold_px: float = 1.0
     compare_keyframe_velocities: bool = True
-    cutoff_hz: float = 2.0
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
     teacher: MouseTeacherModel = field(default_factory=MouseTeacherModel)
@@ -143,39 +132,29 @@ class ExperimentConfig:
         for clustering in clusterings:
             check_clustering(clustering, None, "ExperimentConfig.clusterings")
         object.__setattr__(self, "clusterings", clusterings)
-        from klfd.learning import LEARNERS
 
-        if self.learner not in LEARNERS:
-            raise ValueError(f"ExperimentConfig.learner: expected one of {', '.join(LEARNERS)}, got {self.learner!r}")
-        names = list(self.variants())
-        if len(set(names)) != len(names):
-            raise ValueError(f"ExperimentConfig: variant names collide: {names}")
-
-    def learning_config(self, clustering: str | None = None, learner: str | None = None):
-        """The ``klfd.LearningConfig`` of ``learner`` (default the
-        experiment's) with ``clustering`` (default the first of
-        ``clusterings``); the distance threshold goes only to clusterings
-        that take one."""
+    def learning_config(self, clustering: str | None = None) -> LearningConfig:
+        """The ``klfd.LearningConfig`` of ``clustering`` (default the first of
+        ``clusterings``): :attr:`learning` with that clustering, and its
+        distance threshold only for clusterings that take one."""
         from klfd.clustering.cluster_methods import WITH_DISTANCE_THRESHOLD
-        from klfd.learning import LearningConfig
 
-        learner = self.learner if learner is None else learner
         clustering = self.clusterings[0] if clustering is None else clustering
-        threshold = self.cluster_distance_px if clustering in WITH_DISTANCE_THRESHOLD else None
-        return LearningConfig(threshold=self.aligned_threshold_px if learner == "aligned" else self.threshold_px,
-                              keyframe_speed=self.keyframe_speed_px_s, cutoff_hz=self.cutoff_hz,
-                              cluster_distance_threshold=threshold, clustering=clustering, learner=learner)
+        threshold = self.learning.cluster_distance_threshold if clustering in WITH_DISTANCE_THRESHOLD else None
+        return self.learning.replace(clustering=clustering, cluster_distance_threshold=threshold)
 
     def variants(self) -> dict:
         """Further variant name -> ``klfd.LearningConfig``, in scoring order
         (module docstring); the experiment's own KLfD is not among them."""
+        from workstation.presets import paper_variant
+
         found = {}
-        if self.learner != "paper":
-            found["paper"] = self.learning_config(learner="paper")
+        if self.learning.learner != "paper":
+            found["paper"] = paper_variant(self.learning_config(), "letters")
         if self.compare_keyframe_velocities:
             found["keyframe-velocities"] = self.learning_config().replace(keyframe_velocities=True)
         for clustering in self.clusterings[1:]:
-            found[clustering] = self.learning_config(clustering, learner="paper")
+            found[clustering] = paper_variant(self.learning_config(clustering), "letters")
         return found
 
 

@@ -8,11 +8,12 @@ from workstation.cli.main import main
 from workstation.letters.experiment import ExperimentConfig, alternative_method, run_experiment
 from workstation.letters.results_files import read_table
 from workstation.letters.summary import format_summary
+from workstation.presets import LETTERS_PAPER
 
 
 @pytest.fixture(scope="module")
 def both():
-    paper = dict(letters=("O",), n_demos=2, seed=1, learner="paper", compare_keyframe_velocities=False)
+    paper = dict(letters=("O",), n_demos=2, seed=1, learning=LETTERS_PAPER, compare_keyframe_velocities=False)
     config = ExperimentConfig(clusterings=("connected", "ordered-split"), **paper)
     return run_experiment("synthetic", config), run_experiment("synthetic", ExperimentConfig(**paper))
 

@@ -1,0 +1,85 @@
+"""The learning configuration of each domain: one ``klfd.LearningConfig``
+preset per domain, read by the command line, the chain and the stage
+runners (``klfd learn`` starts from :data:`ROBOT`, ``klfd letters`` from
+:data:`LETTERS`); an option given on the command line replaces one field.
+
+Each domain has two presets: the default, learner ``aligned`` (joint
+keyframes after a dense alignment, ``klfd.aligned_learning``), and the
+paper's chain, learner ``paper`` (§4.1-§4.3 as published), which every
+stage runs beside the default so its results are reported under the name
+``paper``. The aligned learner's threshold is a quarter of the paper
+chain's in both domains: 1 px against 4 px was chosen on the synthetic
+letters teacher and the same ratio is used for the robot
+(``docs/learning-parameters.md``).
+
+The paper gives no numbers for these ("determined empirically", §4.1); the
+choices:
+
+Robot (:data:`ROBOT`), state ``[px, py, pz, qx, qy, qz, qw]`` in the goal
+object's frame (§5.2.2), ``quaternion_start`` = 3:
+
+- weights 1 on positions (metres) and :data:`ROBOT_QUATERNION_WEIGHT` = 0.1
+  on each quaternion component; a rotation by θ changes the quaternion by
+  |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
+- ``threshold`` = 0.005 for the paper's chain: conversion stops when the
+  spline through the keyframes stays within 5 mm (or ≈ 5.7° of tool
+  orientation, or a mix) of the smoothed demonstration; 0.00125 for the
+  aligned learner (on the aligned mean);
+- ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
+  times (keyframe demonstrations, §4.3);
+- the paper's 2 Hz filter; no cluster distance threshold (the paper's plain
+  connected components).
+
+Letters (:data:`LETTERS`), state ``[x, y]`` in pixels (§5.1):
+
+- ``threshold`` = 4 px for the paper's chain, about a tenth of the 38-px
+  stroke; 1 px for the aligned learner;
+- ``keyframe_speed`` = 250 px/s, a typical speed of careful mouse drawing;
+- the paper's 2 Hz filter and connected components.
+"""
+
+from __future__ import annotations
+
+from klfd.learning import LearningConfig
+
+ROBOT_QUATERNION_WEIGHT = 0.1
+"""Weight of each quaternion component against metres in the robot's state."""
+
+
+def robot_weights(quaternion_weight: float = ROBOT_QUATERNION_WEIGHT) -> tuple[float, ...]:
+    """Per-dimension weights of the 7-D robot state: 1 on the position (m),
+    ``quaternion_weight`` on each of the four quaternion components."""
+    w = float(quaternion_weight)
+    return (1.0, 1.0, 1.0, w, w, w, w)
+
+
+ALIGNED_THRESHOLD_RATIO = 0.25
+"""The aligned learner's threshold over the paper chain's (module docstring)."""
+
+ROBOT_PAPER = LearningConfig(threshold=0.005, weights=robot_weights(), keyframe_speed=0.1, quaternion_start=3,
+                             learner="paper")
+"""Robot skills by the paper's chain."""
+
+ROBOT = ROBOT_PAPER.replace(learner="aligned", threshold=ROBOT_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
+"""Robot skills (scoop, pour, place) from 7-D tool poses in the object frame (default learner)."""
+
+LETTERS_PAPER = LearningConfig(threshold=4.0, keyframe_speed=250.0, learner="paper")
+"""2D letters by the paper's chain."""
+
+LETTERS = LETTERS_PAPER.replace(learner="aligned", threshold=LETTERS_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
+"""2D letters from mouse positions in pixels (default learner)."""
+
+PRESETS = {"robot": ROBOT, "letters": LETTERS}
+"""Every preset by domain name."""
+
+PAPER_PRESETS = {"robot": ROBOT_PAPER, "letters": LETTERS_PAPER}
+"""The paper chain's preset of every domain."""
+
+
+def paper_variant(config: LearningConfig, domain: str) -> LearningConfig:
+    """``config`` learned by the paper's chain: itself when its learner is
+    "paper", else with the learner and threshold of the domain's paper
+    preset (the other fields, e.g. the clustering, as given)."""
+    if config.learner == "paper":
+        return config
+    return config.replace(learner="paper", threshold=PAPER_PRESETS[domain].threshold)
