@@ -62,10 +62,12 @@ def test_a_demo_replays_its_whole_recording_from_start_to_end(session):
 
 @pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_default_methods_follow_the_model_files(session, tmp_path):
-    assert default_methods(session) == ["demos", "klfd", "gmm_gmr"]
+    assert default_methods(session) == ["demos", "klfd", "klfd_paper", "gmm_gmr"]
     copy = tmp_path / "copy"
     shutil.copytree(session, copy)
     (copy / "model/gmm_gmr.json").unlink()
+    assert default_methods(copy) == ["demos", "klfd", "klfd_paper"]
+    (copy / "model/klfd_paper.spd.json").unlink()
     assert default_methods(copy) == ["demos", "klfd"]
 
 
