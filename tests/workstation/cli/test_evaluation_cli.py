@@ -42,7 +42,7 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert code == 0, captured.err
     frame = pd.read_parquet(directory / "metrics.parquet")
     assert list(frame.columns) == COLUMNS + VERSION_COLUMNS
-    assert list(frame["method"]) == ["demos", "demos", "klfd", "klfd", "gmm_gmr", "gmm_gmr"]
+    assert list(frame["method"]) == ["demos", "demos", "klfd", "klfd", "klfd_paper", "klfd_paper", "gmm_gmr", "gmm_gmr"]
     assert frame["completed"].all(), list(frame["reason"])
     facts = json.loads((directory / "manifest.json").read_text())["session"]
     held_out = "held-out ({:.3f}, {:.3f})".format(*facts["evaluation_goal"])
@@ -55,8 +55,9 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert (frame.loc[frame["method"] == "demos", "tracking_error_m"] < 0.005).all()
     assert frame["tracking_error_m"].notna().all()
     csv = pd.read_csv(directory / "metrics.csv")
-    assert len(csv) == 6 and list(csv.columns) == list(frame.columns)
+    assert len(csv) == 8 and list(csv.columns) == list(frame.columns)
     assert "Demonstrations" in captured.out and "Learned skills (KLfD)" in captured.out
+    assert "Learned skills (KLfD, paper)" in captured.out
     assert "scoop (g)" in captured.out
 
     from viewer_blueprints.robot_model import JOINT_TRANSFORMS
@@ -66,10 +67,10 @@ def test_evaluate_writes_metrics_and_recording_that_read_back(session, tmp_path,
     assert {"trial", "sim_time"} <= timeline_names(rrd)
     rows = entity_rows(rrd)
     per_trial = entity_rows(rrd, "trial")
-    assert per_trial["/trials"] == 6 and per_trial["/world/planned_path"] == 6
-    assert rows["/world/beans"] > 6 * 2  # frames during every trial and one at its end
+    assert per_trial["/trials"] == 8 and per_trial["/world/planned_path"] == 8
+    assert rows["/world/beans"] > 8 * 2  # frames during every trial and one at its end
     over_time = entity_rows(rrd, "sim_time")
-    assert over_time["/beans/grams_in_spoon"] > 6 * 10
+    assert over_time["/beans/grams_in_spoon"] > 8 * 10
     assert over_time["/world/tool"] == over_time["/beans/grams_in_spoon"]
     assert any(path == JOINT_TRANSFORMS or path.startswith(JOINT_TRANSFORMS + "/") for path in rows)
     kinds = {view["kind"] for view in blueprint_views(directory / "evaluate.rbl")}
