@@ -4,9 +4,11 @@ stage (paper §4, §5.2.2, §6).
 ::
 
     DIR/demos/NNN.mcap ──read_session──► usable demonstrations (object frame)
-        ──klfd.learn_stages (Gaussian filter at 2 Hz, §4.1 conversion, §4.2 alignment + clusters)──► SPD
+        ──klfd.learn_stages, the settings' learner (default "aligned": joint keyframes after a dense alignment)──► SPD
+        ──klfd.learn_stages, learner "paper" (§4.1 conversion, §4.2 alignment + clusters, §4.3)──► SPD (paper)
         ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
-        ──► DIR/model/klfd.spd.json, DIR/model/gmm_gmr.json, DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
+        ──► DIR/model/klfd.spd.json, DIR/model/klfd_paper.spd.json, DIR/model/gmm_gmr.json,
+            DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
 
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
 and recovered or interrupted ones only where the manifest marks them usable;
@@ -19,8 +21,12 @@ and quaternion sign continuity.
 
 Learning parameters: ``LearnSettings.learning``, by default the robot
 preset (``workstation.presets.ROBOT``, whose docstring gives the choices:
-state ``[px, py, pz, qx, qy, qz, qw]``, threshold 5 mm, quaternion weight
-0.1, keyframe speed 0.1 m/s).
+state ``[px, py, pz, qx, qy, qz, qw]``, the aligned learner with threshold
+1.25 mm, quaternion weight 0.1, keyframe speed 0.1 m/s). The paper's chain
+is always learned beside it (``workstation.presets.paper_variant``,
+threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
+``klfd_paper``; when the settings' learner is the paper's, both files hold
+the same model.
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -67,6 +73,7 @@ class LearnResult:
     skipped: list[str] = field(default_factory=list)   # warning lines naming skipped files
     notes: list[str] = field(default_factory=list)     # other warnings
     stages: object = None
+    paper_stages: object = None                        # the paper's chain (``stages`` too when learner is paper)
     gmm: object = None
     gmm_skipped: str | None = None
     written: list[Path] = field(default_factory=list)
@@ -81,7 +88,10 @@ class LearnResult:
             lines.append(f"skipped: {len(self.skipped)} file(s)")
         lines.append("keyframes per demonstration: " + ", ".join(str(s.n_keyframes) for s in stages.keyframe_sequences))
         spd = stages.spd
-        lines.append(f"SPD: {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        lines.append(f"SPD ({stages.learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        if self.paper_stages is not None and self.paper_stages is not stages:
+            paper = self.paper_stages.spd
+            lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")
         if self.gmm is not None:
             lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
                          f"trajectory demonstrations")
@@ -141,6 +151,10 @@ def _robot_context(first):
     return RobotContext(handle.name, first.times, first.joint_positions, first.object_frame), Path(handle.name)
 
 
+PAPER_PREFIX = "learn_paper"
+"""Entity prefix of the paper chain's stages in ``learn.rrd`` (when it is not the learner under ``learn``)."""
+
+
 def write_learning_recording(directory: Path, result: LearnResult, settings: LearnSettings) -> list[Path]:
     """``DIR/learn.rrd`` and its blueprints; returns the files written."""
     from viewer_blueprints.learning_layout import dimension_names
@@ -152,7 +166,9 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
     robot, urdf_file = _robot_context(result.used[0])
     try:
         robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
-        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name)
+        paper = result.paper_stages if result.paper_stages is not result.stages else None
+        compared = {"Clusters (paper)": PAPER_PREFIX} if paper is not None else None
+        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name, compared=compared)
         path = directory / "learn.rrd"
         temporary = partial_path(path)
         rec = new_recording("learn")
@@ -163,6 +179,9 @@ def write_learning_recording(directory: Path, result: LearnResult, settings: Lea
         try:
             log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes,
                          gmm_skipped=result.gmm_skipped)
+            if paper is not None:
+                log_learning(rec, paper, None, PAPER_PREFIX, notes=["the paper's chain, saved as model/klfd_paper.spd.json"],
+                             gmm_skipped="logged under learn")
         except BaseException:
             rec.disconnect()
             temporary.unlink(missing_ok=True)
@@ -188,10 +207,18 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.used, result.skipped = read_usable(directory)
     result.seconds["read"] = time.perf_counter() - clock
 
+    from workstation.presets import paper_variant
+
+    demonstrations = [r.demonstration for r in result.used]
     with threadpool_limits(1):  # small linear algebra: threads only contend (docs/cold-start.md)
         clock = time.perf_counter()
-        result.stages = learn_stages([r.demonstration for r in result.used], settings.learning)
+        result.stages = learn_stages(demonstrations, settings.learning)
         result.seconds["KLfD"] = time.perf_counter() - clock
+        result.paper_stages = result.stages
+        if settings.learning.learner != "paper":
+            clock = time.perf_counter()
+            result.paper_stages = learn_stages(demonstrations, paper_variant(settings.learning, "robot"))
+            result.seconds["KLfD paper"] = time.perf_counter() - clock
         clock = time.perf_counter()
         result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
@@ -199,6 +226,7 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     models = directory / "model"
     models.mkdir(exist_ok=True)
     result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
+    result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
     elif (models / "gmm_gmr.json").exists():

@@ -3,6 +3,15 @@ preset per domain, read by the command line, the chain and the stage
 runners (``klfd learn`` starts from :data:`ROBOT`, ``klfd letters`` from
 :data:`LETTERS`); an option given on the command line replaces one field.
 
+Each domain has two presets: the default, learner ``aligned`` (joint
+keyframes after a dense alignment, ``klfd.aligned_learning``), and the
+paper's chain, learner ``paper`` (§4.1-§4.3 as published), which every
+stage runs beside the default so its results are reported under the name
+``paper``. The aligned learner's threshold is a quarter of the paper
+chain's in both domains: 1 px against 4 px was chosen on the synthetic
+letters teacher and the same ratio is used for the robot
+(``docs/learning-parameters.md``).
+
 The paper gives no numbers for these ("determined empirically", §4.1); the
 choices:
 
@@ -12,9 +21,10 @@ object's frame (§5.2.2), ``quaternion_start`` = 3:
 - weights 1 on positions (metres) and :data:`ROBOT_QUATERNION_WEIGHT` = 0.1
   on each quaternion component; a rotation by θ changes the quaternion by
   |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
-- ``threshold`` = 0.005: conversion stops when the spline through the
-  keyframes stays within 5 mm (or ≈ 5.7° of tool orientation, or a mix) of
-  the smoothed demonstration;
+- ``threshold`` = 0.005 for the paper's chain: conversion stops when the
+  spline through the keyframes stays within 5 mm (or ≈ 5.7° of tool
+  orientation, or a mix) of the smoothed demonstration; 0.00125 for the
+  aligned learner (on the aligned mean);
 - ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
   times (keyframe demonstrations, §4.3);
 - the paper's 2 Hz filter; no cluster distance threshold (the paper's plain
@@ -22,7 +32,8 @@ object's frame (§5.2.2), ``quaternion_start`` = 3:
 
 Letters (:data:`LETTERS`), state ``[x, y]`` in pixels (§5.1):
 
-- ``threshold`` = 4 px, about a tenth of the 38-px stroke;
+- ``threshold`` = 4 px for the paper's chain, about a tenth of the 38-px
+  stroke; 1 px for the aligned learner;
 - ``keyframe_speed`` = 250 px/s, a typical speed of careful mouse drawing;
 - the paper's 2 Hz filter and connected components.
 """
@@ -42,11 +53,33 @@ def robot_weights(quaternion_weight: float = ROBOT_QUATERNION_WEIGHT) -> tuple[f
     return (1.0, 1.0, 1.0, w, w, w, w)
 
 
-ROBOT = LearningConfig(threshold=0.005, weights=robot_weights(), keyframe_speed=0.1, quaternion_start=3)
-"""Robot skills (scoop, pour, place) from 7-D tool poses in the object frame."""
+ALIGNED_THRESHOLD_RATIO = 0.25
+"""The aligned learner's threshold over the paper chain's (module docstring)."""
 
-LETTERS = LearningConfig(threshold=4.0, keyframe_speed=250.0)
-"""2D letters from mouse positions in pixels."""
+ROBOT_PAPER = LearningConfig(threshold=0.005, weights=robot_weights(), keyframe_speed=0.1, quaternion_start=3,
+                             learner="paper")
+"""Robot skills by the paper's chain."""
+
+ROBOT = ROBOT_PAPER.replace(learner="aligned", threshold=ROBOT_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
+"""Robot skills (scoop, pour, place) from 7-D tool poses in the object frame (default learner)."""
+
+LETTERS_PAPER = LearningConfig(threshold=4.0, keyframe_speed=250.0, learner="paper")
+"""2D letters by the paper's chain."""
+
+LETTERS = LETTERS_PAPER.replace(learner="aligned", threshold=LETTERS_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
+"""2D letters from mouse positions in pixels (default learner)."""
 
 PRESETS = {"robot": ROBOT, "letters": LETTERS}
 """Every preset by domain name."""
+
+PAPER_PRESETS = {"robot": ROBOT_PAPER, "letters": LETTERS_PAPER}
+"""The paper chain's preset of every domain."""
+
+
+def paper_variant(config: LearningConfig, domain: str) -> LearningConfig:
+    """``config`` learned by the paper's chain: itself when its learner is
+    "paper", else with the learner and threshold of the domain's paper
+    preset (the other fields, e.g. the clustering, as given)."""
+    if config.learner == "paper":
+        return config
+    return config.replace(learner="paper", threshold=PAPER_PRESETS[domain].threshold)

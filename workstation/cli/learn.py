@@ -1,6 +1,10 @@
 """Learn the KLfD skill (SPD) and the GMM+GMR baseline from a recorded
 session, and write every learning stage to DIR/learn.rrd.
 
+Two KLfD learners: the robot preset's ``aligned`` (joint keyframes after a
+dense alignment) into DIR/model/klfd.spd.json, and the paper's chain
+(§4.1-§4.3) into DIR/model/klfd_paper.spd.json (evaluated as ``klfd_paper``).
+
 Reads DIR/demos/*.mcap (skipping unreadable files with a warning naming
 them), filters at 2 Hz in the object frame, and writes DIR/model/klfd.spd.json,
 DIR/model/gmm_gmr.json (trajectory sessions), DIR/learn.rrd with its
@@ -27,11 +31,15 @@ robot preset of workstation/presets.py; --threshold 0.005 weighted units is
 
 def configure(parser) -> None:
     from workstation.learn_session import LearnSettings
-    from workstation.presets import ROBOT, ROBOT_QUATERNION_WEIGHT
+    from workstation.presets import ROBOT, ROBOT_PAPER, ROBOT_QUATERNION_WEIGHT
 
     parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
+    parser.add_argument("--learner", default=None, choices=("aligned", "paper"),
+                        help="learner of model/klfd.spd.json: aligned (the preset's) or paper; the paper's is always "
+                             "written to model/klfd_paper.spd.json")
     parser.add_argument("--threshold", type=float, default=None,
-                        help=f"conversion error threshold, weighted units (default {ROBOT.threshold:g})")
+                        help=f"threshold of that learner, weighted units (default {ROBOT.threshold:g} for aligned, "
+                             f"{ROBOT_PAPER.threshold:g} for paper)")
     parser.add_argument("--quaternion-weight", type=float, default=None,
                         help=f"weight of each quaternion component against metres (default {ROBOT_QUATERNION_WEIGHT:g})")
     parser.add_argument("--cutoff-hz", type=float, default=None,
@@ -51,10 +59,10 @@ def run(args) -> int:
     from klfd.errors import UserError
     from workstation.cli.learning_options import with_options
     from workstation.learn_session import LearnSettings, learn_session
-    from workstation.presets import ROBOT, robot_weights
+    from workstation.presets import ROBOT, ROBOT_PAPER, robot_weights
 
     weights = None if args.quaternion_weight is None else robot_weights(args.quaternion_weight)
-    learning = with_options(ROBOT, {
+    learning = with_options(ROBOT_PAPER if args.learner == "paper" else ROBOT, {
         "--threshold": ("threshold", args.threshold),
         "--quaternion-weight": ("weights", weights),
         "--cutoff-hz": ("cutoff_hz", args.cutoff_hz),

@@ -29,6 +29,7 @@ EXAMPLES = """examples:
   klfd letters --out runs/mine --source runs/my-demos    # learn from what was collected
   klfd letters --out runs/quick --letters P,O --demos 2 --no-figures
   klfd letters --out runs/split --clustering connected,ordered-split,median-count   # paper's clustering and §4.2.1 alternatives
+  klfd letters --out runs/paper --learner paper          # the paper's chain as the experiment's KLfD
 """
 
 RESULT_FILES = ("letters.csv", "letters.parquet", "letters.rrd")
@@ -48,8 +49,11 @@ def configure(parser) -> None:
     parser.add_argument("--letters", default=None, metavar="L,L", help="comma-separated subset of letters (default all of the source)")
     parser.add_argument("--demos", type=int, default=ExperimentConfig.n_demos,
                         help=f"simulated demonstrations per letter and type (default {ExperimentConfig.n_demos}, as in the paper)")
+    parser.add_argument("--learner", default=None, choices=("aligned", "paper"),
+                        help="the experiment's KLfD: aligned (the letters preset's; joint keyframes after a dense "
+                             "alignment) or paper (§4.1-§4.3 as published); the paper's is always scored too, as klfd:paper")
     parser.add_argument("--threshold", type=float, default=None, metavar="PX",
-                        help="conversion threshold in pixels (default: the letters preset's)")
+                        help="threshold of the experiment's learner in pixels (default: the preset's, 1 for aligned, 4 for paper)")
     parser.add_argument("--cluster-distance-threshold", type=float, default=None, metavar="PX",
                         help="split clusters whose keyframes are farther apart (§4.2.1; default off, as in the paper)")
     parser.add_argument("--clustering", default="connected", metavar="NAME[,NAME]",
@@ -75,20 +79,21 @@ def _config(args):
         if unknown:
             raise UserError(f"--letters: {', '.join(unknown)} has no template; expected some of {', '.join(LETTERS)}")
     if args.source == "lasa" and letters:
-        from klfd.letters.lasa import LASA_LETTERS
+        from klfd.letters.lasa import LASA_SHAPES
 
-        unknown = [letter for letter in letters if letter not in LASA_LETTERS]
+        unknown = [letter for letter in letters if letter not in LASA_SHAPES]
         if unknown:
-            raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_LETTERS)}")
+            raise UserError(f"--letters: no LASA shape for {', '.join(unknown)}; expected some of {', '.join(LASA_SHAPES)}")
     from klfd.clustering.cluster_methods import CLUSTERINGS
     from workstation.cli.learning_options import with_options
-    from workstation.presets import LETTERS as LETTERS_PRESET
+    from workstation.presets import PAPER_PRESETS, PRESETS
 
     clusterings = tuple(p.strip() for p in args.clustering.split(",") if p.strip())
     unknown = [name for name in clusterings if name not in CLUSTERINGS]
     if not clusterings or unknown or len(set(clusterings)) != len(clusterings):
         raise UserError(f"--clustering: expected distinct names among {', '.join(CLUSTERINGS)}, got {args.clustering!r}")
-    learning = with_options(LETTERS_PRESET, {
+    preset = (PAPER_PRESETS if args.learner == "paper" else PRESETS)["letters"]
+    learning = with_options(preset, {
         "--clustering": ("clustering", clusterings[0]),
         "--threshold": ("threshold", args.threshold),
         "--cluster-distance-threshold": ("cluster_distance_threshold", args.cluster_distance_threshold),
@@ -151,7 +156,9 @@ def run(args) -> int:
         written += write_letters_recording(out / "letters.rrd", result, skeletons)
         seconds["recording"] = time.perf_counter() - started
 
-    print(format_summary(result.rows, result.scoring, config.clusterings[0]))
+    learner = config.learning.learner
+    print(format_summary(result.rows, result.scoring, f"learner {learner}" + (
+        f", clustering {config.clusterings[0]}" if learner == "paper" else "")))
     print()
     print(f"wrote {len(written)} files to {out}: {', '.join(path.name for path in written)}")
     total = time.perf_counter() - clock

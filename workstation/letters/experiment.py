@@ -24,12 +24,26 @@ The learning parameters are the experiment's, fixed for every letter
 ``workstation.presets``); the paper says only that they were chosen
 empirically, per domain.
 
-Clusterings. ``ExperimentConfig.clusterings`` names one or more ways of
-clustering keyframes (``klfd.clustering.cluster_methods``: the paper's connected
-components and the §4.2.1 alternatives). The first is *the* KLfD of the
-experiment: ``method="klfd"`` rows, the figures and the recording. Every
-further one is learned from the same demonstrations and scored the same
-way under ``method="klfd:<clustering>"`` (e.g. ``klfd:ordered-split``).
+Learners and clusterings. ``ExperimentConfig.learning`` is *the* KLfD of
+the experiment: ``method="klfd"`` rows, the figures and the recording;
+by default the letters preset, the ``aligned`` learner
+(``klfd.aligned_learning``). Every further variant is learned from the same
+demonstrations and scored the same way under ``method="klfd:<name>"``
+(:meth:`ExperimentConfig.variants`):
+
+- ``klfd:paper``: the paper's chain (§4.1 per demonstration, §4.2 pool
+  alignment and the first of ``clusterings``, §4.3) with the paper's
+  threshold (``workstation.presets.paper_variant``), when the experiment's
+  learner is another;
+- ``klfd:keyframe-velocities``: the experiment's learner with velocities
+  estimated at keyframe clusters (``LearningConfig.keyframe_velocities``;
+  §4.3 sets them to zero), for keyframe and hybrid input, when
+  ``compare_keyframe_velocities``;
+- ``klfd:<clustering>``: the paper's chain with each further clustering of
+  ``clusterings`` (``klfd.clustering.cluster_methods``: the §4.2.1
+  alternatives), e.g. ``klfd:ordered-split``.
+
+Parameters are chosen once per domain (``docs/learning-parameters.md``).
 """
 
 from __future__ import annotations
@@ -69,15 +83,19 @@ class ExperimentConfig:
         Seed of the simulated teacher and of GMM initialisation.
     learning : klfd.LearningConfig
         The learning parameters, the same for every letter; default the
-        letters preset (``workstation.presets.LETTERS``: threshold 4 px,
-        keyframe speed 250 px/s, the paper's 2 Hz filter, no cluster
-        distance threshold). Its ``clustering`` gives way to each of
-        ``clusterings`` in turn, and its ``cluster_distance_threshold``
-        (pixels) goes only to the clusterings that take one ("connected",
-        "ordered-split").
+        letters preset (``workstation.presets.LETTERS``: the aligned
+        learner, threshold 1 px, keyframe speed 250 px/s, the paper's 2 Hz
+        filter, no cluster distance threshold). Its ``clustering`` gives way
+        to each of ``clusterings`` in turn, and its
+        ``cluster_distance_threshold`` (pixels) goes only to the clusterings
+        that take one ("connected", "ordered-split").
     clusterings : tuple of str
-        Keyframe clusterings to learn with (module docstring); the first is
-        the experiment's KLfD. Default ("connected",), the paper's §4.2.
+        Keyframe clusterings of the paper's chain (module docstring); the
+        first is the experiment's KLfD's (when it is the paper's) or the
+        paper variant's. Default ("connected",), the paper's §4.2.
+    compare_keyframe_velocities : bool
+        Also score the experiment's learner with keyframe velocities
+        (``klfd:keyframe-velocities`` rows).
     gmm_components : tuple of int
         Candidate numbers of components of the GMM+GMR baseline; the one
         with the lowest BIC on the aligned data is kept, as Calinon et al.
@@ -96,6 +114,7 @@ class ExperimentConfig:
     seed: int = 0
     learning: LearningConfig = LETTERS_PRESET
     clusterings: tuple[str, ...] = ("connected",)
+    compare_keyframe_velocities: bool = True
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
     teacher: MouseTeacherModel = field(default_factory=MouseTeacherModel)
@@ -124,6 +143,20 @@ class ExperimentConfig:
         threshold = self.learning.cluster_distance_threshold if clustering in WITH_DISTANCE_THRESHOLD else None
         return self.learning.replace(clustering=clustering, cluster_distance_threshold=threshold)
 
+    def variants(self) -> dict:
+        """Further variant name -> ``klfd.LearningConfig``, in scoring order
+        (module docstring); the experiment's own KLfD is not among them."""
+        from workstation.presets import paper_variant
+
+        found = {}
+        if self.learning.learner != "paper":
+            found["paper"] = paper_variant(self.learning_config(), "letters")
+        if self.compare_keyframe_velocities:
+            found["keyframe-velocities"] = self.learning_config().replace(keyframe_velocities=True)
+        for clustering in self.clusterings[1:]:
+            found[clustering] = paper_variant(self.learning_config(clustering), "letters")
+        return found
+
 
 @dataclass(eq=False)
 class Cell:
@@ -141,7 +174,8 @@ class Cell:
     gmm : klfd.GMMGMR or None
     gmm_trajectory : klfd.Trajectory or None
     alternatives : dict
-        Further clustering name -> (klfd.LearningStages, klfd.Trajectory).
+        Further variant name (:meth:`ExperimentConfig.variants`) ->
+        (klfd.LearningStages, klfd.Trajectory).
     """
 
     letter: str
@@ -201,9 +235,11 @@ def learn_cell(cell: Cell, config: ExperimentConfig) -> Cell:
 
     cell.stages = learn_stages(cell.demos, config.learning_config())
     cell.klfd = cell.stages.spd.reproduce()
-    for clustering in config.clusterings[1:]:
-        stages = learn_stages(cell.demos, config.learning_config(clustering))
-        cell.alternatives[clustering] = (stages, stages.spd.reproduce())
+    for name, learning in config.variants().items():
+        if name == "keyframe-velocities" and cell.input == "TD":
+            continue  # no keyframe cluster to change
+        stages = learn_stages(cell.demos, learning)
+        cell.alternatives[name] = (stages, stages.spd.reproduce())
     if cell.input == "TD":
         cell.gmm = fit_gmm_gmr(cell.stages.demonstrations, config)
         cell.gmm_trajectory = cell.gmm.reproduce()
@@ -283,10 +319,10 @@ def directory_cells(directory, config: ExperimentConfig) -> tuple[list[Cell], li
 
 def lasa_cells(config: ExperimentConfig) -> list[Cell]:
     """LASA shapes as trajectory-demonstration cells."""
-    from klfd.letters.lasa import LASA_LETTERS, load_shape
+    from klfd.letters.lasa import LASA_SHAPES, load_shape
 
-    letters = config.letters or tuple(LASA_LETTERS)
-    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_LETTERS[letter]} #{i}" for i in range(7)]) for letter in letters]
+    letters = config.letters or tuple(LASA_SHAPES)
+    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_SHAPES[letter]} #{i}" for i in range(7)]) for letter in letters]
 
 
 def run_experiment(source: str = "synthetic", config: ExperimentConfig | None = None, progress=None) -> ExperimentResult:
