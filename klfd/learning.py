@@ -212,14 +212,9 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     -------
     LearningStages
     """
-    from klfd.alignment import align_sequences
-    from klfd.cluster_methods import cluster_with
-
     config = LearningConfig() if config is None else config
     demos = _check_demonstrations(demos)
-    d = demos[0].n_dims
-    config.check_dimensions(d)
-    w = config.weight_vector(d)
+    config.check_dimensions(demos[0].n_dims)
     timings: dict[str, float] = {}
 
     started = clock()
@@ -228,10 +223,28 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
 
     started = clock()
     converted = [demonstration_to_keyframes(demo, config) for demo in prepared]
+    timings["conversion"] = clock() - started
+    return learn_from_keyframes(demos, prepared, converted, config, clock, timings)
+
+
+def learn_from_keyframes(demos, prepared, converted, config: LearningConfig, clock=time.perf_counter,
+                         timings: dict | None = None) -> LearningStages:
+    """The §4.2/§4.3 part of :func:`learn_stages`: alignment, clustering and
+    statistics over demonstrations already prepared and converted.
+
+    ``demos`` are the demonstrations as given (for their kinds), ``prepared``
+    the same after preprocessing (``klfd.preprocessing.prepare_demonstration``
+    with the first demonstration's quaternion reference) and ``converted``
+    their ``(KeyframeSequence, ConversionTrace)`` pairs from
+    ``demonstration_to_keyframes``. A session that grows one demonstration at
+    a time converts only the new one and calls this (live relearning)."""
+    from klfd.alignment import align_sequences
+    from klfd.cluster_methods import cluster_with
+
+    timings = {} if timings is None else timings
+    w = config.weight_vector(prepared[0].n_dims)
     sequences = [sequence for sequence, _ in converted]
     traces = [trace for _, trace in converted]
-    timings["conversion"] = clock() - started
-
     weighted = [sequence.x * w for sequence in sequences]
     started = clock()
     alignment = align_sequences(weighted)

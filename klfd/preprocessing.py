@@ -127,8 +127,16 @@ def with_continuous_quaternions(demo: Demonstration, quaternion_start: int, refe
 def prepare_demonstrations(demos, cutoff_hz=2.0, quaternion_start=None) -> list[Demonstration]:
     """Sign continuity (within and across, reference from the first
     demonstration) then smoothing, for a list of demonstrations."""
-    prepared = list(demos)
+    demos = list(demos)
+    reference = None if quaternion_start is None else quaternion_reference(demos[0], quaternion_start)
+    return [prepare_demonstration(d, cutoff_hz, quaternion_start, reference) for d in demos]
+
+
+def prepare_demonstration(demo, cutoff_hz=2.0, quaternion_start=None, reference=None) -> Demonstration:
+    """One demonstration as :func:`prepare_demonstrations` prepares it, given
+    the hemisphere ``reference`` (4,) of the first demonstration
+    (:func:`quaternion_reference`; ignored without quaternions). A session
+    that grows one demonstration at a time prepares only the new one."""
     if quaternion_start is not None:
-        reference = quaternion_reference(prepared[0], quaternion_start)
-        prepared = [with_continuous_quaternions(d, quaternion_start, reference) for d in prepared]
-    return [smooth_demonstration(d, cutoff_hz, quaternion_start) for d in prepared]
+        demo = with_continuous_quaternions(demo, quaternion_start, reference)
+    return smooth_demonstration(demo, cutoff_hz, quaternion_start)
