@@ -138,6 +138,35 @@ def resample_poses(t: np.ndarray, x: np.ndarray, rate_hz: float) -> tuple[np.nda
     return grid - grid[0], out
 
 
+def plan_replay(world, t, x, settings: TrialSettings):
+    """The joint plan replaying tool poses ``x`` (n, 7), object frame, at
+    times ``t`` (n,) s on ``world`` (a ``recorder.world.TeachingWorld``) from
+    its joints now: resampled at ``settings.ik_rate_hz``, placed in the base
+    frame, solved by IK, planned with approach, brake and hold.
+
+    Returns ``(plan, t_ik, x_ik, targets, planned_end, joint_indices)``
+    (``targets`` (m, 7) base frame, ``planned_end`` (3,) the tool position
+    the plan ends at), or a string saying which sample is unreachable."""
+    from evaluation.inverse_kinematics import InverseKinematics, place_in_base
+    from evaluation.tracking_controller import plan_joint_motion
+
+    t_ik, x_ik = resample_poses(t, x, settings.ik_rate_hz)
+    position, quaternion = world.object_frame
+    targets = place_in_base(x_ik, position, quaternion)
+    first = world.state()
+    with InverseKinematics(world.urdf_path, world.tool_link, limit_margin_rad=settings.joint_limit_margin_rad) as ik:
+        solution = ik.solve(targets, first.q)
+        if not solution.ok:
+            return solution.describe_unreachable()
+        plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
+                                 approach_speed_rad_s=settings.approach_speed_rad_s,
+                                 approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,
+                                 hold_s=settings.hold_s)
+        planned_end = ik.tool_pose(plan.q[-1])[:3]
+        joints = ik.joint_indices  # the same URDF as the world's arm
+    return plan, t_ik, x_ik, targets, planned_end, joints
+
+
 def _row(spec: TrialSpec, **values) -> dict:
     row = dict(skill=spec.skill, method=spec.method, location=spec.location, trial=spec.trial, seed=spec.seed,
                grams=np.nan, placement_error_m=np.nan, tracking_error_m=np.nan, tracking_error_max_m=np.nan,
@@ -163,8 +192,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
-    from evaluation.inverse_kinematics import InverseKinematics, place_in_base
-    from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
+    from evaluation.tracking_controller import ComputedTorque, execute
     from recorder.world import TeachingWorld, WorldConfig
 
     settings = spec.settings
@@ -175,24 +203,12 @@ def _run(spec: TrialSpec) -> TrialResult:
     try:
         timings["world"] = time.perf_counter() - start
         start = time.perf_counter()
-        t_ik, x_ik = resample_poses(spec.t, spec.x, settings.ik_rate_hz)
         position, quaternion = world.object_frame
-        targets = place_in_base(x_ik, position, quaternion)
-        first = world.state()
-        with InverseKinematics(world.urdf_path, world.tool_link,
-                               limit_margin_rad=settings.joint_limit_margin_rad) as ik:
-            solution = ik.solve(targets, first.q)
-            if not solution.ok:
-                timings["ik"] = time.perf_counter() - start
-                return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: "
-                                        f"{solution.describe_unreachable()}"), {}, timings)
-            plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
-                                     approach_speed_rad_s=settings.approach_speed_rad_s,
-                                     approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,
-                                     hold_s=settings.hold_s)
-            planned_end = ik.tool_pose(plan.q[-1])[:3]
-            joints = ik.joint_indices  # the same URDF as the world's arm
+        replay = plan_replay(world, spec.t, spec.x, settings)
         timings["ik"] = time.perf_counter() - start
+        if isinstance(replay, str):
+            return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: {replay}"), {}, timings)
+        plan, t_ik, x_ik, targets, planned_end, joints = replay
         controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         release_step = None
         if spec.skill == "place":

@@ -41,6 +41,7 @@ import sys
 import threading
 import time
 import traceback
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -366,6 +367,40 @@ class TeachingDaemon:
             self.world, self.world_config = world, config
             self._last_target = None
             return {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
+
+    @contextmanager
+    def exclusive_motion(self, what: str):
+        """Hold the world for a motion the caller drives itself (a replay of a
+        learned skill): refused (:class:`CommandRejected`) while a
+        demonstration is recorded or a hand stream runs, and no hand stream
+        starts meanwhile. Yields ``step(joint_torque)``: one physics step with
+        the torques (7,) N m, the joint friction off, observers notified as
+        for any step; nothing is recorded to a demonstration file."""
+        if not self._hand_busy.acquire(blocking=False):
+            raise CommandRejected(f"{what}: a hand stream is running; wait for it to finish")
+        try:
+            with self._lock:
+                self.machine.require_idle(what)
+                self.world.set_joint_friction(False)
+                self._last_target = None
+            try:
+                def step(joint_torque) -> None:
+                    with self._lock:
+                        if self.closed:
+                            raise CommandRejected(f"{what}: the daemon is shutting down")
+                        self.world.step(joint_torque=joint_torque)
+                        if self.observers:
+                            state = self.world.state()
+                            for observer in list(self.observers):
+                                self._notify(observer, state, None)
+
+                yield step
+            finally:
+                with self._lock:
+                    if not self.closed:
+                        self.world.set_joint_friction(True)
+        finally:
+            self._hand_busy.release()
 
     def _cmd_shutdown(self) -> dict:
         interrupted = self.close("shutdown")

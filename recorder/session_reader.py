@@ -143,7 +143,7 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     demo_type = facts.get("demo_type") or next((e["demo_type"] for e in events), "trajectory")
     keyframes, segments = _marks(events)
     times = (t_ns - start_ns) * 1e-9
-    demonstration = _demonstration(path, demo_type, times, pose_object, keyframes, segments)
+    demonstration = demonstration_from_marks(path, demo_type, times, pose_object, keyframes, segments)
     beans = messages["/beans"]
     bean_t = np.array([t for t, _ in beans], dtype=np.int64)
     if status is None:
@@ -184,7 +184,12 @@ def _marks(events: list[dict]) -> tuple[list[int], list[tuple[int, int]]]:
     return sorted(set(keyframes)), segments
 
 
-def _demonstration(path: Path, demo_type: str, times, poses, keyframes, segments) -> Demonstration:
+def demonstration_from_marks(path, demo_type: str, times, poses, keyframes, segments) -> Demonstration:
+    """The ``klfd.Demonstration`` of recorded samples (module docstring):
+    ``times`` (n,) s since start, ``poses`` (n, 7) object frame, keyframe
+    sample indices and (on, off) segments; ``path`` names the source in
+    errors (:class:`DemoFileError`). The teaching station builds its
+    in-memory demonstrations with it too."""
     n = len(times)
     if demo_type == "trajectory":
         take = np.arange(n)

@@ -384,6 +384,14 @@ class TeachingWorld:
         self._block_constraint = None
         return True
 
+    def set_joint_friction(self, on: bool) -> None:
+        """Turn the teach mode's joint friction motors on (``friction_torque``
+        per joint) or off; a replay on a teaching world turns them off so the
+        replay controller's model is exact. No effect in replay mode."""
+        friction = self.config.friction_torque if on and self.config.mode == "teach" else 0.0
+        p.setJointMotorControlArray(self.arm, self._joints, p.VELOCITY_CONTROL, targetVelocities=[0.0] * 7,
+                                    forces=[friction] * 7, physicsClientId=self.client)
+
     def close(self) -> None:
         """Disconnect the simulation (idempotent)."""
         if not self._closed:

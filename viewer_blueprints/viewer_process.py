@@ -82,6 +82,16 @@ def viewer_command(rrd_path: Path, blueprint: Path | None, web: bool, web_port: 
     return command
 
 
+def live_viewer_command(web_port: int, grpc_port: int, server_memory_limit: str = "2GiB") -> list[str]:
+    """The ``python -m rerun_cli`` command serving the web viewer on
+    127.0.0.1:``web_port`` and, on 127.0.0.1:``grpc_port``, the data server a
+    live recording streams to (``rerun+http://127.0.0.1:PORT/proxy``); it
+    buffers up to ``server_memory_limit`` for viewers that connect later."""
+    return [sys.executable, "-m", "rerun_cli", "--serve-web", "--web-viewer-port", str(web_port), "--bind", LOOPBACK,
+            "--port", str(grpc_port), "--server-memory-limit", server_memory_limit, "--hide-welcome-screen",
+            "--expect-data-soon"]
+
+
 def stop_group(process: subprocess.Popen, timeout: float = 5.0) -> None:
     """Terminate the process group of ``process`` (SIGTERM, then SIGKILL)."""
     if process.poll() is not None:

@@ -31,6 +31,7 @@ COMMANDS = {
     "run": "the whole chain on the default sessions, with a report",
     "teach": "run a scripted teaching session against the daemon",
     "daemon": "hold the simulated world and serve the teaching API on 127.0.0.1",
+    "station": "teach the arm by hand from a browser page on 127.0.0.1",
     "demo": "send one command to a running daemon (start, keyframe, end, ...)",
     "learn": "learn SPD and GMM+GMR skills from a recorded session",
     "evaluate": "replay learned skills at a held-out goal and measure them",

@@ -1,0 +1,224 @@
+"""The teaching station in a real browser against a real daemon (place
+session, no beans): a keyframe demonstration of placing made by dragging the
+tool and pressing space, a trajectory demonstration made by dragging, the
+files, the manifest and the live model they give, a command refused in the
+wrong state, a foreign Origin or Host refused, a second tab read-only, and a
+screenshot with the Rerun web viewer painted."""
+
+import json
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPOSITORY = Path(__file__).resolve().parents[1]
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader",
+                 "--enable-unsafe-swiftshader"]
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def station(tmp_path_factory):
+    from recorder.session_config import load_session
+    from workstation.station.station import Station
+
+    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
+    out = tmp_path_factory.mktemp("station") / "session"
+    running = Station(out, config.world_config(), session=config.to_dict(), port=0, viewer=True, log=lambda line: None)
+    yield running
+    running.close()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    playwright = pytest.importorskip("playwright.sync_api")
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"{CHROMIUM} is not installed")
+    with playwright.sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()
+
+
+def _open(browser, station, viewer=False):
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page.goto(station.url + ("" if viewer else "?noviewer"))
+    page.wait_for_function("document.getElementById('state').textContent === 'idle'")
+    return page
+
+
+def _drag(page, start, steps, modifier=None):
+    """Press on the scene at ``start`` (x, y), move by each (dx, dy) of ``steps``, let go."""
+    box = page.locator("#pad").bounding_box()
+    x, y = box["x"] + start[0], box["y"] + start[1]
+    page.mouse.move(x, y)
+    if modifier:
+        page.keyboard.down(modifier)
+    page.mouse.down()
+    for dx, dy in steps:
+        x, y = x + dx, y + dy
+        page.mouse.move(x, y)
+        page.wait_for_timeout(40)
+    page.mouse.up()
+    if modifier:
+        page.keyboard.up(modifier)
+
+
+def _wait_text(page, selector, predicate, timeout_s=20.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = page.inner_text(selector)
+        if predicate(text):
+            return text
+        page.wait_for_timeout(100)
+    raise AssertionError(f"{selector}: {page.inner_text(selector)!r} after {timeout_s} s")
+
+
+def _tool_position(station):
+    return np.asarray(station.daemon.world.state(count_beans=False).tool_pose_base[:3])
+
+
+def test_teaching_two_demonstrations_by_hand_in_the_browser(browser, station):
+    from recorder.session_reader import read_demo_file
+
+    page = _open(browser, station)
+    assert page.inner_text("#role").startswith("this tab controls")
+    model = station.out_dir / "model" / "klfd.spd.json"
+
+    # a keyframe demonstration of placing: three keyframes, each after a drag
+    page.keyboard.press("k")
+    _wait_text(page, "#state", lambda t: t == "recording")
+    start = _tool_position(station)
+    for drag in ([(6, 0)] * 10, [(0, 6)] * 10, [(0, -4)] * 10):
+        _drag(page, (600, 400), drag)
+        page.wait_for_timeout(400)
+        page.keyboard.press(" ")
+        page.wait_for_timeout(150)
+    _drag(page, (600, 400), [(0, 6)] * 8, modifier="Shift")  # height: down towards the target
+    page.wait_for_timeout(300)
+    assert np.linalg.norm(_tool_position(station) - start) > 0.03  # the hand moved the arm
+    _wait_text(page, "#marks", lambda t: t.startswith("3 keyframe(s)"))
+    page.keyboard.press("Enter")
+    _wait_text(page, "#recorded", lambda t: t == "1")
+    _wait_text(page, "#learned-demos", lambda t: t == "1")
+    first_model = model.read_text()
+    assert json.loads(first_model)["metadata"]["n_demonstrations"] == 1
+
+    # a trajectory demonstration: drag while recording; a segment is refused (not hybrid)
+    page.keyboard.press("t")
+    _wait_text(page, "#state", lambda t: t == "recording")
+    _drag(page, (600, 400), [(-5, 3)] * 25)
+    page.keyboard.press("g")
+    error = _wait_text(page, "#error", lambda t: t != "")
+    assert "only hybrid demonstrations have segments" in error
+    page.keyboard.press("Enter")
+    _wait_text(page, "#recorded", lambda t: t == "2")
+    _wait_text(page, "#learned-demos", lambda t: t == "2")
+    assert page.inner_text("#error") == ""
+    assert page.inner_text("#learned-keyframes").count(",") == 1
+    assert int(page.inner_text("#learned-clusters")) >= 2
+    second_model = json.loads(model.read_text())
+    assert second_model["metadata"]["n_demonstrations"] == 2
+    assert second_model["metadata"]["demonstration_kinds"] == ["KD", "TD"]
+
+    # a command in the wrong state: keyframe while idle
+    page.click("#keyframe")
+    assert "no demonstration is being recorded" in _wait_text(page, "#error", lambda t: t != "")
+    assert "keyframe: no demonstration" in page.inner_text("#log")
+    page.close()
+
+    manifest = json.loads((station.out_dir / "manifest.json").read_text())
+    entries = {entry["index"]: entry for entry in manifest["demos"]}
+    assert [entries[i]["demo_type"] for i in (0, 1)] == ["keyframe", "trajectory"]
+    assert all(entries[i]["status"] == "complete" for i in (0, 1))
+    kd = read_demo_file(station.out_dir / entries[0]["file"])
+    td = read_demo_file(station.out_dir / entries[1]["file"])
+    assert [e["event"] for e in kd.events] == ["start", "keyframe", "keyframe", "keyframe", "end"]
+    assert [e["event"] for e in td.events] == ["start", "end"]
+    assert kd.demonstration.n_samples == 3 and td.demonstration.kind == "TD"
+    # the in-memory demonstration the station learned from is the file's
+    live = station.demos.finished[1].demonstration
+    np.testing.assert_allclose(live.x, td.demonstration.x, atol=1e-6)
+    np.testing.assert_allclose(live.t, td.demonstration.t, atol=1e-6)
+
+
+def _request(url, headers):
+    request = urllib.request.Request(url, headers=headers)
+    try:
+        with urllib.request.urlopen(request, timeout=10) as response:
+            return response.status, response.read()
+    except urllib.error.HTTPError as error:
+        return error.code, error.read()
+
+
+def test_foreign_origin_or_host_is_refused_and_every_port_is_loopback(station):
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    port = station.server.port
+    assert _request(station.url, {})[0] == 200
+    status, body = _request(station.url, {"Origin": "http://evil.example"})
+    assert status == 403 and b"Origin" in body
+    status, body = _request(station.url, {"Host": f"evil.example:{port}"})
+    assert status == 403 and b"Host" in body
+    for origin in ("http://evil.example", f"http://127.0.0.1:{port + 1}", None):
+        with pytest.raises(InvalidStatus) as refused:
+            connect(f"ws://127.0.0.1:{port}/ws", origin=origin, open_timeout=5)
+        assert refused.value.response.status_code == 403
+    with connect(f"ws://127.0.0.1:{port}/ws", origin=f"http://127.0.0.1:{port}", open_timeout=5) as socket:
+        assert json.loads(socket.recv())["type"] == "hello"
+    listening = _listening_addresses({port, *station._viewer_ports})
+    assert {p for _, p in listening} == {port, *station._viewer_ports}
+    assert {address for address, _ in listening} == {"127.0.0.1"}
+
+
+def _listening_addresses(ports):
+    """(address, port) of every listening TCP socket on one of ``ports``."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, port = local.split(":")
+            if state == "0A" and int(port, 16) in ports:
+                raw = bytes.fromhex(address)
+                if len(raw) == 4:
+                    found.add((".".join(str(b) for b in raw[::-1]), int(port, 16)))
+                else:
+                    found.add((raw.hex(), int(port, 16)))
+    return found
+
+
+def test_a_second_tab_is_read_only_and_the_viewer_paints(browser, station, tmp_path):
+    first = _open(browser, station, viewer=True)
+    second = _open(browser, station)
+    assert first.inner_text("#role").startswith("this tab controls")
+    assert "read-only" in second.inner_text("#role") and "another tab controls the arm" in second.inner_text("#role")
+    assert second.locator("#start-keyframe").is_disabled()
+    second.keyboard.press("k")  # ignored in a read-only tab
+    second.wait_for_timeout(500)
+    assert station.daemon.machine.state == "idle"
+
+    # the viewer in the first tab paints the live scene
+    frame = first.frame_locator("#viewer")
+    frame.locator("canvas").first.wait_for(timeout=30000)
+    first.wait_for_timeout(8000)
+    shot = tmp_path / "station.png"
+    first.locator("#scene").screenshot(path=str(shot))
+    from PIL import Image
+
+    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    h, w, _ = image.shape
+    scene = image[int(0.1 * h): int(0.9 * h), int(0.2 * w): int(0.6 * w)]
+    assert np.ptp(scene.reshape(-1, 3), axis=0).max() > 100 and len(np.unique(scene.reshape(-1, 3), axis=0)) > 200
+
+    # the controlling tab closes: the second takes over
+    first.close()
+    _wait_text(second, "#role", lambda t: "now controls" in t)
+    assert not second.locator("#start-keyframe").is_disabled()
+    second.close()

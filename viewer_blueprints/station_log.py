@@ -1,0 +1,39 @@
+"""What the teaching station adds to the live teaching recording: each
+demonstration's tool path and the relearned skill's reproductions, in 3D
+beside the arm (base frame, metres), logged static so they stay in view
+whatever the time cursor.
+
+Entities: ``/world/demonstrations/NNN`` (``LineStrips3D``, grey-blue, one
+per demonstration), ``/world/reproduction/klfd`` (orange, the SPD's
+reproduction, §4.3) and ``/world/reproduction/gmm_gmr`` (green, the
+baseline), replaced at every relearning; ``/world/replay`` the tool path of
+the last replay on the arm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+DEMONSTRATION_COLOUR = [120, 140, 200]
+KLFD_COLOUR = [255, 140, 0]
+GMM_GMR_COLOUR = [40, 180, 90]
+
+
+def log_demonstration_path(rec: rr.RecordingStream, index: int, positions) -> None:
+    """Demonstration ``index``'s tool positions (n, 3), base frame."""
+    rec.log(f"/world/demonstrations/{index:03d}",
+            rr.LineStrips3D([np.asarray(positions, dtype=np.float32)], colors=[DEMONSTRATION_COLOUR], radii=[0.002]),
+            static=True)
+
+
+def log_reproduction(rec: rr.RecordingStream, method: str, positions) -> None:
+    """A learned skill's reproduction (m, 3), base frame; ``method`` is
+    "klfd" or "gmm_gmr". ``positions`` None clears it."""
+    entity = f"/world/reproduction/{method}"
+    if positions is None:
+        rec.log(entity, rr.Clear(recursive=False), static=True)
+        return
+    colour = KLFD_COLOUR if method == "klfd" else GMM_GMR_COLOUR
+    rec.log(entity, rr.LineStrips3D([np.asarray(positions, dtype=np.float32)], colors=[colour], radii=[0.004]),
+            static=True)

@@ -1,0 +1,21 @@
+"""The teaching station: teach the simulated arm by hand from a browser
+(``klfd station --session FILE --out DIR``).
+
+::
+
+    browser page (page.html) ──WebSocket, loopback, same Origin/Host only──► server.StationServer
+        ├─ hand moves ──► hand_target.HandTarget ◄── hand_driver.HandDriver ──hand requests──► TeachingDaemon
+        ├─ teaching commands (start, keyframe, segment, end, discard, reset) ──► TeachingDaemon.handle
+        └─ replay ──► replay.replay_skill (evaluation's computed-torque controller on the daemon's arm)
+    TeachingDaemon observers:
+        ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer (iframe)
+        └─ live_demonstrations.LiveDemonstrations ──each end──► live_learning.LiveLearner
+                                                            ──► DIR/model/*.json, reproduction in the view
+
+Modules: ``hand_target`` (the pose the page moves), ``hand_driver`` (streams
+it to the daemon at real-time pace and measures the real-time factor),
+``live_demonstrations`` (the demonstrations in memory), ``live_learning``
+(relearning in the background), ``replay`` (playing the skill on the arm),
+``live_viewer`` (the Rerun web viewer process), ``security`` (Origin/Host
+checks), ``server`` (page and WebSocket), ``station`` (wiring it together).
+"""

@@ -1,0 +1,193 @@
+"""Relearning the session's skill in the background after every
+demonstration, from the demonstrations in memory (paper §4; no file is
+read again).
+
+Incremental, and exactly what ``klfd learn`` would learn from the same
+demonstrations: preprocessing (quaternion hemisphere of the first
+demonstration, 2 Hz filter) and the §4.1 conversion depend on one
+demonstration alone, so each is done once, when its demonstration arrives
+(``klfd.preprocessing.prepare_demonstration``, ``demonstration_to_keyframes``);
+alignment, clustering and statistics (§4.2, §4.3) run over all of them
+(``klfd.learning.learn_from_keyframes``). GMM+GMR (§6's baseline) is fitted
+after the SPD is published, when there are two trajectory demonstrations.
+
+Models go to ``DIR/model/klfd.spd.json`` and ``DIR/model/gmm_gmr.json``
+(written to a temporary name and renamed, ``klfd.atomic_files``). Learning
+parameters: the robot's (``viewer_blueprints.learn_session.LearnSettings``),
+the same as ``klfd learn``.
+"""
+
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from klfd.conversion import demonstration_to_keyframes
+from klfd.learning import learn_from_keyframes
+from klfd.preprocessing import prepare_demonstration, quaternion_reference
+
+
+@dataclass
+class LearnedSkill:
+    """One relearning's outcome.
+
+    ``spd``: ``klfd.SPD``; ``reproduction`` (m, 7) object frame poses of
+    ``spd.reproduce()`` with times ``reproduction_t`` (m,) s; ``gmm`` and
+    ``gmm_reproduction`` likewise (None without two trajectory
+    demonstrations, ``gmm_skipped`` says why); ``seconds``: wall seconds of
+    "klfd" (conversion of the new demonstration plus the §4.2/§4.3 stages)
+    and "gmm_gmr"; ``files``: the model files written."""
+
+    demonstrations: int
+    keyframes: list[int]
+    clusters: int
+    spd: object
+    reproduction_t: np.ndarray
+    reproduction: np.ndarray
+    gmm: object = None
+    gmm_reproduction: np.ndarray | None = None
+    gmm_skipped: str | None = None
+    seconds: dict = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        """What the page shows."""
+        return {"demonstrations": self.demonstrations, "keyframes": self.keyframes, "clusters": self.clusters,
+                "reproduction_s": float(self.reproduction_t[-1]) if len(self.reproduction_t) else 0.0,
+                "gmm_gmr": self.gmm is not None, "gmm_skipped": self.gmm_skipped,
+                "milliseconds": {k: round(1000 * v, 1) for k, v in self.seconds.items()},
+                "files": [str(p) for p in self.files]}
+
+
+class IncrementalLearner:
+    """The demonstrations converted so far and the SPD over all of them.
+
+    ``config``: ``klfd.LearningConfig`` (robot states, quaternion at column 3)."""
+
+    def __init__(self, config) -> None:
+        self.config = config
+        self.demos: list = []
+        self.prepared: list = []
+        self.converted: list = []
+        self._reference = None
+
+    def add(self, demonstration) -> None:
+        """Prepare and convert one more ``klfd.Demonstration``."""
+        config = self.config
+        if self._reference is None and config.quaternion_start is not None:
+            self._reference = quaternion_reference(demonstration, config.quaternion_start)
+        prepared = prepare_demonstration(demonstration, config.cutoff_hz, config.quaternion_start, self._reference)
+        self.converted.append(demonstration_to_keyframes(prepared, config))
+        self.prepared.append(prepared)
+        self.demos.append(demonstration)
+
+    def stages(self):
+        """``klfd.LearningStages`` over every demonstration added."""
+        return learn_from_keyframes(self.demos, self.prepared, self.converted, self.config)
+
+
+def warm_up(config) -> None:
+    """Learn once from two made-up demonstrations so the compiled parts
+    (numba's DTW) are ready before the first real one arrives."""
+    from klfd.demonstration import Demonstration  # noqa: PLC0415
+
+    t = np.linspace(0.0, 1.0, 60)
+    d = config.quaternion_start
+    width = 3 if d is None else d + 4
+    learner = IncrementalLearner(config)
+    for offset in (0.0, 0.01):
+        x = np.zeros((t.size, width))
+        x[:, 0] = t + offset
+        if d is not None:
+            x[:, d + 3] = 1.0
+        learner.add(Demonstration(t, x))
+    learner.stages().spd.reproduce()
+
+
+class LiveLearner:
+    """Background relearning: :meth:`submit` a ``LiveDemonstration``; each
+    result goes to ``on_result(LearnedSkill)`` (first without GMM+GMR, then
+    again with it when one is fitted), each failure to ``on_error(message)``."""
+
+    def __init__(self, model_dir, on_result=None, on_error=None, settings=None) -> None:
+        from viewer_blueprints.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
+
+        self.settings = settings or LearnSettings(write_recording=False)
+        self.learner = IncrementalLearner(self.settings.learning_config())
+        self.model_dir = Path(model_dir)
+        self.on_result = on_result or (lambda result: None)
+        self.on_error = on_error or (lambda message: None)
+        self.latest: LearnedSkill | None = None
+        self._queue: queue.Queue = queue.Queue()
+        self._idle = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="klfd-station-learn", daemon=True)
+        self._thread.start()
+        self._queue.put("ready")
+
+    def submit(self, live) -> None:
+        self._idle.clear()
+        self._queue.put(live)
+
+    def wait_idle(self, timeout: float | None = None) -> bool:
+        """Wait until everything submitted is learned; True if it was."""
+        return self._idle.wait(timeout)
+
+    def close(self) -> None:
+        self._queue.put(None)
+        self._thread.join(timeout=10)
+
+    def _loop(self) -> None:
+        warm_up(self.learner.config)
+        while True:
+            live = self._queue.get()
+            if live is None:
+                return
+            if live == "ready":  # warmed up
+                if self._queue.empty():
+                    self._idle.set()
+                continue
+            try:
+                self.relearn(live.demonstration)
+            except Exception as error:  # noqa: BLE001 - the station keeps teaching
+                traceback.print_exc(file=sys.stderr)
+                self.on_error(f"relearning after demonstration {live.index} failed: {type(error).__name__}: {error}")
+            finally:
+                if self._queue.empty():
+                    self._idle.set()
+
+    def relearn(self, demonstration) -> LearnedSkill:
+        """Add ``demonstration`` and learn again (called on the learning thread)."""
+        from viewer_blueprints.learn_session import fit_baseline  # noqa: PLC0415
+
+        started = time.perf_counter()
+        self.learner.add(demonstration)
+        stages = self.learner.stages()
+        trajectory = stages.spd.reproduce()
+        seconds = {"klfd": time.perf_counter() - started}
+        self.model_dir.mkdir(parents=True, exist_ok=True)
+        result = LearnedSkill(
+            demonstrations=len(self.learner.demos), keyframes=[s.n_keyframes for s in stages.keyframe_sequences],
+            clusters=int(stages.spd.n_clusters), spd=stages.spd, reproduction_t=np.asarray(trajectory.t),
+            reproduction=np.asarray(trajectory.x), seconds=seconds,
+            files=[stages.spd.save(self.model_dir / "klfd.spd.json")],
+        )
+        self.latest = result
+        self.on_result(result)
+        started = time.perf_counter()
+        gmm, skipped = fit_baseline(stages, self.settings)
+        if gmm is None:
+            result.gmm_skipped = skipped
+        else:
+            result.gmm = gmm
+            result.gmm_reproduction = np.asarray(gmm.reproduce().x)
+            result.files.append(gmm.save(self.model_dir / "gmm_gmr.json"))
+        seconds["gmm_gmr"] = time.perf_counter() - started
+        self.on_result(result)
+        return result

@@ -1,0 +1,229 @@
+"""The teaching station, wired together (``klfd station``): the daemon at
+real-time pace, the live teaching recording streamed to the Rerun web
+viewer, the hand driver, the in-memory demonstrations and their live
+relearning, replay on request, and the page's server (package docstring).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from recorder.protocol import ProtocolError, parse_request
+from recorder.state_machine import CommandRejected
+from workstation.station.hand_driver import HandDriver
+from workstation.station.hand_target import HandTarget
+from workstation.station.live_demonstrations import LiveDemonstrations
+from workstation.station.live_learning import LiveLearner
+from workstation.station.server import PAGE_COMMANDS, StationServer
+
+
+class Station:
+    """One teaching station on ``out_dir`` for ``world_config``
+    (``recorder.world.WorldConfig``); ``session`` goes to the manifest.
+
+    ``viewer``: start the Rerun web viewer (False: no 3D view, e.g. for a
+    machine without the CPU to spare). ``port``: the page's port (0 = free).
+    """
+
+    def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None) -> None:
+        from recorder.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
+        from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
+        from viewer_blueprints.teaching_recording import attach_teaching_recording  # noqa: PLC0415
+
+        self.log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+        self.out_dir = Path(out_dir)
+        self.daemon = TeachingDaemon(self.out_dir, world_config, session=session, pace="realtime")
+        self._viewer_process = None
+        self._viewer_ports: tuple[int, int] | None = None
+        self._state_lock = threading.Lock()
+        self.last_demo: dict | None = None
+        self.learned: dict | None = None
+        self.learning_error: str | None = None
+        self.replay_state: dict = {"running": False}
+        self._closed = False
+        try:
+            grpc_url = None
+            if viewer:
+                web_port, grpc_port = vp.free_port(), vp.free_port()
+                self._viewer_process = vp.start_viewer(vp.live_viewer_command(web_port, grpc_port), quiet=True)
+                if not (vp.wait_for_port(web_port, self._viewer_process)
+                        and vp.wait_for_port(grpc_port, self._viewer_process)):
+                    raise RuntimeError(f"the Rerun web viewer did not start (exit code {self._viewer_process.poll()})")
+                self._viewer_ports = (web_port, grpc_port)
+                grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url)
+            self._send_blueprint()
+            self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
+            self.daemon.observers.append(self.demos)
+            self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned, on_error=self._on_learning_error)
+            self.target = HandTarget(self._tool_pose())
+            self.driver = HandDriver(self.daemon, self.target).start()
+            self.server = StationServer(self, port=port)
+        except BaseException:
+            self.close()
+            raise
+
+    # ------------------------------------------------------------ addresses
+    @property
+    def url(self) -> str:
+        return self.server.url
+
+    def viewer_url(self) -> str | None:
+        """The web viewer's page, pointed at the live stream (None without a viewer)."""
+        if self._viewer_ports is None:
+            return None
+        from viewer_blueprints.viewer_process import web_address  # noqa: PLC0415
+
+        return web_address(*self._viewer_ports)
+
+    def viewer_origin(self) -> str:
+        return "'none'" if self._viewer_ports is None else f"http://127.0.0.1:{self._viewer_ports[0]}"
+
+    def _send_blueprint(self) -> None:
+        from viewer_blueprints.robot_model import RobotModel  # noqa: PLC0415
+        from viewer_blueprints.teaching_view import teaching_blueprint  # noqa: PLC0415
+
+        world = self.daemon.world
+        robot = RobotModel(world.urdf_path, list(world.joint_names)).name
+        self.recording.rec.send_blueprint(teaching_blueprint(robot), make_active=True, make_default=True)
+
+    # ------------------------------------------------------------ the page
+    async def run(self, function, *args):
+        """Run blocking ``function(*args)`` off the server's event loop."""
+        return await asyncio.get_running_loop().run_in_executor(None, function, *args)
+
+    def page_message(self, message: dict) -> dict:
+        """Carry out one message of the controlling page; the reply (``ok``, ``error``, ...)."""
+        op = message.get("op")
+        try:
+            if op == "move":
+                pose = self.target.move(message.get("translation", [0, 0, 0]), message.get("rotation", [0, 0, 0]))
+                return {"ok": True, "target": pose.tolist()}
+            if op == "grab":
+                self.target.grab(self._tool_pose())
+                return {"ok": True}
+            if op == "let_go":
+                self.let_go()
+                return {"ok": True}
+            if op == "replay":
+                return self.start_replay()
+            if op == "command":
+                return self.command(message.get("request"))
+        except (ValueError, TypeError) as error:
+            return {"ok": False, "error": f"{op}: {error}"}
+        return {"ok": False, "error": f"unknown op {op!r}; expected command, grab, move, let_go or replay"}
+
+    def command(self, request) -> dict:
+        """One teaching command, a daemon request object (``recorder.protocol``)."""
+        if not isinstance(request, dict) or request.get("cmd") not in PAGE_COMMANDS:
+            return {"ok": False, "error": f"command: expected a request with cmd one of {', '.join(PAGE_COMMANDS)}"}
+        request = dict(request)
+        if request["cmd"] == "reset":
+            request.setdefault("goal_xy", list(self.daemon.world.config.goal_xy))
+            request.setdefault("seed", int(self.daemon.world.config.seed))
+        try:
+            parsed = parse_request(json.dumps(request))
+        except ProtocolError as error:
+            return {"ok": False, "cmd": request.get("cmd"), "error": str(error)}
+        if parsed.cmd == "reset":
+            if self.replay_state.get("running"):
+                return {"ok": False, "cmd": "reset", "error": "reset: a replay is running"}
+            with self.driver.paused():
+                reply = self.daemon.handle(parsed)
+                if reply.get("ok"):
+                    self.target.let_go(self._tool_pose())
+            return reply
+        return self.daemon.handle(parsed)
+
+    def let_go(self) -> None:
+        self.target.let_go(self._tool_pose())
+
+    def _tool_pose(self) -> np.ndarray:
+        return np.asarray(self.daemon.world.state(count_beans=False).tool_pose_base, dtype=float)
+
+    # ------------------------------------------------------------ replay
+    def start_replay(self) -> dict:
+        """Play the latest learned skill on the arm in the background."""
+        latest = self.learner.latest
+        if latest is None:
+            return {"ok": False, "error": "replay: nothing learned yet; record and end a demonstration first"}
+        if self.daemon.machine.demo is not None:
+            return {"ok": False, "error": "replay: a demonstration is being recorded; end or discard it first"}
+        with self._state_lock:
+            if self.replay_state.get("running"):
+                return {"ok": False, "error": "replay: already playing"}
+            self.replay_state = {"running": True}
+        threading.Thread(target=self._replay, args=(latest.spd,), name="klfd-station-replay", daemon=True).start()
+        return {"ok": True, "replaying": True}
+
+    def _replay(self, spd) -> None:
+        from workstation.station.replay import replay_skill  # noqa: PLC0415
+
+        state: dict = {"running": False}
+        try:
+            with self.driver.paused():
+                state["result"] = replay_skill(self.daemon, spd, should_stop=lambda: self._closed)
+                self.target.let_go(self._tool_pose())
+        except (CommandRejected, ValueError, InterruptedError) as error:
+            state["error"] = str(error)
+        except Exception as error:  # noqa: BLE001 - the station keeps teaching
+            state["error"] = f"replay: internal error {type(error).__name__}: {error}"
+        self.replay_state = state
+
+    # ------------------------------------------------------------ learning
+    def _on_demonstration(self, live) -> None:
+        from viewer_blueprints.station_log import log_demonstration_path  # noqa: PLC0415
+
+        self.last_demo = {"index": live.index, "type": live.demo_type, "duration_s": live.duration,
+                          "grams_in_spoon": live.grams_in_spoon, "grams_in_cup": live.grams_in_cup,
+                          "samples": int(live.path_base.shape[0])}
+        log_demonstration_path(self.recording.rec, live.index, live.path_base)
+        self.learner.submit(live)
+
+    def _on_learned(self, result) -> None:
+        from recorder.poses import compose  # noqa: PLC0415
+        from viewer_blueprints.station_log import log_reproduction  # noqa: PLC0415
+
+        frame = self.daemon.world.object_frame
+        for method, poses in (("klfd", result.reproduction), ("gmm_gmr", result.gmm_reproduction)):
+            positions = None if poses is None else compose(frame, (poses[:, :3], poses[:, 3:]))[0]
+            log_reproduction(self.recording.rec, method, positions)
+        self.learned = result.summary()
+        self.learning_error = None
+
+    def _on_learning_error(self, message: str) -> None:
+        self.learning_error = message
+        self.log(f"klfd station: {message}")
+
+    # ------------------------------------------------------------ status
+    def status(self) -> dict:
+        """Everything the page shows."""
+        reply = self.daemon.handle(parse_request('{"cmd": "status"}'))
+        return {"daemon": reply, "speed": self.driver.speed(), "hand_error": self.driver.last_error,
+                "grabbed": self.target.grabbed, "target": self.target.pose().tolist(),
+                "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
+                "replay": self.replay_state, "out_dir": str(self.out_dir)}
+
+    # ------------------------------------------------------------ closing
+    def close(self) -> None:
+        """Stop serving, close an open demonstration (interrupted), the
+        recording and the viewer."""
+        from viewer_blueprints.viewer_process import stop_group  # noqa: PLC0415
+
+        self._closed = True
+        for part in ("server", "driver"):
+            component = getattr(self, part, None)
+            if component is not None:
+                (component.close if part == "server" else component.stop)()
+        learner = getattr(self, "learner", None)
+        if learner is not None:
+            learner.close()
+        self.daemon.close("station closed")
+        if self._viewer_process is not None:
+            stop_group(self._viewer_process)
