@@ -47,7 +47,8 @@ def browser():
 
 
 def _open(browser, station, viewer=False):
-    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    size = {"width": 960, "height": 540} if viewer else {"width": 1280, "height": 720}
+    page = browser.new_page(viewport=size)
     page.goto(station.url + ("" if viewer else "?noviewer"))
     page.wait_for_function("document.getElementById('state').textContent === 'idle'")
     return page
@@ -82,6 +83,48 @@ def _wait_text(page, selector, predicate, timeout_s=20.0):
 
 def _tool_position(station):
     return np.asarray(station.daemon.world.state(count_beans=False).tool_pose_base[:3])
+
+
+def _painted(png) -> bool:
+    """The 3D part of a screenshot of the scene shows the arm and objects:
+    many distinct colours, some strongly saturated (the robot's orange
+    links, the target), not the viewer's grey background alone."""
+    from PIL import Image
+
+    image = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    h, w, _ = image.shape
+    scene = image[int(0.1 * h): int(0.9 * h), int(0.2 * w): int(0.6 * w)].reshape(-1, 3)
+    saturated = np.count_nonzero(scene.max(axis=1) - scene.min(axis=1) > 80)
+    return saturated > 500 and len(np.unique(scene, axis=0)) > 200
+
+
+def test_a_second_tab_is_read_only_and_the_viewer_paints(browser, station, tmp_path):
+    first = _open(browser, station, viewer=True)
+    second = _open(browser, station)
+    assert first.inner_text("#role").startswith("this tab controls")
+    assert "read-only" in second.inner_text("#role") and "another tab controls the arm" in second.inner_text("#role")
+    assert second.locator("#start-keyframe").is_disabled()
+    second.keyboard.press("k")  # ignored in a read-only tab
+    second.wait_for_timeout(500)
+    assert station.daemon.machine.state == "idle"
+
+    # the viewer in the first tab paints the live scene
+    first.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=60000)
+    box = first.locator("#scene").bounding_box()
+    shot = tmp_path / "station.png"
+    deadline = time.monotonic() + 60
+    while True:
+        first.screenshot(path=str(shot), clip=box, timeout=60000)
+        if _painted(shot) or time.monotonic() > deadline:
+            break
+        first.wait_for_timeout(1000)
+    assert _painted(shot)
+
+    # the controlling tab closes: the second takes over
+    first.close()
+    _wait_text(second, "#role", lambda t: "now controls" in t)
+    assert not second.locator("#start-keyframe").is_disabled()
+    second.close()
 
 
 def test_teaching_two_demonstrations_by_hand_in_the_browser(browser, station):
@@ -194,31 +237,3 @@ def _listening_addresses(ports):
     return found
 
 
-def test_a_second_tab_is_read_only_and_the_viewer_paints(browser, station, tmp_path):
-    first = _open(browser, station, viewer=True)
-    second = _open(browser, station)
-    assert first.inner_text("#role").startswith("this tab controls")
-    assert "read-only" in second.inner_text("#role") and "another tab controls the arm" in second.inner_text("#role")
-    assert second.locator("#start-keyframe").is_disabled()
-    second.keyboard.press("k")  # ignored in a read-only tab
-    second.wait_for_timeout(500)
-    assert station.daemon.machine.state == "idle"
-
-    # the viewer in the first tab paints the live scene
-    frame = first.frame_locator("#viewer")
-    frame.locator("canvas").first.wait_for(timeout=30000)
-    first.wait_for_timeout(8000)
-    shot = tmp_path / "station.png"
-    first.locator("#scene").screenshot(path=str(shot))
-    from PIL import Image
-
-    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    h, w, _ = image.shape
-    scene = image[int(0.1 * h): int(0.9 * h), int(0.2 * w): int(0.6 * w)]
-    assert np.ptp(scene.reshape(-1, 3), axis=0).max() > 100 and len(np.unique(scene.reshape(-1, 3), axis=0)) > 200
-
-    # the controlling tab closes: the second takes over
-    first.close()
-    _wait_text(second, "#role", lambda t: "now controls" in t)
-    assert not second.locator("#start-keyframe").is_disabled()
-    second.close()
