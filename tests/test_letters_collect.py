@@ -65,7 +65,10 @@ def test_page_info_and_template_are_served(server):
 def test_posted_demonstration_is_saved_and_a_bad_one_refused(server):
     document = demonstration_document("M", "KD", demonstrate("M", "KD", [0, 0]))
     status, answer = _post(server.url + "api/demonstrations", document)
-    assert status == 200 and answer == {"saved": "M_KD_001.json"}
+    assert status == 200 and answer["saved"] == "M_KD_001.json"
+    learned = answer["learned"]
+    assert (learned["letter"], learned["type"], learned["demonstrations"]) == ("M", "KD", 1)
+    assert learned["gmm_gmr"] is None and learned["klfd"]["cost"] > 0 and len(learned["klfd"]["path"]) > 10
     assert (server.out_dir / "M_KD_001.json").exists()
     document["events"] = document["events"][:1]
     status, answer = _post(server.url + "api/demonstrations", document)
@@ -144,6 +147,13 @@ def test_a_trajectory_o_and_a_refused_single_click_in_the_browser(browser, serve
     _drag(page, at, loop)
     page.click("#save")
     page.wait_for_selector("#status.ok")
+    assert "O as TD from 1 demonstration(s): KLfD cost" in page.inner_text("#learned-summary")
+    _drag(page, at, [(x + 4, y - 3) for x, y in loop])
+    page.click("#save")
+    page.wait_for_function("document.getElementById('learned-summary').textContent.includes('GMM+GMR cost')",
+                           timeout=60000)
+    summary = page.inner_text("#learned-summary")
+    assert "from 2 demonstration(s)" in summary and "GMM+GMR cost" in summary
     _click(page, at, 150, 270)
     page.click("#save")
     page.wait_for_selector("#status.error")
@@ -151,6 +161,14 @@ def test_a_trajectory_o_and_a_refused_single_click_in_the_browser(browser, serve
     page.close()
     cells, problems = read_directory(server.out_dir)
     assert problems == [] and list(cells) == [("O", "TD")]
-    (_, demo), = cells["O", "TD"]
+    (_, demo), (_, second) = cells["O", "TD"]
     assert demo.kind == "TD" and demo.n_samples >= len(loop)
     np.testing.assert_allclose(demo.x[0], [160, 270], atol=1)
+    # what the page showed is what learning from the saved files gives
+    from klfd.letters.experiment import Cell, ExperimentConfig, learn_cell, score_against_template
+
+    rows = score_against_template(learn_cell(Cell("O", "TD", [demo, second], ["1", "2"]), ExperimentConfig()))
+    cost = {row["method"]: row["cost"] for row in rows if row["method"] != "demos"}
+    learned = server.live.result("O", "TD")
+    assert learned["klfd"]["cost"] == pytest.approx(cost["klfd"]) and learned["gmm_gmr"]["cost"] == pytest.approx(cost["gmm_gmr"])
+    assert f"KLfD cost {cost['klfd']:.2f}" in summary and f"GMM+GMR cost {cost['gmm_gmr']:.2f}" in summary

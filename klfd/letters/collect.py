@@ -5,15 +5,19 @@ canvas showing a letter's template. A click on the canvas makes a keyframe,
 a drag a trajectory segment; "Save" sends the demonstration with its
 declared type (TD, KD or HD) to the server, which checks it and writes it
 into DIR (:mod:`klfd.letters.demo_files`). ``klfd letters --source DIR``
-then learns from it.
+then learns from it. After each save the server also relearns that letter
+and type from its demonstrations in memory (:mod:`klfd.letters.live_learning`:
+KLfD at once, GMM+GMR for TD in the background) and the page draws the
+reproductions with their cost against the skeleton.
 
 Routes::
 
     GET  /                      the page (collect_page.html, package data)
     GET  /api/info              letters, types, canvas size, files saved so far
     GET  /template/<L>.png      the template image of letter L
-    POST /api/demonstrations    a demonstration document -> 200 {"saved": name}
+    POST /api/demonstrations    a demonstration document -> 200 {"saved": name, "learned": {...}}
                                 or 400 {"error": message}
+    GET  /api/learned?letter=L&type=T   what the cell's demonstrations teach (LiveLetters.result)
 
 The server is ``http.server.ThreadingHTTPServer`` from the standard library.
 """
@@ -66,6 +70,8 @@ class CollectionServer(ThreadingHTTPServer):
         self._templates: dict[str, bytes] = {}
         self._save_lock = threading.Lock()
         super().__init__((HOST, port), _Handler)
+        self.live = _live_letters(self.out_dir, self.log)
+        threading.Thread(target=self.live.warm_up, name="klfd-letters-warm-up", daemon=True).start()
 
     @property
     def url(self) -> str:
@@ -82,11 +88,28 @@ class CollectionServer(ThreadingHTTPServer):
             for letter in LETTERS
         }
 
-    def save(self, document) -> Path:
-        from klfd.letters.demo_files import save_document
+    def save(self, document) -> tuple[Path, dict]:
+        """Save a document; returns its path and what its cell now teaches."""
+        from klfd.letters.demo_files import document_to_demonstration, save_document
 
         with self._save_lock:  # numbering stays unique across request threads
-            return save_document(self.out_dir, document)
+            path = save_document(self.out_dir, document)
+        letter, kind, demo = document_to_demonstration(document, path.name)
+        learned = self.live.add(letter, kind, demo)
+        if learned["gmm_gmr"] == "pending":
+            threading.Thread(target=self.live.fit_baseline, args=(letter, kind), daemon=True).start()
+        return path, learned
+
+
+def _live_letters(out_dir: Path, log):
+    """A ``LiveLetters`` holding the demonstrations already in ``out_dir``."""
+    from klfd.letters.demo_files import read_directory
+    from klfd.letters.live_learning import LiveLetters
+
+    cells, problems = read_directory(out_dir)
+    for problem in problems:
+        log(f"not learned live: {problem}")
+    return LiveLetters({key: [demo for _, demo in entries] for key, entries in cells.items()})
 
 
 class _Handler(BaseHTTPRequestHandler):
@@ -118,6 +141,12 @@ class _Handler(BaseHTTPRequestHandler):
                 "saved": self.server.saved_counts(),
                 "out_dir": str(self.server.out_dir),
             })
+        elif path == "/api/learned":
+            from urllib.parse import parse_qs, urlsplit
+
+            query = parse_qs(urlsplit(self.path).query)
+            letter, kind = query.get("letter", [""])[0], query.get("type", [""])[0]
+            self._json(HTTPStatus.OK, {"learned": self.server.live.result(letter, kind)})
         elif path.startswith("/template/") and path.endswith(".png") and path[10:-4] in LETTERS:
             self._send(HTTPStatus.OK, self.server.template(path[10:-4]), "image/png")
         else:
@@ -133,13 +162,13 @@ class _Handler(BaseHTTPRequestHandler):
             return
         try:
             document = json.loads(self.rfile.read(length))
-            path = self.server.save(document)
+            path, learned = self.server.save(document)
         except (UserError, ValueError) as error:
             self.server.log(f"rejected: {error}")
             self._json(HTTPStatus.BAD_REQUEST, {"error": str(error)})
             return
         self.server.log(f"saved {path}")
-        self._json(HTTPStatus.OK, {"saved": path.name})
+        self._json(HTTPStatus.OK, {"saved": path.name, "learned": learned})
 
 
 def serve(out_dir, port: int = 8765, log=None) -> None:
