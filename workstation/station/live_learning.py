@@ -88,6 +88,13 @@ class IncrementalLearner:
         self.prepared.append(prepared)
         self.demos.append(demonstration)
 
+    def copy(self) -> IncrementalLearner:
+        """Another learner holding the same demonstrations (shared, unchanged arrays)."""
+        other = IncrementalLearner(self.config)
+        other.demos, other.prepared, other.converted = list(self.demos), list(self.prepared), list(self.converted)
+        other._reference = self._reference
+        return other
+
     def stages(self):
         """``klfd.LearningStages`` over every demonstration added."""
         return learn_from_keyframes(self.demos, self.prepared, self.converted, self.config)
