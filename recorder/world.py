@@ -384,6 +384,22 @@ class TeachingWorld:
         self._block_constraint = None
         return True
 
+    def goal_object_boxes(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+        """The goal object's visual boxes (bowl walls, cup walls or the target
+        area) as (centre (3,) m, half sizes (3,) m, quaternion (4,) x-y-z-w,
+        colour RGBA (4,) 0-1), base frame, for a viewer to draw."""
+        body = next((b for b in (self.bowl, self.cup, self.target) if b is not None), None)
+        if body is None:
+            return []
+        base = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        boxes = []
+        for shape in p.getVisualShapeData(body, physicsClientId=self.client):
+            if shape[2] != p.GEOM_BOX:
+                continue
+            centre, quaternion = compose((np.array(base[0]), np.array(base[1])), (np.array(shape[5]), np.array(shape[6])))
+            boxes.append((centre, np.array(shape[3]) / 2.0, quaternion, np.array(shape[7])))
+        return boxes
+
     def set_joint_friction(self, on: bool) -> None:
         """Turn the teach mode's joint friction motors on (``friction_torque``
         per joint) or off; a replay on a teaching world turns them off so the

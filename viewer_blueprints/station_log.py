@@ -37,3 +37,16 @@ def log_reproduction(rec: rr.RecordingStream, method: str, positions) -> None:
     colour = KLFD_COLOUR if method == "klfd" else GMM_GMR_COLOUR
     rec.log(entity, rr.LineStrips3D([np.asarray(positions, dtype=np.float32)], colors=[colour], radii=[0.004]),
             static=True)
+
+
+def log_goal_object(rec: rr.RecordingStream, boxes) -> None:
+    """The goal object (bowl, cup or target area) as boxes: a list of
+    (centre (3,), half sizes (3,), quaternion (4,) x-y-z-w, RGBA (4,) 0-1),
+    base frame (``TeachingWorld.goal_object_boxes``); logged again after a
+    world reset moves it."""
+    if not boxes:
+        rec.log("/world/goal_object", rr.Clear(recursive=False), static=True)
+        return
+    centres, halves, quaternions, colours = (np.array([box[k] for box in boxes], dtype=np.float32) for k in range(4))
+    rec.log("/world/goal_object", rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quaternions,
+                                             colors=(255 * colours).astype(np.uint8), fill_mode="solid"), static=True)

@@ -57,8 +57,11 @@ class Station:
                     raise RuntimeError(f"the Rerun web viewer did not start (exit code {self._viewer_process.poll()})")
                 self._viewer_ports = (web_port, grpc_port)
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
-            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url)
+            # the live view at 30 Hz with bean snapshots at 5 Hz: half the default data for the viewer to
+            # take in while it paints; the demonstration files keep every step
+            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=30.0, bean_period=0.2)
             self._send_blueprint()
+            self._log_goal_object()
             self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
             self.daemon.observers.append(self.demos)
             self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned, on_error=self._on_learning_error)
@@ -92,6 +95,11 @@ class Station:
         world = self.daemon.world
         robot = RobotModel(world.urdf_path, list(world.joint_names)).name
         self.recording.rec.send_blueprint(teaching_blueprint(robot), make_active=True, make_default=True)
+
+    def _log_goal_object(self) -> None:
+        from viewer_blueprints.station_log import log_goal_object  # noqa: PLC0415
+
+        log_goal_object(self.recording.rec, self.daemon.world.goal_object_boxes())
 
     # ------------------------------------------------------------ the page
     async def run(self, function, *args):
@@ -138,6 +146,7 @@ class Station:
                 reply = self.daemon.handle(parsed)
                 if reply.get("ok"):
                     self.target.let_go(self._tool_pose())
+                    self._log_goal_object()
             return reply
         return self.daemon.handle(parsed)
 
