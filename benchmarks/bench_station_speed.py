@@ -30,9 +30,9 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 def run_case(seconds: float, observers: str) -> tuple[float, float]:
-    from recorder.daemon import TeachingDaemon
-    from recorder.protocol import parse_request
-    from recorder.session_config import load_session
+    from recorder.daemon.daemon import TeachingDaemon
+    from recorder.daemon.protocol import parse_request
+    from recorder.teacher.session_config import load_session
     from viewer_blueprints.teaching_recording import attach_teaching_recording
     from workstation.station.live_demonstrations import LiveDemonstrations
 

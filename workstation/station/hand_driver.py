@@ -22,7 +22,7 @@ import threading
 import time
 from contextlib import contextmanager
 
-from recorder.protocol import parse_request
+from recorder.daemon.protocol import parse_request
 
 #: Below this real-time factor the page reports that the simulation falls behind.
 BEHIND_RTF = 0.9

@@ -17,7 +17,7 @@ import threading
 import numpy as np
 
 from klfd.quaternion import multiply
-from recorder.poses import quaternion_from_rotvec
+from recorder.world.poses import quaternion_from_rotvec
 
 #: Farthest target from the arm's base (m); the arm reaches about 1.2 m.
 MAX_REACH_M = 1.0

@@ -7,7 +7,7 @@ demonstration file gets: the state at ``start`` is sample 0 and every
 physics step after it the next one, so the event's ``sample_index`` marks
 the same samples as in the file. At ``end`` it builds the demonstration
 exactly as the session reader does from the file
-(``recorder.session_reader.demonstration_from_marks``: tool pose in the goal
+(``recorder.files.session_reader.demonstration_from_marks``: tool pose in the goal
 object's frame, seconds since ``start``) and hands a
 :class:`LiveDemonstration` to ``on_demonstration``; a discarded or
 interrupted demonstration is dropped.
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from recorder.session_reader import demonstration_from_marks
+from recorder.files.session_reader import demonstration_from_marks
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,7 +13,7 @@ after the SPD is published, when there are two trajectory demonstrations.
 
 Models go to ``DIR/model/klfd.spd.json`` and ``DIR/model/gmm_gmr.json``
 (written to a temporary name and renamed, ``klfd.atomic_files``). Learning
-parameters: the robot's (``viewer_blueprints.learn_session.LearnSettings``),
+parameters: the robot's (``workstation.learn_session.LearnSettings``),
 the same as ``klfd learn``.
 """
 
@@ -124,7 +124,7 @@ class LiveLearner:
     again with it when one is fitted), each failure to ``on_error(message)``."""
 
     def __init__(self, model_dir, on_result=None, on_error=None, settings=None) -> None:
-        from viewer_blueprints.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
+        from workstation.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
 
         self.settings = settings or LearnSettings(write_recording=False)
         self.learner = IncrementalLearner(self.settings.learning_config())
@@ -171,7 +171,7 @@ class LiveLearner:
 
     def relearn(self, demonstration) -> LearnedSkill:
         """Add ``demonstration`` and learn again (called on the learning thread)."""
-        from viewer_blueprints.learn_session import fit_baseline  # noqa: PLC0415
+        from workstation.learn_session import fit_baseline  # noqa: PLC0415
 
         started = time.perf_counter()
         self.learner.add(demonstration)

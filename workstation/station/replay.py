@@ -20,7 +20,7 @@ import numpy as np
 def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
     """Replay ``spd`` (``klfd.SPD``, object frame) on ``daemon``'s arm;
     returns what the page shows (grams or placement error, tracking error,
-    seconds). Raises ``recorder.state_machine.CommandRejected`` when the
+    seconds). Raises ``recorder.daemon.state_machine.CommandRejected`` when the
     world is busy, ValueError when the skill cannot be reached here."""
     from evaluation.tracking_controller import ComputedTorque, execute  # noqa: PLC0415 - pybullet
     from evaluation.trials import TrialSettings, plan_replay  # noqa: PLC0415

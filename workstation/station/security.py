@@ -1,7 +1,7 @@
 """Who may talk to the station: the page can drive the robot, so only the
 station's own page may.
 
-- The server listens on a loopback address only (``recorder.server.loopback_host``).
+- The server listens on a loopback address only (``recorder.daemon.server.loopback_host``).
 - Every HTTP request and WebSocket handshake must carry ``Host`` equal to
   the station's own address (``127.0.0.1:PORT`` or ``localhost:PORT``): a
   page on another site that rebinds its name to 127.0.0.1 sends its own

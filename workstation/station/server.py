@@ -15,7 +15,7 @@ saying another tab has control). When the controlling tab closes, the
 longest-connected read-only tab takes over and is told so.
 
 Messages from the page (``op``): ``command`` with ``request`` (a daemon
-request object as ``recorder.protocol`` defines it, ``cmd`` one of
+request object as ``recorder.daemon.protocol`` defines it, ``cmd`` one of
 :data:`PAGE_COMMANDS`; ``reset`` keeps the goal when none is given),
 ``grab``, ``move`` (``translation`` (3,) m, ``rotation`` (3,) rad, base
 frame), ``let_go``, ``replay``. Each with an ``id`` gets a ``reply``
@@ -36,8 +36,8 @@ from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Response
 
-from recorder.protocol import MAX_REQUEST_BYTES, encode_message
-from recorder.server import loopback_host
+from recorder.daemon.protocol import MAX_REQUEST_BYTES, encode_message
+from recorder.daemon.server import loopback_host
 from workstation.station.security import refusal
 
 #: Daemon commands the page may send (hand and settle are the hand driver's; shutdown is the terminal's).

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from recorder.protocol import ProtocolError, parse_request
-from recorder.state_machine import CommandRejected
+from recorder.daemon.protocol import ProtocolError, parse_request
+from recorder.daemon.state_machine import CommandRejected
 from workstation.station.hand_driver import HandDriver
 from workstation.station.hand_target import HandTarget
 from workstation.station.live_demonstrations import LiveDemonstrations
@@ -32,7 +32,7 @@ class Station:
     """
 
     def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None) -> None:
-        from recorder.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
+        from recorder.daemon.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
         from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
         from viewer_blueprints.teaching_recording import attach_teaching_recording  # noqa: PLC0415
 
@@ -128,7 +128,7 @@ class Station:
         return {"ok": False, "error": f"unknown op {op!r}; expected command, grab, move, let_go or replay"}
 
     def command(self, request) -> dict:
-        """One teaching command, a daemon request object (``recorder.protocol``)."""
+        """One teaching command, a daemon request object (``recorder.daemon.protocol``)."""
         if not isinstance(request, dict) or request.get("cmd") not in PAGE_COMMANDS:
             return {"ok": False, "error": f"command: expected a request with cmd one of {', '.join(PAGE_COMMANDS)}"}
         request = dict(request)
@@ -196,7 +196,7 @@ class Station:
         self.learner.submit(live)
 
     def _on_learned(self, result) -> None:
-        from recorder.poses import compose  # noqa: PLC0415
+        from recorder.world.poses import compose  # noqa: PLC0415
         from viewer_blueprints.station_log import log_reproduction  # noqa: PLC0415
 
         frame = self.daemon.world.object_frame
