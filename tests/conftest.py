@@ -31,3 +31,23 @@ def learned_small_scoop(_pristine_learned_small_scoop, tmp_path_factory):
     target = tmp_path_factory.mktemp("scoop-small") / "session"
     shutil.copytree(_pristine_learned_small_scoop, target)
     return target
+
+
+CHROMIUM = "/usr/bin/chromium"
+#: Headless Debian Chromium without a sandbox or background network traffic, WebGL
+#: through ANGLE's software renderer (the Rerun web viewer paints with it).
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader",
+                 "--enable-unsafe-swiftshader"]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Debian's Chromium driven by Playwright (skipped where either is missing)."""
+    playwright = pytest.importorskip("playwright.sync_api")
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"{CHROMIUM} is not installed")
+    with playwright.sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()

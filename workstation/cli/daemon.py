@@ -21,12 +21,18 @@ then, in another shell:
 """
 
 
-def configure(parser) -> None:
+def add_world_arguments(parser) -> None:
+    """--out, --session, --small, --skill, --beans: the session directory and
+    the world a daemon holds (read by :func:`world_and_session`)."""
     parser.add_argument("--out", required=True, metavar="DIR", help="session directory (created if missing)")
     parser.add_argument("--session", metavar="FILE", help="session TOML (skill, goals, beans, time step)")
     parser.add_argument("--small", action="store_true", help="apply the session's [small] overrides")
     parser.add_argument("--skill", choices=("scoop", "pour", "place"), help="skill when no --session is given")
     parser.add_argument("--beans", type=int, default=None, help="override the number of beans")
+
+
+def configure(parser) -> None:
+    add_world_arguments(parser)
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--port", type=int, default=None, help="loopback TCP port (default 45710; 0 = any free port)")
     where.add_argument("--socket", metavar="PATH", help="serve on a Unix socket instead of TCP")
@@ -38,7 +44,8 @@ def configure(parser) -> None:
                         help="also stream live to a Rerun viewer on 127.0.0.1 (rerun+http://127.0.0.1:PORT/proxy)")
 
 
-def _world_and_session(args):
+def world_and_session(args):
+    """(WorldConfig, session facts dict) from :func:`add_world_arguments`' options."""
     from dataclasses import replace
 
     from klfd.errors import UserError
@@ -74,7 +81,7 @@ def run(args) -> int:
     from recorder.daemon.server import ControlServer, loopback_host
 
     host = loopback_host(args.host)
-    world, session = _world_and_session(args)
+    world, session = world_and_session(args)
     out = Path(args.out)
     daemon = TeachingDaemon(out, world, session=session, pace=args.pace)
     for result in daemon.recovered:

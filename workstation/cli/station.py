@@ -23,11 +23,9 @@ over ssh: ssh -L 8770:127.0.0.1:8770 -L WEB:127.0.0.1:WEB -L GRPC:127.0.0.1:GRPC
 
 
 def configure(parser) -> None:
-    parser.add_argument("--out", required=True, metavar="DIR", help="session directory (created if missing)")
-    parser.add_argument("--session", metavar="FILE", help="session TOML (skill, goals, beans, time step)")
-    parser.add_argument("--small", action="store_true", help="apply the session's [small] overrides")
-    parser.add_argument("--skill", choices=("scoop", "pour", "place"), help="skill when no --session is given")
-    parser.add_argument("--beans", type=int, default=None, help="override the number of beans")
+    from workstation.cli.daemon import add_world_arguments
+
+    add_world_arguments(parser)
     parser.add_argument("--port", type=int, default=8770, help="the page's port on 127.0.0.1 (default 8770; 0 = free)")
     parser.add_argument("--no-viewer", action="store_true", help="no 3D view (saves the viewer's CPU)")
 
@@ -37,13 +35,13 @@ def run(args) -> int:
     import sys
     import threading
 
-    from workstation.cli.daemon import _world_and_session
+    from workstation.cli.daemon import world_and_session
     from klfd.errors import UserError
     from workstation.station.station import Station
 
     if not 0 <= args.port <= 65535:
         raise UserError(f"--port: expected a port number 0-65535, got {args.port}")
-    world, session = _world_and_session(args)
+    world, session = world_and_session(args)
     try:
         station = Station(args.out, world, session=session, port=args.port, viewer=not args.no_viewer)
     except OSError as error:

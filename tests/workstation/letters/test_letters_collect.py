@@ -14,9 +14,6 @@ from workstation.letters.collect import CollectionServer
 from klfd.letters.demo_files import demonstration_document, read_demonstration_file, read_directory
 from klfd.letters.teacher import demonstrate
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run"]
 
 
 @pytest.fixture()
@@ -75,17 +72,6 @@ def test_posted_demonstration_is_saved_and_a_bad_one_refused(server):
     assert status == 400 and "at least two points" in answer["error"]
     assert sorted(p.name for p in server.out_dir.iterdir()) == ["M_KD_001.json"]
     assert any("rejected" in line for line in server.lines)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    playwright = pytest.importorskip("playwright.sync_api")
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"{CHROMIUM} is not installed")
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 def _open(browser, server, letter, kind):

@@ -15,10 +15,6 @@ import numpy as np
 import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[3]
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader",
-                 "--enable-unsafe-swiftshader"]
 
 pytestmark = pytest.mark.slow
 
@@ -35,19 +31,8 @@ def station(tmp_path_factory):
     running.close()
 
 
-@pytest.fixture(scope="module")
-def browser():
-    playwright = pytest.importorskip("playwright.sync_api")
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"{CHROMIUM} is not installed")
-    with playwright.sync_playwright() as p:
-        launched = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield launched
-        launched.close()
-
-
 def _open(browser, station, viewer=False):
-    size = {"width": 960, "height": 540} if viewer else {"width": 1280, "height": 720}
+    size = {"width": 720, "height": 405} if viewer else {"width": 1280, "height": 720}
     page = browser.new_page(viewport=size)
     page.goto(station.url + ("" if viewer else "?noviewer"))
     page.wait_for_function("document.getElementById('state').textContent === 'idle'")
@@ -153,10 +138,17 @@ def test_teaching_two_demonstrations_by_hand_in_the_browser(browser, station):
     first_model = model.read_text()
     assert json.loads(first_model)["metadata"]["n_demonstrations"] == 1
 
-    # a trajectory demonstration: drag while recording; a segment is refused (not hybrid)
+    # a trajectory demonstration: drag, then an arrow key held, while recording; a segment is refused (not hybrid)
     page.keyboard.press("t")
     _wait_text(page, "#state", lambda t: t == "recording")
     _drag(page, (600, 400), [(-5, 3)] * 25)
+    before = station.target.pose()[:3]
+    page.keyboard.down("ArrowUp")  # away from the camera, in the table plane, 0.1 m/s
+    page.wait_for_timeout(600)
+    page.keyboard.up("ArrowUp")
+    page.wait_for_timeout(200)
+    moved = station.target.pose()[:3] - before
+    assert 0.02 < np.linalg.norm(moved) < 0.2 and abs(moved[2]) < 1e-6 and moved[1] > 0  # the camera looks along +y
     page.keyboard.press("g")
     error = _wait_text(page, "#error", lambda t: t != "")
     assert "only hybrid demonstrations have segments" in error
