@@ -148,7 +148,9 @@ def test_teaching_two_demonstrations_by_hand_in_the_browser(browser, station):
     page.keyboard.up("ArrowUp")
     page.wait_for_timeout(200)
     moved = station.target.pose()[:3] - before
-    assert 0.02 < np.linalg.norm(moved) < 0.2 and abs(moved[2]) < 1e-6 and moved[1] > 0  # the camera looks along +y
+    # taking hold puts the target at the tool (sub-millimetre off the last target), then the key moves it
+    # away from the default camera, which looks along -x +y
+    assert 0.02 < np.linalg.norm(moved) < 0.2 and abs(moved[2]) < 0.002 and moved[0] < 0 < moved[1]
     page.keyboard.press("g")
     error = _wait_text(page, "#error", lambda t: t != "")
     assert "only hybrid demonstrations have segments" in error
