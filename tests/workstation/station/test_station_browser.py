@@ -168,6 +168,12 @@ def test_teaching_two_demonstrations_by_hand_in_the_browser(browser, station):
     page.click("#keyframe")
     assert "no demonstration is being recorded" in _wait_text(page, "#error", lambda t: t != "")
     assert "keyframe: no demonstration" in page.inner_text("#log")
+
+    # replay the learned skill on the arm (the evaluation's controller): the block is placed, the page says where
+    page.keyboard.press("p")
+    result = _wait_text(page, "#replay-result", lambda t: "block placed" in t or "replay:" in t, timeout_s=60)
+    assert result.endswith("mm block placed from the goal"), result
+    assert station.daemon.world.state(count_beans=False).block_held is False
     page.close()
 
     manifest = json.loads((station.out_dir / "manifest.json").read_text())
