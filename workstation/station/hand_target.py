@@ -16,8 +16,7 @@ import threading
 
 import numpy as np
 
-from klfd.quaternion import multiply
-from recorder.world.poses import quaternion_from_rotvec
+from klfd.quaternion import from_rotation_vector, multiply
 
 #: Farthest target from the arm's base (m); the arm reaches about 1.2 m.
 MAX_REACH_M = 1.0
@@ -68,7 +67,7 @@ class HandTarget:
             pose = self._pose.copy()
             pose[:3] += d
             if np.any(r):
-                pose[3:] = multiply(quaternion_from_rotvec(r), pose[3:])
+                pose[3:] = multiply(from_rotation_vector(r), pose[3:])
             self._pose = _clamped(pose)
             return self._pose.copy()
 

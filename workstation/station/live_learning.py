@@ -6,15 +6,15 @@ Incremental, and exactly what ``klfd learn`` would learn from the same
 demonstrations: preprocessing (quaternion hemisphere of the first
 demonstration, 2 Hz filter) and the §4.1 conversion depend on one
 demonstration alone, so each is done once, when its demonstration arrives
-(``klfd.preprocessing.prepare_demonstration``, ``demonstration_to_keyframes``);
+(``klfd.preprocessing.prepare_demonstration``, ``klfd.learning.convert_demonstration``);
 alignment, clustering and statistics (§4.2, §4.3) run over all of them
 (``klfd.learning.learn_from_keyframes``). GMM+GMR (§6's baseline) is fitted
 after the SPD is published, when there are two trajectory demonstrations.
 
 Models go to ``DIR/model/klfd.spd.json`` and ``DIR/model/gmm_gmr.json``
 (written to a temporary name and renamed, ``klfd.atomic_files``). Learning
-parameters: the robot's (``workstation.learn_session.LearnSettings``),
-the same as ``klfd learn``.
+parameters: the robot preset (``workstation.presets.ROBOT`` through
+``workstation.learn_session.LearnSettings``), the same as ``klfd learn``.
 """
 
 from __future__ import annotations
@@ -29,8 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from klfd.conversion import demonstration_to_keyframes
-from klfd.learning import learn_from_keyframes
+from klfd.learning import convert_demonstration, learn_from_keyframes
 from klfd.preprocessing import prepare_demonstration, quaternion_reference
 
 
@@ -84,7 +83,7 @@ class IncrementalLearner:
         if self._reference is None and config.quaternion_start is not None:
             self._reference = quaternion_reference(demonstration, config.quaternion_start)
         prepared = prepare_demonstration(demonstration, config.cutoff_hz, config.quaternion_start, self._reference)
-        self.converted.append(demonstration_to_keyframes(prepared, config))
+        self.converted.append(convert_demonstration(prepared, config))
         self.prepared.append(prepared)
         self.demos.append(demonstration)
 
@@ -127,7 +126,7 @@ class LiveLearner:
         from workstation.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
 
         self.settings = settings or LearnSettings(write_recording=False)
-        self.learner = IncrementalLearner(self.settings.learning_config())
+        self.learner = IncrementalLearner(self.settings.learning)
         self.model_dir = Path(model_dir)
         self.on_result = on_result or (lambda result: None)
         self.on_error = on_error or (lambda message: None)
