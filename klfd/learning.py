@@ -264,20 +264,43 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
     -------
     LearningStages
     """
-    from klfd.alignment import align_sequences
-    from klfd.clustering.cluster_methods import cluster_with
-
     config = LearningConfig() if config is None else config
     demos = _check_demonstrations(demos)
-    d = demos[0].n_dims
-    config.check_dimensions(d)
-    w = config.weight_vector(d)
+    config.check_dimensions(demos[0].n_dims)
     timings: dict[str, float] = {}
 
     started = clock()
     prepared = prepare_demonstrations(demos, config.cutoff_hz, config.quaternion_start)
     timings["preprocess"] = clock() - started
 
+    return learn_from_prepared(demos, prepared, config, clock=clock, timings=timings)
+
+
+def convert_demonstration(demo, config: LearningConfig):
+    """§4.1 for one prepared demonstration with ``config``'s threshold,
+    weights, cut-off and quaternion column: ``(KeyframeSequence, ConversionTrace)``."""
+    return demonstration_to_keyframes(demo, config.threshold, config.weight_vector(demo.n_dims), config.cutoff_hz,
+                                      config.quaternion_start)
+
+
+def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None, clock=time.perf_counter,
+                        timings: dict | None = None) -> LearningStages:
+    """The part of :func:`learn_stages` after preprocessing: keyframes,
+    alignment, clustering and statistics.
+
+    ``demos`` are the demonstrations as given (for their kinds), ``prepared``
+    the same after preprocessing (``klfd.preprocessing.prepare_demonstration``
+    with the first demonstration's quaternion reference). ``converted``, if
+    given, holds their ``(KeyframeSequence, ConversionTrace)`` pairs from
+    :func:`convert_demonstration`; only the paper's chain uses them, so a
+    session that grows one demonstration at a time converts only the new one
+    (live relearning). The aligned learner chooses keyframes jointly over all
+    demonstrations and ignores ``converted``."""
+    from klfd.alignment import align_sequences
+    from klfd.clustering.cluster_methods import cluster_with
+
+    timings = {} if timings is None else timings
+    w = config.weight_vector(prepared[0].n_dims)
     learner = config.learner
     if learner == "aligned" and all(demo.kind == "KD" for demo in prepared):
         learner = "paper"  # nothing to align densely (klfd.aligned_learning)
@@ -290,14 +313,12 @@ def learn_stages(demos, config: LearningConfig | None = None, clock=time.perf_co
         timings["alignment"] = clock() - started
         dense, sequences, traces, alignment, clusters = joint.dense, joint.sequences, joint.traces, joint.alignment, joint.clusters
     else:
-        started = clock()
-        converted = [
-            demonstration_to_keyframes(demo, config.threshold, w, config.cutoff_hz, config.quaternion_start) for demo in prepared
-        ]
+        if converted is None:
+            started = clock()
+            converted = [convert_demonstration(demo, config) for demo in prepared]
+            timings["conversion"] = clock() - started
         sequences = [sequence for sequence, _ in converted]
         traces = [trace for _, trace in converted]
-        timings["conversion"] = clock() - started
-
         weighted = [sequence.x * w for sequence in sequences]
         started = clock()
         alignment = align_sequences(weighted)

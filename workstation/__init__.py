@@ -8,5 +8,7 @@
   learn → evaluate, plus the letters experiment), resumable stage by stage;
 - :mod:`.report`: the run's ``report.md`` and ``report.html``;
 - :mod:`workstation.letters`: the letters experiment runner, figures, result
-  tables and summaries, and the collection page server.
+  tables and summaries, and the collection page server;
+- :mod:`workstation.station`: the browser teaching station (``klfd station``):
+  the page server, hand guidance, live relearning, replay on request.
 """

@@ -5,7 +5,6 @@ import math
 import threading
 import urllib.error
 import urllib.request
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +13,6 @@ from workstation.letters.collect import CollectionServer
 from klfd.letters.demo_files import demonstration_document, read_demonstration_file, read_directory
 from klfd.letters.teacher import demonstrate
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run"]
 
 
 @pytest.fixture()
@@ -65,24 +61,16 @@ def test_page_info_and_template_are_served(server):
 def test_posted_demonstration_is_saved_and_a_bad_one_refused(server):
     document = demonstration_document("M", "KD", demonstrate("M", "KD", [0, 0]))
     status, answer = _post(server.url + "api/demonstrations", document)
-    assert status == 200 and answer == {"saved": "M_KD_001.json"}
+    assert status == 200 and answer["saved"] == "M_KD_001.json"
+    learned = answer["learned"]
+    assert (learned["letter"], learned["type"], learned["demonstrations"]) == ("M", "KD", 1)
+    assert learned["gmm_gmr"] is None and learned["klfd"]["cost"] > 0 and len(learned["klfd"]["path"]) > 10
     assert (server.out_dir / "M_KD_001.json").exists()
     document["events"] = document["events"][:1]
     status, answer = _post(server.url + "api/demonstrations", document)
     assert status == 400 and "at least two points" in answer["error"]
     assert sorted(p.name for p in server.out_dir.iterdir()) == ["M_KD_001.json"]
     assert any("rejected" in line for line in server.lines)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    playwright = pytest.importorskip("playwright.sync_api")
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"{CHROMIUM} is not installed")
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 def _open(browser, server, letter, kind):
@@ -144,6 +132,13 @@ def test_a_trajectory_o_and_a_refused_single_click_in_the_browser(browser, serve
     _drag(page, at, loop)
     page.click("#save")
     page.wait_for_selector("#status.ok")
+    assert "O as TD from 1 demonstration(s): KLfD cost" in page.inner_text("#learned-summary")
+    _drag(page, at, [(x + 4, y - 3) for x, y in loop])
+    page.click("#save")
+    page.wait_for_function("document.getElementById('learned-summary').textContent.includes('GMM+GMR cost')",
+                           timeout=60000)
+    summary = page.inner_text("#learned-summary")
+    assert "from 2 demonstration(s)" in summary and "GMM+GMR cost" in summary
     _click(page, at, 150, 270)
     page.click("#save")
     page.wait_for_selector("#status.error")
@@ -151,6 +146,14 @@ def test_a_trajectory_o_and_a_refused_single_click_in_the_browser(browser, serve
     page.close()
     cells, problems = read_directory(server.out_dir)
     assert problems == [] and list(cells) == [("O", "TD")]
-    (_, demo), = cells["O", "TD"]
+    (_, demo), (_, second) = cells["O", "TD"]
     assert demo.kind == "TD" and demo.n_samples >= len(loop)
     np.testing.assert_allclose(demo.x[0], [160, 270], atol=1)
+    # what the page showed is what learning from the saved files gives
+    from workstation.letters.experiment import Cell, ExperimentConfig, learn_cell, score_against_template
+
+    rows = score_against_template(learn_cell(Cell("O", "TD", [demo, second], ["1", "2"]), ExperimentConfig()))
+    cost = {row["method"]: row["cost"] for row in rows if row["method"] != "demos"}
+    learned = server.live.result("O", "TD")
+    assert learned["klfd"]["cost"] == pytest.approx(cost["klfd"]) and learned["gmm_gmr"]["cost"] == pytest.approx(cost["gmm_gmr"])
+    assert f"KLfD cost {cost['klfd']:.2f}" in summary and f"GMM+GMR cost {cost['gmm_gmr']:.2f}" in summary
