@@ -36,7 +36,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_learn import CONFIG, demonstrations  # noqa: E402 - the same data as the learning benchmark
+from bench_learn import LEARNERS, demonstrations  # noqa: E402 - the same data as the learning benchmark
 
 from klfd.demonstration import Demonstration  # noqa: E402
 from klfd.learning import learn_stages  # noqa: E402
@@ -70,8 +70,10 @@ def robot_rows(repetitions: int) -> list[tuple[str, float, float, float, float]]
 
     rows = []
     trajectories = demonstrations()
-    for name, demos in (("6 TD of 10 s", trajectories), ("6 KD", keyframe_versions(trajectories))):
-        base = IncrementalLearner(CONFIG)
+    cases = [(f"{name}, {learner}", demos, config) for learner, config in LEARNERS.items()
+             for name, demos in (("6 TD of 10 s", trajectories), ("6 KD", keyframe_versions(trajectories)))]
+    for name, demos, config in cases:
+        base = IncrementalLearner(config)
         for demo in demos[:-1]:
             base.add(demo)
 
@@ -81,7 +83,7 @@ def robot_rows(repetitions: int) -> list[tuple[str, float, float, float, float]]
             learner.stages().spd.reproduce()
 
         def scratch():
-            learn_stages(demos, CONFIG).spd.reproduce()
+            learn_stages(demos, config).spd.reproduce()
 
         live_cpu, live_wall = _timed(live, repetitions)
         full_cpu, full_wall = _timed(scratch, repetitions)
