@@ -185,11 +185,21 @@ def _colourful_pixels(png: Path) -> int:
 
 def _screenshot(rrd: Path, rbl: Path, out: Path) -> None:
     """Stream the files through stdin (the viewer then holds all data before
-    it paints; opened by name it loads lazily and may paint too early)."""
+    it paints; opened by name it loads lazily and may paint too early). The
+    viewer runs in its own process group, stopped whole on a time-out
+    (``rerun_cli`` starts the real viewer as a child that would outlive it)."""
+    from viewer_blueprints.viewer_process import stop_group
+
     data = rrd.read_bytes() + rbl.read_bytes()
-    subprocess.run([sys.executable, "-m", "rerun_cli", "-", "--headless", "--window-size", "1200x800", "--bind",
-                    "127.0.0.1", "--port", "auto", "--screenshot-to", str(out)], input=data, capture_output=True,
-                   env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), timeout=120, check=True)
+    viewer = subprocess.Popen([sys.executable, "-m", "rerun_cli", "-", "--headless", "--window-size", "1200x800",
+                               "--bind", "127.0.0.1", "--port", "auto", "--screenshot-to", str(out)],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), start_new_session=True)
+    try:
+        _, stderr = viewer.communicate(data, timeout=120)
+    finally:
+        stop_group(viewer)
+    assert viewer.returncode == 0, stderr[-2000:]
 
 
 @pytest.mark.skipif(not _has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no software Vulkan "
