@@ -50,9 +50,8 @@ class TrialSettings:
 
     ik_rate_hz: trajectory samples per second solved by IK (then splined).
     joint_limit_margin_rad: IK accepts joints this far past the URDF
-    limits, because pybullet's limits are soft: the teaching world records
-    demonstrations up to ~3.6° past joint 7's stop (pouring), which the
-    replay world then also allows; 4° keeps them replayable.
+    limits; None: the solver's ``SOFT_LIMIT_MARGIN_RAD`` (4°, see
+    ``recorder.inverse_kinematics``), the same the world's start pose gets.
     approach_speed_rad_s, approach_min_s: the move from the world's start
     joints to the skill's first pose. brake_s, hold_s: coming to rest after
     the skill, then still time before measuring. kp, kd: computed-torque
@@ -63,7 +62,7 @@ class TrialSettings:
     """
 
     ik_rate_hz: float = 50.0
-    joint_limit_margin_rad: float = float(np.radians(4.0))
+    joint_limit_margin_rad: float | None = None
     approach_speed_rad_s: float = 0.6
     approach_min_s: float = 0.5
     brake_s: float = 0.3
@@ -163,15 +162,19 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
-    from evaluation.inverse_kinematics import InverseKinematics, place_in_base
     from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
+    from recorder.inverse_kinematics import InverseKinematics, UnreachablePose, place_in_base
     from recorder.world import TeachingWorld, WorldConfig
 
     settings = spec.settings
     timings = {}
     start = time.perf_counter()
-    world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
-                                      seed=spec.seed, mode="replay", **spec.world_options))
+    try:
+        world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
+                                          seed=spec.seed, mode="replay", **spec.world_options))
+    except UnreachablePose as error:
+        timings["world"] = time.perf_counter() - start
+        return TrialResult(_row(spec, reason=f"unreachable: {error}"), {}, timings)
     try:
         timings["world"] = time.perf_counter() - start
         start = time.perf_counter()
@@ -179,13 +182,14 @@ def _run(spec: TrialSpec) -> TrialResult:
         position, quaternion = world.object_frame
         targets = place_in_base(x_ik, position, quaternion)
         first = world.state()
-        with InverseKinematics(world.urdf_path, world.tool_link,
-                               limit_margin_rad=settings.joint_limit_margin_rad) as ik:
+        margin = {} if settings.joint_limit_margin_rad is None else {"limit_margin_rad": settings.joint_limit_margin_rad}
+        with InverseKinematics(world.urdf_path, world.tool_link, **margin) as ik:
             solution = ik.solve(targets, first.q)
             if not solution.ok:
                 timings["ik"] = time.perf_counter() - start
-                return TrialResult(_row(spec, reason=f"unreachable at goal {tuple(spec.goal_xy)}: "
-                                        f"{solution.describe_unreachable()}"), {}, timings)
+                return TrialResult(_row(spec, reason=f"unreachable at goal ({spec.goal_xy[0]:.3f}, "
+                                        f"{spec.goal_xy[1]:.3f}): {solution.describe_unreachable(t_ik)}"),
+                                   {}, timings)
             plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
                                      approach_speed_rad_s=settings.approach_speed_rad_s,
                                      approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,

@@ -67,10 +67,8 @@ import pybullet as p
 from recorder import assets, beans, objects
 from recorder.bean_counting import BeanCounter
 from recorder.hand import HandConfig, VirtualHand
-from recorder.poses import (
-    compose, compose_scalar, inverse, inverse_scalar, quaternion_error_scalar, quaternion_from_euler,
-    yaw_quaternion,
-)
+from recorder.inverse_kinematics import InverseKinematics, UnreachablePose
+from recorder.poses import compose, compose_scalar, inverse, inverse_scalar, quaternion_from_euler, yaw_quaternion
 from recorder.world_state import PACKED_SLICES as _PACKED
 from recorder.world_config import MODES, SKILLS, WorldConfig  # noqa: F401 - re-exported
 from recorder.world_state import WorldState
@@ -155,12 +153,15 @@ class TeachingWorld:
         self.joint_names = [i[1].decode() for i in infos if i[2] == p.JOINT_REVOLUTE]
         self._joints = [i[0] for i in infos if i[2] == p.JOINT_REVOLUTE]
         assert len(self._joints) == N_ARM_JOINTS
-        self._lower = [i[8] for i in infos if i[2] == p.JOINT_REVOLUTE]
-        self._upper = [i[9] for i in infos if i[2] == p.JOINT_REVOLUTE]
         self.link_names = [i[12].decode() for i in infos]
         self._link_parents = [i[16] for i in infos]
         self.base_link_name = p.getBodyInfo(self.arm, physicsClientId=c)[0].decode()
         self.tool_link = self.link_names.index("tool")
+        # the start pose exactly (1e-7), reached within 1 mm / 0.01 rad: the spoon load and the block are
+        # placed at the nominal pose, so the tool must be there
+        self._ik = InverseKinematics(client=c, body=self.arm, tool_link=self.tool_link, converge_tolerance_m=1e-7,
+                                     converge_tolerance_rad=1e-7, max_rounds=100, residual_threshold=1e-9,
+                                     reach_tolerance_m=1e-3, reach_tolerance_rad=0.01)
         for j in range(-1, n):
             p.changeDynamics(self.arm, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
                              physicsClientId=c)
@@ -171,7 +172,11 @@ class TeachingWorld:
         self._object_inverse = inverse_scalar((tuple(self.object_frame[0].tolist()),
                                                tuple(self.object_frame[1].tolist())))
         self.rest_pose = compose(self.object_frame, REST_POSE_OBJECT[cfg.skill])
-        self.rest_q = self.solve_ik(*self.rest_pose)
+        try:
+            self.rest_q = self.solve_ik(*self.rest_pose)
+        except UnreachablePose as error:
+            raise UnreachablePose(f"the {cfg.skill}'s start pose at goal ({cfg.goal_xy[0]:.3f}, "
+                                  f"{cfg.goal_xy[1]:.3f}): {error}") from None
         for j, qj in zip(self._joints, self.rest_q):
             p.resetJointState(self.arm, j, qj, 0.0, physicsClientId=c)
         friction = cfg.friction_torque if cfg.mode == "teach" else 0.0
@@ -215,42 +220,20 @@ class TeachingWorld:
         self.hand.let_go()
         self._count_beans(self.tool_pose())
 
-    def solve_ik(self, position, quaternion, seed_q=None, iterations: int = 100,
-                 tolerance: float = 1e-7) -> np.ndarray:
+    def solve_ik(self, position, quaternion, seed_q=None) -> np.ndarray:
         """Joint angles (7,) rad putting the tool frame at the pose (base frame).
 
-        Iterates pybullet's damped-least-squares IK, resetting the joints to
-        each result, from ``seed_q`` (default: ``IK_SEED_POSTURE`` of the
-        tool, its first joint turned towards the target). Raises ValueError if the pose is missed by more than 1 mm /
-        0.01 rad or the solution breaks a joint limit. Leaves the arm's joint
-        states at the solution (zero velocity)."""
-        c = self.client
-        target_p, target_q = [float(v) for v in position], [float(v) for v in quaternion]
+        The project's one limit-aware IK (``recorder.inverse_kinematics``) on
+        this world's arm, from ``seed_q`` (default: ``IK_SEED_POSTURE`` of the
+        tool, its first joint turned towards the target), converged to 1e-7
+        m and rad (a start pose is solved once, exactly, so equal configs give
+        equal worlds) and accepted within 1 mm / 0.01 rad. Raises ``UnreachablePose`` naming the pose, the joint
+        that blocks it and its limit. Leaves the arm's joint states at the
+        solution (zero velocity)."""
         if seed_q is None:
-            q = list(IK_SEED_POSTURE[self.config.tool])
-            q[0] = math.atan2(target_p[1], target_p[0])
-        else:
-            q = [float(v) for v in seed_q]
-        err = rot = math.inf
-        for _ in range(iterations):
-            for j, qj in zip(self._joints, q):
-                p.resetJointState(self.arm, j, qj, 0.0, physicsClientId=c)
-            ls = p.getLinkState(self.arm, self.tool_link, computeForwardKinematics=1, physicsClientId=c)
-            err = math.dist(ls[4], target_p)
-            rot = math.sqrt(sum(e * e for e in quaternion_error_scalar(target_q, ls[5])))
-            if err < tolerance and rot < tolerance:
-                break
-            q = list(p.calculateInverseKinematics(
-                self.arm, self.tool_link, target_p, target_q, maxNumIterations=50, residualThreshold=1e-9,
-                physicsClientId=c)[:N_ARM_JOINTS])
-        q = np.array(q)
-        outside = np.any(q < np.array(self._lower)) or np.any(q > np.array(self._upper))
-        if err > 1e-3 or rot > 1e-2 or outside:
-            raise ValueError(
-                f"tool pose {np.round(target_p, 3).tolist()} is out of the arm's reach "
-                f"(IK error {err * 1000:.1f} mm, {math.degrees(rot):.1f} deg"
-                f"{', joint limits broken' if outside else ''})")
-        return q
+            seed_q = list(IK_SEED_POSTURE[self.config.tool])
+            seed_q[0] = math.atan2(float(position[1]), float(position[0]))
+        return self._ik.solve_pose(position, quaternion, np.asarray(seed_q, dtype=float))
 
     # ------------------------------------------------------------------- step
     def step(self, hand_target=None, joint_torque=None) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pybullet
 import pytest
 
-from evaluation.inverse_kinematics import IIWA_FLANGE_LINK, IIWA_URDF, InverseKinematics
+from recorder.inverse_kinematics import IIWA_FLANGE_LINK, IIWA_URDF, InverseKinematics
 from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
 
 TIME_STEP = 1.0 / 240.0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from evaluation.inverse_kinematics import InverseKinematics, orientation_error, place_in_base
+from recorder.inverse_kinematics import InverseKinematics, orientation_error, place_in_base
 from klfd.errors import UserError
 
 Q_HOME = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0])
@@ -16,7 +16,7 @@ Q_HOME = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0])
 
 @pytest.fixture(scope="module")
 def ik():
-    solver = InverseKinematics()
+    solver = InverseKinematics(limit_margin_rad=0.0)  # the URDF limits as written
     yield solver
     solver.close()
 
@@ -61,7 +61,7 @@ def test_unreachable_samples_are_reported_with_index_and_error(ik):
     assert list(result.unreachable_indices) == [40, 41, 42]
     assert result.position_error[40] > 0.1
     message = result.describe_unreachable()
-    assert "3 of 120 samples unreachable" in message and "sample 40" in message and "mm" in message
+    assert "3 of 120 samples unreachable" in message and "first sample 40" in message and "mm" in message
     # the samples after the gap are solved again
     assert result.reachable[43:].all()
 
