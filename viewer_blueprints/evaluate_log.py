@@ -33,6 +33,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from viewer_blueprints.goal_map_log import goal_map_views, log_goal_map
 from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprints
 from viewer_blueprints.robot_model import RobotModel
 
@@ -41,17 +42,23 @@ GAP_S = 0.5
 METHOD_COLORS = {"demos": (150, 150, 150), "klfd": (230, 120, 30), "gmm_gmr": (40, 120, 220)}
 
 
-def evaluation_blueprint(robot: RobotModel | None = None) -> rrb.Blueprint:
-    """3D scene + beans over time + outcome per trial + trial log; ``sim_time`` selected."""
+def evaluation_blueprint(robot: RobotModel | None = None, map_methods=()) -> rrb.Blueprint:
+    """3D scene + beans over time + outcome per trial + trial log; ``sim_time``
+    selected. With ``map_methods``, a second tab holds the goal map's views
+    (``viewer_blueprints.goal_map_log``)."""
     hidden = [f"- {robot.collision_paths}"] if robot is not None else []
     scene = rrb.Spatial3DView(name="Robot and beans", origin="/", contents=["/**"] + hidden +
-                              ["- /beans/**", "- /outcome/**", "- /tracking_error_mm/**", "- /trials"])
+                              ["- /beans/**", "- /outcome/**", "- /tracking_error_mm/**", "- /trials",
+                               "- /goal_map/**"])
     beans = rrb.TimeSeriesView(name="Beans over time (g)", origin="/beans")
     outcome = rrb.TimeSeriesView(name="Outcome per trial", origin="/outcome")
     tracking = rrb.TimeSeriesView(name="Tracking error (mm)", origin="/tracking_error_mm")
     log = rrb.TextLogView(name="Trials", origin="/trials")
+    trials = rrb.Horizontal(scene, rrb.Vertical(beans, outcome, tracking, log), column_shares=[3, 2], name="Trials")
+    if map_methods:
+        trials = rrb.Tabs(trials, rrb.Horizontal(*goal_map_views(map_methods), name="Goal map"))
     return rrb.Blueprint(
-        rrb.Horizontal(scene, rrb.Vertical(beans, outcome, tracking, log), column_shares=[3, 2]),
+        trials,
         rrb.TimePanel(timeline="sim_time"),
         collapse_panels=True,
     )
@@ -64,7 +71,7 @@ def _columns(rec, entity: str, trial: int, times: np.ndarray, values: np.ndarray
 
 
 def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_path: str | None = None,
-                               joint_names=None) -> Path:
+                               joint_names=None, goal_map: dict | None = None) -> Path:
     """Write ``path`` (an ``.rrd``) and its blueprint from trial rows and series.
 
     Parameters
@@ -77,13 +84,20 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
         (N, 3) m, "goal_xy" (2,)); empty for trials that did not run.
     urdf_path : str, optional
         The world's arm + tool URDF; without it no robot is drawn.
+    goal_map : dict, optional
+        Keyword arguments of :func:`viewer_blueprints.goal_map_log.log_goal_map`
+        (``frame``, ``skill``, ``teaching_goals``, ``held_out_xy``,
+        ``spacing_m``, ``summary``): the map is logged and gets its tab and
+        its own blueprint ``evaluate.goal_map.rbl``. Map trials are not
+        played back (their rows are in the map's table).
     """
     path = Path(path)
     app = application_id("evaluate")
     rec = new_recording("evaluate")
     temporary = partial_path(path)
     robot = RobotModel(urdf_path, joint_names) if urdf_path else None
-    blueprint = evaluation_blueprint(robot)
+    map_methods = list(dict.fromkeys(goal_map["frame"]["method"])) if goal_map else []
+    blueprint = evaluation_blueprint(robot, map_methods)
     rec.save(str(temporary), default_blueprint=blueprint)
     if robot is not None:
         robot.log_static(rec)
@@ -137,6 +151,10 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
                 + ("" if row["completed"] else f" — not completed: {row['reason']}"))
         rec.log("/trials", rr.TextLog(text, level="INFO" if row["completed"] else "WARN"))
         offset = end + GAP_S
+    views = {}
+    if goal_map:
+        log_goal_map(rec, **goal_map)
+        views["goal_map"] = rrb.Blueprint(rrb.Horizontal(*goal_map_views(map_methods)), collapse_panels=True)
     finish(rec, temporary, path)
-    save_blueprints(path, app, blueprint, {})
+    save_blueprints(path, app, blueprint, views)
     return path

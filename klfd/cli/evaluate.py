@@ -7,9 +7,15 @@ demonstrations are replayed at their own teaching locations, three times
 each (the paper's 18-sample reference row). Every trial resets the beans
 with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and
 DIR/evaluate.rrd (+ .rbl), and prints a table like the paper's Table 1.
+
+``--map`` also runs the learned methods once at every goal of a grid over the
+table (``evaluation.goal_map``): DIR/goal_map/ (table, one heat map PNG per
+method, summary) and the map's points and views in DIR/evaluate.rrd.
 """
 
 from __future__ import annotations
+
+import sys
 
 HELP = "replay learned skills at a held-out goal and measure them"
 
@@ -18,6 +24,7 @@ EXAMPLES = """examples:
   klfd evaluate runs/scoop --trials 3 --beans 150 --workers 2
   klfd evaluate runs/pour --methods klfd,gmm_gmr --goal 0.62,-0.25
   klfd evaluate runs/scoop --dask tcp://127.0.0.1:8786   # trials on a Dask cluster
+  klfd evaluate runs/place --methods klfd --trials 1 --map   # + a goal map: 5 cm grid, teaching hull + 10 cm
 """
 
 
@@ -36,6 +43,13 @@ def configure(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="base seed of every trial's beans (default 0)")
     parser.add_argument("--goal", default=None, metavar="X,Y",
                         help="held-out goal location in metres (default: from the session manifest)")
+    parser.add_argument("--map", action="store_true",
+                        help="also run each learned method once at every goal of a grid over the table "
+                             "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
+    parser.add_argument("--map-spacing", type=float, default=None, metavar="M",
+                        help="goal map grid spacing in metres (default 0.05)")
+    parser.add_argument("--map-margin", type=float, default=None, metavar="M",
+                        help="goal map: how far beyond the teaching goals' hull, metres (default 0.10)")
     parser.add_argument("--no-recording", action="store_true", help="do not write evaluate.rrd")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -69,7 +83,14 @@ def run(args) -> int:
                         base_seed=args.seed, goal_xy=_parse_goal(args.goal))
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
-    results = run_trials(plan.specs, workers=args.workers, dask_address=args.dask, progress=not args.quiet)
+    goal_map = _plan_map(args, plan)
+    specs = plan.specs + (goal_map.specs if goal_map else [])
+    results = run_trials(specs, workers=args.workers, dask_address=args.dask, progress=not args.quiet)
+    if goal_map:
+        from evaluation.goal_map import is_map_location
+
+        map_results = [r for r in results if is_map_location(r.row["location"])]
+        results = [r for r in results if not is_map_location(r.row["location"])]
     frame = metrics_frame([r.row for r in results])
     written = list(write_metrics(frame, plan.directory))
     print(format_table(frame))
@@ -82,6 +103,10 @@ def run(args) -> int:
                  for key in ("wall", "cpu", "world", "ik", "physics", "control")}
         print("mean seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
               + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    recorded_map = None
+    if goal_map:
+        recorded_map, paths = _write_map(goal_map, map_results, plan.directory, time.perf_counter() - started)
+        written.extend(paths)
     if not args.no_recording:
         from recorder.assets import robot_urdf_path
         from recorder.world import WorldConfig
@@ -89,6 +114,46 @@ def run(args) -> int:
 
         urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
         written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
-                                                  [r.series for r in results], str(urdf)))
+                                                  [r.series for r in results], str(urdf), goal_map=recorded_map))
     print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
     return 0 if frame["completed"].any() else 1
+
+
+def _plan_map(args, plan):
+    """The goal map's trials (``--map``), one per learned method and goal, or None."""
+    from klfd.errors import UserError
+
+    if not args.map:
+        if args.map_spacing is not None or args.map_margin is not None:
+            raise UserError("--map-spacing and --map-margin: only with --map")
+        return None
+    from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M, plan_goal_map, session_teaching_goals
+
+    templates = {}
+    for spec in plan.specs:
+        if spec.method != "demos" and spec.method not in templates:
+            templates[spec.method] = spec
+    if not templates:
+        raise UserError("--map: maps the learned methods; --methods names none of klfd, gmm_gmr")
+    spacing = DEFAULT_SPACING_M if args.map_spacing is None else args.map_spacing
+    margin = DEFAULT_MARGIN_M if args.map_margin is None else args.map_margin
+    goal_map = plan_goal_map(list(templates.values()), session_teaching_goals(plan.directory), plan.held_out_xy,
+                             spacing_m=spacing, margin_m=margin, base_seed=args.seed)
+    print(f"klfd evaluate: goal map, {len(goal_map.goals)} goals ({spacing * 100:g} cm grid, teaching goals' hull "
+          f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}", file=sys.stderr)
+    return goal_map
+
+
+def _write_map(goal_map, map_results, directory, seconds):
+    """Write DIR/goal_map/ and print its summary; returns (the map for evaluate.rrd, paths written)."""
+    from evaluation.goal_map import goal_map_frame, summary_lines
+    from pipeline.goal_map_outputs import write_goal_map_outputs
+
+    frame = goal_map_frame(goal_map, [r.row for r in map_results])
+    summary = summary_lines(frame, goal_map.skill)
+    for line in summary:
+        print(f"klfd evaluate: goal map: {line}", file=sys.stderr)
+    paths = write_goal_map_outputs(directory, goal_map, frame, summary, seconds)
+    recorded = dict(frame=frame, skill=goal_map.skill, teaching_goals=goal_map.teaching_goals,
+                    held_out_xy=goal_map.held_out_xy, spacing_m=goal_map.spacing_m, summary=summary)
+    return recorded, paths

@@ -1,0 +1,67 @@
+"""The generalisation map's files in a session directory (``klfd evaluate DIR --map``).
+
+``DIR/goal_map/``:
+
+- ``goal_map.csv`` and ``goal_map.parquet``: the map's table
+  (``evaluation.goal_map.COLUMNS``), one row per method and goal;
+- ``<method>.png``: the heat map of each learned method
+  (``pipeline.goal_map_figure``);
+- ``summary.txt``: one line per method (goals completed overall and near the
+  teaching goals, the measure's range) and the map's wall time.
+
+A map already in ``DIR/goal_map/`` is never overwritten: it is moved aside to
+``DIR/goal_map.previous-N/`` first (and the command says so). Files are
+written under temporary names and renamed when complete.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+MAP_DIRECTORY = "goal_map"
+TABLE_NAME = "goal_map"
+
+
+def move_aside(directory: Path) -> Path | None:
+    """Rename an existing ``directory`` to ``<name>.previous-N`` (first free N); None if absent."""
+    if not directory.exists():
+        return None
+    for number in range(1, 10_000):
+        target = directory.with_name(f"{directory.name}.previous-{number}")
+        if not target.exists():
+            directory.rename(target)
+            print(f"klfd evaluate: kept the earlier map: moved {directory} to {target}", file=sys.stderr)
+            return target
+    raise OSError(f"{directory}: too many earlier maps beside it; remove some")
+
+
+def write_goal_map_outputs(session_dir, plan, frame, summary: list[str], seconds: float) -> list[Path]:
+    """Write the table, one PNG per method and the summary into ``session_dir/goal_map/``."""
+    from pipeline.goal_map_figure import plot_goal_map
+
+    directory = Path(session_dir) / MAP_DIRECTORY
+    move_aside(directory)
+    directory.mkdir(parents=True)
+    written = []
+    csv_path = directory / f"{TABLE_NAME}.csv"
+    temporary = csv_path.with_name(csv_path.name + ".partial")
+    frame.to_csv(temporary, index=False)
+    temporary.replace(csv_path)
+    written.append(csv_path)
+    parquet_path = directory / f"{TABLE_NAME}.parquet"
+    temporary = parquet_path.with_name(parquet_path.name + ".partial")
+    frame.to_parquet(temporary, index=False)
+    temporary.replace(parquet_path)
+    written.append(parquet_path)
+    for method in plan.methods:
+        written.append(plot_goal_map(frame, plan.skill, method, plan.teaching_goals, plan.held_out_xy,
+                                     plan.spacing_m, directory / f"{method}.png"))
+    text = "\n".join(summary + [f"{len(plan.specs)} map trials, {len(plan.goals)} goals "
+                                f"(spacing {plan.spacing_m * 100:.0f} cm, teaching goals' hull + "
+                                f"{plan.margin_m * 100:.0f} cm) in {seconds:.0f} s"]) + "\n"
+    summary_path = directory / "summary.txt"
+    summary_path.with_name("summary.txt.partial").write_text(text)
+    summary_path.with_name("summary.txt.partial").replace(summary_path)
+    written.append(summary_path)
+    return written
