@@ -184,7 +184,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         first = world.state()
         margin = {} if settings.joint_limit_margin_rad is None else {"limit_margin_rad": settings.joint_limit_margin_rad}
         with InverseKinematics(world.urdf_path, world.tool_link, **margin) as ik:
-            solution = ik.solve(targets, first.q)
+            solution = ik.solve(targets, first.q, stop_at_unreachable=True)
             if not solution.ok:
                 timings["ik"] = time.perf_counter() - start
                 return TrialResult(_row(spec, reason=f"unreachable at goal ({spec.goal_xy[0]:.3f}, "

@@ -14,20 +14,25 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   joint 7's stop (pouring), so replays must be allowed as far. A solution
   strictly inside the URDF limits is always preferred (tiers below).
 - **Tiers per sample**, each warm-started from the previous sample's answer
-  so the whole trajectory stays on one branch:
+  so the whole trajectory stays on one branch (a later sample's candidate
+  that moves a joint more than ``max_joint_step_rad`` is not taken):
   1. pybullet's damped-least-squares IK (``calculateInverseKinematics``),
      repeated with the joints reset to each answer (one call misses by
-     centimetres), accepted if it converges strictly inside the URDF limits;
-  2. pybullet's null-space IK (``lowerLimits``, ``upperLimits``,
-     ``jointRanges``, ``restPoses``), repeated the same way, the rest pose
-     being the previous sample's answer (the 7th degree of freedom moves as
-     little as it can) — accepted under the same test;
-  3. damped least squares that pins joints at their limits (the clamping
-     loop of Baerlocher & Boulic) with a null-space pull towards the
-     middle of each joint's range, first inside the URDF limits, then inside
-     the widened ones.
-  The first tier's answer is kept whenever it is good, so goals that always
-  worked give the joint angles they always gave.
+     centimetres); then, if a joint is in the outer 15 % of its half range,
+     the answer is moved back through the Jacobian's null space (the elbow
+     swivel, :meth:`InverseKinematics._centre_in_null_space`) and converged
+     again; the first of these strictly inside the URDF limits is taken,
+     else pybullet's answer if it lies inside the soft allowance;
+  2. damped least squares that pins joints at their limits (the clamping
+     loop of Baerlocher & Boulic) with a small null-space pull towards the
+     middle of each range, first inside the URDF limits, then inside the
+     widened ones (from the previous answer, then from pybullet's).
+  pybullet's own null-space form (``lowerLimits``, ``upperLimits``,
+  ``jointRanges``, ``restPoses``) was tried as a tier and dropped: on the
+  learned pour it never converged where these failed, and with the
+  previous answer as rest pose it jumped between branches (the poured
+  grams halved). Goals whose joints stay in the inner 85 % of every range
+  get the joint angles pybullet's iteration always gave them.
 - **Reached** means within ``reach_tolerance_m`` (5 mm) and
   ``reach_tolerance_rad`` (3°) inside the widened limits; a smaller miss is
   executed and shows in the tracking error. Joints are never clipped
@@ -67,6 +72,9 @@ SOFT_LIMIT_MARGIN_RAD = float(np.radians(4.0))
 (pybullet's limits are soft; see the module docstring)."""
 
 _AT_LIMIT_RAD = 1e-6
+CENTRING_START = 0.85
+CENTRING_STEP_RAD = 0.03
+CENTRING_ROUNDS = 2
 
 
 class UnreachablePose(ValueError):
@@ -176,14 +184,17 @@ class IKResult:
 
     def describe_unreachable(self, times=None) -> str:
         """One line: how many samples are unreachable, the first of them
-        (index, time if ``times`` (n,) s given), its blocking joint and limit ('' if none)."""
+        (index, time if ``times`` (n,) s of all the targets given), its
+        blocking joint and limit ('' if none)."""
         bad = self.unreachable_indices
         if bad.size == 0:
             return ""
         first = int(bad[0])
         when = f" (t {float(times[first]):.2f} s)" if times is not None else ""
-        return (f"{bad.size} of {self.reachable.size} samples unreachable, first sample {first}{when}: "
-                f"{self.blocker(first)}")
+        total = self.reachable.size if times is None else len(times)
+        count = (f"{bad.size} of {total} samples unreachable, first" if self.reachable.size == total
+                 else f"the first unreachable of {total} samples is")
+        return f"{count} sample {first}{when}: {self.blocker(first)}"
 
 
 class InverseKinematics:
@@ -297,14 +308,9 @@ class InverseKinematics:
         return error < self.converge_tolerance_m and (
             self.converge_tolerance_rad is None or angle < self.converge_tolerance_rad)
 
-    def _iterate(self, target: np.ndarray, start, null_space_rest=None):
-        """Tiers 1 and 2: repeated pybullet IK from ``start``; with ``null_space_rest``
-        (7,) the null-space form inside the URDF limits. Returns (q, error m, angle rad, rounds)."""
+    def _iterate(self, target: np.ndarray, start):
+        """Tier 1: repeated pybullet IK from ``start``. Returns (q, error m, angle rad, rounds)."""
         q = np.asarray(start, dtype=float)
-        extra = {}
-        if null_space_rest is not None:
-            extra = dict(lowerLimits=list(self.urdf_lower), upperLimits=list(self.urdf_upper),
-                         jointRanges=list(self.urdf_upper - self.urdf_lower), restPoses=list(null_space_rest))
         error, angle = self._errors(q, target)
         rounds = 0
         while not self._converged(error, angle) and rounds < self.max_rounds:
@@ -312,9 +318,34 @@ class InverseKinematics:
             q = np.array(pybullet.calculateInverseKinematics(
                 self._body, self.tool_link, list(target[:3]), list(target[3:]),
                 maxNumIterations=self.inner_iterations, residualThreshold=self.residual_threshold,
-                physicsClientId=self._client, **extra)[:len(self.joint_indices)])
+                physicsClientId=self._client)[:len(self.joint_indices)])
             error, angle = self._errors(q, target)  # leaves joints at q
         return q, error, angle, rounds
+
+    def _centre_in_null_space(self, q: np.ndarray) -> np.ndarray:
+        """Move joints that are in the outer ``1 - CENTRING_START`` of their
+        half range back towards the middle, through the Jacobian's null space
+        (the tool stays where it is to first order; the elbow swivel of the
+        7-DoF arm): a few steps of ``(I - J⁺J)·w·(middle - q)``, each joint
+        moving at most ``CENTRING_STEP_RAD`` (the others four times that).
+        Returns the new joints (7,)."""
+        zeros = [0.0] * len(self.joint_indices)
+        half = 0.5 * (self.urdf_upper - self.urdf_lower)
+        for _ in range(CENTRING_ROUNDS):
+            weight = np.clip((np.abs(q - self._middle) / half - CENTRING_START) / (1.0 - CENTRING_START), 0.0, 1.0)
+            if not weight.any():
+                break
+            linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0], list(q),
+                                                         zeros, zeros, physicsClientId=self._client)
+            jacobian = np.vstack([np.asarray(linear), np.asarray(angular)])
+            projector = np.eye(len(q)) - np.linalg.pinv(jacobian, rcond=1e-4) @ jacobian
+            step = projector @ (weight * (self._middle - q))
+            towards = float(np.max(np.abs(step[weight > 0])))  # the joints being centred move at most the step
+            if towards < 1e-6:
+                break
+            scale = min(1.0, CENTRING_STEP_RAD / towards, 4 * CENTRING_STEP_RAD / float(np.max(np.abs(step))))
+            q = q + step * scale
+        return q
 
     def _solve_bounded(self, target: np.ndarray, start: np.ndarray, lower: np.ndarray, upper: np.ndarray):
         """Tier 3: damped least squares inside ``lower``..``upper`` from ``start`` (pulled in).
@@ -327,7 +358,7 @@ class InverseKinematics:
         free joint towards the middle of its range (0.5 % of the way per step).
         Returns (q, error m, angle rad, steps).
         """
-        goal_rotation = Rotation.from_quat(target[3:])
+        goal = tuple(float(v) for v in target[3:])
         weight = self.orientation_weight_m
         zeros = [0.0] * len(self.joint_indices)
         q = np.clip(start, lower, upper)
@@ -338,14 +369,14 @@ class InverseKinematics:
             pose = self.tool_pose(q)
             position_error = target[:3] - pose[:3]
             error = float(np.linalg.norm(position_error))
-            rotation_error = (goal_rotation * Rotation.from_quat(pose[3:]).inv()).as_rotvec()
+            rotation_error = np.array(quaternion_error_scalar(goal, tuple(pose[3:])))
             residual = np.concatenate([position_error, weight * rotation_error])
             if error < self.converge_tolerance_m and np.linalg.norm(rotation_error) < 1e-4:
                 break
             cost = float(residual @ residual)
             if cost < best * (1.0 - 1e-6):
                 best, last_gain = cost, steps
-            elif steps - last_gain > 20:  # stalled: at a limit or out of reach
+            elif steps - last_gain > 8:  # stalled: at a limit or out of reach
                 break
             linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0], list(q),
                                                          zeros, zeros, physicsClientId=self._client)
@@ -394,18 +425,23 @@ class InverseKinematics:
         naive = self._iterate(target, previous)
         rounds += naive[3]
         unconstrained = naive[0]
+        centred = self._centre_in_null_space(naive[0])
+        if centred is not naive[0]:
+            candidate = self._iterate(target, centred)
+            rounds += candidate[3]
+            if self._converged(*candidate[1:3]) and good(candidate, self.urdf_lower, self.urdf_upper):
+                return (*candidate[:3], rounds, unconstrained)
         if good(naive, self.urdf_lower, self.urdf_upper):
             return (*naive[:3], rounds, unconstrained)
+        if good(naive, self.lower, self.upper):  # inside the soft allowance: as cheap as it gets
+            return (*naive[:3], rounds, unconstrained)
         tiers = [lambda: self._solve_bounded(target, previous, self.urdf_lower, self.urdf_upper),
-                 lambda: naive,
                  lambda: self._solve_bounded(target, previous, self.lower, self.upper),
                  lambda: self._solve_bounded(target, unconstrained, self.lower, self.upper)]
-        limits = [(self.urdf_lower, self.urdf_upper), (self.lower, self.upper),
-                  (self.lower, self.upper), (self.lower, self.upper)]
+        limits = [(self.urdf_lower, self.urdf_upper), (self.lower, self.upper), (self.lower, self.upper)]
         for tier, (lower, upper) in zip(tiers, limits):
             candidate = tier()
-            if candidate is not naive:
-                rounds += candidate[3]
+            rounds += candidate[3]
             if good(candidate, lower, upper):
                 return (*candidate[:3], rounds, unconstrained)
         if best is None:
@@ -413,7 +449,8 @@ class InverseKinematics:
         return (*best[:3], rounds, unconstrained)
 
     # -- public -----------------------------------------------------------
-    def solve(self, poses_base: np.ndarray, q_start: np.ndarray | None = None) -> IKResult:
+    def solve(self, poses_base: np.ndarray, q_start: np.ndarray | None = None,
+              stop_at_unreachable: bool = False) -> IKResult:
         """Joint positions for each target pose, warm-started sample to sample.
 
         Parameters
@@ -422,6 +459,9 @@ class InverseKinematics:
             Tool poses in the base frame, [p (m), q x-y-z-w].
         q_start : ndarray, shape (7,), optional
             Warm start of the first sample (default: all zeros).
+        stop_at_unreachable : bool
+            Stop at the first unreachable sample (a replay cannot run anyway);
+            the result then holds the samples up to it.
         """
         poses_base = np.atleast_2d(np.asarray(poses_base, dtype=float))
         n = poses_base.shape[0]
@@ -449,6 +489,12 @@ class InverseKinematics:
                 past = np.maximum(self.lower - unconstrained, unconstrained - self.upper)
                 past = np.where(at_limit, past, -np.inf)
                 blocking[i] = int(np.argmax(past))
+            if stop_at_unreachable:
+                n = i + 1
+                q_all, unconstrained_all, position_error, angle_error = (
+                    q_all[:n], unconstrained_all[:n], position_error[:n], angle_error[:n])
+                inside, reachable, rounds, blocking = inside[:n], reachable[:n], rounds[:n], blocking[:n]
+                break
         return IKResult(q_all, position_error, angle_error, inside, reachable, rounds, blocking, unconstrained_all,
                         self.lower.copy(), self.upper.copy(), self.urdf_lower.copy(), self.urdf_upper.copy(),
                         self.joint_names)

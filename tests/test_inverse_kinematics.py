@@ -103,3 +103,90 @@ def test_place_in_base_rejects_wrong_shape():
 def test_missing_urdf_is_a_user_error(tmp_path):
     with pytest.raises(UserError, match="missing.urdf"):
         InverseKinematics(str(tmp_path / "missing.urdf"))
+
+
+# -- the pour at goals close to the base (the learned pour of sessions/pour.toml) ---------------------------------
+POUR_MODEL = __import__("pathlib").Path(__file__).parent / "data" / "pour.klfd.spd.json"
+"""The KLfD model 'klfd teach sessions/pour.toml && klfd learn' wrote (session seed 2000)."""
+
+
+def _pour_world(goal_xy):
+    from recorder.world import TeachingWorld, WorldConfig
+
+    return TeachingWorld(WorldConfig(skill="pour", goal_xy=goal_xy, mode="replay", spoon_load=1, settle_time=0.0))
+
+
+def _naive_solution(world, targets, start):
+    """pybullet's IK without limits, 20 rounds per sample, warm-started from the previous sample (n, 7)."""
+    import pybullet
+
+    q, out = list(start), []
+    for target in targets:
+        for _ in range(20):
+            for joint, value in zip(range(7), q):
+                pybullet.resetJointState(world.arm, joint, value, 0.0, physicsClientId=world.client)
+            q = list(pybullet.calculateInverseKinematics(world.arm, world.tool_link, list(target[:3]), list(target[3:]),
+                                                         maxNumIterations=50, residualThreshold=1e-6,
+                                                         physicsClientId=world.client))[:7]
+        out.append(q)
+    return np.array(out)
+
+
+def _learned_pour(rate_hz=50.0):
+    import klfd
+    from evaluation.trials import resample_poses
+
+    trajectory = klfd.SPD.load(POUR_MODEL).reproduce(rate_hz=100.0)
+    return resample_poses(np.asarray(trajectory.t), np.asarray(trajectory.x), rate_hz)
+
+
+def test_the_pours_start_pose_near_the_base_is_solved_inside_the_limits():
+    """At (0.66, 0.12) the world's own IK used to stop with 'joint limits broken'
+    (joint 4 at -2.160 rad, 3.8° past its -2.094 rad stop): the one solver
+    takes it inside the soft allowance and puts the tool exactly there."""
+    with _pour_world((0.66, 0.12)) as world:
+        state = world.state()
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            assert np.all(world.rest_q >= ik.lower) and np.all(world.rest_q <= ik.upper)
+        assert world.rest_q[3] < -2.094
+        np.testing.assert_allclose(state.tool_pose_base[:3], world.rest_pose[0], atol=1e-3)
+
+
+@pytest.mark.slow
+def test_a_learned_pour_whose_naive_solution_breaks_a_limit_stays_inside_on_one_branch():
+    t, x = _learned_pour()
+    with _pour_world((0.67, 0.24)) as world:
+        targets = place_in_base(x, *world.object_frame)
+        start = world.state().q
+        naive = _naive_solution(world, targets, start)
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            result = ik.solve(targets, start)
+            urdf_lower, urdf_upper = ik.urdf_lower, ik.urdf_upper
+    assert np.any(naive[:, 1] > urdf_upper[1] + 0.1)  # the shoulder (joint 2) drifts 6° and more past its stop
+    assert result.ok and result.position_error.max() < 1e-3
+    assert np.all(result.q >= urdf_lower - 1e-9) and np.all(result.q <= urdf_upper + 1e-9)
+    assert np.abs(np.diff(result.q, axis=0)).max() < 0.2
+
+
+def test_an_unreachable_goal_gives_one_line_naming_the_goal_sample_joint_and_limit():
+    from recorder.inverse_kinematics import UnreachablePose
+
+    with pytest.raises(UnreachablePose) as caught:
+        _pour_world((0.62, 0.24))
+    message = str(caught.value)
+    assert "\n" not in message and "goal (0.620, 0.240)" in message
+    assert "lbr_iiwa_joint_4" in message and "-2.094 rad" in message
+
+
+@pytest.mark.slow
+def test_a_trial_at_an_unreachable_goal_names_the_sample_and_the_joint():
+    from evaluation.trials import TrialSpec, run_trial
+
+    t, x = _learned_pour(rate_hz=100.0)
+    spec = TrialSpec(skill="pour", method="klfd", location="held-out (0.660, 0.100)", goal_xy=(0.66, 0.10), trial=0,
+                     seed=1, t=t, x=x, n_beans=0, world_options={"spoon_load": 1, "settle_time": 0.0})
+    row = run_trial(spec).row
+    assert not row["completed"]
+    reason = row["reason"]
+    assert "\n" not in reason and reason.startswith("unreachable at goal (0.660, 0.100)")
+    assert "sample" in reason and " s)" in reason and "lbr_iiwa_joint_4" in reason and "limit -2.094 rad" in reason

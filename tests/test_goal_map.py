@@ -1,0 +1,74 @@
+"""The generalisation map: the grid over the teaching goals' hull, and
+``klfd evaluate DIR --map`` end to end on a small placing session (table,
+heat map PNG, the map's entities in evaluate.rrd, reasons of failed goals)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from evaluation.goal_map import hull_distance, map_goals, short_reason
+
+REPOSITORY_SESSIONS = __import__("pathlib").Path(__file__).resolve().parents[1] / "sessions"
+
+
+def test_hull_distance_is_zero_inside_and_euclidean_outside():
+    triangle = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]
+    distance = hull_distance([(0.2, 0.2), (0.5, -0.3), (-0.3, -0.4), (1.0, 1.0)], triangle)
+    np.testing.assert_allclose(distance, [0.0, 0.3, 0.5, np.sqrt(0.5)], atol=1e-12)
+    # two teaching goals: the segment between them
+    np.testing.assert_allclose(hull_distance([(0.5, 0.2)], [(0.0, 0.0), (1.0, 0.0)]), [0.2], atol=1e-12)
+
+
+def test_map_goals_cover_the_expanded_hull_on_a_grid():
+    teaching = [(0.72, 0.08), (0.70, 0.20), (0.64, 0.28)]
+    goals = map_goals(teaching, spacing_m=0.05, margin_m=0.10)
+    assert 25 <= len(goals) <= 40
+    assert np.all(hull_distance(goals, teaching) <= 0.10 + 1e-9)
+    offsets = (goals - np.asarray(teaching[0])) / 0.05  # on the grid through the first teaching goal
+    np.testing.assert_allclose(offsets, np.round(offsets), atol=1e-6)
+    # every grid point of the expanded hull is there: none missing between the extremes
+    dense = map_goals(teaching, spacing_m=0.025, margin_m=0.10)
+    assert len(dense) > 3.5 * len(goals)
+
+
+def test_short_reasons_name_the_joint():
+    reason = ("unreachable at goal (0.620, 0.240): 6 of 308 samples unreachable, first sample 302 (t 6.02 s): "
+              "lbr_iiwa_joint_4 needs -2.202 rad, past its limit -2.094 rad")
+    assert short_reason(reason) == "skill: joint 4 limit"
+    assert short_reason("unreachable: the pour's start pose at goal (0.6, 0.2): tool pose [0.6, 0.2, 0.2] is out of "
+                        "the arm's reach: lbr_iiwa_joint_4 needs ...") == "start pose: joint 4 limit"
+    assert short_reason("did not finish: the tool ended 30 mm from its planned end") == "did not finish"
+
+
+@pytest.mark.slow
+def test_place_map_end_to_end(tmp_path):
+    from klfd.cli.main import main
+    from viewer_blueprints.rrd_contents import blueprint_views, entity_rows
+
+    session = tmp_path / "place"
+    assert main(["teach", str(REPOSITORY_SESSIONS / "place.toml"), "--out", str(session), "--small", "--quiet"]) == 0
+    assert main(["learn", str(session), "--no-recording"]) == 0
+    # six goals 35 cm apart: the near-base and far ones are out of the arm's reach
+    arguments = ["evaluate", str(session), "--methods", "klfd", "--trials", "1", "--workers", "2", "--quiet",
+                 "--map", "--map-spacing", "0.35", "--map-margin", "0.4"]
+    assert main(arguments) == 0
+    table = pd.read_csv(session / "goal_map" / "goal_map.csv")
+    assert len(table) == 6 and set(table["method"]) == {"klfd"}
+    assert table["completed"].any() and not table["completed"].all()
+    failed = table[~table["completed"]]
+    assert failed["reason"].str.len().min() > 20 and failed["reason"].str.contains("goal").all()
+    near = table[table["hull_distance_m"] == 0.0]
+    assert near["completed"].all() and (near["placement_error_m"] < 0.01).all()
+    assert (session / "goal_map" / "klfd.png").stat().st_size > 10_000
+    entities = entity_rows(session / "evaluate.rrd")
+    assert "/goal_map/klfd/completed" in entities and "/goal_map/klfd/not_completed" in entities
+    assert "/goal_map/teaching_goals" in entities and "/goal_map/held_out_goal" in entities
+    names = [view.get("name") for view in blueprint_views(session / "evaluate.rrd")]
+    assert "Goal map: KLfD" in names
+    # metrics.csv (Table 1) holds only the held-out trial
+    assert len(pd.read_csv(session / "metrics.csv")) == 1
+    # a second map keeps the first one
+    assert main(arguments) == 0
+    assert (session / "goal_map.previous-1" / "goal_map.csv").is_file()
