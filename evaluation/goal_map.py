@@ -206,7 +206,7 @@ def session_teaching_goals(directory) -> np.ndarray:
     ``teaching_goals`` session fact, else the goals of its recorded demonstrations."""
     from pathlib import Path
 
-    from recorder.manifest import SessionManifest
+    from recorder.files.manifest import SessionManifest
 
     manifest = SessionManifest.load(Path(directory))
     goals = manifest.session.get("teaching_goals")

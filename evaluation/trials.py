@@ -51,7 +51,7 @@ class TrialSettings:
     ik_rate_hz: trajectory samples per second solved by IK (then splined).
     joint_limit_margin_rad: IK accepts joints this far past the URDF
     limits; None: the solver's ``SOFT_LIMIT_MARGIN_RAD`` (4°, see
-    ``recorder.inverse_kinematics``), the same the world's start pose gets.
+    ``recorder.world.inverse_kinematics``), the same the world's start pose gets.
     approach_speed_rad_s, approach_min_s: the move from the world's start
     joints to the skill's first pose. brake_s, hold_s: coming to rest after
     the skill, then still time before measuring. kp, kd: computed-torque
@@ -163,8 +163,8 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
-    from recorder.inverse_kinematics import InverseKinematics, UnreachablePose, place_in_base
-    from recorder.world import TeachingWorld, WorldConfig
+    from recorder.world.inverse_kinematics import InverseKinematics, UnreachablePose, place_in_base
+    from recorder.world.world import TeachingWorld, WorldConfig
 
     settings = spec.settings
     timings = {}

@@ -1,0 +1,192 @@
+"""Iterative IK: converges to ~1e-5 m, stays inside joint limits, warm-starts
+along a trajectory, reports unreachable samples with their index and error,
+and places object-frame poses correctly in the base frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from recorder.world.inverse_kinematics import InverseKinematics, orientation_error, place_in_base
+from klfd.errors import UserError
+
+Q_HOME = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ik():
+    solver = InverseKinematics(limit_margin_rad=0.0)  # the URDF limits as written
+    yield solver
+    solver.close()
+
+
+def _circle(ik, n=120):
+    home = ik.tool_pose(Q_HOME)
+    s = np.linspace(0.0, 2 * np.pi, n)
+    position = home[:3] + np.c_[0.08 * np.sin(s), 0.08 * (np.cos(s) - 1.0), 0.04 * np.sin(2 * s)]
+    tilt = Rotation.from_rotvec(np.c_[0.3 * np.sin(s), np.zeros(n), np.zeros(n)])
+    orientation = (tilt * Rotation.from_quat(home[3:])).as_quat()
+    return np.hstack([position, orientation])
+
+
+def test_iterative_ik_converges_on_every_sample_of_a_trajectory(ik):
+    targets = _circle(ik)
+    result = ik.solve(targets, Q_HOME)
+    assert result.ok
+    assert result.position_error.max() < 2e-5
+    assert result.orientation_error.max() < 1e-3
+    for q, target in zip(result.q[::10], targets[::10]):
+        assert np.linalg.norm(ik.tool_pose(q)[:3] - target[:3]) < 2e-5
+
+
+def test_solutions_respect_joint_limits_and_stay_on_one_branch(ik):
+    result = ik.solve(_circle(ik), Q_HOME)
+    assert np.all(result.q >= ik.lower) and np.all(result.q <= ik.upper)
+    assert result.within_limits.all()
+    # warm starts keep neighbouring solutions close: no jumps between IK branches
+    assert np.abs(np.diff(result.q, axis=0)).max() < 0.2
+
+
+def test_warm_start_needs_few_rounds(ik):
+    result = ik.solve(_circle(ik), Q_HOME)
+    assert np.median(result.rounds[1:]) <= 3
+
+
+def test_unreachable_samples_are_reported_with_index_and_error(ik):
+    targets = _circle(ik)
+    targets[40:43, :3] = [1.6, 0.0, 0.4]  # beyond the arm's 1.3 m reach
+    result = ik.solve(targets, Q_HOME)
+    assert not result.ok
+    assert list(result.unreachable_indices) == [40, 41, 42]
+    assert result.position_error[40] > 0.1
+    message = result.describe_unreachable()
+    assert "3 of 120 samples unreachable" in message and "first sample 40" in message and "mm" in message
+    # the samples after the gap are solved again
+    assert result.reachable[43:].all()
+
+
+def test_limits_are_kept_and_a_margin_admits_poses_just_past_them(ik):
+    """Poses made with joint 7 a little past its stop: without a margin every
+    answer stays inside the URDF limits (the bounded fallback finds one or the
+    sample is reported); with a margin they are solved."""
+    upper7 = ik.upper[6]
+    q = Q_HOME.copy()
+    targets = []
+    for angle in np.linspace(upper7 - 0.1, upper7 + 0.04, 15):
+        q[6] = angle
+        targets.append(ik.tool_pose(q))
+    q_start = Q_HOME.copy()
+    q_start[6] = upper7 - 0.1
+    strict = ik.solve(np.array(targets), q_start)
+    inside = strict.reachable
+    assert np.all(strict.q[inside] <= ik.upper + 1e-9) and np.all(strict.q[inside] >= ik.lower - 1e-9)
+    with InverseKinematics(limit_margin_rad=np.radians(4.0)) as loose:
+        assert loose.upper[6] == pytest.approx(upper7 + np.radians(4.0))
+        result = loose.solve(np.array(targets), q_start)
+    assert result.ok and result.position_error.max() < 1e-4
+
+
+def test_place_in_base_composes_frame_and_pose():
+    rotation = Rotation.from_euler("z", 90, degrees=True)
+    pose_object = np.array([[0.1, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0]])
+    placed = place_in_base(pose_object, [0.7, 0.1, 0.0], rotation.as_quat())
+    np.testing.assert_allclose(placed[0, :3], [0.7, 0.2, 0.05], atol=1e-12)
+    assert orientation_error(placed[0, 3:], rotation.as_quat()) < 1e-9
+
+
+def test_place_in_base_rejects_wrong_shape():
+    with pytest.raises(ValueError, match=r"\(n, 7\)"):
+        place_in_base(np.zeros((4, 3)), [0, 0, 0], [0, 0, 0, 1])
+
+
+def test_missing_urdf_is_a_user_error(tmp_path):
+    with pytest.raises(UserError, match="missing.urdf"):
+        InverseKinematics(str(tmp_path / "missing.urdf"))
+
+
+# -- the pour at goals close to the base (the learned pour of sessions/pour.toml) ---------------------------------
+POUR_MODEL = __import__("pathlib").Path(__file__).parent / "data" / "pour.klfd.spd.json"
+"""The KLfD model 'klfd teach sessions/pour.toml && klfd learn' wrote (session seed 2000)."""
+
+
+def _pour_world(goal_xy):
+    from recorder.world.world import TeachingWorld, WorldConfig
+
+    return TeachingWorld(WorldConfig(skill="pour", goal_xy=goal_xy, mode="replay", spoon_load=1, settle_time=0.0))
+
+
+def _naive_solution(world, targets, start):
+    """pybullet's IK without limits, 20 rounds per sample, warm-started from the previous sample (n, 7)."""
+    import pybullet
+
+    q, out = list(start), []
+    for target in targets:
+        for _ in range(20):
+            for joint, value in zip(range(7), q):
+                pybullet.resetJointState(world.arm, joint, value, 0.0, physicsClientId=world.client)
+            q = list(pybullet.calculateInverseKinematics(world.arm, world.tool_link, list(target[:3]), list(target[3:]),
+                                                         maxNumIterations=50, residualThreshold=1e-6,
+                                                         physicsClientId=world.client))[:7]
+        out.append(q)
+    return np.array(out)
+
+
+def _learned_pour(rate_hz=50.0):
+    import klfd
+    from evaluation.trials import resample_poses
+
+    trajectory = klfd.SPD.load(POUR_MODEL).reproduce(rate_hz=100.0)
+    return resample_poses(np.asarray(trajectory.t), np.asarray(trajectory.x), rate_hz)
+
+
+def test_the_pours_start_pose_near_the_base_is_solved_inside_the_limits():
+    """At (0.66, 0.12) the world's own IK used to stop with 'joint limits broken'
+    (joint 4 at -2.160 rad, 3.8° past its -2.094 rad stop): the one solver
+    takes it inside the soft allowance and puts the tool exactly there."""
+    with _pour_world((0.66, 0.12)) as world:
+        state = world.state()
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            assert np.all(world.rest_q >= ik.lower) and np.all(world.rest_q <= ik.upper)
+        assert world.rest_q[3] < -2.094
+        np.testing.assert_allclose(state.tool_pose_base[:3], world.rest_pose[0], atol=1e-3)
+
+
+@pytest.mark.slow
+def test_a_learned_pour_whose_naive_solution_breaks_a_limit_stays_inside_on_one_branch():
+    t, x = _learned_pour()
+    with _pour_world((0.67, 0.24)) as world:
+        targets = place_in_base(x, *world.object_frame)
+        start = world.state().q
+        naive = _naive_solution(world, targets, start)
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            result = ik.solve(targets, start)
+            urdf_lower, urdf_upper = ik.urdf_lower, ik.urdf_upper
+    assert np.any(naive[:, 1] > urdf_upper[1] + 0.1)  # the shoulder (joint 2) drifts 6° and more past its stop
+    assert result.ok and result.position_error.max() < 1e-3
+    assert np.all(result.q >= urdf_lower - 1e-9) and np.all(result.q <= urdf_upper + 1e-9)
+    assert np.abs(np.diff(result.q, axis=0)).max() < 0.2
+
+
+def test_an_unreachable_goal_gives_one_line_naming_the_goal_sample_joint_and_limit():
+    from recorder.world.inverse_kinematics import UnreachablePose
+
+    with pytest.raises(UnreachablePose) as caught:
+        _pour_world((0.62, 0.24))
+    message = str(caught.value)
+    assert "\n" not in message and "goal (0.620, 0.240)" in message
+    assert "lbr_iiwa_joint_4" in message and "-2.094 rad" in message
+
+
+@pytest.mark.slow
+def test_a_trial_at_an_unreachable_goal_names_the_sample_and_the_joint():
+    from evaluation.trials import TrialSpec, run_trial
+
+    t, x = _learned_pour(rate_hz=100.0)
+    spec = TrialSpec(skill="pour", method="klfd", location="held-out (0.660, 0.100)", goal_xy=(0.66, 0.10), trial=0,
+                     seed=1, t=t, x=x, n_beans=0, world_options={"spoon_load": 1, "settle_time": 0.0})
+    row = run_trial(spec).row
+    assert not row["completed"]
+    reason = row["reason"]
+    assert "\n" not in reason and reason.startswith("unreachable at goal (0.660, 0.100)")
+    assert "sample" in reason and " s)" in reason and "lbr_iiwa_joint_4" in reason and "limit -2.094 rad" in reason
