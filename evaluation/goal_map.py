@@ -220,3 +220,32 @@ def session_teaching_goals(directory) -> np.ndarray:
         raise UserError(f"{Path(directory) / 'manifest.json'}: no teaching goals ('teaching_goals' [[x, y], ...] "
                         f"in the session facts) to lay the goal map around")
     return goals
+
+
+def target_lines(frame, skill: str, demonstration_mean: float | None) -> list[str]:
+    """The issue's targets per method, within :data:`TARGET_MARGIN_M` of the
+    teaching goals' hull: every goal completes, and the learned grams are at
+    least 0.9× the demonstrations' mean (``demonstration_mean`` g; None: not
+    judged) or the block lands within 1 cm."""
+    lines = []
+    for method, part in frame.groupby("method", sort=False):
+        near = part[part["hull_distance_m"] <= TARGET_MARGIN_M + 1e-9]
+        done = near[near["completed"]]
+        if skill == "place":
+            good = int((done["placement_error_m"] < 0.01).sum())
+            measure = "placed within 1 cm"
+        elif demonstration_mean is not None and np.isfinite(demonstration_mean):
+            good = int((done["grams"] >= 0.9 * demonstration_mean).sum())
+            measure = f"≥ 0.9 × the demonstrations' {demonstration_mean:.1f} g"
+        else:
+            good, measure = None, ""
+        text = (f"{method}: within {TARGET_MARGIN_M * 100:.0f} cm of the teaching goals' hull "
+                f"{len(done)}/{len(near)} goals completed")
+        if good is not None:
+            text += f", {good}/{len(near)} {measure}"
+        failed = near[~near["completed"]]
+        if len(failed):
+            reasons = sorted({short_reason(r) for r in failed["reason"]})
+            text += f" (not completed: {', '.join(reasons)})"
+        lines.append(text)
+    return lines

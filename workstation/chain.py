@@ -7,7 +7,7 @@ process with the arguments of the chosen profile)::
     teach-pour    klfd teach sessions/pour.toml  --out DIR/pour
     teach-place   klfd teach sessions/place.toml --out DIR/place
     learn-scoop   klfd learn DIR/scoop            (likewise pour, place)
-    evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R [--beans N] --seed S
+    evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R [--beans N] --seed S [--map --map-spacing M]
     letters       klfd letters --out DIR/letters --seed S
     report        DIR/report.md and DIR/report.html
 
@@ -47,7 +47,8 @@ class Profile:
     tables (few beans, one demonstration per location); ``letters`` and
     ``letter_demos``: a subset of letters and demonstrations per type (None =
     all six, four each); ``seed``: base seed of evaluation trials and of the
-    letters' simulated teacher.
+    letters' simulated teacher; ``map_spacing_m``: the evaluation also runs
+    the goal map (``klfd evaluate --map``) at this grid spacing (None: no map).
     """
 
     name: str
@@ -59,13 +60,14 @@ class Profile:
     letters: str | None = None
     letter_demos: int | None = None
     seed: int = 0
+    map_spacing_m: float | None = None
 
 
 PROFILES = {
     # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo
-    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1),
+    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.08),
     # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
-    "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3),
+    "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3, map_spacing_m=0.05),
     # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests
     "tiny": Profile("tiny", teach_beans=None, evaluate_beans=None, trials=1, replays=1, small_sessions=True,
                     letters="P,M", letter_demos=2),
@@ -100,6 +102,8 @@ def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS,
                 "--seed", str(profile.seed)]
         if profile.evaluate_beans is not None and skill == "scoop":
             argv += ["--beans", str(profile.evaluate_beans)]
+        if profile.map_spacing_m is not None:
+            argv += ["--map", "--map-spacing", str(profile.map_spacing_m)]
         stages.append(Stage(f"evaluate-{skill}", tuple(argv)))
     argv = ["letters", "--out", str(run_dir / "letters"), "--seed", str(profile.seed)]
     if profile.letters:

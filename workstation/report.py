@@ -4,7 +4,7 @@ Both are rendered from one list of blocks (heading, paragraph, table, image,
 code), so they always say the same thing. Sections: what was run (profile,
 versions, seeds, stage timings and commands), Table 1 (grams scooped and
 poured, block placement error) beside the paper's values with Fig. 15-like
-box plots, the letters' Fig. 14 tables and findings with their figures, and
+box plots, the goal maps beside it (``workstation.goal_map_report``), the letters' Fig. 14 tables and findings with their figures, and
 for every recording the command that opens it.
 """
 
@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from klfd.atomic_files import replacing, write_text
+from workstation.goal_map_report import goal_map_section
 
 PAPER_FIG14_NOTE = ("The paper gives Fig. 14 as bar charts without numbers; its findings are (a) KLfD from "
                     "trajectories scores lower than GMM+GMR on all six letters and both lower than the "
@@ -168,7 +169,8 @@ def _recordings_section(run_dir: Path) -> list:
 
 def build_blocks(run_dir: Path, profile, stages: dict, skills) -> list:
     return ([("h1", f"KLfD workstation results: {run_dir.name}")] + _run_section(run_dir, profile, stages, skills)
-            + _robot_section(run_dir, skills) + _letters_section(run_dir) + _recordings_section(run_dir))
+            + _robot_section(run_dir, skills) + goal_map_section(run_dir, skills) + _letters_section(run_dir)
+            + _recordings_section(run_dir))
 
 
 def render_markdown(blocks: list) -> str:

@@ -67,6 +67,14 @@ def test_place_map_end_to_end(tmp_path):
     assert "/goal_map/teaching_goals" in entities and "/goal_map/held_out_goal" in entities
     names = [view.get("name") for view in blueprint_views(session / "evaluate.rrd")]
     assert "Goal map: KLfD" in names
+    # the run report's section beside Table 1 (the session directory is named after its skill, as in klfd run)
+    from workstation.goal_map_report import goal_map_section
+    from workstation.report import render_markdown
+
+    section = render_markdown(goal_map_section(tmp_path, ["place"]))
+    assert "![place: klfd over the table](place/goal_map/klfd.png)" in section
+    assert "within 5 cm of the teaching goals' hull" in section and "placed within 1 cm" in section
+    assert "lbr_iiwa_joint_" in section or "beyond the arm's reach" in section
     # metrics.csv (Table 1) holds only the held-out trial
     assert len(pd.read_csv(session / "metrics.csv")) == 1
     # a second map (one goal) keeps the first one
