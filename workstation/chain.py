@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from klfd.errors import UserError
+from workstation.kept_copies import move_aside
 from workstation.ledger import Ledger
 
 SKILLS = ("scoop", "pour", "place")
@@ -115,14 +116,7 @@ def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS,
 
 
 def _move_aside(directory: Path) -> Path | None:
-    if not directory.exists():
-        return None
-    for number in range(1, 10_000):
-        target = directory.with_name(f"{directory.name}.incomplete-{number}")
-        if not target.exists():
-            directory.rename(target)
-            return target
-    raise UserError(f"{directory}: too many incomplete copies beside it; remove some")
+    return move_aside(directory, "incomplete")
 
 
 def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS,

@@ -19,21 +19,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from workstation.kept_copies import move_aside
+
 MAP_DIRECTORY = "goal_map"
 TABLE_NAME = "goal_map"
-
-
-def move_aside(directory: Path) -> Path | None:
-    """Rename an existing ``directory`` to ``<name>.previous-N`` (first free N); None if absent."""
-    if not directory.exists():
-        return None
-    for number in range(1, 10_000):
-        target = directory.with_name(f"{directory.name}.previous-{number}")
-        if not target.exists():
-            directory.rename(target)
-            print(f"klfd evaluate: kept the earlier map: moved {directory} to {target}", file=sys.stderr)
-            return target
-    raise OSError(f"{directory}: too many earlier maps beside it; remove some")
 
 
 def write_goal_map_outputs(session_dir, plan, frame, summary: list[str], seconds: float) -> list[Path]:
@@ -41,7 +30,9 @@ def write_goal_map_outputs(session_dir, plan, frame, summary: list[str], seconds
     from workstation.goal_map_figure import plot_goal_map
 
     directory = Path(session_dir) / MAP_DIRECTORY
-    move_aside(directory)
+    kept = move_aside(directory, "previous")
+    if kept is not None:
+        print(f"klfd evaluate: kept the earlier map: moved {directory} to {kept}", file=sys.stderr)
     directory.mkdir(parents=True)
     written = []
     csv_path = directory / f"{TABLE_NAME}.csv"
