@@ -19,7 +19,10 @@ Entities (base frame = the recording's root, metres):
   object's frame) per trial, on both timelines;
 - ``/outcome/<skill>/<method>``: each trial's measure (grams, or mm for
   placing) and ``/tracking_error_mm/<method>``, on both timelines;
-- ``/trials``: one text line per trial (method, location, seed, result, reason).
+- ``/trials``: one text line per trial (method, location, seed, result, reason);
+- with a goal map (``klfd evaluate --map``): ``/goal_map/...``
+  (:mod:`viewer_blueprints.goal_map_log`), in a "Goal map" tab and in the
+  ``goal_map`` view's blueprint (``evaluate.goal_map.rbl``).
 
 Everything over time is sent as columns; the blueprint shows the 3D scene,
 beans over time, outcomes per trial and the trial log.
