@@ -80,8 +80,8 @@ def test_unreachable_samples_make_a_not_completed_row_naming_the_goal():
     far[len(far) // 2:, 2] += 1.5  # 1.5 m above the target: out of reach
     row = run_trial(_spec(x=far)).row
     assert not row["completed"]
-    assert row["reason"].startswith("unreachable at goal (0.66, 0.05)")
-    assert "samples unreachable" in row["reason"] and "sample " in row["reason"]
+    assert row["reason"].startswith("unreachable at goal (0.660, 0.050)") and "\n" not in row["reason"]
+    assert "the first unreachable of" in row["reason"] and " s): " in row["reason"]  # its index and time
 
 
 def test_goal_out_of_the_world_is_a_not_completed_row_not_an_exception():
