@@ -68,9 +68,10 @@ def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, hel
                                                    labels=["held-out goal"]), static=True)
     rec.log("/goal_map/robot_base", rr.Arrows3D(origins=np.zeros((3, 3)), vectors=0.1 * np.eye(3),
                                                 colors=[(220, 50, 50), (50, 180, 50), (50, 80, 220)]), static=True)
-    for line in summary:
-        method = line.split(":", 1)[0]
-        rec.log(f"/goal_map/{method}/summary", rr.TextDocument(line), static=True)
+    for method in dict.fromkeys(frame["method"]):
+        lines = [line for line in summary if line.startswith(f"{method}:")]
+        if lines:
+            rec.log(f"/goal_map/{method}/summary", rr.TextDocument("\n".join(lines)), static=True)
 
 
 def goal_map_views(methods) -> list:

@@ -151,6 +151,10 @@ def _write_map(goal_map, map_results, directory, seconds):
 
     frame = goal_map_frame(goal_map, [r.row for r in map_results])
     summary = summary_lines(frame, goal_map.skill)
+    timings = [r.timings for r in map_results if r.timings]
+    if timings:
+        summary.append("per map trial: " + ", ".join(
+            f"{key} {sum(t.get(key, 0.0) for t in timings) / len(timings):.2f} s" for key in ("wall", "cpu")))
     for line in summary:
         print(f"klfd evaluate: goal map: {line}", file=sys.stderr)
     paths = write_goal_map_outputs(directory, goal_map, frame, summary, seconds)
