@@ -94,11 +94,11 @@ def plot_goal_map(frame, skill: str, method: str, teaching_goals, held_out_xy, s
     axes.set_ylabel("y (m, to the robot's left)")
     completed = int(done.sum())
     axes.set_title(f"{skill}: {METHOD_LABELS.get(method, method)}, {completed}/{len(rows)} goals completed")
-    axes.legend(loc="upper left", fontsize=7, framealpha=0.85)
+    axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=7, frameon=False)
     if reasons:
         figure.text(0.02, 0.01, "not completed: " + "; ".join(f"{k + 1} {r}" for k, r in enumerate(reasons)),
                     fontsize=7, color="#c0392b", wrap=True)
-    figure.tight_layout(rect=(0, 0.04, 1, 1))
+    figure.tight_layout(rect=(0, 0.03, 1, 1))
     path = Path(path)
     temporary = path.with_name(path.name + ".partial.png")
     figure.savefig(temporary)
