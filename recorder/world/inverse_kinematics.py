@@ -11,14 +11,15 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
 - **Limits.** The URDF's joint limits, widened by ``limit_margin_rad``
   (:data:`SOFT_LIMIT_MARGIN_RAD`, 4°, by default): pybullet's limits are
   soft, and the teaching world records demonstrations up to ~3.6° past
-  joint 7's stop (pouring), so replays must be allowed as far. A solution
+  joint 7's stop (pouring, ``docs/simulation.md``), so replays must be
+  allowed as far. A solution
   strictly inside the URDF limits is always preferred (tiers below).
 - **Tiers per sample**, each warm-started from the previous sample's answer
   so the whole trajectory stays on one branch (a later sample's candidate
   that moves a joint more than ``max_joint_step_rad`` is not taken):
   1. pybullet's damped-least-squares IK (``calculateInverseKinematics``),
      repeated with the joints reset to each answer (one call misses by
-     centimetres); then, if a joint is in the outer 15 % of its half range,
+     centimetres, ``docs/simulation.md``); then, if a joint is in the outer 15 % of its half range,
      the answer is moved back through the Jacobian's null space (the elbow
      swivel, :meth:`InverseKinematics._centre_in_null_space`) and converged
      again; the first of these strictly inside the URDF limits is taken,
@@ -43,7 +44,8 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   distance between the shoulder (joints 1–3) and the wrist (joints 5–7),
   so by the tool pose alone; the redundant "elbow swivel" moves the other
   joints only. A tool pose that needs the elbow folded past ±120° is out of
-  reach whatever the solver (the tool too close to the base).
+  reach whatever the solver (the tool too close to the base; measured
+  figures in ``docs/simulation.md``).
 - The solver either owns a private pybullet DIRECT client holding only the
   arm (:class:`InverseKinematics` from a URDF, so a world's physics is never
   touched) or works on a given client's arm (``client=``, ``body=``; the
