@@ -65,8 +65,9 @@ class Profile:
 
 
 PROFILES = {
-    # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo
-    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.08),
+    # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo, goal maps
+    # on a 10 cm grid (8-11 goals a skill; the scoop's 16 map trials cost ~26 CPU s each, ~3.5 min on 2 cores)
+    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.10),
     # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
     "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3, map_spacing_m=0.05),
     # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests
