@@ -13,7 +13,8 @@ Recordings (one ``.rrd`` per stage, blueprints ``.rbl`` beside it,
   :mod:`.learning_layout`; blueprints per view in :mod:`.learning_views`),
   written by ``klfd learn`` (:mod:`workstation.learn_session`) and, for
   letters, by :mod:`.letters_log`;
-- ``evaluate.rrd``: evaluation trials (:mod:`.evaluate_log`).
+- ``evaluate.rrd``: evaluation trials (:mod:`.evaluate_log`) and the goal
+  map on the table (:mod:`.goal_map_log`).
 
 Shared pieces: the robot from its URDF (:mod:`.robot_model`), geometry for
 display (:mod:`.display_geometry`), reading files back (:mod:`.rrd_contents`)

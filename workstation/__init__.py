@@ -6,7 +6,11 @@
   GMM+GMR, save, log ``learn.rrd``);
 - :mod:`.chain` and :mod:`.ledger`: ``klfd run``, the whole chain (teach →
   learn → evaluate, plus the letters experiment), resumable stage by stage;
-- :mod:`.report`: the run's ``report.md`` and ``report.html``;
+- :mod:`.report`: the run's ``report.md`` and ``report.html``, with the goal
+  maps' section (:mod:`.goal_map_report`);
+- :mod:`.goal_map_outputs` and :mod:`.goal_map_figure`: ``klfd evaluate
+  --map``'s files (table, heat maps, summary); :mod:`.kept_copies`: an
+  output directory in the way is moved aside, never overwritten;
 - :mod:`workstation.letters`: the letters experiment runner, figures, result
   tables and summaries, and the collection page server;
 - :mod:`workstation.station`: the browser teaching station (``klfd station``):

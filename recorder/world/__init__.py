@@ -11,5 +11,7 @@
 - :mod:`.hand`: the teacher's virtual hand (a spring-damper on the tool
   frame); :mod:`.hand_path`: timed hand waypoints to per-step targets;
 - :mod:`.poses`: rigid-body pose helpers; :mod:`.urdf_kinematics`: link
-  transforms from joint positions, in batches.
+  transforms from joint positions, in batches;
+- :mod:`.inverse_kinematics`: the one limit-aware inverse kinematics (the
+  world's start pose, every replayed sample).
 """
