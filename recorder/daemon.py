@@ -37,6 +37,7 @@ which nothing writes. With observers every step is counted.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import threading
 import time
@@ -48,8 +49,8 @@ import numpy as np
 from recorder.hand_path import step_targets
 from recorder.manifest import SessionManifest
 from recorder.mcap_writer import DemoWriter, RecordingConfig
-from recorder.protocol import PACES, Request, error_reply, ok_reply
-from recorder.session_directory import lock_directory, recover_leftovers
+from recorder.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
+from recorder.session_directory import check_same_session, lock_directory, recover_leftovers, refuse_links_out
 from recorder.state_machine import CommandRejected, TeachingStateMachine
 from recorder.versions import software_versions
 
@@ -78,27 +79,40 @@ class TeachingDaemon:
             raise ValueError(f"pace: expected one of {PACES}, got {pace!r}")
         self.out_dir = Path(out_dir)
         self.demos_dir = self.out_dir / "demos"
-        self.demos_dir.mkdir(parents=True, exist_ok=True)
-        self._lock_file = lock_directory(self.out_dir)
+        refuse_links_out(self.out_dir, "demos")
+        # everything that can refuse comes before the first file is made (no lock file left behind)
+        check_same_session(self.out_dir, SessionManifest.load(self.out_dir).session, session or {})
+        self.world_config = world_config
+        self.world = self._build_world(world_config)
+        try:
+            self.demos_dir.mkdir(parents=True, exist_ok=True)
+            self._lock_file = lock_directory(self.out_dir)
+        except BaseException:
+            self.world.close()
+            raise
         self.pace = pace
         self.recording = recording or RecordingConfig()
         self.observers = list(observers or [])
         self.machine = TeachingStateMachine()
-        self.manifest = SessionManifest.load(self.out_dir)
-        if session:
-            self.manifest.session.update(session)
-        self.recovered = recover_leftovers(self.out_dir, self.manifest)
-        self.manifest.save()
+        try:
+            self.manifest = SessionManifest.load(self.out_dir)  # again, under the lock
+            check_same_session(self.out_dir, self.manifest.session, session or {})
+            self.manifest.session.update(session or {})
+            self.recovered = recover_leftovers(self.out_dir, self.manifest)
+            self.manifest.save()
+        except BaseException:
+            self.world.close()
+            self._lock_file.close()
+            raise
 
         self._lock = threading.RLock()
         self._hand_busy = threading.Lock()
         self._stopping = threading.Event()
         self.stop_requested = threading.Event()
-        self.world_config = world_config
-        self.world = self._build_world(world_config)
         self._writer: DemoWriter | None = None
         self._samples = 0
         self._last_target = None
+        self._last_state = None
         self._versions = software_versions()
         self.closed = False
 
@@ -139,6 +153,9 @@ class TeachingDaemon:
         # bean counts (costly with many beans) only when recorded: at /beans samples, or for observers
         count = bool(self.observers) or (writer is not None and writer.context_due(world.time))
         state = world.state(count_beans=count)
+        if not _finite_state(state):
+            raise NonFiniteWorld(f"the simulation became non-finite at t = {world.time:.4f} s")
+        self._last_state = state
         if writer is not None:
             writer.write_state(state)
             self._samples += 1
@@ -152,11 +169,12 @@ class TeachingDaemon:
             print(f"klfd daemon: warning: observer {observer!r} failed ({error}); removed", file=sys.stderr)
             self.observers.remove(observer)
 
-    def _run_targets(self, targets, pace: str) -> dict:
+    def _run_targets(self, targets, pace: str, cmd: str = "hand") -> dict:
         """Step once per target: ``targets`` (n, 7) base frame, or a list of
-        (position, quaternion) or None ("no hand"); returns timing facts."""
+        (position, quaternion) or None ("no hand"); returns timing facts.
+        A non-finite world ends the request (see :meth:`_end_non_finite`)."""
         if not self._hand_busy.acquire(blocking=False):
-            raise CommandRejected("hand: another client is streaming hand targets; wait for it to finish")
+            raise CommandRejected(f"{cmd}: another client is streaming hand targets; wait for it to finish")
         try:
             dt = self.world.time_step
             if isinstance(targets, np.ndarray):
@@ -169,7 +187,10 @@ class TeachingDaemon:
                 with self._lock:
                     if self.closed:
                         break
-                    self._step(target)
+                    try:
+                        self._step(target)
+                    except NonFiniteWorld as error:
+                        raise CommandRejected(f"{cmd}: {self._end_non_finite(str(error))}") from None
                     if target is not None:
                         self._last_target = target
                 steps += 1
@@ -177,15 +198,38 @@ class TeachingDaemon:
                     ahead = steps * dt - (time.perf_counter() - wall0)
                     if ahead > 0:
                         time.sleep(ahead)
+            with self._lock:  # steps nobody recorded were not checked one by one
+                if not self.closed and not _finite_state(self.world.state(count_beans=False)):
+                    message = f"the simulation became non-finite by t = {self.world.time:.4f} s"
+                    raise CommandRejected(f"{cmd}: {self._end_non_finite(message)}")
             wall = time.perf_counter() - wall0
             return {"steps": steps, "time": self.world.time, "wall_seconds": wall,
                     "realtime_factor": steps * dt / wall if wall > 0 else None}
         finally:
             self._hand_busy.release()
 
+    def _end_non_finite(self, what: str) -> str:
+        """The world's state is NaN or infinite (caller holds the lock): end
+        the open demonstration as ``failed`` (its file keeps the finite
+        samples before), rebuild the world with its configuration, and
+        return the one-line reason for the reply."""
+        message = what
+        new_world = self._build_world(self.world_config)
+        if self.machine.demo is not None and self._writer is not None:
+            index = self.machine.demo.index
+            self._event("failed", detail=what, observer_state=self._last_state)
+            self._close_demo("failed", usable=False, reason=what[:500])
+            message += f"; demonstration {index} ended as failed (not usable)"
+        old, self.world = self.world, new_world
+        old.close()
+        self._last_target = None
+        self._last_state = None
+        return message + "; the world was rebuilt"
+
     # ------------------------------------------------------------------ events
-    def _event(self, event: str, detail: str = "", sample: int | None = None) -> dict:
-        """Record an event in the open file (if any) and tell the observers."""
+    def _event(self, event: str, detail: str = "", sample: int | None = None, observer_state=None) -> dict:
+        """Record an event in the open file (if any) and tell the observers
+        (with ``observer_state``, or the world's state now)."""
         demo = self.machine.demo
         sample_index = self._samples - 1 if sample is None else sample
         info = {"event": event, "time": self.world.time, "sample_index": sample_index, "detail": detail}
@@ -196,7 +240,7 @@ class TeachingDaemon:
             self._writer.write_event(self.world.time, event, demo.demo_type, demo.index, len(demo.keyframes),
                                      len(demo.segments), sample_index, detail)
         if self.observers:
-            state = self.world.state()
+            state = self.world.state() if observer_state is None else observer_state
             for observer in list(self.observers):
                 self._notify(observer, state, info)
         return info
@@ -205,6 +249,8 @@ class TeachingDaemon:
     def _cmd_start(self, type: str, facts=None) -> dict:  # noqa: A002 - protocol field name
         with self._lock:
             self.machine.require_idle("start")
+            if not _finite_state(self.world.state(count_beans=False)):  # never record a broken world
+                raise CommandRejected(f"start: {self._end_non_finite('the world state is non-finite')}; start again")
             index = self.manifest.next_index()
             path = self.demos_dir / f"{index:03d}.mcap"
             world = self.world
@@ -331,6 +377,10 @@ class TeachingDaemon:
             rows = np.asarray(waypoints, dtype=float)
             if frame == "object":
                 rows = np.hstack((rows[:, :1], _object_to_base(self.world.object_frame, rows[:, 1:])))
+                far = np.abs(rows[:, 1:4]).max()
+                if far > WORKSPACE_HALF_WIDTH:
+                    raise ValueError(f"waypoints in the object frame reach {far:.3g} m from the base, outside "
+                                     f"the workspace (at most {WORKSPACE_HALF_WIDTH} m along each axis)")
             start = self._last_target
             if start is None or self.world.hand.target is None:
                 start = self.world.state(count_beans=False).tool_pose_base
@@ -342,7 +392,7 @@ class TeachingDaemon:
     def _cmd_settle(self, seconds: float, pace: str | None = None) -> dict:
         n = max(1, int(round(seconds / self.world.time_step)))
         self._last_target = None
-        return self._run_targets([None] * n, pace or self.pace)
+        return self._run_targets([None] * n, pace or self.pace, cmd="settle")
 
     def _cmd_release(self) -> dict:
         with self._lock:
@@ -398,6 +448,19 @@ class TeachingDaemon:
             self.manifest.save()
             self._lock_file.close()
             return interrupted
+
+
+class NonFiniteWorld(Exception):
+    """The world's state holds NaN or an infinity."""
+
+
+def _finite_state(state) -> bool:
+    """Whether every per-step value of ``state`` is finite: one dot product
+    of the packed (41,) array (about 1 µs; NaN and infinities propagate)."""
+    packed = state.packed
+    if packed is None:
+        packed = np.concatenate((state.q, state.qd, state.effort, state.tool_pose_base, state.tool_pose_object))
+    return math.isfinite(packed.dot(packed))
 
 
 def _object_to_base(object_frame, poses: np.ndarray) -> np.ndarray:

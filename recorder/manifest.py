@@ -12,9 +12,15 @@
 Statuses: ``recording`` (file still ``.part``), ``complete`` (ended by the
 teacher), ``discarded`` (the teacher discarded it; the file is kept),
 ``interrupted`` (closed cleanly by SIGTERM, Ctrl-C or shutdown before its
-end), ``recovered`` (rewritten from a crashed ``.part``). Only ``complete``
+end), ``recovered`` (rewritten from a crashed ``.part``), ``failed`` (ended
+by the daemon when the simulation became non-finite; the file holds the
+samples before that, the world was rebuilt). Only ``complete``
 demonstrations are ``usable`` by default; a person may set ``usable`` on an
 interrupted or recovered one by editing the file.
+
+Reading checks every field (``recorder.manifest_checks``): a damaged or
+mistyped manifest is a one-line error naming the file, entry and field, and
+no entry's ``file`` may lead out of the session directory.
 
 Every write goes to a temporary file that is fsynced and renamed over the
 manifest, so a crash leaves either the old or the new manifest, never half.
@@ -28,10 +34,11 @@ import tempfile
 from pathlib import Path
 
 from klfd.errors import UserError
+from recorder.manifest_checks import check_entries, check_session_facts
 
 FORMAT = "klfd.session_manifest"
 VERSION = 1
-STATUSES = ("recording", "complete", "discarded", "interrupted", "recovered")
+STATUSES = ("recording", "complete", "discarded", "interrupted", "recovered", "failed")
 
 
 class SessionManifest:
@@ -61,10 +68,14 @@ class SessionManifest:
             raise UserError(f"{path}: 'format' is not {FORMAT!r}")
         if data.get("version") != VERSION:
             raise UserError(f"{path}: unknown manifest version {data.get('version')!r}, expected {VERSION}")
+        unknown = sorted(set(data) - {"format", "version", "session", "demos"})
+        if unknown:
+            raise UserError(f"{path}: unknown key {unknown[0]!r} (expected format, version, session, demos)")
         demos = data.get("demos")
-        if not isinstance(demos, list) or not all(isinstance(d, dict) and "index" in d for d in demos):
-            raise UserError(f"{path}: 'demos' must be a list of objects with an 'index'")
-        return cls(directory, data.get("session") or {}, demos)
+        check_entries(path, demos, STATUSES)
+        session = data.get("session") or {}
+        check_session_facts(path, session)
+        return cls(directory, session, demos)
 
     def entry(self, index: int) -> dict | None:
         for demo in self.demos:

@@ -49,6 +49,13 @@ MAX_REQUEST_BYTES = 1 << 20
 MAX_WAYPOINTS = 20_000
 MAX_SEGMENT_SECONDS = 600.0
 """Longest motion one hand or settle request may ask for, in simulated seconds."""
+WORKSPACE_HALF_WIDTH = 2.0
+"""Metres: every hand waypoint position component (base or object frame)
+and every ``reset`` goal coordinate must lie within this of the origin. The
+arm reaches about 1.3 m from its base (1.6 m with the tool) and goal objects
+stand within 2 m (``recorder.session_config``), so nothing the arm can do
+lies outside; a target far beyond it only saturates the hand's force, and a
+huge one (1e308) turns the physics into NaN."""
 
 DEMO_TYPES = {"trajectory": "trajectory", "keyframe": "keyframe", "hybrid": "hybrid",
               "td": "trajectory", "kd": "keyframe", "hd": "hybrid"}
@@ -81,10 +88,23 @@ class Request:
     id: object = None
 
 
-def _number(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+def _number(value, what: str, low: float | None = None, high: float | None = None, unit: str = "") -> float:
+    """``value`` as a float, finite and (when given) within ``[low, high]``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ProtocolError(f"{what}: expected a finite number, got {value!r}"[:200])
-    return float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise ProtocolError(f"{what}: expected a finite number, got an integer of {len(str(value))} digits") from None
+    if not math.isfinite(number):
+        raise ProtocolError(f"{what}: expected a finite number, got {value!r}"[:200])
+    if (low is not None and number < low) or (high is not None and number > high):
+        raise ProtocolError(f"{what}: expected {low:g} to {high:g}{unit}, got {number:.6g}")
+    return number
+
+
+def _position(value, what: str) -> float:
+    return _number(value, what, -WORKSPACE_HALF_WIDTH, WORKSPACE_HALF_WIDTH, " m")
 
 
 def _check_waypoints(value) -> list[list[float]]:
@@ -97,7 +117,9 @@ def _check_waypoints(value) -> list[list[float]]:
     for i, row in enumerate(value):
         if not isinstance(row, list) or len(row) != 8:
             raise ProtocolError(f"hand.waypoints[{i}]: expected [t, px, py, pz, qx, qy, qz, qw]")
-        numbers = [_number(x, f"hand.waypoints[{i}]") for x in row]
+        numbers = [_number(row[0], f"hand.waypoints[{i}] time", 0.0, MAX_SEGMENT_SECONDS, " s")]
+        numbers += [_position(x, f"hand.waypoints[{i}] position") for x in row[1:4]]
+        numbers += [_number(x, f"hand.waypoints[{i}] quaternion", -1.5, 1.5) for x in row[4:]]
         if numbers[0] <= previous or numbers[0] < 0:
             raise ProtocolError(f"hand.waypoints[{i}]: time {numbers[0]} must be >= 0 and after the previous one")
         norm = math.sqrt(sum(x * x for x in numbers[4:]))
@@ -161,7 +183,7 @@ def _check_args(cmd: str, args: dict) -> dict:
         goal = args["goal_xy"]
         if not isinstance(goal, list) or len(goal) != 2:
             raise ProtocolError("reset.goal_xy: expected [x, y] in metres")
-        out["goal_xy"] = [_number(x, "reset.goal_xy") for x in goal]
+        out["goal_xy"] = [_position(x, "reset.goal_xy") for x in goal]
         seed = args.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ProtocolError(f"reset.seed: expected an integer >= 0, got {seed!r}"[:200])
@@ -181,6 +203,8 @@ def parse_request(line: bytes | str) -> Request:
         data = json.loads(line)
     except (UnicodeDecodeError, ValueError) as error:
         raise ProtocolError(f"malformed request: not JSON ({str(error)[:120]})") from None
+    except RecursionError:
+        raise ProtocolError("malformed request: nested too deeply (requests are flat objects)") from None
     if not isinstance(data, dict):
         raise ProtocolError("malformed request: expected a JSON object with a 'cmd' field")
     request_id = data.pop("id", None)

@@ -10,6 +10,18 @@ back in order. A request line longer than ``MAX_REQUEST_BYTES`` gets an error
 reply and the connection is closed (the rest of the line cannot be trusted).
 Commands from different connections are serialised by the handler
 (``TeachingDaemon.handle`` takes the world lock per step).
+
+Only complete lines are requests: bytes after the last newline when the
+client closes are answered with an error (if the client still reads) and
+never executed, ``shutdown`` included.
+
+Availability (decisions): at most ``MAX_CLIENTS`` connections are served
+at once, plus ``CONTROL_SLOTS`` kept for control (``klfd demo end`` while
+the others are taken): a connection accepted into a control slot must send
+within ``CONTROL_IDLE_SECONDS``. Any connection that sends nothing (or an
+unfinished line) for ``idle_timeout`` seconds while no request of its own
+is running is told so and closed, so clients that connect and fall silent
+cannot lock everyone out for longer than that.
 """
 
 from __future__ import annotations
@@ -24,6 +36,12 @@ from pathlib import Path
 from recorder.protocol import MAX_REQUEST_BYTES, ProtocolError, encode_message, error_reply, parse_request
 
 MAX_CLIENTS = 16
+CONTROL_SLOTS = 2
+"""Connections accepted beyond ``MAX_CLIENTS``, each with the short idle
+timeout below (a control command answers in milliseconds)."""
+IDLE_TIMEOUT_SECONDS = 120.0
+"""Default: a connection silent this long between its requests is closed."""
+CONTROL_IDLE_SECONDS = 5.0
 
 
 def loopback_host(host: str) -> str:
@@ -42,15 +60,23 @@ def loopback_host(host: str) -> str:
 class _Handler(socketserver.StreamRequestHandler):
     def handle(self) -> None:
         server = self.server
+        idle = server.idle_seconds_of(self.request)
+        self.connection.settimeout(idle)
         while not server.stopping.is_set():
             try:
                 line = self.rfile.readline(MAX_REQUEST_BYTES + 1)
+            except TimeoutError:
+                self._send(error_reply(None, f"no complete request for {idle:g} s; connection closed"))
+                return
             except (ConnectionError, OSError):
                 return
             if not line:
                 return
             if len(line) > MAX_REQUEST_BYTES:
                 self._send(error_reply(None, f"request exceeds the limit of {MAX_REQUEST_BYTES} bytes; connection closed"))
+                return
+            if not line.endswith(b"\n"):  # the client closed its side in the middle of a line
+                self._send(error_reply(None, "request without its newline at the end of the connection; not executed"))
                 return
             if not line.strip():
                 continue
@@ -80,11 +106,13 @@ class _ServerMixin:
     allow_reuse_address = True
     block_on_close = False
 
-    def setup_control(self, handler) -> None:
+    def setup_control(self, handler, idle_timeout: float) -> None:
         self.handler = handler
+        self.idle_timeout = idle_timeout
         self.stopping = threading.Event()
         self.replied_shutdown = threading.Event()
         self._active: set[int] = set()
+        self._control: set[int] = set()
         self._active_lock = threading.Lock()
 
     def verify_request(self, request, client_address) -> bool:
@@ -92,15 +120,26 @@ class _ServerMixin:
             if len(self._active) < MAX_CLIENTS:
                 self._active.add(id(request))
                 return True
+            if len(self._control) < CONTROL_SLOTS:
+                self._control.add(id(request))
+                return True
         try:
-            request.sendall(encode_message(error_reply(None, f"too many clients (at most {MAX_CLIENTS})")))
+            request.sendall(encode_message(error_reply(
+                None, f"too many clients (at most {MAX_CLIENTS} and {CONTROL_SLOTS} for control)")))
         except OSError:
             pass
         return False
 
+    def idle_seconds_of(self, request) -> float:
+        """The idle timeout of a connection: short in a control slot."""
+        with self._active_lock:
+            control = id(request) in self._control
+        return min(self.idle_timeout, CONTROL_IDLE_SECONDS) if control else self.idle_timeout
+
     def shutdown_request(self, request) -> None:
         with self._active_lock:
             self._active.discard(id(request))
+            self._control.discard(id(request))
         super().shutdown_request(request)
 
 
@@ -120,9 +159,11 @@ class ControlServer:
     """Serves ``handler(Request) -> reply dict`` on a loopback port or a Unix socket.
 
     ``port=0`` picks a free port; :attr:`address` gives the one bound.
+    ``idle_timeout``: seconds a connection may stay silent between requests.
     """
 
-    def __init__(self, handler, *, host: str = "127.0.0.1", port: int | None = None, socket_path=None) -> None:
+    def __init__(self, handler, *, host: str = "127.0.0.1", port: int | None = None, socket_path=None,
+                 idle_timeout: float = IDLE_TIMEOUT_SECONDS) -> None:
         if (port is None) == (socket_path is None):
             raise ValueError("ControlServer: give exactly one of port or socket_path")
         if socket_path is not None:
@@ -145,7 +186,9 @@ class ControlServer:
                 self._server.server_close()
                 raise RuntimeError(f"bound to non-loopback address {bound[0]}")
             self.address = (bound[0], bound[1])
-        self._server.setup_control(handler)
+        if not idle_timeout > 0:
+            raise ValueError(f"idle_timeout: expected seconds > 0, got {idle_timeout}")
+        self._server.setup_control(handler, float(idle_timeout))
         self.replied_shutdown = self._server.replied_shutdown
         self.socket_path = None if socket_path is None else Path(socket_path)
         self._thread: threading.Thread | None = None

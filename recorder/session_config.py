@@ -213,6 +213,32 @@ def _checked(source: str, table: dict, checks: dict, prefix: str, allowed_tables
     return out
 
 
+def session_fact_problem(facts: dict) -> str | None:
+    """What is wrong with session facts as a manifest stores them
+    (:meth:`SessionConfig.to_dict`, or a subset of it), or None: the same
+    checks as a session file, plus ``source`` (a string)."""
+    for key, value in facts.items():
+        if key == "source":
+            problem = None if isinstance(value, str) else f"key 'source': expected a string, got {value!r}"
+        elif key == "teacher":
+            if not isinstance(value, dict):
+                return f"key 'teacher': expected a table, got {value!r}"
+            problem = _problem(value, _TEACHER_CHECKS, "teacher.")
+        else:
+            problem = _problem({key: value}, _CHECKS, "")
+        if problem:
+            return problem
+    return None
+
+
+def _problem(table: dict, checks: dict, prefix: str) -> str | None:
+    try:
+        _checked("", table, checks, prefix)
+    except UserError as error:
+        return str(error).removeprefix(": ")
+    return None
+
+
 def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherConfig:
     if not isinstance(table, dict):
         raise UserError(f"{source}: key '{prefix}': expected a table")

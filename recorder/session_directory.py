@@ -11,6 +11,11 @@ and marked ``recovered``, not usable, in the manifest; finished files are
 never touched. Manifest entries still at ``recording`` whose file was closed
 (a crash between the rename and the manifest update) become ``recovered``
 too, or ``interrupted`` with a note when the file is missing.
+
+Nothing is written through a symbolic link that leads out of the session
+(:func:`refuse_links_out`: ``demos/`` or ``model/`` linked elsewhere is an
+error naming the link), and a session's facts are never changed under
+recorded demonstrations (:func:`check_same_session`).
 """
 
 from __future__ import annotations
@@ -23,6 +28,34 @@ from pathlib import Path
 from recorder.manifest import SessionManifest
 from recorder.mcap_writer import PART_SUFFIX
 from recorder.recovery import RecoveryResult, recover_partial
+
+
+def refuse_links_out(directory, *names: str) -> None:
+    """Raise ValueError if ``directory/name`` (for each name, e.g. ``demos``
+    or ``model``) is a symbolic link, or lies behind one, whose target is
+    outside ``directory``."""
+    root = Path(directory).resolve()
+    for name in names:
+        path = Path(directory) / name
+        target = path.resolve()
+        if target != root and root not in target.parents:
+            raise ValueError(f"{path}: a symbolic link out of the session directory (to {target}); "
+                             "refusing to write through it, make it a plain folder")
+
+
+IGNORED_FACTS = ("source",)
+"""Session facts that may differ between two runs of one session (the
+session file's path as typed)."""
+
+
+def check_same_session(directory, recorded: dict, new: dict) -> None:
+    """Raise ValueError naming the first fact that differs between the
+    manifest's session facts ``recorded`` and ``new`` (facts only one side
+    has are not compared)."""
+    for key in sorted(set(recorded) & set(new)):
+        if key not in IGNORED_FACTS and recorded[key] != new[key]:
+            raise ValueError(f"{directory}: recorded under other session facts ({key!r} is {recorded[key]!r} "
+                             f"in manifest.json, {new[key]!r} now); teach into a new directory"[:400])
 
 
 def lock_directory(directory: Path):

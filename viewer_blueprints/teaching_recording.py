@@ -72,6 +72,7 @@ _STATE_OF_EVENT = {
     "end": "idle",
     "discard": "idle",
     "interrupted": "idle",
+    "failed": "idle",
 }
 
 
