@@ -121,7 +121,10 @@ class TeachingDaemon:
     def _build_world(config):
         from recorder.world import TeachingWorld  # noqa: PLC0415 - pybullet only when a daemon runs
 
-        return TeachingWorld(config)
+        try:
+            return TeachingWorld(config)
+        except ValueError as error:  # e.g. a goal out of the arm's reach
+            raise WorldBuildError(str(error)) from None
 
     # ------------------------------------------------------------- dispatching
     def handle(self, request: Request) -> dict:
@@ -448,6 +451,10 @@ class TeachingDaemon:
             self.manifest.save()
             self._lock_file.close()
             return interrupted
+
+
+class WorldBuildError(ValueError):
+    """The world of a configuration cannot be built (the message says why)."""
 
 
 class NonFiniteWorld(Exception):

@@ -239,6 +239,17 @@ def _problem(table: dict, checks: dict, prefix: str) -> str | None:
     return None
 
 
+def goal_error(config: SessionConfig, goal_xy, error: Exception) -> UserError:
+    """A world that could not be built (or reset) at ``goal_xy`` as a
+    one-line error naming the session file and the key that holds the goal."""
+    goal = tuple(float(v) for v in goal_xy)
+    keys = [f"teaching_goals[{i}]" for i, g in enumerate(config.teaching_goals) if tuple(g) == goal]
+    if tuple(config.evaluation_goal) == goal:
+        keys.append("evaluation_goal")
+    where = f"key '{keys[0]}' {list(goal)}" if keys else f"goal {list(goal)}"
+    return UserError(f"{config.source or '<session>'}: {where}: {str(error).splitlines()[0] if str(error) else error!r}"[:400])
+
+
 def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherConfig:
     if not isinstance(table, dict):
         raise UserError(f"{source}: key '{prefix}': expected a table")

@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from recorder.client import DaemonClient, address_from_directory
-from recorder.session_config import SessionConfig
+from klfd.errors import UserError
+from recorder.client import DaemonClient, DaemonError, address_from_directory
+from recorder.session_config import SessionConfig, goal_error
 
 EVENT_REQUESTS = {
     "keyframe": ("keyframe", {}),
@@ -130,7 +131,7 @@ class _DaemonProcess:
         deadline = time.monotonic() + 120
         while not address_file.exists():
             if self.process.poll() is not None:
-                raise RuntimeError(f"klfd daemon exited: {self.process.stderr.read().decode().strip()[-500:]}")
+                raise UserError(f"klfd daemon exited: {self.process.stderr.read().decode().strip()[-500:]}")
             if time.monotonic() > deadline:
                 self.process.kill()
                 raise RuntimeError("klfd daemon did not start within 120 s")
@@ -145,8 +146,19 @@ class _DaemonProcess:
             self.process.wait(timeout=30)
 
 
+def check_teaching_directory(out_dir: Path, append: bool) -> None:
+    """Refuse to teach into a directory that already holds a session unless
+    ``append`` (the daemon then checks that the session facts match)."""
+    demos = out_dir / "demos"
+    recorded = sorted(p.name for p in demos.iterdir()) if demos.is_dir() else []
+    if not append and ((out_dir / "manifest.json").exists() or recorded):
+        raise UserError(f"{out_dir}: already holds a session ({len(recorded)} files in demos/); choose a new "
+                        "directory, or --append to add demonstrations taught with the same session settings")
+
+
 def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = False, small: bool = False,
-                  progress: bool = True, attach=None, live_recording: bool = True) -> TeachSummary:
+                  progress: bool = True, attach=None, live_recording: bool = True,
+                  append: bool = False) -> TeachSummary:
     """Teach every demonstration of ``config`` into ``out_dir``.
 
     ``subprocess_daemon``: run the daemon as a `klfd daemon` subprocess
@@ -154,22 +166,28 @@ def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = F
     thread in this process; it writes its own ``teach.rrd`` unless
     ``live_recording`` is False. ``attach(daemon)``: called with the
     in-process daemon before teaching, e.g. to add observers (the live
-    ``teach.rrd``). Returns a :class:`TeachSummary`.
+    ``teach.rrd``). ``append``: add to a directory that already holds a
+    session with the same facts (default: refuse, naming the directory).
+    Returns a :class:`TeachSummary`.
     """
     from recorder.teacher import Variation, teacher_script  # noqa: PLC0415
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    check_teaching_directory(out_dir, append)
     plan = config.demo_plan()
     server = daemon = process = None
     if subprocess_daemon:
+        out_dir.mkdir(parents=True, exist_ok=True)
         process = _DaemonProcess(out_dir, Path(config.source), small, live_recording)
         client = DaemonClient(port=process.port)
     else:
-        from recorder.daemon import TeachingDaemon  # noqa: PLC0415
+        from recorder.daemon import TeachingDaemon, WorldBuildError  # noqa: PLC0415
         from recorder.server import ControlServer  # noqa: PLC0415
 
-        daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast")
+        try:
+            daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast")
+        except WorldBuildError as error:
+            raise goal_error(config, plan[0]["goal_xy"], error) from None
         try:
             if attach is not None:
                 attach(daemon)
@@ -187,7 +205,10 @@ def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = F
         fresh = True
         for item in plan:
             if not (fresh and tuple(item["goal_xy"]) == plan[0]["goal_xy"] and item["world_seed"] == plan[0]["world_seed"]):
-                client.call("reset", goal_xy=list(item["goal_xy"]), seed=item["world_seed"])
+                try:
+                    client.call("reset", goal_xy=list(item["goal_xy"]), seed=item["world_seed"])
+                except DaemonError as error:
+                    raise goal_error(config, item["goal_xy"], error) from None
             fresh = False
             status = client.call("status")
             frame = (np.array(status["object_frame"][0]), np.array(status["object_frame"][1]))

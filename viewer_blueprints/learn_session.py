@@ -31,6 +31,11 @@ numbers, "determined empirically"):
   times (keyframe demonstrations, §4.3);
 - no cluster distance threshold (the paper's plain connected components).
 
+Earlier results (models, ``learn.rrd`` and its blueprints) are moved into
+``DIR/earlier/N/`` before the new ones are written
+(``recorder.earlier_results``), and ``model/`` may not be a symbolic link
+out of the session.
+
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
 keyframe session skips it and says why (§6 compares on trajectories only).
@@ -45,6 +50,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from klfd.errors import UserError
+from recorder.earlier_results import describe_kept, keep_earlier
+from recorder.session_directory import refuse_links_out
+
+LEARN_OUTPUTS = ("model/klfd.spd.json", "model/gmm_gmr.json", "learn.rrd", "learn.rbl", "learn.*.rbl")
+"""Files ``klfd learn`` writes (relative to the session directory)."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +91,7 @@ class LearnResult:
     gmm_skipped: str | None = None
     written: list[Path] = field(default_factory=list)
     seconds: dict = field(default_factory=dict)
+    kept: Path | None = None                           # DIR/earlier/N/ holding the results this run replaced
 
     def summary_lines(self) -> list[str]:
         """The short printed summary."""
@@ -98,6 +109,9 @@ class LearnResult:
         else:
             lines.append(f"GMM+GMR: skipped ({self.gmm_skipped})")
         lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.seconds.items()))
+        kept = describe_kept(self.directory, self.kept)
+        if kept:
+            lines.append(kept)
         lines.append("wrote " + ", ".join(str(p) for p in self.written))
         return lines
 
@@ -206,12 +220,12 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.seconds["GMM+GMR"] = time.perf_counter() - clock
 
     models = directory / "model"
+    refuse_links_out(directory, "model")
+    result.kept = keep_earlier(directory, LEARN_OUTPUTS)
     models.mkdir(exist_ok=True)
     result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
-    elif (models / "gmm_gmr.json").exists():
-        result.notes.append(f"{models / 'gmm_gmr.json'}: left from an earlier run, not updated ({result.gmm_skipped})")
     if settings.write_recording:
         clock = time.perf_counter()
         result.written += write_learning_recording(directory, result, settings)

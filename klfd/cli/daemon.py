@@ -22,6 +22,8 @@ then, in another shell:
 
 
 def configure(parser) -> None:
+    from recorder.server import IDLE_TIMEOUT_SECONDS
+
     parser.add_argument("--out", required=True, metavar="DIR", help="session directory (created if missing)")
     parser.add_argument("--session", metavar="FILE", help="session TOML (skill, goals, beans, time step)")
     parser.add_argument("--small", action="store_true", help="apply the session's [small] overrides")
@@ -34,6 +36,8 @@ def configure(parser) -> None:
     parser.add_argument("--pace", choices=("realtime", "fast"), default="realtime",
                         help="default pacing of hand streams (realtime for people, fast for scripts)")
     parser.add_argument("--no-rrd", action="store_true", help="do not write the live DIR/teach.rrd")
+    parser.add_argument("--idle-timeout", type=float, default=IDLE_TIMEOUT_SECONDS, metavar="SECONDS",
+                        help=f"close a connection silent this long between requests (default {IDLE_TIMEOUT_SECONDS:g})")
     parser.add_argument("--viewer", metavar="URL", default=None,
                         help="also stream live to a Rerun viewer on 127.0.0.1 (rerun+http://127.0.0.1:PORT/proxy)")
 
@@ -70,13 +74,20 @@ def run(args) -> int:
     from pathlib import Path
 
     from recorder.client import ADDRESS_FILE, DEFAULT_PORT
-    from recorder.daemon import TeachingDaemon
+    from recorder.daemon import TeachingDaemon, WorldBuildError
     from recorder.server import ControlServer, loopback_host
 
     host = loopback_host(args.host)
     world, session = _world_and_session(args)
     out = Path(args.out)
-    daemon = TeachingDaemon(out, world, session=session, pace=args.pace)
+    try:
+        daemon = TeachingDaemon(out, world, session=session, pace=args.pace)
+    except WorldBuildError as error:
+        if not args.session:
+            raise
+        from recorder.session_config import goal_error, load_session
+
+        raise goal_error(load_session(args.session, small=args.small), world.goal_xy, error) from None
     for result in daemon.recovered:
         print(f"klfd daemon: recovered {result.path} ({result.messages} messages, stopped at: {result.stopped_at})",
               file=sys.stderr)
@@ -87,10 +98,11 @@ def run(args) -> int:
             live = attach_teaching_recording(daemon, viewer_url=args.viewer)
             print(f"klfd daemon: live recording {live.path}", file=sys.stderr)
         if args.socket:
-            server = ControlServer(daemon.handle, socket_path=args.socket)
+            server = ControlServer(daemon.handle, socket_path=args.socket, idle_timeout=args.idle_timeout)
             address = {"socket": str(Path(args.socket).resolve())}
         else:
-            server = ControlServer(daemon.handle, host=host, port=DEFAULT_PORT if args.port is None else args.port)
+            server = ControlServer(daemon.handle, host=host, port=DEFAULT_PORT if args.port is None else args.port,
+                                   idle_timeout=args.idle_timeout)
             address = {"host": server.address[0], "port": server.address[1]}
     except BaseException:
         daemon.close("could not listen")

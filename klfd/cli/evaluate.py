@@ -7,11 +7,15 @@ demonstrations are replayed at their own teaching locations, three times
 each (the paper's 18-sample reference row). Every trial resets the beans
 with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and
 DIR/evaluate.rrd (+ .rbl), and prints a table like the paper's Table 1.
+Results of an earlier evaluation are moved into DIR/earlier/N/ first.
 """
 
 from __future__ import annotations
 
 HELP = "replay learned skills at a held-out goal and measure them"
+
+EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl")
+"""Files ``klfd evaluate`` writes; earlier ones are kept in DIR/earlier/N/ (recorder.earlier_results)."""
 
 EXAMPLES = """examples:
   klfd evaluate runs/scoop                       # demos x3, klfd and gmm_gmr x10, all cores
@@ -60,6 +64,7 @@ def run(args) -> int:
     from evaluation.report import format_table, metrics_frame, write_metrics
     from evaluation.session_plan import default_methods, parse_methods, plan_session
     from klfd.errors import UserError
+    from recorder.earlier_results import describe_kept, keep_earlier
 
     methods = parse_methods(args.methods) if args.methods else default_methods(args.directory)
     if args.beans is not None and args.beans < 0:
@@ -71,6 +76,9 @@ def run(args) -> int:
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
     results = run_trials(plan.specs, workers=args.workers, dask_address=args.dask, progress=not args.quiet)
     frame = metrics_frame([r.row for r in results])
+    kept = describe_kept(plan.directory, keep_earlier(plan.directory, EVALUATE_OUTPUTS))
+    if kept:
+        print(f"klfd evaluate: {kept}", file=sys.stderr)
     written = list(write_metrics(frame, plan.directory))
     print(format_table(frame))
     for _, row in frame[~frame["completed"]].iterrows():

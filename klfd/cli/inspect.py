@@ -1,7 +1,10 @@
 """Summarise what is in a session directory, an MCAP demonstration or a model file.
 
 - a session directory: its facts, every demonstration with status, samples,
-  keyframes and beans, and which models and recordings exist;
+  keyframes and beans, and which models and recordings exist; every listed
+  file is opened and checked (readable summary, its joint-state count
+  against the manifest's), and each problem is printed as one line on
+  stderr (exit code 1);
 - ``NNN.mcap``: channels with message counts, metadata records, attachments
   (or that the file has no summary, i.e. it was not closed);
 - ``*.spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
@@ -10,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from klfd.errors import UserError
@@ -34,17 +38,16 @@ def run(args) -> int:
     if not path.exists():
         raise UserError(f"{path}: no such file or directory")
     if path.is_dir():
-        _inspect_session(path)
-    elif path.suffix == ".mcap":
-        _inspect_mcap(path)
-    elif path.suffix == ".json":
+        return _inspect_session(path)
+    if path.suffix == ".mcap":
+        return _inspect_mcap(path)
+    if path.suffix == ".json":
         _inspect_model(path)
-    else:
-        raise UserError(f"{path}: expected a session directory, a .mcap file or a model .json")
-    return 0
+        return 0
+    raise UserError(f"{path}: expected a session directory, a .mcap file or a model .json")
 
 
-def _inspect_session(directory: Path) -> None:
+def _inspect_session(directory: Path) -> int:
     from recorder.manifest import SessionManifest
 
     manifest = SessionManifest.load(directory)
@@ -54,29 +57,72 @@ def _inspect_session(directory: Path) -> None:
     print(f"session {directory}: skill {facts.get('skill', '?')}, {len(manifest.demos)} demonstrations")
     for key in sorted(k for k in facts if k != "skill"):
         print(f"  {key}: {facts[key]}")
-    print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file")
+    print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file (checked)")
+    problems = []
+    listed = set()
     for demo in manifest.demos:
+        relative = demo.get("file", f"demos/{demo['index']:03d}.mcap")
+        listed.add(relative)
+        check = _check_demo_file(directory / relative, demo)
+        if check != "ok":
+            problems.append(f"{directory / relative}: {check}")
         print(f"  {demo['index']:5d}  {str(demo.get('demo_type', '?')):10}  {str(demo.get('status', '?')):11}  "
               f"{str(demo.get('usable', '?')):6}  {demo.get('samples', '?')!s:>7}  {demo.get('keyframes', '?')!s:>9}  "
-              f"{demo.get('file', '')}")
+              f"{relative} ({check})")
+    demos_dir = directory / "demos"
+    for path in sorted(demos_dir.glob("*.mcap*")) if demos_dir.is_dir() else []:
+        if f"demos/{path.name}" not in listed:
+            problems.append(f"{path}: not listed in the manifest"
+                            + (" (a partial file; start the daemon on this directory to recover it)"
+                               if path.name.endswith(".part") else ""))
     for name in SESSION_FILES:
         target = directory / name
         state = f"{target.stat().st_size / 1e6:.2f} MB" if target.exists() else "absent"
         print(f"  {name:20} {state}")
+    for problem in problems:
+        print(f"klfd inspect: {problem}", file=sys.stderr)
+    return 1 if problems else 0
 
 
-def _inspect_mcap(path: Path) -> None:
+def _open_summary(path: Path, stream):
+    """(reader, summary) of an MCAP file, or raise UserError in one line."""
     from mcap.reader import make_reader
 
-    with open(path, "rb") as stream:
+    try:
         reader = make_reader(stream)
-        try:
-            summary = reader.get_summary()
-        except Exception as error:  # noqa: BLE001 - any failure means the summary is unreadable
-            raise UserError(f"{path}: unreadable MCAP summary ({type(error).__name__}); the file was not closed "
-                            "cleanly, restart the daemon on its session to recover it") from None
-        if summary is None or summary.statistics is None:
-            raise UserError(f"{path}: no MCAP summary (the file was not closed cleanly)")
+        summary = reader.get_summary()
+    except Exception as error:  # noqa: BLE001 - any failure means the file cannot be read as MCAP
+        detail = str(error).splitlines()[0][:120] if str(error) else type(error).__name__
+        if path.stat().st_size == 0:
+            raise UserError(f"{path}: empty file, not an MCAP recording") from None
+        raise UserError(f"{path}: not a readable MCAP file ({detail}); a file the daemon did not close is "
+                        "recovered by starting the daemon on its session again") from None
+    if summary is None or summary.statistics is None:
+        raise UserError(f"{path}: no MCAP summary (the file was not closed cleanly)")
+    return reader, summary
+
+
+def _check_demo_file(path: Path, entry: dict) -> str:
+    """"ok", or what is wrong with a listed demonstration file."""
+    if not path.is_file():
+        return "missing"
+    try:
+        with open(path, "rb") as stream:
+            _, summary = _open_summary(path, stream)
+    except UserError as error:
+        return str(error).split(": ", 1)[-1]
+    joint_channels = [cid for cid, c in summary.channels.items() if c.topic == "/joint_states"]
+    samples = sum(summary.statistics.channel_message_counts.get(cid, 0) for cid in joint_channels)
+    if not joint_channels or samples == 0:
+        return "no /joint_states messages"
+    if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
+        return f"{samples} joint-state samples, the manifest says {entry['samples']}"
+    return "ok"
+
+
+def _inspect_mcap(path: Path) -> int:
+    with open(path, "rb") as stream:
+        reader, summary = _open_summary(path, stream)
         statistics = summary.statistics
         print(f"{path}: {statistics.message_count} messages, "
               f"{(statistics.message_end_time - statistics.message_start_time) * 1e-9:.2f} s")
@@ -84,10 +130,14 @@ def _inspect_mcap(path: Path) -> None:
             schema = summary.schemas.get(channel.schema_id)
             count = statistics.channel_message_counts.get(channel_id, 0)
             print(f"  {channel.topic:24} {schema.name if schema else '?':32} {count:7d}")
-        for record in reader.iter_metadata():
-            print(f"  metadata {record.name}: {json.dumps(dict(record.metadata))[:300]}")
-        for attachment in reader.iter_attachments():
-            print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
+        try:
+            for record in reader.iter_metadata():
+                print(f"  metadata {record.name}: {json.dumps(dict(record.metadata))[:300]}")
+            for attachment in reader.iter_attachments():
+                print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
+        except Exception as error:  # noqa: BLE001 - a summary pointing at damaged records
+            raise UserError(f"{path}: damaged metadata or attachment records ({type(error).__name__})") from None
+    return 0
 
 
 def _inspect_model(path: Path) -> None:

@@ -14,6 +14,7 @@ EXAMPLES = """examples:
   klfd teach sessions/place.toml --out runs/place-small --small      # few beans, short demos
   klfd teach sessions/scoop.toml --out runs/scoop-200 --beans 200     # a lighter bowl
   klfd teach sessions/pour.toml --out runs/pour --subprocess         # daemon as a separate process
+  klfd teach sessions/scoop.toml --out runs/scoop --append           # more demonstrations, same settings
 """
 
 
@@ -27,6 +28,8 @@ def configure(parser) -> None:
                         help="run the daemon as a 'klfd daemon' subprocess (default: a server thread)")
     parser.add_argument("--no-rrd", action="store_true", help="do not write the live DIR/teach.rrd")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--append", action="store_true",
+                        help="add to a DIR that already holds a session, if it was taught with the same settings")
 
 
 def run(args) -> int:
@@ -48,7 +51,8 @@ def run(args) -> int:
 
         attach = attach_teaching_recording
     summary = teach_session(config, args.out, subprocess_daemon=args.subprocess, small=args.small,
-                            progress=not args.quiet, attach=attach, live_recording=not args.no_rrd)
+                            progress=not args.quiet, attach=attach, live_recording=not args.no_rrd,
+                            append=args.append)
     for demo in summary.demos:
         print(f"demo {demo['index']:3d}  {demo['demo_type']:10s}  location {demo['location']}  "
               f"goal ({demo['goal_xy'][0]:.3f}, {demo['goal_xy'][1]:.3f})  {demo['status']:9s}  "
