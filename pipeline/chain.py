@@ -18,6 +18,11 @@ partial session directory; it is moved aside to ``DIR/<skill>.incomplete-N``
 (recordings are never deleted or overwritten) and the stage runs afresh.
 Learning, evaluation and the letters experiment rewrite their own outputs
 through temporary names, so they simply run again.
+
+Interrupts (:mod:`pipeline.interrupts`): Ctrl-C stops the chain even when
+the process inherited SIGINT ignored or a stage swallowed the
+``KeyboardInterrupt``; the stage it interrupted is recorded as failed
+("interrupted"), never as done.
 """
 
 from __future__ import annotations
@@ -28,11 +33,14 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from klfd.errors import UserError
+from pipeline.interrupts import ChainInterrupts
 from pipeline.ledger import Ledger
 
 SKILLS = ("scoop", "pour", "place")
 REPOSITORY = Path(__file__).resolve().parents[1]
 DEFAULT_SESSIONS = REPOSITORY / "sessions"
+INTERRUPTED = 130
+"""Exit code of a ``klfd`` command stopped by Ctrl-C (``klfd.cli.main``)."""
 
 
 @dataclass(frozen=True)
@@ -134,8 +142,24 @@ def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, 
     run_dir.mkdir(parents=True, exist_ok=True)
     ledger = Ledger.open(run_dir)
     stages = plan(run_dir, profile, sessions_dir, skills)
+    with ChainInterrupts() as interrupts:
+        _run_stages(profile, stages, ledger, interrupts, klfd_main, debug)
+        heading = f"[{len(stages) + 1}/{len(stages) + 1}] report"
+        started = time.perf_counter()
+        paths = write_report(run_dir, profile, ledger.stages, skills)
+        interrupts.check()
+    print(f"{heading}: {', '.join(str(p) for p in paths)} in {time.perf_counter() - started:.1f} s",
+          file=sys.stderr, flush=True)
+    return ledger.stages
+
+
+def _run_stages(profile: Profile, stages, ledger: Ledger, interrupts: ChainInterrupts, klfd_main,
+                debug: bool) -> None:
+    """Every stage not done yet, in order; an interrupt (even one a stage
+    swallowed) stops the chain after the stage, which is not marked done."""
     parameters_of = {stage.name: {"argv": list(stage.argv), "profile": asdict(profile)} for stage in stages}
     for number, stage in enumerate(stages, start=1):
+        interrupts.check()
         parameters = parameters_of[stage.name]
         heading = f"[{number}/{len(stages) + 1}] {stage.name}"
         if ledger.is_done(stage.name, parameters):
@@ -148,16 +172,17 @@ def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, 
                       file=sys.stderr, flush=True)
         print(f"{heading}: klfd {' '.join(stage.argv)}", file=sys.stderr, flush=True)
         started = time.perf_counter()
-        code = klfd_main(list(stage.argv) + (["--debug"] if debug else []))
+        try:
+            code = klfd_main(list(stage.argv) + (["--debug"] if debug else []))
+        except KeyboardInterrupt:
+            code = INTERRUPTED
         seconds = time.perf_counter() - started
+        if code == INTERRUPTED or interrupts.received.is_set():
+            ledger.mark_failed(stage.name, parameters, "interrupted")
+            print(f"{heading}: interrupted; run the same command again to resume here", file=sys.stderr, flush=True)
+            raise KeyboardInterrupt
         if code != 0:
             ledger.mark_failed(stage.name, parameters, f"exit code {code}")
             raise UserError(f"stage {stage.name} failed (exit code {code}); fix it and run again to resume there")
         ledger.mark_done(stage.name, parameters, seconds)
         print(f"{heading}: done in {seconds:.1f} s", file=sys.stderr, flush=True)
-    heading = f"[{len(stages) + 1}/{len(stages) + 1}] report"
-    started = time.perf_counter()
-    paths = write_report(run_dir, profile, ledger.stages, skills)
-    print(f"{heading}: {', '.join(str(p) for p in paths)} in {time.perf_counter() - started:.1f} s",
-          file=sys.stderr, flush=True)
-    return ledger.stages

@@ -19,16 +19,19 @@ pytestmark = pytest.mark.slow
 SKILLS = ("scoop", "pour", "place")
 
 
-def _klfd(*args: str, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "klfd.cli.main", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, **kwargs)
+def _klfd(log: Path, *args: str, **kwargs) -> subprocess.Popen:
+    """``klfd ARGS`` with its output in ``log`` (a file, not a pipe: a pipe
+    nobody reads fills up and stalls the run)."""
+    with open(log, "w") as stream:
+        return subprocess.Popen([sys.executable, "-m", "klfd.cli.main", *args], stdout=stream,
+                                stderr=subprocess.STDOUT, text=True, **kwargs)
 
 
-def _wait_for_stage(ledger: Path, stage: str, process: subprocess.Popen, timeout: float = 300.0) -> None:
+def _wait_for_stage(ledger: Path, stage: str, process: subprocess.Popen, log: Path, timeout: float = 300.0) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if process.poll() is not None:
-            raise AssertionError(f"klfd run ended early:\n{process.stdout.read()}")
+            raise AssertionError(f"klfd run ended early:\n{log.read_text()}")
         if ledger.exists():
             stages = json.loads(ledger.read_text())["stages"]
             if stages.get(stage, {}).get("status") == "done":
@@ -39,21 +42,33 @@ def _wait_for_stage(ledger: Path, stage: str, process: subprocess.Popen, timeout
 
 @pytest.fixture(scope="module")
 def resumed_run(tmp_path_factory):
-    """A tiny run interrupted after teach-scoop, then run again to the end."""
-    run_dir = tmp_path_factory.mktemp("run") / "tiny"
-    first = _klfd("run", "--profile", "tiny", "--out", str(run_dir), start_new_session=True)
-    _wait_for_stage(run_dir / "run.json", "teach-scoop", first)
+    """A tiny run interrupted after teach-scoop, then run again to the end.
+
+    The first run starts with SIGINT ignored, as a background job of a
+    non-interactive shell (or a CI runner) inherits it: Ctrl-C must stop the
+    chain whatever the disposition it started with (pipeline/interrupts.py)."""
+    base = tmp_path_factory.mktemp("run")
+    run_dir = base / "tiny"
+    first_log, second_log = base / "first.log", base / "second.log"
+    first = _klfd(first_log, "run", "--profile", "tiny", "--out", str(run_dir), start_new_session=True,
+                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    _wait_for_stage(run_dir / "run.json", "teach-scoop", first, first_log)
     scoop_files = {p: p.stat().st_mtime_ns for p in (run_dir / "scoop" / "demos").glob("*.mcap")}
     os.killpg(first.pid, signal.SIGINT)
-    first_output, _ = first.communicate(timeout=120)
-    second = _klfd("run", "--profile", "tiny", "--out", str(run_dir))
-    second_output, _ = second.communicate(timeout=900)
-    return run_dir, first.returncode, first_output, second.returncode, second_output, scoop_files
+    first.wait(timeout=120)
+    first_stages = json.loads((run_dir / "run.json").read_text())["stages"]
+    second = _klfd(second_log, "run", "--profile", "tiny", "--out", str(run_dir))
+    second.wait(timeout=900)
+    return (run_dir, first.returncode, first_log.read_text(), second.returncode, second_log.read_text(), scoop_files,
+            first_stages)
 
 
 def test_interrupted_run_stops_and_resumes_without_redoing_completed_stages(resumed_run):
-    run_dir, first_code, first_output, second_code, second_output, scoop_files = resumed_run
-    assert first_code != 0, first_output
+    run_dir, first_code, first_output, second_code, second_output, scoop_files, first_stages = resumed_run
+    assert first_code == 130, first_output
+    assert "klfd run: interrupted" in first_output
+    assert first_stages["teach-scoop"]["status"] == "done"
+    assert all(record["status"] != "done" for name, record in first_stages.items() if name != "teach-scoop")
     assert second_code == 0, second_output
     assert "teach-scoop: done earlier, kept" in second_output
     assert scoop_files, "teach-scoop recorded no demonstration before the interruption"

@@ -1,0 +1,85 @@
+"""Ctrl-C always stops ``klfd run``: the chain's own SIGINT handler.
+
+Python turns SIGINT into ``KeyboardInterrupt`` wherever the main thread is
+when the signal is handled, and three places lose it:
+
+1. a process started with SIGINT ignored (a background job of a
+   non-interactive shell, some CI runners) never gets the default handler,
+   so Ctrl-C or ``kill -INT`` does nothing;
+2. an exception raised inside a finaliser (``__del__``, run whenever the
+   garbage collector frees a reference cycle, e.g. a Rerun
+   ``RecordingStream`` of a finished stage) is printed as "Exception
+   ignored" and dropped; the stage then runs on and returns 0;
+3. code that catches ``KeyboardInterrupt`` (or ``BaseException``) and
+   carries on.
+
+:class:`ChainInterrupts` installs a handler for the chain's duration
+(whatever the inherited disposition) that records every interrupt, raises
+``KeyboardInterrupt`` as usual, but inside a finaliser delivers the signal
+again a moment later instead (once the finaliser has returned, it raises
+where it is not dropped). The chain asks :meth:`ChainInterrupts.check`
+after every stage, so even a swallowed interrupt stops it at the next stage
+boundary and the stage is not recorded as done.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+
+REDELIVERY_SECONDS = 0.05
+"""Delay before an interrupt that arrived inside a finaliser is delivered again."""
+
+
+def _inside_finaliser(frame) -> bool:
+    while frame is not None:
+        if frame.f_code.co_name == "__del__":
+            return True
+        frame = frame.f_back
+    return False
+
+
+class ChainInterrupts:
+    """``with ChainInterrupts() as interrupts: ... interrupts.check()``.
+
+    Outside the main thread (where signal handlers cannot be set) it only
+    offers :meth:`check`, which then never raises.
+    """
+
+    def __init__(self) -> None:
+        self.received = threading.Event()
+        self._raised = False
+        self._previous = None
+        self._installed = False
+
+    def __enter__(self) -> "ChainInterrupts":
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+            self._installed = True
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+            self._installed = False
+
+    def _handle(self, signum, frame) -> None:
+        self.received.set()
+        if _inside_finaliser(frame):
+            timer = threading.Timer(REDELIVERY_SECONDS, self._deliver_again)
+            timer.daemon = True
+            timer.start()
+            return
+        self._raised = True
+        raise KeyboardInterrupt
+
+    def _deliver_again(self) -> None:
+        if self._installed and not self._raised:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def check(self) -> None:
+        """Raise ``KeyboardInterrupt`` if an interrupt arrived (even one
+        that something swallowed)."""
+        if self.received.is_set():
+            raise KeyboardInterrupt

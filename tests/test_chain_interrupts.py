@@ -1,0 +1,119 @@
+"""Ctrl-C stops ``klfd run`` in every window where Python loses it
+(pipeline/interrupts.py): inside a finaliser, swallowed by a stage, and when
+the process started with SIGINT ignored. The stages are stand-ins for the
+``klfd`` commands (the real chain runs in tests/test_pipeline.py); the
+signal, handler and ledger are real."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+import klfd.cli.main
+from pipeline.chain import PROFILES, run_chain
+
+TINY = PROFILES["tiny"]
+
+
+class _Finalised:
+    """Sends SIGINT to this process from its own finaliser, as a garbage
+    collected Rerun stream's ``__del__`` can be running when Ctrl-C comes."""
+
+    def __del__(self):
+        signal.raise_signal(signal.SIGINT)
+        deadline = time.monotonic() + 0.05
+        while time.monotonic() < deadline:  # Python code runs here, where a raised interrupt would be dropped
+            pass
+
+
+def _stages(monkeypatch, first_stage):
+    """Replace the klfd command by ``first_stage`` for the first stage and a
+    recorder of the others; returns the list of argv run."""
+    ran = []
+
+    def fake_main(argv):
+        ran.append(argv[0] + " " + argv[1])
+        if len(ran) == 1:
+            try:
+                return first_stage()
+            except KeyboardInterrupt:  # as klfd.cli.main does
+                return 130
+        return 0
+
+    monkeypatch.setattr(klfd.cli.main, "main", fake_main)
+    return ran
+
+
+def _ledger(run_dir):
+    return json.loads((run_dir / "run.json").read_text())["stages"]
+
+
+def test_an_interrupt_inside_a_finaliser_stops_the_chain(tmp_path, monkeypatch):
+    def stage():
+        _Finalised()  # freed at once: its __del__ runs here
+        time.sleep(2.0)  # the interrupt, delivered again after the finaliser, ends this
+        return 0
+
+    ran = _stages(monkeypatch, stage)
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(tmp_path / "run", TINY)
+    assert time.monotonic() - started < 1.5
+    assert len(ran) == 1
+    assert _ledger(tmp_path / "run")["teach-scoop"] == {
+        "status": "failed", "parameters": _ledger(tmp_path / "run")["teach-scoop"]["parameters"], "reason": "interrupted"}
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+
+
+def test_an_interrupt_a_stage_swallows_still_stops_the_chain(tmp_path, monkeypatch):
+    def stage():
+        try:
+            signal.raise_signal(signal.SIGINT)
+            time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass  # a library that carries on
+        return 0
+
+    ran = _stages(monkeypatch, stage)
+    with pytest.raises(KeyboardInterrupt):
+        run_chain(tmp_path / "run", TINY)
+    assert len(ran) == 1
+    assert _ledger(tmp_path / "run")["teach-scoop"]["status"] == "failed"
+
+
+def test_klfd_run_started_with_sigint_ignored_still_stops(tmp_path):
+    """A background job of a non-interactive shell inherits SIGINT ignored;
+    the chain's own handler makes ``kill -INT`` stop it all the same."""
+    script = textwrap.dedent(f"""
+        import signal, sys, time
+        import klfd.cli.main
+        from pipeline.chain import PROFILES, run_chain
+
+        def stage(argv):
+            print("stage", flush=True)
+            time.sleep(30)
+            return 0
+
+        klfd.cli.main.main = stage
+        try:
+            run_chain({str(tmp_path / "run")!r}, PROFILES["tiny"])
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(130)
+    """)
+    process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        assert process.stdout.readline().strip() == "stage"
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=10) == 130
+        assert process.stdout.read().strip() == "interrupted"
+    finally:
+        process.kill()
+        process.wait()
