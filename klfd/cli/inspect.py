@@ -48,9 +48,10 @@ def run(args) -> int:
 
 
 def _inspect_session(directory: Path) -> int:
-    from recorder.manifest import SessionManifest
+    from recorder.session_audit import audit_session
 
-    manifest = SessionManifest.load(directory)
+    audit = audit_session(directory)
+    manifest = audit.manifest
     if not manifest.demos and not (directory / "demos").is_dir():
         raise UserError(f"{directory}: not a session directory (no manifest.json and no demos/)")
     facts = manifest.session
@@ -58,71 +59,25 @@ def _inspect_session(directory: Path) -> int:
     for key in sorted(k for k in facts if k != "skill"):
         print(f"  {key}: {facts[key]}")
     print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file (checked)")
-    problems = []
-    listed = set()
     for demo in manifest.demos:
         relative = demo.get("file", f"demos/{demo['index']:03d}.mcap")
-        listed.add(relative)
-        check = _check_demo_file(directory / relative, demo)
-        if check != "ok":
-            problems.append(f"{directory / relative}: {check}")
         print(f"  {demo['index']:5d}  {str(demo.get('demo_type', '?')):10}  {str(demo.get('status', '?')):11}  "
               f"{str(demo.get('usable', '?')):6}  {demo.get('samples', '?')!s:>7}  {demo.get('keyframes', '?')!s:>9}  "
-              f"{relative} ({check})")
-    demos_dir = directory / "demos"
-    for path in sorted(demos_dir.glob("*.mcap*")) if demos_dir.is_dir() else []:
-        if f"demos/{path.name}" not in listed:
-            problems.append(f"{path}: not listed in the manifest"
-                            + (" (a partial file; start the daemon on this directory to recover it)"
-                               if path.name.endswith(".part") else ""))
+              f"{relative} ({audit.files.get(relative, '?')})")
     for name in SESSION_FILES:
         target = directory / name
         state = f"{target.stat().st_size / 1e6:.2f} MB" if target.exists() else "absent"
         print(f"  {name:20} {state}")
-    for problem in problems:
+    for problem in audit.problems:
         print(f"klfd inspect: {problem}", file=sys.stderr)
-    return 1 if problems else 0
-
-
-def _open_summary(path: Path, stream):
-    """(reader, summary) of an MCAP file, or raise UserError in one line."""
-    from mcap.reader import make_reader
-
-    try:
-        reader = make_reader(stream)
-        summary = reader.get_summary()
-    except Exception as error:  # noqa: BLE001 - any failure means the file cannot be read as MCAP
-        detail = str(error).splitlines()[0][:120] if str(error) else type(error).__name__
-        if path.stat().st_size == 0:
-            raise UserError(f"{path}: empty file, not an MCAP recording") from None
-        raise UserError(f"{path}: not a readable MCAP file ({detail}); a file the daemon did not close is "
-                        "recovered by starting the daemon on its session again") from None
-    if summary is None or summary.statistics is None:
-        raise UserError(f"{path}: no MCAP summary (the file was not closed cleanly)")
-    return reader, summary
-
-
-def _check_demo_file(path: Path, entry: dict) -> str:
-    """"ok", or what is wrong with a listed demonstration file."""
-    if not path.is_file():
-        return "missing"
-    try:
-        with open(path, "rb") as stream:
-            _, summary = _open_summary(path, stream)
-    except UserError as error:
-        return str(error).split(": ", 1)[-1]
-    joint_channels = [cid for cid, c in summary.channels.items() if c.topic == "/joint_states"]
-    samples = sum(summary.statistics.channel_message_counts.get(cid, 0) for cid in joint_channels)
-    if not joint_channels or samples == 0:
-        return "no /joint_states messages"
-    if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
-        return f"{samples} joint-state samples, the manifest says {entry['samples']}"
-    return "ok"
+    return 1 if audit.problems else 0
 
 
 def _inspect_mcap(path: Path) -> int:
+    from recorder.session_audit import open_summary
+
     with open(path, "rb") as stream:
-        reader, summary = _open_summary(path, stream)
+        reader, summary = open_summary(path, stream)
         statistics = summary.statistics
         print(f"{path}: {statistics.message_count} messages, "
               f"{(statistics.message_end_time - statistics.message_start_time) * 1e-9:.2f} s")
