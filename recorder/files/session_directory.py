@@ -1,0 +1,104 @@
+"""A session directory as the daemon holds it: one daemon at a time, and
+what a crash left behind put right before anything new is recorded.
+
+``DIR/.daemon.lock`` is held with ``flock`` for the daemon's life (the
+operating system releases it even after SIGKILL), so a second daemon on the
+same directory is refused instead of writing beside the first.
+
+On start every ``demos/NNN.mcap.part`` (a demonstration whose daemon died)
+is rewritten into ``NNN.mcap`` by :func:`recorder.files.recovery.recover_partial`
+and marked ``recovered``, not usable, in the manifest; finished files are
+never touched. Manifest entries still at ``recording`` whose file was closed
+(a crash between the rename and the manifest update) become ``recovered``
+too, or ``interrupted`` with a note when the file is missing.
+
+Nothing is written through a symbolic link that leads out of the session
+(:func:`refuse_links_out`: ``demos/`` or ``model/`` linked elsewhere is an
+error naming the link), and a session's facts are never changed under
+recorded demonstrations (:func:`check_same_session`).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import sys
+from pathlib import Path
+
+from recorder.files.manifest import SessionManifest
+from recorder.files.mcap_writer import PART_SUFFIX
+from recorder.files.recovery import RecoveryResult, recover_partial
+
+
+def refuse_links_out(directory, *names: str) -> None:
+    """Raise ValueError if ``directory/name`` (for each name, e.g. ``demos``
+    or ``model``) is a symbolic link, or lies behind one, whose target is
+    outside ``directory``."""
+    root = Path(directory).resolve()
+    for name in names:
+        path = Path(directory) / name
+        target = path.resolve()
+        if target != root and root not in target.parents:
+            raise ValueError(f"{path}: a symbolic link out of the session directory (to {target}); "
+                             "refusing to write through it, make it a plain folder")
+
+
+IGNORED_FACTS = ("source",)
+"""Session facts that may differ between two runs of one session (the
+session file's path as typed)."""
+
+
+def check_same_session(directory, recorded: dict, new: dict) -> None:
+    """Raise ValueError naming the first fact that differs between the
+    manifest's session facts ``recorded`` and ``new`` (facts only one side
+    has are not compared)."""
+    for key in sorted(set(recorded) & set(new)):
+        if key not in IGNORED_FACTS and recorded[key] != new[key]:
+            raise ValueError(f"{directory}: recorded under other session facts ({key!r} is {recorded[key]!r} "
+                             f"in manifest.json, {new[key]!r} now); teach into a new directory"[:400])
+
+
+def lock_directory(directory: Path):
+    """Hold an exclusive lock on ``directory/.daemon.lock``; returns the open
+    file (close it to release). Raises ValueError when another daemon holds it."""
+    handle = open(Path(directory) / ".daemon.lock", "a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        raise ValueError(f"{directory}: another daemon is recording into this directory") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(str(os.getpid()))
+    handle.flush()
+    return handle
+
+
+def recover_leftovers(directory: Path, manifest: SessionManifest) -> list[RecoveryResult]:
+    """Recover every partial file of ``directory/demos`` and settle the
+    manifest entries (the caller saves the manifest)."""
+    demos = Path(directory) / "demos"
+    results = []
+    for part in sorted(demos.glob("*.mcap" + PART_SUFFIX)):
+        stem = part.name.split(".")[0]
+        if not stem.isdigit():
+            continue
+        final = part.with_name(part.name[: -len(PART_SUFFIX)])
+        if final.exists():
+            print(f"klfd daemon: warning: {part} left alone, {final.name} exists", file=sys.stderr)
+            continue
+        result = recover_partial(part, final)
+        manifest.upsert(
+            int(stem), file=f"demos/{final.name}", status="recovered", usable=False,
+            samples=result.topic_counts.get("/joint_states", 0), events=list(result.events),
+            end_time=result.last_time, recovery=result.stopped_at[:200],
+        )
+        results.append(result)
+    for demo in manifest.demos:
+        if demo.get("status") == "recording":
+            final = Path(directory) / demo.get("file", f"demos/{demo['index']:03d}.mcap")
+            demo["status"] = "recovered" if final.exists() else "interrupted"
+            demo["usable"] = False
+            if not final.exists():
+                demo["note"] = "file missing"
+    return results
