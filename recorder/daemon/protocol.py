@@ -36,6 +36,11 @@ reset      ``goal_xy``: [x, y] metres; optional ``seed`` (int); rebuilds the
            world with the goal object there (only between demonstrations)
 shutdown   (close any open demonstration as interrupted, stop the daemon)
 ========== ==================================================================
+
+Every number must be finite and physical: positions and goal coordinates
+within ``WORKSPACE_HALF_WIDTH`` metres, times and durations within
+``MAX_SEGMENT_SECONDS``, quaternion components within ±1.5
+(docs/bad-input.md); a request is a flat object (deep nesting is refused).
 """
 
 from __future__ import annotations
@@ -52,10 +57,10 @@ MAX_SEGMENT_SECONDS = 600.0
 WORKSPACE_HALF_WIDTH = 2.0
 """Metres: every hand waypoint position component (base or object frame)
 and every ``reset`` goal coordinate must lie within this of the origin. The
-arm reaches about 1.3 m from its base (1.6 m with the tool) and goal objects
-stand within 2 m (``recorder.session_config``), so nothing the arm can do
-lies outside; a target far beyond it only saturates the hand's force, and a
-huge one (1e308) turns the physics into NaN."""
+tool frame stays within about 1.5 m of the base and goal objects within
+2 m (docs/bad-input.md), so nothing the arm can do lies outside; a target
+far beyond it only saturates the hand's force, and a huge one (1e308)
+turned the physics into NaN."""
 
 DEMO_TYPES = {"trajectory": "trajectory", "keyframe": "keyframe", "hybrid": "hybrid",
               "td": "trajectory", "kd": "keyframe", "hd": "hybrid"}
