@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from klfd.atomic_files import replacing, write_text
+from recorder.files.earlier_results import EARLIER
 
 PAPER_FIG14_NOTE = ("The paper gives Fig. 14 as bar charts without numbers; its findings are (a) KLfD from "
                     "trajectories scores lower than GMM+GMR on all six letters and both lower than the "
@@ -155,7 +156,8 @@ def _letters_section(run_dir: Path) -> list:
 def _recordings_section(run_dir: Path) -> list:
     rows = []
     for recording in sorted(run_dir.rglob("*.rrd")):
-        if ".incomplete-" in str(recording.relative_to(run_dir)):
+        relative = recording.relative_to(run_dir)
+        if ".incomplete-" in str(relative) or EARLIER in relative.parts:  # moved aside, not this run's results
             continue
         rows.append([_relative(recording, run_dir), f"`klfd view {recording}`", f"`klfd view {recording} --web`"])
     blocks = [("h2", "Recordings")]

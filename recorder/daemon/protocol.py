@@ -54,6 +54,8 @@ MAX_REQUEST_BYTES = 1 << 20
 MAX_WAYPOINTS = 20_000
 MAX_SEGMENT_SECONDS = 600.0
 """Longest motion one hand or settle request may ask for, in simulated seconds."""
+MAX_SEED = 2**32
+"""World seeds are below this (32 bits)."""
 WORKSPACE_HALF_WIDTH = 2.0
 """Metres: every hand waypoint position component (base or object frame)
 and every ``reset`` goal coordinate must lie within this of the origin. The
@@ -190,8 +192,8 @@ def _check_args(cmd: str, args: dict) -> dict:
             raise ProtocolError("reset.goal_xy: expected [x, y] in metres")
         out["goal_xy"] = [_position(x, "reset.goal_xy") for x in goal]
         seed = args.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ProtocolError(f"reset.seed: expected an integer >= 0, got {seed!r}"[:200])
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < MAX_SEED:
+            raise ProtocolError(f"reset.seed: expected an integer from 0 to {MAX_SEED - 1}, got {seed!r}"[:200])
         out["seed"] = seed
     if "pace" in allowed and "pace" in args and args["pace"] not in PACES:
         raise ProtocolError(f"{cmd}.pace: expected 'fast' or 'realtime', got {args['pace']!r}"[:200])
