@@ -28,6 +28,14 @@ Observers (hook for live viewers, e.g. the ``teach.rrd`` logger): callables
 an observer's optional ``close()`` is called when the daemon closes. An
 observer that raises is dropped with a warning; recording goes on.
 
+A broken world (issue 14): after every recorded step the state is checked
+to be finite (``_finite_state``, one dot product of the packed state, about
+1 µs; steps nobody records are checked once at the end of their request).
+A non-finite state is never written: the open demonstration ends as
+``failed`` (not usable), the world is rebuilt with its configuration, and
+the request gets an error reply saying so. Positions far outside the
+workspace never reach the world (``recorder.daemon.protocol`` bounds them).
+
 Bean counts (decision, for speed): the files record them only on ``/beans``
 (60 Hz), so without observers the daemon counts beans only for the steps
 ``DemoWriter.context_due`` names; the other states repeat the last counts,
@@ -463,7 +471,8 @@ class NonFiniteWorld(Exception):
 
 def _finite_state(state) -> bool:
     """Whether every per-step value of ``state`` is finite: one dot product
-    of the packed (41,) array (about 1 µs; NaN and infinities propagate)."""
+    of the packed (41,) array (about 1 µs; NaN and infinities propagate, and
+    so does a value beyond 1e154, which no physical state reaches)."""
     packed = state.packed
     if packed is None:
         packed = np.concatenate((state.q, state.qd, state.effort, state.tool_pose_base, state.tool_pose_object))

@@ -27,6 +27,7 @@ cannot lock everyone out for longer than that.
 from __future__ import annotations
 
 import ipaddress
+import math
 import os
 import socket
 import socketserver
@@ -166,6 +167,8 @@ class ControlServer:
                  idle_timeout: float = IDLE_TIMEOUT_SECONDS) -> None:
         if (port is None) == (socket_path is None):
             raise ValueError("ControlServer: give exactly one of port or socket_path")
+        if not (math.isfinite(idle_timeout) and idle_timeout > 0):
+            raise ValueError(f"--idle-timeout: expected seconds > 0, got {idle_timeout}")
         if socket_path is not None:
             path = Path(socket_path)
             if path.exists():
@@ -186,8 +189,6 @@ class ControlServer:
                 self._server.server_close()
                 raise RuntimeError(f"bound to non-loopback address {bound[0]}")
             self.address = (bound[0], bound[1])
-        if not idle_timeout > 0:
-            raise ValueError(f"idle_timeout: expected seconds > 0, got {idle_timeout}")
         self._server.setup_control(handler, float(idle_timeout))
         self.replied_shutdown = self._server.replied_shutdown
         self.socket_path = None if socket_path is None else Path(socket_path)
