@@ -24,7 +24,6 @@ boundary and the stage is not recorded as done.
 
 from __future__ import annotations
 
-import os
 import signal
 import threading
 
@@ -75,8 +74,10 @@ class ChainInterrupts:
         raise KeyboardInterrupt
 
     def _deliver_again(self) -> None:
+        # to the main thread itself: a signal the kernel hands to another thread
+        # would not wake the main thread from a blocking call (sleep, recv)
         if self._installed and not self._raised:
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     def check(self) -> None:
         """Raise ``KeyboardInterrupt`` if an interrupt arrived (even one

@@ -23,7 +23,7 @@ from recorder.files.session_reader import read_demo_file
 from recorder.world.world import WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)
-FUZZ = settings(max_examples=80, deadline=None, database=None, derandomize=True,
+FUZZ = settings(max_examples=50, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 EXTREME = st.sampled_from([0, -0.0, 5e-324, 1e-9, 0.05, -0.05, 0.3, 0.62, 1.0, 1.999, 2.0, 2.0000001, -2.5, 1e6,

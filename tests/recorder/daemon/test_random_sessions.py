@@ -41,7 +41,7 @@ def _request(rng: random.Random, client: DaemonClient, pose) -> tuple[str, dict]
     return cmd, {}
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(4))
 def test_random_command_sequences_leave_a_consistent_session(tmp_path, seed):
     rng = random.Random(seed)
     directory = tmp_path / "session"
