@@ -2,7 +2,9 @@
 virtual teacher guides the arm through the same API a person would use, and
 every demonstration is recorded to DIR/demos/NNN.mcap (with DIR/manifest.json).
 
-Prints one line per demonstration and the real-time factor.
+Prints one line per demonstration and the real-time factor. A DIR that
+already holds a session is refused (nothing is mixed or overwritten);
+--append adds to it only when the session's settings are the same.
 """
 
 from __future__ import annotations
