@@ -131,6 +131,11 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
                                                     m.wrench.torque.x, m.wrench.torque.y, m.wrench.torque.z], 6)
     pose_base = aligned("/tool_pose/base", _pose, 7)
     pose_object = aligned("/tool_pose/object", _pose, 7)
+    positions = np.array([m.position for _, m in joints], dtype=float)
+    broken = ~np.isfinite(positions).all(axis=1)
+    if broken.any():  # a broken simulation (issue 14); the daemon now ends such demonstrations as failed
+        first = int(np.flatnonzero(broken)[0])
+        raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
     if np.isnan(pose_object).any():
         raise DemoFileError(f"{path}: /tool_pose/object does not cover every joint-state sample")
     events = []
@@ -157,7 +162,7 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         demo_type=demo_type, status=status, usable=(status == "complete") if usable is None else bool(usable),
         skill=facts.get("skill", ""), goal_xy=(float(goal_xy[0]), float(goal_xy[1])),
         demonstration=demonstration, times=times, tool_pose_base=pose_base, tool_pose_object=pose_object,
-        joint_positions=np.array([m.position for _, m in joints]),
+        joint_positions=positions,
         joint_velocities=np.array([m.velocity for _, m in joints]),
         joint_efforts=np.array([m.effort for _, m in joints]), hand_wrench=wrench,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,

@@ -133,3 +133,28 @@ def test_a_request_without_its_newline_is_never_executed(served, request_bytes):
     with DaemonClient(port=server.address[1]) as client:
         assert client.call("status")["state"] == "idle"
     assert SessionManifest.load(daemon.out_dir).demos == []
+
+
+def test_a_nan_recording_of_an_unchecked_daemon_is_never_used(tmp_path, monkeypatch):
+    """The recording the fault used to produce (the check switched off, as
+    before the fix): complete in the manifest, NaN inside. The reader skips
+    it naming the file, and the session audit reports it."""
+    import recorder.daemon.daemon as daemon_module
+    from recorder.files.session_audit import audit_session
+    from recorder.files.session_reader import read_session
+
+    monkeypatch.setattr(daemon_module, "_finite_state", lambda state: True)
+    daemon = TeachingDaemon(tmp_path / "session", PLACE, session={"skill": "place"}, pace="fast")
+    try:
+        daemon.handle(Request("start", {"type": "trajectory", "facts": {}}))
+        pose = daemon.handle(Request("status"))["tool_pose_base"]
+        reply = daemon.handle(Request("hand", {"waypoints": [[0.2, 1e308, *pose[1:]]], "frame": "base",
+                                               "interpolation": "linear", "duration": 0.2}))
+        assert reply["ok"]
+        assert daemon.handle(Request("end"))["status"] == "complete"
+    finally:
+        daemon.close("test finished")
+    with pytest.warns(UserWarning, match=r"000.mcap: non-finite joint states from sample \d+ on"):
+        assert read_session(daemon.out_dir) == []
+    problems = audit_session(daemon.out_dir).problems
+    assert len(problems) == 1 and "000.mcap: non-finite joint state at" in problems[0]
