@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 
 REDELIVERY_SECONDS = 0.05
-"""Delay before an interrupt that arrived inside a finaliser is delivered again."""
+"""Period at which an interrupt that arrived inside a finaliser is delivered again until it raises."""
 
 
 def _inside_finaliser(frame) -> bool:
@@ -51,6 +52,8 @@ class ChainInterrupts:
         self._raised = False
         self._previous = None
         self._installed = False
+        self._lock = threading.RLock()
+        self._redelivery: threading.Thread | None = None
 
     def __enter__(self) -> "ChainInterrupts":
         if threading.current_thread() is threading.main_thread():
@@ -59,25 +62,34 @@ class ChainInterrupts:
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._installed:
-            signal.signal(signal.SIGINT, self._previous)
-            self._installed = False
+        with self._lock:
+            if self._installed:
+                signal.signal(signal.SIGINT, self._previous)
+                self._installed = False
 
     def _handle(self, signum, frame) -> None:
-        self.received.set()
-        if _inside_finaliser(frame):
-            timer = threading.Timer(REDELIVERY_SECONDS, self._deliver_again)
-            timer.daemon = True
-            timer.start()
-            return
-        self._raised = True
+        with self._lock:
+            self.received.set()
+            if _inside_finaliser(frame):
+                if self._redelivery is None or not self._redelivery.is_alive():
+                    self._redelivery = threading.Thread(target=self._deliver_again, daemon=True,
+                                                        name="klfd-interrupt-redelivery")
+                    self._redelivery.start()
+                return
+            self._raised = True
         raise KeyboardInterrupt
 
     def _deliver_again(self) -> None:
-        # to the main thread itself: a signal the kernel hands to another thread
-        # would not wake the main thread from a blocking call (sleep, recv)
-        if self._installed and not self._raised:
-            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        """Send SIGINT to the main thread itself (a signal the kernel hands to
+        another thread would not wake it from a blocking call) every
+        ``REDELIVERY_SECONDS`` until it raises: one that lands just before a
+        blocking call starts is only handled when the call returns."""
+        while True:
+            time.sleep(REDELIVERY_SECONDS)
+            with self._lock:
+                if not self._installed or self._raised:
+                    return
+                signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     def check(self) -> None:
         """Raise ``KeyboardInterrupt`` if an interrupt arrived (even one
