@@ -77,6 +77,7 @@ _STATE_OF_EVENT = {
     "end": "idle",
     "discard": "idle",
     "interrupted": "idle",
+    "failed": "idle",
 }
 
 

@@ -28,6 +28,11 @@ threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
 ``klfd_paper``; when the settings' learner is the paper's, both files hold
 the same model.
 
+Earlier results (models, ``learn.rrd`` and its blueprints) are moved into
+``DIR/earlier/N/`` before the new ones are written
+(``recorder.files.earlier_results``), and ``model/`` may not be a symbolic link
+out of the session.
+
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
 keyframe session skips it and says why (§6 compares on trajectories only).
@@ -43,7 +48,12 @@ from pathlib import Path
 
 from klfd.errors import UserError
 from klfd.learning import LearningConfig
+from recorder.files.earlier_results import describe_kept, keep_earlier
+from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
+
+LEARN_OUTPUTS = ("model/klfd.spd.json", "model/gmm_gmr.json", "learn.rrd", "learn.rbl", "learn.*.rbl")
+"""Files ``klfd learn`` writes (relative to the session directory)."""
 
 
 @dataclass(frozen=True)
@@ -78,6 +88,7 @@ class LearnResult:
     gmm_skipped: str | None = None
     written: list[Path] = field(default_factory=list)
     seconds: dict = field(default_factory=dict)
+    kept: Path | None = None                           # DIR/earlier/N/ holding the results this run replaced
 
     def summary_lines(self) -> list[str]:
         """The short printed summary."""
@@ -98,6 +109,9 @@ class LearnResult:
         else:
             lines.append(f"GMM+GMR: skipped ({self.gmm_skipped})")
         lines.append("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in self.seconds.items()))
+        kept = describe_kept(self.directory, self.kept)
+        if kept:
+            lines.append(kept)
         lines.append("wrote " + ", ".join(str(p) for p in self.written))
         return lines
 
@@ -224,13 +238,13 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
 
     models = directory / "model"
+    refuse_links_out(directory, "model")
+    result.kept = keep_earlier(directory, LEARN_OUTPUTS)
     models.mkdir(exist_ok=True)
     result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
     result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
-    elif (models / "gmm_gmr.json").exists():
-        result.notes.append(f"{models / 'gmm_gmr.json'}: left from an earlier run, not updated ({result.gmm_skipped})")
     if settings.write_recording:
         clock = time.perf_counter()
         result.written += write_learning_recording(directory, result, settings)

@@ -145,6 +145,21 @@ def _fixed(messages: ChannelMessages) -> ChannelMessages:
     return messages
 
 
+def _check_finite_joint_states(path: Path, contents: McapContents) -> None:
+    """A broken simulation (non-finite joint positions, or tool poses) is
+    not a usable demonstration; the daemon ends such demonstrations as
+    failed, older files may hold them. Joint positions are decoded in bulk
+    here and kept for the lazy attributes."""
+    joints = contents.gather(("/joint_states",)).get("/joint_states")
+    if joints is None or not len(joints):
+        return
+    n, offsets = joint_state_offsets(_fixed(joints).first())
+    broken = ~np.isfinite(joints.float64(offsets["position"], n)).all(axis=1)
+    if broken.any():
+        first = int(np.flatnonzero(broken)[0])
+        raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
+
+
 def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
                 start_time: float) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
@@ -192,6 +207,9 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         raise DemoFileError(f"{path}: /tool_pose/object is not a PoseStamped ({error})") from None
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
+    _check_finite_joint_states(path, contents)
+    if not np.isfinite(pose_object).all():
+        raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
     events = []
     for t, payload in _payloads(contents.channels.get("/events")):
         try:

@@ -213,6 +213,43 @@ def _checked(source: str, table: dict, checks: dict, prefix: str, allowed_tables
     return out
 
 
+def session_fact_problem(facts: dict) -> str | None:
+    """What is wrong with session facts as a manifest stores them
+    (:meth:`SessionConfig.to_dict`, or a subset of it), or None: the same
+    checks as a session file, plus ``source`` (a string)."""
+    for key, value in facts.items():
+        if key == "source":
+            problem = None if isinstance(value, str) else f"key 'source': expected a string, got {value!r}"
+        elif key == "teacher":
+            if not isinstance(value, dict):
+                return f"key 'teacher': expected a table, got {value!r}"
+            problem = _problem(value, _TEACHER_CHECKS, "teacher.")
+        else:
+            problem = _problem({key: value}, _CHECKS, "")
+        if problem:
+            return problem
+    return None
+
+
+def _problem(table: dict, checks: dict, prefix: str) -> str | None:
+    try:
+        _checked("", table, checks, prefix)
+    except UserError as error:
+        return str(error).removeprefix(": ")
+    return None
+
+
+def goal_error(config: SessionConfig, goal_xy, error: Exception) -> UserError:
+    """A world that could not be built (or reset) at ``goal_xy`` as a
+    one-line error naming the session file and the key that holds the goal."""
+    goal = tuple(float(v) for v in goal_xy)
+    keys = [f"teaching_goals[{i}]" for i, g in enumerate(config.teaching_goals) if tuple(g) == goal]
+    if tuple(config.evaluation_goal) == goal:
+        keys.append("evaluation_goal")
+    where = f"key '{keys[0]}' {list(goal)}" if keys else f"goal {list(goal)}"
+    return UserError(f"{config.source or '<session>'}: {where}: {str(error).splitlines()[0] if str(error) else error!r}"[:400])
+
+
 def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherConfig:
     if not isinstance(table, dict):
         raise UserError(f"{source}: key '{prefix}': expected a table")

@@ -1,7 +1,10 @@
 """Summarise what is in a session directory, an MCAP demonstration or a model file.
 
 - a session directory: its facts, every demonstration with status, samples,
-  keyframes and beans, and which models and recordings exist;
+  keyframes and beans, and which models and recordings exist; every listed
+  file is opened and checked (readable summary, its joint-state count
+  against the manifest's), and each problem is printed as one line on
+  stderr (exit code 1);
 - ``NNN.mcap``: channels with message counts, metadata records, attachments
   (or that the file has no summary, i.e. it was not closed);
 - ``*.spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
@@ -10,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from klfd.errors import UserError
@@ -34,49 +38,46 @@ def run(args) -> int:
     if not path.exists():
         raise UserError(f"{path}: no such file or directory")
     if path.is_dir():
-        _inspect_session(path)
-    elif path.suffix == ".mcap":
-        _inspect_mcap(path)
-    elif path.suffix == ".json":
+        return _inspect_session(path)
+    if path.suffix == ".mcap":
+        return _inspect_mcap(path)
+    if path.suffix == ".json":
         _inspect_model(path)
-    else:
-        raise UserError(f"{path}: expected a session directory, a .mcap file or a model .json")
-    return 0
+        return 0
+    raise UserError(f"{path}: expected a session directory, a .mcap file or a model .json")
 
 
-def _inspect_session(directory: Path) -> None:
-    from recorder.files.manifest import SessionManifest
+def _inspect_session(directory: Path) -> int:
+    from recorder.files.session_audit import audit_session
 
-    manifest = SessionManifest.load(directory)
+    audit = audit_session(directory)
+    manifest = audit.manifest
     if not manifest.demos and not (directory / "demos").is_dir():
         raise UserError(f"{directory}: not a session directory (no manifest.json and no demos/)")
     facts = manifest.session
     print(f"session {directory}: skill {facts.get('skill', '?')}, {len(manifest.demos)} demonstrations")
     for key in sorted(k for k in facts if k != "skill"):
         print(f"  {key}: {facts[key]}")
-    print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file")
+    print(f"  {'index':>5}  {'type':10}  {'status':11}  {'usable':6}  {'samples':>7}  {'keyframes':>9}  file (checked)")
     for demo in manifest.demos:
+        relative = demo.get("file", f"demos/{demo['index']:03d}.mcap")
         print(f"  {demo['index']:5d}  {str(demo.get('demo_type', '?')):10}  {str(demo.get('status', '?')):11}  "
               f"{str(demo.get('usable', '?')):6}  {demo.get('samples', '?')!s:>7}  {demo.get('keyframes', '?')!s:>9}  "
-              f"{demo.get('file', '')}")
+              f"{relative} ({audit.files.get(relative, '?')})")
     for name in SESSION_FILES:
         target = directory / name
         state = f"{target.stat().st_size / 1e6:.2f} MB" if target.exists() else "absent"
         print(f"  {name:20} {state}")
+    for problem in audit.problems:
+        print(f"klfd inspect: {problem}", file=sys.stderr)
+    return 1 if audit.problems else 0
 
 
-def _inspect_mcap(path: Path) -> None:
-    from mcap.reader import make_reader
+def _inspect_mcap(path: Path) -> int:
+    from recorder.files.session_audit import open_summary
 
     with open(path, "rb") as stream:
-        reader = make_reader(stream)
-        try:
-            summary = reader.get_summary()
-        except Exception as error:  # noqa: BLE001 - any failure means the summary is unreadable
-            raise UserError(f"{path}: unreadable MCAP summary ({type(error).__name__}); the file was not closed "
-                            "cleanly, restart the daemon on its session to recover it") from None
-        if summary is None or summary.statistics is None:
-            raise UserError(f"{path}: no MCAP summary (the file was not closed cleanly)")
+        reader, summary = open_summary(path, stream)
         statistics = summary.statistics
         print(f"{path}: {statistics.message_count} messages, "
               f"{(statistics.message_end_time - statistics.message_start_time) * 1e-9:.2f} s")
@@ -84,10 +85,14 @@ def _inspect_mcap(path: Path) -> None:
             schema = summary.schemas.get(channel.schema_id)
             count = statistics.channel_message_counts.get(channel_id, 0)
             print(f"  {channel.topic:24} {schema.name if schema else '?':32} {count:7d}")
-        for record in reader.iter_metadata():
-            print(f"  metadata {record.name}: {json.dumps(dict(record.metadata))[:300]}")
-        for attachment in reader.iter_attachments():
-            print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
+        try:
+            for record in reader.iter_metadata():
+                print(f"  metadata {record.name}: {json.dumps(dict(record.metadata))[:300]}")
+            for attachment in reader.iter_attachments():
+                print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
+        except Exception as error:  # noqa: BLE001 - a summary pointing at damaged records
+            raise UserError(f"{path}: damaged metadata or attachment records ({type(error).__name__})") from None
+    return 0
 
 
 def _inspect_model(path: Path) -> None:
