@@ -193,6 +193,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.tracking_controller import ComputedTorque, execute
+    from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
     settings = spec.settings

@@ -9,17 +9,16 @@
 - ``summary.txt``: one line per method (goals completed overall and near the
   teaching goals, the measure's range) and the map's wall time.
 
-A map already in ``DIR/goal_map/`` is never overwritten: it is moved aside to
-``DIR/goal_map.previous-N/`` first (and the command says so). Files are
+A map already in ``DIR/goal_map/`` is never overwritten: ``klfd evaluate``
+keeps it with the rest of the earlier evaluation in ``DIR/earlier/N/``
+(``recorder.files.earlier_results``) before anything is written. Files are
 written under temporary names and renamed when complete.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-from workstation.kept_copies import move_aside
 
 MAP_DIRECTORY = "goal_map"
 TABLE_NAME = "goal_map"
@@ -30,10 +29,7 @@ def write_goal_map_outputs(session_dir, plan, frame, summary: list[str], seconds
     from workstation.goal_map_figure import plot_goal_map
 
     directory = Path(session_dir) / MAP_DIRECTORY
-    kept = move_aside(directory, "previous")
-    if kept is not None:
-        print(f"klfd evaluate: kept the earlier map: moved {directory} to {kept}", file=sys.stderr)
-    directory.mkdir(parents=True)
+    directory.mkdir(parents=True, exist_ok=True)
     written = []
     csv_path = directory / f"{TABLE_NAME}.csv"
     temporary = csv_path.with_name(csv_path.name + ".partial")

@@ -80,4 +80,4 @@ def test_place_map_end_to_end(tmp_path):
     # a second map (one goal) keeps the first one
     assert main(arguments[:-4] + ["--map-spacing", "1.0", "--map-margin", "0.0", "--no-recording"]) == 0
     assert len(pd.read_csv(session / "goal_map" / "goal_map.csv")) == 1
-    assert (session / "goal_map.previous-1" / "goal_map.csv").is_file()
+    assert len(list(session.glob("earlier/*/goal_map/goal_map.csv"))) == 1

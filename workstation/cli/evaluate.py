@@ -20,7 +20,7 @@ import sys
 
 HELP = "replay learned skills at a held-out goal and measure them"
 
-EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl")
+EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl", "goal_map/*")
 """Files ``klfd evaluate`` writes; earlier ones are kept in DIR/earlier/N/ (recorder.files.earlier_results)."""
 
 EXAMPLES = """examples:
