@@ -33,6 +33,8 @@ EXAMPLES = """examples:
 
 
 def configure(parser) -> None:
+    from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M
+
     parser.add_argument("directory", metavar="DIR", help="session directory (manifest.json, demos/, model/)")
     parser.add_argument("--trials", type=int, default=10, help="trials per learned method (default 10)")
     parser.add_argument("--methods", default=None,
@@ -51,9 +53,9 @@ def configure(parser) -> None:
                         help="also run each learned method once at every goal of a grid over the table "
                              "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
     parser.add_argument("--map-spacing", type=float, default=None, metavar="M",
-                        help="goal map grid spacing in metres (default 0.05)")
+                        help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     parser.add_argument("--map-margin", type=float, default=None, metavar="M",
-                        help="goal map: how far beyond the teaching goals' hull, metres (default 0.10)")
+                        help=f"goal map: how far beyond the teaching goals' hull, metres (default {DEFAULT_MARGIN_M:g})")
     parser.add_argument("--no-recording", action="store_true", help="do not write evaluate.rrd")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 

@@ -30,11 +30,12 @@ robot preset of workstation/presets.py; --threshold 0.005 weighted units is
 
 
 def configure(parser) -> None:
+    from klfd.learning import LEARNERS
     from workstation.learn_session import LearnSettings
     from workstation.presets import ROBOT, ROBOT_PAPER, ROBOT_QUATERNION_WEIGHT
 
     parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
-    parser.add_argument("--learner", default=None, choices=("aligned", "paper"),
+    parser.add_argument("--learner", default=None, choices=LEARNERS,
                         help="learner of model/klfd.spd.json: aligned (the preset's) or paper; the paper's is always "
                              "written to model/klfd_paper.spd.json")
     parser.add_argument("--threshold", type=float, default=None,

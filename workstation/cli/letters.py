@@ -36,6 +36,7 @@ RESULT_FILES = ("letters.csv", "letters.parquet", "letters.rrd")
 
 
 def configure(parser) -> None:
+    from klfd.learning import LEARNERS
     from workstation.letters.experiment import ExperimentConfig
 
     parser.add_argument("action", nargs="?", choices=("run", "collect"), default="run",
@@ -49,7 +50,7 @@ def configure(parser) -> None:
     parser.add_argument("--letters", default=None, metavar="L,L", help="comma-separated subset of letters (default all of the source)")
     parser.add_argument("--demos", type=int, default=ExperimentConfig.n_demos,
                         help=f"simulated demonstrations per letter and type (default {ExperimentConfig.n_demos}, as in the paper)")
-    parser.add_argument("--learner", default=None, choices=("aligned", "paper"),
+    parser.add_argument("--learner", default=None, choices=LEARNERS,
                         help="the experiment's KLfD: aligned (the letters preset's; joint keyframes after a dense "
                              "alignment) or paper (§4.1-§4.3 as published); the paper's is always scored too, as klfd:paper")
     parser.add_argument("--threshold", type=float, default=None, metavar="PX",
