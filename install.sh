@@ -15,9 +15,10 @@ fi
 
 python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
 
-# Compile the DTW kernels into numba's on-disk cache now (klfd/__pycache__ of
-# this checkout, or numba's user cache if that is read-only), so the first
-# 'klfd learn' loads them instead of compiling them (docs/cold-start.md).
+# Compile the DTW kernels ahead of time into klfd/_dtw_ahead_*.so (imported
+# without numba) and into numba's on-disk cache (klfd/__pycache__ of this
+# checkout, or numba's user cache if that is read-only), so the first
+# 'klfd learn' compiles nothing (docs/cold-start.md).
 python3 -c "from klfd.dtw import compile_kernels; compile_kernels()"
 
 # Foxglove's MCAP and ROS 2 message libraries, for the test that reads the

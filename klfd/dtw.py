@@ -9,17 +9,17 @@ included). This is not the ``sqrt(Σ‖·‖²)`` variant some libraries use by
 default; it equals ``dtaidistance.dtw_cc.warping_path_ndim(...,
 inner_dist='euclidean')`` (definitions and speeds measured: ``docs/performance.md``).
 
-Implementation: one compiled kernel (numba) sweeps the cost matrix row by
-row, keeping two rows of accumulated cost (O(m) floats) and, when the path
-is wanted, one byte of back-pointer per cell (``n·m`` bytes: 24 MiB at
-5000×5000 instead of 191 MiB for a float matrix). Each row first computes
-all its local costs in a vectorisable pass over ``b`` stored dimension-major,
-then runs the sequential recurrence. Ties between predecessors prefer the
-diagonal, then ``(i − 1, j)``, then ``(i, j − 1)``. The kernels release the
-GIL, so ``pairwise_dtw_costs`` can use threads.
+Implementation: one compiled kernel (``klfd/dtw_kernels.py``) sweeps the
+cost matrix row by row, keeping two rows of accumulated cost (O(m) floats)
+and, when the path is wanted, one byte of back-pointer per cell (``n·m``
+bytes: 24 MiB at 5000×5000 instead of 191 MiB for a float matrix). Ties
+between predecessors prefer the diagonal, then ``(i − 1, j)``, then
+``(i, j − 1)``. The kernels come from ``klfd.compiled_dtw.kernels()``: the
+build compiled ahead of time at install, else numba's (which release the
+GIL, so ``pairwise_dtw_costs`` can use threads).
 
-The first call in a process compiles the kernels (or loads them from the
-on-disk cache); time calls after that.
+Without the ahead-of-time build, the first call in a process compiles the
+kernels (or loads them from numba's on-disk cache); time calls after that.
 """
 
 from __future__ import annotations
@@ -28,143 +28,8 @@ import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-from numba import njit
 
-_DIAGONAL, _UP, _LEFT = 0, 1, 2  # back-pointer codes: from (i-1, j-1), (i-1, j), (i, j-1)
-
-
-@njit(cache=True, nogil=True)
-def _workspace(b):
-    """One allocation for the float work arrays of a sweep over ``b`` (m, d).
-
-    Returns ``bt`` (d, m), ``b`` stored dimension-major so a row's local
-    costs vectorise over j, and four rows of m floats: local costs, previous
-    and current accumulated cost, best of diagonal and up.
-    """
-    m, d = b.shape
-    work = np.empty((d + 4, m))
-    bt = work[:d]
-    for j in range(m):
-        for k in range(d):
-            bt[k, j] = b[j, k]
-    return bt, work[d], work[d + 1], work[d + 2], work[d + 3]
-
-
-@njit(cache=True, nogil=True)
-def _local_costs(ai, bt, out):
-    """out[j] = ‖ai − b[j]‖ for all j; components summed in order k = 0..d−1."""
-    d, m = bt.shape
-    for j in range(m):
-        out[j] = 0.0
-    for k in range(d):
-        x = ai[k]
-        row = bt[k]
-        for j in range(m):
-            t = x - row[j]
-            out[j] += t * t
-    for j in range(m):
-        out[j] = np.sqrt(out[j])
-
-
-@njit(cache=True, nogil=True)
-def _dtw_path_kernel(a, b):
-    n = a.shape[0]
-    m = b.shape[0]
-    if n == 0 or m == 0 or a.shape[1] == 0 or a.shape[1] != b.shape[1]:
-        return np.nan, np.empty((0, 2), dtype=np.int64)
-    bt, local, prev, cur, best_above = _workspace(b)
-    pointer = np.empty((n, m), dtype=np.uint8)
-
-    _local_costs(a[0], bt, local)
-    acc = local[0]
-    cur[0] = acc
-    pointer[0, 0] = _DIAGONAL
-    for j in range(1, m):
-        acc += local[j]
-        cur[j] = acc
-        pointer[0, j] = _LEFT
-
-    for i in range(1, n):
-        prev, cur = cur, prev
-        _local_costs(a[i], bt, local)
-        row_pointer = pointer[i]
-        left = prev[0] + local[0]
-        cur[0] = left
-        row_pointer[0] = _UP
-        for j in range(1, m):  # vectorisable: better of diagonal and up
-            diagonal = prev[j - 1]
-            up = prev[j]
-            if up < diagonal:
-                best_above[j] = up
-                row_pointer[j] = _UP
-            else:
-                best_above[j] = diagonal
-                row_pointer[j] = _DIAGONAL
-        for j in range(1, m):  # sequential: compare with the left neighbour
-            best = best_above[j]
-            if left < best:
-                best = left
-                row_pointer[j] = _LEFT
-            left = local[j] + best
-            cur[j] = left
-    cost = cur[m - 1]
-
-    buffer = np.empty((n + m - 1, 2), dtype=np.int64)
-    i = n - 1
-    j = m - 1
-    k = n + m - 2
-    while True:
-        buffer[k, 0] = i
-        buffer[k, 1] = j
-        if i == 0 and j == 0:
-            break
-        k -= 1
-        step = pointer[i, j]
-        if step == _DIAGONAL:
-            i -= 1
-            j -= 1
-        elif step == _UP:
-            i -= 1
-        else:
-            j -= 1
-    return cost, buffer[k:]
-
-
-@njit(cache=True, nogil=True)
-def _dtw_cost_kernel(a, b):
-    n = a.shape[0]
-    m = b.shape[0]
-    if n == 0 or m == 0 or a.shape[1] == 0 or a.shape[1] != b.shape[1]:
-        return np.nan
-    bt, local, prev, cur, best_above = _workspace(b)
-    # Recording which predecessor won keeps the comparison with the left
-    # neighbour a real branch instead of a select. On smooth inputs the CPU
-    # predicts it, which breaks the serial add-min chain (about 1.4x faster
-    # on trajectories, about 1.3x slower on white noise).
-    from_left = np.zeros(m, dtype=np.uint8)
-
-    _local_costs(a[0], bt, local)
-    acc = local[0]
-    cur[0] = acc
-    for j in range(1, m):
-        acc += local[j]
-        cur[j] = acc
-    for i in range(1, n):
-        prev, cur = cur, prev
-        _local_costs(a[i], bt, local)
-        left = prev[0] + local[0]
-        cur[0] = left
-        for j in range(1, m):
-            best_above[j] = min(prev[j - 1], prev[j])
-        for j in range(1, m):
-            best = best_above[j]
-            if left < best:
-                best = left
-                from_left[j] = 1
-            left = local[j] + best
-            cur[j] = left
-    return cur[m - 1]
-
+from klfd.compiled_dtw import kernels
 
 _FLOAT64 = np.dtype(np.float64)
 _NDARRAY = np.ndarray
@@ -233,7 +98,7 @@ def dtw(a, b) -> tuple[float, np.ndarray]:
         a = _as_sequence("a", a)
     if not _is_ready(b):
         b = _as_sequence("b", b)
-    cost, path = _dtw_path_kernel(a, b)
+    cost, path = kernels()[0](a, b)
     if not math.isfinite(cost):
         _raise_for(a, b, cost, "dtw")
     return cost, path
@@ -250,7 +115,8 @@ def dtw_cost(a, b) -> float:
         a = _as_sequence("a", a)
     if not _is_ready(b):
         b = _as_sequence("b", b)
-    cost = _dtw_cost_kernel(a, b) if a.shape[0] >= b.shape[0] else _dtw_cost_kernel(b, a)
+    cost_kernel = kernels()[1]
+    cost = cost_kernel(a, b) if a.shape[0] >= b.shape[0] else cost_kernel(b, a)
     if not math.isfinite(cost):
         _raise_for(a, b, cost, "dtw_cost")
     return cost
@@ -284,14 +150,16 @@ def pairwise_dtw_costs(sequences, n_threads: int = 1) -> np.ndarray:
             raise ValueError(f"sequences[{index}]: expected {d} dimensions like sequences[0], got shape {array.shape}")
     count = len(arrays)
     pairs = [(p, q) for p in range(count) for q in range(p + 1, count)]
+    threaded = n_threads > 1 and len(pairs) > 1
+    cost_kernel = kernels(threaded=threaded)[1]
 
     def cost_of(pair):
         a, b = arrays[pair[0]], arrays[pair[1]]
         if b.shape[0] > a.shape[0]:
             a, b = b, a
-        return _dtw_cost_kernel(a, b)
+        return cost_kernel(a, b)
 
-    if n_threads == 1 or len(pairs) < 2:
+    if not threaded:
         costs = [cost_of(pair) for pair in pairs]
     else:
         with ThreadPoolExecutor(max_workers=n_threads) as pool:
@@ -305,11 +173,15 @@ def pairwise_dtw_costs(sequences, n_threads: int = 1) -> np.ndarray:
 
 
 def compile_kernels() -> None:
-    """Compile the kernels for the inputs every caller passes (float64,
-    C-contiguous, (n, d)) and write them to numba's on-disk cache, so the
-    first DTW of a fresh installation loads them instead of compiling
-    (``install.sh`` runs this; ``docs/cold-start.md``)."""
+    """Make the first DTW of a fresh installation cheap (``install.sh`` runs
+    this; ``docs/cold-start.md``): compile the kernels ahead of time
+    (``klfd.compiled_dtw.build``) and, for the threaded path and as the
+    fallback, into numba's on-disk cache for the inputs every caller passes
+    (float64, C-contiguous, (n, d))."""
+    from klfd import compiled_dtw, dtw_kernels
+
+    compiled_dtw.build()
     a = np.zeros((3, 2))
     b = np.ones((2, 2))
-    dtw(a, b)
-    dtw_cost(a, b)
+    dtw_kernels.dtw_path_kernel(a, b)
+    dtw_kernels.dtw_cost_kernel(a, b)
