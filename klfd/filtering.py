@@ -43,8 +43,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
-from scipy.signal import fftconvolve
 
 #: σ (seconds) = SIGMA_TIMES_CUTOFF / cut-off (Hz), the −3 dB relation.
 PAPER_CUTOFF_HZ = 2.0
@@ -93,20 +91,51 @@ def gaussian_filter_nearest(y: np.ndarray, sigma: float) -> np.ndarray:
     truncated at 4σ, ends extended with the end samples.
 
     The same filter as ``scipy.ndimage.gaussian_filter1d(y, sigma, axis=0,
-    mode="nearest")`` (to rounding), computed by FFT convolution, which is
-    several times faster at the kernel widths used here (about 130 taps for
-    2 Hz at 240 Hz). Columns are centred first so rounding stays relative to
-    their spread, not to their offset (clock times, pixel positions).
+    mode="nearest")`` (to rounding; ``tests/klfd/test_filtering.py``), in
+    numpy alone: importing ``scipy.ndimage`` and ``scipy.signal`` cost a
+    command about a CPU second (``docs/cold-start.md``). It is computed by
+    FFT convolution as ``scipy.signal.fftconvolve`` does (real FFTs of a
+    5-smooth length), several times faster than direct correlation at the
+    kernel widths used here (about 130 taps for 2 Hz at 240 Hz); tiny inputs
+    are correlated directly. Columns are centred first so rounding stays
+    relative to their spread, not to their offset (clock times, pixel
+    positions).
     """
     radius = int(4.0 * sigma + 0.5)
     centre = y.mean(axis=0)
-    if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
-        return gaussian_filter1d(y - centre, sigma, axis=0, mode="nearest", truncate=4.0) + centre
     offsets = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
     kernel /= kernel.sum()
     padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
-    return fftconvolve(padded, kernel[:, None], mode="valid", axes=0) + centre
+    if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
+        windows = np.lib.stride_tricks.sliding_window_view(padded, kernel.size, axis=0)  # (n, m, taps)
+        return windows @ kernel + centre
+    return _fft_convolve_valid(padded, kernel) + centre
+
+
+def _fft_convolve_valid(padded: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """``scipy.signal.fftconvolve(padded, kernel[:, None], mode="valid", axes=0)``:
+    ``padded`` (N, m) convolved along axis 0 with ``kernel`` (K,), K ≤ N,
+    giving (N − K + 1, m)."""
+    full = padded.shape[0] + kernel.size - 1
+    length = _five_smooth_length(full)
+    spectrum = np.fft.rfft(padded, length, axis=0) * np.fft.rfft(kernel, length)[:, None]
+    start = kernel.size - 1
+    return np.fft.irfft(spectrum, length, axis=0)[start:padded.shape[0]]
+
+
+def _five_smooth_length(target: int) -> int:
+    """The smallest n ≥ ``target`` whose prime factors are 2, 3 and 5 (a fast
+    real FFT length, ``scipy.fft.next_fast_len(target, real=True)``)."""
+    n = max(int(target), 1)
+    while True:
+        rest = n
+        for prime in (2, 3, 5):
+            while rest % prime == 0:
+                rest //= prime
+        if rest == 1:
+            return n
+        n += 1
 
 
 def _smooth_in_time(t, x, cutoff_hz):

@@ -45,10 +45,8 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-
 from klfd.alignment import MultiSequenceAlignment
+from klfd.clustering.graph_components import strong_components, undirected_components
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,8 +114,7 @@ def _merge_order_cycles(labels: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     contradictory order (strongly connected under "comes before")."""
     count = int(labels.max()) + 1
     earlier, later = _precedence(labels, offsets)
-    graph = coo_matrix((np.ones(len(earlier)), (earlier, later)), shape=(count, count)).tocsr()
-    _, strong = connected_components(graph, directed=True, connection="strong")
+    _, strong = strong_components(count, earlier, later)
     return np.unique(strong[labels], return_inverse=True)[1].ravel()
 
 
@@ -276,6 +273,5 @@ def cluster_keyframes(
         keep = np.linalg.norm(nodes[sources] - nodes[targets], axis=1) <= distance_threshold
         sources, targets = sources[keep], targets[keep]
     node_count = int(offsets[-1])
-    graph = coo_matrix((np.ones(len(sources)), (sources, targets)), shape=(node_count, node_count)).tocsr()
-    _, labels = connected_components(graph, directed=False)
+    _, labels = undirected_components(node_count, sources, targets)
     return clusters_from_labels(alignment, labels, phases)

@@ -28,11 +28,10 @@ Decisions where the paper is silent:
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from klfd.alignment import MultiSequenceAlignment
 from klfd.clustering.clustering import Cluster, alignment_edges, clusters_from_labels, keyframe_offsets, node_positions
+from klfd.clustering.graph_components import undirected_components
 
 
 def _normalized_cut_bisection(weights: np.ndarray) -> np.ndarray:
@@ -71,7 +70,7 @@ def _cut_parts(nodes: np.ndarray, weights: np.ndarray, sequence_of_node: np.ndar
     while pending:
         part = pending.pop()
         local = weights[np.ix_(part, part)]
-        count, labels = connected_components(local > 0, directed=False)
+        count, labels = undirected_components(len(part), *np.nonzero(local > 0))
         if count > 1:
             pending += [part[labels == c] for c in range(count)]
             continue
@@ -107,9 +106,7 @@ def graph_cut_clusters(alignment: MultiSequenceAlignment, sequences, phases=None
     sources, targets = alignment_edges(alignment)
     pairs = np.unique(np.column_stack([sources, targets]), axis=0) if len(sources) else np.zeros((0, 2), np.int64)
     length = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
-    _, components = connected_components(
-        coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(node_count, node_count)), directed=False
-    )
+    _, components = undirected_components(node_count, pairs[:, 0], pairs[:, 1])
     labels = np.empty(node_count, dtype=np.int64)
     next_label = 0
     for component in range(int(components.max()) + 1 if node_count else 0):

@@ -159,3 +159,21 @@ def test_clock_offsets_do_not_spoil_derivatives():
     _, v_epoch, a_epoch = smoothed_derivatives(t + 1.7e9, x, 2.0)
     np.testing.assert_allclose(v_epoch, v_plain, atol=1e-4)
     np.testing.assert_allclose(a_epoch, a_plain, atol=1e-2)
+
+
+def test_the_fft_length_is_scipy_s_fast_real_length():
+    from scipy.fft import next_fast_len
+
+    from klfd.filtering import _five_smooth_length
+
+    assert [_five_smooth_length(n) for n in range(1, 3000)] == [next_fast_len(n, real=True) for n in range(1, 3000)]
+
+
+def test_the_fft_convolution_is_scipy_s_bit_for_bit():
+    from scipy.signal import fftconvolve
+
+    from klfd.filtering import _fft_convolve_valid
+
+    rng = np.random.default_rng(3)
+    padded, kernel = rng.normal(size=(2131, 4)), rng.uniform(size=129)
+    assert np.array_equal(_fft_convolve_valid(padded, kernel), fftconvolve(padded, kernel[:, None], mode="valid", axes=0))
