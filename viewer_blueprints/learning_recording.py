@@ -106,6 +106,19 @@ def describe(stages, gmm=None, gmm_skipped: str | None = None) -> list[str]:
     return lines
 
 
+def log_robot(rec: rr.RecordingStream, prefix: str, robot: RobotContext) -> None:
+    """The robot (URDF, static) replaying ``robot``'s joint positions on
+    ``time``, and prefix ``P`` placed at its object frame (module docstring);
+    needs nothing learned, so it can be logged before learning ends."""
+    model = RobotModel(robot.urdf_path, robot.joint_names)
+    model.log_static(rec)
+    model.log_joint_positions(rec, rr.TimeColumn("time", duration=np.asarray(robot.t) - robot.t[0]), robot.q)
+    if robot.object_frame is not None:
+        position, quaternion = robot.object_frame
+        rec.log(LearningPaths(prefix).root, rr.Transform3D(translation=np.asarray(position, float),
+                                                           quaternion=np.asarray(quaternion, float)), static=True)
+
+
 def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn", *, robot: RobotContext | None = None,
                  notes=(), gmm_skipped: str | None = None, dimensions: list[str] | None = None,
                  max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS) -> dict:
@@ -120,6 +133,7 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     prefix : str
         Entity prefix ``P`` (``"learn"``, ``"letters/B"``).
     robot : RobotContext, optional
+        Logged with :func:`log_robot` (callers that log it earlier pass None).
     notes : sequence of str
         Extra decision lines for ``P/log`` (e.g. skipped files, parameter
         choices of the caller).
@@ -143,13 +157,7 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     radius = line_radius(demos)
     rec.log("/", rr.ViewCoordinates.RDF if d == 2 else rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     if robot is not None:
-        model = RobotModel(robot.urdf_path, robot.joint_names)
-        model.log_static(rec)
-        model.log_joint_positions(rec, rr.TimeColumn("time", duration=np.asarray(robot.t) - robot.t[0]), robot.q)
-        if robot.object_frame is not None:
-            position, quaternion = robot.object_frame
-            rec.log(paths.root, rr.Transform3D(translation=np.asarray(position, float),
-                                               quaternion=np.asarray(quaternion, float)), static=True)
+        log_robot(rec, prefix, robot)
 
     log_demonstrations(rec, paths, demos, dimensions, radius)
     conversion = log_conversion(rec, paths, demos, stages.conversion_traces, config, radius, max_reproductions)

@@ -40,7 +40,6 @@ keyframe session skips it and says why (§6 compares on trajectories only).
 
 from __future__ import annotations
 
-import tempfile
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -150,78 +149,43 @@ def fit_baseline(stages, settings: LearnSettings):
                   quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
-def _robot_context(first):
-    """RobotContext from the first demonstration's file (URDF attachment,
-    joint positions, object frame), or None when the file has no URDF."""
-    from recorder.files.record_names import URDF_ATTACHMENT
-    from viewer_blueprints.learning_recording import RobotContext
-
-    urdf = first.attachments.get(URDF_ATTACHMENT)
-    if urdf is None or first.joint_positions.size == 0:
-        return None, None
-    handle = tempfile.NamedTemporaryFile("wb", suffix=".urdf", delete=False)
-    with handle:
-        handle.write(urdf)
-    return RobotContext(handle.name, first.times, first.joint_positions, first.object_frame), Path(handle.name)
-
-
-PAPER_PREFIX = "learn_paper"
-"""Entity prefix of the paper chain's stages in ``learn.rrd`` (when it is not the learner under ``learn``)."""
-
-
-def write_learning_recording(directory: Path, result: LearnResult, settings: LearnSettings) -> list[Path]:
-    """``DIR/learn.rrd`` and its blueprints; returns the files written."""
-    from viewer_blueprints.learning_layout import dimension_names
-    from viewer_blueprints.learning_recording import log_learning
-    from viewer_blueprints.learning_views import learning_blueprints
-    from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprints
-    from viewer_blueprints.robot_model import RobotModel
-
-    robot, urdf_file = _robot_context(result.used[0])
-    try:
-        robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
-        paper = result.paper_stages if result.paper_stages is not result.stages else None
-        compared = {"Clusters (paper)": PAPER_PREFIX} if paper is not None else None
-        default, views = learning_blueprints("learn", dimension_names(7, 3), robot_name, compared=compared)
-        path = directory / "learn.rrd"
-        temporary = partial_path(path)
-        rec = new_recording("learn")
-        rec.save(str(temporary), default_blueprint=default)
-        notes = [f"learned from {', '.join(r.path.name for r in result.used)} (object frame, {settings.learning.cutoff_hz} Hz "
-                 f"Gaussian filter); robot shown replaying {result.used[0].path.name}"]
-        notes += [f"warning: {line}" for line in result.skipped + result.notes]
-        try:
-            log_learning(rec, result.stages, result.gmm, "learn", robot=robot, notes=notes,
-                         gmm_skipped=result.gmm_skipped)
-            if paper is not None:
-                log_learning(rec, paper, None, PAPER_PREFIX, notes=["the paper's chain, saved as model/klfd_paper.spd.json"],
-                             gmm_skipped="logged under learn")
-        except BaseException:
-            rec.disconnect()
-            temporary.unlink(missing_ok=True)
-            raise
-        finish(rec, temporary, path)
-    finally:
-        if urdf_file is not None:
-            urdf_file.unlink(missing_ok=True)
-    return [path, *save_blueprints(path, application_id("learn"), default, views)]
-
-
 def learn_session(directory, settings: LearnSettings | None = None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
-    models and the learning recording (module docstring)."""
+    models and the learning recording (module docstring). The recording is
+    written by a second process started first (``workstation.learning_recording``),
+    so importing rerun and logging overlap reading and learning."""
+    settings = settings or LearnSettings()
+    recording = None
+    if settings.write_recording:
+        from workstation.learning_recording import RecordingProcess
+
+        recording = RecordingProcess()
+    try:
+        return _learn(Path(directory), settings, recording)
+    except BaseException:
+        if recording is not None:
+            recording.cancel()
+            (Path(directory) / "learn.rrd.part").unlink(missing_ok=True)
+        raise
+
+
+def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
+    from workstation.presets import paper_variant
 
-    settings = settings or LearnSettings()
-    directory = Path(directory)
     result = LearnResult(directory=directory)
     clock = time.perf_counter()
     result.used, result.skipped = read_usable(directory)
     result.seconds["read"] = time.perf_counter() - clock
+    paper_separate = settings.learning.learner != "paper"
+    if recording is not None:
+        from workstation.learning_recording import RecordingStart, robot_of
 
-    from workstation.presets import paper_variant
+        recording.send(RecordingStart(directory=str(directory), used=[r.path.name for r in result.used],
+                                      skipped=list(result.skipped), cutoff_hz=settings.learning.cutoff_hz,
+                                      compare_paper=paper_separate, **robot_of(result.used[0])))
 
     demonstrations = [r.demonstration for r in result.used]
     with threadpool_limits(1):  # small linear algebra: threads only contend (docs/cold-start.md)
@@ -229,7 +193,7 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
         result.stages = learn_stages(demonstrations, settings.learning)
         result.seconds["KLfD"] = time.perf_counter() - clock
         result.paper_stages = result.stages
-        if settings.learning.learner != "paper":
+        if paper_separate:
             clock = time.perf_counter()
             result.paper_stages = learn_stages(demonstrations, paper_variant(settings.learning, "robot"))
             result.seconds["KLfD paper"] = time.perf_counter() - clock
@@ -245,8 +209,12 @@ def learn_session(directory, settings: LearnSettings | None = None) -> LearnResu
     result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
-    if settings.write_recording:
+    if recording is not None:
+        from workstation.learning_recording import RecordingStages
+
         clock = time.perf_counter()
-        result.written += write_learning_recording(directory, result, settings)
-        result.seconds["recording"] = time.perf_counter() - clock
+        recording.send(RecordingStages(stages=result.stages, paper_stages=result.paper_stages if paper_separate else None,
+                                       gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
+        result.written += recording.result()
+        result.seconds["recording"] = time.perf_counter() - clock  # beyond what overlapped learning
     return result
