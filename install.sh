@@ -21,6 +21,11 @@ python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
 # 'klfd learn' compiles nothing (docs/cold-start.md).
 python3 -c "from klfd.dtw import compile_kernels; compile_kernels()"
 
+# Byte-compile the project's modules now: an editable install leaves them
+# as source, and compiling them cost the first command about 0.3 CPU s (and
+# every command where PYTHONDONTWRITEBYTECODE is set).
+python3 -m compileall -q klfd recorder evaluation viewer_blueprints workstation ros_packages
+
 # Foxglove's MCAP and ROS 2 message libraries, for the test that reads the
 # recordings as Foxglove does (skipped where there is no npm)
 if command -v npm >/dev/null 2>&1; then

@@ -69,10 +69,23 @@ def sigma_samples(t: np.ndarray, cutoff_hz: float) -> float:
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 2:
         raise ValueError(f"t: expected at least two sample times, got shape {t.shape}")
-    step = float(np.median(np.diff(t)))
+    step = _median(np.diff(t))
     if not step > 0:
         raise ValueError("t: sample times must increase")
     return sigma_seconds(cutoff_hz) / step
+
+
+def _median(values: np.ndarray) -> float:
+    """``float(np.median(values))`` of a 1-D float array, the same number, without
+    the first ``np.median`` of a process importing ``numpy.ma`` (``docs/cold-start.md``)."""
+    n = values.size
+    middle = n // 2
+    if n == 0 or np.isnan(values).any():
+        return math.nan
+    if n % 2:
+        return float(np.partition(values, middle)[middle])
+    part = np.partition(values, (middle - 1, middle))
+    return float((part[middle - 1] + part[middle]) / 2.0)
 
 
 def _check(t, x) -> tuple[np.ndarray, np.ndarray, bool]:

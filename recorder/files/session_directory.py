@@ -25,9 +25,11 @@ import os
 import sys
 from pathlib import Path
 
-from recorder.files.manifest import SessionManifest
-from recorder.files.mcap_writer import PART_SUFFIX
-from recorder.files.recovery import RecoveryResult, recover_partial
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from recorder.files.manifest import SessionManifest
+    from recorder.files.recovery import RecoveryResult
 
 
 def refuse_links_out(directory, *names: str) -> None:
@@ -77,6 +79,11 @@ def lock_directory(directory: Path):
 def recover_leftovers(directory: Path, manifest: SessionManifest) -> list[RecoveryResult]:
     """Recover every partial file of ``directory/demos`` and settle the
     manifest entries (the caller saves the manifest)."""
+    # imported here: the MCAP writer costs ``klfd learn`` (which only needs
+    # refuse_links_out) a tenth of a second (docs/cold-start.md)
+    from recorder.files.mcap_writer import PART_SUFFIX
+    from recorder.files.recovery import recover_partial
+
     demos = Path(directory) / "demos"
     results = []
     for part in sorted(demos.glob("*.mcap" + PART_SUFFIX)):

@@ -177,3 +177,13 @@ def test_the_fft_convolution_is_scipy_s_bit_for_bit():
     rng = np.random.default_rng(3)
     padded, kernel = rng.normal(size=(2131, 4)), rng.uniform(size=129)
     assert np.array_equal(_fft_convolve_valid(padded, kernel), fftconvolve(padded, kernel[:, None], mode="valid", axes=0))
+
+
+def test_the_median_sample_interval_is_numpy_s_median():
+    from klfd.filtering import _median
+
+    rng = np.random.default_rng(8)
+    for n in range(1, 60):
+        values = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 3)
+        assert _median(values) == float(np.median(values))
+    assert math.isnan(_median(np.array([1.0, np.nan, 2.0])))
