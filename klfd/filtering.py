@@ -104,26 +104,39 @@ def gaussian_filter_nearest(y: np.ndarray, sigma: float) -> np.ndarray:
     truncated at 4σ, ends extended with the end samples.
 
     The same filter as ``scipy.ndimage.gaussian_filter1d(y, sigma, axis=0,
-    mode="nearest")`` (to rounding; ``tests/klfd/test_filtering.py``), in
-    numpy alone: importing ``scipy.ndimage`` and ``scipy.signal`` cost a
-    command about a CPU second (``docs/cold-start.md``). It is computed by
-    FFT convolution as ``scipy.signal.fftconvolve`` does (real FFTs of a
-    5-smooth length), several times faster than direct correlation at the
-    kernel widths used here (about 130 taps for 2 Hz at 240 Hz); tiny inputs
-    are correlated directly. Columns are centred first so rounding stays
-    relative to their spread, not to their offset (clock times, pixel
+    mode="nearest")``, in numpy alone (importing ``scipy.ndimage`` and
+    ``scipy.signal`` cost a command about a CPU second: ``docs/cold-start.md``).
+    It is computed by FFT convolution as ``scipy.signal.fftconvolve`` does,
+    several times faster than direct correlation at the kernel widths used
+    here (about 130 taps for 2 Hz at 240 Hz); tiny inputs are correlated
+    directly as ``scipy.ndimage`` does. Both give scipy's numbers bit for bit
+    (``tests/klfd/test_filtering.py``). Columns are centred first so rounding
+    stays relative to their spread, not to their offset (clock times, pixel
     positions).
     """
     radius = int(4.0 * sigma + 0.5)
     centre = y.mean(axis=0)
+    padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
+    if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
+        return _correlate_symmetric(padded, sigma, radius) + centre
     offsets = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
     kernel /= kernel.sum()
-    padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
-    if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
-        windows = np.lib.stride_tricks.sliding_window_view(padded, kernel.size, axis=0)  # (n, m, taps)
-        return windows @ kernel + centre
     return _fft_convolve_valid(padded, kernel) + centre
+
+
+def _correlate_symmetric(padded: np.ndarray, sigma: float, radius: int) -> np.ndarray:
+    """``scipy.ndimage.gaussian_filter1d`` on the rows inside ``padded``
+    (n + 2 radius, m), its kernel and its order of operations: the centre
+    tap, then the pairs of taps from the outermost in. Returns (n, m)."""
+    offsets = np.arange(-radius, radius + 1)
+    weights = np.exp(-0.5 / (sigma * sigma) * offsets ** 2)
+    weights = weights / weights.sum()
+    n = padded.shape[0] - 2 * radius
+    out = padded[radius:radius + n] * weights[radius]
+    for j in range(radius, 0, -1):
+        out += (padded[radius - j:radius - j + n] + padded[radius + j:radius + j + n]) * weights[radius + j]
+    return out
 
 
 def _fft_convolve_valid(padded: np.ndarray, kernel: np.ndarray) -> np.ndarray:

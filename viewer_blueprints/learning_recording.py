@@ -122,7 +122,9 @@ def log_robot(rec: rr.RecordingStream, prefix: str, robot: RobotContext) -> None
 def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn", *, robot: RobotContext | None = None,
                  notes=(), gmm_skipped: str | None = None, dimensions: list[str] | None = None,
                  max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS) -> dict:
-    """Log every learning stage of one skill.
+    """Log every learning stage of one skill: :func:`log_stages`, then
+    :func:`log_baseline_and_decisions` (callers that learn the baseline after
+    the stages call the two as the results come).
 
     Parameters
     ----------
@@ -146,9 +148,20 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
 
     Returns
     -------
-    dict: ``seconds`` spent logging, ``radius``, per-stage counts.
+    dict: ``seconds`` spent logging, ``radius``, ``dimensions``, per-stage counts.
     """
     clock = time.perf_counter()
+    info = log_stages(rec, stages, prefix, robot=robot, dimensions=dimensions, max_reproductions=max_reproductions)
+    log_baseline_and_decisions(rec, stages, info, gmm, notes=notes, gmm_skipped=gmm_skipped)
+    info["seconds"] = time.perf_counter() - clock
+    return info
+
+
+def log_stages(rec: rr.RecordingStream, stages, prefix: str = "learn", *, robot: RobotContext | None = None,
+               dimensions: list[str] | None = None, max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS) -> dict:
+    """The KLfD part of :func:`log_learning` (same parameters): demonstrations,
+    conversion, alignment, clusters and the SPD's reproduction. Returns the
+    ``info`` :func:`log_baseline_and_decisions` takes."""
     paths = LearningPaths(prefix)
     config = stages.config
     demos = stages.demonstrations
@@ -168,19 +181,29 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     klfd = stages.spd.reproduce()
     log_trajectory(rec, paths, "reproduction", "klfd", klfd.t, klfd.x, KLFD_COLOR, dimensions, 1.5 * radius,
                    label="KLfD (SPD)")
+    return {
+        "prefix": prefix,
+        "radius": radius,
+        "dimensions": dimensions,
+        "conversion": conversion,
+        "alignment_steps": steps,
+        "clusters": int(stages.spd.means.shape[0]),
+    }
+
+
+def log_baseline_and_decisions(rec: rr.RecordingStream, stages, info: dict, gmm=None, *, notes=(),
+                               gmm_skipped: str | None = None) -> None:
+    """The rest of :func:`log_learning` for ``stages`` logged by :func:`log_stages`
+    (its ``info``): the GMM+GMR reproduction and components, then the
+    parameter and decision log (sets ``info["log_lines"]``)."""
+    paths = LearningPaths(info["prefix"])
+    radius = info["radius"]
     if gmm is not None:
         baseline = gmm.reproduce()
-        log_trajectory(rec, paths, "reproduction", "gmm_gmr", baseline.t, baseline.x, GMM_COLOR, dimensions,
+        log_trajectory(rec, paths, "reproduction", "gmm_gmr", baseline.t, baseline.x, GMM_COLOR, info["dimensions"],
                        1.5 * radius, label="GMM+GMR")
         log_gmm_components(rec, paths, gmm, radius)
 
     lines = describe(stages, gmm, gmm_skipped) + list(notes)
     log_text_rows(rec, paths.log, lines)
-    return {
-        "seconds": time.perf_counter() - clock,
-        "radius": radius,
-        "conversion": conversion,
-        "alignment_steps": steps,
-        "clusters": int(stages.spd.means.shape[0]),
-        "log_lines": len(lines),
-    }
+    info["log_lines"] = len(lines)

@@ -149,14 +149,18 @@ def fit_baseline(stages, settings: LearnSettings):
                   quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
-def learn_session(directory, settings: LearnSettings | None = None) -> LearnResult:
+def learn_session(directory, settings: LearnSettings | None = None, recording=None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
     models and the learning recording (module docstring). The recording is
-    written by a second process started first (``workstation.learning_recording``),
-    so importing rerun and logging overlap reading and learning."""
+    written by a second process (``workstation.learning_recording``), so
+    importing rerun and logging overlap reading and learning; ``recording``
+    is one already started (``klfd learn`` starts it before its imports),
+    else one is started here (and one not needed is stopped)."""
     settings = settings or LearnSettings()
-    recording = None
-    if settings.write_recording:
+    if not settings.write_recording and recording is not None:
+        recording.cancel()
+        recording = None
+    if settings.write_recording and recording is None:
         from workstation.learning_recording import RecordingProcess
 
         recording = RecordingProcess()
@@ -173,6 +177,7 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
+    from workstation.learning_recording import PAPER_PREFIX, LearnedStages, RecordingEnd, RecordingStart, robot_of
     from workstation.presets import paper_variant
 
     result = LearnResult(directory=directory)
@@ -181,8 +186,6 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:
-        from workstation.learning_recording import RecordingStart, robot_of
-
         recording.send(RecordingStart(directory=str(directory), used=[r.path.name for r in result.used],
                                       skipped=list(result.skipped), cutoff_hz=settings.learning.cutoff_hz,
                                       compare_paper=paper_separate, **robot_of(result.used[0])))
@@ -192,11 +195,16 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
         clock = time.perf_counter()
         result.stages = learn_stages(demonstrations, settings.learning)
         result.seconds["KLfD"] = time.perf_counter() - clock
+        if recording is not None:
+            recording.send(LearnedStages("learn", result.stages))
         result.paper_stages = result.stages
         if paper_separate:
             clock = time.perf_counter()
             result.paper_stages = learn_stages(demonstrations, paper_variant(settings.learning, "robot"))
             result.seconds["KLfD paper"] = time.perf_counter() - clock
+            if recording is not None:
+                recording.send(LearnedStages(PAPER_PREFIX, result.paper_stages,
+                                             notes=["the paper's chain, saved as model/klfd_paper.spd.json"]))
         clock = time.perf_counter()
         result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
@@ -210,11 +218,8 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     if result.gmm is not None:
         result.written.append(result.gmm.save(models / "gmm_gmr.json"))
     if recording is not None:
-        from workstation.learning_recording import RecordingStages
-
         clock = time.perf_counter()
-        recording.send(RecordingStages(stages=result.stages, paper_stages=result.paper_stages if paper_separate else None,
-                                       gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
+        recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
         result.written += recording.result()
-        result.seconds["recording"] = time.perf_counter() - clock  # beyond what overlapped learning
+        result.seconds["recording"] = time.perf_counter() - clock  # what did not overlap learning
     return result

@@ -4,23 +4,30 @@
 Importing rerun and logging every stage cost a first ``klfd learn`` about as
 much as reading and learning; both are single-threaded and the machine has
 at least two cores. So :class:`RecordingProcess` starts
-``python -m workstation.learning_recording`` before anything is read; the
-child imports rerun while the parent reads, gets a :class:`RecordingStart`
-(what the recording needs from the files: the robot and its motion, the
-names of the demonstrations), saves the default blueprint and logs the robot
-while the parent learns, and after the models are written gets a
-:class:`RecordingStages` (what was learned) and logs it. It answers with one
-JSON line ``{"written": [paths]}`` on its stdout, or exits non-zero with the
-reason on its stderr. Messages are pickles on the child's stdin, written by
-a thread of the parent so that the parent never waits for the child to read.
+``python -m workstation.learning_recording`` first (``klfd learn`` before
+its own imports); the child imports rerun while the parent reads and learns,
+and logs each result as it comes. Messages, pickled on the child's stdin (by
+a thread of the parent, which so never waits for the child to read):
+
+1. :class:`RecordingStart` once the files are read (the robot and its
+   motion, the names of the demonstrations): the child saves the default
+   blueprint and logs the robot;
+2. :class:`LearnedStages` of the learner, then of the paper's chain when it
+   is a different one: their demonstrations, conversion, alignment,
+   clusters and reproduction, while the parent fits the baseline;
+3. :class:`RecordingEnd` once the models are written: the GMM+GMR
+   baseline and the decision log; the child completes ``learn.rrd``, writes
+   the blueprints and answers with one JSON line ``{"written": [paths]}`` on
+   its stdout, or exits non-zero with the reason on its stderr.
 
 pyarrow imports pandas (half a CPU second) the first time it converts a
 Python list, only to ask whether it is a pandas object; nothing here logs
 pandas objects, so the child makes pandas unimportable (pyarrow then skips
 the check).
 
-The contents are those of the in-process recording: :func:`write_recording`
-does the logging (``viewer_blueprints.learning_recording``), wherever it runs.
+The contents are those of the in-process recording (the same
+``viewer_blueprints.learning_recording`` functions), in another order;
+:func:`write_recording` writes it in one process.
 """
 
 from __future__ import annotations
@@ -66,20 +73,30 @@ class RecordingStart:
 
 
 @dataclass
-class RecordingStages:
-    """What was learned (sent once the models are written): ``klfd.LearningStages``
-    of the learner and of the paper's chain (None when they are the same),
-    the GMM+GMR baseline or why it was skipped, and further warning lines."""
+class LearnedStages:
+    """One learning's ``klfd.LearningStages`` (sent as soon as it is learned),
+    logged under ``prefix``; ``notes``: its decision lines when nothing more
+    comes for it (the paper's chain), None for the learner, whose decisions
+    wait for the baseline."""
 
+    prefix: str
     stages: object
-    paper_stages: object = None
+    notes: list[str] | None = None
+
+
+@dataclass
+class RecordingEnd:
+    """The GMM+GMR baseline of the learner (or why it was skipped) and further
+    warning lines (sent once the models are written)."""
+
     gmm: object = None
     gmm_skipped: str | None = None
     notes: list[str] = field(default_factory=list)
 
 
-class RecordingFailed(RuntimeError):
-    """The recording process exited without writing the recording."""
+class RecordingFailed(OSError):
+    """The recording process exited without writing the recording (the
+    models are written; the command line prints it as one line)."""
 
 
 class RecordingProcess:
@@ -162,6 +179,7 @@ class LearningRecordingWriter:
         from viewer_blueprints.robot_model import RobotModel
 
         self.start = start
+        self.learner = None  # (stages, info) of the learner, logged until its baseline comes
         self.path = Path(start.directory) / "learn.rrd"
         self.temporary = partial_path(self.path)
         robot = None
@@ -185,20 +203,36 @@ class LearningRecordingWriter:
             if robot is not None:
                 Path(robot.urdf_path).unlink(missing_ok=True)
 
-    def finish(self, learned: RecordingStages) -> list[Path]:
-        """Log what was learned, complete ``learn.rrd`` and write the blueprints; the files written."""
-        from viewer_blueprints.learning_recording import log_learning
+    def log(self, learned: LearnedStages) -> None:
+        """Log one learning's stages (and its decisions when it is complete)."""
+        from viewer_blueprints.learning_recording import log_baseline_and_decisions, log_stages
+
+        try:
+            info = log_stages(self.rec, learned.stages, learned.prefix)
+            if learned.notes is None:
+                self.learner = (learned.stages, info)
+            else:
+                log_baseline_and_decisions(self.rec, learned.stages, info, notes=learned.notes,
+                                           gmm_skipped="logged under learn")
+        except BaseException:
+            self.abandon()
+            raise
+
+    def finish(self, end: RecordingEnd) -> list[Path]:
+        """Log the learner's baseline and decisions, complete ``learn.rrd`` and
+        write the blueprints; the files written."""
+        from viewer_blueprints.learning_recording import log_baseline_and_decisions
         from viewer_blueprints.recording_files import application_id, finish, save_blueprints
 
         start = self.start
         notes = [f"learned from {', '.join(start.used)} (object frame, {start.cutoff_hz} Hz Gaussian filter)"
                  + (f"; robot shown replaying {start.used[0]}" if start.urdf is not None else "")]
-        notes += [f"warning: {line}" for line in start.skipped + list(learned.notes)]
+        notes += [f"warning: {line}" for line in start.skipped + list(end.notes)]
         try:
-            log_learning(self.rec, learned.stages, learned.gmm, "learn", notes=notes, gmm_skipped=learned.gmm_skipped)
-            if learned.paper_stages is not None:
-                log_learning(self.rec, learned.paper_stages, None, PAPER_PREFIX,
-                             notes=["the paper's chain, saved as model/klfd_paper.spd.json"], gmm_skipped="logged under learn")
+            if self.learner is None:
+                raise RuntimeError("the learner's stages never came")
+            stages, info = self.learner
+            log_baseline_and_decisions(self.rec, stages, info, end.gmm, notes=notes, gmm_skipped=end.gmm_skipped)
         except BaseException:
             self.abandon()
             raise
@@ -211,9 +245,12 @@ class LearningRecordingWriter:
         self.temporary.unlink(missing_ok=True)
 
 
-def write_recording(start: RecordingStart, learned: RecordingStages) -> list[Path]:
-    """Write the learning recording in this process (both messages at once)."""
-    return LearningRecordingWriter(start).finish(learned)
+def write_recording(start: RecordingStart, learned: list[LearnedStages], end: RecordingEnd) -> list[Path]:
+    """Write the learning recording in this process (every message at once)."""
+    writer = LearningRecordingWriter(start)
+    for message in learned:
+        writer.log(message)
+    return writer.finish(end)
 
 
 class _NoPandas:
@@ -227,30 +264,35 @@ class _NoPandas:
 
 
 def serve(stdin, stdout) -> int:
-    """The child: read the two messages from ``stdin``, write the recording,
+    """The child: read the messages from ``stdin``, write the recording,
     answer on ``stdout``; 0 when written, 1 when the parent went away first."""
     sys.meta_path.insert(0, _NoPandas)
     import rerun  # noqa: F401 - the slow import, made while the parent reads
     import viewer_blueprints.learning_recording  # noqa: F401
     import viewer_blueprints.learning_views  # noqa: F401
 
+    writer = None
     try:
-        start = pickle.load(stdin)
-    except EOFError:
-        return 1
-    writer = LearningRecordingWriter(start)
-    import klfd.learning  # noqa: F401 - the classes of the next message, imported while the parent learns
+        writer = LearningRecordingWriter(pickle.load(stdin))
+        import klfd.learning  # noqa: F401 - the classes of the next messages, imported while the parent learns
 
-    try:
-        learned = pickle.load(stdin)
+        while True:
+            message = pickle.load(stdin)
+            if isinstance(message, RecordingEnd):
+                break
+            writer.log(message)
     except EOFError:
-        writer.abandon()
+        if writer is not None:
+            writer.abandon()
         return 1
-    written = writer.finish(learned)
+    written = writer.finish(message)
     stdout.write(json.dumps({"written": [str(path) for path in written]}) + "\n")
     stdout.flush()
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(serve(sys.stdin.buffer, sys.stdout))
+    # the module's own name, not __main__: the pickled messages name its classes so
+    from workstation.learning_recording import serve as serve_here
+
+    sys.exit(serve_here(sys.stdin.buffer, sys.stdout))

@@ -152,6 +152,18 @@ def test_the_fft_filter_is_scipy_s_nearest_gaussian_filter(n, sigma):
     np.testing.assert_allclose(gaussian_filter_nearest(y, sigma), gaussian_filter1d(y, sigma, axis=0, mode="nearest"), atol=1e-12)
 
 
+@pytest.mark.parametrize("n, sigma", [(1, 2.0), (2, 0.3), (5, 16.0), (30, 3.3), (300, 2.0)])
+def test_the_direct_filter_of_tiny_inputs_is_scipy_s_bit_for_bit(n, sigma):
+    from scipy.ndimage import gaussian_filter1d
+
+    from klfd.filtering import _correlate_symmetric
+
+    y = np.random.default_rng(n).normal(size=(n, 4))
+    radius = int(4.0 * sigma + 0.5)
+    padded = np.pad(y, ((radius, radius), (0, 0)), mode="edge")
+    assert np.array_equal(_correlate_symmetric(padded, sigma, radius), gaussian_filter1d(y, sigma, axis=0, mode="nearest"))
+
+
 def test_clock_offsets_do_not_spoil_derivatives():
     t = np.arange(2400) / 240.0
     x = np.column_stack([np.sin(t), 500.0 + 0.1 * t])

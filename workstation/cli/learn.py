@@ -29,6 +29,17 @@ robot preset of workstation/presets.py; --threshold 0.005 weighted units is
 """
 
 
+def early_start(argv: list[str]):
+    """Start the learning recording's process now, before this command's
+    imports (``workstation.learning_recording``, ``docs/cold-start.md``);
+    None for help or ``--no-recording``. ``run`` gets it as ``args.early_start``."""
+    if any(arg in ("-h", "--help", "--no-recording") for arg in argv):
+        return None
+    from workstation.learning_recording import RecordingProcess
+
+    return RecordingProcess()
+
+
 def configure(parser) -> None:
     from klfd.learning import LEARNERS
     from workstation.learn_session import LearnSettings
@@ -74,7 +85,7 @@ def run(args) -> int:
                                  write_recording=not args.no_recording)
     except ValueError as error:  # the only field LearnSettings itself checks
         raise UserError(f"--gmm-components: {error}") from None
-    result = learn_session(args.directory, settings)
+    result = learn_session(args.directory, settings, recording=getattr(args, "early_start", None))
     for line in result.skipped:
         print(f"klfd learn: warning: {line}", file=sys.stderr)
     for line in result.notes:

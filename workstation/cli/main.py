@@ -70,15 +70,23 @@ def main(argv: list[str] | None = None) -> int:
         print(f"klfd: unknown command {name!r}; expected one of: {', '.join(COMMANDS)}", file=sys.stderr)
         return 2
     module = importlib.import_module(f"workstation.cli.{name}")
-    parser = argparse.ArgumentParser(
-        prog=f"klfd {name}",
-        description=(module.__doc__ or COMMANDS[name]).strip().split("\n\n")[0],
-        epilog=getattr(module, "EXAMPLES", None),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    module.configure(parser)
-    args = parser.parse_args(argv[1:])
+    # a command may start work that overlaps its own imports (klfd learn's recording process)
+    early = module.early_start(argv[1:]) if hasattr(module, "early_start") else None
+    try:
+        parser = argparse.ArgumentParser(
+            prog=f"klfd {name}",
+            description=(module.__doc__ or COMMANDS[name]).strip().split("\n\n")[0],
+            epilog=getattr(module, "EXAMPLES", None),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        module.configure(parser)
+        args = parser.parse_args(argv[1:])
+    except BaseException:
+        if early is not None:
+            early.cancel()
+        raise
     args.debug = debug
+    args.early_start = early
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:
