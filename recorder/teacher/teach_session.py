@@ -24,6 +24,7 @@ import math
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,11 +116,16 @@ def play_script(client: DaemonClient, script, time_step: float, start_facts: dic
 
 
 class _DaemonProcess:
-    """A `klfd daemon` subprocess serving ``out_dir`` on a free loopback port."""
+    """A `klfd daemon` subprocess serving ``out_dir`` on a free loopback port.
 
-    def __init__(self, out_dir: Path, session_file: Path, small: bool, live_recording: bool) -> None:
-        command = [sys.executable, "-m", "workstation.cli.main", "daemon", "--out", str(out_dir),
-                   "--session", str(session_file), "--port", "0", "--pace", "fast"]
+    ``daemon_command``: the argv that starts the daemon command, given by the
+    application that owns it (this layer does not know the command line),
+    e.g. ``[python, "-m", "workstation.cli.main", "daemon"]``."""
+
+    def __init__(self, daemon_command: Sequence[str], out_dir: Path, session_file: Path, small: bool,
+                 live_recording: bool) -> None:
+        command = [*daemon_command, "--out", str(out_dir), "--session", str(session_file), "--port", "0",
+                   "--pace", "fast"]
         if small:
             command.append("--small")
         if not live_recording:
@@ -156,14 +162,16 @@ def check_teaching_directory(out_dir: Path, append: bool) -> None:
                         "directory, or --append to add demonstrations taught with the same session settings")
 
 
-def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = False, small: bool = False,
+def teach_session(config: SessionConfig, out_dir, *, daemon_command: Sequence[str] | None = None,
+                  small: bool = False,
                   progress: bool = True, attach=None, live_recording: bool = True,
                   append: bool = False) -> TeachSummary:
     """Teach every demonstration of ``config`` into ``out_dir``.
 
-    ``subprocess_daemon``: run the daemon as a `klfd daemon` subprocess
-    (needs ``config.source`` to be the session file) instead of a server
-    thread in this process; it writes its own ``teach.rrd`` unless
+    ``daemon_command``: the argv of the `klfd daemon` command (without its
+    options); when given, the daemon runs as that subprocess (needs
+    ``config.source`` to be the session file) instead of a server thread in
+    this process; it writes its own ``teach.rrd`` unless
     ``live_recording`` is False. ``attach(daemon)``: called with the
     in-process daemon before teaching, e.g. to add observers (the live
     ``teach.rrd``). ``append``: add to a directory that already holds a
@@ -176,9 +184,9 @@ def teach_session(config: SessionConfig, out_dir, *, subprocess_daemon: bool = F
     check_teaching_directory(out_dir, append)
     plan = config.demo_plan()
     server = daemon = process = None
-    if subprocess_daemon:
+    if daemon_command is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
-        process = _DaemonProcess(out_dir, Path(config.source), small, live_recording)
+        process = _DaemonProcess(daemon_command, out_dir, Path(config.source), small, live_recording)
         client = DaemonClient(port=process.port)
     else:
         from recorder.daemon.daemon import TeachingDaemon, WorldBuildError  # noqa: PLC0415

@@ -52,7 +52,8 @@ def run(args) -> int:
         from viewer_blueprints.teaching_recording import attach_teaching_recording
 
         attach = attach_teaching_recording
-    summary = teach_session(config, args.out, subprocess_daemon=args.subprocess, small=args.small,
+    daemon_command = [sys.executable, "-m", "workstation.cli.main", "daemon"] if args.subprocess else None
+    summary = teach_session(config, args.out, daemon_command=daemon_command, small=args.small,
                             progress=not args.quiet, attach=attach, live_recording=not args.no_rrd,
                             append=args.append)
     for demo in summary.demos:
