@@ -36,6 +36,7 @@ from klfd.errors import UserError
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import CANVAS_HEIGHT, CANVAS_WIDTH
 from recorder.daemon.loopback import LOOPBACK
+from workstation.page_security import refusal
 
 HOST = LOOPBACK
 MAX_BODY_BYTES = 5_000_000
@@ -130,7 +131,18 @@ class _Handler(BaseHTTPRequestHandler):
     def _json(self, status: int, value) -> None:
         self._send(status, json.dumps(value).encode(), "application/json")
 
+    def _refused(self) -> bool:
+        """Answer 403 to a request from another site (workstation/page_security.py)."""
+        reason = refusal(self.headers.get("Host"), self.headers.get("Origin"), self.server.server_address[1],
+                         websocket=False)
+        if reason is not None:
+            self.server.log(reason)
+            self._json(HTTPStatus.FORBIDDEN, {"error": reason})
+        return reason is not None
+
     def do_GET(self) -> None:  # noqa: N802 - http.server's name
+        if self._refused():
+            return
         path = self.path.split("?", 1)[0]
         if path in ("/", "/index.html"):
             self._send(HTTPStatus.OK, page_html(), "text/html; charset=utf-8")
@@ -154,6 +166,8 @@ class _Handler(BaseHTTPRequestHandler):
             self._json(HTTPStatus.NOT_FOUND, {"error": f"no such page {path}"})
 
     def do_POST(self) -> None:  # noqa: N802
+        if self._refused():
+            return
         if self.path != "/api/demonstrations":
             self._json(HTTPStatus.NOT_FOUND, {"error": f"no such endpoint {self.path}"})
             return

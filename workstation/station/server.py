@@ -38,7 +38,7 @@ from websockets.http11 import Response
 
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, encode_message
 from recorder.daemon.server import loopback_host
-from workstation.station.security import refusal
+from workstation.page_security import refusal
 
 #: Daemon commands the page may send (hand and settle are the hand driver's; shutdown is the terminal's).
 PAGE_COMMANDS = ("start", "keyframe", "segment", "end", "discard", "reset", "release", "status")

@@ -73,6 +73,23 @@ def test_posted_demonstration_is_saved_and_a_bad_one_refused(server):
     assert any("rejected" in line for line in server.lines)
 
 
+def test_a_request_from_another_site_is_refused_and_saves_nothing(server):
+    document = demonstration_document("M", "KD", demonstrate("M", "KD", [0, 0]))
+    for headers, named in (({"Origin": "http://evil.example"}, "Origin"),
+                           ({"Host": f"evil.example:{server.server_address[1]}"}, "Host")):
+        request = urllib.request.Request(server.url + "api/demonstrations", json.dumps(document).encode(),
+                                         {"Content-Type": "application/json", **headers})
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(request, timeout=10)
+        assert refused.value.code == 403 and named in json.loads(refused.value.read())["error"]
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(urllib.request.Request(server.url + "api/info", headers={"Origin": "http://evil.example"}),
+                               timeout=10)
+    assert refused.value.code == 403
+    assert not server.out_dir.exists() or not any(server.out_dir.iterdir())
+    assert any("refused" in line for line in server.lines)
+
+
 def _open(browser, server, letter, kind):
     page = browser.new_page()
     page.goto(server.url)

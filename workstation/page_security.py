@@ -1,12 +1,13 @@
-"""Who may talk to the station: the page can drive the robot, so only the
-station's own page may.
+"""Who may talk to a loopback page's server: the teaching station's page
+drives the robot and the letters page writes demonstrations, so only the
+server's own page may.
 
 - The server listens on a loopback address only (``recorder.daemon.server.loopback_host``).
 - Every HTTP request and WebSocket handshake must carry ``Host`` equal to
-  the station's own address (``127.0.0.1:PORT`` or ``localhost:PORT``): a
+  the server's own address (``127.0.0.1:PORT`` or ``localhost:PORT``): a
   page on another site that rebinds its name to 127.0.0.1 sends its own
   name and is refused.
-- A WebSocket handshake must carry ``Origin`` equal to the station's page
+- A WebSocket handshake must carry ``Origin`` equal to the server's page
   (``http://127.0.0.1:PORT`` or ``http://localhost:PORT``); an HTTP request
   with another ``Origin`` is refused too. Browsers always send ``Origin`` on
   WebSocket handshakes and cross-site requests, and a page cannot forge it.
@@ -17,21 +18,21 @@ from __future__ import annotations
 
 
 def own_hosts(port: int) -> set[str]:
-    """``Host`` header values of the station's own address."""
+    """``Host`` header values of the server's own address."""
     return {f"127.0.0.1:{port}", f"localhost:{port}"}
 
 
 def own_origins(port: int) -> set[str]:
-    """``Origin`` header values of the station's own page."""
+    """``Origin`` header values of the server's own page."""
     return {f"http://{host}" for host in own_hosts(port)}
 
 
 def refusal(host: str | None, origin: str | None, port: int, websocket: bool) -> str | None:
     """Why a request with these headers is refused, or None to accept it."""
     if host not in own_hosts(port):
-        return f"refused: Host {host!r} is not this station's address (127.0.0.1:{port})"
+        return f"refused: Host {host!r} is not this page's address (127.0.0.1:{port})"
     if origin is None:
-        return "refused: a WebSocket needs the station page's Origin" if websocket else None
+        return "refused: a WebSocket needs this page's Origin" if websocket else None
     if origin not in own_origins(port):
-        return f"refused: Origin {origin!r} is not this station's page (http://127.0.0.1:{port})"
+        return f"refused: Origin {origin!r} is not this page's (http://127.0.0.1:{port})"
     return None
