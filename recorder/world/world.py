@@ -142,7 +142,7 @@ class TeachingWorld:
         p.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step, numSolverIterations=cfg.solver_iterations,
             deterministicOverlappingPairs=1, contactBreakingThreshold=cfg.contact_breaking_threshold,
-            physicsClientId=c,
+            enableConeFriction=int(cfg.cone_friction), physicsClientId=c,
         )
         # a thick box, not GEOM_PLANE: a yawed box resting on a plane sank 2 mm and crept
         ground = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 3.0, 0.05], physicsClientId=c)

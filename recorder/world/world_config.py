@@ -23,8 +23,10 @@ class WorldConfig:
     jitter. mode: "teach" (joint friction on) | "replay" (off).
     damping: c of ``-c·M·qd`` (1/s). friction_torque: N m per joint (teach).
     settle_time: s simulated at reset so beans come to rest (the clock is
-    then set to 0). solver_iterations, contact_breaking_threshold: physics
-    engine parameters. object_yaw: rad, None = face the robot base.
+    then set to 0). solver_iterations, contact_breaking_threshold (m),
+    cone_friction: physics engine parameters (``numSolverIterations``,
+    ``contactBreakingThreshold``, ``enableConeFriction``; their cost and the
+    grams they give are in ``docs/bean-world-speed.md``). object_yaw: rad, None = face the robot base.
     hand: ``HandConfig`` (or a dict of its fields).
     """
 
@@ -38,8 +40,9 @@ class WorldConfig:
     damping: float = 5.0
     friction_torque: float = 0.2
     settle_time: float = 1.0
-    solver_iterations: int = 20
-    contact_breaking_threshold: float = 0.002
+    solver_iterations: int = 10
+    contact_breaking_threshold: float = 0.001
+    cone_friction: bool = False
     object_yaw: float | None = None
     hand: HandConfig = field(default_factory=HandConfig)
     resting_beans: bool = True
