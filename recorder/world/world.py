@@ -139,6 +139,8 @@ class TeachingWorld:
         cfg, c = self.config, self.client
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -GRAVITY, physicsClientId=c)
+        # 10 iterations, cone friction off and 1 mm contact breaking: a quarter off a bean step, grams
+        # within one sd of 20 / on / 2 mm (docs/bean-world-speed.md)
         p.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step, numSolverIterations=cfg.solver_iterations,
             deterministicOverlappingPairs=1, contactBreakingThreshold=cfg.contact_breaking_threshold,
