@@ -14,7 +14,10 @@ same executors (local processes or Dask) as the held-out evaluation.
 :func:`goal_map_frame` turns the trial rows into the map's table: one row per
 method and goal with ``goal_x``/``goal_y`` (m), ``hull_distance_m`` (0 inside
 the teaching goals' hull), ``completed``, ``reason``, ``grams`` (scoop,
-pour), ``placement_error_m`` (place) and the tracking error.
+pour), ``placement_error_m`` (place), the tracking error and
+``skill_turn_deg``: map trials turn a skill the arm cannot do as taught
+about the goal object's vertical axis (``evaluation.skill_turn``; 0: as
+taught, NaN: no allowed turn was reachable).
 :data:`TARGET_MARGIN_M` is the region where every goal should complete.
 """
 
@@ -34,7 +37,7 @@ TARGET_MARGIN_M = 0.05
 LOCATION_PREFIX = "map"
 #: Columns of the map's table, in order.
 COLUMNS = ("skill", "method", "goal_x", "goal_y", "hull_distance_m", "completed", "reason", "grams",
-           "placement_error_m", "tracking_error_m", "tracking_error_max_m", "seed", "location")
+           "placement_error_m", "tracking_error_m", "tracking_error_max_m", "skill_turn_deg", "seed", "location")
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray:
@@ -121,12 +124,14 @@ class GoalMapPlan:
 
 
 def plan_goal_map(templates: list[TrialSpec], teaching_goals, held_out_xy, *, spacing_m: float = DEFAULT_SPACING_M,
-                  margin_m: float = DEFAULT_MARGIN_M, base_seed: int = 0) -> GoalMapPlan:
+                  margin_m: float = DEFAULT_MARGIN_M, base_seed: int = 0, turn_skills: bool = True) -> GoalMapPlan:
     """One trial (index 0) per learned method and map goal.
 
     ``templates``: one trial spec per learned method (e.g. the held-out
     evaluation's trial 0 of each, from :func:`evaluation.session_plan.plan_session`);
-    each map trial is that spec moved to the goal and seeded for it."""
+    each map trial is that spec moved to the goal and seeded for it, and
+    with ``turn_skills`` allowed to turn the skill about the goal object
+    where it is out of reach as taught (``TrialSettings.turn_about_object``)."""
     if not templates:
         raise UserError("goal map: no learned method to map (methods klfd, gmm_gmr)")
     goals = map_goals(teaching_goals, spacing_m, margin_m)
@@ -135,7 +140,8 @@ def plan_goal_map(templates: list[TrialSpec], teaching_goals, held_out_xy, *, sp
         for goal in goals:
             location = location_label(goal)
             specs.append(replace(template, location=location, goal_xy=(float(goal[0]), float(goal[1])), trial=0,
-                                 seed=trial_seed(base_seed, template.skill, location, 0)))
+                                 seed=trial_seed(base_seed, template.skill, location, 0),
+                                 settings=replace(template.settings, turn_about_object=bool(turn_skills))))
     return GoalMapPlan(templates[0].skill, [t.method for t in templates], goals,
                        np.atleast_2d(np.asarray(teaching_goals, dtype=float)), tuple(held_out_xy), float(spacing_m),
                        float(margin_m), specs)
@@ -155,6 +161,7 @@ def goal_map_frame(plan: GoalMapPlan, rows: list[dict]):
         records.append(record)
     frame = pd.DataFrame.from_records(records, columns=list(COLUMNS))
     frame["completed"] = frame["completed"].astype(bool)
+    frame["skill_turn_deg"] = frame["skill_turn_deg"].astype(float)
     return frame
 
 
@@ -181,6 +188,18 @@ def short_reason(reason: str) -> str:
     return text.split(":", 1)[0][:30] or "failed"
 
 
+def turned_note(done) -> str:
+    """', 3 with the skill turned about the object (+10° at (0.620, 0.230), ...)' for completed rows, or ''."""
+    if "skill_turn_deg" not in done:
+        return ""
+    turned = done[np.isfinite(done["skill_turn_deg"]) & (done["skill_turn_deg"] != 0)]
+    if not len(turned):
+        return ""
+    where = ", ".join(f"{row.skill_turn_deg:+.0f}° at ({row.goal_x:.3f}, {row.goal_y:.3f})"
+                      for row in turned.itertuples())
+    return f", {len(turned)} with the skill turned about the object ({where})"
+
+
 def summary_lines(frame, skill: str) -> list[str]:
     """One line per method: goals completed (all, and within :data:`TARGET_MARGIN_M`
     of the hull) and the measure's range over completed goals."""
@@ -197,7 +216,7 @@ def summary_lines(frame, skill: str) -> list[str]:
         spread = f", {np.nanmin(values):.1f}–{np.nanmax(values):.1f} {unit}" if len(values) else ""
         lines.append(f"{method}: {int(part['completed'].sum())}/{len(part)} goals completed "
                      f"({int(near['completed'].sum())}/{len(near)} within {TARGET_MARGIN_M * 100:.0f} cm of the "
-                     f"teaching goals' hull){spread}")
+                     f"teaching goals' hull){spread}{turned_note(done)}")
     return lines
 
 
@@ -243,6 +262,7 @@ def target_lines(frame, skill: str, demonstration_mean: float | None) -> list[st
                 f"{len(done)}/{len(near)} goals completed")
         if good is not None:
             text += f", {good}/{len(near)} {measure}"
+        text += turned_note(done)
         failed = near[~near["completed"]]
         if len(failed):
             reasons = sorted({short_reason(r) for r in failed["reason"]})

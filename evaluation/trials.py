@@ -59,6 +59,10 @@ class TrialSettings:
     for logging; bean_hz: rate of the bean positions among them. max_end_error_m: a trial whose tool ends farther than this from
     its planned end pose did not finish (stuck on the bowl, say) and is not
     completed; contact on the way only shows in the tracking error.
+    turn_about_object: where the skill as taught is out of reach, turn it about
+    the goal object's vertical axis as far as the object allows
+    (``evaluation.skill_turn``; the goal map's rule; the row's
+    ``skill_turn_deg`` says by how much).
     """
 
     ik_rate_hz: float = 50.0
@@ -72,6 +76,7 @@ class TrialSettings:
     observe_hz: float = 30.0
     bean_hz: float = 5.0
     max_end_error_m: float = 0.02
+    turn_about_object: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,7 +146,8 @@ def plan_replay(world, t, x, settings: TrialSettings):
     """The joint plan replaying tool poses ``x`` (n, 7), object frame, at
     times ``t`` (n,) s on ``world`` (a ``recorder.world.TeachingWorld``) from
     its joints now: resampled at ``settings.ik_rate_hz``, placed in the base
-    frame, solved by IK, planned with approach, brake and hold.
+    frame through the world's ``skill_frame`` (its object frame unless the
+    skill is turned about the object, ``WorldConfig.skill_turn``), solved by IK, planned with approach, brake and hold.
 
     Returns ``(plan, t_ik, x_ik, targets, planned_end, joint_indices)``
     (``targets`` (m, 7) base frame, ``planned_end`` (3,) the tool position
@@ -150,7 +156,7 @@ def plan_replay(world, t, x, settings: TrialSettings):
     from recorder.world.inverse_kinematics import InverseKinematics, place_in_base
 
     t_ik, x_ik = resample_poses(t, x, settings.ik_rate_hz)
-    position, quaternion = world.object_frame
+    position, quaternion = world.skill_frame
     targets = place_in_base(x_ik, position, quaternion)
     first = world.state()
     margin = {} if settings.joint_limit_margin_rad is None else {"limit_margin_rad": settings.joint_limit_margin_rad}
@@ -170,7 +176,7 @@ def plan_replay(world, t, x, settings: TrialSettings):
 def _row(spec: TrialSpec, **values) -> dict:
     row = dict(skill=spec.skill, method=spec.method, location=spec.location, trial=spec.trial, seed=spec.seed,
                grams=np.nan, placement_error_m=np.nan, tracking_error_m=np.nan, tracking_error_max_m=np.nan,
-               completed=False, reason="", source=spec.source)
+               completed=False, reason="", source=spec.source, skill_turn_deg=0.0)
     row.update(values)
     return row
 
@@ -190,30 +196,85 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     return result
 
 
-def _run(spec: TrialSpec) -> TrialResult:
-    # Heavy imports here: the module itself stays importable without pybullet.
-    from evaluation.tracking_controller import ComputedTorque, execute
+def turned_reason(spec: TrialSpec, turn_deg: float) -> str:
+    """'' if the skill of ``spec`` turned by ``turn_deg`` about its goal
+    object is reachable (start pose and every sample, inside the joint
+    limits, on one branch), else the one-line reason (the start pose's or the
+    first unreachable sample's joint and limit). Inverse kinematics only, on
+    a world without beans and without settling (``evaluation.skill_turn``)."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
-    settings = spec.settings
-    timings = {}
+    options = dict(spec.world_options, n_beans=0, spoon_load=0, settle_time=0.0, resting_beans=False,
+                   skill_turn=float(np.radians(turn_deg)))
+    try:
+        world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), mode="replay", **options))
+    except UnreachablePose as error:
+        return f"start pose: {error}"
+    try:
+        replay = plan_replay(world, spec.t, spec.x, spec.settings)
+    finally:
+        world.close()
+    return replay if isinstance(replay, str) else ""
+
+
+def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
+    """The trial's world with the skill turned by ``turn_deg`` about the goal
+    object (0: as taught) and its replay plan (:func:`plan_replay`), or the
+    one-line reason it is unreachable (the world is then closed). Adds the
+    "world" and "ik" wall seconds to ``timings``."""
+    from recorder.world.inverse_kinematics import UnreachablePose
+    from recorder.world.world import TeachingWorld, WorldConfig
+
+    turned = f" (the skill turned by {turn_deg:+g}° about the object)" if turn_deg else ""
     start = time.perf_counter()
     try:
         world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
-                                          seed=spec.seed, mode="replay", **spec.world_options))
+                                          seed=spec.seed, mode="replay", skill_turn=float(np.radians(turn_deg)),
+                                          **spec.world_options))
     except UnreachablePose as error:
-        timings["world"] = time.perf_counter() - start
-        return TrialResult(_row(spec, reason=f"unreachable: {error}"), {}, timings)
+        timings["world"] = timings.get("world", 0.0) + time.perf_counter() - start
+        return f"unreachable{turned}: {error}"
+    timings["world"] = timings.get("world", 0.0) + time.perf_counter() - start
+    start = time.perf_counter()
     try:
-        timings["world"] = time.perf_counter() - start
+        replay = plan_replay(world, spec.t, spec.x, spec.settings)
+    except BaseException:
+        world.close()
+        raise
+    timings["ik"] = timings.get("ik", 0.0) + time.perf_counter() - start
+    if isinstance(replay, str):
+        world.close()
+        return f"unreachable at goal ({spec.goal_xy[0]:.3f}, {spec.goal_xy[1]:.3f}){turned}: {replay}"
+    return world, replay
+
+
+def _run(spec: TrialSpec) -> TrialResult:
+    # Heavy imports here: the module itself stays importable without pybullet.
+    from evaluation.tracking_controller import ComputedTorque, execute
+
+    settings = spec.settings
+    timings = {}
+    turn_deg = 0.0
+    built = _world_and_replay(spec, turn_deg, timings)
+    if isinstance(built, str) and settings.turn_about_object:
+        from evaluation.skill_turn import choose_turn, describe_turns
+        from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
+
+        symmetry = SKILL_TURN_SYMMETRY_DEG.get(spec.skill)
         start = time.perf_counter()
+        chosen, tried = choose_turn(lambda turn: turned_reason(spec, turn), symmetry)
+        timings["turn"] = time.perf_counter() - start
+        if chosen is None:
+            return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turns): "
+                                    f"none reachable", skill_turn_deg=np.nan), {}, timings)
+        turn_deg = chosen
+        built = _world_and_replay(spec, turn_deg, timings)
+    if isinstance(built, str):
+        return TrialResult(_row(spec, reason=built, skill_turn_deg=turn_deg), {}, timings)
+    world, replay = built
+    try:
         position, quaternion = world.object_frame
-        replay = plan_replay(world, spec.t, spec.x, settings)
-        timings["ik"] = time.perf_counter() - start
-        if isinstance(replay, str):
-            return TrialResult(_row(spec, reason=f"unreachable at goal ({spec.goal_xy[0]:.3f}, "
-                                    f"{spec.goal_xy[1]:.3f}): {replay}"), {}, timings)
         plan, t_ik, x_ik, targets, planned_end, joints = replay
         controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         release_step = None
@@ -263,7 +324,8 @@ def _run(spec: TrialSpec) -> TrialResult:
                       goal_xy=np.asarray(spec.goal_xy, dtype=float), skill_start_s=plan.t[plan.skill_start])
         timings["measure"] = time.perf_counter() - start
         row = _row(spec, grams=grams, placement_error_m=placement, tracking_error_m=log.tracking_error_mean_m,
-                   tracking_error_max_m=log.tracking_error_max_m, completed=completed, reason=reason)
+                   tracking_error_max_m=log.tracking_error_max_m, completed=completed, reason=reason,
+                   skill_turn_deg=turn_deg)
         return TrialResult(row, series, timings)
     finally:
         world.close()

@@ -5,7 +5,8 @@ Entities (static, base frame, metres; the table is z = 0):
 
 - ``/goal_map/<method>/completed``: a point per completed goal, coloured by
   the measure (viridis: grams; reversed for placement error, so yellow is
-  good), labelled with the value;
+  good), labelled with the value (and the skill's turn about the object,
+  e.g. "21.7 g, turned +30°", where the map turned it);
 - ``/goal_map/<method>/not_completed``: a red point per goal that did not
   complete, labelled with the short reason (e.g. "start pose: joint 4 limit");
 - ``/goal_map/teaching_goals`` (black), ``/goal_map/held_out_goal`` (orange),
@@ -51,10 +52,14 @@ def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, hel
         points = np.column_stack([xy, np.full(len(xy), POINT_HEIGHT_M)])
         values = rows["placement_error_m"].to_numpy(dtype=float) * 1000 if place else rows["grams"].to_numpy(dtype=float)
         unit = "mm" if place else "g"
+        turns = (rows["skill_turn_deg"].to_numpy(dtype=float) if "skill_turn_deg" in rows
+                 else np.zeros(len(rows)))
+        labels = [f"{v:.1f} {unit}" + (f", turned {turn:+.0f}°" if np.isfinite(turn) and turn != 0 else "")
+                  for v, turn in zip(values, turns)]
         if done.any():
             rec.log(f"/goal_map/{method}/completed",
                     rr.Points3D(points[done], colors=_colors(values[done], place), radii=radius,
-                                labels=[f"{v:.1f} {unit}" for v in values[done]]), static=True)
+                                labels=[label for label, ok in zip(labels, done) if ok]), static=True)
         if (~done).any():
             rec.log(f"/goal_map/{method}/not_completed",
                     rr.Points3D(points[~done], colors=[FAILED_COLOR], radii=radius,

@@ -7,7 +7,9 @@ complete is a grey square with a red cross and a number keyed to its reason
 below the plot. The teaching goals (black triangles), the held-out goal
 (a star), the teaching goals' hull and that hull expanded by
 ``evaluation.goal_map.TARGET_MARGIN_M`` (dashed; every goal inside should
-complete) are drawn over it. Axes are the robot's base frame (x forward,
+complete) are drawn over it. A completed goal where the skill was turned
+about the goal object's vertical axis (``evaluation.skill_turn``) shows the
+turn in degrees under its value. Axes are the robot's base frame (x forward,
 y to the left, metres), seen from above.
 """
 
@@ -55,7 +57,9 @@ def plot_goal_map(frame, skill: str, method: str, teaching_goals, held_out_xy, s
     low, high = colour_range(values[done], place)
     colormap = plt.get_cmap("viridis_r" if place else "viridis")
     reasons: list[str] = []
-    for (x, y, value, ok, reason) in zip(rows["goal_x"], rows["goal_y"], values, done, rows["reason"]):
+    turns = (rows["skill_turn_deg"].to_numpy(dtype=float) if "skill_turn_deg" in rows
+             else np.zeros(len(rows)))
+    for (x, y, value, ok, reason, turn) in zip(rows["goal_x"], rows["goal_y"], values, done, rows["reason"], turns):
         if ok and np.isfinite(value):
             color = colormap((value - low) / (high - low))
         else:
@@ -73,6 +77,9 @@ def plot_goal_map(frame, skill: str, method: str, teaching_goals, held_out_xy, s
             dark = ((value - low) / (high - low) < 0.5) != place  # viridis is dark at its low end
             axes.annotate(f"{value:.0f}" if not place else f"{value:.1f}", (x, y), ha="center", va="center",
                           fontsize=7, color="white" if dark else "k")
+            if np.isfinite(turn) and turn != 0:
+                axes.annotate(f"{turn:+.0f}°", (x, y), textcoords="offset points", xytext=(0, -9), ha="center",
+                              va="center", fontsize=6, color="white" if dark else "k")
     outline = _outline(teaching_goals, 0.0)
     axes.plot(outline[:, 0], outline[:, 1], color="k", linewidth=1.0, label="teaching goals' hull")
     expanded = _outline(teaching_goals, TARGET_MARGIN_M)
@@ -95,9 +102,13 @@ def plot_goal_map(frame, skill: str, method: str, teaching_goals, held_out_xy, s
     completed = int(done.sum())
     axes.set_title(f"{skill}: {METHOD_LABELS.get(method, method)}, {completed}/{len(rows)} goals completed")
     axes.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=7, frameon=False)
+    footer = []
+    if np.any(np.isfinite(turns) & (turns != 0) & done):
+        footer.append("±n°: the skill turned about the object's vertical axis")
     if reasons:
-        figure.text(0.02, 0.01, "not completed: " + "; ".join(f"{k + 1} {r}" for k, r in enumerate(reasons)),
-                    fontsize=7, color="#c0392b", wrap=True)
+        footer.append("not completed: " + "; ".join(f"{k + 1} {r}" for k, r in enumerate(reasons)))
+    if footer:
+        figure.text(0.02, 0.01, " — ".join(footer), fontsize=7, color="#c0392b" if reasons else "k", wrap=True)
     figure.tight_layout(rect=(0, 0.03, 1, 1))
     path = Path(path)
     temporary = path.with_name(path.name + ".partial.png")

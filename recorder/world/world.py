@@ -32,7 +32,9 @@ bean drop positions.
 Frames: the base frame is the arm's ``lbr_iiwa_link_0`` and coincides with
 the world frame. The object frame is ``(goal_x, goal_y, 0)`` turned by
 ``object_yaw`` (None: ``atan2(goal_y, goal_x)``, the object faces the
-robot). The tool frame is defined in ``recorder.world.assets``.
+robot). The skill frame (``skill_frame``: the start pose and where replays
+are placed) is the object frame turned by ``skill_turn`` about its vertical
+axis (0 by default: the same frame). The tool frame is defined in ``recorder.world.assets``.
 
 Speed: beans and static objects are maximal-coordinate rigid bodies (half
 the cost of one-link multibodies); the arm's Python per step is one
@@ -85,7 +87,8 @@ REST_POSE_OBJECT = {
     "place": (np.array([-0.10, 0.0, 0.16]), quaternion_from_euler(0.0, math.pi, 0.0)),
 }
 """Tool pose (position (3,) m, quaternion (4,)) in the object frame where
-every episode starts; the arm is put there by inverse kinematics at reset.
+every episode starts (in the skill frame, which is the object frame unless
+``WorldConfig.skill_turn`` turns it); the arm is put there by inverse kinematics at reset.
 Scoop: level scoop above the back of the bowl. Pour: loaded scoop tipped
 10° back, above the cup. Place: block 10 cm behind the target, 16 cm up,
 flange pointing down (tool x towards the robot). The bent spoon keeps the
@@ -117,7 +120,7 @@ class TeachingWorld:
     (str, the same robot as the recordings carry it:
     ``assets.description_urdf_text``), ``joint_names`` (7),
     ``object_frame`` (position (3,), quaternion (4,)) in the base frame,
-    ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
+    ``skill_frame`` (the same, turned by ``config.skill_turn``), ``object_yaw`` (rad), ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
     frame), ``config``.
     """
 
@@ -175,7 +178,8 @@ class TeachingWorld:
         self.object_frame = (np.array([cfg.goal_xy[0], cfg.goal_xy[1], 0.0]), yaw_quaternion(yaw))
         self._object_inverse = inverse_scalar((tuple(self.object_frame[0].tolist()),
                                                tuple(self.object_frame[1].tolist())))
-        self.rest_pose = compose(self.object_frame, REST_POSE_OBJECT[cfg.skill])
+        self.skill_frame = (self.object_frame[0].copy(), yaw_quaternion(yaw + float(cfg.skill_turn)))
+        self.rest_pose = compose(self.skill_frame, REST_POSE_OBJECT[cfg.skill])
         try:
             self.rest_q = self.solve_ik(*self.rest_pose)
         except UnreachablePose as error:

@@ -25,6 +25,10 @@ class WorldConfig:
     settle_time: s simulated at reset so beans come to rest (the clock is
     then set to 0). solver_iterations, contact_breaking_threshold: physics
     engine parameters. object_yaw: rad, None = face the robot base.
+    skill_turn: rad, the skill frame (the start pose's and a replay's frame)
+    is the object frame turned by this about the object's vertical axis; the
+    objects themselves stay (0: the skill frame is the object frame; the
+    goal map turns skills about symmetric objects, ``evaluation.skill_turn``).
     hand: ``HandConfig`` (or a dict of its fields).
     """
 
@@ -41,6 +45,7 @@ class WorldConfig:
     solver_iterations: int = 20
     contact_breaking_threshold: float = 0.002
     object_yaw: float | None = None
+    skill_turn: float = 0.0
     hand: HandConfig = field(default_factory=HandConfig)
     resting_beans: bool = True
 
@@ -51,6 +56,8 @@ class WorldConfig:
             raise ValueError(f"mode: expected one of {MODES}, got {self.mode!r}")
         if len(self.goal_xy) != 2 or not all(math.isfinite(float(v)) for v in self.goal_xy):
             raise ValueError(f"goal_xy: expected two finite numbers (m), got {self.goal_xy!r}")
+        if not math.isfinite(float(self.skill_turn)):
+            raise ValueError(f"skill_turn: expected a finite angle (rad), got {self.skill_turn!r}")
         if not (0.0 < self.time_step <= 0.01):
             raise ValueError(f"time_step: expected 0 < time_step <= 0.01 s, got {self.time_step!r}")
         if self.n_beans < 0 or self.spoon_load < 0:

@@ -10,7 +10,9 @@ DIR/evaluate.rrd (+ .rbl), and prints a table like the paper's Table 1.
 Results of an earlier evaluation are moved into DIR/earlier/N/ first.
 
 ``--map`` also runs the learned methods once at every goal of a grid over the
-table (``evaluation.goal_map``): DIR/goal_map/ (table, one heat map PNG per
+table (``evaluation.goal_map``; where a skill is out of reach as taught it is
+turned about the goal object as far as the object allows,
+``evaluation.skill_turn``, ``--map-no-turn`` keeps it as taught): DIR/goal_map/ (table, one heat map PNG per
 method, summary) and the map's points and views in DIR/evaluate.rrd.
 """
 
@@ -56,6 +58,9 @@ def configure(parser) -> None:
                         help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     parser.add_argument("--map-margin", type=float, default=None, metavar="M",
                         help=f"goal map: how far beyond the teaching goals' hull, metres (default {DEFAULT_MARGIN_M:g})")
+    parser.add_argument("--map-no-turn", action="store_true",
+                        help="goal map: keep every skill as taught (no turn about the goal object where it is out of "
+                             "reach; evaluation.skill_turn)")
     parser.add_argument("--no-recording", action="store_true", help="do not write evaluate.rrd")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -134,8 +139,8 @@ def _plan_map(args, plan):
     from klfd.errors import UserError
 
     if not args.map:
-        if args.map_spacing is not None or args.map_margin is not None:
-            raise UserError("--map-spacing and --map-margin: only with --map")
+        if args.map_spacing is not None or args.map_margin is not None or args.map_no_turn:
+            raise UserError("--map-spacing, --map-margin and --map-no-turn: only with --map")
         return None
     from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M, plan_goal_map, session_teaching_goals
 
@@ -148,9 +153,12 @@ def _plan_map(args, plan):
     spacing = DEFAULT_SPACING_M if args.map_spacing is None else args.map_spacing
     margin = DEFAULT_MARGIN_M if args.map_margin is None else args.map_margin
     goal_map = plan_goal_map(list(templates.values()), session_teaching_goals(plan.directory), plan.held_out_xy,
-                             spacing_m=spacing, margin_m=margin, base_seed=args.seed)
+                             spacing_m=spacing, margin_m=margin, base_seed=args.seed,
+                             turn_skills=not args.map_no_turn)
     print(f"klfd evaluate: goal map, {len(goal_map.goals)} goals ({spacing * 100:g} cm grid, teaching goals' hull "
-          f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}", file=sys.stderr)
+          f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}"
+          + ("" if args.map_no_turn else ", skills turned about the goal object where out of reach as taught"),
+          file=sys.stderr)
     return goal_map
 
 
