@@ -50,5 +50,8 @@ def goal_map_section(run_dir: Path, skills) -> list:
     return [("h2", "Where the learned skills work (goal maps)"),
             ("p", "Each learned method once at every goal of a grid over the table (the teaching goals' hull "
                   "expanded by the margin in each summary); squares are coloured by the outcome, crosses mark "
-                  "goals that did not complete, numbered by reason. `klfd view DIR/<skill>/evaluate.rrd --view "
+                  "goals that did not complete, numbered by reason. Where a skill is out of the arm's reach as "
+                  "taught, the map turns it about the goal object's vertical axis as far as the object allows "
+                  "(any turn about the cup and the place target, only a half turn about the long bowl; "
+                  "`docs/goal-map.md`), and the squares show the turn in degrees. `klfd view DIR/<skill>/evaluate.rrd --view "
                   "goal_map` shows the same map on the table in 3D.")] + blocks

@@ -59,6 +59,9 @@ def test_place_map_end_to_end(tmp_path):
     assert table["completed"].any() and not table["completed"].all()
     failed = table[~table["completed"]]
     assert failed["reason"].str.len().min() > 20 and failed["reason"].str.contains("goal").all()
+    # out of reach as taught and turned every 10° about the target: the turns tried are named, no turn recorded
+    assert failed["reason"].str.contains("every 10° to ±180° (35 turns): none reachable", regex=False).all()
+    assert failed["skill_turn_deg"].isna().all() and table[table["completed"]]["skill_turn_deg"].notna().all()
     near = table[table["hull_distance_m"] == 0.0]
     assert near["completed"].all() and (near["placement_error_m"] < 0.01).all()
     assert (session / "goal_map" / "klfd.png").stat().st_size > 10_000
