@@ -84,3 +84,31 @@ def test_place_map_end_to_end(tmp_path):
     assert main(arguments[:-4] + ["--map-spacing", "1.0", "--map-margin", "0.0", "--no-recording"]) == 0
     assert len(pd.read_csv(session / "goal_map" / "goal_map.csv")) == 1
     assert len(list(session.glob("earlier/*/goal_map/goal_map.csv"))) == 1
+
+
+def test_turned_goals_show_their_turn_in_the_summary_picture_and_recording(tmp_path):
+    """A map table with one goal done as taught, one turned and one out of reach (no simulation)."""
+    from evaluation.goal_map import COLUMNS, summary_lines, target_lines
+    from viewer_blueprints.evaluate_log import write_evaluation_recording
+    from viewer_blueprints.rrd_contents import _recording_chunks
+    from workstation.goal_map_figure import plot_goal_map
+
+    rows = [dict(skill="pour", method="klfd", goal_x=0.72, goal_y=0.08, hull_distance_m=0.0, completed=True,
+                 reason="", grams=25.0, skill_turn_deg=0.0),
+            dict(skill="pour", method="klfd", goal_x=0.62, goal_y=0.23, hull_distance_m=0.037, completed=True,
+                 reason="", grams=29.0, skill_turn_deg=20.0),
+            dict(skill="pour", method="klfd", goal_x=1.30, goal_y=0.0, hull_distance_m=0.5, completed=False,
+                 reason="unreachable: the pour's start pose at goal (1.300, 0.000): no joint at a limit; turned "
+                        "about the object's vertical axis every 10° to ±180° (35 turns): none reachable",
+                 grams=np.nan, skill_turn_deg=np.nan)]
+    frame = pd.DataFrame.from_records(rows, columns=list(COLUMNS))
+    assert "1 with the skill turned about the object (+20° at (0.620, 0.230))" in summary_lines(frame, "pour")[0]
+    assert "+20° at (0.620, 0.230)" in target_lines(frame, "pour", 25.0)[0]
+    goals = [(0.72, 0.08), (0.70, 0.20), (0.64, 0.28)]
+    assert plot_goal_map(frame, "pour", "klfd", goals, (0.68, 0.16), 0.05, tmp_path / "klfd.png").stat().st_size > 10_000
+    path = write_evaluation_recording(tmp_path / "evaluate.rrd", [], [], goal_map=dict(
+        frame=frame, skill="pour", teaching_goals=np.array(goals), held_out_xy=(0.68, 0.16), spacing_m=0.05,
+        summary=summary_lines(frame, "pour")))
+    labels = [label for chunk in _recording_chunks(path) if chunk.entity_path == "/goal_map/klfd/completed"
+              for label in chunk.to_record_batch().column("Points3D:labels").to_pylist()[0]]
+    assert labels == ["25.0 g", "29.0 g, turned +20°"]
