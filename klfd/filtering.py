@@ -43,8 +43,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
-from scipy.signal import fftconvolve
 
 #: σ (seconds) = SIGMA_TIMES_CUTOFF / cut-off (Hz), the −3 dB relation.
 PAPER_CUTOFF_HZ = 2.0
@@ -71,10 +69,23 @@ def sigma_samples(t: np.ndarray, cutoff_hz: float) -> float:
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 2:
         raise ValueError(f"t: expected at least two sample times, got shape {t.shape}")
-    step = float(np.median(np.diff(t)))
+    step = _median(np.diff(t))
     if not step > 0:
         raise ValueError("t: sample times must increase")
     return sigma_seconds(cutoff_hz) / step
+
+
+def _median(values: np.ndarray) -> float:
+    """``float(np.median(values))`` of a 1-D float array, the same number, without
+    the first ``np.median`` of a process importing ``numpy.ma`` (``docs/cold-start.md``)."""
+    n = values.size
+    middle = n // 2
+    if n == 0 or np.isnan(values).any():
+        return math.nan
+    if n % 2:
+        return float(np.partition(values, middle)[middle])
+    part = np.partition(values, (middle - 1, middle))
+    return float((part[middle - 1] + part[middle]) / 2.0)
 
 
 def _check(t, x) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -93,20 +104,64 @@ def gaussian_filter_nearest(y: np.ndarray, sigma: float) -> np.ndarray:
     truncated at 4σ, ends extended with the end samples.
 
     The same filter as ``scipy.ndimage.gaussian_filter1d(y, sigma, axis=0,
-    mode="nearest")`` (to rounding), computed by FFT convolution, which is
-    several times faster at the kernel widths used here (about 130 taps for
-    2 Hz at 240 Hz). Columns are centred first so rounding stays relative to
-    their spread, not to their offset (clock times, pixel positions).
+    mode="nearest")``, in numpy alone (importing ``scipy.ndimage`` and
+    ``scipy.signal`` cost a command about a CPU second: ``docs/cold-start.md``).
+    It is computed by FFT convolution as ``scipy.signal.fftconvolve`` does,
+    several times faster than direct correlation at the kernel widths used
+    here (about 130 taps for 2 Hz at 240 Hz); tiny inputs are correlated
+    directly as ``scipy.ndimage`` does. Both give scipy's numbers bit for bit
+    (``tests/klfd/test_filtering.py``). Columns are centred first so rounding
+    stays relative to their spread, not to their offset (clock times, pixel
+    positions).
     """
     radius = int(4.0 * sigma + 0.5)
     centre = y.mean(axis=0)
+    padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
     if y.shape[0] * radius < 4096:  # tiny inputs: direct correlation is cheaper
-        return gaussian_filter1d(y - centre, sigma, axis=0, mode="nearest", truncate=4.0) + centre
+        return _correlate_symmetric(padded, sigma, radius) + centre
     offsets = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
     kernel /= kernel.sum()
-    padded = np.pad(y - centre, ((radius, radius), (0, 0)), mode="edge")
-    return fftconvolve(padded, kernel[:, None], mode="valid", axes=0) + centre
+    return _fft_convolve_valid(padded, kernel) + centre
+
+
+def _correlate_symmetric(padded: np.ndarray, sigma: float, radius: int) -> np.ndarray:
+    """``scipy.ndimage.gaussian_filter1d`` on the rows inside ``padded``
+    (n + 2 radius, m), its kernel and its order of operations: the centre
+    tap, then the pairs of taps from the outermost in. Returns (n, m)."""
+    offsets = np.arange(-radius, radius + 1)
+    weights = np.exp(-0.5 / (sigma * sigma) * offsets ** 2)
+    weights = weights / weights.sum()
+    n = padded.shape[0] - 2 * radius
+    out = padded[radius:radius + n] * weights[radius]
+    for j in range(radius, 0, -1):
+        out += (padded[radius - j:radius - j + n] + padded[radius + j:radius + j + n]) * weights[radius + j]
+    return out
+
+
+def _fft_convolve_valid(padded: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """``scipy.signal.fftconvolve(padded, kernel[:, None], mode="valid", axes=0)``:
+    ``padded`` (N, m) convolved along axis 0 with ``kernel`` (K,), K ≤ N,
+    giving (N − K + 1, m)."""
+    full = padded.shape[0] + kernel.size - 1
+    length = _five_smooth_length(full)
+    spectrum = np.fft.rfft(padded, length, axis=0) * np.fft.rfft(kernel, length)[:, None]
+    start = kernel.size - 1
+    return np.fft.irfft(spectrum, length, axis=0)[start:padded.shape[0]]
+
+
+def _five_smooth_length(target: int) -> int:
+    """The smallest n ≥ ``target`` whose prime factors are 2, 3 and 5 (a fast
+    real FFT length, ``scipy.fft.next_fast_len(target, real=True)``)."""
+    n = max(int(target), 1)
+    while True:
+        rest = n
+        for prime in (2, 3, 5):
+            while rest % prime == 0:
+                rest //= prime
+        if rest == 1:
+            return n
+        n += 1
 
 
 def _smooth_in_time(t, x, cutoff_hz):
