@@ -217,12 +217,27 @@ def test_keyframe_only_session_has_no_iterations_and_says_why_there_is_no_baseli
     assert any("GMM+GMR skipped: a keyframe-only session" in line[0] for line in lines)
 
 
-def test_logging_time_grows_slowly_with_demo_length(tmp_path):
-    """Columns, not rows: 4x the samples must cost far less than 4x the time
-    of a row-by-row logger (a row costs ~40 µs, so 6 x 9600 samples x 15
-    entities would take tens of seconds)."""
-    demos = [robot_demo(seed, n=9600, duration=40.0) for seed in range(6)]
-    stages = klfd.learn_stages(demos, ROBOT_CONFIG)
-    clock = time.perf_counter()
-    info = _write(tmp_path / "long.rrd", stages)
-    assert info["seconds"] < 2.0 and time.perf_counter() - clock < 3.0
+def test_logging_sends_columns_not_rows(tmp_path, monkeypatch):
+    """Columns, not rows: the calls that send data to the recording do not
+    grow with the samples (a row costs ~40 µs, so a row-by-row logger of
+    6 x 9600 samples x 15 entities would take tens of seconds). Counted, not
+    timed, so a busy machine cannot fail it."""
+    import rerun as rr
+
+    calls = {"n": 0}
+    for name in ("log", "send_columns"):
+        original = getattr(rr.RecordingStream, name)
+
+        def counting(self, *args, _original=original, **kwargs):
+            calls["n"] += 1
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(rr.RecordingStream, name, counting)
+    sent = {}
+    for n, duration in ((2400, 10.0), (9600, 40.0)):
+        demos = [robot_demo(seed, n=n, duration=duration) for seed in range(6)]
+        calls["n"] = 0
+        _write(tmp_path / f"{n}.rrd", klfd.learn_stages(demos, ROBOT_CONFIG))
+        sent[n] = calls["n"]
+    assert sent[9600] < 0.01 * 6 * 9600, sent
+    assert sent[9600] < 2 * sent[2400], sent
