@@ -13,7 +13,12 @@ correspond, and then clusters them (§4.2). Here correspondence comes first:
    term, in seconds, tells a stroke from its way back over the same pixels).
    DTW barycenter averaging (``klfd.barycenter``, ``barycenter_iterations``)
    gives an average of L points and each demonstration's warping path onto
-   it.
+   it. Where the demonstrations fall into clearly separate *modes* (groups
+   taking different ways, ``klfd.modes``, ``mode_gap``), the average is
+   taken over the followed mode only (the largest): the mean of corresponding
+   samples of different ways lies between them, near none of them. The
+   other demonstrations are aligned onto that average too (for their
+   keyframes) but join no cluster.
 2. *Corresponding times.* Each path becomes a strictly increasing clock
    τ_i(j) of demonstration i at every average point j
    (``klfd.correspondence``, ``correspondence_smoothing``); τ_i(0) and
@@ -23,17 +28,19 @@ correspond, and then clusters them (§4.2). Here correspondence comes first:
 3. *The aligned mean.* States, velocities and accelerations of every
    demonstration at τ_i(j) (linear interpolation; zero velocity and
    acceleration where the point is not inside one trajectory segment, §4.3);
-   their mean over demonstrations m(j), v(j), a(j) (the quaternion part
-   renormalised), on the mean clock t(j) = mean_i (τ_i(j) − τ_i(0)).
+   their mean over the followed demonstrations m(j), v(j), a(j) (the
+   quaternion part renormalised), on their mean clock
+   t(j) = mean_i (τ_i(j) − τ_i(0)).
 4. *Joint keyframes.* §4.1's error-driven insertion (``klfd.conversion``),
    run once on the mean with ``threshold``, the anchors and both ends fixed:
    it picks average points where the quintic through the mean (with the
    mean velocities and accelerations and the mean durations) misses the
    mean by the most.
 5. *Clusters.* Each chosen point j_k is one cluster holding exactly one
-   keyframe per demonstration, the demonstration at τ_i(j_k): clusters never
-   join different phases, keep time order, and the first and last hold
-   every demonstration's first and last sample.
+   keyframe per demonstration of the followed mode (all of them, when there
+   is one mode), the demonstration at τ_i(j_k): clusters never join
+   different phases, keep time order, and the first and last hold every
+   such demonstration's first and last sample.
 6. *Statistics* as for the paper (``klfd.spd_estimation``): means,
    covariances, mean velocities and accelerations of corresponding samples,
    durations the mean time between them. The SPD's reproduction is then the
@@ -55,11 +62,13 @@ import numpy as np
 
 from klfd.alignment import AlignmentStep, MultiSequenceAlignment
 from klfd.barycenter import Barycenter, dtw_barycenter
+from klfd.dtw import dtw, pairwise_dtw_costs
 from klfd.clustering.clustering import Cluster
 from klfd.conversion import ConversionTrace, trajectory_to_keyframes
 from klfd.correspondence import corresponding_times, states_at
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
+from klfd.modes import demonstration_modes, followed_mode
 from klfd.quaternion import normalize
 
 
@@ -70,7 +79,10 @@ class DenseAlignment:
     Attributes
     ----------
     barycenter : klfd.barycenter.Barycenter
-        Of the thinned feature sequences.
+        Of the thinned feature sequences of the followed mode; ``paths``,
+        ``costs``, ``medoid`` and ``pairwise_cost`` index all N
+        demonstrations (the others' paths and costs against the same
+        average).
     sample_indices : list of ndarray of int, each (n'_i,)
         Which samples of demonstration i the features were taken from.
     times : ndarray, shape (N, L)
@@ -80,6 +92,10 @@ class DenseAlignment:
     mean, mean_velocity, mean_acceleration : ndarray, shape (L, d)
     anchors : ndarray of int, shape (a,)
         Average points fixed by marked keyframes.
+    modes : ndarray of int, shape (N,)
+        Mode label of every demonstration (``klfd.modes``).
+    followed : ndarray of int, shape (N',)
+        The demonstrations of the followed mode, increasing.
     keyframe_points : ndarray of int, shape (K,)
         The average points chosen as keyframes (step 4), increasing.
     trace : klfd.ConversionTrace
@@ -96,6 +112,8 @@ class DenseAlignment:
     anchors: np.ndarray
     keyframe_points: np.ndarray
     trace: ConversionTrace
+    modes: np.ndarray
+    followed: np.ndarray
 
 
 def _segment_of_samples(demo: Demonstration) -> np.ndarray:
@@ -165,27 +183,53 @@ def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray) -> tuple
     return rows[:, :d], np.where(moving, rows[:, d : 2 * d], 0.0), np.where(moving, rows[:, 2 * d :], 0.0)
 
 
+def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: np.ndarray, iterations: int) -> Barycenter:
+    """The barycenter of the ``followed`` demonstrations' features, with the
+    paths and costs of every demonstration against it (the others aligned
+    onto the same average) and indices over all demonstrations."""
+    chosen = dtw_barycenter([features[i] for i in followed], iterations, pairwise_cost=pairwise[np.ix_(followed, followed)])
+    if len(followed) == len(features):
+        return chosen
+    paths, costs = [], []
+    position = {int(i): k for k, i in enumerate(followed)}
+    for i, feature in enumerate(features):
+        if i in position:
+            paths.append(chosen.paths[position[i]])
+            costs.append(chosen.costs[position[i]])
+        else:
+            cost, path = dtw(chosen.average, feature)
+            paths.append(path)
+            costs.append(cost)
+    return Barycenter(average=chosen.average, paths=paths, costs=np.array(costs), medoid=int(followed[chosen.medoid]),
+                      pairwise_cost=pairwise, iterations=chosen.iterations)
+
+
 def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> DenseAlignment:
     """Steps 1-4 of the module docstring for prepared demonstrations
     (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig."""
     indices = [thinned_indices(demo, config.alignment_samples) for demo in prepared]
     features = [_features(demo, i, w, config.alignment_velocity_weight) for demo, i in zip(prepared, indices)]
-    barycenter = dtw_barycenter(features, config.barycenter_iterations)
+    pairwise = pairwise_dtw_costs(features)
+    modes = demonstration_modes(pairwise, config.mode_gap)
+    followed = followed_mode(pairwise, modes, [demo.x[i] * w for demo, i in zip(prepared, indices)])
+    barycenter = _barycenter_of(features, followed, pairwise, config.barycenter_iterations)
     length = len(barycenter.average)
     taken: set = set()
-    pins = [_anchor_pins(demo, i, path, taken) for demo, i, path in zip(prepared, indices, barycenter.paths)]
+    in_followed = np.isin(np.arange(len(prepared)), followed)
+    pins = [_anchor_pins(demo, i, path, taken if member else set())
+            for demo, i, path, member in zip(prepared, indices, barycenter.paths, in_followed)]
     times = np.stack([
         corresponding_times(path, demo.t[i], length, config.correspondence_smoothing, pinned)
         for demo, i, path, pinned in zip(prepared, indices, barycenter.paths, pins)
     ])
     motion = [_motion_at(demo, _segment_of_samples(demo), tau) for demo, tau in zip(prepared, times)]
-    states, velocities, accelerations = zip(*motion)
+    states, velocities, accelerations = (np.stack(part)[followed] for part in zip(*motion))
     mean = np.mean(states, axis=0)
     q0 = config.quaternion_start
     if q0 is not None:
         mean[:, q0 : q0 + 4] = normalize(mean[:, q0 : q0 + 4])
     mean_velocity, mean_acceleration = np.mean(velocities, axis=0), np.mean(accelerations, axis=0)
-    mean_times = np.mean(times - times[:, :1], axis=0)
+    mean_times = np.mean((times - times[:, :1])[followed], axis=0)
     anchors = np.array(sorted(taken), dtype=np.int64)
     trace = trajectory_to_keyframes(mean_times, mean, mean_velocity, mean_acceleration, config.threshold, w, fixed=anchors)
     return DenseAlignment(
@@ -199,6 +243,8 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         anchors=anchors,
         keyframe_points=trace.final_indices,
         trace=trace,
+        modes=modes,
+        followed=followed,
     )
 
 
@@ -235,7 +281,7 @@ def _keyframe_alignment(dense: DenseAlignment, sequences: list[KeyframeSequence]
     """The correspondence of step 5 in the shape of §4.2's alignment: every
     demonstration's keyframe k on point k of the weighted mean keyframes;
     the medoid first, the others joining it (costs: dense DTW costs)."""
-    centres = np.mean([s.x for s in sequences], axis=0) * w
+    centres = np.mean([sequences[i].x for i in dense.followed], axis=0) * w
     k = len(centres)
     identity = np.column_stack([np.arange(k), np.arange(k)]).astype(np.int64)
     medoid = dense.barycenter.medoid
@@ -268,8 +314,8 @@ def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray) -> A
     points = dense.keyframe_points
     sequences = [_keyframe_sequence(demo, tau[points], config.quaternion_start) for demo, tau in zip(prepared, dense.times)]
     traces = [_demo_trace(dense, sequence) for sequence in sequences]
-    n = len(prepared)
-    clusters = [Cluster(members=np.column_stack([np.arange(n), np.full(n, k)]).astype(np.int64), average_position=float(k))
+    followed = dense.followed
+    clusters = [Cluster(members=np.column_stack([followed, np.full(len(followed), k)]).astype(np.int64), average_position=float(k))
                 for k in range(len(points))]
     return AlignedKeyframes(dense=dense, sequences=sequences, traces=traces, alignment=_keyframe_alignment(dense, sequences, w),
                             clusters=clusters)

@@ -73,7 +73,7 @@ def _updated_average(average: np.ndarray, sequences: list[np.ndarray], paths: li
     return total / len(sequences)
 
 
-def dtw_barycenter(sequences, n_iterations: int = 5, tolerance: float = 0.0) -> Barycenter:
+def dtw_barycenter(sequences, n_iterations: int = 5, tolerance: float = 0.0, pairwise_cost=None) -> Barycenter:
     """The DBA average of ``sequences`` (module docstring).
 
     Parameters
@@ -85,6 +85,9 @@ def dtw_barycenter(sequences, n_iterations: int = 5, tolerance: float = 0.0) -> 
     tolerance : float
         Stop early when no average point moved by more than this (units of
         the samples).
+    pairwise_cost : array-like, shape (N, N), optional
+        The DTW costs between ``sequences`` when already known
+        (``klfd.dtw.pairwise_dtw_costs``); computed when None.
 
     Returns
     -------
@@ -95,7 +98,9 @@ def dtw_barycenter(sequences, n_iterations: int = 5, tolerance: float = 0.0) -> 
         raise ValueError("sequences: expected at least one sequence")
     if n_iterations < 0:
         raise ValueError(f"n_iterations: expected a non-negative integer, got {n_iterations!r}")
-    pairwise = pairwise_dtw_costs(arrays)
+    pairwise = pairwise_dtw_costs(arrays) if pairwise_cost is None else np.asarray(pairwise_cost, dtype=float)
+    if pairwise.shape != (len(arrays), len(arrays)):
+        raise ValueError(f"pairwise_cost: expected shape ({len(arrays)}, {len(arrays)}), got {pairwise.shape}")
     medoid = int(np.argmin(pairwise.sum(axis=1)))
     average = arrays[medoid].copy()
     paths, costs = _paths_to(average, arrays)

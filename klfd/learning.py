@@ -35,6 +35,10 @@ from klfd.spd import DEFAULT_RATE_HZ, SPD
 from klfd.spd_estimation import estimate_spd
 
 
+MODE_GAP = 5.5
+"""Default ``LearningConfig.mode_gap``: chosen on half of LASA, checked on
+the other half (``docs/learning-parameters.md``)."""
+
 LEARNERS = ("paper", "aligned")
 """KLfD learners: the paper's §4.1-§4.3 chain, and joint keyframes after a
 dense alignment (``klfd.aligned_learning``)."""
@@ -103,6 +107,11 @@ class LearningConfig:
     correspondence_smoothing : float
         "aligned": σ, in average points, of the corresponding times
         (``klfd.correspondence``).
+    mode_gap : float or None
+        "aligned": demonstrations whose DTW costs to each other exceed this
+        many times the median nearest-neighbour cost form separate modes,
+        and only the largest mode is averaged (``klfd.modes``); None = one
+        mode always.
     keyframe_velocities : bool
         Both learners: estimate velocities and accelerations at clusters
         whose members are all marked keyframes from the neighbouring
@@ -125,6 +134,7 @@ class LearningConfig:
     alignment_samples: int = 200
     barycenter_iterations: int = 3
     correspondence_smoothing: float = 2.0
+    mode_gap: float | None = MODE_GAP
     keyframe_velocities: bool = False
 
     def __post_init__(self) -> None:
@@ -141,6 +151,7 @@ class LearningConfig:
             raise ValueError(f"LearningConfig.learner: expected one of {', '.join(LEARNERS)}, got {self.learner!r}")
         set_("alignment_velocity_weight", _positive("alignment_velocity_weight", self.alignment_velocity_weight, allow_zero=True))
         set_("correspondence_smoothing", _positive("correspondence_smoothing", self.correspondence_smoothing, allow_zero=True))
+        set_("mode_gap", _positive("mode_gap", self.mode_gap, allow_none=True))
         for name, lowest in (("alignment_samples", 2), ("barycenter_iterations", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lowest:
