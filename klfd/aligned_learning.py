@@ -65,7 +65,7 @@ from klfd.barycenter import Barycenter, dtw_barycenter
 from klfd.dtw import dtw, pairwise_dtw_costs
 from klfd.clustering.clustering import Cluster
 from klfd.conversion import ConversionTrace, trajectory_to_keyframes
-from klfd.correspondence import corresponding_times, states_at
+from klfd.correspondence import corresponding_times, interpolated, interpolation_weights
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
 from klfd.modes import demonstration_modes, followed_mode
@@ -96,6 +96,9 @@ class DenseAlignment:
         Mode label of every demonstration (``klfd.modes``).
     followed : ndarray of int, shape (N',)
         The demonstrations of the followed mode, increasing.
+    segment_owners : list of ndarray of int, each (n_i,)
+        Per sample of demonstration i: its trajectory segment's number, −1
+        outside segments.
     keyframe_points : ndarray of int, shape (K,)
         The average points chosen as keyframes (step 4), increasing.
     trace : klfd.ConversionTrace
@@ -114,6 +117,7 @@ class DenseAlignment:
     trace: ConversionTrace
     modes: np.ndarray
     followed: np.ndarray
+    segment_owners: list
 
 
 def _segment_of_samples(demo: Demonstration) -> np.ndarray:
@@ -177,10 +181,10 @@ def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.nda
 def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """State, velocity, acceleration (m, d) of ``demo`` at times ``tau`` (m,);
     zero velocity and acceleration where the time is not inside one segment."""
-    d = demo.n_dims
-    rows = states_at(tau, demo.t, np.hstack((demo.x, demo.velocity, demo.acceleration)))
+    weights = interpolation_weights(tau, demo.t)
     moving = _inside_segment(owner, demo.t, tau, tau)[:, None]
-    return rows[:, :d], np.where(moving, rows[:, d : 2 * d], 0.0), np.where(moving, rows[:, 2 * d :], 0.0)
+    x, velocity, acceleration = (interpolated(rows, weights) for rows in (demo.x, demo.velocity, demo.acceleration))
+    return x, np.where(moving, velocity, 0.0), np.where(moving, acceleration, 0.0)
 
 
 def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: np.ndarray, iterations: int) -> Barycenter:
@@ -222,7 +226,8 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         corresponding_times(path, demo.t[i], length, config.correspondence_smoothing, pinned)
         for demo, i, path, pinned in zip(prepared, indices, barycenter.paths, pins)
     ])
-    motion = [_motion_at(demo, _segment_of_samples(demo), tau) for demo, tau in zip(prepared, times)]
+    owners = [_segment_of_samples(demo) for demo in prepared]
+    motion = [_motion_at(demo, owner, tau) for demo, owner, tau in zip(prepared, owners, times)]
     states, velocities, accelerations = (np.stack(part)[followed] for part in zip(*motion))
     mean = np.mean(states, axis=0)
     q0 = config.quaternion_start
@@ -245,12 +250,13 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         trace=trace,
         modes=modes,
         followed=followed,
+        segment_owners=owners,
     )
 
 
-def _keyframe_sequence(demo: Demonstration, tau: np.ndarray, quaternion_start) -> KeyframeSequence:
-    """Demonstration ``demo`` at its corresponding times ``tau`` (K,) as keyframes."""
-    owner = _segment_of_samples(demo)
+def _keyframe_sequence(demo: Demonstration, owner: np.ndarray, tau: np.ndarray, quaternion_start) -> KeyframeSequence:
+    """Demonstration ``demo`` (its samples' segments ``owner``) at its
+    corresponding times ``tau`` (K,) as keyframes."""
     moving = _inside_segment(owner, demo.t, tau, tau)
     timed = _inside_segment(owner, demo.t, tau[:-1], tau[1:])
     x, velocity, acceleration = _motion_at(demo, owner, tau)
@@ -312,7 +318,8 @@ def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray) -> A
     """Joint keyframes of prepared demonstrations (module docstring, steps 1-5)."""
     dense = dense_alignment(prepared, config, w)
     points = dense.keyframe_points
-    sequences = [_keyframe_sequence(demo, tau[points], config.quaternion_start) for demo, tau in zip(prepared, dense.times)]
+    sequences = [_keyframe_sequence(demo, owner, tau[points], config.quaternion_start)
+                 for demo, owner, tau in zip(prepared, dense.segment_owners, dense.times)]
     traces = [_demo_trace(dense, sequence) for sequence in sequences]
     followed = dense.followed
     clusters = [Cluster(members=np.column_stack([followed, np.full(len(followed), k)]).astype(np.int64), average_position=float(k))

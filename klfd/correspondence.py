@@ -84,12 +84,25 @@ def corresponding_times(path, times, length: int, smoothing: float = 2.0, pinned
     return tau
 
 
+def interpolation_weights(times: np.ndarray, sample_times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For :func:`states_at`: per time (m,), the sample before it and the
+    fraction (m, 1) of the way to the next one (clipped to [0, 1])."""
+    if len(sample_times) == 1:
+        return np.zeros(len(times), dtype=np.int64), np.zeros((len(times), 1))
+    index = np.clip(np.searchsorted(sample_times, times, side="right") - 1, 0, len(sample_times) - 2)
+    span = sample_times[index + 1] - sample_times[index]
+    return index, np.clip((times - sample_times[index]) / span, 0.0, 1.0)[:, None]
+
+
+def interpolated(rows: np.ndarray, weights: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """``rows`` (n, d) at the times ``weights`` (:func:`interpolation_weights`) stand for; (m, d)."""
+    index, fraction = weights
+    if len(rows) == 1:
+        return np.repeat(rows[:1], len(index), axis=0)
+    return rows[index] + fraction * (rows[index + 1] - rows[index])
+
+
 def states_at(times: np.ndarray, sample_times: np.ndarray, rows: np.ndarray) -> np.ndarray:
     """``rows`` (n, d) sampled at ``sample_times`` (n,), linearly interpolated
     at ``times`` (m,) inside their span; shape (m, d)."""
-    index = np.clip(np.searchsorted(sample_times, times, side="right") - 1, 0, len(sample_times) - 2)
-    if len(sample_times) == 1:
-        return np.repeat(rows[:1], len(times), axis=0)
-    span = sample_times[index + 1] - sample_times[index]
-    fraction = np.clip((times - sample_times[index]) / span, 0.0, 1.0)[:, None]
-    return rows[index] + fraction * (rows[index + 1] - rows[index])
+    return interpolated(rows, interpolation_weights(times, sample_times))
