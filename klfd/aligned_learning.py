@@ -72,6 +72,11 @@ from klfd.modes import demonstration_modes, followed_mode
 from klfd.quaternion import normalize
 
 
+MODE_SAMPLES = 60
+"""Samples per demonstration in the DTW costs that find modes (positions
+only; a mode is a way through the state space, coarse by nature)."""
+
+
 @dataclass(frozen=True, eq=False)
 class DenseAlignment:
     """What steps 1-4 of the module docstring computed.
@@ -99,6 +104,10 @@ class DenseAlignment:
     segment_owners : list of ndarray of int, each (n_i,)
         Per sample of demonstration i: its trajectory segment's number, −1
         outside segments.
+    motion : tuple of ndarray
+        Every demonstration at its corresponding times: states, velocities,
+        accelerations (N, L, d) (zero velocity and acceleration outside
+        trajectory segments) and whether inside one segment (N, L).
     keyframe_points : ndarray of int, shape (K,)
         The average points chosen as keyframes (step 4), increasing.
     trace : klfd.ConversionTrace
@@ -118,6 +127,7 @@ class DenseAlignment:
     modes: np.ndarray
     followed: np.ndarray
     segment_owners: list
+    motion: tuple
 
 
 def _segment_of_samples(demo: Demonstration) -> np.ndarray:
@@ -152,6 +162,8 @@ def _anchor_pins(demo: Demonstration, indices: np.ndarray, path: np.ndarray, tak
     point of the average) is left out; the first and last sample are
     pinned to the ends anyway."""
     pins: dict[int, float] = {}
+    if not demo.keyframe_indices.size:
+        return pins
     position = {int(s): p for p, s in enumerate(indices)}
     last_point = int(path[-1, 0])
     previous = 0
@@ -178,13 +190,14 @@ def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.nda
     return (owner[first] >= 0) & (owner[first] == owner[last])
 
 
-def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """State, velocity, acceleration (m, d) of ``demo`` at times ``tau`` (m,);
-    zero velocity and acceleration where the time is not inside one segment."""
+def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray):
+    """State, velocity, acceleration (m, d) of ``demo`` at times ``tau`` (m,),
+    and whether each time is inside one trajectory segment (m,); zero
+    velocity and acceleration where it is not."""
     weights = interpolation_weights(tau, demo.t)
-    moving = _inside_segment(owner, demo.t, tau, tau)[:, None]
+    moving = _inside_segment(owner, demo.t, tau, tau)
     x, velocity, acceleration = (interpolated(rows, weights) for rows in (demo.x, demo.velocity, demo.acceleration))
-    return x, np.where(moving, velocity, 0.0), np.where(moving, acceleration, 0.0)
+    return x, np.where(moving[:, None], velocity, 0.0), np.where(moving[:, None], acceleration, 0.0), moving
 
 
 def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: np.ndarray, iterations: int) -> Barycenter:
@@ -208,14 +221,26 @@ def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: n
                       pairwise_cost=pairwise, iterations=chosen.iterations)
 
 
+def _modes_of(prepared: list[Demonstration], w: np.ndarray, gap) -> tuple[np.ndarray, np.ndarray]:
+    """Mode labels (N,) and the followed demonstrations (``klfd.modes``),
+    from DTW costs of weighted positions alone, thinned to
+    ``MODE_SAMPLES``: modes are different ways, not different speeds."""
+    if gap is None or len(prepared) <= 2:
+        everyone = np.arange(len(prepared))
+        return np.zeros(len(prepared), dtype=np.int64), everyone
+    paths = [demo.x[thinned_indices(demo, MODE_SAMPLES)] * w for demo in prepared]
+    pairwise = pairwise_dtw_costs(paths)
+    modes = demonstration_modes(pairwise, gap)
+    return modes, followed_mode(pairwise, modes, paths)
+
+
 def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> DenseAlignment:
     """Steps 1-4 of the module docstring for prepared demonstrations
     (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig."""
     indices = [thinned_indices(demo, config.alignment_samples) for demo in prepared]
     features = [_features(demo, i, w, config.alignment_velocity_weight) for demo, i in zip(prepared, indices)]
     pairwise = pairwise_dtw_costs(features)
-    modes = demonstration_modes(pairwise, config.mode_gap)
-    followed = followed_mode(pairwise, modes, [demo.x[i] * w for demo, i in zip(prepared, indices)])
+    modes, followed = _modes_of(prepared, w, config.mode_gap)
     barycenter = _barycenter_of(features, followed, pairwise, config.barycenter_iterations)
     length = len(barycenter.average)
     taken: set = set()
@@ -228,12 +253,12 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
     ])
     owners = [_segment_of_samples(demo) for demo in prepared]
     motion = [_motion_at(demo, owner, tau) for demo, owner, tau in zip(prepared, owners, times)]
-    states, velocities, accelerations = (np.stack(part)[followed] for part in zip(*motion))
-    mean = np.mean(states, axis=0)
+    states, velocities, accelerations, moving = (np.stack(part) for part in zip(*motion))
+    mean = np.mean(states[followed], axis=0)
     q0 = config.quaternion_start
     if q0 is not None:
         mean[:, q0 : q0 + 4] = normalize(mean[:, q0 : q0 + 4])
-    mean_velocity, mean_acceleration = np.mean(velocities, axis=0), np.mean(accelerations, axis=0)
+    mean_velocity, mean_acceleration = np.mean(velocities[followed], axis=0), np.mean(accelerations[followed], axis=0)
     mean_times = np.mean((times - times[:, :1])[followed], axis=0)
     anchors = np.array(sorted(taken), dtype=np.int64)
     trace = trajectory_to_keyframes(mean_times, mean, mean_velocity, mean_acceleration, config.threshold, w, fixed=anchors)
@@ -251,15 +276,17 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         modes=modes,
         followed=followed,
         segment_owners=owners,
+        motion=(states, velocities, accelerations, moving),
     )
 
 
-def _keyframe_sequence(demo: Demonstration, owner: np.ndarray, tau: np.ndarray, quaternion_start) -> KeyframeSequence:
-    """Demonstration ``demo`` (its samples' segments ``owner``) at its
-    corresponding times ``tau`` (K,) as keyframes."""
-    moving = _inside_segment(owner, demo.t, tau, tau)
-    timed = _inside_segment(owner, demo.t, tau[:-1], tau[1:])
-    x, velocity, acceleration = _motion_at(demo, owner, tau)
+def _keyframe_sequence(dense: DenseAlignment, i: int, demo: Demonstration, quaternion_start) -> KeyframeSequence:
+    """Demonstration ``i`` (``demo``) at its corresponding times of the
+    chosen average points as keyframes."""
+    points = dense.keyframe_points
+    tau = dense.times[i, points]
+    timed = _inside_segment(dense.segment_owners[i], demo.t, tau[:-1], tau[1:])
+    x, velocity, acceleration, moving = (part[i, points] for part in dense.motion)
     if quaternion_start is not None:
         part = slice(quaternion_start, quaternion_start + 4)
         x[:, part] = normalize(x[:, part])
@@ -318,8 +345,7 @@ def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray) -> A
     """Joint keyframes of prepared demonstrations (module docstring, steps 1-5)."""
     dense = dense_alignment(prepared, config, w)
     points = dense.keyframe_points
-    sequences = [_keyframe_sequence(demo, owner, tau[points], config.quaternion_start)
-                 for demo, owner, tau in zip(prepared, dense.segment_owners, dense.times)]
+    sequences = [_keyframe_sequence(dense, i, demo, config.quaternion_start) for i, demo in enumerate(prepared)]
     traces = [_demo_trace(dense, sequence) for sequence in sequences]
     followed = dense.followed
     clusters = [Cluster(members=np.column_stack([followed, np.full(len(followed), k)]).astype(np.int64), average_position=float(k))

@@ -66,9 +66,10 @@ def _paths_to(average: np.ndarray, sequences: list[np.ndarray]) -> tuple[list[np
 def _updated_average(average: np.ndarray, sequences: list[np.ndarray], paths: list[np.ndarray]) -> np.ndarray:
     total = np.zeros_like(average)
     for sequence, path in zip(sequences, paths):
-        sums = np.zeros_like(average)
-        np.add.at(sums, path[:, 0], sequence[path[:, 1]])
-        counts = np.bincount(path[:, 0], minlength=len(average)).astype(float)
+        # path[:, 0] runs through every average point in order: one run per point
+        starts = np.flatnonzero(np.diff(path[:, 0], prepend=-1))
+        sums = np.add.reduceat(sequence[path[:, 1]], starts, axis=0)
+        counts = np.diff(np.append(starts, len(path))).astype(float)
         total += sums / counts[:, None]
     return total / len(sequences)
 

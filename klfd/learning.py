@@ -35,7 +35,7 @@ from klfd.spd import DEFAULT_RATE_HZ, SPD
 from klfd.spd_estimation import estimate_spd
 
 
-MODE_GAP = 5.5
+MODE_GAP = 5.2
 """Default ``LearningConfig.mode_gap``: chosen on half of LASA, checked on
 the other half (``docs/learning-parameters.md``)."""
 

@@ -28,7 +28,6 @@ The value of ``gap`` and how it was chosen: ``docs/learning-parameters.md``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse.csgraph import connected_components
 
 from klfd.metrics import normalized_dtw_cost, resample_by_arc_length
 
@@ -62,11 +61,20 @@ def demonstration_modes(pairwise_cost, gap: float | None) -> np.ndarray:
     typical = float(np.median(nearest))
     if not typical > 0:
         return np.zeros(n, dtype=np.int64)
-    _, labels = connected_components(symmetric <= gap * typical, directed=False)
-    _, first = np.unique(labels, return_index=True)
-    renumbered = np.empty(len(first), dtype=np.int64)
-    renumbered[np.argsort(np.argsort(first))] = np.arange(len(first))
-    return renumbered[labels]
+    linked = symmetric <= gap * typical
+    labels = np.full(n, -1, dtype=np.int64)
+    count = 0
+    for seed in range(n):  # components in order of their first demonstration
+        if labels[seed] >= 0:
+            continue
+        labels[seed] = count
+        frontier = [seed]
+        while frontier:
+            reached = np.flatnonzero(linked[frontier].any(axis=0) & (labels < 0))
+            labels[reached] = count
+            frontier = reached.tolist()
+        count += 1
+    return labels
 
 
 def mode_medoids(pairwise_cost, labels) -> np.ndarray:
