@@ -88,6 +88,22 @@ def test_the_aligned_learner_follows_one_way_instead_of_the_mean_between_ways():
     assert np.linalg.norm(averaged.spd.reproduce().x[0] - np.mean([d.x[0] for d in demos], axis=0)) < 3.0
 
 
+def test_one_way_drawn_at_different_speeds_is_one_mode():
+    """Regression: with velocity features in the mode costs, a demonstration
+    four times slower than the others was split off as a mode of its own."""
+    rng = np.random.default_rng(3)
+    demos = []
+    for i, duration in enumerate((1.0, 1.1, 1.2, 4.0, 1.05)):
+        n = 60 + 15 * i
+        u = np.linspace(0.0, 1.0, n) ** (0.8 + 0.1 * i)
+        x = way_into((20, 40), n=n).x[np.clip((u * (n - 1)).astype(int), 0, n - 1)] + rng.normal(0, 1.0, (n, 2))
+        demos.append(Demonstration(np.linspace(0.0, duration, n), x))
+    stages = learn_stages(demos, LETTERS)
+    np.testing.assert_array_equal(stages.dense_alignment.modes, np.zeros(5))
+    for members in stages.cluster_members:
+        assert sorted(members[:, 0].tolist()) == list(range(5))
+
+
 def test_mode_gap_is_checked():
     with pytest.raises(ValueError, match="LearningConfig.mode_gap"):
         LearningConfig(mode_gap=-1.0)
