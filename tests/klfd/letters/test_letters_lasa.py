@@ -53,3 +53,27 @@ def test_leave_one_out_scores_every_held_out_demonstration():
     costs = np.array([r["cost"] for r in rows])
     # handwriting repeats itself to within a few pixels on a 220-px shape
     assert np.all(np.isfinite(costs)) and np.all(costs > 0) and np.all(costs < 30)
+
+
+def test_multi_models_reproduction_follows_one_way_into_the_end():
+    """Regression: on MULTI_MODELS_1 (ways from the left, the top and the right into
+    one end) the aligned learner averaged across the ways, a short path from the
+    centroid of the starts that cost 100 px against the held-out right-hand way."""
+    from klfd.learning import learn_stages
+    from klfd.metrics import normalized_dtw_cost, resample_by_arc_length
+    from workstation.presets import LETTERS
+
+    demos = load_shape("MULTI_MODELS_1")
+    held_out, others = demos[0], demos[1:]
+    reference = resample_by_arc_length(held_out.x, 1.0)
+    stages = learn_stages(others, LETTERS)
+    averaged = learn_stages(others, LETTERS.replace(mode_gap=None))
+    assert len(np.unique(stages.dense_alignment.modes)) == 3
+    followed = stages.dense_alignment.followed
+    assert all(sorted(m[:, 0].tolist()) == followed.tolist() for m in stages.cluster_members)
+    modes_cost = normalized_dtw_cost(stages.spd.reproduce().x, reference)
+    averaged_cost = normalized_dtw_cost(averaged.spd.reproduce().x, reference)
+    assert averaged_cost > 90.0 and modes_cost < 0.7 * averaged_cost
+    # the reproduction starts where the followed way's demonstrations start, not between the ways
+    starts = np.array([others[i].x[0] for i in followed])
+    assert np.linalg.norm(stages.spd.reproduce().x[0] - starts.mean(axis=0)) < 5.0
