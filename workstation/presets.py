@@ -12,6 +12,11 @@ chain's in both domains: 1 px against 4 px was chosen on the synthetic
 letters teacher and the same ratio is used for the robot
 (``docs/learning-parameters.md``).
 
+Both domains keep ``klfd.LearningConfig``'s ``mode_gap`` (5.2, chosen on
+half of LASA: demonstrations that take clearly different ways are not
+averaged across, ``klfd.modes``); on the robot benchmark's scoops it never
+splits them (``docs/learning-parameters.md``).
+
 The paper gives no numbers for these ("determined empirically", §4.1); the
 choices:
 
