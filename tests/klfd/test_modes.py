@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from klfd.demonstration import Demonstration
 from klfd.learning import MODE_GAP, LearningConfig, learn_stages
@@ -37,6 +39,21 @@ def test_no_gap_identical_demonstrations_and_pairs_are_one_mode():
 def test_labels_are_numbered_by_first_member():
     mixed = costs_of_points([100.0, 0.0, 101.0, 1.0, 2.0, 102.0])
     np.testing.assert_array_equal(demonstration_modes(mixed, MODE_GAP), [0, 1, 0, 1, 1, 0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.0, 1000.0), min_size=3, max_size=8), st.integers(-10, 10).map(lambda k: 2.0**k), st.randoms(use_true_random=False))
+def test_modes_have_no_unit_and_do_not_depend_on_order(points, scale, random):
+    """The rule is scale-free (pixels or metres; powers of two scale exactly)
+    and a partition of the demonstrations, whatever order they come in."""
+    cost = costs_of_points(points)
+    labels = demonstration_modes(cost, MODE_GAP)
+    np.testing.assert_array_equal(demonstration_modes(scale * cost, MODE_GAP), labels)
+    order = list(range(len(points)))
+    random.shuffle(order)
+    shuffled = demonstration_modes(cost[np.ix_(order, order)], MODE_GAP)
+    same = labels[:, None] == labels[None, :]
+    np.testing.assert_array_equal(shuffled[:, None] == shuffled[None, :], same[np.ix_(order, order)])
 
 
 def way_into(start, n=150, duration=2.0, wobble=0.0):
