@@ -22,12 +22,19 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
      centimetres, ``docs/simulation.md``); then, if a joint is in the outer 15 % of its half range,
      the answer is moved back through the Jacobian's null space (the elbow
      swivel, :meth:`InverseKinematics._centre_in_null_space`) and converged
-     again; the first of these strictly inside the URDF limits is taken,
-     else pybullet's answer if it lies inside the soft allowance;
+     again; the first of these strictly inside the URDF limits is taken;
   2. damped least squares that pins joints at their limits (the clamping
      loop of Baerlocher & Boulic) with a small null-space pull towards the
-     middle of each range, first inside the URDF limits, then inside the
-     widened ones (from the previous answer, then from pybullet's).
+     middle of each range, inside the URDF limits;
+  3. only then pybullet's answer if it lies inside the soft allowance, and
+     last the bounded solver inside the widened limits (from the previous
+     answer, then from pybullet's).
+  A reached answer inside the URDF limits always wins over one in the
+  allowance: the simulated arm under the replay controller stops at the
+  URDF limit (it is pushed past only by the teacher's hand), so a plan
+  past it is not followed. Taking pybullet's answer 4° past joint 2's stop
+  before trying tier 2 jerked the tool 25 mm off its path while the beans
+  left a GMM+GMR pour (9.5 g in the cup instead of 29; ``docs/simulation.md``).
   pybullet's own null-space form (``lowerLimits``, ``upperLimits``,
   ``jointRanges``, ``restPoses``) was tried as a tier and dropped: on the
   learned pour it never converged where these failed, and with the
@@ -435,12 +442,12 @@ class InverseKinematics:
                 return (*candidate[:3], rounds, unconstrained)
         if good(naive, self.urdf_lower, self.urdf_upper):
             return (*naive[:3], rounds, unconstrained)
-        if good(naive, self.lower, self.upper):  # inside the soft allowance: as cheap as it gets
-            return (*naive[:3], rounds, unconstrained)
         tiers = [lambda: self._solve_bounded(target, previous, self.urdf_lower, self.urdf_upper),
+                 lambda: (*naive[:3], 0),  # pybullet's answer inside the soft allowance
                  lambda: self._solve_bounded(target, previous, self.lower, self.upper),
                  lambda: self._solve_bounded(target, unconstrained, self.lower, self.upper)]
-        limits = [(self.urdf_lower, self.urdf_upper), (self.lower, self.upper), (self.lower, self.upper)]
+        limits = [(self.urdf_lower, self.urdf_upper), (self.lower, self.upper), (self.lower, self.upper),
+                  (self.lower, self.upper)]
         for tier, (lower, upper) in zip(tiers, limits):
             candidate = tier()
             rounds += candidate[3]

@@ -190,3 +190,53 @@ def test_a_trial_at_an_unreachable_goal_names_the_sample_and_the_joint():
     reason = row["reason"]
     assert "\n" not in reason and reason.startswith("unreachable at goal (0.660, 0.100)")
     assert "sample" in reason and " s)" in reason and "lbr_iiwa_joint_4" in reason and "limit -2.094 rad" in reason
+
+
+GMM_POUR_PATH = __import__("pathlib").Path(__file__).parent / "data" / "pour.gmm_gmr.path.json"
+"""The GMM+GMR pour of 'klfd teach sessions/pour.toml && klfd learn' (session seed 2000), as the evaluation
+resamples it for IK (50 Hz, object frame), and the session's held-out goal."""
+
+
+def _gmm_pour():
+    import json
+
+    document = json.loads(GMM_POUR_PATH.read_text())
+    return np.array(document["t"]), np.array(document["x"]), tuple(document["held_out_goal"])
+
+
+def test_a_pour_is_solved_inside_the_urdf_limits_where_it_can_be_before_the_soft_allowance():
+    """While the beans leave this pour, pybullet's answer drifts 4° past the
+    shoulder's (joint 2) stop, inside the soft allowance, and the elbow
+    (joint 4) 2° past its stop; the bounded tier reaches the same poses
+    inside both limits and is preferred (the arm cannot follow a plan past
+    them). Joint 7 alone still needs the allowance, as the teacher's own
+    pours do."""
+    t, x, goal = _gmm_pour()
+    with _pour_world(goal) as world:
+        targets = place_in_base(x, *world.object_frame)
+        with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+            result = ik.solve(targets, world.state().q)
+            urdf_lower, urdf_upper = ik.urdf_lower, ik.urdf_upper
+    assert result.ok
+    for joint in (1, 3):
+        assert np.all(result.q[:, joint] >= urdf_lower[joint] - 1e-9)
+        assert np.all(result.q[:, joint] <= urdf_upper[joint] + 1e-9)
+    assert np.abs(np.diff(result.q, axis=0)).max() < 0.25  # one branch (the solver's max_joint_step_rad)
+
+
+@pytest.mark.slow
+def test_the_pour_keeps_its_path_and_its_beans_while_they_leave():
+    """The same pour executed with 20 beans: planned past the shoulder's
+    stop, the arm was held there and the tool left its path by 25 mm while
+    the beans left (0-1 of 7 g reached the cup)."""
+    from evaluation.trials import TrialSpec, run_trial
+
+    t, x, goal = _gmm_pour()
+    spec = TrialSpec(skill="pour", method="gmm_gmr", location="held-out", goal_xy=goal, trial=0, seed=1, t=t, x=x,
+                     n_beans=0, world_options={"spoon_load": 20, "settle_time": 0.3})
+    result = run_trial(spec)
+    row = result.row
+    assert row["completed"], row["reason"]
+    assert row["tracking_error_max_m"] < 0.01
+    loaded = float(result.series["grams_in_spoon"][0])
+    assert loaded > 5.0 and row["grams"] >= 0.7 * loaded
