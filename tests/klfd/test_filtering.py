@@ -152,6 +152,18 @@ def test_the_fft_filter_is_scipy_s_nearest_gaussian_filter(n, sigma):
     np.testing.assert_allclose(gaussian_filter_nearest(y, sigma), gaussian_filter1d(y, sigma, axis=0, mode="nearest"), atol=1e-12)
 
 
+@pytest.mark.parametrize("n, sigma", [(1, 2.0), (2, 0.3), (5, 16.0), (30, 3.3), (300, 2.0)])
+def test_the_direct_filter_of_tiny_inputs_is_scipy_s_bit_for_bit(n, sigma):
+    from scipy.ndimage import gaussian_filter1d
+
+    from klfd.filtering import _correlate_symmetric
+
+    y = np.random.default_rng(n).normal(size=(n, 4))
+    radius = int(4.0 * sigma + 0.5)
+    padded = np.pad(y, ((radius, radius), (0, 0)), mode="edge")
+    assert np.array_equal(_correlate_symmetric(padded, sigma, radius), gaussian_filter1d(y, sigma, axis=0, mode="nearest"))
+
+
 def test_clock_offsets_do_not_spoil_derivatives():
     t = np.arange(2400) / 240.0
     x = np.column_stack([np.sin(t), 500.0 + 0.1 * t])
@@ -159,3 +171,31 @@ def test_clock_offsets_do_not_spoil_derivatives():
     _, v_epoch, a_epoch = smoothed_derivatives(t + 1.7e9, x, 2.0)
     np.testing.assert_allclose(v_epoch, v_plain, atol=1e-4)
     np.testing.assert_allclose(a_epoch, a_plain, atol=1e-2)
+
+
+def test_the_fft_length_is_scipy_s_fast_real_length():
+    from scipy.fft import next_fast_len
+
+    from klfd.filtering import _five_smooth_length
+
+    assert [_five_smooth_length(n) for n in range(1, 3000)] == [next_fast_len(n, real=True) for n in range(1, 3000)]
+
+
+def test_the_fft_convolution_is_scipy_s_bit_for_bit():
+    from scipy.signal import fftconvolve
+
+    from klfd.filtering import _fft_convolve_valid
+
+    rng = np.random.default_rng(3)
+    padded, kernel = rng.normal(size=(2131, 4)), rng.uniform(size=129)
+    assert np.array_equal(_fft_convolve_valid(padded, kernel), fftconvolve(padded, kernel[:, None], mode="valid", axes=0))
+
+
+def test_the_median_sample_interval_is_numpy_s_median():
+    from klfd.filtering import _median
+
+    rng = np.random.default_rng(8)
+    for n in range(1, 60):
+        values = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 3)
+        assert _median(values) == float(np.median(values))
+    assert math.isnan(_median(np.array([1.0, np.nan, 2.0])))
