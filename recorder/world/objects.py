@@ -46,9 +46,10 @@ turn; a skill not listed: none). None of the objects is round (decisions,
 - scoop: the bowl is an 18 × 9 cm box and the scoop's pass runs along its
   length, so only a half turn maps the task onto itself (180);
 - pour: the cup is a 9 × 9 cm box (a quarter turn maps it onto itself), and
-  the learned pour drops the beans near its centre: turned by up to ±60° at
-  the teaching goals it pours what it pours as taught (``docs/goal-map.md``),
-  so any turn (0), the grams measured at each goal saying whether it worked;
+  the learned pour drops the beans near its centre: turned by ±30° and ±60°
+  at the teaching and held-out goals it poured 18.6–23.1 g (12 trials),
+  as taught 20.3–22.4 g, same seeds (``docs/goal-map.md``), so any turn (0),
+  the grams measured at each goal saying whether it worked;
 - place: the target area has no collision shape and the placement error is
   the distance from its centre; the block is a cube: any turn (0).
 """
