@@ -266,8 +266,9 @@ def _run(spec: TrialSpec) -> TrialResult:
         chosen, tried = choose_turn(lambda turn: turned_reason(spec, turn), symmetry)
         timings["turn"] = time.perf_counter() - start
         if chosen is None:
-            return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turns): "
-                                    f"none reachable", skill_turn_deg=np.nan), {}, timings)
+            return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turn"
+                                    f"{'' if tried == 1 else 's'}): none reachable", skill_turn_deg=np.nan),
+                               {}, timings)
         turn_deg = chosen
         built = _world_and_replay(spec, turn_deg, timings)
     if isinstance(built, str):
