@@ -106,10 +106,25 @@ def describe(stages, gmm=None, gmm_skipped: str | None = None) -> list[str]:
     return lines
 
 
+def log_robot(rec: rr.RecordingStream, prefix: str, robot: RobotContext) -> None:
+    """The robot (URDF, static) replaying ``robot``'s joint positions on
+    ``time``, and prefix ``P`` placed at its object frame (module docstring);
+    needs nothing learned, so it can be logged before learning ends."""
+    model = RobotModel(robot.urdf_path, robot.joint_names)
+    model.log_static(rec)
+    model.log_joint_positions(rec, rr.TimeColumn("time", duration=np.asarray(robot.t) - robot.t[0]), robot.q)
+    if robot.object_frame is not None:
+        position, quaternion = robot.object_frame
+        rec.log(LearningPaths(prefix).root, rr.Transform3D(translation=np.asarray(position, float),
+                                                           quaternion=np.asarray(quaternion, float)), static=True)
+
+
 def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn", *, robot: RobotContext | None = None,
                  notes=(), gmm_skipped: str | None = None, dimensions: list[str] | None = None,
                  max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS) -> dict:
-    """Log every learning stage of one skill.
+    """Log every learning stage of one skill: :func:`log_stages`, then
+    :func:`log_baseline_and_decisions` (callers that learn the baseline after
+    the stages call the two as the results come).
 
     Parameters
     ----------
@@ -120,6 +135,7 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     prefix : str
         Entity prefix ``P`` (``"learn"``, ``"letters/B"``).
     robot : RobotContext, optional
+        Logged with :func:`log_robot` (callers that log it earlier pass None).
     notes : sequence of str
         Extra decision lines for ``P/log`` (e.g. skipped files, parameter
         choices of the caller).
@@ -132,9 +148,20 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
 
     Returns
     -------
-    dict: ``seconds`` spent logging, ``radius``, per-stage counts.
+    dict: ``seconds`` spent logging, ``radius``, ``dimensions``, per-stage counts.
     """
     clock = time.perf_counter()
+    info = log_stages(rec, stages, prefix, robot=robot, dimensions=dimensions, max_reproductions=max_reproductions)
+    log_baseline_and_decisions(rec, stages, info, gmm, notes=notes, gmm_skipped=gmm_skipped)
+    info["seconds"] = time.perf_counter() - clock
+    return info
+
+
+def log_stages(rec: rr.RecordingStream, stages, prefix: str = "learn", *, robot: RobotContext | None = None,
+               dimensions: list[str] | None = None, max_reproductions: int = DEFAULT_MAX_REPRODUCTIONS) -> dict:
+    """The KLfD part of :func:`log_learning` (same parameters): demonstrations,
+    conversion, alignment, clusters and the SPD's reproduction. Returns the
+    ``info`` :func:`log_baseline_and_decisions` takes."""
     paths = LearningPaths(prefix)
     config = stages.config
     demos = stages.demonstrations
@@ -143,13 +170,7 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     radius = line_radius(demos)
     rec.log("/", rr.ViewCoordinates.RDF if d == 2 else rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     if robot is not None:
-        model = RobotModel(robot.urdf_path, robot.joint_names)
-        model.log_static(rec)
-        model.log_joint_positions(rec, rr.TimeColumn("time", duration=np.asarray(robot.t) - robot.t[0]), robot.q)
-        if robot.object_frame is not None:
-            position, quaternion = robot.object_frame
-            rec.log(paths.root, rr.Transform3D(translation=np.asarray(position, float),
-                                               quaternion=np.asarray(quaternion, float)), static=True)
+        log_robot(rec, prefix, robot)
 
     log_demonstrations(rec, paths, demos, dimensions, radius)
     conversion = log_conversion(rec, paths, demos, stages.conversion_traces, config, radius, max_reproductions)
@@ -160,19 +181,29 @@ def log_learning(rec: rr.RecordingStream, stages, gmm=None, prefix: str = "learn
     klfd = stages.spd.reproduce()
     log_trajectory(rec, paths, "reproduction", "klfd", klfd.t, klfd.x, KLFD_COLOR, dimensions, 1.5 * radius,
                    label="KLfD (SPD)")
+    return {
+        "prefix": prefix,
+        "radius": radius,
+        "dimensions": dimensions,
+        "conversion": conversion,
+        "alignment_steps": steps,
+        "clusters": int(stages.spd.means.shape[0]),
+    }
+
+
+def log_baseline_and_decisions(rec: rr.RecordingStream, stages, info: dict, gmm=None, *, notes=(),
+                               gmm_skipped: str | None = None) -> None:
+    """The rest of :func:`log_learning` for ``stages`` logged by :func:`log_stages`
+    (its ``info``): the GMM+GMR reproduction and components, then the
+    parameter and decision log (sets ``info["log_lines"]``)."""
+    paths = LearningPaths(info["prefix"])
+    radius = info["radius"]
     if gmm is not None:
         baseline = gmm.reproduce()
-        log_trajectory(rec, paths, "reproduction", "gmm_gmr", baseline.t, baseline.x, GMM_COLOR, dimensions,
+        log_trajectory(rec, paths, "reproduction", "gmm_gmr", baseline.t, baseline.x, GMM_COLOR, info["dimensions"],
                        1.5 * radius, label="GMM+GMR")
         log_gmm_components(rec, paths, gmm, radius)
 
     lines = describe(stages, gmm, gmm_skipped) + list(notes)
     log_text_rows(rec, paths.log, lines)
-    return {
-        "seconds": time.perf_counter() - clock,
-        "radius": radius,
-        "conversion": conversion,
-        "alignment_steps": steps,
-        "clusters": int(stages.spd.means.shape[0]),
-        "log_lines": len(lines),
-    }
+    info["log_lines"] = len(lines)
