@@ -9,8 +9,10 @@ object frame and the events, the rest decoded on first use) and, separately,
 the first access of every raw channel (joint states, base-frame poses,
 wrench, bean counts: what ``klfd inspect``, the evaluation's replays and the
 teaching station use), once with today's reader and once with this
-checkout's, each in a fresh process, alternating. Prints medians, the ratio,
-and checks that both give identical arrays. Today's code comes from
+checkout's, each in a fresh process, alternating. Prints medians of the
+wall time and of the process's CPU time (``time.process_time``: on a shared
+machine the wall time grows with the load), the ratios, and checks that
+both give identical arrays. Today's code comes from
 ``git archive TODAY`` (or ``--today DIR``).
 """
 
@@ -40,18 +42,18 @@ if (Path(root) / "recorder" / "files").is_dir():  # by the layout of root, not b
     from recorder.files.session_reader import read_session
 else:  # today's flat layout
     from recorder.session_reader import read_session
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 demos = read_session(directory)
-read = time.perf_counter() - start
-start = time.perf_counter()
+read, read_cpu = time.perf_counter() - start, time.process_time() - cpu
+start, cpu = time.perf_counter(), time.process_time()
 raw = [(d.joint_positions, d.joint_velocities, d.joint_efforts, d.tool_pose_base, d.hand_wrench, d.bean_times,
         d.beans_in_spoon, d.beans_in_cup, d.grams_in_spoon, d.grams_in_cup) for d in demos]
-rest = time.perf_counter() - start
+rest, rest_cpu = time.perf_counter() - start, time.process_time() - cpu
 if dump:
     with open(dump, "wb") as f:
         pickle.dump([(d.times, d.tool_pose_object, d.demonstration.t, d.demonstration.x, d.events, r)
                      for d, r in zip(demos, raw)], f)
-print(json.dumps({"read_s": read, "rest_s": rest, "demos": len(demos),
+print(json.dumps({"read_s": read, "rest_s": rest, "read_cpu_s": read_cpu, "rest_cpu_s": rest_cpu, "demos": len(demos),
                   "samples": int(sum(len(d.times) for d in demos))}))
 """
 
@@ -90,11 +92,13 @@ def main() -> int:
             same = _same(pickle.load(a), pickle.load(b))
     first = runs["now"][0]
     print(f"{first['demos']} demonstrations, {first['samples']} samples; medians of {args.repeats} fresh processes")
-    for key, label in (("read_s", "read_session (learning)"), ("all_s", "every channel")):
-        old = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["today"])
-        new = statistics.median(r["read_s"] + (r["rest_s"] if key == "all_s" else 0.0) for r in runs["now"])
-        print(f"   {label:26s} today {old * 1000:8.1f} ms   now {new * 1000:7.1f} ms   "
-              f"ratio {old / max(new, 1e-9):6.1f}x")
+    for clock in ("wall", "CPU"):
+        read, rest = ("read_s", "rest_s") if clock == "wall" else ("read_cpu_s", "rest_cpu_s")
+        for every, label in ((False, "read_session (learning)"), (True, "every channel")):
+            old = statistics.median(r[read] + (r[rest] if every else 0.0) for r in runs["today"])
+            new = statistics.median(r[read] + (r[rest] if every else 0.0) for r in runs["now"])
+            print(f"   {label:26s} {clock:4s} today {old * 1000:8.1f} ms   now {new * 1000:7.1f} ms   "
+                  f"ratio {old / max(new, 1e-9):6.1f}x")
     print(f"   identical arrays and events: {'yes' if same else 'NO'}; load average {os.getloadavg()[0]:.1f}")
     return 0 if same else 1
 
