@@ -177,10 +177,17 @@ def compile_kernels() -> None:
     this; ``docs/cold-start.md``): compile the kernels ahead of time
     (``klfd.compiled_dtw.build``) and, for the threaded path and as the
     fallback, into numba's on-disk cache for the inputs every caller passes
-    (float64, C-contiguous, (n, d))."""
+    (float64, C-contiguous, (n, d)). Without a C compiler (or a numba
+    without ``numba.pycc``) only the cache is filled, with a warning."""
+    import warnings
+
     from klfd import compiled_dtw, dtw_kernels
 
-    compiled_dtw.build()
+    try:
+        compiled_dtw.build()
+    except Exception as error:  # noqa: BLE001 - any build failure leaves the numba fallback
+        warnings.warn(f"the DTW kernels were not compiled ahead of time ({type(error).__name__}: {error}); "
+                      "numba's cache is used instead", RuntimeWarning, stacklevel=2)
     a = np.zeros((3, 2))
     b = np.ones((2, 2))
     dtw_kernels.dtw_path_kernel(a, b)
