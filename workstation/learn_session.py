@@ -186,7 +186,7 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:
-        recording.send(RecordingStart(directory=str(directory), used=[r.path.name for r in result.used],
+        recording.send(RecordingStart(directory=str(directory.resolve()), used=[r.path.name for r in result.used],
                                       skipped=list(result.skipped), cutoff_hz=settings.learning.cutoff_hz,
                                       compare_paper=paper_separate, **robot_of(result.used[0])))
 
@@ -220,6 +220,6 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     if recording is not None:
         clock = time.perf_counter()
         recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
-        result.written += recording.result()
+        result.written += recording.result(directory)
         result.seconds["recording"] = time.perf_counter() - clock  # what did not overlap learning
     return result

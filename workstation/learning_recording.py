@@ -17,7 +17,7 @@ a thread of the parent, which so never waits for the child to read):
    clusters and reproduction, while the parent fits the baseline;
 3. :class:`RecordingEnd` once the models are written: the GMM+GMR
    baseline and the decision log; the child completes ``learn.rrd``, writes
-   the blueprints and answers with one JSON line ``{"written": [paths]}`` on
+   the blueprints and answers with one JSON line ``{"written": [names]}`` on
    its stdout, or exits non-zero with the reason on its stderr.
 
 pyarrow imports pandas (half a CPU second) the first time it converts a
@@ -52,7 +52,7 @@ class RecordingStart:
 
     Attributes
     ----------
-    directory : str, the session directory (``learn.rrd`` goes there).
+    directory : str, the session directory, absolute (``learn.rrd`` goes there; the child runs elsewhere).
     used, skipped : names of the demonstration files learned from, warning lines about the others.
     cutoff_hz : the Gaussian filter's cut-off (for the notes).
     compare_paper : whether the paper's chain is logged beside the learner (under :data:`PAPER_PREFIX`).
@@ -109,7 +109,7 @@ class RecordingProcess:
         env = {**os.environ, "PYTHONPATH": code_root + (os.pathsep + path if path else "")}
         self._process = subprocess.Popen([sys.executable, "-m", "workstation.learning_recording"],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                         env=env, cwd=tempfile.gettempdir())
+                                         env=env, cwd=tempfile.gettempdir())  # a checkout in the cwd is not imported
         self._writers: list[threading.Thread] = []
 
     def send(self, message) -> None:
@@ -130,9 +130,10 @@ class RecordingProcess:
         writer.start()
         self._writers.append(writer)
 
-    def result(self) -> list[Path]:
-        """Wait for the child; the files it wrote. Raises RecordingFailed with
-        the child's last error line."""
+    def result(self, directory) -> list[Path]:
+        """Wait for the child; the files it wrote into the session ``directory``
+        (as the parent names it). Raises RecordingFailed with the child's last
+        error line."""
         for writer in self._writers:
             writer.join()
         out, err = self._process.communicate()
@@ -141,7 +142,7 @@ class RecordingProcess:
             raise RecordingFailed(f"learn.rrd not written: {lines[-1] if lines else f'exit code {self._process.returncode}'}")
         for line in lines:  # the child's warnings, as they would have appeared in process
             print(line, file=sys.stderr)
-        return [Path(p) for p in json.loads(out.decode("utf-8").strip().splitlines()[-1])["written"]]
+        return [Path(directory) / name for name in json.loads(out.decode("utf-8").strip().splitlines()[-1])["written"]]
 
     def cancel(self) -> None:
         """Stop the child (learning failed) and remove its unfinished file."""
@@ -286,7 +287,7 @@ def serve(stdin, stdout) -> int:
             writer.abandon()
         return 1
     written = writer.finish(message)
-    stdout.write(json.dumps({"written": [str(path) for path in written]}) + "\n")
+    stdout.write(json.dumps({"written": [path.name for path in written]}) + "\n")
     stdout.flush()
     return 0
 

@@ -136,6 +136,15 @@ def test_demonstrations_in_the_recording_are_the_readers(learned, learn_output):
     assert np.max(np.abs(points - first.x[:, :3])) < 0.02
 
 
+def test_a_relative_session_directory_is_the_one_written(learned, tmp_path, monkeypatch, capsys):
+    shutil.copytree(learned, tmp_path / "relative", ignore=shutil.ignore_patterns("model", "learn*", "earlier"))
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _learn(capsys, "relative")
+    assert code == 0, err
+    assert (tmp_path / "relative" / "learn.rrd").is_file() and (tmp_path / "relative" / "learn.rbl").is_file()
+    assert "wrote relative/model/klfd.spd.json" in out and "relative/learn.rrd" in out
+
+
 def test_fewer_than_two_usable_demonstrations_is_a_one_line_error(learned, tmp_path, capsys):
     directory = tmp_path / "broken"
     shutil.copytree(learned, directory)

@@ -23,7 +23,7 @@ def test_a_failing_child_is_one_error_line_and_leaves_no_partial_file(tmp_path):
                                 times=np.zeros(2), joint_positions=np.zeros((2, 7))))
     process.send(RecordingEnd())
     with pytest.raises(RecordingFailed) as caught:
-        process.result()
+        process.result(tmp_path)
     message = str(caught.value)
     assert message.startswith("learn.rrd not written: ") and "\n" not in message
     assert isinstance(caught.value, OSError)  # the command line prints it as one line
