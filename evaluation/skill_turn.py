@@ -12,7 +12,12 @@ same to the object, and the arm approaches it from another side.
 The rule (:func:`choose_turn`), per trial:
 
 1. the taught frame (turn 0) if the start pose and the whole trajectory are
-   reachable inside the joint limits on one branch (what every trial does);
+   reachable inside the joint limits on one branch (what every trial does)
+   and the plan keeps every joint but the last inside its URDF stop; a plan
+   reached only through the solver's soft allowance past another joint's
+   stop is not followed by the replayed arm (``evaluation.trials.stops_passed``),
+   so the nearest allowed turn whose plan stays inside the stops is taken
+   instead, and the taught frame only where no turn does;
 2. else the nearest turn that is, among the turns the goal object allows
    (:data:`recorder.world.objects.SKILL_TURN_SYMMETRY_DEG`): multiples of
    the object's symmetry angle, or, for an object whose measure does not

@@ -196,12 +196,41 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     return result
 
 
-def turned_reason(spec: TrialSpec, turn_deg: float) -> str:
+def stops_passed(world, replay) -> str:
+    """'' if the joint plan of ``replay`` (:func:`plan_replay`'s tuple) keeps
+    every joint but the last inside its URDF stop, else which joint it plans
+    past its stop and by how much. The solver's soft allowance past the stops
+    (``recorder.world.inverse_kinematics``) exists for the last joint, which
+    the teacher's hand pushes past its stop in every pour; the replayed arm
+    stops at the others' stops, so a plan past them is not followed (the
+    tool leaves its path while the beans leave, ``docs/goal-map.md``)."""
+    import pybullet
+
+    plan, joints = replay[0], replay[5]
+    for column, joint in enumerate(joints[:-1]):
+        info = pybullet.getJointInfo(world.arm, joint, physicsClientId=world.client)
+        lower, upper = float(info[8]), float(info[9])
+        q = plan.q[:, column]
+        past = float(max(lower - q.min(), q.max() - upper))
+        if past > STOP_TOLERANCE_RAD:
+            return (f"{info[1].decode()} planned {np.degrees(past):.1f}° past its stop "
+                    f"{lower if lower - q.min() >= q.max() - upper else upper:+.3f} rad")
+    return ""
+
+
+STOP_TOLERANCE_RAD = 1e-4
+"""rad a plan may lie past a URDF stop and still count as inside it (the
+solvers pin joints at their stops to about 1e-6 rad)."""
+
+
+def turned_reason(spec: TrialSpec, turn_deg: float, inside_stops: bool = False) -> str:
     """'' if the skill of ``spec`` turned by ``turn_deg`` about its goal
     object is reachable (start pose and every sample, inside the joint
-    limits, on one branch), else the one-line reason (the start pose's or the
-    first unreachable sample's joint and limit). Inverse kinematics only, on
-    a world without beans and without settling (``evaluation.skill_turn``)."""
+    limits, on one branch; with ``inside_stops`` also every joint but the
+    last inside its URDF stop, :func:`stops_passed`), else the one-line
+    reason (the start pose's or the first unreachable sample's joint and
+    limit). Inverse kinematics only, on a world without beans and without
+    settling (``evaluation.skill_turn``)."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
@@ -213,9 +242,11 @@ def turned_reason(spec: TrialSpec, turn_deg: float) -> str:
         return f"start pose: {error}"
     try:
         replay = plan_replay(world, spec.t, spec.x, spec.settings)
+        if isinstance(replay, str):
+            return replay
+        return stops_passed(world, replay) if inside_stops else ""
     finally:
         world.close()
-    return replay if isinstance(replay, str) else ""
 
 
 def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
@@ -271,6 +302,21 @@ def _run(spec: TrialSpec) -> TrialResult:
                                {}, timings)
         turn_deg = chosen
         built = _world_and_replay(spec, turn_deg, timings)
+    elif settings.turn_about_object and stops_passed(*built):
+        # Reached as taught only through the soft allowance past a stop the
+        # replayed arm stops at: the nearest turn inside the stops, if any
+        # (evaluation.skill_turn's rule, step 1); else as taught.
+        from evaluation.skill_turn import choose_turn
+        from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
+
+        start = time.perf_counter()
+        chosen, _ = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops=True),
+                                SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
+        timings["turn"] = time.perf_counter() - start
+        if chosen is not None:
+            built[0].close()
+            turn_deg = chosen
+            built = _world_and_replay(spec, turn_deg, timings)
     if isinstance(built, str):
         return TrialResult(_row(spec, reason=built, skill_turn_deg=turn_deg), {}, timings)
     world, replay = built

@@ -96,3 +96,48 @@ def test_a_map_trial_turns_the_pour_and_names_turn_joint_and_limit_where_none_re
     reason = hopeless["reason"]
     assert "\n" not in reason and "goal (1.300, 0.000)" in reason and "beyond the arm's reach" in reason
     assert "every 10° to ±180° (35 turns): none reachable" in reason
+
+
+QUICK_POUR_MODEL = Path(__file__).resolve().parent / "data" / "pour.quick.klfd.spd.json"
+"""A KLfD pour model of a quick-profile session (sessions/pour.toml) whose plan
+at (0.72, 0.03) reaches as taught only 4.7° past joint 2's stop (inside the
+solver's soft allowance), which the replayed arm does not follow."""
+
+
+def test_a_plan_past_a_stop_the_arm_stops_at_is_turned_to_one_inside_the_stops():
+    import pybullet
+
+    from evaluation.trials import plan_replay, stops_passed
+    from recorder.world.world import TeachingWorld, WorldConfig
+
+    t, x = _quick_pour_poses()
+    spec = replace(_pour_spec((0.72, 0.03)), t=t, x=x)
+    assert turned_reason(spec, 0.0) == ""  # reached, through the allowance
+    past = turned_reason(spec, 0.0, inside_stops=True)
+    assert past.startswith("lbr_iiwa_joint_2 planned") and "past its stop" in past
+    assert float(past.split("planned ")[1].split("°")[0]) > 1.0  # the replayed arm reaches 0.4° past at most
+    turn, _ = choose_turn(lambda t: turned_reason(spec, t, inside_stops=True), SKILL_TURN_SYMMETRY_DEG["pour"])
+    assert turn == 10.0
+    # the check reads the plan: a plan inside every stop passes, one moved past joint 2's upper stop does not
+    world = TeachingWorld(WorldConfig(skill="pour", goal_xy=(0.72, 0.03), mode="replay", n_beans=0, spoon_load=0,
+                                      settle_time=0.0, resting_beans=False,
+                                      skill_turn=float(np.radians(turn))))
+    try:
+        replay = plan_replay(world, spec.t, spec.x, spec.settings)
+        assert stops_passed(world, replay) == ""
+        upper = float(pybullet.getJointInfo(world.arm, replay[5][1], physicsClientId=world.client)[9])
+        replay[0].q[5, 1] = upper + np.radians(2.0)
+        assert stops_passed(world, replay).startswith("lbr_iiwa_joint_2 planned 2.0° past its stop")
+        replay[0].q[5, 1] = upper
+        last_upper = float(pybullet.getJointInfo(world.arm, replay[5][6], physicsClientId=world.client)[9])
+        replay[0].q[7, 6] = last_upper + np.radians(3.0)  # the last joint may use the allowance, as the teacher's pours do
+        assert stops_passed(world, replay) == ""
+    finally:
+        world.close()
+
+
+def _quick_pour_poses() -> np.ndarray:
+    import klfd
+
+    trajectory = klfd.SPD.load(QUICK_POUR_MODEL).reproduce(rate_hz=100.0)
+    return resample_poses(np.asarray(trajectory.t), np.asarray(trajectory.x), 100.0)
