@@ -204,18 +204,16 @@ def stops_passed(world, replay) -> str:
     the teacher's hand pushes past its stop in every pour; the replayed arm
     stops at the others' stops, so a plan past them is not followed (the
     tool leaves its path while the beans leave, ``docs/goal-map.md``)."""
-    import pybullet
-
-    plan, joints = replay[0], replay[5]
-    for column, joint in enumerate(joints[:-1]):
-        info = pybullet.getJointInfo(world.arm, joint, physicsClientId=world.client)
-        lower, upper = float(info[8]), float(info[9])
-        q = plan.q[:, column]
-        past = float(max(lower - q.min(), q.max() - upper))
-        if past > STOP_TOLERANCE_RAD:
-            return (f"{info[1].decode()} planned {np.degrees(past):.1f}° past its stop "
-                    f"{lower if lower - q.min() >= q.max() - upper else upper:+.3f} rad")
-    return ""
+    q = replay[0].q
+    lower, upper = world.joint_limits()
+    below, above = lower - q.min(axis=0), q.max(axis=0) - upper
+    past = np.flatnonzero(np.maximum(below, above)[:-1] > STOP_TOLERANCE_RAD)
+    if past.size == 0:
+        return ""
+    joint = int(past[0])
+    stop = lower[joint] if below[joint] >= above[joint] else upper[joint]
+    return (f"{world.joint_names[joint]} planned {np.degrees(max(below[joint], above[joint])):.1f}° past its stop "
+            f"{stop:+.3f} rad")
 
 
 STOP_TOLERANCE_RAD = 1e-4
@@ -280,6 +278,19 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     return world, replay
 
 
+def _nearest_turn(spec: TrialSpec, timings: dict, inside_stops: bool) -> tuple[float | None, int]:
+    """``evaluation.skill_turn.choose_turn`` over the turns ``spec``'s goal
+    object allows, each checked by :func:`turned_reason`; adds the "turn"
+    wall seconds to ``timings``."""
+    from evaluation.skill_turn import choose_turn
+    from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
+
+    start = time.perf_counter()
+    found = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops), SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
+    timings["turn"] = time.perf_counter() - start
+    return found
+
+
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.tracking_controller import ComputedTorque, execute
@@ -289,13 +300,11 @@ def _run(spec: TrialSpec) -> TrialResult:
     turn_deg = 0.0
     built = _world_and_replay(spec, turn_deg, timings)
     if isinstance(built, str) and settings.turn_about_object:
-        from evaluation.skill_turn import choose_turn, describe_turns
+        from evaluation.skill_turn import describe_turns
         from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
         symmetry = SKILL_TURN_SYMMETRY_DEG.get(spec.skill)
-        start = time.perf_counter()
-        chosen, tried = choose_turn(lambda turn: turned_reason(spec, turn), symmetry)
-        timings["turn"] = time.perf_counter() - start
+        chosen, tried = _nearest_turn(spec, timings, inside_stops=False)
         if chosen is None:
             return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turn"
                                     f"{'' if tried == 1 else 's'}): none reachable", skill_turn_deg=np.nan),
@@ -306,13 +315,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         # Reached as taught only through the soft allowance past a stop the
         # replayed arm stops at: the nearest turn inside the stops, if any
         # (evaluation.skill_turn's rule, step 1); else as taught.
-        from evaluation.skill_turn import choose_turn
-        from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
-
-        start = time.perf_counter()
-        chosen, _ = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops=True),
-                                SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
-        timings["turn"] = time.perf_counter() - start
+        chosen, _ = _nearest_turn(spec, timings, inside_stops=True)
         if chosen is not None:
             built[0].close()
             turn_deg = chosen

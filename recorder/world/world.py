@@ -282,6 +282,11 @@ class TeachingWorld:
         self.time += self.time_step
 
     # ------------------------------------------------------------------ queries
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper), shape (7,) each, rad: the arm's URDF joint stops in
+        ``joint_names`` order (as the world's inverse kinematics reads them)."""
+        return self._ik.urdf_lower.copy(), self._ik.urdf_upper.copy()
+
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Tool frame pose (position (3,), quaternion (4,)) in the base frame."""
         ls = p.getLinkState(self.arm, self.tool_link, computeForwardKinematics=1, physicsClientId=self.client)
