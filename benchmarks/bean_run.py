@@ -1,14 +1,18 @@
 """One bean-world run for ``benchmarks/bench_beans.py``, in its own process so
 the code under test can be today's checkout or this one (``--root``).
 
-    python benchmarks/bean_run.py --root DIR --kind demo|trial --skill scoop|pour --seed K
+    python benchmarks/bean_run.py --root DIR --kind demo|trial --skill scoop|pour --seed K [--time-step S]
 
 Prints one JSON line: ``cpu_s`` and ``wall_s`` of the run (demo: the
 scripted demonstration after the world's reset; trial: the whole
 ``run_trial``, world build, settle, IK and replay), ``simulated_s``,
 ``reset_s`` (demo), ``grams`` (in the spoon after scooping, in the cup after
-pouring) and ``sunk`` (beans whose centre ended below ``SUNK_Z``: fell
-through the bowl's floor, the ground).
+pouring), ``sunk`` (beans whose centre ended below ``SUNK_Z``: fell
+through the bowl's floor, the ground), ``time_step`` (s, the world's;
+``--time-step`` sets it, default the world's own) and the tracking, in m:
+``tracking_mean_m`` / ``tracking_max_m`` (demo: the tool position's distance
+from the hand's target, sampled every ``RECORD_S``; trial: the replay
+controller's error over the skill part, ``evaluation.tracking_controller``).
 
 A demonstration at seed k is ``benchmarks/demo_outcomes.py``'s demo
 ``k % 2`` at teaching goal ``k // 2`` (world seed ``100·goal + demo``,
@@ -27,6 +31,8 @@ from pathlib import Path
 
 SUNK_Z = 0.004
 """m: a resting bean's centre is at its radius, 0.005 m, above the ground."""
+RECORD_S = 0.1
+"""s between a demonstration's recorded states (each costs a bean count)."""
 
 
 def _new_layout() -> bool:
@@ -53,7 +59,7 @@ def _imports():
     return TEACHING_GOALS, run_script, teacher_script, TeachingWorld, WorldConfig
 
 
-def _demo(skill: str, k: int) -> dict:
+def _demo(skill: str, k: int, world_options: dict) -> dict:
     import numpy as np
 
     TEACHING_GOALS, run_script, teacher_script, TeachingWorld, WorldConfig = _imports()
@@ -62,19 +68,23 @@ def _demo(skill: str, k: int) -> dict:
     goal = TEACHING_GOALS[skill][goal_index % len(TEACHING_GOALS[skill])]
     seed = 100 * goal_index + demo
     start = time.perf_counter()
-    with TeachingWorld(WorldConfig(skill=skill, goal_xy=goal, n_beans=450, seed=seed)) as world:
+    with TeachingWorld(WorldConfig(skill=skill, goal_xy=goal, n_beans=450, seed=seed, **world_options)) as world:
         reset = time.perf_counter() - start
         script = teacher_script(skill, None, world.object_frame, seed + 50)
         cpu, wall = time.process_time(), time.perf_counter()
-        run = run_script(world, script, record_every=24)
+        run = run_script(world, script, record_every=max(1, round(RECORD_S / world.time_step)))
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
         z = np.asarray(world.bean_positions())[:, 2]
+        time_step = world.time_step
     grams = run.final.grams_in_spoon if skill == "scoop" else run.final.grams_in_cup
+    held = ~np.isnan(run.hand_target[:, 0])
+    error = np.linalg.norm(run.tool_pose_base[held, :3] - run.hand_target[held, :3], axis=1)
     return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, reset_s=reset, grams=float(grams),
-                sunk=int((z < SUNK_Z).sum()))
+                sunk=int((z < SUNK_Z).sum()), time_step=time_step, tracking_mean_m=float(error.mean()),
+                tracking_max_m=float(error.max()))
 
 
-def _trial(skill: str, k: int) -> dict:
+def _trial(skill: str, k: int, world_options: dict) -> dict:
     import numpy as np
 
     from evaluation.nominal_paths import nominal_path
@@ -88,12 +98,15 @@ def _trial(skill: str, k: int) -> dict:
     goal = EVALUATION_GOAL[skill]
     location = f"held-out {goal}"
     spec = TrialSpec(skill=skill, method="klfd", location=location, goal_xy=goal, trial=k,
-                     seed=trial_seed(0, skill, location, k), t=t, x=x, n_beans=450)
+                     seed=trial_seed(0, skill, location, k), t=t, x=x, n_beans=450,
+                     world_options=world_options)
     result = run_trial(spec)
     z = np.asarray(result.series["bean_positions"])[:, 2]
     return dict(cpu_s=result.timings["cpu"], wall_s=result.timings["wall"],
                 simulated_s=float(result.series["t"][-1]), grams=float(result.row["grams"]),
-                sunk=int((z < SUNK_Z).sum()), completed=bool(result.row["completed"]))
+                sunk=int((z < SUNK_Z).sum()), completed=bool(result.row["completed"]),
+                time_step=world_options.get("time_step"), tracking_mean_m=float(result.row["tracking_error_m"]),
+                tracking_max_m=float(result.row["tracking_error_max_m"]))
 
 
 def main() -> int:
@@ -102,12 +115,14 @@ def main() -> int:
     parser.add_argument("--kind", choices=("demo", "trial"), required=True)
     parser.add_argument("--skill", choices=("scoop", "pour"), required=True)
     parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--time-step", type=float, default=None, help="s; default: the world's own")
     args = parser.parse_args()
+    world_options = {} if args.time_step is None else {"time_step": args.time_step}
     sys.path.insert(0, args.root)
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
-        out = (_demo if args.kind == "demo" else _trial)(args.skill, args.seed)
+        out = (_demo if args.kind == "demo" else _trial)(args.skill, args.seed, world_options)
     import recorder
 
     out["code"] = str(recorder.__file__)

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_beans.py                       # scoop and pour, 4 demos + 4 trials each, ~30 min loaded
     python benchmarks/bench_beans.py --skills scoop --seeds 2 --kinds demo
+    python benchmarks/bench_beans.py --steps 240,120 --seeds 3   # this checkout at 1/240 s beside 1/120 s
 
 For every seed it runs the same scripted demonstration (``demo_outcomes.py``'s
 seeds) and the same evaluation trial (the teacher's intended path at the
@@ -19,6 +20,12 @@ hits both alike. Printed per skill and kind:
 
 Today's code comes from ``git archive TODAY`` into a temporary directory
 (or ``--today DIR``, a checkout of it).
+
+``--steps A,B`` compares instead this checkout's world at a physics step of
+1/A s (the reference, in the place of today) and 1/B s, the same seeds,
+alternating; the rows then also give the tracking (demonstration: the
+tool's distance from the hand's target; trial: the replay controller's
+error), mean and largest over the runs, in mm.
 """
 
 from __future__ import annotations
@@ -52,10 +59,12 @@ def checkout_today(directory: Path) -> Path:
     return archive(TODAY, directory)
 
 
-def one_run(root: Path, kind: str, skill: str, seed: int) -> dict:
-    """Run ``bean_run.py`` against the code in ``root``; its JSON result."""
+def one_run(root: Path, kind: str, skill: str, seed: int, time_step: float | None = None) -> dict:
+    """Run ``bean_run.py`` against the code in ``root`` (at physics step
+    ``time_step`` s, None: the world's own); its JSON result."""
+    step = [] if time_step is None else ["--time-step", repr(time_step)]
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bean_run.py"), "--root", str(root),
-                          "--kind", kind, "--skill", skill, "--seed", str(seed)],
+                          "--kind", kind, "--skill", skill, "--seed", str(seed), *step],
                          check=True, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(root)})
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -71,27 +80,49 @@ def main() -> int:
     parser.add_argument("--kinds", default="demo,trial")
     parser.add_argument("--seeds", type=int, default=4, help="runs per skill and kind")
     parser.add_argument("--today", default=None, help="a checkout of today's code (default: git archive)")
+    parser.add_argument("--steps", default=None,
+                        help="A,B: this checkout at 1/A s beside 1/B s (physics steps per second) instead of today")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:
-        today = Path(args.today) if args.today else checkout_today(Path(scratch))
-        print(f"today: {TODAY} ({today}); now: {ROOT}; {os.cpu_count()} cores, "
-              f"load average {os.getloadavg()[0]:.1f} at start")
+        if args.steps:
+            rates = [float(v) for v in args.steps.split(",")]
+            if len(rates) != 2 or not all(r > 0 for r in rates):
+                parser.error(f"--steps: expected two positive rates A,B (Hz), got {args.steps!r}")
+            variants = {f"1/{r:g}": (ROOT, 1.0 / r) for r in rates}
+            print(f"this checkout {ROOT} at steps {', '.join(variants)} s; ", end="")
+        else:
+            today = Path(args.today) if args.today else checkout_today(Path(scratch))
+            variants = {"today": (today, None), "now": (ROOT, None)}
+            print(f"today: {TODAY} ({today}); now: {ROOT}; ", end="")
+        print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
+        names = list(variants)
         for skill in args.skills.split(","):
             for kind in args.kinds.split(","):
-                runs = {"today": [], "now": []}
+                runs = {name: [] for name in names}
                 for seed in range(args.seeds):
-                    order = ("today", "now") if seed % 2 == 0 else ("now", "today")
+                    order = names if seed % 2 == 0 else names[::-1]
                     for name in order:
-                        runs[name].append(one_run(today if name == "today" else ROOT, kind, skill, seed))
+                        runs[name].append(one_run(variants[name][0], kind, skill, seed, variants[name][1]))
                     print(f"   {skill} {kind} seed {seed}: " + "   ".join(
                         f"{name} {runs[name][-1]['grams']:5.1f} g {runs[name][-1]['cpu_s']:6.1f} s CPU"
-                        for name in ("today", "now")), flush=True)
+                        f"{_tracking(runs[name][-1:])}" for name in names), flush=True)
                 _report(skill, kind, runs)
         print(f"load average at end {os.getloadavg()[0]:.1f}")
     return 0
 
 
+def _tracking(rows) -> str:
+    """Mean and largest tracking error over ``rows`` (mm), where the runs report it."""
+    if not all("tracking_mean_m" in r for r in rows):
+        return ""
+    mean = statistics.fmean(r["tracking_mean_m"] for r in rows) * 1000.0
+    return f"; tracking {mean:4.1f} mm mean, {max(r['tracking_max_m'] for r in rows) * 1000.0:4.1f} max"
+
+
 def _report(skill: str, kind: str, runs: dict) -> None:
+    """Print each variant's speed, grams and sunk beans, then the second
+    against the first (the reference): speed ratio and the grams' difference."""
+    reference, other = list(runs)
     speed = {}
     for name, rows in runs.items():
         cpu = sum(r["cpu_s"] for r in rows)
@@ -102,12 +133,13 @@ def _report(skill: str, kind: str, runs: dict) -> None:
         sunk = sum(r["sunk"] for r in rows)
         print(f"{skill} {kind:5s} {name:5s}: {cpu / simulated:5.2f} CPU s / simulated s "
               f"({wall / simulated:5.2f} wall) = {simulated / cpu:4.2f}x real time on one core; "
-              f"grams {grams[0]:5.1f} ± {grams[1]:4.1f} (n={len(rows)}); sunk beans {sunk}")
-    today = _mean_sd(r["grams"] for r in runs["today"])
-    now = statistics.fmean(r["grams"] for r in runs["now"])
-    within = abs(now - today[0]) <= today[1]
-    print(f"{skill} {kind:5s} ratio today/now {speed['today'] / speed['now']:4.2f}x; grams now - today "
-          f"{now - today[0]:+5.1f} g, {'within' if within else 'OUTSIDE'} one sd ({today[1]:.1f} g) of today's\n")
+              f"grams {grams[0]:5.1f} ± {grams[1]:4.1f} (n={len(rows)}); sunk beans {sunk}{_tracking(rows)}")
+    before = _mean_sd(r["grams"] for r in runs[reference])
+    after = statistics.fmean(r["grams"] for r in runs[other])
+    within = abs(after - before[0]) <= before[1]
+    print(f"{skill} {kind:5s} ratio {reference}/{other} {speed[reference] / speed[other]:4.2f}x; grams {other} - "
+          f"{reference} {after - before[0]:+5.1f} g, {'within' if within else 'OUTSIDE'} one sd ({before[1]:.1f} g) "
+          f"of {reference}'s\n")
 
 
 if __name__ == "__main__":

@@ -78,7 +78,7 @@ def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: fl
 @functools.lru_cache(maxsize=8)
 def spoon_load_positions(
     n: int, tool_quaternion: tuple[float, float, float, float], time_step: float,
-    solver_iterations: int, settle_time: float = 1.5,
+    solver_iterations: int, settle_time: float = 1.5, contact_erp: float | None = None,
 ) -> np.ndarray:
     """Settled positions (m, tool frame) of the pour skill's spoon load.
 
@@ -92,7 +92,7 @@ def spoon_load_positions(
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setPhysicsEngineParameter(
             fixedTimeStep=time_step, numSolverIterations=solver_iterations, deterministicOverlappingPairs=1,
-            physicsClientId=client,
+            **({} if contact_erp is None else {"contactERP": contact_erp}), physicsClientId=client,
         )
         boxes = assets.scoop_boxes()
         col = p.createCollisionShapeArray(

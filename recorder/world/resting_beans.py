@@ -7,7 +7,8 @@ island across them. Most of a 450-bean bowl lies still while the spoon works
 one end of it, so a :class:`RestingBeans` keeps only the beans that can move
 dynamic:
 
-- every ``check_every`` physics steps it reads the velocities of the
+- every ``check_interval`` s (rounded to whole physics steps) it reads the
+  velocities of the
   dynamic beans (about 3 µs a bean; the static ones do not move), and the
   positions of those moving fast or about to become static;
 - a dynamic bean that stayed slower than ``rest_speed`` for ``rest_time`` s,
@@ -25,7 +26,7 @@ dynamic:
 
 A static bean still collides with every dynamic body (the spoon, moving
 beans): it only cannot move. A late wake-up therefore never lets anything
-pass through it; it holds it fixed for at most ``check_every`` steps
+pass through it; it holds it fixed for at most ``check_interval``
 (1/60 s). The tool margin covers what the spoon travels in that time
 (below 0.5 m/s: 8 mm against 30 mm). The decisions depend only on the
 simulated state, so equal seeds still give bit-identical worlds.
@@ -57,14 +58,15 @@ other static beans and the bowl (``(group_a & mask_b) and (group_b & mask_a)``).
 class RestingConfig:
     """Thresholds of :class:`RestingBeans` (see the module docstring).
 
-    check_every: physics steps between checks. rest_speed: m/s below which
+    check_interval: s between checks (the nearest whole number of physics
+    steps, at least one: 4 at 1/240 s, 2 at 1/120 s). rest_speed: m/s below which
     a bean counts as resting; rest_time: s it must rest before it becomes
     static. wake_speed: m/s above which a dynamic bean wakes the static
     beans it is about to touch; neighbour_margin: m added to the contact
     distance for that. tool_margin: m around the tool links' bounding boxes
     within which every bean is dynamic."""
 
-    check_every: int = 4
+    check_interval: float = 1.0 / 60.0
     rest_speed: float = 0.01
     rest_time: float = 0.1
     wake_speed: float = 0.02
@@ -90,7 +92,8 @@ class RestingBeans:
         self.positions = np.zeros((len(self.ids), 3))
         self._rest_checks = np.zeros(len(self.ids), dtype=np.int64)
         cfg = self.config
-        self._checks_to_rest = max(1, int(round(cfg.rest_time / (cfg.check_every * time_step))))
+        self.check_every = max(1, int(round(cfg.check_interval / time_step)))  # physics steps between checks
+        self._checks_to_rest = max(1, int(round(cfg.rest_time / (self.check_every * time_step))))
         self._steps = 0
         self.changes = 0
 
@@ -125,9 +128,9 @@ class RestingBeans:
         return int(self.dynamic.sum())
 
     def after_step(self) -> None:
-        """Call after every ``stepSimulation``; checks every ``check_every`` steps."""
+        """Call after every ``stepSimulation``; checks every ``check_every`` steps (``check_interval``)."""
         self._steps += 1
-        if self._steps % self.config.check_every:
+        if self._steps % self.check_every:
             return
         self.check()
 

@@ -147,7 +147,7 @@ class TeachingWorld:
         p.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step, numSolverIterations=cfg.solver_iterations,
             deterministicOverlappingPairs=1, contactBreakingThreshold=cfg.contact_breaking_threshold,
-            enableConeFriction=int(cfg.cone_friction), physicsClientId=c,
+            enableConeFriction=int(cfg.cone_friction), contactERP=cfg.contact_erp, physicsClientId=c,
         )
         # a thick box, not GEOM_PLANE: a yawed box resting on a plane sank 2 mm and crept
         ground = p.createCollisionShape(p.GEOM_BOX, halfExtents=[3.0, 3.0, 0.05], physicsClientId=c)
@@ -205,7 +205,8 @@ class TeachingWorld:
         elif cfg.skill == "pour":
             self.cup = objects.create_cup(c, pos, orn)
             rest_local_q = tuple(float(v) for v in REST_POSE_OBJECT["pour"][1])
-            load = beans.spoon_load_positions(cfg.spoon_load, rest_local_q, self.time_step, cfg.solver_iterations)
+            load = beans.spoon_load_positions(cfg.spoon_load, rest_local_q, self.time_step, cfg.solver_iterations,
+                                              contact_erp=cfg.contact_erp)
             load = load + rng.normal(0.0, SPOON_LOAD_JITTER, load.shape)
             self._bean_ids = beans.create_beans(c, compose(self.rest_pose, (load, self.rest_pose[1]))[0])
         else:
@@ -226,7 +227,7 @@ class TeachingWorld:
             self._resting = RestingBeans(c, self._bean_ids, tool_links, self.time_step)
         self._zero = [0.0] * N_ARM_JOINTS
         self._effort = tuple(self._zero)
-        self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link)
+        self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link, self._joints, self.time_step)
         self.time = 0.0
         hold = (tuple(self.rest_pose[0]), tuple(self.rest_pose[1]))
         for _ in range(int(round(cfg.settle_time / self.time_step))):
@@ -258,6 +259,7 @@ class TeachingWorld:
         hand). joint_torque: (7,) N m applied as given, or None for gravity
         compensation + damping."""
         c, arm = self.client, self.arm
+        q = None
         if joint_torque is None:
             states = p.getJointStates(arm, self._joints, physicsClientId=c)
             k = -self.config.damping
@@ -273,7 +275,7 @@ class TeachingWorld:
         p.setJointMotorControlArray(arm, self._joints, p.TORQUE_CONTROL, forces=tau, physicsClientId=c)
         self._effort = tau
         if hand_target is not None:
-            self.hand.pull(hand_target, self.time)
+            self.hand.pull(hand_target, self.time, q)
         elif self.hand.target is not None:
             self.hand.let_go()
         p.stepSimulation(physicsClientId=c)

@@ -26,7 +26,9 @@ class WorldConfig:
     then set to 0). solver_iterations, contact_breaking_threshold (m),
     cone_friction: physics engine parameters (``numSolverIterations``,
     ``contactBreakingThreshold``, ``enableConeFriction``; their cost and the
-    grams they give are in ``docs/bean-world-speed.md``). object_yaw: rad, None = face the robot base.
+    grams they give are in ``docs/bean-world-speed.md``).
+    contact_erp_per_s2: 1/s², the contacts' error reduction per step is this
+    times ``time_step``² (``contact_erp``). object_yaw: rad, None = face the robot base.
     skill_turn: rad, the skill frame (the start pose's and a replay's frame)
     is the object frame turned by this about the object's vertical axis; the
     objects themselves stay (0: the skill frame is the object frame; the
@@ -47,6 +49,7 @@ class WorldConfig:
     solver_iterations: int = 10
     contact_breaking_threshold: float = 0.001
     cone_friction: bool = False
+    contact_erp_per_s2: float = 4608.0
     object_yaw: float | None = None
     skill_turn: float = 0.0
     hand: HandConfig = field(default_factory=HandConfig)
@@ -63,6 +66,8 @@ class WorldConfig:
             raise ValueError(f"skill_turn: expected a finite angle (rad), got {self.skill_turn!r}")
         if not (0.0 < self.time_step <= 0.01):
             raise ValueError(f"time_step: expected 0 < time_step <= 0.01 s, got {self.time_step!r}")
+        if not (self.contact_erp_per_s2 > 0.0 and math.isfinite(self.contact_erp_per_s2)):
+            raise ValueError(f"contact_erp_per_s2: expected a positive number (1/s²), got {self.contact_erp_per_s2!r}")
         if self.n_beans < 0 or self.spoon_load < 0:
             raise ValueError("n_beans, spoon_load: expected non-negative counts")
         object.__setattr__(self, "goal_xy", (float(self.goal_xy[0]), float(self.goal_xy[1])))
@@ -72,6 +77,17 @@ class WorldConfig:
                 raise ValueError(f"hand: unknown keys {sorted(unknown)}, expected some of "
                                  f"{sorted(HandConfig.__dataclass_fields__)}")
             object.__setattr__(self, "hand", HandConfig(**self.hand))
+
+    @property
+    def contact_erp(self) -> float:
+        """pybullet's ``contactERP`` (the fraction of a contact's penetration
+        removed per step) for this ``time_step``: ``contact_erp_per_s2 · h²``,
+        at most 1. A settled pile presses its lowest beans into the ground
+        by about g·h²/ERP, so this keeps their depth whatever the step; the
+        default 4608 s⁻² is pybullet's own 0.08 at 1/240 s (bit-identical
+        runs), 0.32 at 1/120 s (``docs/bean-world-speed.md``, "A physics
+        step of 1/120 s")."""
+        return min(1.0, self.contact_erp_per_s2 * self.time_step * self.time_step)
 
     @property
     def tool(self) -> str:
