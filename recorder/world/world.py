@@ -143,7 +143,7 @@ class TeachingWorld:
         p.resetSimulation(physicsClientId=c)
         p.setGravity(0, 0, -GRAVITY, physicsClientId=c)
         # 10 iterations, cone friction off and 1 mm contact breaking: a quarter off a bean step, grams
-        # within one sd of 20 / on / 2 mm (docs/bean-world-speed.md)
+        # within one sd of 20 / on / 2 mm; contactERP ∝ step² (WorldConfig.contact_erp) (docs/bean-world-speed.md)
         p.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step, numSolverIterations=cfg.solver_iterations,
             deterministicOverlappingPairs=1, contactBreakingThreshold=cfg.contact_breaking_threshold,
@@ -227,7 +227,7 @@ class TeachingWorld:
             self._resting = RestingBeans(c, self._bean_ids, tool_links, self.time_step)
         self._zero = [0.0] * N_ARM_JOINTS
         self._effort = tuple(self._zero)
-        self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link, self._joints, self.time_step)
+        self.hand = VirtualHand(cfg.hand, c, self.arm, self.tool_link)
         self.time = 0.0
         hold = (tuple(self.rest_pose[0]), tuple(self.rest_pose[1]))
         for _ in range(int(round(cfg.settle_time / self.time_step))):
@@ -259,7 +259,6 @@ class TeachingWorld:
         hand). joint_torque: (7,) N m applied as given, or None for gravity
         compensation + damping."""
         c, arm = self.client, self.arm
-        q = None
         if joint_torque is None:
             states = p.getJointStates(arm, self._joints, physicsClientId=c)
             k = -self.config.damping
@@ -275,7 +274,7 @@ class TeachingWorld:
         p.setJointMotorControlArray(arm, self._joints, p.TORQUE_CONTROL, forces=tau, physicsClientId=c)
         self._effort = tau
         if hand_target is not None:
-            self.hand.pull(hand_target, self.time, q)
+            self.hand.pull(hand_target, self.time)
         elif self.hand.target is not None:
             self.hand.let_go()
         p.stepSimulation(physicsClientId=c)

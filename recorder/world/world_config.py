@@ -86,7 +86,7 @@ class WorldConfig:
         by about g·h²/ERP, so this keeps their depth whatever the step; the
         default 4608 s⁻² is pybullet's own 0.08 at 1/240 s (bit-identical
         runs), 0.32 at 1/120 s (``docs/bean-world-speed.md``, "A physics
-        step of 1/120 s")."""
+        step of 1/120 s (12-18)")."""
         return min(1.0, self.contact_erp_per_s2 * self.time_step * self.time_step)
 
     @property

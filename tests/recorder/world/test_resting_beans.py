@@ -73,3 +73,7 @@ def test_a_moving_bean_wakes_the_static_bean_it_falls_on(scene):
     assert woke
     z = p.getBasePositionAndOrientation(falling, physicsClientId=client)[0][2]
     assert z > 2 * BEAN_RADIUS  # it lies on the bean it fell on, not through it
+
+
+def test_the_checks_come_every_sixtieth_of_a_second_at_any_step():
+    assert [RestingBeans(-1, [], [], dt).check_every for dt in (1 / 240, 1 / 120, 1 / 60, 1 / 30)] == [4, 2, 1, 1]

@@ -66,6 +66,25 @@ def test_the_hand_moves_the_tool_to_its_target():
         assert not np.any(w.state().hand_wrench) and w.state().hand_target is None
 
 
+def test_the_contact_error_reduction_scales_with_the_step_squared():
+    assert WorldConfig(time_step=1.0 / 240.0).contact_erp == 0.08  # pybullet's own, exactly
+    assert WorldConfig(time_step=1.0 / 120.0).contact_erp == pytest.approx(0.32)
+    assert WorldConfig(time_step=0.01, contact_erp_per_s2=1e5).contact_erp == 1.0
+    with pytest.raises(ValueError, match="contact_erp_per_s2"):
+        WorldConfig(contact_erp_per_s2=0.0)
+
+
+def test_a_settled_pile_presses_its_lowest_beans_as_deep_at_either_step():
+    """contactERP ∝ step²: at 1/120 s with pybullet's 0.08 the bowl's lowest
+    beans sat 1.5 mm in the ground (centres at 3.5 mm), against 0.4 mm at 1/240 s."""
+    lowest = {}
+    for time_step in (1.0 / 240.0, 1.0 / 120.0):
+        with _world(n_beans=450, settle_time=1.0, goal_xy=(0.74, -0.08), time_step=time_step) as w:
+            lowest[time_step] = float(np.min(w.bean_positions()[:, 2]))
+    assert min(lowest.values()) > beans.BEAN_RADIUS - 0.001
+    assert abs(lowest[1.0 / 120.0] - lowest[1.0 / 240.0]) < 0.0005
+
+
 def test_the_hand_force_is_capped():
     with _world() as w:
         p0, q0 = w.tool_pose()
