@@ -1,14 +1,16 @@
 """Where the default KLfD learner's reproduction differs from GMM+GMR's on
 the letters experiment (§5.1 measure), per shape or letter.
 
-    python benchmarks/letters_diagnostics.py [--source lasa|synthetic] [--seed S] [--cutoff HZ] [--letters A,B]
+    python benchmarks/letters_diagnostics.py [--source lasa|synthetic] [--seed S] [--set FIELD=VALUE ...] [--letters A,B]
 
 Both models are learned as ``klfd letters`` learns them
 (``workstation.letters.experiment``: the letters preset, GMM+GMR fitted on
 the same prepared demonstrations, K by BIC); LASA by leave-one-out against
 the held-out demonstration, the synthetic teacher's trajectory input against
-the skeleton path. ``--cutoff`` replaces the preset's Gaussian cut-off for
-both, since GMM+GMR is fitted on the learner's prepared demonstrations.
+the skeleton path. ``--set`` replaces fields of the preset's
+``klfd.LearningConfig`` (numbers, or ``none``), e.g. ``--set threshold=0.5
+--set alignment_velocity_weight=0.4``; ``cutoff_hz`` changes both methods,
+since GMM+GMR is fitted on the learner's prepared demonstrations.
 
 Columns (LASA: means over the seven folds):
 
@@ -30,7 +32,8 @@ Columns (LASA: means over the seven folds):
 - ``K``: clusters of the KLfD model.
 
 The last lines count the shapes where KLfD is at most GMM+GMR by §5.1's cost
-and by the per-step distance, with geometric-mean ratios.
+and by the per-step distance, with geometric-mean ratios and geometric-mean
+costs of each method.
 """
 
 from __future__ import annotations
@@ -88,15 +91,31 @@ def synthetic_rows(config: ExperimentConfig) -> dict[str, np.ndarray]:
             for cell in synthetic_cells(config) if cell.input == "TD"}
 
 
+def _geometric_mean(values: np.ndarray) -> float:
+    return math.exp(float(np.mean(np.log(values))))
+
+
+def _override(item: str) -> tuple[str, float | None]:
+    """``FIELD=VALUE`` of ``--set`` as (field, number or None)."""
+    field, _, value = item.partition("=")
+    try:
+        return field, None if value.lower() == "none" else float(value)
+    except ValueError:
+        raise SystemExit(f"--set {item}: expected FIELD=NUMBER or FIELD=none") from None
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source", choices=("lasa", "synthetic"), default="lasa")
     parser.add_argument("--seed", type=int, default=0, help="synthetic teacher's and GMM's seed")
-    parser.add_argument("--cutoff", type=float, default=None, help="Gaussian cut-off for both methods, Hz (default the preset's)")
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                        help="replace a field of the letters preset (a number or none)")
     parser.add_argument("--letters", default=None, help="comma-separated subset")
     args = parser.parse_args(argv)
-    base = ExperimentConfig()
-    learning = base.learning if args.cutoff is None else base.learning.replace(cutoff_hz=args.cutoff)
+    try:
+        learning = ExperimentConfig().learning.replace(**dict(_override(item) for item in args.set))
+    except ValueError as error:
+        raise SystemExit(f"--set: {error}") from None
     letters = None if args.letters is None else tuple(args.letters.split(","))
     config = ExperimentConfig(letters=letters, seed=args.seed, learning=learning)
     with threadpool_limits(1):
@@ -110,7 +129,8 @@ def main(argv=None) -> None:
     for label, k, g in (("§5.1 cost", 0, 1), ("per-step distance", 7, 8)):
         ratio = table[:, k] / table[:, g]
         print(f"{label}: KLfD at most GMM+GMR on {int((ratio <= 1.0).sum())} of {len(ratio)},"
-              f" geometric-mean ratio {math.exp(float(np.mean(np.log(ratio)))):.4f}")
+              f" geometric-mean ratio {math.exp(float(np.mean(np.log(ratio)))):.4f}"
+              f" (KLfD {_geometric_mean(table[:, k]):.3f}, GMM+GMR {_geometric_mean(table[:, g]):.3f})")
 
 
 if __name__ == "__main__":
