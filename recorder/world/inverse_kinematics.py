@@ -29,6 +29,13 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   3. only then pybullet's answer if it lies inside the soft allowance, and
      last the bounded solver inside the widened limits (from the previous
      answer, then from pybullet's).
+  A sample none of whose reached answers stays within ``max_joint_step_rad``
+  of the previous one has no answer on the trajectory's branch: it is
+  unreachable, named by the joint pybullet's answer (the branch's own
+  continuation) needs past its limit. It used to be taken anyway: the
+  learned pour at (0.72, 0.08) then flipped the wrist (joints 5 and 7 by
+  2.0 rad) between two samples 20 ms apart, past joint 2's stop
+  (``docs/goal-map.md``).
   A reached answer inside the URDF limits always wins over one in the
   allowance: the simulated arm under the replay controller stops at the
   URDF limit (it is pushed past only by the teacher's hand), so a plan
@@ -151,6 +158,14 @@ class IKResult:
     lower, upper : ndarray, shape (7,)
         The limits used (rad); ``urdf_lower``, ``urdf_upper`` the URDF's.
     joint_names : tuple of str
+    joint_step : ndarray, shape (n,)
+        Largest joint change (rad) from the previous sample's answer (0 for
+        the first sample).
+    off_branch : ndarray, shape (n,), bool
+        Reached inside the limits only by moving a joint more than
+        ``max_joint_step_rad`` from the previous answer: the answer left the
+        trajectory's branch, so the sample is unreachable.
+    max_joint_step_rad : float
     """
 
     q: np.ndarray
@@ -166,6 +181,9 @@ class IKResult:
     urdf_lower: np.ndarray
     urdf_upper: np.ndarray
     joint_names: tuple
+    joint_step: np.ndarray
+    off_branch: np.ndarray
+    max_joint_step_rad: float
 
     @property
     def ok(self) -> bool:
@@ -181,10 +199,17 @@ class IKResult:
         joint = int(self.blocking_joint[index])
         miss = (f"{self.position_error[index] * 1000:.1f} mm / "
                 f"{np.degrees(self.orientation_error[index]):.1f} deg short")
+        off_branch = bool(self.off_branch[index])
+        if off_branch:
+            miss = (f"the nearest answer inside the limits leaves the branch (a joint turns "
+                    f"{self.joint_step[index]:.2f} rad in one sample, more than {self.max_joint_step_rad:.2f})")
+        if joint < 0 and off_branch:
+            return miss
         if joint < 0:
             return f"no joint at a limit, {miss} (beyond the arm's reach)"
         needed = float(self.unconstrained_q[index, joint])
-        at_lower = abs(self.q[index, joint] - self.lower[joint]) < abs(self.q[index, joint] - self.upper[joint])
+        at_lower = (needed < self.lower[joint] if off_branch else
+                    abs(self.q[index, joint] - self.lower[joint]) < abs(self.q[index, joint] - self.upper[joint]))
         limit, urdf = ((self.lower[joint], self.urdf_lower[joint]) if at_lower
                        else (self.upper[joint], self.urdf_upper[joint]))
         allowance = f" ({limit:+.3f} with the soft allowance)" if abs(limit - urdf) > 1e-9 else ""
@@ -484,29 +509,38 @@ class InverseKinematics:
         reachable = np.empty(n, dtype=bool)
         rounds = np.empty(n, dtype=int)
         blocking = np.full(n, -1, dtype=int)
+        step = np.zeros(n)
+        off_branch = np.zeros(n, dtype=bool)
         for i, target in enumerate(poses_base):
             q, error, angle, used, unconstrained = self._solve_sample(target, q_prev, first=i == 0)
             q_all[i], position_error[i], angle_error[i], rounds[i] = q, error, angle, used
+            step[i] = 0.0 if i == 0 else float(np.max(np.abs(q - q_prev)))
+            on_branch = step[i] <= self.max_joint_step_rad + 1e-9
             inside[i] = self._inside(q, self.lower, self.upper)
-            reachable[i] = inside[i] and self._reached(error, angle)
+            reachable[i] = inside[i] and self._reached(error, angle) and on_branch
+            off_branch[i] = inside[i] and self._reached(error, angle) and not on_branch
             if reachable[i]:
                 q_prev = q
                 continue
             unconstrained_all[i] = unconstrained
             at_limit = (np.abs(q - self.lower) < _AT_LIMIT_RAD) | (np.abs(q - self.upper) < _AT_LIMIT_RAD)
-            if at_limit.any():
-                past = np.maximum(self.lower - unconstrained, unconstrained - self.upper)
+            past = np.maximum(self.lower - unconstrained, unconstrained - self.upper)
+            if off_branch[i]:
+                if past.max() > 0:  # the branch's own continuation (pybullet's answer) needs this joint past its limit
+                    blocking[i] = int(np.argmax(past))
+            elif at_limit.any():
                 past = np.where(at_limit, past, -np.inf)
                 blocking[i] = int(np.argmax(past))
             if stop_at_unreachable:
                 n = i + 1
                 q_all, unconstrained_all, position_error, angle_error = (
                     q_all[:n], unconstrained_all[:n], position_error[:n], angle_error[:n])
-                inside, reachable, rounds, blocking = inside[:n], reachable[:n], rounds[:n], blocking[:n]
+                inside, reachable, rounds, blocking, step, off_branch = (
+                    inside[:n], reachable[:n], rounds[:n], blocking[:n], step[:n], off_branch[:n])
                 break
         return IKResult(q_all, position_error, angle_error, inside, reachable, rounds, blocking, unconstrained_all,
                         self.lower.copy(), self.upper.copy(), self.urdf_lower.copy(), self.urdf_upper.copy(),
-                        self.joint_names)
+                        self.joint_names, step, off_branch, self.max_joint_step_rad)
 
     def solve_pose(self, position, quaternion, seed_q) -> np.ndarray:
         """Joint angles (7,) rad putting the tool at one pose (base frame),

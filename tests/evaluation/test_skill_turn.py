@@ -82,7 +82,11 @@ def test_a_map_trial_turns_the_pour_and_names_turn_joint_and_limit_where_none_re
     spec = _pour_spec(OUT_OF_REACH_AS_TAUGHT, turn=True)
     row = run_trial(spec).row
     assert row["completed"], row["reason"]
-    assert row["skill_turn_deg"] == choose_turn(lambda turn: turned_reason(spec, turn), 0.0)[0] != 0
+    # the nearest turn whose plan stays inside the stops, not the nearest reachable one past them
+    nearest = choose_turn(lambda turn: turned_reason(spec, turn), 0.0)[0]
+    inside = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops=True), 0.0)[0]
+    assert row["skill_turn_deg"] == inside != 0
+    assert nearest == inside or turned_reason(spec, nearest, inside_stops=True) != ""
     assert not run_trial(replace(spec, settings=TrialSettings())).row["completed"]
     # at a teaching goal the rule changes nothing: the same trial, bean for bean
     taught = _pour_spec((0.72, 0.08), spoon_load=12)
@@ -100,8 +104,10 @@ def test_a_map_trial_turns_the_pour_and_names_turn_joint_and_limit_where_none_re
 
 QUICK_POUR_MODEL = Path(__file__).resolve().parent / "data" / "pour.quick.klfd.spd.json"
 """A KLfD pour model of a quick-profile session (sessions/pour.toml) whose plan
-at (0.72, 0.03) reaches as taught only 4.7° past joint 2's stop (inside the
-solver's soft allowance), which the replayed arm does not follow."""
+at (0.77, 0.08) reaches as taught only 4.1° past joint 2's stop (inside the
+solver's soft allowance), which the replayed arm does not follow; at (0.72,
+0.03) its branch needs joint 2 past the allowance (the answers inside the
+limits flip the wrist between two samples, which the solver used to take)."""
 
 
 def test_a_plan_past_a_stop_the_arm_stops_at_is_turned_to_one_inside_the_stops():
@@ -111,11 +117,17 @@ def test_a_plan_past_a_stop_the_arm_stops_at_is_turned_to_one_inside_the_stops()
     from recorder.world.world import TeachingWorld, WorldConfig
 
     t, x = _quick_pour_poses()
-    spec = replace(_pour_spec((0.72, 0.03)), t=t, x=x)
+    spec = replace(_pour_spec((0.77, 0.08)), t=t, x=x)
     assert turned_reason(spec, 0.0) == ""  # reached, through the allowance
     past = turned_reason(spec, 0.0, inside_stops=True)
     assert past.startswith("lbr_iiwa_joint_2 planned") and "past its stop" in past
     assert float(past.split("planned ")[1].split("°")[0]) > 1.0  # the replayed arm reaches 0.4° past at most
+    turn, _ = choose_turn(lambda t: turned_reason(spec, t, inside_stops=True), SKILL_TURN_SYMMETRY_DEG["pour"])
+    assert turn == 10.0
+    # off its branch as taught: unreachable, named by joint 2; the nearest turn inside the stops is found the same way
+    spec = replace(_pour_spec((0.72, 0.03)), t=t, x=x)
+    off_branch = turned_reason(spec, 0.0)
+    assert "lbr_iiwa_joint_2 needs" in off_branch and "leaves the branch" in off_branch
     turn, _ = choose_turn(lambda t: turned_reason(spec, t, inside_stops=True), SKILL_TURN_SYMMETRY_DEG["pour"])
     assert turn == 10.0
     # the check reads the plan: a plan inside every stop passes, one moved past joint 2's upper stop does not

@@ -240,3 +240,37 @@ def test_the_pour_keeps_its_path_and_its_beans_while_they_leave():
     assert row["tracking_error_max_m"] < 0.01
     loaded = float(result.series["grams_in_spoon"][0])
     assert loaded > 5.0 and row["grams"] >= 0.7 * loaded
+
+
+WRIST_FLIP_POUR_MODEL = __import__("pathlib").Path(__file__).parent / "data" / "pour.klfd.546c8ea.spd.json"
+"""The KLfD model of 'klfd teach sessions/pour.toml && klfd learn' at commit 546c8ea (session seed 2000)."""
+
+
+def test_a_pour_whose_only_answers_inside_the_limits_leave_the_branch_is_reported_not_taken():
+    """At the teaching goal (0.72, 0.08) this pour's branch needs the
+    shoulder (joint 2) at +2.206 rad, past its soft limit; the answers inside
+    the limits flip the wrist (joints 5 and 7 by 2.0 rad between two samples
+    20 ms apart), which the solver used to take as reached. The sample is
+    unreachable on the branch, named by joint 2; at the held-out goal
+    (0.68, 0.16) the same pour stays reachable on one branch."""
+    import klfd
+    from evaluation.trials import resample_poses
+
+    trajectory = klfd.SPD.load(WRIST_FLIP_POUR_MODEL).reproduce(rate_hz=100.0)
+    t, x = resample_poses(np.asarray(trajectory.t), np.asarray(trajectory.x), 50.0)
+    results = {}
+    for goal in ((0.72, 0.08), (0.68, 0.16)):
+        with _pour_world(goal) as world:
+            with InverseKinematics(world.urdf_path, world.tool_link) as ik:
+                results[goal] = ik.solve(place_in_base(x, *world.object_frame), world.state().q,
+                                         stop_at_unreachable=True)
+                max_step = ik.max_joint_step_rad
+    for result in results.values():
+        reached = result.q[result.reachable]
+        assert np.abs(np.diff(reached, axis=0)).max() <= max_step + 1e-9
+    flipped, held_out = results[(0.72, 0.08)], results[(0.68, 0.16)]
+    assert not flipped.ok
+    message = flipped.describe_unreachable()
+    assert "\n" not in message and "lbr_iiwa_joint_2" in message and "+2.094 rad" in message
+    assert "leaves the branch" in message
+    assert held_out.ok
