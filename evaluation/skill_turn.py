@@ -22,7 +22,8 @@ The rule (:func:`choose_turn`), per trial:
    (:data:`recorder.world.objects.SKILL_TURN_SYMMETRY_DEG`): multiples of
    the object's symmetry angle, or, for an object whose measure does not
    see the turn, every :data:`TURN_STEP_DEG` degrees up to ±180°, nearest
-   first, the positive turn first of two equally near;
+   first, the positive turn first of two equally near; a turn whose plan
+   stays inside the stops first, else the nearest reachable one;
 3. else not completed, with the taught frame's reason (goal, sample, joint,
    limit) and the turns tried.
 

@@ -229,6 +229,14 @@ def turned_reason(spec: TrialSpec, turn_deg: float, inside_stops: bool = False) 
     reason (the start pose's or the first unreachable sample's joint and
     limit). Inverse kinematics only, on a world without beans and without
     settling (``evaluation.skill_turn``)."""
+    unreachable, past_stops = turned_reasons(spec, turn_deg)
+    return unreachable or (past_stops if inside_stops else "")
+
+
+def turned_reasons(spec: TrialSpec, turn_deg: float) -> tuple[str, str]:
+    """Both checks of :func:`turned_reason` from one plan: (why the turned
+    skill is unreachable or '', why its plan is past a stop or '' (also ''
+    where unreachable))."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
@@ -237,12 +245,12 @@ def turned_reason(spec: TrialSpec, turn_deg: float, inside_stops: bool = False) 
     try:
         world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), mode="replay", **options))
     except UnreachablePose as error:
-        return f"start pose: {error}"
+        return f"start pose: {error}", ""
     try:
         replay = plan_replay(world, spec.t, spec.x, spec.settings)
         if isinstance(replay, str):
-            return replay
-        return stops_passed(world, replay) if inside_stops else ""
+            return replay, ""
+        return "", stops_passed(world, replay)
     finally:
         world.close()
 
@@ -291,6 +299,28 @@ def _nearest_turn(spec: TrialSpec, timings: dict, inside_stops: bool) -> tuple[f
     return found
 
 
+def _nearest_turn_preferring_stops(spec: TrialSpec, timings: dict) -> tuple[float | None, int]:
+    """The nearest turn (deg) of ``evaluation.skill_turn.candidate_turns``
+    whose plan is reachable and inside the stops, else the nearest reachable
+    one, else None (the rule's step 2), each turn planned once; and how many
+    turns were tried. Adds the "turn" wall seconds to ``timings``."""
+    from evaluation.skill_turn import candidate_turns
+    from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
+
+    start = time.perf_counter()
+    reachable, tried = None, 0
+    for turn in candidate_turns(SKILL_TURN_SYMMETRY_DEG.get(spec.skill)):
+        tried += 1
+        unreachable, past_stops = turned_reasons(spec, turn)
+        if not unreachable and not past_stops:
+            reachable = turn
+            break
+        if not unreachable and reachable is None:
+            reachable = turn
+    timings["turn"] = time.perf_counter() - start
+    return reachable, tried
+
+
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.tracking_controller import ComputedTorque, execute
@@ -304,7 +334,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
         symmetry = SKILL_TURN_SYMMETRY_DEG.get(spec.skill)
-        chosen, tried = _nearest_turn(spec, timings, inside_stops=False)
+        chosen, tried = _nearest_turn_preferring_stops(spec, timings)
         if chosen is None:
             return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turn"
                                     f"{'' if tried == 1 else 's'}): none reachable", skill_turn_deg=np.nan),

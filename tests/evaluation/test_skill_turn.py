@@ -82,7 +82,11 @@ def test_a_map_trial_turns_the_pour_and_names_turn_joint_and_limit_where_none_re
     spec = _pour_spec(OUT_OF_REACH_AS_TAUGHT, turn=True)
     row = run_trial(spec).row
     assert row["completed"], row["reason"]
-    assert row["skill_turn_deg"] == choose_turn(lambda turn: turned_reason(spec, turn), 0.0)[0] != 0
+    # the nearest turn whose plan stays inside the stops, not the nearest reachable one past them
+    nearest = choose_turn(lambda turn: turned_reason(spec, turn), 0.0)[0]
+    inside = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops=True), 0.0)[0]
+    assert row["skill_turn_deg"] == inside != 0
+    assert nearest == inside or turned_reason(spec, nearest, inside_stops=True) != ""
     assert not run_trial(replace(spec, settings=TrialSettings())).row["completed"]
     # at a teaching goal the rule changes nothing: the same trial, bean for bean
     taught = _pour_spec((0.72, 0.08), spoon_load=12)
