@@ -234,6 +234,16 @@ class TeachingRecording:
         self._bean_t: list[float] = []
         self._beans: list[np.ndarray] = []
 
+    def wants_bean_counts(self, world_t: float) -> bool:
+        """True when the step at world time ``world_t`` (s) will be kept
+        (:meth:`on_step`, at most ``rate_hz``), so its state needs fresh bean
+        counts (the grams plotted); the daemon asks before it counts. Changes
+        nothing: a step after a world reset (the clock went back) or the
+        first step is always kept."""
+        if self._world_t is None or world_t < self._world_t:
+            return True
+        return world_t + self._offset - self._last_kept >= self._min_step - 1e-9
+
     def wants_beans(self, t: float) -> bool:
         """True when the step at ``t`` should carry a bean snapshot."""
         return t - self._last_beans >= self.bean_period - 1e-9

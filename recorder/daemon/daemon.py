@@ -37,9 +37,14 @@ the request gets an error reply saying so. Positions far outside the
 workspace never reach the world (``recorder.daemon.protocol`` bounds them).
 
 Bean counts (decision, for speed): the files record them only on ``/beans``
-(60 Hz), so without observers the daemon counts beans only for the steps
-``DemoWriter.context_due`` names; the other states repeat the last counts,
-which nothing writes. With observers every step is counted.
+(60 Hz), so the daemon counts beans only for the steps
+``DemoWriter.context_due`` names or an observer asks for; the other states
+repeat the last counts (``WorldState.beans_counted_at`` says when they were
+taken). An observer with a ``wants_bean_counts(world_time)`` method is asked
+before each step's state is taken (the live ``teach.rrd`` keeps 60 Hz of the
+240 Hz steps); an observer without one gets fresh counts every step.
+Counting only reads the world, so the simulation is the same either way
+(``docs/bean-world-speed.md``, "The CPU outside the physics step (12-18)").
 """
 
 from __future__ import annotations
@@ -162,8 +167,9 @@ class TeachingDaemon:
         writer = self._writer
         if writer is None and not self.observers:
             return
-        # bean counts (costly with many beans) only when recorded: at /beans samples, or for observers
-        count = bool(self.observers) or (writer is not None and writer.context_due(world.time))
+        # bean counts (costly with many beans) only when recorded: at /beans samples, or when an observer asks
+        count = (writer is not None and writer.context_due(world.time)) or any(
+            _wants_bean_counts(observer, world.time) for observer in self.observers)
         state = world.state(count_beans=count)
         if not _finite_state(state):
             raise NonFiniteWorld(f"the simulation became non-finite at t = {world.time:.4f} s")
@@ -502,6 +508,13 @@ class WorldBuildError(ValueError):
 
 class NonFiniteWorld(Exception):
     """The world's state holds NaN or an infinity."""
+
+
+def _wants_bean_counts(observer, world_time: float) -> bool:
+    """Whether ``observer`` reads the bean counts of the state at
+    ``world_time`` (s): its ``wants_bean_counts(world_time)``, True without one."""
+    wants = getattr(observer, "wants_bean_counts", None)
+    return True if wants is None else bool(wants(world_time))
 
 
 def _finite_state(state) -> bool:

@@ -56,7 +56,7 @@ def create_beans(client: int, positions: np.ndarray) -> list[int]:
 def positions_of(client: int, ids: list[int]) -> np.ndarray:
     """Centres (N, 3) m of the beans ``ids`` in the world (= base) frame."""
     get = p.getBasePositionAndOrientation
-    return np.array([get(b, physicsClientId=client)[0] for b in ids], dtype=float).reshape(-1, 3)
+    return np.array([get(b, client)[0] for b in ids], dtype=float).reshape(-1, 3)
 
 
 def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: float = 0.0008) -> np.ndarray:

@@ -86,7 +86,7 @@ class RestingBeans:
         self.client = client
         self.config = config or RestingConfig()
         self.ids = np.asarray(list(bean_ids), dtype=np.int64)
-        self._index = {int(b): i for i, b in enumerate(self.ids)}
+        self._index_of_body = _index_table(self.ids)
         self.tool_links = list(tool_links)
         self.dynamic = np.ones(len(self.ids), dtype=bool)
         self.positions = np.zeros((len(self.ids), 3))
@@ -100,8 +100,8 @@ class RestingBeans:
     def track(self, bean_ids) -> None:
         """Also manage ``bean_ids``, beans created later (dynamic now)."""
         new = np.asarray(list(bean_ids), dtype=np.int64)
-        self._index.update({int(b): len(self.ids) + k for k, b in enumerate(new)})
         self.ids = np.concatenate([self.ids, new])
+        self._index_of_body = _index_table(self.ids)
         self.dynamic = np.concatenate([self.dynamic, np.ones(len(new), dtype=bool)])
         self.positions = np.vstack([self.positions, np.zeros((len(new), 3))])
         self._rest_checks = np.concatenate([self._rest_checks, np.zeros(len(new), dtype=np.int64)])
@@ -110,7 +110,7 @@ class RestingBeans:
         """Refresh ``positions`` of the beans ``indices``."""
         if len(indices):
             get, c = p.getBasePositionAndOrientation, self.client
-            self.positions[indices] = [get(b, physicsClientId=c)[0] for b in self.ids[indices].tolist()]
+            self.positions[indices] = [get(b, c)[0] for b in self.ids[indices].tolist()]
 
     def _make_static(self, body: int) -> None:
         c = self.client
@@ -137,14 +137,17 @@ class RestingBeans:
     def near_tool(self) -> np.ndarray:
         """Indices of the beans whose bounding boxes are within ``tool_margin``
         of a tool link's bounding box (broadphase, sorted, unique)."""
-        c, margin, index = self.client, self.config.tool_margin, self._index
-        found: set[int] = set()
+        c, margin, table = self.client, self.config.tool_margin, self._index_of_body
+        found = []
         for body, link in self.tool_links:
             lower, upper = p.getAABB(body, link, physicsClientId=c)
             hits = p.getOverlappingObjects([v - margin for v in lower], [v + margin for v in upper],
-                                           physicsClientId=c) or ()
-            found.update(index[b] for b, _ in hits if b in index)
-        return np.array(sorted(found), dtype=np.int64)
+                                           physicsClientId=c)
+            if hits:
+                bodies = np.array(hits, dtype=np.int64)[:, 0]
+                index = table[bodies[bodies < len(table)]]
+                found.append(index[index >= 0])
+        return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
 
     def check(self) -> None:
         """One check: read the dynamic beans, make resting ones static, wake
@@ -154,7 +157,7 @@ class RestingBeans:
         fast = moving[:0]
         if len(moving):
             get_velocity = p.getBaseVelocity
-            velocity = np.array([get_velocity(b, physicsClientId=c)[0] for b in self.ids[moving].tolist()])
+            velocity = np.array([get_velocity(b, c)[0] for b in self.ids[moving].tolist()])
             speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
             self._rest_checks[moving] = np.where(speed < cfg.rest_speed, self._rest_checks[moving] + 1, 0)
             fast = moving[speed > cfg.wake_speed]
@@ -178,3 +181,11 @@ class RestingBeans:
         self._rest_checks[to_wake] = 0
         self.dynamic[to_rest] = False
         self.changes += len(to_wake) + len(to_rest)
+
+
+def _index_table(ids: np.ndarray) -> np.ndarray:
+    """Body id → index into ``ids`` (int64 array over 0..max id, -1 where a
+    body is not among ``ids``): one array lookup per broadphase hit."""
+    table = np.full(int(ids.max()) + 1 if len(ids) else 0, -1, dtype=np.int64)
+    table[ids] = np.arange(len(ids))
+    return table
