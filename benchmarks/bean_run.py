@@ -1,11 +1,15 @@
 """One bean-world run for ``benchmarks/bench_beans.py``, in its own process so
 the code under test can be today's checkout or this one (``--root``).
 
-    python benchmarks/bean_run.py --root DIR --kind demo|trial --skill scoop|pour --seed K [--time-step S]
+    python benchmarks/bean_run.py --root DIR --kind demo|trial|teach --skill scoop|pour --seed K [--time-step S]
 
 Prints one JSON line: ``cpu_s`` and ``wall_s`` of the run (demo: the
 scripted demonstration after the world's reset; trial: the whole
-``run_trial``, world build, settle, IK and replay), ``simulated_s``,
+``run_trial``, world build, settle, IK and replay; teach: the whole teaching
+path of one demonstration, ``recorder.teacher.teach_session`` as ``klfd teach``
+runs it: the in-process daemon and its server thread, the world's build and
+settle, the live ``teach.rrd`` and the MCAP file, CPU of every thread of the
+process), ``simulated_s``,
 ``reset_s`` (demo), ``grams`` (in the spoon after scooping, in the cup after
 pouring), ``sunk`` (beans whose centre ended below ``SUNK_Z``: fell
 through the bowl's floor, the ground), ``time_step`` (s, the world's;
@@ -16,7 +20,10 @@ controller's error over the skill part, ``evaluation.tracking_controller``).
 
 A demonstration at seed k is ``benchmarks/demo_outcomes.py``'s demo
 ``k % 2`` at teaching goal ``k // 2`` (world seed ``100·goal + demo``,
-teacher seed + 50); a trial at seed k replays the teacher's intended path
+teacher seed + 50); a teach run at seed k is demonstration k of
+``sessions/SKILL.toml``'s plan, taught alone (its goal, world and teacher
+seeds) into a temporary directory, with ``klfd teach``'s defaults
+(server thread, ``teach.rrd``; ``tracking_*`` is not reported); a trial at seed k replays the teacher's intended path
 (``evaluation.nominal_paths``) at the held-out goal with trial seed
 ``trial_seed(0, skill, location, k)``, as ``benchmarks/bench_evaluation.py``.
 """
@@ -84,6 +91,56 @@ def _demo(skill: str, k: int, world_options: dict) -> dict:
                 tracking_max_m=float(error.max()))
 
 
+def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
+    import tempfile
+    from dataclasses import replace
+
+    from recorder.teacher.session_config import load_session
+    from recorder.teacher.teach_session import teach_session
+    from viewer_blueprints.teaching_recording import attach_teaching_recording
+
+    if world_options:
+        raise SystemExit("bean_run.py: --time-step is not supported with --kind teach")
+    config = load_session(root / "sessions" / f"{skill}.toml")
+    item = config.demo_plan()[k % config.n_demos]
+    config = replace(config, teaching_goals=(tuple(item["goal_xy"]),), demos_per_location=1,
+                     seed=int(item["world_seed"]), demo_types=(item["demo_type"],))
+    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds:
+        cpu, wall = time.process_time(), time.perf_counter()
+        summary = teach_session(config, Path(scratch) / "session", progress=False, attach=attach_teaching_recording)
+        cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    demo = summary.demos[0]
+    z = worlds.last_bean_z
+    return dict(cpu_s=cpu, wall_s=wall, simulated_s=summary.simulated_seconds,
+                grams=float(demo["grams_in_spoon"] if skill == "scoop" else demo["grams_in_cup"]),
+                sunk=int((z < SUNK_Z).sum()), time_step=config.time_step, world_seed=int(item["world_seed"]))
+
+
+class _TeachWorld:
+    """Keeps the bean heights (N,) m of the last world the daemon closes
+    (``TeachingWorld.close`` wrapped while the context is open)."""
+
+    def __enter__(self):
+        import numpy as np
+
+        from recorder.world.world import TeachingWorld
+
+        self._class, self._close = TeachingWorld, TeachingWorld.close
+        self.last_bean_z = np.zeros(0)
+        keep = self
+
+        def close(world):
+            if not world._closed:
+                keep.last_bean_z = np.asarray(world.bean_positions()).reshape(-1, 3)[:, 2]
+            keep._close(world)
+
+        TeachingWorld.close = close
+        return self
+
+    def __exit__(self, *exc):
+        self._class.close = self._close
+
+
 def _trial(skill: str, k: int, world_options: dict) -> dict:
     import numpy as np
 
@@ -112,7 +169,7 @@ def _trial(skill: str, k: int, world_options: dict) -> dict:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--root", required=True, help="the checkout whose code runs")
-    parser.add_argument("--kind", choices=("demo", "trial"), required=True)
+    parser.add_argument("--kind", choices=("demo", "trial", "teach"), required=True)
     parser.add_argument("--skill", choices=("scoop", "pour"), required=True)
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--time-step", type=float, default=None, help="s; default: the world's own")
@@ -122,7 +179,10 @@ def main() -> int:
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
-        out = (_demo if args.kind == "demo" else _trial)(args.skill, args.seed, world_options)
+        if args.kind == "teach":
+            out = _teach(args.skill, args.seed, world_options, Path(args.root))
+        else:
+            out = (_demo if args.kind == "demo" else _trial)(args.skill, args.seed, world_options)
     import recorder
 
     out["code"] = str(recorder.__file__)

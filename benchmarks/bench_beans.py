@@ -3,6 +3,7 @@
     python benchmarks/bench_beans.py                       # scoop and pour, 4 demos + 4 trials each, ~30 min loaded
     python benchmarks/bench_beans.py --skills scoop --seeds 2 --kinds demo
     python benchmarks/bench_beans.py --steps 240,120 --seeds 3   # this checkout at 1/240 s beside 1/120 s
+    python benchmarks/bench_beans.py --skills scoop --kinds teach,trial --seeds 3 --reference 13b4605   # whole paths
 
 For every seed it runs the same scripted demonstration (``demo_outcomes.py``'s
 seeds) and the same evaluation trial (the teacher's intended path at the
@@ -19,7 +20,15 @@ hits both alike. Printed per skill and kind:
   beans sunk through the bowl's floor (must be 0).
 
 Today's code comes from ``git archive TODAY`` into a temporary directory
-(or ``--today DIR``, a checkout of it).
+(or ``--today DIR``, a checkout of it; ``--reference COMMIT`` another commit
+in its place).
+
+Kind ``teach`` is the whole teaching path of one demonstration as ``klfd
+teach`` runs it (``bean_run.py --kind teach``: daemon, world build and
+settle, ``teach.rrd``, MCAP file; the session file's demonstration k), the
+figure to read for teaching; kind ``trial`` is already the whole
+``run_trial``. Kind ``teach`` needs a reference with the ``recorder.teacher``
+layout (not ``TODAY``).
 
 ``--steps A,B`` compares instead this checkout's world at a physics step of
 1/A s (the reference, in the place of today) and 1/B s, the same seeds,
@@ -54,9 +63,9 @@ def archive(commit: str, directory: Path) -> Path:
     return directory
 
 
-def checkout_today(directory: Path) -> Path:
-    """Extract commit ``TODAY`` into ``directory`` (the code these benchmarks compare with)."""
-    return archive(TODAY, directory)
+def checkout_today(directory: Path, commit: str = TODAY) -> Path:
+    """Extract ``commit`` (default ``TODAY``) into ``directory`` (the code these benchmarks compare with)."""
+    return archive(commit, directory)
 
 
 def one_run(root: Path, kind: str, skill: str, seed: int, time_step: float | None = None) -> dict:
@@ -80,6 +89,7 @@ def main() -> int:
     parser.add_argument("--kinds", default="demo,trial")
     parser.add_argument("--seeds", type=int, default=4, help="runs per skill and kind")
     parser.add_argument("--today", default=None, help="a checkout of today's code (default: git archive)")
+    parser.add_argument("--reference", default=TODAY, help=f"the commit to compare with (default {TODAY})")
     parser.add_argument("--steps", default=None,
                         help="A,B: this checkout at 1/A s beside 1/B s (physics steps per second) instead of today")
     args = parser.parse_args()
@@ -91,9 +101,9 @@ def main() -> int:
             variants = {f"1/{r:g}": (ROOT, 1.0 / r) for r in rates}
             print(f"this checkout {ROOT} at steps {', '.join(variants)} s; ", end="")
         else:
-            today = Path(args.today) if args.today else checkout_today(Path(scratch))
+            today = Path(args.today) if args.today else checkout_today(Path(scratch), args.reference)
             variants = {"today": (today, None), "now": (ROOT, None)}
-            print(f"today: {TODAY} ({today}); now: {ROOT}; ", end="")
+            print(f"today: {args.today or args.reference} ({today}); now: {ROOT}; ", end="")
         print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f} at start")
         names = list(variants)
         for skill in args.skills.split(","):
