@@ -178,6 +178,42 @@ def test_steps_are_thinned_to_the_recording_rate(tmp_path):
     assert rows == int(np.ceil(len(seen.states) / 4))
 
 
+class CountLog:
+    """An observer that reads no bean counts: when each state's were taken."""
+
+    def __init__(self):
+        self.t, self.counted_at = [], []
+
+    def wants_bean_counts(self, world_t):
+        return False
+
+    def __call__(self, state, event):
+        if event is None:
+            self.t.append(state.t)
+            self.counted_at.append(state.beans_counted_at)
+
+
+def test_the_daemon_counts_beans_only_for_the_steps_the_recording_keeps(tmp_path):
+    daemon = TeachingDaemon(tmp_path / "s", SCOOP, pace="fast")
+    counts = CountLog()
+    daemon.observers.append(counts)
+    recording = attach_teaching_recording(daemon)  # default 60 Hz: every fourth 240 Hz step
+    try:
+        _move(daemon, 0.5, 0.02)
+        assert daemon.handle(Request("reset", {"goal_xy": list(SECOND_GOAL), "seed": 1}))["ok"]
+        _move(daemon, 0.25, 0.02)
+    finally:
+        daemon.close()
+    times, grams = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
+    fresh = [t == c for t, c in zip(counts.t, counts.counted_at)]
+    assert len(grams) == sum(fresh) < len(counts.t) / 3  # counted exactly at the kept steps, and only there
+    world_t = np.array(counts.t)
+    restart = int(np.flatnonzero(np.diff(world_t) < 0)[0]) + 1
+    session_t = np.where(np.arange(len(world_t)) < restart, world_t,
+                         world_t + world_t[restart - 1] + RESET_GAP - world_t[restart])
+    np.testing.assert_allclose(np.array(times), session_t[np.array(fresh)], atol=1e-6)
+
+
 def test_a_recording_is_never_overwritten(session, tmp_path):
     directory = session[0]
     with pytest.raises(UserError, match="never overwritten"):

@@ -77,3 +77,18 @@ def test_a_moving_bean_wakes_the_static_bean_it_falls_on(scene):
 
 def test_the_checks_come_every_sixtieth_of_a_second_at_any_step():
     assert [RestingBeans(-1, [], [], dt).check_every for dt in (1 / 240, 1 / 120, 1 / 60, 1 / 30)] == [4, 2, 1, 1]
+
+
+def test_near_tool_is_every_bean_the_widened_tool_box_overlaps(scene):
+    client, beans, tool, resting = scene
+    p.resetBasePositionAndOrientation(tool, [0.05, 0.0, 0.02], [0, 0, 0, 1], physicsClientId=client)
+    _run(client, resting, 1)
+    margin = resting.config.tool_margin
+    lower, upper = p.getAABB(tool, -1, physicsClientId=client)
+    hits = p.getOverlappingObjects([v - margin for v in lower], [v + margin for v in upper], physicsClientId=client)
+    expected = sorted(beans.index(b) for b, _ in hits if b in beans)
+    assert expected == [0, 1, 4]  # the beans at 0 and 0.1 m and the stacked one, not the ground or the tool
+    assert resting.near_tool().tolist() == expected
+    p.resetBasePositionAndOrientation(tool, [0.0, 1.0, 0.5], [0, 0, 0, 1], physicsClientId=client)
+    _run(client, resting, 1)
+    assert resting.near_tool().tolist() == []
