@@ -19,6 +19,7 @@ everywhere and identical in count and arrangement.
 from __future__ import annotations
 
 import functools
+from itertools import chain
 
 import numpy as np
 import pybullet as p
@@ -56,7 +57,8 @@ def create_beans(client: int, positions: np.ndarray) -> list[int]:
 def positions_of(client: int, ids: list[int]) -> np.ndarray:
     """Centres (N, 3) m of the beans ``ids`` in the world (= base) frame."""
     get = p.getBasePositionAndOrientation
-    return np.array([get(b, client)[0] for b in ids], dtype=float).reshape(-1, 3)
+    rows = [get(b, client)[0] for b in ids]
+    return np.fromiter(chain.from_iterable(rows), dtype=float, count=3 * len(rows)).reshape(-1, 3)
 
 
 def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: float = 0.0008) -> np.ndarray:

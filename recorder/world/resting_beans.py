@@ -39,6 +39,7 @@ all-dynamic world; the pybullet facts used here are in
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 import pybullet as p
@@ -110,7 +111,7 @@ class RestingBeans:
         """Refresh ``positions`` of the beans ``indices``."""
         if len(indices):
             get, c = p.getBasePositionAndOrientation, self.client
-            self.positions[indices] = [get(b, c)[0] for b in self.ids[indices].tolist()]
+            self.positions[indices] = _rows3([get(b, c)[0] for b in self.ids[indices].tolist()])
 
     def _make_static(self, body: int) -> None:
         c = self.client
@@ -144,7 +145,7 @@ class RestingBeans:
             hits = p.getOverlappingObjects([v - margin for v in lower], [v + margin for v in upper],
                                            physicsClientId=c)
             if hits:
-                bodies = np.array(hits, dtype=np.int64)[:, 0]
+                bodies = np.array([hit[0] for hit in hits], dtype=np.int64)
                 index = table[bodies[bodies < len(table)]]
                 found.append(index[index >= 0])
         return np.unique(np.concatenate(found)) if found else np.zeros(0, dtype=np.int64)
@@ -157,7 +158,7 @@ class RestingBeans:
         fast = moving[:0]
         if len(moving):
             get_velocity = p.getBaseVelocity
-            velocity = np.array([get_velocity(b, c)[0] for b in self.ids[moving].tolist()])
+            velocity = _rows3([get_velocity(b, c)[0] for b in self.ids[moving].tolist()])
             speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
             self._rest_checks[moving] = np.where(speed < cfg.rest_speed, self._rest_checks[moving] + 1, 0)
             fast = moving[speed > cfg.wake_speed]
@@ -167,9 +168,7 @@ class RestingBeans:
         if len(fast) and len(still):
             self._read_positions(fast)
             reach = 2.0 * BEAN_RADIUS + cfg.neighbour_margin
-            d = self.positions[still, None, :] - self.positions[None, fast, :]
-            close = np.einsum("ijk,ijk->ij", d, d).min(axis=1) < reach * reach
-            wake[still[close]] = True
+            wake[still[closer_than(self.positions[still], self.positions[fast], reach)]] = True
         to_wake = np.flatnonzero(wake & ~self.dynamic)
         to_rest = np.flatnonzero(self.dynamic & ~wake & (self._rest_checks >= self._checks_to_rest))
         for i in to_wake.tolist():
@@ -189,3 +188,39 @@ def _index_table(ids: np.ndarray) -> np.ndarray:
     table = np.full(int(ids.max()) + 1 if len(ids) else 0, -1, dtype=np.int64)
     table[ids] = np.arange(len(ids))
     return table
+
+
+def _rows3(rows: list) -> np.ndarray:
+    """``rows``, a list of n 3-tuples of floats, as an (n, 3) array (the
+    same values as ``np.array(rows)``, in half its time)."""
+    return np.fromiter(chain.from_iterable(rows), dtype=float, count=3 * len(rows)).reshape(-1, 3)
+
+
+def closer_than(points: np.ndarray, others: np.ndarray, reach: float) -> np.ndarray:
+    """Boolean (n,): which ``points`` (n, 3) m have one of ``others`` (m, 3)
+    closer than ``reach`` m (squared distances, as every pair would give
+    them). Only the pairs that are within reach along every axis can be:
+    the points inside the others' bounding box widened by reach, against
+    the others inside theirs."""
+    close = np.zeros(len(points), dtype=bool)
+    if len(points) == 0 or len(others) == 0:
+        return close
+    inside = np.flatnonzero(_inside(points, others, reach))
+    if len(inside) == 0:
+        return close
+    near = others[_inside(others, points[inside], reach)]
+    if len(near) == 0:
+        return close
+    d = points[inside, None, :] - near[None, :, :]
+    close[inside] = np.einsum("ijk,ijk->ij", d, d).min(axis=1) < reach * reach
+    return close
+
+
+def _inside(points: np.ndarray, others: np.ndarray, reach: float) -> np.ndarray:
+    """Boolean (n,): which ``points`` (n, 3) lie in the bounding box of
+    ``others`` (m >= 1, 3) widened by ``reach`` (m, and a billionth of it
+    for rounding) on every side; a point outside is farther than ``reach``
+    from every one of ``others`` along some axis."""
+    widen = reach * (1.0 + 1e-9)
+    lower, upper = others.min(axis=0) - widen, others.max(axis=0) + widen
+    return np.all((points > lower) & (points < upper), axis=1)

@@ -8,7 +8,7 @@ import pybullet as p
 import pytest
 
 from recorder.world.beans import BEAN_RADIUS, create_beans
-from recorder.world.resting_beans import RestingBeans, RestingConfig
+from recorder.world.resting_beans import RestingBeans, RestingConfig, closer_than
 
 DT = 1.0 / 240.0
 
@@ -92,3 +92,19 @@ def test_near_tool_is_every_bean_the_widened_tool_box_overlaps(scene):
     p.resetBasePositionAndOrientation(tool, [0.0, 1.0, 0.5], [0, 0, 0, 1], physicsClientId=client)
     _run(client, resting, 1)
     assert resting.near_tool().tolist() == []
+
+
+def test_closer_than_is_the_every_pair_test():
+    rng = np.random.default_rng(3)
+    reach = 2.0 * BEAN_RADIUS + RestingConfig().neighbour_margin
+    for n, m, spread in ((300, 150, 0.1), (50, 400, 0.1), (200, 20, 0.3), (1, 1, 0.01), (0, 5, 0.1), (5, 0, 0.1)):
+        points, others = rng.uniform(0.0, spread, (n, 3)), rng.uniform(0.0, spread, (m, 3))
+        if m:
+            others[: m // 2, 0] += 0.2  # a cluster away from the rest
+        d = points[:, None, :] - others[None, :, :]
+        every_pair = (np.einsum("ijk,ijk->ij", d, d).min(axis=1) < reach * reach) if n and m else np.zeros(n, bool)
+        got = closer_than(points, others, reach)
+        assert got.tolist() == every_pair.tolist(), (n, m)
+    # exactly at reach along one axis is not closer; a hair inside is
+    assert closer_than(np.array([[0.0, 0, 0], [0.0, 1, 0]]), np.array([[reach, 0, 0], [0.0, 1 + reach * 0.999, 0]]),
+                       reach).tolist() == [False, True]
