@@ -5,8 +5,9 @@ A :class:`TeachingRecording` is a daemon observer
 ``recording(state, event)`` after every physics step (``event`` None) and
 every teaching event (``event`` a dict with ``event``, ``time``,
 ``demo_index``, ``demo_type``, ``detail``); its ``close()`` is called when
-the daemon closes. :func:`attach_teaching_recording` wires one to a running
-daemon. Steps are buffered and sent as columns (``send_columns``) every
+the daemon closes; the daemon asks its :meth:`~TeachingRecording.wants_bean_counts`
+before it counts the beans of a step, so only the kept steps are counted.
+:func:`attach_teaching_recording` wires one to a running daemon. Steps are buffered and sent as columns (``send_columns``) every
 ``flush_period`` simulated seconds and at every event, so the per-step cost
 is a few list appends.
 
