@@ -81,13 +81,15 @@ def test_the_checks_come_every_sixtieth_of_a_second_at_any_step():
 
 def test_near_tool_is_every_bean_the_widened_tool_box_overlaps(scene):
     client, beans, tool, resting = scene
-    p.resetBasePositionAndOrientation(tool, [0.05, 0.0, 0.02], [0, 0, 0, 1], physicsClientId=client)
+    # the widened box reaches x = 0.06 m: the bean at 0 and the one stacked on it, not the one at 0.1 m (its
+    # box widened by pybullet's contact breaking threshold, a global that other worlds set, starts at 0.075)
+    p.resetBasePositionAndOrientation(tool, [0.02, 0.0, 0.02], [0, 0, 0, 1], physicsClientId=client)
     _run(client, resting, 1)
     margin = resting.config.tool_margin
     lower, upper = p.getAABB(tool, -1, physicsClientId=client)
     hits = p.getOverlappingObjects([v - margin for v in lower], [v + margin for v in upper], physicsClientId=client)
     expected = sorted(beans.index(b) for b, _ in hits if b in beans)
-    assert expected == [0, 1, 4]  # the beans at 0 and 0.1 m and the stacked one, not the ground or the tool
+    assert expected == [0, 4]
     assert resting.near_tool().tolist() == expected
     p.resetBasePositionAndOrientation(tool, [0.0, 1.0, 0.5], [0, 0, 0, 1], physicsClientId=client)
     _run(client, resting, 1)
