@@ -5,8 +5,9 @@ A :class:`TeachingRecording` is a daemon observer
 ``recording(state, event)`` after every physics step (``event`` None) and
 every teaching event (``event`` a dict with ``event``, ``time``,
 ``demo_index``, ``demo_type``, ``detail``); its ``close()`` is called when
-the daemon closes. :func:`attach_teaching_recording` wires one to a running
-daemon. Steps are buffered and sent as columns (``send_columns``) every
+the daemon closes; the daemon asks its :meth:`~TeachingRecording.wants_bean_counts`
+before it counts the beans of a step, so only the kept steps are counted.
+:func:`attach_teaching_recording` wires one to a running daemon. Steps are buffered and sent as columns (``send_columns``) every
 ``flush_period`` simulated seconds and at every event, so the per-step cost
 is a few list appends.
 
@@ -233,6 +234,16 @@ class TeachingRecording:
         self._block: list[np.ndarray] = []
         self._bean_t: list[float] = []
         self._beans: list[np.ndarray] = []
+
+    def wants_bean_counts(self, world_t: float) -> bool:
+        """True when the step at world time ``world_t`` (s) will be kept
+        (:meth:`on_step`, at most ``rate_hz``), so its state needs fresh bean
+        counts (the grams plotted); the daemon asks before it counts. Changes
+        nothing: a step after a world reset (the clock went back) or the
+        first step is always kept."""
+        if self._world_t is None or world_t < self._world_t:
+            return True
+        return world_t + self._offset - self._last_kept >= self._min_step - 1e-9
 
     def wants_beans(self, t: float) -> bool:
         """True when the step at ``t`` should carry a bean snapshot."""
