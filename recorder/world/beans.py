@@ -81,6 +81,7 @@ def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: fl
 def spoon_load_positions(
     n: int, tool_quaternion: tuple[float, float, float, float], time_step: float,
     solver_iterations: int, settle_time: float = 1.5, contact_erp: float | None = None,
+    contact_breaking_threshold: float | None = None, cone_friction: bool | None = None,
 ) -> np.ndarray:
     """Settled positions (m, tool frame) of the pour skill's spoon load.
 
@@ -88,13 +89,20 @@ def spoon_load_positions(
     orientation ``tool_quaternion`` (x-y-z-w, relative to a z-up gravity
     frame) and settled for ``settle_time`` s in a private DIRECT client;
     beans that left the spoon region are dropped. Returns (m, 3), m <= n,
-    the same for equal arguments (deterministic, cached)."""
+    the same for equal arguments (deterministic, cached). contact_erp,
+    contact_breaking_threshold (m) and cone_friction are the world's
+    (``WorldConfig``); None leaves pybullet's. The contact breaking threshold
+    is one value for the whole process in pybullet, so it is set here too:
+    otherwise the load would depend on which world the process built last
+    (``docs/bean-world-speed.md``)."""
     client = p.connect(p.DIRECT)
     try:
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         p.setPhysicsEngineParameter(
             fixedTimeStep=time_step, numSolverIterations=solver_iterations, deterministicOverlappingPairs=1,
-            **({} if contact_erp is None else {"contactERP": contact_erp}), physicsClientId=client,
+            **({} if contact_erp is None else {"contactERP": contact_erp}),
+            **({} if contact_breaking_threshold is None else {"contactBreakingThreshold": contact_breaking_threshold}),
+            **({} if cone_friction is None else {"enableConeFriction": int(cone_friction)}), physicsClientId=client,
         )
         boxes = assets.scoop_boxes()
         col = p.createCollisionShapeArray(

@@ -206,7 +206,9 @@ class TeachingWorld:
             self.cup = objects.create_cup(c, pos, orn)
             rest_local_q = tuple(float(v) for v in REST_POSE_OBJECT["pour"][1])
             load = beans.spoon_load_positions(cfg.spoon_load, rest_local_q, self.time_step, cfg.solver_iterations,
-                                              contact_erp=cfg.contact_erp)
+                                              contact_erp=cfg.contact_erp,
+                                              contact_breaking_threshold=cfg.contact_breaking_threshold,
+                                              cone_friction=cfg.cone_friction)
             load = load + rng.normal(0.0, SPOON_LOAD_JITTER, load.shape)
             self._bean_ids = beans.create_beans(c, compose(self.rest_pose, (load, self.rest_pose[1]))[0])
         else:

@@ -139,6 +139,20 @@ def test_pour_starts_with_the_same_spoon_load_at_every_cup():
     assert counts == [(load, 0, load)] * 2
 
 
+def test_the_spoon_load_does_not_depend_on_the_worlds_built_before_it_in_the_process():
+    # pybullet's contact breaking threshold is one value per process (docs/bean-world-speed.md):
+    # the load's settle sets the world's own, so a world built before with another changes nothing
+    settle = beans.spoon_load_positions.__wrapped__
+    quaternion = tuple(REST_POSE_OBJECT["pour"][1])
+    loads = []
+    for before in (0.001, 0.02, 0.001):
+        with _world(skill="pour", spoon_load=0, contact_breaking_threshold=before, settle_time=0.0):
+            pass
+        loads.append(settle(40, quaternion, 1 / 240, 10, contact_breaking_threshold=0.001, cone_friction=False))
+    np.testing.assert_array_equal(loads[0], loads[1])
+    np.testing.assert_array_equal(loads[0], loads[2])
+
+
 def test_each_seed_offsets_the_spoon_load_by_a_hundredth_of_a_millimetre_reproducibly():
     def load(seed):
         with _world(skill="pour", goal_xy=(0.68, 0.16), spoon_load=20, seed=seed) as w:
