@@ -51,7 +51,7 @@ def traced_trial(spec) -> dict:
     world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
                                       seed=spec.seed, mode="replay", **spec.world_options))
     try:
-        replay = plan_replay(world, spec.t, spec.x, settings)
+        replay = plan_replay(world, spec.t, spec.x, settings, q_reference=spec.q_reference)
         if isinstance(replay, str):
             raise SystemExit(f"{spec.source}: {replay}")
         plan, _, _, _, _, joints = replay

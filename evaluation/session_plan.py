@@ -122,6 +122,16 @@ def _demonstrations(directory: Path):
     return demos
 
 
+def _recorded_span(demo) -> np.ndarray:
+    """Mask (n,) of the demo's recorded samples from its start to its end event."""
+    times = np.asarray(demo.times, dtype=float)
+    end = next((e["time_ns"] * 1e-9 - demo.start_time for e in demo.events if e["event"] == "end"), times[-1])
+    keep = (times >= 0.0) & (times <= end + 1e-9)
+    if keep.sum() < 2:
+        raise UserError(f"{demo.path}: fewer than two recorded samples between start and end")
+    return keep
+
+
 def recorded_path(demo) -> tuple[np.ndarray, np.ndarray]:
     """The tool's recorded object-frame path from the demo's start to its end event.
 
@@ -129,12 +139,19 @@ def recorded_path(demo) -> tuple[np.ndarray, np.ndarray]:
     for learning: a replay repeats what the teacher did. Returns times (n,)
     s from 0 and poses (n, 7).
     """
-    times = np.asarray(demo.times, dtype=float)
-    end = next((e["time_ns"] * 1e-9 - demo.start_time for e in demo.events if e["event"] == "end"), times[-1])
-    keep = (times >= 0.0) & (times <= end + 1e-9)
-    if keep.sum() < 2:
-        raise UserError(f"{demo.path}: fewer than two recorded samples between start and end")
-    return times[keep] - times[keep][0], np.asarray(demo.tool_pose_object, dtype=float)[keep]
+    keep = _recorded_span(demo)
+    times = np.asarray(demo.times, dtype=float)[keep]
+    return times - times[0], np.asarray(demo.tool_pose_object, dtype=float)[keep]
+
+
+def recorded_joints(demo) -> np.ndarray | None:
+    """The arm's recorded joints (n, 7) rad over :func:`recorded_path`'s
+    samples, or None where the recording has no finite joint states."""
+    joints = demo.joint_positions
+    if joints is None:
+        return None
+    joints = np.asarray(joints, dtype=float)[_recorded_span(demo)]
+    return joints if joints.ndim == 2 and joints.shape[1] == 7 and np.all(np.isfinite(joints)) else None
 
 
 def plan_session(directory, methods: list[str], *, trials: int = 10, replays: int = 3, n_beans: int | None = None,
@@ -157,10 +174,10 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
     beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
     world_options = {key: session[key] for key in WORLD_KEYS if key in session}
 
-    def spec(method, location, goal, trial, t, x, source):
+    def spec(method, location, goal, trial, t, x, source, q_reference=None):
         return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
                          seed=trial_seed(base_seed, skill, location, trial), t=t, x=x, n_beans=beans,
-                         source=source, world_options=world_options, settings=settings)
+                         source=source, world_options=world_options, settings=settings, q_reference=q_reference)
 
     specs: list[TrialSpec] = []
     for method in methods:
@@ -169,11 +186,12 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
             for demo in _demonstrations(directory):
                 location = location_label("teach", demo.goal_xy)
                 t, x = recorded_path(demo)
+                joints = recorded_joints(demo)  # the teacher's branch (docs/goal-map.md)
                 source = Path(demo.path).relative_to(directory).as_posix()
                 for _ in range(replays):
                     trial = per_location.get(location, 0)
                     per_location[location] = trial + 1
-                    specs.append(spec(method, location, demo.goal_xy, trial, t, x, source))
+                    specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints))
         else:
             t, x, source = _model_trajectory(directory, method)
             location = location_label("held-out", held_out)

@@ -88,6 +88,11 @@ class TrialSpec:
     the goal object's location (m, base frame). world_options: extra
     ``WorldConfig`` fields (e.g. ``time_step``). source: the model or
     demonstration file the trajectory came from (recorded, not read).
+    q_reference: ndarray, shape (n, 7) rad, optional: the joints recorded
+    with ``x`` (a demonstration's replay at its own goal): where the solver
+    finds no plan on one branch of its own, the replay is planned on the
+    branch the teacher's arm took (:func:`plan_replay`; only where the skill
+    is not turned).
     """
 
     skill: str
@@ -102,6 +107,7 @@ class TrialSpec:
     source: str = ""
     world_options: dict = field(default_factory=dict)
     settings: TrialSettings = TrialSettings()
+    q_reference: np.ndarray | None = None
 
     @property
     def key(self) -> tuple:
@@ -142,12 +148,18 @@ def resample_poses(t: np.ndarray, x: np.ndarray, rate_hz: float) -> tuple[np.nda
     return grid - grid[0], out
 
 
-def plan_replay(world, t, x, settings: TrialSettings):
+def plan_replay(world, t, x, settings: TrialSettings, q_reference=None):
     """The joint plan replaying tool poses ``x`` (n, 7), object frame, at
     times ``t`` (n,) s on ``world`` (a ``recorder.world.TeachingWorld``) from
     its joints now: resampled at ``settings.ik_rate_hz``, placed in the base
     frame through the world's ``skill_frame`` (its object frame unless the
     skill is turned about the object, ``WorldConfig.skill_turn``), solved by IK, planned with approach, brake and hold.
+    q_reference (n, 7) rad, optional: joints recorded with ``x``. Where the
+    solver cannot plan ``x`` on one branch from the world's joints, the plan
+    is solved again from these (resampled with ``x``; each sample's first
+    start, ``InverseKinematics.solve``): the branch the teacher's arm took.
+    Only then, since the teacher pushed the last joint past its stop, which
+    the replayed arm stops at (``docs/goal-map.md``).
 
     Returns ``(plan, t_ik, x_ik, targets, planned_end, joint_indices)``
     (``targets`` (m, 7) base frame, ``planned_end`` (3,) the tool position
@@ -162,6 +174,13 @@ def plan_replay(world, t, x, settings: TrialSettings):
     margin = {} if settings.joint_limit_margin_rad is None else {"limit_margin_rad": settings.joint_limit_margin_rad}
     with InverseKinematics(world.urdf_path, world.tool_link, **margin) as ik:
         solution = ik.solve(targets, first.q, stop_at_unreachable=True)
+        if not solution.ok and q_reference is not None:
+            q_reference = np.asarray(q_reference, dtype=float)
+            times = np.asarray(t, dtype=float)
+            reference = np.column_stack([np.interp(t_ik + times[0], times, q_reference[:, k])
+                                         for k in range(q_reference.shape[1])])
+            recorded_branch = ik.solve(targets, first.q, stop_at_unreachable=True, q_reference=reference)
+            solution = recorded_branch if recorded_branch.ok else solution
         if not solution.ok:
             return solution.describe_unreachable(t_ik)
         plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
@@ -275,7 +294,7 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     timings["world"] = timings.get("world", 0.0) + time.perf_counter() - start
     start = time.perf_counter()
     try:
-        replay = plan_replay(world, spec.t, spec.x, spec.settings)
+        replay = plan_replay(world, spec.t, spec.x, spec.settings, q_reference=None if turn_deg else spec.q_reference)
     except BaseException:
         world.close()
         raise

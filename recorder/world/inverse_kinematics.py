@@ -438,11 +438,15 @@ class InverseKinematics:
     def _reached(self, error: float, angle: float) -> bool:
         return error <= self.reach_tolerance_m and angle <= self.reach_tolerance_rad
 
-    def _solve_sample(self, target: np.ndarray, previous: np.ndarray, first: bool):
+    def _solve_sample(self, target: np.ndarray, previous: np.ndarray, first: bool, reference: np.ndarray | None = None):
         """The tiers of the module docstring for one target from the previous
         answer; a candidate of a later sample that moves a joint more than
         ``max_joint_step_rad`` from the previous answer left the branch and is
-        not taken. Returns (q, error, angle, rounds, unconstrained q)."""
+        not taken. ``reference`` (7,) rad, optional: joints known to put the
+        tool near this target (a demonstration's recorded joints); the answer
+        from them is tried first and taken if it reaches the target inside
+        the soft allowance on the branch. Returns (q, error, angle, rounds,
+        unconstrained q)."""
         rounds = 0
         best = None
 
@@ -456,6 +460,11 @@ class InverseKinematics:
             return (inside and self._reached(error, angle)
                     and (first or float(np.max(np.abs(q - previous))) <= self.max_joint_step_rad))
 
+        if reference is not None:
+            recorded = self._iterate(target, np.asarray(reference, dtype=float))
+            rounds += recorded[3]
+            if good(recorded, self.lower, self.upper):
+                return (*recorded[:3], rounds, recorded[0])
         naive = self._iterate(target, previous)
         rounds += naive[3]
         unconstrained = naive[0]
@@ -484,7 +493,7 @@ class InverseKinematics:
 
     # -- public -----------------------------------------------------------
     def solve(self, poses_base: np.ndarray, q_start: np.ndarray | None = None,
-              stop_at_unreachable: bool = False) -> IKResult:
+              stop_at_unreachable: bool = False, q_reference: np.ndarray | None = None) -> IKResult:
         """Joint positions for each target pose, warm-started sample to sample.
 
         Parameters
@@ -496,6 +505,11 @@ class InverseKinematics:
         stop_at_unreachable : bool
             Stop at the first unreachable sample (a replay cannot run anyway);
             the result then holds the samples up to it.
+        q_reference : ndarray, shape (n, 7), optional
+            Joints that put the tool at each pose, such as a demonstration's
+            recorded joints: each sample is first solved from them, so a
+            replay of a demonstration keeps the branch the teacher's arm took
+            (docs/goal-map.md).
         """
         poses_base = np.atleast_2d(np.asarray(poses_base, dtype=float))
         n = poses_base.shape[0]
@@ -511,8 +525,13 @@ class InverseKinematics:
         blocking = np.full(n, -1, dtype=int)
         step = np.zeros(n)
         off_branch = np.zeros(n, dtype=bool)
+        if q_reference is not None:
+            q_reference = np.asarray(q_reference, dtype=float)
+            if q_reference.shape != (n, dof) or not np.all(np.isfinite(q_reference)):
+                raise ValueError(f"q_reference: expected finite joints of shape {(n, dof)}, got {q_reference.shape}")
         for i, target in enumerate(poses_base):
-            q, error, angle, used, unconstrained = self._solve_sample(target, q_prev, first=i == 0)
+            q, error, angle, used, unconstrained = self._solve_sample(
+                target, q_prev, first=i == 0, reference=None if q_reference is None else q_reference[i])
             q_all[i], position_error[i], angle_error[i], rounds[i] = q, error, angle, used
             step[i] = 0.0 if i == 0 else float(np.max(np.abs(q - q_prev)))
             on_branch = step[i] <= self.max_joint_step_rad + 1e-9

@@ -5,6 +5,8 @@ not-completed rows with their reason instead of raising."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -88,3 +90,26 @@ def test_goal_out_of_the_world_is_a_not_completed_row_not_an_exception():
     row = run_trial(_spec(goal=(1.8, 0.0))).row
     assert not row["completed"]
     assert "reach" in row["reason"]
+
+
+def test_a_demonstration_the_solver_cannot_follow_on_its_own_branch_is_planned_on_the_teachers():
+    # demo 004 of the pour session (goal (0.64, 0.28)), resampled at 50 Hz with its recorded joints: from
+    # the world's start pose the solver's own branch needs joint 2 past its stop at sample 138
+    from evaluation.trials import plan_replay
+    from recorder.world.inverse_kinematics import SOFT_LIMIT_MARGIN_RAD
+    from recorder.world.world import TeachingWorld, WorldConfig
+
+    data = np.load(Path(__file__).parent / "data" / "pour_demo_off_branch.npz")
+    settings = TrialSettings()
+    with TeachingWorld(WorldConfig(skill="pour", goal_xy=tuple(data["goal_xy"]), n_beans=0, spoon_load=0,
+                                   settle_time=0.0, mode="replay")) as world:
+        alone = plan_replay(world, data["t"], data["x"], settings)
+        assert isinstance(alone, str) and "lbr_iiwa_joint_2" in alone
+        replay = plan_replay(world, data["t"], data["x"], settings, q_reference=data["q"])
+        assert not isinstance(replay, str)
+        plan, _, _, targets, planned_end, _ = replay
+        lower, upper = world.joint_limits()
+        margin = SOFT_LIMIT_MARGIN_RAD + 1e-9
+        assert np.all(plan.q >= lower - margin) and np.all(plan.q <= upper + margin)
+        assert np.max(np.abs(np.diff(plan.q, axis=0))) < 0.25  # one branch
+        np.testing.assert_allclose(planned_end, targets[-1, :3], atol=2e-3)
