@@ -59,6 +59,7 @@ def test_an_interrupt_inside_a_finaliser_stops_the_chain(tmp_path):
         return 0
 
     command, ran = _stages(stage)
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the test run itself started in the background
     started = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
         run_chain(tmp_path / "run", TINY, run_command=command)
@@ -66,7 +67,7 @@ def test_an_interrupt_inside_a_finaliser_stops_the_chain(tmp_path):
     assert len(ran) == 1
     assert _ledger(tmp_path / "run")["teach-scoop"] == {
         "status": "failed", "parameters": _ledger(tmp_path / "run")["teach-scoop"]["parameters"], "reason": "interrupted"}
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+    assert signal.getsignal(signal.SIGINT) is before  # put back
 
 
 def test_an_interrupt_a_stage_swallows_still_stops_the_chain(tmp_path):
