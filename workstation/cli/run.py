@@ -12,8 +12,8 @@ from __future__ import annotations
 HELP = "the whole chain on the default sessions, with a report"
 
 EXAMPLES = """examples:
-  klfd run                                  # quick profile into runs/quick (about 10 minutes)
-  klfd run --profile paper --out runs/paper # the paper's sizes: 450 beans, 10 trials, 18 replays
+  klfd run                                  # quick profile into runs/quick (about 4 minutes on 2 cores)
+  klfd run --profile paper --out runs/paper # the paper's sizes: 450 beans, 10 trials, 18 replays (about 11 minutes)
   klfd run --out runs/quick                 # again after an interruption: resumes
 
 profiles:
