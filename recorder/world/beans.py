@@ -54,11 +54,17 @@ def create_beans(client: int, positions: np.ndarray) -> list[int]:
     return ids
 
 
+def rows3(rows: list) -> np.ndarray:
+    """``rows``, a list of n 3-tuples of floats (pybullet's per-body
+    reads), as an (n, 3) array: the same values as ``np.array(rows)``, in
+    half its time."""
+    return np.fromiter(chain.from_iterable(rows), dtype=float, count=3 * len(rows)).reshape(-1, 3)
+
+
 def positions_of(client: int, ids: list[int]) -> np.ndarray:
     """Centres (N, 3) m of the beans ``ids`` in the world (= base) frame."""
     get = p.getBasePositionAndOrientation
-    rows = [get(b, client)[0] for b in ids]
-    return np.fromiter(chain.from_iterable(rows), dtype=float, count=3 * len(rows)).reshape(-1, 3)
+    return rows3([get(b, client)[0] for b in ids])
 
 
 def grid_in_box(n: int, size_xy, z0: float, rng: np.random.Generator, jitter: float = 0.0008) -> np.ndarray:

@@ -39,12 +39,11 @@ all-dynamic world; the pybullet facts used here are in
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import chain
 
 import numpy as np
 import pybullet as p
 
-from recorder.world.beans import BEAN_MASS, BEAN_RADIUS
+from recorder.world.beans import BEAN_MASS, BEAN_RADIUS, positions_of, rows3
 
 
 DYNAMIC_GROUP, DYNAMIC_MASK = 1, -1
@@ -110,8 +109,7 @@ class RestingBeans:
     def _read_positions(self, indices: np.ndarray) -> None:
         """Refresh ``positions`` of the beans ``indices``."""
         if len(indices):
-            get, c = p.getBasePositionAndOrientation, self.client
-            self.positions[indices] = _rows3([get(b, c)[0] for b in self.ids[indices].tolist()])
+            self.positions[indices] = positions_of(self.client, self.ids[indices].tolist())
 
     def _make_static(self, body: int) -> None:
         c = self.client
@@ -158,7 +156,7 @@ class RestingBeans:
         fast = moving[:0]
         if len(moving):
             get_velocity = p.getBaseVelocity
-            velocity = _rows3([get_velocity(b, c)[0] for b in self.ids[moving].tolist()])
+            velocity = rows3([get_velocity(b, c)[0] for b in self.ids[moving].tolist()])
             speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
             self._rest_checks[moving] = np.where(speed < cfg.rest_speed, self._rest_checks[moving] + 1, 0)
             fast = moving[speed > cfg.wake_speed]
@@ -188,12 +186,6 @@ def _index_table(ids: np.ndarray) -> np.ndarray:
     table = np.full(int(ids.max()) + 1 if len(ids) else 0, -1, dtype=np.int64)
     table[ids] = np.arange(len(ids))
     return table
-
-
-def _rows3(rows: list) -> np.ndarray:
-    """``rows``, a list of n 3-tuples of floats, as an (n, 3) array (the
-    same values as ``np.array(rows)``, in half its time)."""
-    return np.fromiter(chain.from_iterable(rows), dtype=float, count=3 * len(rows)).reshape(-1, 3)
 
 
 def closer_than(points: np.ndarray, others: np.ndarray, reach: float) -> np.ndarray:
