@@ -305,39 +305,28 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     return world, replay
 
 
-def _nearest_turn(spec: TrialSpec, timings: dict, inside_stops: bool) -> tuple[float | None, int]:
-    """``evaluation.skill_turn.choose_turn`` over the turns ``spec``'s goal
-    object allows, each checked by :func:`turned_reason`; adds the "turn"
-    wall seconds to ``timings``."""
-    from evaluation.skill_turn import choose_turn
-    from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
-
-    start = time.perf_counter()
-    found = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops), SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
-    timings["turn"] = time.perf_counter() - start
-    return found
-
-
-def _nearest_turn_preferring_stops(spec: TrialSpec, timings: dict) -> tuple[float | None, int]:
-    """The nearest turn (deg) of ``evaluation.skill_turn.candidate_turns``
-    whose plan is reachable and inside the stops, else the nearest reachable
-    one, else None (the rule's step 2), each turn planned once; and how many
-    turns were tried. Adds the "turn" wall seconds to ``timings``."""
+def _search_turns(spec: TrialSpec, timings: dict) -> tuple[float | None, float | None, int]:
+    """The turns (deg) of ``evaluation.skill_turn.candidate_turns``, nearest
+    first, each planned once (:func:`turned_reasons`) until one is reachable
+    inside the stops: (that turn or None, the nearest reachable turn or
+    None, how many turns were tried). Adds the "turn" wall seconds to
+    ``timings``."""
     from evaluation.skill_turn import candidate_turns
     from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
     start = time.perf_counter()
-    reachable, tried = None, 0
+    inside_stops = reachable = None
+    tried = 0
     for turn in candidate_turns(SKILL_TURN_SYMMETRY_DEG.get(spec.skill)):
         tried += 1
         unreachable, past_stops = turned_reasons(spec, turn)
-        if not unreachable and not past_stops:
-            reachable = turn
-            break
         if not unreachable and reachable is None:
             reachable = turn
+        if not unreachable and not past_stops:
+            inside_stops = turn
+            break
     timings["turn"] = time.perf_counter() - start
-    return reachable, tried
+    return inside_stops, reachable, tried
 
 
 def _run(spec: TrialSpec) -> TrialResult:
@@ -353,7 +342,8 @@ def _run(spec: TrialSpec) -> TrialResult:
         from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
         symmetry = SKILL_TURN_SYMMETRY_DEG.get(spec.skill)
-        chosen, tried = _nearest_turn_preferring_stops(spec, timings)
+        inside_stops, reachable, tried = _search_turns(spec, timings)
+        chosen = reachable if inside_stops is None else inside_stops  # the rule's step 2
         if chosen is None:
             return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turn"
                                     f"{'' if tried == 1 else 's'}): none reachable", skill_turn_deg=np.nan),
@@ -364,7 +354,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         # Reached as taught only through the soft allowance past a stop the
         # replayed arm stops at: the nearest turn inside the stops, if any
         # (evaluation.skill_turn's rule, step 1); else as taught.
-        chosen, _ = _nearest_turn(spec, timings, inside_stops=True)
+        chosen, _, _ = _search_turns(spec, timings)
         if chosen is not None:
             built[0].close()
             turn_deg = chosen
