@@ -36,7 +36,9 @@ Entities (all in the robot base frame, metres, newtons):
 
 Choices: steps are kept at most at ``rate_hz`` (default 60 Hz, a quarter of
 the 240 Hz physics; the viewer shows no difference and the file is four
-times smaller); events are always kept. The file is written as
+times smaller), while a demonstration records on its file's 60 Hz grid of
+``/tf`` and ``/beans`` samples, whose bean counts it shares; events are
+always kept. The file is written as
 ``teach.rrd.part`` and renamed on :meth:`~TeachingRecording.close`; a
 killed daemon leaves the ``.part`` file, which Rerun still reads. Optional
 live streaming goes to a viewer on the loopback interface only. The
@@ -146,13 +148,14 @@ class TeachingRecording:
         self.robot = RobotModel(urdf_path, joint_names) if urdf_path is not None else None
         # the layout goes into the file and to a live viewer too, so teach.rrd opened alone (or streamed)
         # also shows only the visual meshes: the collision meshes lie on them and flicker
-        self.rec.send_blueprint(teaching_blueprint(self.robot.name if self.robot is not None else None),
-                                make_active=True, make_default=True)
+        self.blueprint = teaching_blueprint(self.robot.name if self.robot is not None else None)
+        """The layout sent into the recording (``attach_teaching_recording`` saves it beside it)."""
+        self.rec.send_blueprint(self.blueprint, make_active=True, make_default=True)
         self._log_static()
         if object_frame is not None:
             self.set_object_frame(*object_frame)
         self._reset_buffers()
-        self._last_kept = -math.inf
+        self._next_kept = -math.inf  # session time (s) from which the next step is kept
         self._last_beans = -math.inf
         self._last_flush = -math.inf
         self.bean_source = bean_source
@@ -243,7 +246,7 @@ class TeachingRecording:
         first step is always kept."""
         if self._world_t is None or world_t < self._world_t:
             return True
-        return world_t + self._offset - self._last_kept >= self._min_step - 1e-9
+        return world_t + self._offset >= self._next_kept - 1e-9
 
     def wants_beans(self, t: float) -> bool:
         """True when the step at ``t`` should carry a bean snapshot."""
@@ -257,8 +260,11 @@ class TeachingRecording:
             self._bean_t.append(t)
             self._beans.append(np.asarray(beans, dtype=np.float32).reshape(-1, 3))
             self._last_beans = t
-        if t - self._last_kept >= self._min_step - 1e-9:
-            self._last_kept = t
+        if t >= self._next_kept - 1e-9:
+            # on the grid while on time (the MCAP file's /tf rule); a new grid from t after a gap
+            self._next_kept += self._min_step
+            if self._next_kept <= t:
+                self._next_kept = t + self._min_step
             self._t.append(t)
             self._q.append(np.asarray(state.q, dtype=float))
             self._tool.append(np.asarray(state.tool_pose_base, dtype=float))
@@ -278,8 +284,13 @@ class TeachingRecording:
                  detail: str = "") -> None:
         """Log a demonstration event ("start", "keyframe", "segment_on",
         "segment_off", "end", "discard", "release", "interrupted") at session
-        time ``t``; buffered steps are sent first."""
+        time ``t``; buffered steps are sent first. From a "start" on, the
+        kept steps are the demonstration file's ``/tf`` and ``/beans`` steps
+        (every ``1 / rate_hz`` from the start, as ``DemoWriter`` takes them
+        at 60 Hz), so the daemon counts the beans once for both."""
         self.flush()
+        if name == "start":
+            self._next_kept = float(t) + self._min_step
         index = [rr.TimeColumn("sim_time", duration=[float(t)])]
         parts = [name]
         if demo_index is not None:
@@ -355,13 +366,13 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
 
     world = daemon.world
     path = free_path(daemon.out_dir, "teach") if path is None else Path(path)
-    robot_name = RobotModel(world.urdf_path, list(world.joint_names)).name
+    options.setdefault("rate_hz", 1.0 / daemon.recording.context_period)  # the demonstration files' /tf rate
     recording = TeachingRecording(
         path, urdf_path=world.urdf_path, joint_names=list(world.joint_names),
         bean_source=lambda: daemon.world.bean_positions(), object_frame_source=lambda: daemon.world.object_frame,
         viewer_url=viewer_url, **options,
     )
-    save_blueprints(path, application_id("teach"), teaching_blueprint(robot_name), {})
+    save_blueprints(path, application_id("teach"), recording.blueprint, {})
     daemon.observers.append(recording)
     return recording
 

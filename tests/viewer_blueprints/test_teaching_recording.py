@@ -214,6 +214,32 @@ def test_the_daemon_counts_beans_only_for_the_steps_the_recording_keeps(tmp_path
     np.testing.assert_allclose(np.array(times), session_t[np.array(fresh)], atol=1e-6)
 
 
+
+def test_while_a_demonstration_records_the_recording_keeps_its_files_bean_steps(tmp_path):
+    """The kept steps of a demonstration are its MCAP file's /beans steps,
+    so the beans are counted once for both (not on two 60 Hz grids)."""
+    from recorder.files.mcap_bulk_reader import read_mcap
+
+    daemon = TeachingDaemon(tmp_path / "s", SCOOP, pace="fast")
+    counts = CountLog()
+    daemon.observers.append(counts)
+    recording = attach_teaching_recording(daemon)
+    try:
+        _move(daemon, 0.13, 0.01)  # 31 steps before the start: off the file's grid
+        assert daemon.handle(Request("start", {"type": "trajectory"}))["ok"]
+        start = daemon.world.time
+        _move(daemon, 0.5, 0.02)
+        assert daemon.handle(Request("end", {}))["ok"]
+    finally:
+        daemon.close()
+    beans = read_mcap(tmp_path / "s" / "demos" / "000.mcap", ["/beans"]).channels["/beans"]
+    file_t = beans.log_time / 1e9
+    times, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
+    kept = np.array([t for t in times if start + 1e-6 < t < file_t[-1] + 1e-6])
+    np.testing.assert_allclose(kept, file_t[1:][file_t[1:] > start + 1e-6], atol=1e-6)
+    during = [c for t, c in zip(counts.t, counts.counted_at) if start + 1e-6 < t <= file_t[-1] + 1e-6]
+    np.testing.assert_allclose(sorted(set(during)), file_t, atol=1e-9)  # counted at the /beans steps only
+
 def test_a_recording_is_never_overwritten(session, tmp_path):
     directory = session[0]
     with pytest.raises(UserError, match="never overwritten"):
