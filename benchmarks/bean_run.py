@@ -17,6 +17,14 @@ through the bowl's floor, the ground), ``time_step`` (s, the world's;
 ``tracking_mean_m`` / ``tracking_max_m`` (demo: the tool position's distance
 from the hand's target, sampled every ``RECORD_S``; trial: the replay
 controller's error over the skill part, ``evaluation.tracking_controller``).
+``loop_cpu_s`` is the CPU of the stepping loop alone, what must keep up with
+the wall clock while a teacher teaches or a skill replays: teach, the thread
+CPU of the daemon's hand requests (``TeachingDaemon._run_targets``: every
+step with its resting check, bean counts, MCAP writes and ``teach.rrd``
+observer; not the world's build and settle, start-up, the teacher client or
+the recording library's own threads); trial, the replay loop's ``physics``
+and ``control`` parts (``evaluation.tracking_controller.execute``, wall
+seconds of one thread, observations included); demo, ``cpu_s``.
 
 A demonstration at seed k is ``benchmarks/demo_outcomes.py``'s demo
 ``k % 2`` at teaching goal ``k // 2`` (world seed ``100·goal + demo``,
@@ -86,7 +94,7 @@ def _demo(skill: str, k: int, world_options: dict) -> dict:
     grams = run.final.grams_in_spoon if skill == "scoop" else run.final.grams_in_cup
     held = ~np.isnan(run.hand_target[:, 0])
     error = np.linalg.norm(run.tool_pose_base[held, :3] - run.hand_target[held, :3], axis=1)
-    return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, reset_s=reset, grams=float(grams),
+    return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, loop_cpu_s=cpu, reset_s=reset, grams=float(grams),
                 sunk=int((z < SUNK_Z).sum()), time_step=time_step, tracking_mean_m=float(error.mean()),
                 tracking_max_m=float(error.max()))
 
@@ -105,15 +113,40 @@ def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
     item = config.demo_plan()[k % config.n_demos]
     config = replace(config, teaching_goals=(tuple(item["goal_xy"]),), demos_per_location=1,
                      seed=int(item["world_seed"]), demo_types=(item["demo_type"],))
-    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds:
+    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds, _LoopCpu() as loop:
         cpu, wall = time.process_time(), time.perf_counter()
         summary = teach_session(config, Path(scratch) / "session", progress=False, attach=attach_teaching_recording)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     demo = summary.demos[0]
     z = worlds.last_bean_z
-    return dict(cpu_s=cpu, wall_s=wall, simulated_s=summary.simulated_seconds,
+    return dict(cpu_s=cpu, wall_s=wall, simulated_s=summary.simulated_seconds, loop_cpu_s=loop.cpu_s,
                 grams=float(demo["grams_in_spoon"] if skill == "scoop" else demo["grams_in_cup"]),
                 sunk=int((z < SUNK_Z).sum()), time_step=config.time_step, world_seed=int(item["world_seed"]))
+
+
+class _LoopCpu:
+    """Sums the thread CPU seconds of the daemon's stepping requests
+    (``TeachingDaemon._run_targets`` wrapped while the context is open)."""
+
+    def __enter__(self):
+        from recorder.daemon.daemon import TeachingDaemon
+
+        self._class, self._run = TeachingDaemon, TeachingDaemon._run_targets
+        self.cpu_s = 0.0
+        keep, run = self, self._run
+
+        def run_targets(daemon, *args, **kwargs):
+            start = time.thread_time()
+            try:
+                return run(daemon, *args, **kwargs)
+            finally:
+                keep.cpu_s += time.thread_time() - start
+
+        TeachingDaemon._run_targets = run_targets
+        return self
+
+    def __exit__(self, *exc):
+        self._class._run_targets = self._run
 
 
 class _TeachWorld:
@@ -159,7 +192,8 @@ def _trial(skill: str, k: int, world_options: dict) -> dict:
                      world_options=world_options)
     result = run_trial(spec)
     z = np.asarray(result.series["bean_positions"])[:, 2]
-    return dict(cpu_s=result.timings["cpu"], wall_s=result.timings["wall"],
+    loop = result.timings.get("physics", 0.0) + result.timings.get("control", 0.0)
+    return dict(cpu_s=result.timings["cpu"], wall_s=result.timings["wall"], loop_cpu_s=loop,
                 simulated_s=float(result.series["t"][-1]), grams=float(result.row["grams"]),
                 sunk=int((z < SUNK_Z).sum()), completed=bool(result.row["completed"]),
                 time_step=world_options.get("time_step"), tracking_mean_m=float(result.row["tracking_error_m"]),
