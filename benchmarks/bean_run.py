@@ -17,14 +17,15 @@ through the bowl's floor, the ground), ``time_step`` (s, the world's;
 ``tracking_mean_m`` / ``tracking_max_m`` (demo: the tool position's distance
 from the hand's target, sampled every ``RECORD_S``; trial: the replay
 controller's error over the skill part, ``evaluation.tracking_controller``).
-``loop_cpu_s`` is the CPU of the stepping loop alone, what must keep up with
-the wall clock while a teacher teaches or a skill replays: teach, the thread
-CPU of the daemon's hand requests (``TeachingDaemon._run_targets``: every
-step with its resting check, bean counts, MCAP writes and ``teach.rrd``
-observer; not the world's build and settle, start-up, the teacher client or
-the recording library's own threads); trial, the replay loop's ``physics``
-and ``control`` parts (``evaluation.tracking_controller.execute``, wall
-seconds of one thread, observations included); demo, ``cpu_s``.
+``loop_cpu_s`` over ``loop_simulated_s`` is the CPU while the world must keep
+up with the wall clock: teach, the process CPU (every thread: stepping,
+MCAP, ``teach.rrd``, the teacher client) from the demonstration's start
+command to its end command, over the simulated time between them (the
+recorded demonstration, without start-up, the world's build and settle, or
+the cheaper steps before and after it); trial, the replay loop's
+``physics`` and ``control`` parts (``evaluation.tracking_controller.execute``,
+wall seconds of one thread, observations included) over the trial's
+simulated time; demo, ``cpu_s``.
 
 A demonstration at seed k is ``benchmarks/demo_outcomes.py``'s demo
 ``k % 2`` at teaching goal ``k // 2`` (world seed ``100·goal + demo``,
@@ -113,40 +114,49 @@ def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
     item = config.demo_plan()[k % config.n_demos]
     config = replace(config, teaching_goals=(tuple(item["goal_xy"]),), demos_per_location=1,
                      seed=int(item["world_seed"]), demo_types=(item["demo_type"],))
-    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds, _LoopCpu() as loop:
+    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds, _DemonstrationCpu() as loop:
         cpu, wall = time.process_time(), time.perf_counter()
         summary = teach_session(config, Path(scratch) / "session", progress=False, attach=attach_teaching_recording)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     demo = summary.demos[0]
     z = worlds.last_bean_z
     return dict(cpu_s=cpu, wall_s=wall, simulated_s=summary.simulated_seconds, loop_cpu_s=loop.cpu_s,
+                loop_simulated_s=loop.simulated_s,
                 grams=float(demo["grams_in_spoon"] if skill == "scoop" else demo["grams_in_cup"]),
                 sunk=int((z < SUNK_Z).sum()), time_step=config.time_step, world_seed=int(item["world_seed"]))
 
 
-class _LoopCpu:
-    """Sums the thread CPU seconds of the daemon's stepping requests
-    (``TeachingDaemon._run_targets`` wrapped while the context is open)."""
+class _DemonstrationCpu:
+    """Process CPU seconds (``cpu_s``) and simulated seconds
+    (``simulated_s``) from each demonstration's start command to its end
+    command, summed (``TeachingDaemon._cmd_start`` and ``_cmd_end`` wrapped
+    while the context is open)."""
 
     def __enter__(self):
         from recorder.daemon.daemon import TeachingDaemon
 
-        self._class, self._run = TeachingDaemon, TeachingDaemon._run_targets
-        self.cpu_s = 0.0
-        keep, run = self, self._run
+        self._class = TeachingDaemon
+        self._start, self._end = TeachingDaemon._cmd_start, TeachingDaemon._cmd_end
+        self.cpu_s = self.simulated_s = 0.0
+        keep, begin, end = self, self._start, self._end
+        opened = {}
 
-        def run_targets(daemon, *args, **kwargs):
-            start = time.thread_time()
-            try:
-                return run(daemon, *args, **kwargs)
-            finally:
-                keep.cpu_s += time.thread_time() - start
+        def cmd_start(daemon, *args, **kwargs):
+            reply = begin(daemon, *args, **kwargs)
+            opened.update(cpu=time.process_time(), t=daemon.world.time)
+            return reply
 
-        TeachingDaemon._run_targets = run_targets
+        def cmd_end(daemon, *args, **kwargs):
+            if opened:
+                keep.cpu_s += time.process_time() - opened["cpu"]
+                keep.simulated_s += daemon.world.time - opened.pop("t")
+            return end(daemon, *args, **kwargs)
+
+        TeachingDaemon._cmd_start, TeachingDaemon._cmd_end = cmd_start, cmd_end
         return self
 
     def __exit__(self, *exc):
-        self._class._run_targets = self._run
+        self._class._cmd_start, self._class._cmd_end = self._start, self._end
 
 
 class _TeachWorld:

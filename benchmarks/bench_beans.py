@@ -27,9 +27,10 @@ Kind ``teach`` is the whole teaching path of one demonstration as ``klfd
 teach`` runs it (``bean_run.py --kind teach``: daemon, world build and
 settle, ``teach.rrd``, MCAP file; the session file's demonstration k), the
 figure to read for teaching; kind ``trial`` is already the whole
-``run_trial``. Beside the whole run each row gives the stepping loop alone
-(``bean_run.py``'s ``loop_cpu_s``: what must keep up with the wall clock
-while teaching or replaying; not the world's build and settle or start-up).
+``run_trial``. Beside the whole run each row gives the part that must keep
+up with the wall clock (``bean_run.py``'s ``loop_cpu_s``): for ``teach``
+the process CPU while the demonstration records (start to end command),
+for ``trial`` the replay loop; not the world's build and settle or start-up.
 Kind ``teach`` needs a reference with the ``recorder.teacher``
 layout (not ``TODAY``).
 
@@ -147,7 +148,9 @@ def _report(skill: str, kind: str, runs: dict) -> None:
         loop = ""
         if all("loop_cpu_s" in r for r in rows):
             loop_cpu = sum(r["loop_cpu_s"] for r in rows)
-            loop = f"; stepping loop {loop_cpu / simulated:5.2f} CPU s / simulated s = {simulated / loop_cpu:4.2f}x"
+            loop_simulated = sum(r.get("loop_simulated_s", r["simulated_s"]) for r in rows)
+            loop = (f"; {'recording' if kind == 'teach' else 'stepping loop'} {loop_cpu / loop_simulated:5.2f} "
+                    f"CPU s / simulated s = {loop_simulated / loop_cpu:4.2f}x")
         print(f"{skill} {kind:5s} {name:5s}: {cpu / simulated:5.2f} CPU s / simulated s "
               f"({wall / simulated:5.2f} wall) = {simulated / cpu:4.2f}x real time on one core{loop}; "
               f"grams {grams[0]:5.1f} ± {grams[1]:4.1f} (n={len(rows)}); sunk beans {sunk}{_tracking(rows)}")
