@@ -1,6 +1,6 @@
 """Where the CPU of a bean-world run goes, pybullet's step beside the rest.
 
-    python benchmarks/bean_cpu_split.py --root DIR --kind teach|trial|demo --seed K
+    python benchmarks/bean_cpu_split.py --root DIR --kind teach|trial|demo --seed K [--while-recording]
 
 Runs ``bean_run.py``'s run of that kind and seed (scoop, 450 beans) against
 the code in ``DIR`` with the world's parts wrapped in thread-CPU timers
@@ -13,6 +13,8 @@ seconds per simulated second: ``stepSimulation``, the resting-bean checks
 live ``teach.rrd`` observer (teach), the replay controller (trial). Parts
 nest (a step's check is inside ``world.step``); the whole run's process CPU
 (every thread) is the first line. The wrappers cost about 1 µs a call.
+``--while-recording`` (teach) times only the span from the demonstration's start command to its end command and
+divides by its simulated seconds (``bean_run.py``'s ``loop_*``).
 """
 
 from __future__ import annotations
@@ -29,7 +31,12 @@ def main() -> int:
     parser.add_argument("--root", required=True, help="the checkout whose code runs")
     parser.add_argument("--kind", choices=("demo", "trial", "teach"), required=True)
     parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--while-recording", action="store_true",
+                        help="teach: time the parts only from the demonstration's start command to its end "
+                             "command, per simulated second of the demonstration")
     args = parser.parse_args()
+    if args.while_recording and args.kind != "teach":
+        parser.error("--while-recording: only with --kind teach")
     sys.path.insert(0, args.root)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import pybullet
@@ -39,10 +46,14 @@ def main() -> int:
     spent: dict[str, float] = collections.defaultdict(float)
     calls: collections.Counter = collections.Counter()
 
+    recording = [not args.while_recording]  # whether the timers count now
+
     def timed(owner, name: str, label: str) -> None:
         inner = getattr(owner, name)
 
         def wrapper(*a, **k):
+            if not recording[0]:
+                return inner(*a, **k)
             start = time.thread_time()
             try:
                 return inner(*a, **k)
@@ -71,6 +82,19 @@ def main() -> int:
         timed(TeachingDaemon, "handle", "TeachingDaemon.handle (every request)")
         timed(DemoWriter, "write_state", "DemoWriter.write_state")
         timed(TeachingRecording, "__call__", "teach.rrd observer")
+        if args.while_recording:
+            start_command, end_command = TeachingDaemon._cmd_start, TeachingDaemon._cmd_end
+
+            def started(daemon, *a, **k):
+                reply = start_command(daemon, *a, **k)
+                recording[0] = True
+                return reply
+
+            def ended(daemon, *a, **k):
+                recording[0] = False
+                return end_command(daemon, *a, **k)
+
+            TeachingDaemon._cmd_start, TeachingDaemon._cmd_end = started, ended
     if args.kind == "trial":
         import evaluation.tracking_controller as tracking
 
@@ -84,8 +108,12 @@ def main() -> int:
         else:
             out = (bean_run._demo if args.kind == "demo" else bean_run._trial)("scoop", args.seed, {})
     simulated = out["simulated_s"]
-    print(f"{args.kind} seed {args.seed} ({args.root}): process CPU {out['cpu_s']:.3f} s, simulated {simulated:.2f} s, "
-          f"{out['cpu_s'] / simulated:.3f} CPU s per simulated s, {out['grams']:.2f} g")
+    cpu = out["cpu_s"]
+    if args.while_recording:
+        simulated, cpu = out["loop_simulated_s"], out["loop_cpu_s"]
+        print("while the demonstration records (start to end command):")
+    print(f"{args.kind} seed {args.seed} ({args.root}): process CPU {cpu:.3f} s, simulated {simulated:.2f} s, "
+          f"{cpu / simulated:.3f} CPU s per simulated s, {out['grams']:.2f} g")
     for label in sorted(spent, key=lambda k: -spent[k]):
         print(f"  {label:58s} {spent[label]:7.3f} s  {spent[label] / simulated:6.3f} per simulated s  "
               f"({calls[label]} calls)")
