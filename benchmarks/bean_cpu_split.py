@@ -13,8 +13,9 @@ seconds per simulated second: ``stepSimulation``, the resting-bean checks
 live ``teach.rrd`` observer (teach), the replay controller (trial). Parts
 nest (a step's check is inside ``world.step``); the whole run's process CPU
 (every thread) is the first line. The wrappers cost about 1 µs a call.
-``--while-recording`` (teach) times only the span from the demonstration's start command to its end command and
-divides by its simulated seconds (``bean_run.py``'s ``loop_*``).
+``--while-recording`` (teach) times only the span from the demonstration's
+start command to its end command and divides by its simulated seconds
+(``bean_run.py``'s ``loop_*``).
 """
 
 from __future__ import annotations
