@@ -95,11 +95,13 @@ def _geometric_mean(values: np.ndarray) -> float:
     return math.exp(float(np.mean(np.log(values))))
 
 
-def _override(item: str) -> tuple[str, float | None]:
-    """``FIELD=VALUE`` of ``--set`` as (field, number or None)."""
+def _override(item: str) -> tuple[str, float | int | None]:
+    """``FIELD=VALUE`` of ``--set`` as (field, number or None; digits alone an integer)."""
     field, _, value = item.partition("=")
     try:
-        return field, None if value.lower() == "none" else float(value)
+        if value.lower() == "none":
+            return field, None
+        return field, int(value) if value.lstrip("+-").isdigit() else float(value)  # counts stay integers
     except ValueError:
         raise SystemExit(f"--set {item}: expected FIELD=NUMBER or FIELD=none") from None
 
