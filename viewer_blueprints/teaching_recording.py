@@ -361,7 +361,10 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
     """Create a :class:`TeachingRecording` for a ``recorder.daemon.daemon.TeachingDaemon``
     and add it to its observers. ``path`` defaults to ``DIR/teach.rrd`` (or
     ``DIR/teach-2.rrd``, ... when that exists: a recording is never
-    overwritten); its blueprint ``teach.rbl`` is written beside it."""
+    overwritten); its blueprint ``teach.rbl`` is written beside it.
+    ``rate_hz`` (in ``options``) defaults to the rate of the daemon's
+    demonstration files' ``/tf`` and ``/beans`` samples
+    (``RecordingConfig.context_period``), so both keep the same steps."""
     from viewer_blueprints.recording_files import application_id, save_blueprints
 
     world = daemon.world
