@@ -9,7 +9,7 @@ can need a joint past its limit (the pour near the iiwa's elbow limit,
 its vertical axis, the skill turned by that angle about the axis does the
 same to the object, and the arm approaches it from another side.
 
-The rule (:func:`choose_turn`), per trial:
+The rule (:func:`search_turns`), per trial:
 
 1. the taught frame (turn 0) if the start pose and the whole trajectory are
    reachable inside the joint limits on one branch (what every trial does)
@@ -28,7 +28,7 @@ The rule (:func:`choose_turn`), per trial:
    limit) and the turns tried.
 
 Each candidate turn is checked by inverse kinematics only, on a world
-without beans and without settling (``evaluation.trials.turned_reason``);
+without beans and without settling (``evaluation.trials.turned_reasons``);
 the trial then runs at the chosen turn in the full world. At a goal the arm reaches as
 taught nothing changes, so the teaching and held-out goals give the same
 trials as without the rule.
@@ -59,18 +59,27 @@ def candidate_turns(symmetry_deg: float | None, step_deg: float = TURN_STEP_DEG)
     return turns
 
 
-def choose_turn(reason_at, symmetry_deg: float | None, step_deg: float = TURN_STEP_DEG) -> tuple[float | None, int]:
-    """The nearest allowed turn (deg) after the taught one at which the skill
-    is reachable, or None; and how many turns were tried.
+def search_turns(reasons_at, symmetry_deg: float | None,
+                 step_deg: float = TURN_STEP_DEG) -> tuple[float | None, float | None, int]:
+    """The allowed turns (deg) after the taught one, nearest first, until one
+    is reachable with its plan inside the stops (the rule's steps 1 and 2):
+    (that turn or None, the nearest reachable turn or None, how many turns
+    were tried).
 
-    ``reason_at(turn_deg) -> str``: '' where the skill turned by that angle is
-    reachable, else why not (``evaluation.trials.turned_reason``)."""
+    ``reasons_at(turn_deg) -> (unreachable, past_stops)``: why the skill
+    turned by that angle is unreachable or '', and why its plan is past a
+    stop or '' (``evaluation.trials.turned_reasons``)."""
+    inside_stops = reachable = None
     tried = 0
     for turn in candidate_turns(symmetry_deg, step_deg):
         tried += 1
-        if not reason_at(turn):
-            return turn, tried
-    return None, tried
+        unreachable, past_stops = reasons_at(turn)
+        if not unreachable and reachable is None:
+            reachable = turn
+        if not unreachable and not past_stops:
+            inside_stops = turn
+            break
+    return inside_stops, reachable, tried
 
 
 def describe_turns(symmetry_deg: float | None, step_deg: float = TURN_STEP_DEG) -> str:

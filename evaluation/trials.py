@@ -240,22 +240,14 @@ STOP_TOLERANCE_RAD = 1e-4
 solvers pin joints at their stops to about 1e-6 rad)."""
 
 
-def turned_reason(spec: TrialSpec, turn_deg: float, inside_stops: bool = False) -> str:
-    """'' if the skill of ``spec`` turned by ``turn_deg`` about its goal
-    object is reachable (start pose and every sample, inside the joint
-    limits, on one branch; with ``inside_stops`` also every joint but the
-    last inside its URDF stop, :func:`stops_passed`), else the one-line
-    reason (the start pose's or the first unreachable sample's joint and
-    limit). Inverse kinematics only, on a world without beans and without
-    settling (``evaluation.skill_turn``)."""
-    unreachable, past_stops = turned_reasons(spec, turn_deg)
-    return unreachable or (past_stops if inside_stops else "")
-
-
 def turned_reasons(spec: TrialSpec, turn_deg: float) -> tuple[str, str]:
-    """Both checks of :func:`turned_reason` from one plan: (why the turned
-    skill is unreachable or '', why its plan is past a stop or '' (also ''
-    where unreachable))."""
+    """Whether the skill of ``spec`` turned by ``turn_deg`` about its goal
+    object can be replayed, from one plan: (why it is unreachable or '', the
+    one-line reason of the start pose or of the first sample that no answer
+    inside the joint limits on one branch reaches, with joint and limit;
+    why its plan is past a stop or '', :func:`stops_passed`, also '' where
+    unreachable). Inverse kinematics only, on a world without beans and
+    without settling (``evaluation.skill_turn``)."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
@@ -306,27 +298,16 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
 
 
 def _search_turns(spec: TrialSpec, timings: dict) -> tuple[float | None, float | None, int]:
-    """The turns (deg) of ``evaluation.skill_turn.candidate_turns``, nearest
-    first, each planned once (:func:`turned_reasons`) until one is reachable
-    inside the stops: (that turn or None, the nearest reachable turn or
-    None, how many turns were tried). Adds the "turn" wall seconds to
-    ``timings``."""
-    from evaluation.skill_turn import candidate_turns
+    """``evaluation.skill_turn.search_turns`` over the turns ``spec``'s goal
+    object allows, each planned once (:func:`turned_reasons`); adds the
+    "turn" wall seconds to ``timings``."""
+    from evaluation.skill_turn import search_turns
     from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
     start = time.perf_counter()
-    inside_stops = reachable = None
-    tried = 0
-    for turn in candidate_turns(SKILL_TURN_SYMMETRY_DEG.get(spec.skill)):
-        tried += 1
-        unreachable, past_stops = turned_reasons(spec, turn)
-        if not unreachable and reachable is None:
-            reachable = turn
-        if not unreachable and not past_stops:
-            inside_stops = turn
-            break
+    found = search_turns(lambda turn: turned_reasons(spec, turn), SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
     timings["turn"] = time.perf_counter() - start
-    return inside_stops, reachable, tried
+    return found
 
 
 def _run(spec: TrialSpec) -> TrialResult:

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from evaluation.skill_turn import candidate_turns, choose_turn, describe_turns
-from evaluation.trials import TrialSettings, TrialSpec, resample_poses, turned_reason
+from evaluation.skill_turn import candidate_turns, describe_turns, search_turns
+from evaluation.trials import TrialSettings, TrialSpec, resample_poses, turned_reasons
 from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
 POUR_MODEL = Path(__file__).resolve().parents[1] / "recorder" / "world" / "data" / "pour.klfd.spd.json"
@@ -64,15 +64,15 @@ def test_a_turned_world_turns_the_start_pose_about_the_object_and_leaves_the_obj
 
 def test_the_pour_out_of_reach_as_taught_is_reachable_turned_about_the_cup():
     spec = _pour_spec(OUT_OF_REACH_AS_TAUGHT)
-    reason = turned_reason(spec, 0.0)
+    reason = turned_reasons(spec, 0.0)[0]
     assert "\n" not in reason and "goal (0.620, 0.230)" in reason
     assert "lbr_iiwa_joint_4" in reason and "-2.094 rad" in reason
-    reason_at = lambda turn: turned_reason(spec, turn)  # noqa: E731
-    turn, tried = choose_turn(reason_at, SKILL_TURN_SYMMETRY_DEG["pour"])
+    reasons_at = lambda turn: turned_reasons(spec, turn)  # noqa: E731
+    _, turn, tried = search_turns(reasons_at, SKILL_TURN_SYMMETRY_DEG["pour"])  # the nearest reachable turn
     assert turn is not None and abs(turn) <= 60.0 and tried >= 1
-    assert turned_reason(spec, turn) == ""
+    assert turned_reasons(spec, turn)[0] == ""
     # the cup's exact symmetry alone (quarter turns) does not bring it into reach
-    assert choose_turn(reason_at, 90.0) == (None, 3)
+    assert search_turns(reasons_at, 90.0)[1:] == (None, 3)
 
 
 @pytest.mark.slow
@@ -83,10 +83,9 @@ def test_a_map_trial_turns_the_pour_and_names_turn_joint_and_limit_where_none_re
     row = run_trial(spec).row
     assert row["completed"], row["reason"]
     # the nearest turn whose plan stays inside the stops, not the nearest reachable one past them
-    nearest = choose_turn(lambda turn: turned_reason(spec, turn), 0.0)[0]
-    inside = choose_turn(lambda turn: turned_reason(spec, turn, inside_stops=True), 0.0)[0]
+    inside, nearest, _ = search_turns(lambda turn: turned_reasons(spec, turn), 0.0)
     assert row["skill_turn_deg"] == inside != 0
-    assert nearest == inside or turned_reason(spec, nearest, inside_stops=True) != ""
+    assert nearest == inside or turned_reasons(spec, nearest)[1] != ""
     assert not run_trial(replace(spec, settings=TrialSettings())).row["completed"]
     # at a teaching goal the rule changes nothing: the same trial, bean for bean
     taught = _pour_spec((0.72, 0.08), spoon_load=12)
@@ -118,17 +117,17 @@ def test_a_plan_past_a_stop_the_arm_stops_at_is_turned_to_one_inside_the_stops()
 
     t, x = _quick_pour_poses()
     spec = replace(_pour_spec((0.77, 0.08)), t=t, x=x)
-    assert turned_reason(spec, 0.0) == ""  # reached, through the allowance
-    past = turned_reason(spec, 0.0, inside_stops=True)
+    unreachable, past = turned_reasons(spec, 0.0)
+    assert unreachable == ""  # reached, through the allowance
     assert past.startswith("lbr_iiwa_joint_2 planned") and "past its stop" in past
     assert float(past.split("planned ")[1].split("°")[0]) > 1.0  # the replayed arm reaches 0.4° past at most
-    turn, _ = choose_turn(lambda t: turned_reason(spec, t, inside_stops=True), SKILL_TURN_SYMMETRY_DEG["pour"])
+    turn = search_turns(lambda t: turned_reasons(spec, t), SKILL_TURN_SYMMETRY_DEG["pour"])[0]
     assert turn == 10.0
     # off its branch as taught: unreachable, named by joint 2; the nearest turn inside the stops is found the same way
     spec = replace(_pour_spec((0.72, 0.03)), t=t, x=x)
-    off_branch = turned_reason(spec, 0.0)
+    off_branch = turned_reasons(spec, 0.0)[0]
     assert "lbr_iiwa_joint_2 needs" in off_branch and "leaves the branch" in off_branch
-    turn, _ = choose_turn(lambda t: turned_reason(spec, t, inside_stops=True), SKILL_TURN_SYMMETRY_DEG["pour"])
+    turn = search_turns(lambda t: turned_reasons(spec, t), SKILL_TURN_SYMMETRY_DEG["pour"])[0]
     assert turn == 10.0
     # the check reads the plan: a plan inside every stop passes, one moved past joint 2's upper stop does not
     world = TeachingWorld(WorldConfig(skill="pour", goal_xy=(0.72, 0.03), mode="replay", n_beans=0, spoon_load=0,
