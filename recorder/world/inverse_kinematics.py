@@ -536,8 +536,9 @@ class InverseKinematics:
             step[i] = 0.0 if i == 0 else float(np.max(np.abs(q - q_prev)))
             on_branch = step[i] <= self.max_joint_step_rad + 1e-9
             inside[i] = self._inside(q, self.lower, self.upper)
-            reachable[i] = inside[i] and self._reached(error, angle) and on_branch
-            off_branch[i] = inside[i] and self._reached(error, angle) and not on_branch
+            reached = inside[i] and self._reached(error, angle)
+            reachable[i] = reached and on_branch
+            off_branch[i] = reached and not on_branch
             if reachable[i]:
                 q_prev = q
                 continue
