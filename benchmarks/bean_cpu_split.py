@@ -47,13 +47,14 @@ def main() -> int:
     spent: dict[str, float] = collections.defaultdict(float)
     calls: collections.Counter = collections.Counter()
 
-    recording = [not args.while_recording]  # whether the timers count now
+    span = bean_run.DemonstrationSpan()  # its start to end commands (teach)
+    counting = (lambda: span.recording) if args.while_recording else (lambda: True)  # whether the timers count now
 
     def timed(owner, name: str, label: str) -> None:
         inner = getattr(owner, name)
 
         def wrapper(*a, **k):
-            if not recording[0]:
+            if not counting():
                 return inner(*a, **k)
             start = time.thread_time()
             try:
@@ -83,19 +84,6 @@ def main() -> int:
         timed(TeachingDaemon, "handle", "TeachingDaemon.handle (every request)")
         timed(DemoWriter, "write_state", "DemoWriter.write_state")
         timed(TeachingRecording, "__call__", "teach.rrd observer")
-        if args.while_recording:
-            start_command, end_command = TeachingDaemon._cmd_start, TeachingDaemon._cmd_end
-
-            def started(daemon, *a, **k):
-                reply = start_command(daemon, *a, **k)
-                recording[0] = True
-                return reply
-
-            def ended(daemon, *a, **k):
-                recording[0] = False
-                return end_command(daemon, *a, **k)
-
-            TeachingDaemon._cmd_start, TeachingDaemon._cmd_end = started, ended
     if args.kind == "trial":
         import evaluation.tracking_controller as tracking
 
@@ -105,7 +93,7 @@ def main() -> int:
 
     with threadpool_limits(1):
         if args.kind == "teach":
-            out = bean_run._teach("scoop", args.seed, {}, Path(args.root))
+            out = bean_run._teach("scoop", args.seed, {}, Path(args.root), span)
         else:
             out = (bean_run._demo if args.kind == "demo" else bean_run._trial)("scoop", args.seed, {})
     simulated = out["simulated_s"]

@@ -100,7 +100,9 @@ def _demo(skill: str, k: int, world_options: dict) -> dict:
                 tracking_max_m=float(error.max()))
 
 
-def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
+def _teach(skill: str, k: int, world_options: dict, root: Path, span: DemonstrationSpan | None = None) -> dict:
+    """span: the :class:`DemonstrationSpan` to measure with (a caller may read
+    its ``recording`` while the run goes), default a new one."""
     import tempfile
     from dataclasses import replace
 
@@ -114,7 +116,7 @@ def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
     item = config.demo_plan()[k % config.n_demos]
     config = replace(config, teaching_goals=(tuple(item["goal_xy"]),), demos_per_location=1,
                      seed=int(item["world_seed"]), demo_types=(item["demo_type"],))
-    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds, _DemonstrationCpu() as loop:
+    with tempfile.TemporaryDirectory() as scratch, _TeachWorld() as worlds, (span or DemonstrationSpan()) as loop:
         cpu, wall = time.process_time(), time.perf_counter()
         summary = teach_session(config, Path(scratch) / "session", progress=False, attach=attach_teaching_recording)
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
@@ -126,27 +128,33 @@ def _teach(skill: str, k: int, world_options: dict, root: Path) -> dict:
                 sunk=int((z < SUNK_Z).sum()), time_step=config.time_step, world_seed=int(item["world_seed"]))
 
 
-class _DemonstrationCpu:
+class DemonstrationSpan:
     """Process CPU seconds (``cpu_s``) and simulated seconds
     (``simulated_s``) from each demonstration's start command to its end
-    command, summed (``TeachingDaemon._cmd_start`` and ``_cmd_end`` wrapped
-    while the context is open)."""
+    command, summed, and whether one is recording now (``recording``)
+    (``TeachingDaemon._cmd_start`` and ``_cmd_end`` wrapped while the
+    context is open)."""
+
+    def __init__(self):
+        self.cpu_s = self.simulated_s = 0.0
+        self.recording = False
 
     def __enter__(self):
         from recorder.daemon.daemon import TeachingDaemon
 
         self._class = TeachingDaemon
         self._start, self._end = TeachingDaemon._cmd_start, TeachingDaemon._cmd_end
-        self.cpu_s = self.simulated_s = 0.0
         keep, begin, end = self, self._start, self._end
         opened = {}
 
         def cmd_start(daemon, *args, **kwargs):
             reply = begin(daemon, *args, **kwargs)
             opened.update(cpu=time.process_time(), t=daemon.world.time)
+            keep.recording = True
             return reply
 
         def cmd_end(daemon, *args, **kwargs):
+            keep.recording = False
             if opened:
                 keep.cpu_s += time.process_time() - opened["cpu"]
                 keep.simulated_s += daemon.world.time - opened.pop("t")
