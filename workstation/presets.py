@@ -40,7 +40,10 @@ Letters (:data:`LETTERS`), state ``[x, y]`` in pixels (§5.1):
 - ``threshold`` = 4 px for the paper's chain, about a tenth of the 38-px
   stroke; 1 px for the aligned learner;
 - ``keyframe_speed`` = 250 px/s, a typical speed of careful mouse drawing;
-- the paper's 2 Hz filter and connected components.
+- the Gaussian filter at :data:`LETTERS_CUTOFF_HZ` = 3.5 Hz (the paper
+  names 2 Hz for the robot, §5.2.2, and no cut-off for the letters, whose
+  §4.1 asks only for smoothed derivatives), for every method of the letters
+  experiment alike, GMM+GMR included; connected components.
 """
 
 from __future__ import annotations
@@ -68,7 +71,14 @@ ROBOT_PAPER = LearningConfig(threshold=0.005, weights=robot_weights(), keyframe_
 ROBOT = ROBOT_PAPER.replace(learner="aligned", threshold=ROBOT_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
 """Robot skills (scoop, pour, place) from 7-D tool poses in the object frame (default learner)."""
 
-LETTERS_PAPER = LearningConfig(threshold=4.0, keyframe_speed=250.0, learner="paper")
+LETTERS_CUTOFF_HZ = 3.5
+"""Gaussian cut-off of the letters domain, Hz. Chosen on the synthetic mouse
+teacher (seeds 0-2, trajectory input) among 2, 2.5, 3, 3.5, 4 and 6 Hz as
+the lowest geometric-mean cost of the default learner (also its lowest
+ratio to GMM+GMR); checked on the teacher's seeds 3-7 and on LASA
+(``docs/learning-parameters.md``)."""
+
+LETTERS_PAPER = LearningConfig(threshold=4.0, keyframe_speed=250.0, cutoff_hz=LETTERS_CUTOFF_HZ, learner="paper")
 """2D letters by the paper's chain."""
 
 LETTERS = LETTERS_PAPER.replace(learner="aligned", threshold=LETTERS_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)

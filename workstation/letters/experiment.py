@@ -84,7 +84,7 @@ class ExperimentConfig:
     learning : klfd.LearningConfig
         The learning parameters, the same for every letter; default the
         letters preset (``workstation.presets.LETTERS``: the aligned
-        learner, threshold 1 px, keyframe speed 250 px/s, the paper's 2 Hz
+        learner, threshold 1 px, keyframe speed 250 px/s, the 3.5 Hz
         filter, no cluster distance threshold). Its ``clustering`` gives way
         to each of ``clusterings`` in turn, and its
         ``cluster_distance_threshold`` (pixels) goes only to the clusterings

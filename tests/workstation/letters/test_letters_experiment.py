@@ -11,7 +11,8 @@ import pytest
 
 from workstation.cli.main import main
 from klfd.letters.demo_files import demonstration_document, save_document
-from workstation.letters.experiment import Cell, ExperimentConfig, learn_cell, run_experiment, score_against_template
+from workstation.letters.experiment import (Cell, ExperimentConfig, learn_cell, run_experiment, score_against_template,
+                                           synthetic_cells)
 from workstation.letters.results_files import read_table
 from klfd.letters.teacher import demonstrations
 
@@ -165,6 +166,17 @@ def test_models_are_scored_against_the_skeleton_and_beat_a_shifted_copy():
 
     reference = ground_truth("P").path
     assert rows[-1]["cost"] < normalized_dtw_cost(cell.klfd.x + [15.0, 0.0], reference)
+
+
+def test_seed_1s_p_from_trajectories_costs_at_most_gmm_gmr():
+    """Fig. 14a's one miss at the letters' former 2 Hz filter (seed 1's P:
+    3.99 against 3.97 px); the letters domain's cut-off
+    (``workstation.presets.LETTERS_CUTOFF_HZ``) keeps the bowl."""
+    config = ExperimentConfig(letters=("P",), seed=1)
+    cell = synthetic_cells(config)[0]
+    assert cell.input == "TD"
+    cost = {r["method"]: r["cost"] for r in score_against_template(learn_cell(cell, config)) if r["demo"] is None}
+    assert cost["klfd"] <= cost["gmm_gmr"], cost
 
 
 def test_same_seed_same_rows():
