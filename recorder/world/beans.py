@@ -104,11 +104,11 @@ def spoon_load_positions(
     client = p.connect(p.DIRECT)
     try:
         p.setGravity(0, 0, -9.81, physicsClientId=client)
+        world_parameters = {"contactERP": contact_erp, "contactBreakingThreshold": contact_breaking_threshold,
+                            "enableConeFriction": None if cone_friction is None else int(cone_friction)}
         p.setPhysicsEngineParameter(
             fixedTimeStep=time_step, numSolverIterations=solver_iterations, deterministicOverlappingPairs=1,
-            **({} if contact_erp is None else {"contactERP": contact_erp}),
-            **({} if contact_breaking_threshold is None else {"contactBreakingThreshold": contact_breaking_threshold}),
-            **({} if cone_friction is None else {"enableConeFriction": int(cone_friction)}), physicsClientId=client,
+            **{name: value for name, value in world_parameters.items() if value is not None}, physicsClientId=client,
         )
         boxes = assets.scoop_boxes()
         col = p.createCollisionShapeArray(

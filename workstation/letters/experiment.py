@@ -84,8 +84,9 @@ class ExperimentConfig:
     learning : klfd.LearningConfig
         The learning parameters, the same for every letter; default the
         letters preset (``workstation.presets.LETTERS``: the aligned
-        learner, threshold 1 px, keyframe speed 250 px/s, the 3.5 Hz
-        filter, no cluster distance threshold). Its ``clustering`` gives way
+        learner, threshold 1 px, keyframe speed 250 px/s, the letters
+        domain's filter ``workstation.presets.LETTERS_CUTOFF_HZ``, no cluster
+        distance threshold). Its ``clustering`` gives way
         to each of ``clusterings`` in turn, and its
         ``cluster_distance_threshold`` (pixels) goes only to the clusterings
         that take one ("connected", "ordered-split").
