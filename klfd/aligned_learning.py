@@ -57,6 +57,7 @@ motion to align densely; ``klfd.learning`` learns it with the paper's chain.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -151,7 +152,7 @@ def thinned_indices(demo: Demonstration, max_samples: int) -> np.ndarray:
 def _features(demo: Demonstration, indices: np.ndarray, w: np.ndarray, velocity_weight: float) -> np.ndarray:
     columns = [demo.x[indices] * w]
     if velocity_weight > 0:
-        columns.append(velocity_weight * demo.velocity[indices] * w)
+        columns.append(velocity_weight * cast(np.ndarray, demo.velocity)[indices] * w)  # prepared: smoothed
     return np.ascontiguousarray(np.hstack(columns))
 
 
@@ -196,7 +197,9 @@ def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray):
     velocity and acceleration where it is not."""
     weights = interpolation_weights(tau, demo.t)
     moving = _inside_segment(owner, demo.t, tau, tau)
-    x, velocity, acceleration = (interpolated(rows, weights) for rows in (demo.x, demo.velocity, demo.acceleration))
+    x, velocity, acceleration = (
+        interpolated(cast(np.ndarray, rows), weights) for rows in (demo.x, demo.velocity, demo.acceleration)
+    )
     return x, np.where(moving[:, None], velocity, 0.0), np.where(moving[:, None], acceleration, 0.0), moving
 
 

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -211,7 +212,7 @@ def conversion_derivatives(demo, cutoff_hz: float | None, quaternion_start: int 
         a[fixed] = 0.0
         return v, a
     smoothed = smooth_demonstration(demo, cutoff_hz, quaternion_start)
-    return smoothed.velocity, smoothed.acceleration
+    return cast(np.ndarray, smoothed.velocity), cast(np.ndarray, smoothed.acceleration)
 
 
 def demonstration_to_keyframes(demo, threshold: float, weights: np.ndarray, cutoff_hz: float | None,

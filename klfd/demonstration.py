@@ -16,6 +16,7 @@ x-y-z-w order, in the object frame); letter states are ``[u, v]`` pixels.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -132,9 +133,15 @@ class Demonstration:
         return int(self.x.shape[1])
 
     @property
+    def marks(self) -> np.ndarray:
+        """The keyframe marks, shape (n,), bool (all False for a trajectory
+        demonstration: ``__post_init__`` fills a missing ``keyframe``)."""
+        return cast(np.ndarray, self.keyframe)
+
+    @property
     def kind(self) -> str:
         """``"TD"``, ``"KD"`` or ``"HD"`` (§3)."""
-        marked = int(np.count_nonzero(self.keyframe))
+        marked = int(np.count_nonzero(self.marks))
         if marked == 0:
             return "TD"
         if marked == self.n_samples:
@@ -144,13 +151,13 @@ class Demonstration:
     @property
     def keyframe_indices(self) -> np.ndarray:
         """Indices of the marked keyframes, shape (k,), int."""
-        return np.flatnonzero(self.keyframe)
+        return np.flatnonzero(self.marks)
 
     @property
     def trajectory_segments(self) -> list[tuple[int, int]]:
         """Runs of consecutive unmarked samples as ``(start, stop)`` index pairs
         (``stop`` exclusive), in time order."""
-        unmarked = ~self.keyframe
+        unmarked = ~self.marks
         edges = np.diff(np.concatenate(([0], unmarked.view(np.int8), [0])))
         starts = np.flatnonzero(edges == 1)
         stops = np.flatnonzero(edges == -1)

@@ -43,6 +43,7 @@ import heapq
 import math
 import numbers
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from klfd.alignment import MultiSequenceAlignment
@@ -270,7 +271,8 @@ def cluster_keyframes(
 
     sources, targets = alignment_edges(alignment)
     if distance_threshold is not None:
-        keep = np.linalg.norm(nodes[sources] - nodes[targets], axis=1) <= distance_threshold
+        positions = cast(np.ndarray, nodes)  # checked above: sequences given with a threshold
+        keep = np.linalg.norm(positions[sources] - positions[targets], axis=1) <= distance_threshold
         sources, targets = sources[keep], targets[keep]
     node_count = int(offsets[-1])
     _, labels = undirected_components(node_count, sources, targets)

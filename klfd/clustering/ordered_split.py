@@ -47,10 +47,10 @@ def _split_members(members: np.ndarray, nodes: np.ndarray, offsets: np.ndarray, 
     keyframes = {int(s): np.sort(members[members[:, 0] == s, 1]) for s in sequences}
     points = {s: nodes[offsets[s] + k] for s, k in keyframes.items()}
     m = max(len(k) for k in keyframes.values())
-    best = None
+    best: tuple[float, dict[int, np.ndarray]] | None = None
     for start in (s for s in keyframes if len(keyframes[s]) == m):
         centres = points[start]
-        slots = {}
+        slots: dict[int, np.ndarray] = {}
         for _ in range(max_rounds):
             new_slots = {s: ordered_assignment(squared_distances(p, centres), True)[0] for s, p in points.items()}
             if slots and all(np.array_equal(slots[s], new_slots[s]) for s in points):
@@ -65,7 +65,7 @@ def _split_members(members: np.ndarray, nodes: np.ndarray, offsets: np.ndarray, 
         cost = sum(float(squared_distances(p, centres)[np.arange(len(p)), slots[s]].sum()) for s, p in points.items())
         if best is None or cost < best[0]:
             best = (cost, slots)
-    slots = best[1]
+    slots = best[1]  # type: ignore[index]  # m >= 1 sequence has m keyframes
     parts = []
     for j in range(m):
         rows = [(s, int(k[slots[s] == j][0])) for s, k in keyframes.items() if np.any(slots[s] == j)]

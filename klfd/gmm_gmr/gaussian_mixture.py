@@ -204,10 +204,10 @@ def kmeans_labels(data: np.ndarray, n_components: int, seed: int, max_iter: int 
             break
         labels = new_labels
         counts = np.bincount(labels, minlength=n_components)
-        for k in np.flatnonzero(counts == 0):
+        for empty in np.flatnonzero(counts == 0):
             own = squared_distances(centres)[labels, columns]
             own[counts[labels] <= 1] = -1.0  # never empty another cluster
-            labels[int(own.argmax())] = k
+            labels[int(own.argmax())] = empty
             counts = np.bincount(labels, minlength=n_components)
         one_hot = np.zeros((n_components, n_samples))
         one_hot[labels, columns] = 1.0

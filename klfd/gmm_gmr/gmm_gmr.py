@@ -196,7 +196,11 @@ class GMMGMR:
         EM's mean log-likelihood per sample (nats), initial and per iteration.
     """
 
-    def __init__(self, n_components: int = DEFAULT_OPTIONS["n_components"], **options) -> None:
+    def __init__(
+        self,
+        n_components: int = DEFAULT_OPTIONS["n_components"],  # type: ignore[assignment]
+        **options,
+    ) -> None:
         self.options = checked_options({"n_components": n_components, **options})
         self._fitted: dict | None = None
 
@@ -303,8 +307,8 @@ class GMMGMR:
         if start is not None:
             x[:, start : start + 4] = quaternion.normalize(x[:, start : start + 4])
         edge = 2 if t.size >= 3 else 1
-        velocity = np.gradient(x, t, axis=0, edge_order=edge)
-        acceleration = np.gradient(velocity, t, axis=0, edge_order=edge)
+        velocity = np.gradient(x, t, axis=0, edge_order=edge)  # type: ignore[call-overload]
+        acceleration = np.gradient(velocity, t, axis=0, edge_order=edge)  # type: ignore[call-overload]
         return Trajectory(t=t, x=x, velocity=velocity, acceleration=acceleration, covariance=covariance)
 
     # -- files ---------------------------------------------------------------

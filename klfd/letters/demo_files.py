@@ -58,7 +58,7 @@ def _drag_samples(points, where: str) -> np.ndarray:
     """(n, 3) [t, x, y] of one drag with non-increasing times merged."""
     if not isinstance(points, list) or not points:
         raise UserError(f"{where}.points: expected a non-empty list of [t, x, y]")
-    rows = []
+    rows: list[list[float]] = []
     for k, point in enumerate(points):
         if not isinstance(point, list) or len(point) != 3:
             raise UserError(f"{where}.points[{k}]: expected [t, x, y], got {point!r}")
@@ -100,7 +100,9 @@ def document_to_demonstration(document, source: str = "demonstration") -> tuple[
     events = document.get("events")
     if not isinstance(events, list):
         raise UserError(f"{source}: field 'events' must be a list")
-    parts, marks, n_clicks, n_drags = [], [], 0, 0
+    parts: list[np.ndarray] = []
+    marks: list[np.ndarray] = []
+    n_clicks, n_drags = 0, 0
     for i, event in enumerate(events):
         where = f"{source}: events[{i}]"
         if not isinstance(event, dict) or event.get("kind") not in ("click", "drag"):

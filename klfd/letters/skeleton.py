@@ -113,7 +113,7 @@ def depth_first_path(skeleton: np.ndarray, start: tuple[int, int]) -> np.ndarray
     labels, _ = ndimage.label(skeleton, structure=np.ones((3, 3)))
     unexplored = int(np.count_nonzero(labels == labels[start])) - 1
     path = [start]
-    stack = [[start, 0]]  # pixel, index of the next neighbour to try
+    stack: list[list] = [[start, 0]]  # pixel, index of the next neighbour to try
     while stack and unexplored:
         frame = stack[-1]
         (row, col), k = frame

@@ -124,7 +124,7 @@ def drawing_plan(letter: str) -> list[tuple[Line | Arc, bool]]:
     nearest = int(np.argmin(np.linalg.norm(dense - start, axis=1)))
     if isinstance(first, Arc):
         angle = first.start_deg + (first.end_deg - first.start_deg) * nearest / (len(dense) - 1)
-        trimmed = Arc(first.center, first.radii, angle, first.end_deg)
+        trimmed: Arc | Line = Arc(first.center, first.radii, angle, first.end_deg)
     else:
         trimmed = Line(tuple(dense[nearest]), first.end)
     plan = [(trimmed, first_drag)] + strokes[1:]
