@@ -13,7 +13,9 @@ stage (paper §4, §5.2.2, §6).
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
 and recovered or interrupted ones only where the manifest marks them usable;
 a missing, truncated or corrupt file is skipped with a warning naming it.
-Fewer than two usable demonstrations is an error.
+Fewer than two usable demonstrations is an error. A LeRobot v3 dataset
+(``klfd learn DATASET --out DIR``) is read by ``recorder.datasets.lerobot_reader``
+into the same demonstrations (:func:`read_dataset_usable`); the results go to DIR.
 
 Preprocessing (§5.2.2): the reader gives the tool pose in the goal object's
 frame; ``klfd.learn_stages`` applies the Gaussian filter (``cutoff_hz``, 2 Hz)
@@ -126,12 +128,29 @@ def read_usable(directory: Path):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recorded = read_session(directory)
-    skipped = [str(w.message) for w in caught]
+    return _at_least_two(directory, recorded, [str(w.message) for w in caught])
+
+
+def _at_least_two(source: Path, recorded, skipped: list[str]):
     recorded = sorted(recorded, key=lambda r: r.index)
     if len(recorded) < 2:
         detail = f"; skipped: {'; '.join(skipped)}" if skipped else ""
-        raise UserError(f"{directory}: {len(recorded)} usable demonstration(s), at least two are needed{detail}")
+        raise UserError(f"{source}: {len(recorded)} usable demonstration(s), at least two are needed{detail}")
     return recorded, skipped
+
+
+def read_dataset_usable(dataset: Path, pose_column: str, pose_start: int = 0, object_column: str | None = None):
+    """The episodes of a LeRobot v3 dataset as demonstrations
+    (``recorder.datasets.lerobot_reader``) and the warnings about skipped ones."""
+    from recorder.datasets.lerobot_reader import read_lerobot
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            recorded = read_lerobot(dataset, pose_column, pose_start, object_column)
+        except ValueError as error:
+            raise UserError(str(error)) from None
+    return _at_least_two(dataset, recorded, [str(w.message) for w in caught])
 
 
 def fit_baseline(stages, settings: LearnSettings):
@@ -149,9 +168,11 @@ def fit_baseline(stages, settings: LearnSettings):
                   quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
-def learn_session(directory, settings: LearnSettings | None = None, recording=None) -> LearnResult:
+def learn_session(directory, settings: LearnSettings | None = None, recording=None, demonstrations=None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
-    models and the learning recording (module docstring). The recording is
+    models and the learning recording (module docstring); ``demonstrations``:
+    (used, skipped) read elsewhere (a dataset's, :func:`read_dataset_usable`)
+    instead of ``directory``'s recordings, the results still go to ``directory``. The recording is
     written by a second process (``workstation.learning_recording``), so
     importing rerun and logging overlap reading and learning; ``recording``
     is one already started (``klfd learn`` starts it before its imports),
@@ -165,7 +186,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
 
         recording = RecordingProcess()
     try:
-        return _learn(Path(directory), settings, recording)
+        return _learn(Path(directory), settings, recording, demonstrations)
     except BaseException:
         if recording is not None:
             recording.cancel()
@@ -173,7 +194,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
         raise
 
 
-def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
+def _learn(directory: Path, settings: LearnSettings, recording, demonstrations=None) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
@@ -182,7 +203,7 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
 
     result = LearnResult(directory=directory)
     clock = time.perf_counter()
-    result.used, result.skipped = read_usable(directory)
+    result.used, result.skipped = read_usable(directory) if demonstrations is None else demonstrations
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:

@@ -10,6 +10,10 @@ them), filters at 2 Hz in the object frame, and writes DIR/model/klfd.spd.json,
 DIR/model/gmm_gmr.json (trajectory sessions), DIR/learn.rrd with its
 blueprints (learn.rbl and one learn.<view>.rbl per view). Prints the
 demonstrations used, keyframes per demonstration, clusters and time taken.
+
+DIR may also be a LeRobot v3 dataset (``klfd export``'s, or one recorded
+elsewhere): its episodes become the demonstrations (``--pose-column``,
+``--pose-start``, ``--object-column``) and the results go to ``--out``.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ EXAMPLES = """examples:
   klfd learn runs/place --threshold 0.01            # coarser keyframes (weighted metres)
   klfd learn runs/pour --no-recording               # models only
   klfd view runs/scoop/learn.rrd --web              # then look at every stage
+  klfd learn runs/scoop-lerobot --out runs/from-dataset   # DIR a LeRobot v3 dataset (klfd export)
 
 parameters (robot states [px py pz qx qy qz qw] in the object frame): the
 robot preset of workstation/presets.py; --threshold 0.005 weighted units is
@@ -63,6 +68,50 @@ def configure(parser) -> None:
     parser.add_argument("--seed", type=int, default=LearnSettings.gmm_seed,
                         help=f"seed of the GMM initialisation (default {LearnSettings.gmm_seed})")
     parser.add_argument("--no-recording", action="store_true", help="do not write learn.rrd")
+    _configure_dataset_input(parser)
+
+
+# --- a LeRobot v3 dataset as input (recorder.datasets.lerobot_reader) -------------------------------
+
+def _configure_dataset_input(parser) -> None:
+    from recorder.datasets.lerobot_reader import DEFAULT_POSE_COLUMN
+
+    group = parser.add_argument_group("when DIR is a LeRobot v3 dataset (it has meta/info.json)")
+    group.add_argument("--out", default=None, help="directory for the models and learn.rrd (required for a dataset)")
+    group.add_argument("--pose-column", default=DEFAULT_POSE_COLUMN,
+                       help=f"frame column holding the tool pose [px py pz qx qy qz qw] (default {DEFAULT_POSE_COLUMN})")
+    group.add_argument("--pose-start", type=int, default=0,
+                       help="index of px within that column (default 0; e.g. 7 for klfd's observation.state)")
+    group.add_argument("--object-column", default=None,
+                       help="frame column with the object's pose in the same frame; the poses are then expressed in "
+                            "the object's pose at each episode's first frame (default: poses already in the object frame)")
+
+
+def _dataset_demonstrations(args):
+    """(directory for the results, demonstrations read from the dataset) or
+    (args.directory, None) for a recorded session."""
+    from pathlib import Path
+
+    from klfd.errors import UserError
+    from recorder.datasets.lerobot_reader import is_lerobot_dataset
+    from workstation.learn_session import read_dataset_usable
+
+    dataset = Path(args.directory)
+    if not is_lerobot_dataset(dataset):
+        if args.out is not None:
+            raise UserError(f"--out: only for a LeRobot dataset; {dataset} has no meta/info.json "
+                            "(a session's results go into the session)")
+        return args.directory, None
+    if args.out is None:
+        raise UserError(f"{dataset}: a LeRobot dataset; give --out DIR for the models and learn.rrd")
+    out = Path(args.out)
+    if out.resolve() == dataset.resolve():
+        raise UserError(f"--out {out}: the dataset itself; give another directory")
+    demonstrations = read_dataset_usable(dataset, args.pose_column, args.pose_start, args.object_column)
+    out.mkdir(parents=True, exist_ok=True)
+    return out, demonstrations
+
+# -----------------------------------------------------------------------------------------------------
 
 
 def run(args) -> int:
@@ -85,7 +134,9 @@ def run(args) -> int:
                                  write_recording=not args.no_recording)
     except ValueError as error:  # the only field LearnSettings itself checks
         raise UserError(f"--gmm-components: {error}") from None
-    result = learn_session(args.directory, settings, recording=getattr(args, "early_start", None))
+    directory, demonstrations = _dataset_demonstrations(args)
+    result = learn_session(directory, settings, recording=getattr(args, "early_start", None),
+                           demonstrations=demonstrations)
     for line in result.skipped:
         print(f"klfd learn: warning: {line}", file=sys.stderr)
     for line in result.notes:
