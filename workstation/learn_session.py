@@ -117,8 +117,9 @@ class LearnResult:
         return lines
 
 
-def read_usable(directory: Path):
-    """Usable demonstrations of a session and the warnings about skipped files."""
+def read_usable(directory: Path, minimum: int = 2):
+    """Usable demonstrations of a session and the warnings about skipped
+    files; fewer than ``minimum`` is an error (learning needs two)."""
     from recorder.files.session_reader import read_session
 
     if not directory.is_dir():
@@ -128,14 +129,15 @@ def read_usable(directory: Path):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recorded = read_session(directory)
-    return _at_least_two(directory, recorded, [str(w.message) for w in caught])
+    return _at_least(directory, recorded, [str(w.message) for w in caught], minimum)
 
 
-def _at_least_two(source: Path, recorded, skipped: list[str]):
+def _at_least(source: Path, recorded, skipped: list[str], minimum: int = 2):
     recorded = sorted(recorded, key=lambda r: r.index)
-    if len(recorded) < 2:
+    if len(recorded) < minimum:
         detail = f"; skipped: {'; '.join(skipped)}" if skipped else ""
-        raise UserError(f"{source}: {len(recorded)} usable demonstration(s), at least two are needed{detail}")
+        needed = {1: "at least one is needed", 2: "at least two are needed"}.get(minimum, f"at least {minimum} are needed")
+        raise UserError(f"{source}: {len(recorded)} usable demonstration(s), {needed}{detail}")
     return recorded, skipped
 
 
@@ -150,7 +152,7 @@ def read_dataset_usable(dataset: Path, pose_column: str, pose_start: int = 0, ob
             recorded = read_lerobot(dataset, pose_column, pose_start, object_column)
         except ValueError as error:
             raise UserError(str(error)) from None
-    return _at_least_two(dataset, recorded, [str(w.message) for w in caught])
+    return _at_least(dataset, recorded, [str(w.message) for w in caught])
 
 
 def fit_baseline(stages, settings: LearnSettings):

@@ -21,13 +21,14 @@ State and action (both float64, 14 values):
 
 from __future__ import annotations
 
+import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from recorder.files.record_names import URDF_ATTACHMENT
+from recorder.files.record_names import FACTS_METADATA, URDF_ATTACHMENT
 
 POSE_NAMES = ("px", "py", "pz", "qx", "qy", "qz", "qw")
 """Entries of a pose: position (m) and unit quaternion x-y-z-w."""
@@ -54,7 +55,10 @@ class EpisodeFrames:
     ``tool_pose_object``, ``tool_pose_base``, ``object_pose_base`` (n, 7);
     ``beans`` (n, 2) int64 beans in the spoon and in the cup; ``bean_grams``
     (n, 2) g; ``keyframe`` (n,) bool (a keyframe mark); ``segment`` (n,)
-    bool (inside a hybrid demonstration's trajectory segment).
+    bool (inside a hybrid demonstration's trajectory segment);
+    ``joint_velocities`` (n, 7) rad/s. ``world_config``: the recording's
+    world settings (``recorder.world.world_config.WorldConfig`` fields),
+    ``release_sample``: the sample the place skill's block was let go (None).
     """
 
     source: Path
@@ -73,6 +77,9 @@ class EpisodeFrames:
     bean_grams: np.ndarray
     keyframe: np.ndarray
     segment: np.ndarray
+    joint_velocities: np.ndarray
+    world_config: dict
+    release_sample: int | None = None
 
     @property
     def n_frames(self) -> int:
@@ -153,7 +160,9 @@ def episode_frames(recorded) -> EpisodeFrames:
     grams = _held(recorded.times, recorded.bean_times,
                   np.stack([recorded.grams_in_spoon, recorded.grams_in_cup], axis=1).astype(np.float64))
     keyframe, segment = _marks(n, recorded.keyframe_samples, recorded.segments)
-    time_step = float(recorded.metadata.get("klfd.demo", {}).get("time_step", 0.0)) or float(np.median(np.diff(recorded.times)))
+    facts = recorded.metadata.get(FACTS_METADATA, {})
+    time_step = float(facts.get("time_step", 0.0)) or float(np.median(np.diff(recorded.times)))
+    release = next((e["sample_index"] for e in recorded.events if e["event"] == "release"), None)
     return EpisodeFrames(
         source=path, index=recorded.index, demo_type=recorded.demo_type, skill=recorded.skill,
         goal_xy=recorded.goal_xy, time_step=time_step, joint_names=_joint_names(recorded),
@@ -161,6 +170,8 @@ def episode_frames(recorded) -> EpisodeFrames:
         tool_pose_object=np.asarray(recorded.tool_pose_object, dtype=np.float64),
         tool_pose_base=np.asarray(base, dtype=np.float64), object_pose_base=object_pose,
         beans=beans, bean_grams=grams, keyframe=keyframe, segment=segment,
+        joint_velocities=np.asarray(recorded.joint_velocities, dtype=np.float64),
+        world_config=json.loads(facts.get("world_config", "{}")), release_sample=release,
     )
 
 

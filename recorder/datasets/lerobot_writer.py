@@ -118,13 +118,36 @@ def _info_features(state_names: list[str], video_shape=None, cameras=(), fps=0) 
     return features
 
 
+def arrow_array(values: np.ndarray, dtype: str):
+    """A flat arrow array of ``values`` (n,) as ``dtype`` ("float64", "float32",
+    "int64", "int32", "bool"), built from its buffer: ``pyarrow.array`` of a numpy
+    array would import pandas (1-2 s, more than the whole export)."""
+    import pyarrow as pa
+
+    if dtype == "bool":
+        bits = np.packbits(np.asarray(values, dtype=bool), bitorder="little")
+        return pa.Array.from_buffers(pa.bool_(), len(values), [None, pa.py_buffer(bits.tobytes())])
+    arrow = {"float64": pa.float64(), "float32": pa.float32(), "int64": pa.int64(), "int32": pa.int32()}[dtype]
+    data = np.ascontiguousarray(values, dtype=np.dtype(dtype))
+    return pa.Array.from_buffers(arrow, len(data), [None, pa.py_buffer(data.tobytes())])
+
+
+def arrow_strings(texts: list[str]):
+    """A flat arrow string array, from its buffers (see :func:`arrow_array`)."""
+    import pyarrow as pa
+
+    encoded = [text.encode() for text in texts]
+    offsets = np.cumsum([0] + [len(b) for b in encoded]).astype(np.int32)
+    return pa.Array.from_buffers(pa.string(), len(texts),
+                                 [None, pa.py_buffer(offsets.tobytes()), pa.py_buffer(b"".join(encoded))])
+
+
 def _column(values: np.ndarray, dtype: str):
     import pyarrow as pa
 
-    arrow = {"float64": pa.float64(), "float32": pa.float32(), "int64": pa.int64(), "bool": pa.bool_()}[dtype]
     if values.ndim == 1:
-        return pa.array(values, type=arrow)
-    return pa.FixedSizeListArray.from_arrays(pa.array(values.reshape(-1), type=arrow), values.shape[1])
+        return arrow_array(values, dtype)
+    return pa.FixedSizeListArray.from_arrays(arrow_array(values.reshape(-1), dtype), values.shape[1])
 
 
 def _stats(values: np.ndarray) -> dict:
@@ -148,7 +171,8 @@ def _write_data(root: Path, columns: dict[str, np.ndarray], features: dict) -> N
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.table({key: _column(values, features[key]["dtype"]) for key, values in columns.items()})
+    table = pa.Table.from_arrays([_column(values, features[key]["dtype"]) for key, values in columns.items()],
+                                 names=list(columns))
     path = root / DATA_PATH.format(chunk_index=0, file_index=0)
     path.parent.mkdir(parents=True)
     pq.write_table(table, path)
@@ -162,35 +186,49 @@ def _write_episodes(root: Path, episodes: list[EpisodeFrames], task: str, fps: i
     ends = np.cumsum(lengths)
     starts = ends - lengths
     n = len(episodes)
-    zeros = pa.array(np.zeros(n, dtype=np.int64))
+    zeros = arrow_array(np.zeros(n, dtype=np.int64), "int64")
     columns = {
-        "episode_index": pa.array(np.arange(n, dtype=np.int64)),
-        "tasks": pa.array([[task]] * n, type=pa.list_(pa.string())),
-        "length": pa.array(lengths),
+        "episode_index": arrow_array(np.arange(n), "int64"),
+        "tasks": pa.ListArray.from_arrays(arrow_array(np.arange(n + 1), "int32"), arrow_strings([task] * n)),
+        "length": arrow_array(lengths, "int64"),
         "data/chunk_index": zeros, "data/file_index": zeros,
-        "dataset_from_index": pa.array(starts), "dataset_to_index": pa.array(ends),
+        "dataset_from_index": arrow_array(starts, "int64"), "dataset_to_index": arrow_array(ends, "int64"),
     }
     for camera in cameras:
         columns[f"videos/{camera}/chunk_index"] = zeros
         columns[f"videos/{camera}/file_index"] = zeros
-        columns[f"videos/{camera}/from_timestamp"] = pa.array(starts / fps, type=pa.float64())
-        columns[f"videos/{camera}/to_timestamp"] = pa.array(ends / fps, type=pa.float64())
+        columns[f"videos/{camera}/from_timestamp"] = arrow_array(starts / fps, "float64")
+        columns[f"videos/{camera}/to_timestamp"] = arrow_array(ends / fps, "float64")
     columns["meta/episodes/chunk_index"] = zeros
     columns["meta/episodes/file_index"] = zeros
-    columns["klfd/demo_type"] = pa.array([e.demo_type for e in episodes], type=pa.string())
-    columns["klfd/source"] = pa.array([e.source.name for e in episodes], type=pa.string())
-    columns["klfd/demo_index"] = pa.array(np.array([e.index for e in episodes], dtype=np.int64))
+    columns["klfd/demo_type"] = arrow_strings([e.demo_type for e in episodes])
+    columns["klfd/source"] = arrow_strings([e.source.name for e in episodes])
+    columns["klfd/demo_index"] = arrow_array(np.array([e.index for e in episodes]), "int64")
     path = root / EPISODES_FILE
     path.parent.mkdir(parents=True)
-    pq.write_table(pa.table(columns), path)
+    pq.write_table(pa.Table.from_arrays(list(columns.values()), names=list(columns)), path)
 
 
 def _write_tasks(root: Path, task: str) -> None:
-    import pandas as pd
+    """LeRobot's tasks frame as pandas writes it: the task strings as the
+    (unnamed) index column ``__index_level_0__``, beside ``task_index``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
-    # LeRobot's tasks frame: the task strings as the (unnamed) index, stored as __index_level_0__
-    pd.DataFrame({"task_index": np.array([0], dtype=np.int64)}, index=pd.Index([task])).to_parquet(
-        root / "meta" / "tasks.parquet")
+    pandas_metadata = {
+        "index_columns": ["__index_level_0__"],
+        "column_indexes": [{"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "object",
+                            "metadata": {"encoding": "UTF-8"}}],
+        "columns": [{"name": "task_index", "field_name": "task_index", "pandas_type": "int64", "numpy_type": "int64",
+                     "metadata": None},
+                    {"name": None, "field_name": "__index_level_0__", "pandas_type": "unicode",
+                     "numpy_type": "object", "metadata": None}],
+        "attributes": {}, "creator": {"library": "pyarrow", "version": pa.__version__},
+    }
+    table = pa.Table.from_arrays([arrow_array(np.array([0]), "int64"), arrow_strings([task])],
+                                 names=["task_index", "__index_level_0__"])
+    table = table.replace_schema_metadata({"pandas": json.dumps(pandas_metadata)})
+    pq.write_table(table, root / "meta" / "tasks.parquet")
 
 
 def write_lerobot(episodes: list[EpisodeFrames], root: Path, video=None) -> LeRobotExport:

@@ -38,6 +38,7 @@ COMMANDS = {
     "letters": "the 2D letters experiment (and collecting mouse demonstrations)",
     "view": "open a .rrd recording with its blueprint",
     "inspect": "summarise a session directory, an MCAP file or a model",
+    "export": "export a session as a LeRobot v3 dataset or a robomimic HDF5 file",
 }
 
 
