@@ -13,9 +13,11 @@ simulated).
 
 Cameras (fixed, base frame, looking at a point 0.15 m above the goal object):
 ``front`` faces the robot across the object from its left, ``side`` looks
-from the robot's right. One MP4 per camera holds all episodes one after the
-other, a frame per dataset frame (``fps`` the dataset's), so episode ``e``
-spans ``[from_timestamp, to_timestamp)`` of the file.
+from the robot's right. One MP4 per camera and episode
+(``videos/<key>/chunk-000/file-<episode>.mp4``, a frame per dataset frame at
+the dataset's fps): each episode starts its own file, so a viewer can
+stream one episode without decoding the others (Rerun 0.41 asks for an
+ffmpeg transcode to start an episode in the middle of a shared file).
 """
 
 from __future__ import annotations
@@ -71,23 +73,23 @@ class CameraVideos:
 
     def write(self, episodes: list[EpisodeFrames], root: Path, video_path: str, fps: int) -> dict:
         """Render every frame of ``episodes`` with every camera, write one MP4
-        per camera under ``root`` (``video_path`` template, chunk 0 file 0)
-        and return LeRobot's image statistics per camera key (per channel,
-        values in [0, 1], shape (3, 1, 1))."""
-        outputs = {}
-        for key in self.keys:
-            path = root / video_path.format(video_key=key, chunk_index=0, file_index=0)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            outputs[key] = _Encoder(path, self.width, self.height, fps, self.crf)
+        per camera and episode under ``root`` (``video_path`` template at
+        :func:`video_file`) and return LeRobot's image statistics per camera
+        key (per channel, values in [0, 1], shape (3, 1, 1))."""
         sums = {key: np.zeros((3, 4)) for key in self.keys}  # per channel: min, max, sum, sum of squares
         for key in self.keys:
             sums[key][:, 0] = np.inf
             sums[key][:, 1] = -np.inf
-        for episode in episodes:
+        for number, episode in enumerate(episodes):
             for key, images in zip(self.keys, self._render(episode)):
                 clock = time.perf_counter()
+                chunk, file = video_file(number)
+                path = root / video_path.format(video_key=key, chunk_index=chunk, file_index=file)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                encoder = _Encoder(path, self.width, self.height, fps, self.crf)
                 for image in images:
-                    outputs[key].add(image)
+                    encoder.add(image)
+                encoder.close()
                 pixels = images.reshape(-1, 3).astype(np.float64) / 255.0
                 s = sums[key]
                 s[:, 0] = np.minimum(s[:, 0], pixels.min(axis=0))
@@ -95,10 +97,6 @@ class CameraVideos:
                 s[:, 2] += pixels.sum(axis=0)
                 s[:, 3] += (pixels ** 2).sum(axis=0)
                 self.seconds_encoding += time.perf_counter() - clock
-        clock = time.perf_counter()
-        for encoder in outputs.values():
-            encoder.close()
-        self.seconds_encoding += time.perf_counter() - clock
         frames = sum(e.n_frames for e in episodes)
         stats = {}
         for key, s in sums.items():
@@ -152,6 +150,12 @@ class CameraVideos:
     def milliseconds_per_frame(self) -> float:
         """Rendering time per camera image (ms)."""
         return 1e3 * self.seconds_rendering / max(self.frames_rendered, 1)
+
+
+def video_file(episode: int, chunks_size: int = 1000) -> tuple[int, int]:
+    """(chunk index, file index) of episode ``episode``'s video: one file per
+    episode, ``chunks_size`` files per chunk."""
+    return episode // chunks_size, episode % chunks_size
 
 
 class _Encoder:

@@ -8,7 +8,7 @@ and ``lerobot/datasets/utils.py``)::
     OUT/meta/tasks.parquet                          the skill's task string, task_index 0
     OUT/meta/episodes/chunk-000/file-000.parquet    one row per episode: length, tasks, data and video offsets
     OUT/data/chunk-000/file-000.parquet             one row per frame, all episodes
-    OUT/videos/observation.images.<camera>/chunk-000/file-000.mp4   with --video
+    OUT/videos/observation.images.<camera>/chunk-000/file-NNN.mp4   with --video: one per episode
 
 One episode per demonstration, in index order; one frame per recorded
 physics step (``recorder.datasets.episode_frames``), so ``fps`` is the
@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from recorder.datasets.camera_frames import video_file
 from recorder.datasets.episode_frames import POSE_NAMES, TASKS, EpisodeFrames, frames_rate
 
 CODEBASE_VERSION = "v3.0"
@@ -194,11 +195,12 @@ def _write_episodes(root: Path, episodes: list[EpisodeFrames], task: str, fps: i
         "data/chunk_index": zeros, "data/file_index": zeros,
         "dataset_from_index": arrow_array(starts, "int64"), "dataset_to_index": arrow_array(ends, "int64"),
     }
-    for camera in cameras:
-        columns[f"videos/{camera}/chunk_index"] = zeros
-        columns[f"videos/{camera}/file_index"] = zeros
-        columns[f"videos/{camera}/from_timestamp"] = arrow_array(starts / fps, "float64")
-        columns[f"videos/{camera}/to_timestamp"] = arrow_array(ends / fps, "float64")
+    files = np.array([video_file(k) for k in range(n)], dtype=np.int64).reshape(n, 2)
+    for camera in cameras:  # one file per episode (recorder.datasets.camera_frames)
+        columns[f"videos/{camera}/chunk_index"] = arrow_array(files[:, 0], "int64")
+        columns[f"videos/{camera}/file_index"] = arrow_array(files[:, 1], "int64")
+        columns[f"videos/{camera}/from_timestamp"] = arrow_array(np.zeros(n), "float64")
+        columns[f"videos/{camera}/to_timestamp"] = arrow_array(lengths / fps, "float64")
     columns["meta/episodes/chunk_index"] = zeros
     columns["meta/episodes/file_index"] = zeros
     columns["klfd/demo_type"] = arrow_strings([e.demo_type for e in episodes])
