@@ -170,11 +170,12 @@ def fit_baseline(stages, settings: LearnSettings):
                   quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
 
 
-def learn_session(directory, settings: LearnSettings | None = None, recording=None, demonstrations=None) -> LearnResult:
+def learn_session(directory, settings: LearnSettings | None = None, recording=None, read=None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
-    models and the learning recording (module docstring); ``demonstrations``:
-    (used, skipped) read elsewhere (a dataset's, :func:`read_dataset_usable`)
-    instead of ``directory``'s recordings, the results still go to ``directory``. The recording is
+    models and the learning recording (module docstring); ``read``: a
+    function returning (used, skipped) read elsewhere (a dataset's,
+    :func:`read_dataset_usable`) instead of ``directory``'s recordings, the
+    results still go to ``directory``. The recording is
     written by a second process (``workstation.learning_recording``), so
     importing rerun and logging overlap reading and learning; ``recording``
     is one already started (``klfd learn`` starts it before its imports),
@@ -188,7 +189,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
 
         recording = RecordingProcess()
     try:
-        return _learn(Path(directory), settings, recording, demonstrations)
+        return _learn(Path(directory), settings, recording, read)
     except BaseException:
         if recording is not None:
             recording.cancel()
@@ -196,7 +197,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
         raise
 
 
-def _learn(directory: Path, settings: LearnSettings, recording, demonstrations=None) -> LearnResult:
+def _learn(directory: Path, settings: LearnSettings, recording, read=None) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
@@ -205,7 +206,7 @@ def _learn(directory: Path, settings: LearnSettings, recording, demonstrations=N
 
     result = LearnResult(directory=directory)
     clock = time.perf_counter()
-    result.used, result.skipped = read_usable(directory) if demonstrations is None else demonstrations
+    result.used, result.skipped = read_usable(directory) if read is None else read()
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:

@@ -107,11 +107,13 @@ class EpisodeFrames:
 
 
 def _joint_names(recorded) -> tuple[str, ...]:
+    """The revolute joints of the recording's URDF, in file order (pybullet's
+    order for the arm's chain), else :data:`DEFAULT_JOINT_NAMES`."""
     urdf = recorded.attachments.get(URDF_ATTACHMENT)
     if urdf:
-        names = re.findall(r"<joint\s+[^>]*?name=\"([^\"]+)\"[^>]*?type=\"revolute\"", bytes(urdf).decode())
-        names += [] if names else re.findall(r"<joint\s+[^>]*?type=\"revolute\"[^>]*?name=\"([^\"]+)\"",
-                                             bytes(urdf).decode())
+        tags = re.findall(r"<joint\s[^>]*>", bytes(urdf).decode())
+        names = [re.search(r'name="([^"]+)"', tag).group(1) for tag in tags
+                 if 'type="revolute"' in tag and 'name="' in tag]
         if len(names) == 7:
             return tuple(names)
     return DEFAULT_JOINT_NAMES

@@ -88,15 +88,38 @@ def _parquet_files(root: Path, folder: str) -> list[Path]:
     return files
 
 
-def _matrix(column, width: int) -> np.ndarray:
-    """(n, width) float64 of a list, fixed-size-list or scalar arrow column."""
+def _numpy(column, name: str) -> np.ndarray:
+    """A null-free numeric or bool arrow column (chunked, or lists of
+    numbers, flattened) as numpy, read from its buffers: ``to_numpy`` would
+    import pandas (1-2 s, more than reading a session)."""
     import pyarrow as pa
 
-    column = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
-    if pa.types.is_list(column.type) or pa.types.is_fixed_size_list(column.type) or pa.types.is_large_list(column.type):
-        values = np.asarray(column.flatten().to_numpy(zero_copy_only=False), dtype=np.float64)
-        return values.reshape(len(column), -1)
-    return np.asarray(column.to_numpy(zero_copy_only=False), dtype=np.float64).reshape(len(column), 1)
+    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    if pa.types.is_list(array.type) or pa.types.is_large_list(array.type) or pa.types.is_fixed_size_list(array.type):
+        array = array.flatten()
+    kind = array.type
+    if array.null_count:
+        raise ValueError(f"column {name!r}: {array.null_count} missing values")
+    if len(array) == 0:
+        return np.zeros(0)
+    buffer = array.buffers()[1]
+    if pa.types.is_boolean(kind):
+        bits = np.unpackbits(np.frombuffer(buffer, dtype=np.uint8), bitorder="little")
+        return bits[array.offset: array.offset + len(array)].astype(bool)
+    if pa.types.is_floating(kind) or pa.types.is_integer(kind):
+        code = "f" if pa.types.is_floating(kind) else ("i" if pa.types.is_signed_integer(kind) else "u")
+        return np.frombuffer(buffer, dtype=np.dtype(f"<{code}{kind.bit_width // 8}"), count=len(array),
+                             offset=array.offset * kind.bit_width // 8)
+    raise ValueError(f"column {name!r}: {kind} values; expected numbers")
+
+
+def _matrix(column, name: str) -> np.ndarray:
+    """(n, k) float64 of a list, fixed-size-list or scalar arrow column of n rows."""
+    rows = len(column)
+    values = _numpy(column, name).astype(np.float64)
+    if rows == 0 or values.size % rows:
+        raise ValueError(f"column {name!r}: {values.size} values in {rows} rows; expected the same count per row")
+    return values.reshape(rows, -1)
 
 
 def _read_columns(files: list[Path], wanted: list[str], optional: list[str], what: dict[str, str]) -> dict:
@@ -105,22 +128,29 @@ def _read_columns(files: list[Path], wanted: list[str], optional: list[str], wha
 
     tables = []
     for path in files:
-        names = pq.read_schema(path).names
+        parquet = pq.ParquetFile(path)  # read_table would import pandas
+        names = parquet.schema_arrow.names
         for column in wanted:
             if column not in names:
                 raise ValueError(f"{path}: no column {column!r} ({what.get(column, 'needed')}); "
                                  f"columns: {', '.join(names)}")
-        tables.append(pq.read_table(path, columns=wanted + [c for c in optional if c in names]))
-    columns = set.intersection(*(set(t.column_names) for t in tables))
-    return {name: pa.chunked_array([t.column(name) for t in tables]) for name in columns}
+        tables.append(parquet.read(columns=wanted + [c for c in optional if c in names]))
+    columns = sorted(set.intersection(*(set(t.column_names) for t in tables)))
+    table = pa.concat_tables([t.select(columns) for t in tables])
+    return {name: table.column(name) for name in columns}
 
 
 def _episode_kinds(root: Path) -> dict[int, str]:
     columns = _read_columns(_parquet_files(root, "meta/episodes"), ["episode_index"], [DEMO_TYPE_COLUMN],
                             {"episode_index": "the episode's index"})
-    indices = columns["episode_index"].to_numpy().astype(np.int64)
-    kinds = columns[DEMO_TYPE_COLUMN].to_pylist() if DEMO_TYPE_COLUMN in columns else ["trajectory"] * len(indices)
+    indices = _numpy(columns["episode_index"], "episode_index").astype(np.int64)
+    kinds = _strings(columns[DEMO_TYPE_COLUMN]) if DEMO_TYPE_COLUMN in columns else ["trajectory"] * len(indices)
     return dict(zip(indices.tolist(), kinds))
+
+
+def _strings(column) -> list[str]:
+    """A string column as Python strings (``to_pylist`` needs no pandas)."""
+    return [str(v) for v in column.to_pylist()]
 
 
 def _runs(marked: np.ndarray) -> list[tuple[int, int]]:
@@ -153,16 +183,24 @@ def read_lerobot(root, pose_column: str = DEFAULT_POSE_COLUMN, pose_start: int =
                              "episode_index": "the frame's episode", "frame_index": "the frame's place in it"})
     if "sample_time_ns" not in columns and "timestamp" not in columns:
         raise ValueError(f"{root / 'data'}: neither 'sample_time_ns' nor 'timestamp' columns; no clock for the frames")
-    episode = columns["episode_index"].to_numpy().astype(np.int64)
-    order = np.lexsort((columns["frame_index"].to_numpy().astype(np.int64), episode))
-    poses = _matrix(columns[pose_column], width)[:, pose_start:pose_start + 7]
-    if "sample_time_ns" in columns:
-        times = columns["sample_time_ns"].to_numpy().astype(np.int64) * 1e-9
-    else:
-        times = np.asarray(columns["timestamp"].to_numpy(), dtype=np.float64)
-    flags = {name: columns[name].to_numpy(zero_copy_only=False).astype(bool) if name in columns
-             else np.zeros(len(episode), dtype=bool) for name in ("keyframe", "segment")}
-    objects = _matrix(columns[object_column], 7)[:, :7] if object_column else None
+    try:
+        episode = _numpy(columns["episode_index"], "episode_index").astype(np.int64)
+        order = np.lexsort((_numpy(columns["frame_index"], "frame_index").astype(np.int64), episode))
+        poses = _matrix(columns[pose_column], pose_column)
+        if "sample_time_ns" in columns:
+            times = _numpy(columns["sample_time_ns"], "sample_time_ns").astype(np.int64) * 1e-9
+        else:
+            times = _numpy(columns["timestamp"], "timestamp").astype(np.float64)
+        flags = {name: _numpy(columns[name], name).astype(bool) if name in columns
+                 else np.zeros(len(episode), dtype=bool) for name in ("keyframe", "segment")}
+        objects = _matrix(columns[object_column], object_column) if object_column else None
+    except ValueError as error:
+        raise ValueError(f"{root / 'data'}: {error}") from None
+    if poses.shape[1] < pose_start + 7 or (objects is not None and objects.shape[1] < 7):
+        raise ValueError(f"{root / 'data'}: {pose_column} has {poses.shape[1]} values per frame; "
+                         f"--pose-start {pose_start} needs 7 from there")
+    poses = poses[:, pose_start:pose_start + 7]
+    objects = objects[:, :7] if objects is not None else None
     out = []
     for index in sorted(set(episode.tolist())):
         rows = order[episode[order] == index]

@@ -53,10 +53,6 @@ class Feature:
     names: tuple[str, ...] | None
     values: object  # EpisodeFrames -> np.ndarray
 
-    @property
-    def shape(self) -> tuple[int, ...]:
-        return (len(self.names),) if self.names else (1,)
-
 
 def _done(e: EpisodeFrames) -> np.ndarray:
     done = np.zeros(e.n_frames, dtype=bool)
@@ -158,7 +154,7 @@ def _stats(values: np.ndarray) -> dict:
             "mean": data.mean(axis=0).tolist(), "std": data.std(axis=0).tolist(), "count": [len(data)]}
 
 
-def _frame_columns(episodes: list[EpisodeFrames], fps: int) -> dict[str, np.ndarray]:
+def _frame_columns(episodes: list[EpisodeFrames]) -> dict[str, np.ndarray]:
     columns = {f.key: np.concatenate([np.asarray(f.values(e)) for e in episodes]) for f in FEATURES}
     columns["timestamp"] = np.concatenate([e.times for e in episodes]).astype(np.float32)
     columns["frame_index"] = np.concatenate([np.arange(e.n_frames, dtype=np.int64) for e in episodes])
@@ -254,7 +250,7 @@ def write_lerobot(episodes: list[EpisodeFrames], root: Path, video=None) -> LeRo
     seconds = {}
     cameras = list(video.keys) if video is not None else []
     features = _info_features(episodes[0].state_names, video.shape if video is not None else None, cameras, fps)
-    columns = _frame_columns(episodes, fps)
+    columns = _frame_columns(episodes)
     (root / "meta").mkdir(parents=True, exist_ok=True)
     _write_data(root, columns, features)
     _write_episodes(root, episodes, task, fps, cameras)

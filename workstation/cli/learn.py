@@ -88,8 +88,8 @@ def _configure_dataset_input(parser) -> None:
 
 
 def _dataset_demonstrations(args):
-    """(directory for the results, demonstrations read from the dataset) or
-    (args.directory, None) for a recorded session."""
+    """(directory for the results, a function reading the dataset's
+    demonstrations) or (args.directory, None) for a recorded session."""
     from pathlib import Path
 
     from klfd.errors import UserError
@@ -107,9 +107,13 @@ def _dataset_demonstrations(args):
     out = Path(args.out)
     if out.resolve() == dataset.resolve():
         raise UserError(f"--out {out}: the dataset itself; give another directory")
-    demonstrations = read_dataset_usable(dataset, args.pose_column, args.pose_start, args.object_column)
-    out.mkdir(parents=True, exist_ok=True)
-    return out, demonstrations
+
+    def read():
+        demonstrations = read_dataset_usable(dataset, args.pose_column, args.pose_start, args.object_column)
+        out.mkdir(parents=True, exist_ok=True)  # once the dataset has been read: a bad one leaves no --out
+        return demonstrations
+
+    return out, read
 
 # -----------------------------------------------------------------------------------------------------
 
@@ -134,9 +138,8 @@ def run(args) -> int:
                                  write_recording=not args.no_recording)
     except ValueError as error:  # the only field LearnSettings itself checks
         raise UserError(f"--gmm-components: {error}") from None
-    directory, demonstrations = _dataset_demonstrations(args)
-    result = learn_session(directory, settings, recording=getattr(args, "early_start", None),
-                           demonstrations=demonstrations)
+    directory, read = _dataset_demonstrations(args)
+    result = learn_session(directory, settings, recording=getattr(args, "early_start", None), read=read)
     for line in result.skipped:
         print(f"klfd learn: warning: {line}", file=sys.stderr)
     for line in result.notes:
