@@ -23,7 +23,7 @@ ffmpeg transcode to start an episode in the middle of a shared file).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +54,6 @@ class CameraVideos:
     seconds_rendering: float = 0.0
     seconds_encoding: float = 0.0
     frames_rendered: int = 0
-    per_camera: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         unknown = [c for c in self.cameras if c not in CAMERAS]

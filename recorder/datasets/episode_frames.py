@@ -185,5 +185,6 @@ def frames_rate(episodes: list[EpisodeFrames]) -> int:
         raise ValueError(f"demonstrations recorded at different rates ({sorted(rates)} Hz); one dataset has one fps")
     rate = rates.pop()
     if abs(rate - round(rate)) > 1e-6:
-        raise ValueError(f"recorded at {rate} Hz (time_step {episodes[0].time_step}); a dataset's fps is a whole number")
+        raise ValueError(f"recorded at {rate} Hz (time_step {episodes[0].time_step}); "
+                         "a dataset's fps is a whole number")
     return int(round(rate))

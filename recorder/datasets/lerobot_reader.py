@@ -178,7 +178,8 @@ def read_lerobot(root, pose_column: str = DEFAULT_POSE_COLUMN, pose_start: int =
                          f"([px, py, pz, qx, qy, qz, qw])")
     kinds = _episode_kinds(root)
     wanted = ["episode_index", "frame_index", pose_column] + ([object_column] if object_column else [])
-    columns = _read_columns(_parquet_files(root, "data"), wanted, ["timestamp", "sample_time_ns", "keyframe", "segment"],
+    optional = ["timestamp", "sample_time_ns", "keyframe", "segment"]
+    columns = _read_columns(_parquet_files(root, "data"), wanted, optional,
                             {pose_column: "--pose-column", object_column: "--object-column",
                              "episode_index": "the frame's episode", "frame_index": "the frame's place in it"})
     if "sample_time_ns" not in columns and "timestamp" not in columns:

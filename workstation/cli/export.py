@@ -75,10 +75,14 @@ def run(args) -> int:
     recorded, skipped = read_usable(Path(args.directory), minimum=1)
     for line in skipped:
         print(f"klfd export: warning: {line}", file=sys.stderr)
-    try:
-        episodes = [episode_frames(r) for r in recorded]
-    except ValueError as error:
-        raise UserError(str(error)) from None
+    episodes = []
+    for r in recorded:
+        try:
+            episodes.append(episode_frames(r))
+        except ValueError as error:  # a channel missing from one file: the others are still exported
+            print(f"klfd export: warning: {error}; skipped", file=sys.stderr)
+    if not episodes:
+        raise UserError(f"{args.directory}: no demonstration could be exported (see the warnings above)")
     if args.format == "lerobot":
         from recorder.datasets.lerobot_writer import write_lerobot
 

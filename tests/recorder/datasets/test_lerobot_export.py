@@ -111,7 +111,8 @@ def test_reading_the_dataset_gives_the_session_readers_demonstrations(session, d
     for r, b in zip(recorded, back):
         assert _same(r.demonstration, b.demonstration), b.path.name
     # the same poses from the base-frame column and the object's pose (to rounding)
-    rebuilt = read_lerobot(dataset, pose_column="observation.tool_pose_base", object_column="observation.object_pose_base")
+    rebuilt = read_lerobot(dataset, pose_column="observation.tool_pose_base",
+                           object_column="observation.object_pose_base")
     for r, b in zip(recorded, rebuilt):
         assert np.allclose(b.tool_pose_object, r.tool_pose_object, atol=1e-12)
     # and from klfd's observation.state, the pose after the 7 joints
@@ -126,7 +127,8 @@ def test_learning_from_the_export_gives_the_sessions_models(session, dataset, tm
     out = tmp_path / "from-dataset"
     assert main(["learn", str(dataset), "--out", str(out), "--no-recording"]) == 0
     printed = capsys.readouterr().out
-    assert "demonstrations used: 4 (episode_000000 TD, episode_000001 TD, episode_000002 KD, episode_000003 HD)" in printed
+    used = "demonstrations used: 4 (episode_000000 TD, episode_000001 TD, episode_000002 KD, episode_000003 HD)"
+    assert used in printed
     models = sorted(p.name for p in (learned / "model").glob("*.json"))
     assert models and models == sorted(p.name for p in (out / "model").glob("*.json"))
     for name in models:
