@@ -219,3 +219,22 @@ def test_video_frames_are_rendered_encoded_and_load(session, tmp_path, capsys):
         found = rerun_episodes(out, tmp_path / "video.rrd")
         for k, r in enumerate(recorded):
             assert found[f"episode_{k}"]["/observation.images.front"] >= len(r.times)
+
+
+def test_a_demonstration_that_cannot_be_exported_is_skipped_with_its_name(session, tmp_path, monkeypatch, capsys):
+    import recorder.datasets.episode_frames as frames
+
+    real = frames.episode_frames
+
+    def missing_channel(recorded):
+        if recorded.path.name == "001.mcap":
+            raise ValueError(f"{recorded.path}: /tool_pose/base is missing at 3 samples")
+        return real(recorded)
+
+    monkeypatch.setattr(frames, "episode_frames", missing_channel)
+    out = tmp_path / "dataset"
+    assert main(["export", str(session), "--format", "lerobot", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "001.mcap" in err and "skipped" in err
+    episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet").to_pylist()
+    assert [e["klfd/source"] for e in episodes] == ["000.mcap", "002.mcap", "003.mcap"]
