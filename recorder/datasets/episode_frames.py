@@ -3,7 +3,8 @@ writes (``docs/datasets.md`` has the feature table).
 
 Frames: one per recorded physics step, i.e. every sample of the recording's
 ``/joint_states`` and ``/tool_pose/object`` (240 Hz for a ``time_step`` of
-1/240 s), so a dataset holds exactly the samples ``klfd learn`` learns from.
+1/240 s), so a dataset holds exactly the samples ``klfd learn`` learns from;
+:func:`at_rate` keeps every k-th of them for a lower rate (``--fps``).
 ``/beans`` is recorded at 60 Hz: each frame carries the latest bean message
 at or before it (zero-order hold). The goal object's frame is static during
 a demonstration (``/tf_static``, the file's ``object_frame`` fact) and is
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +106,25 @@ class EpisodeFrames:
     def state_names(self) -> list[str]:
         return [*self.joint_names, *POSE_NAMES]
 
+    def every(self, step: int) -> EpisodeFrames:
+        """Every ``step``-th frame from the first (a dataset at 1/step of the
+        recording's rate; up to step - 1 final samples are left out). A keyframe mark moves
+        to the nearest kept frame (at most step/2 samples away); a kept frame
+        inside a segment stays marked."""
+        if step == 1:
+            return self
+        keep = np.arange(0, self.n_frames, step)  # a uniform clock: the last sample only if on it
+        keyframe = np.zeros(len(keep), dtype=bool)
+        marked = np.flatnonzero(self.keyframe)
+        if len(marked):
+            nearest = np.abs(keep[None, :] - marked[:, None]).argmin(axis=1)
+            keyframe[nearest] = True
+        arrays = {name: getattr(self, name)[keep] for name in (
+            "sample_time_ns", "joint_positions", "tool_pose_object", "tool_pose_base", "object_pose_base",
+            "beans", "bean_grams", "segment", "joint_velocities")}
+        release = None if self.release_sample is None else int(np.abs(keep - self.release_sample).argmin())
+        return replace(self, time_step=self.time_step * step, keyframe=keyframe, release_sample=release, **arrays)
+
 
 def _joint_names(recorded) -> tuple[str, ...]:
     """The revolute joints of the recording's URDF, in file order (pybullet's
@@ -175,6 +195,18 @@ def episode_frames(recorded) -> EpisodeFrames:
         joint_velocities=np.asarray(recorded.joint_velocities, dtype=np.float64),
         world_config=json.loads(facts.get("world_config", "{}")), release_sample=release,
     )
+
+
+def at_rate(episodes: list[EpisodeFrames], fps: int | None) -> list[EpisodeFrames]:
+    """``episodes`` at ``fps`` frames per second (None: the recording's
+    rate), which must divide the recording's rate (:meth:`EpisodeFrames.every`)."""
+    rate = frames_rate(episodes)
+    if fps is None or fps == rate:
+        return episodes
+    if fps <= 0 or rate % fps:
+        divisors = [d for d in range(1, rate + 1) if rate % d == 0]
+        raise ValueError(f"--fps {fps}: expected a divisor of the recording's {rate} Hz, e.g. {divisors[-4:]}")
+    return [e.every(rate // fps) for e in episodes]
 
 
 def frames_rate(episodes: list[EpisodeFrames]) -> int:

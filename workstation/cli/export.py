@@ -2,7 +2,8 @@
 v3.0 directory or a robomimic HDF5 file, for the policy-learning tools.
 
 One episode (demo) per usable demonstration, one frame per recorded physics
-step (240 fps for the sessions' 1/240 s step); observation.state = the 7
+step (240 fps for the sessions' 1/240 s step; ``--fps`` a divisor of it keeps
+every k-th step); observation.state = the 7
 joint positions and the tool pose in the object frame, action = the next
 frame's state (``recorder.datasets``, the feature table in ``docs/datasets.md``).
 ``--video`` renders camera images of every frame with pybullet's CPU
@@ -18,6 +19,7 @@ HELP = "export a session as a LeRobot v3 dataset or a robomimic HDF5 file"
 EXAMPLES = """examples:
   klfd export runs/scoop --format lerobot --out runs/scoop-lerobot
   klfd export runs/scoop --format lerobot --out runs/scoop-video --video --camera front --camera side
+  klfd export runs/scoop --format lerobot --out runs/scoop-30fps --fps 30 --video   # every 8th step
   klfd export runs/scoop --format robomimic --out runs/scoop.hdf5
   lerobot-doctor check runs/scoop-lerobot --fail-on fail     # check the dataset
   klfd learn runs/scoop-lerobot --out runs/scoop-from-dataset # learn from it again
@@ -30,6 +32,9 @@ def configure(parser) -> None:
     parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
     parser.add_argument("--format", required=True, choices=FORMATS, help="lerobot (a directory) or robomimic (a file)")
     parser.add_argument("--out", required=True, help="the new dataset directory (lerobot) or .hdf5 file (robomimic)")
+    parser.add_argument("--fps", type=int, default=None,
+                        help="frames per second: a divisor of the recording's rate (default: the rate, 240, every "
+                             "recorded step; a lower rate keeps every k-th step and is not what klfd learn learns from)")
     parser.add_argument("--video", action="store_true", help="lerobot: render camera videos of every frame")
     parser.add_argument("--camera", action="append", default=None, choices=("front", "side"),
                         help="lerobot --video: camera to render, repeatable (default front)")
@@ -62,7 +67,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from klfd.errors import UserError
-    from recorder.datasets.episode_frames import episode_frames
+    from recorder.datasets.episode_frames import at_rate, episode_frames
     from recorder.datasets.output_paths import new_directory, new_file, refuse_existing
     from workstation.learn_session import read_usable
 
@@ -83,6 +88,10 @@ def run(args) -> int:
             print(f"klfd export: warning: {error}; skipped", file=sys.stderr)
     if not episodes:
         raise UserError(f"{args.directory}: no demonstration could be exported (see the warnings above)")
+    try:
+        episodes = at_rate(episodes, args.fps)
+    except ValueError as error:
+        raise UserError(str(error)) from None
     if args.format == "lerobot":
         from recorder.datasets.lerobot_writer import write_lerobot
 

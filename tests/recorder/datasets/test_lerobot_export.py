@@ -238,3 +238,25 @@ def test_a_demonstration_that_cannot_be_exported_is_skipped_with_its_name(sessio
     assert "001.mcap" in err and "skipped" in err
     episodes = pq.read_table(out / "meta" / "episodes" / "chunk-000" / "file-000.parquet").to_pylist()
     assert [e["klfd/source"] for e in episodes] == ["000.mcap", "002.mcap", "003.mcap"]
+
+
+def test_a_lower_fps_keeps_every_kth_step_and_moves_keyframes_to_the_nearest(session, tmp_path, capsys):
+    recorded = read_session(session)
+    out = tmp_path / "60fps"
+    assert main(["export", str(session), "--format", "lerobot", "--out", str(out), "--fps", "60"]) == 0
+    info = json.loads((out / "meta" / "info.json").read_text())
+    assert info["fps"] == 60
+    data = pq.read_table(out / "data" / "chunk-000" / "file-000.parquet")
+    episodes = np.array(data.column("episode_index").to_pylist())
+    stamps = np.array(data.column("sample_time_ns").to_pylist())
+    for k, r in enumerate(recorded):
+        kept = stamps[episodes == k]
+        assert np.array_equal(kept, np.rint(r.times[::4] * 1e9).astype(np.int64))
+        assert np.abs(np.diff(kept) - 1e9 / 60).max() <= 1.0  # a uniform clock (to the recorded nanosecond)
+    back = read_lerobot(out)
+    keyframe = recorded[2].demonstration  # the keyframe demonstration: 3 marks, each moved by at most 2 samples
+    assert back[2].demonstration.kind == "KD" and len(back[2].demonstration.t) == len(keyframe.t)
+    assert np.abs(back[2].demonstration.t - keyframe.t).max() <= 2 / 240 + 1e-9
+    _one_line_error(capsys, ["export", str(session), "--format", "lerobot", "--out", str(tmp_path / "x"),
+                             "--fps", "50"], "--fps 50", "divisor", "240")
+    assert not (tmp_path / "x").exists()
