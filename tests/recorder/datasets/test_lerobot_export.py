@@ -153,6 +153,10 @@ def test_bad_input_is_one_line_and_leaves_nothing(session, dataset, tmp_path, ca
                     "not a directory")
     _one_line_error(capsys, ["export", str(session), "--format", "robomimic", "--out", str(tmp_path / "x"), "--video"],
                     "--video", "only for --format lerobot")
+    _one_line_error(capsys, ["export", str(session), "--format", "lerobot", "--out", str(tmp_path / "x"), "--video",
+                             "--video-size", "100x7"], "--video-size 100x7", "multiples of 8")
+    _one_line_error(capsys, ["export", str(session), "--format", "lerobot", "--out", str(tmp_path / "x"),
+                             "--camera", "side"], "only with --video")
     _one_line_error(capsys, ["learn", str(dataset), "--no-recording"], "give --out")
     _one_line_error(capsys, ["learn", str(dataset), "--out", str(tmp_path / "m"), "--pose-column", "observation.nope"],
                     "observation.nope", "--pose-column")
