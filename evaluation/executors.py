@@ -20,6 +20,7 @@ import os
 from typing import Callable, Iterable
 
 from evaluation.trials import TrialResult, TrialSpec, run_trial
+from klfd.errors import ParameterError
 
 
 def default_workers() -> int:
@@ -56,7 +57,7 @@ def run_local(specs: Iterable[TrialSpec], workers: int | None = None, *, progres
     specs = list(specs)
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
-        raise ValueError(f"--workers: expected a positive number, got {workers}")
+        raise ParameterError("workers", f"expected a positive number, got {workers}")
     pairs: list[tuple[int, TrialResult]] = []
     with _progress(len(specs), progress, f"trials ({workers} worker{'s' if workers > 1 else ''})") as bar:
         if workers == 1 or len(specs) <= 1:
@@ -82,7 +83,7 @@ def run_dask(specs: Iterable[TrialSpec], address: str, *, progress: bool = True,
     try:
         client = Client(address, timeout=f"{connect_timeout_s}s")
     except (OSError, TimeoutError) as error:
-        raise OSError(f"--dask {address}: cannot connect to the scheduler ({error})") from None
+        raise OSError(f"cannot connect to the Dask scheduler at {address} ({error})") from None
     pairs: list[tuple[int, TrialResult]] = []
     try:
         client.run(_worker_init)

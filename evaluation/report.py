@@ -20,6 +20,7 @@ import pandas as pd
 
 from klfd.atomic_files import replacing
 from recorder.files.versions import software_versions
+from recorder.world.skills import SKILLS
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source"]
@@ -105,7 +106,7 @@ def format_table(frame: pd.DataFrame, with_paper: bool = True) -> str:
     many trials completed, and the paper's value where it has one.
     """
     table = summary(frame)
-    skills = [s for s in ("scoop", "pour", "place") if s in set(table["skill"])]
+    skills = [s for s in SKILLS if s in set(table["skill"])]
     methods = [m for m in METHOD_LABELS if m in set(table["method"])]
     header = ["method"] + [f"{s} ({'mm' if s == 'place' else 'g'})" for s in skills] + ["tracking error (mm)"]
     lines = []

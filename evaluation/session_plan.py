@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
-from klfd.errors import UserError
+from klfd.errors import ParameterError, UserError
 
 MODEL_FILES = {"klfd": "model/klfd.spd.json", "klfd_paper": "model/klfd_paper.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
@@ -56,7 +56,7 @@ def parse_methods(text: str) -> list[str]:
     names = [name.strip() for name in text.split(",") if name.strip()]
     unknown = [name for name in names if name not in METHODS]
     if unknown or not names:
-        raise UserError(f"--methods: unknown method {', '.join(map(repr, unknown)) or '(none given)'}; "
+        raise ParameterError("methods", f"unknown method {', '.join(map(repr, unknown)) or '(none given)'}; "
                         f"expected a comma-separated list of {', '.join(METHODS)}")
     return [m for m in METHODS if m in names]
 
@@ -165,7 +165,9 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
     if not directory.is_dir():
         raise UserError(f"{directory}: session directory not found")
     if trials < 1 or replays < 1:
-        raise UserError(f"--trials and --replays: expected positive numbers, got {trials} and {replays}")
+        if trials < 1:
+            raise ParameterError("trials", f"expected a positive number, got {trials}")
+        raise ParameterError("replays", f"expected a positive number, got {replays}")
     session = _session_facts(directory)
     skill = session.get("skill")
     if skill not in SKILLS:

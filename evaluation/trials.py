@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-SKILLS = ("scoop", "pour", "place")
+from recorder.world.skills import SKILLS
+
 METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr")
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from klfd.clustering.cluster_methods import check_clustering
+from klfd.clustering.cluster_methods import CLUSTERINGS, check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
 from klfd.demonstration import Demonstration
 from klfd.filtering import PAPER_CUTOFF_HZ
@@ -58,7 +58,9 @@ def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = Fal
 @dataclass(frozen=True)
 class LearningConfig:
     """Parameters of learning (validated on creation; frozen, so a typo cannot
-    add a field).
+    add a field). Each field's metadata holds a one-line ``help``: the
+    workstation's commands offer every field as an option from it
+    (``workstation.config_options``), so a new field needs no other edit.
 
     Attributes
     ----------
@@ -119,23 +121,40 @@ class LearningConfig:
         of §4.3's zeros.
     """
 
-    threshold: float = 0.01
-    weights: tuple[float, ...] | None = None
-    cutoff_hz: float | None = PAPER_CUTOFF_HZ
-    keyframe_speed: float = 0.1
-    min_keyframe_duration: float = 0.05
-    cluster_distance_threshold: float | None = None
-    clustering: str = "connected"
-    quaternion_start: int | None = None
-    covariance_regularization: float = 1e-6
-    reproduction_rate_hz: float = DEFAULT_RATE_HZ
-    learner: str = "paper"
-    alignment_velocity_weight: float = 0.2
-    alignment_samples: int = 200
-    barycenter_iterations: int = 3
-    correspondence_smoothing: float = 2.0
-    mode_gap: float | None = MODE_GAP
-    keyframe_velocities: bool = False
+    threshold: float = field(default=0.01, metadata={
+        "help": "§4.1 conversion error threshold, weighted state units"})
+    weights: tuple[float, ...] | None = field(default=None, metadata={
+        "help": "per-dimension factors of the distance, comma-separated (d numbers), or none for all ones"})
+    cutoff_hz: float | None = field(default=PAPER_CUTOFF_HZ, metadata={
+        "help": "Gaussian filter cut-off, Hz, or none for no smoothing"})
+    keyframe_speed: float = field(default=0.1, metadata={
+        "help": "weighted state units per second between keyframes no trajectory times (§4.3)"})
+    min_keyframe_duration: float = field(default=0.05, metadata={
+        "help": "seconds, the shortest such interval"})
+    cluster_distance_threshold: float | None = field(default=None, metadata={
+        "help": "split clusters whose keyframes are farther apart, weighted units (§4.2.1), or none"})
+    clustering: str = field(default="connected", metadata={
+        "help": "how keyframes become clusters: connected (§4.2) or a §4.2.1 alternative", "choices": CLUSTERINGS})
+    quaternion_start: int | None = field(default=None, metadata={
+        "help": "column of the x-y-z-w quaternion in the state, or none"})
+    covariance_regularization: float = field(default=1e-6, metadata={
+        "help": "added to each cluster covariance's diagonal, state units squared"})
+    reproduction_rate_hz: float = field(default=DEFAULT_RATE_HZ, metadata={
+        "help": "sample rate of a reproduction, Hz"})
+    learner: str = field(default="paper", metadata={
+        "help": "paper (§4.1-§4.3 as published) or aligned (joint keyframes after a dense alignment)", "choices": LEARNERS})
+    alignment_velocity_weight: float = field(default=0.2, metadata={
+        "help": "aligned: seconds, weight of the velocity features of the dense alignment"})
+    alignment_samples: int = field(default=200, metadata={
+        "help": "aligned: at most this many samples per demonstration in the dense alignment"})
+    barycenter_iterations: int = field(default=3, metadata={
+        "help": "aligned: DTW barycenter averaging updates"})
+    correspondence_smoothing: float = field(default=2.0, metadata={
+        "help": "aligned: sigma of the corresponding times, in average points"})
+    mode_gap: float | None = field(default=MODE_GAP, metadata={
+        "help": "aligned: cost ratio that separates modes of demonstrations, or none for one mode"})
+    keyframe_velocities: bool = field(default=False, metadata={
+        "help": "estimate velocities at keyframe-only clusters instead of §4.3's zeros"})
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731

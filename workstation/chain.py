@@ -1,18 +1,20 @@
 """The chain ``klfd run`` executes, stage by stage, resumably.
 
-Stages, in order (each one command of the ``klfd`` tool, run in this
-process with the arguments of the chosen profile)::
+Each stage is a call of a stage function (``workstation.stages``) with a
+configuration built from the chosen profile, run in this process; the
+command that reproduces it (shown as it runs and in the report) is derived
+from the configuration (``workstation.config_options.command_line``)::
 
     teach-scoop   klfd teach sessions/scoop.toml --out DIR/scoop [--beans N]
     teach-pour    klfd teach sessions/pour.toml  --out DIR/pour
     teach-place   klfd teach sessions/place.toml --out DIR/place
     learn-scoop   klfd learn DIR/scoop            (likewise pour, place)
-    evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R [--beans N] --seed S [--map --map-spacing M]
+    evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R --seed S [--beans N] [--map --map-spacing M]
     letters       klfd letters --out DIR/letters --seed S
     report        DIR/report.md and DIR/report.html
 
 Resuming (decision): the ledger (:mod:`workstation.ledger`) records a stage as
-done once its command returned 0. A later run skips done stages whose
+done once its function returned 0. A later run skips done stages whose
 parameters are unchanged. A teaching stage that was interrupted left a
 partial session directory; it is moved aside to ``DIR/<skill>.incomplete-N``
 (recordings are never deleted or overwritten) and the stage runs afresh.
@@ -34,15 +36,19 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from klfd.errors import UserError
+from recorder.world.skills import SKILLS
+from workstation.command_errors import INTERRUPTED, exit_code_of
+from workstation.config_options import command_line
 from workstation.interrupts import ChainInterrupts
 from workstation.kept_copies import move_aside
 from workstation.ledger import Ledger
+from workstation.stages.evaluate_stage import EvaluateConfig, evaluate_main
+from workstation.stages.learn_stage import LearnConfig, learn_main
+from workstation.stages.letters_stage import LettersConfig, letters_main
+from workstation.stages.teach_stage import TeachConfig, teach_main
 
-SKILLS = ("scoop", "pour", "place")
 REPOSITORY = Path(__file__).resolve().parents[1]
 DEFAULT_SESSIONS = REPOSITORY / "sessions"
-INTERRUPTED = 130
-"""Exit code of a ``klfd`` command stopped by Ctrl-C (``workstation.cli.main``)."""
 
 
 @dataclass(frozen=True)
@@ -86,12 +92,24 @@ PROFILES = {
 
 @dataclass(frozen=True)
 class Stage:
-    """One step of the chain: its name, the ``klfd`` arguments, and the
-    session directory it fills (teaching stages only)."""
+    """One step of the chain: its name, the ``klfd`` sub-command it is, the
+    stage function and its configuration, and the session directory it
+    fills (teaching stages only)."""
 
     name: str
-    argv: tuple[str, ...]
+    command: str
+    function: Callable[[object], int]
+    config: object
     session_dir: Path | None = None
+
+    @property
+    def argv(self) -> tuple[str, ...]:
+        """The ``klfd`` arguments that reproduce this stage."""
+        return tuple(command_line(self.command, self.config))
+
+    def run(self, debug: bool = False) -> int:
+        """Call the stage function; its exit code, as the command's (``workstation.command_errors``)."""
+        return exit_code_of(self.command, lambda: self.function(self.config), debug=debug)
 
 
 def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS) -> list[Stage]:
@@ -101,26 +119,19 @@ def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS,
         session_file = sessions_dir / f"{skill}.toml"
         if not session_file.exists():
             raise UserError(f"{session_file}: session file not found (--sessions names the folder)")
-        argv = ["teach", str(session_file), "--out", str(run_dir / skill)] + (["--small"] if profile.small_sessions else [])
-        if profile.teach_beans is not None and skill == "scoop":
-            argv += ["--beans", str(profile.teach_beans)]
-        stages.append(Stage(f"teach-{skill}", tuple(argv), session_dir=run_dir / skill))
+        beans = profile.teach_beans if skill == "scoop" else None
+        config = TeachConfig(session=session_file, out=run_dir / skill, small=profile.small_sessions, beans=beans)
+        stages.append(Stage(f"teach-{skill}", "teach", teach_main, config, session_dir=run_dir / skill))
     for skill in skills:
-        stages.append(Stage(f"learn-{skill}", ("learn", str(run_dir / skill))))
+        stages.append(Stage(f"learn-{skill}", "learn", learn_main, LearnConfig(directory=run_dir / skill)))
     for skill in skills:
-        argv = ["evaluate", str(run_dir / skill), "--trials", str(profile.trials), "--replays", str(profile.replays),
-                "--seed", str(profile.seed)]
-        if profile.evaluate_beans is not None and skill == "scoop":
-            argv += ["--beans", str(profile.evaluate_beans)]
-        if profile.map_spacing_m is not None:
-            argv += ["--map", "--map-spacing", str(profile.map_spacing_m)]
-        stages.append(Stage(f"evaluate-{skill}", tuple(argv)))
-    argv = ["letters", "--out", str(run_dir / "letters"), "--seed", str(profile.seed)]
-    if profile.letters:
-        argv += ["--letters", profile.letters]
-    if profile.letter_demos:
-        argv += ["--demos", str(profile.letter_demos)]
-    stages.append(Stage("letters", tuple(argv)))
+        config = EvaluateConfig(directory=run_dir / skill, trials=profile.trials, replays=profile.replays,
+                                seed=profile.seed, beans=profile.evaluate_beans if skill == "scoop" else None,
+                                map=profile.map_spacing_m is not None, map_spacing=profile.map_spacing_m)
+        stages.append(Stage(f"evaluate-{skill}", "evaluate", evaluate_main, config))
+    config = LettersConfig(out=run_dir / "letters", seed=profile.seed, letters=profile.letters or None,
+                           demos=profile.letter_demos or LettersConfig.demos)
+    stages.append(Stage("letters", "letters", letters_main, config))
     return stages
 
 
@@ -129,11 +140,11 @@ def _move_aside(directory: Path) -> Path | None:
 
 
 def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS,
-              debug: bool = False, *, run_command: Callable[[list[str]], int]) -> dict:
+              debug: bool = False, *, run_stage: Callable[[Stage], int] | None = None) -> dict:
     """Run every stage not yet done; returns the ledger's stage records.
 
-    ``run_command(argv) -> exit code`` runs one ``klfd`` sub-command (the
-    command line passes its own entry point, so the chain does not import it).
+    ``run_stage(stage) -> exit code`` runs one stage (default
+    :meth:`Stage.run`; tests pass stand-ins).
 
     Raises :class:`UserError` naming the stage that failed (completed stages
     stay recorded, so the next run resumes there).
@@ -145,7 +156,7 @@ def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, 
     ledger = Ledger.open(run_dir)
     stages = plan(run_dir, profile, sessions_dir, skills)
     with ChainInterrupts() as interrupts:
-        _run_stages(profile, stages, ledger, interrupts, run_command, debug)
+        _run_stages(profile, stages, ledger, interrupts, run_stage or (lambda stage: stage.run(debug)))
         heading = f"[{len(stages) + 1}/{len(stages) + 1}] report"
         started = time.perf_counter()
         paths = write_report(run_dir, profile, ledger.stages, skills)
@@ -155,8 +166,8 @@ def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, 
     return ledger.stages
 
 
-def _run_stages(profile: Profile, stages, ledger: Ledger, interrupts: ChainInterrupts, run_command,
-                debug: bool) -> None:
+def _run_stages(profile: Profile, stages, ledger: Ledger, interrupts: ChainInterrupts,
+                run_stage: Callable[[Stage], int]) -> None:
     """Every stage not done yet, in order; an interrupt (even one a stage
     swallowed) stops the chain after the stage, which is not marked done."""
     parameters_of = {stage.name: {"argv": list(stage.argv), "profile": asdict(profile)} for stage in stages}
@@ -175,7 +186,7 @@ def _run_stages(profile: Profile, stages, ledger: Ledger, interrupts: ChainInter
         print(f"{heading}: klfd {' '.join(stage.argv)}", file=sys.stderr, flush=True)
         started = time.perf_counter()
         try:
-            code = run_command(list(stage.argv) + (["--debug"] if debug else []))
+            code = run_stage(stage)
         except KeyboardInterrupt:
             code = INTERRUPTED
         seconds = time.perf_counter() - started

@@ -184,7 +184,7 @@ class TeachingDaemon:
         try:
             observer(state, event)
         except Exception as error:  # noqa: BLE001
-            print(f"klfd daemon: warning: observer {observer!r} failed ({error}); removed", file=sys.stderr)
+            print(f"teaching daemon: warning: observer {observer!r} failed ({error}); removed", file=sys.stderr)
             self.observers.remove(observer)
 
     def _run_targets(self, targets, pace: str, cmd: str = "hand") -> dict:
@@ -495,7 +495,7 @@ class TeachingDaemon:
                     try:
                         close()
                     except Exception as error:  # noqa: BLE001
-                        print(f"klfd daemon: warning: observer close failed ({error})", file=sys.stderr)
+                        print(f"teaching daemon: warning: observer close failed ({error})", file=sys.stderr)
             self.world.close()
             self.manifest.save()
             self._lock_file.close()

@@ -34,6 +34,7 @@ import socketserver
 import threading
 from pathlib import Path
 
+from klfd.errors import ParameterError
 from recorder.daemon.loopback import loopback_address
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, ProtocolError, encode_message, error_reply, parse_request
 
@@ -47,16 +48,16 @@ CONTROL_IDLE_SECONDS = 5.0
 
 
 def loopback_host(host: str) -> str:
-    """Return the numeric loopback address for ``host`` or raise ValueError
-    naming the daemon's ``--host`` (``recorder.daemon.loopback``)."""
+    """Return the numeric loopback address for ``host`` or raise
+    :class:`ParameterError` naming ``host`` (``recorder.daemon.loopback``)."""
     numeric = loopback_address(host)
     if numeric is not None:
         return numeric
     try:
         ipaddress.ip_address(host)
     except ValueError:
-        raise ValueError(f"--host {host!r}: the daemon listens on loopback only (127.0.0.1, ::1 or localhost)") from None
-    raise ValueError(f"--host {host}: not a loopback address; the daemon listens on 127.0.0.1 or ::1 only")
+        raise ParameterError("host", f"{host!r}: the daemon listens on loopback only (127.0.0.1, ::1 or localhost)") from None
+    raise ParameterError("host", f"{host} is not a loopback address; the daemon listens on 127.0.0.1 or ::1 only")
 
 
 class _Handler(socketserver.StreamRequestHandler):
@@ -169,14 +170,14 @@ class ControlServer:
         if (port is None) == (socket_path is None):
             raise ValueError("ControlServer: give exactly one of port or socket_path")
         if not (math.isfinite(idle_timeout) and idle_timeout > 0):
-            raise ValueError(f"--idle-timeout: expected seconds > 0, got {idle_timeout}")
+            raise ParameterError("idle_timeout", f"expected seconds > 0, got {idle_timeout}")
         if socket_path is not None:
             path = Path(socket_path)
             if path.exists():
                 if not path.is_socket():
-                    raise ValueError(f"--socket {path}: exists and is not a socket")
+                    raise ParameterError("socket_path", f"{path} exists and is not a socket")
                 if _socket_alive(path):
-                    raise ValueError(f"--socket {path}: another daemon is listening there")
+                    raise ParameterError("socket_path", f"{path}: another daemon is listening there")
                 path.unlink()
             self._server = _UnixServer(str(path), _Handler)
             os.chmod(path, 0o600)

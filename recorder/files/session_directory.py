@@ -92,7 +92,7 @@ def recover_leftovers(directory: Path, manifest: SessionManifest) -> list[Recove
             continue
         final = part.with_name(part.name[: -len(PART_SUFFIX)])
         if final.exists():
-            print(f"klfd daemon: warning: {part} left alone, {final.name} exists", file=sys.stderr)
+            print(f"teaching daemon: warning: {part} left alone, {final.name} exists", file=sys.stderr)
             continue
         result = recover_partial(part, final)
         manifest.upsert(

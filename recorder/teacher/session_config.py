@@ -48,13 +48,13 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from klfd.errors import UserError
+from recorder.world.skills import SKILLS
 
 try:
     import tomllib
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
-SKILLS = ("scoop", "pour", "place")
 DEMO_TYPES = ("trajectory", "keyframe", "hybrid")
 
 

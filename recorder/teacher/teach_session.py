@@ -2,7 +2,7 @@
 
 ::
 
-    SessionConfig ──► daemon (in-process server thread, or a `klfd daemon` subprocess)
+    SessionConfig ──► daemon (in-process server thread, or a ``python -m recorder.daemon`` subprocess)
         for each demonstration of the plan (§5.2.2: 3 locations × 2 demos):
             reset(goal, world seed)                 fresh bowl / spoon load / block
             teacher_script(skill, type, object frame, teacher seed)
@@ -24,7 +24,6 @@ import math
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -115,21 +114,21 @@ def play_script(client: DaemonClient, script, time_step: float, start_facts: dic
     return end_reply
 
 
+DAEMON_PROCESS = "recorder.daemon"
+"""The module a daemon process runs (``python -m recorder.daemon``, :mod:`recorder.daemon.__main__`)."""
+
+
 class _DaemonProcess:
-    """A `klfd daemon` subprocess serving ``out_dir`` on a free loopback port.
+    """A daemon process (``python -m recorder.daemon``) serving ``out_dir``
+    on a free loopback port; ``attach``: its ``--attach MODULE:FUNCTION``."""
 
-    ``daemon_command``: the argv that starts the daemon command, given by the
-    application that owns it (this layer does not know the command line),
-    e.g. ``[python, "-m", "workstation.cli.main", "daemon"]``."""
-
-    def __init__(self, daemon_command: Sequence[str], out_dir: Path, session_file: Path, small: bool,
-                 live_recording: bool) -> None:
-        command = [*daemon_command, "--out", str(out_dir), "--session", str(session_file), "--port", "0",
-                   "--pace", "fast"]
+    def __init__(self, out_dir: Path, session_file: Path, small: bool, attach: str | None) -> None:
+        command = [sys.executable, "-m", DAEMON_PROCESS, "--directory", str(out_dir), "--session-file",
+                   str(session_file), "--port", "0", "--pace", "fast"]
         if small:
             command.append("--small")
-        if not live_recording:
-            command.append("--no-rrd")
+        if attach is not None:
+            command += ["--attach", attach]
         address_file = out_dir / "daemon.json"
         if address_file.exists():
             address_file.unlink()
@@ -137,10 +136,10 @@ class _DaemonProcess:
         deadline = time.monotonic() + 120
         while not address_file.exists():
             if self.process.poll() is not None:
-                raise UserError(f"klfd daemon exited: {self.process.stderr.read().decode().strip()[-500:]}")
+                raise UserError(f"daemon process exited: {self.process.stderr.read().decode().strip()[-500:]}")
             if time.monotonic() > deadline:
                 self.process.kill()
-                raise RuntimeError("klfd daemon did not start within 120 s")
+                raise RuntimeError("daemon process did not start within 120 s")
             time.sleep(0.05)
         self.port = int(address_from_directory(out_dir)["port"])
 
@@ -162,21 +161,20 @@ def check_teaching_directory(out_dir: Path, append: bool) -> None:
                         "directory, or --append to add demonstrations taught with the same session settings")
 
 
-def teach_session(config: SessionConfig, out_dir, *, daemon_command: Sequence[str] | None = None,
-                  small: bool = False,
-                  progress: bool = True, attach=None, live_recording: bool = True,
+def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = False,
+                  small: bool = False, progress: bool = True, attach=None, process_attach: str | None = None,
                   append: bool = False) -> TeachSummary:
     """Teach every demonstration of ``config`` into ``out_dir``.
 
-    ``daemon_command``: the argv of the `klfd daemon` command (without its
-    options); when given, the daemon runs as that subprocess (needs
-    ``config.source`` to be the session file) instead of a server thread in
-    this process; it writes its own ``teach.rrd`` unless
-    ``live_recording`` is False. ``attach(daemon)``: called with the
-    in-process daemon before teaching, e.g. to add observers (the live
-    ``teach.rrd``). ``append``: add to a directory that already holds a
-    session with the same facts (default: refuse, naming the directory).
-    Returns a :class:`TeachSummary`.
+    ``daemon_process``: the daemon runs as a process of its own
+    (``python -m recorder.daemon``; needs ``config.source`` to be the
+    session file) instead of a server thread in this process.
+    ``attach(daemon)``: called with the in-process daemon before teaching,
+    e.g. to add observers (the live ``teach.rrd``); ``process_attach``: the
+    same for the daemon process, as the ``"module:function"`` it imports.
+    ``append``: add to a directory that already holds a session with the
+    same facts (default: refuse, naming the directory). Returns a
+    :class:`TeachSummary`.
     """
     from recorder.teacher.teacher import Variation, teacher_script  # noqa: PLC0415
 
@@ -184,9 +182,9 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_command: Sequence[st
     check_teaching_directory(out_dir, append)
     plan = config.demo_plan()
     server = daemon = process = None
-    if daemon_command is not None:
+    if daemon_process:
         out_dir.mkdir(parents=True, exist_ok=True)
-        process = _DaemonProcess(daemon_command, out_dir, Path(config.source), small, live_recording)
+        process = _DaemonProcess(out_dir, Path(config.source), small, process_attach)
         client = DaemonClient(port=process.port)
     else:
         from recorder.daemon.daemon import TeachingDaemon, WorldBuildError  # noqa: PLC0415

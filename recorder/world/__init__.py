@@ -1,5 +1,6 @@
 """The simulated teaching world (paper §5.2), in pybullet.
 
+- :mod:`.skills`: the list of skills every layer reads;
 - :mod:`.world`: ``TeachingWorld``, the gravity-compensated arm, tool, goal
   object and beans stepped together;
 - :mod:`.world_config`: its validated configuration; :mod:`.world_state`: a

@@ -8,8 +8,8 @@ import math
 from dataclasses import dataclass, field
 
 from recorder.world.hand import HandConfig
+from recorder.world.skills import SKILLS
 
-SKILLS = ("scoop", "pour", "place")
 MODES = ("teach", "replay")
 
 

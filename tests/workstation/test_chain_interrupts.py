@@ -1,7 +1,7 @@
 """Ctrl-C stops ``klfd run`` in every window where Python loses it
 (workstation/interrupts.py): inside a finaliser, swallowed by a stage, and when
 the process started with SIGINT ignored. The stages are stand-ins for the
-``klfd`` commands (the real chain runs in tests/workstation/test_pipeline.py); the
+stage functions (the real chain runs in tests/workstation/test_pipeline.py); the
 signal, handler and ledger are real."""
 
 from __future__ import annotations
@@ -32,20 +32,20 @@ class _Finalised:
 
 
 def _stages(first_stage):
-    """A stand-in for the klfd command: ``first_stage`` for the first stage,
-    0 for the others; returns it and the list of the stages run."""
+    """A stand-in for the stage functions: ``first_stage`` for the first
+    stage, 0 for the others; returns it and the list of the stages run."""
     ran = []
 
-    def fake_main(argv):
-        ran.append(argv[0] + " " + argv[1])
+    def fake_run(stage):
+        ran.append(stage.name)
         if len(ran) == 1:
             try:
                 return first_stage()
-            except KeyboardInterrupt:  # as workstation.cli.main does
+            except KeyboardInterrupt:  # as workstation.command_errors does
                 return 130
         return 0
 
-    return fake_main, ran
+    return fake_run, ran
 
 
 def _ledger(run_dir):
@@ -62,7 +62,7 @@ def test_an_interrupt_inside_a_finaliser_stops_the_chain(tmp_path):
     before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the test run itself started in the background
     started = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        run_chain(tmp_path / "run", TINY, run_command=command)
+        run_chain(tmp_path / "run", TINY, run_stage=command)
     assert time.monotonic() - started < 1.5
     assert len(ran) == 1
     assert _ledger(tmp_path / "run")["teach-scoop"] == {
@@ -81,7 +81,7 @@ def test_an_interrupt_a_stage_swallows_still_stops_the_chain(tmp_path):
 
     command, ran = _stages(stage)
     with pytest.raises(KeyboardInterrupt):
-        run_chain(tmp_path / "run", TINY, run_command=command)
+        run_chain(tmp_path / "run", TINY, run_stage=command)
     assert len(ran) == 1
     assert _ledger(tmp_path / "run")["teach-scoop"]["status"] == "failed"
 
@@ -93,13 +93,13 @@ def test_klfd_run_started_with_sigint_ignored_still_stops(tmp_path):
         import signal, sys, time
         from workstation.chain import PROFILES, run_chain
 
-        def stage(argv):
+        def stage(planned):
             print("stage", flush=True)
             time.sleep(30)
             return 0
 
         try:
-            run_chain({str(tmp_path / "run")!r}, PROFILES["tiny"], run_command=stage)
+            run_chain({str(tmp_path / "run")!r}, PROFILES["tiny"], run_stage=stage)
         except KeyboardInterrupt:
             print("interrupted", flush=True)
             sys.exit(130)

@@ -29,7 +29,7 @@ pytestmark = pytest.mark.slow
 
 def _record(session_file: str, out: Path, **changes) -> Path:
     config = dataclasses.replace(load_session(SESSIONS / session_file, small=True), **changes)
-    teach_session(config, out, small=True, progress=False, live_recording=False)
+    teach_session(config, out, small=True, progress=False)
     return out
 
 

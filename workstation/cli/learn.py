@@ -41,55 +41,31 @@ def early_start(argv: list[str]):
 
 
 def configure(parser) -> None:
-    from klfd.learning import LEARNERS
-    from workstation.learn_session import LearnSettings
+    from workstation.config_options import add_options, add_overrides
     from workstation.presets import ROBOT, ROBOT_PAPER, ROBOT_QUATERNION_WEIGHT
+    from workstation.stages.learn_stage import LearnConfig
 
-    parser.add_argument("directory", metavar="DIR", help="session directory (with demos/ and manifest.json)")
-    parser.add_argument("--learner", default=None, choices=LEARNERS,
-                        help="learner of model/klfd.spd.json: aligned (the preset's) or paper; the paper's is always "
-                             "written to model/klfd_paper.spd.json")
-    parser.add_argument("--threshold", type=float, default=None,
-                        help=f"threshold of that learner, weighted units (default {ROBOT.threshold:g} for aligned, "
-                             f"{ROBOT_PAPER.threshold:g} for paper)")
+    add_options(parser, LearnConfig)
+    add_overrides(parser, type(ROBOT), {"aligned": ROBOT, "paper": ROBOT_PAPER}, skip=("learner",))
     parser.add_argument("--quaternion-weight", type=float, default=None,
-                        help=f"weight of each quaternion component against metres (default {ROBOT_QUATERNION_WEIGHT:g})")
-    parser.add_argument("--cutoff-hz", type=float, default=None,
-                        help=f"Gaussian filter cut-off in Hz (default {ROBOT.cutoff_hz:g})")
-    parser.add_argument("--keyframe-speed", type=float, default=None,
-                        help=f"weighted units per second between untimed keyframes (default {ROBOT.keyframe_speed:g})")
-    parser.add_argument("--gmm-components", type=int, default=LearnSettings.gmm_components,
-                        help=f"GMM components (default {LearnSettings.gmm_components})")
-    parser.add_argument("--seed", type=int, default=LearnSettings.gmm_seed,
-                        help=f"seed of the GMM initialisation (default {LearnSettings.gmm_seed})")
-    parser.add_argument("--no-recording", action="store_true", help="do not write learn.rrd")
+                        help=f"weight of each quaternion component against metres: --weights 1,1,1,W,W,W,W "
+                             f"(default {ROBOT_QUATERNION_WEIGHT:g})")
 
 
 def run(args) -> int:
-    import sys
+    from dataclasses import replace
 
     from klfd.errors import UserError
-    from workstation.cli.learning_options import with_options
-    from workstation.learn_session import LearnSettings, learn_session
-    from workstation.presets import ROBOT, ROBOT_PAPER, robot_weights
+    from workstation.config_options import apply_overrides, config_from
+    from workstation.presets import robot_weights
+    from workstation.stages.learn_stage import LearnConfig, learn_main
 
-    weights = None if args.quaternion_weight is None else robot_weights(args.quaternion_weight)
-    learning = with_options(ROBOT_PAPER if args.learner == "paper" else ROBOT, {
-        "--threshold": ("threshold", args.threshold),
-        "--quaternion-weight": ("weights", weights),
-        "--cutoff-hz": ("cutoff_hz", args.cutoff_hz),
-        "--keyframe-speed": ("keyframe_speed", args.keyframe_speed),
-    })
-    try:
-        settings = LearnSettings(learning=learning, gmm_components=args.gmm_components, gmm_seed=args.seed,
-                                 write_recording=not args.no_recording)
-    except ValueError as error:  # the only field LearnSettings itself checks
-        raise UserError(f"--gmm-components: {error}") from None
-    result = learn_session(args.directory, settings, recording=getattr(args, "early_start", None))
-    for line in result.skipped:
-        print(f"klfd learn: warning: {line}", file=sys.stderr)
-    for line in result.notes:
-        print(f"klfd learn: warning: {line}", file=sys.stderr)
-    for line in result.summary_lines():
-        print(line)
-    return 0
+    command = config_from(LearnConfig, args)
+    if args.quaternion_weight is not None:
+        if hasattr(args, "weights"):
+            raise UserError("--quaternion-weight and --weights: give one of them")
+        args.weights = robot_weights(args.quaternion_weight)
+    learning = apply_overrides(command.preset(), args, skip=("learner",))
+    if learning != command.preset():
+        command = replace(command, learning=learning)
+    return learn_main(command, recording=getattr(args, "early_start", None))

@@ -6,9 +6,15 @@ Every sub-command lives in its own module ``workstation.cli.<name>`` exposing
 - ``configure(parser)``: adds its arguments (with an example in the epilog);
 - ``run(args) -> int``: does the work, returns the exit code.
 
-Errors a user can cause are raised as :class:`klfd.errors.UserError` (or
-``ValueError`` / ``OSError``) and printed as one line naming the command, with
-exit code 2; ``--debug`` shows the traceback instead.
+- ``PARAMETER_FLAGS`` (optional): the option of each parameter of a lower
+  layer whose name differs from the option's (``--`` and the name with
+  hyphens otherwise).
+
+A command's work is a function of a configuration (``workstation.stages``);
+``configure`` and ``run`` only build that configuration from the arguments
+(``workstation.config_options``) and call it. Errors a user can cause are
+printed as one line naming the command, with exit code 2
+(``workstation.command_errors``); ``--debug`` shows the traceback instead.
 
 Examples::
 
@@ -25,7 +31,7 @@ import importlib
 import os
 import sys
 
-from klfd.errors import UserError
+from workstation.command_errors import exit_code_of
 
 COMMANDS = {
     "run": "the whole chain on the default sessions, with a report",
@@ -87,16 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         raise
     args.debug = debug
     args.early_start = early
-    try:
-        return int(module.run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"klfd {name}: interrupted", file=sys.stderr)
-        return 130
-    except (UserError, ValueError, OSError) as error:
-        if debug:
-            raise
-        print(f"klfd {name}: {error}", file=sys.stderr)
-        return 2
+    return exit_code_of(name, lambda: module.run(args), debug=debug, flags=getattr(module, "PARAMETER_FLAGS", None))
 
 
 if __name__ == "__main__":

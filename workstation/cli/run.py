@@ -35,13 +35,11 @@ def run(args) -> int:
     from pathlib import Path
 
     from workstation.chain import DEFAULT_SESSIONS, PROFILES, run_chain
-    from workstation.cli.main import main
 
     profile = PROFILES[args.profile]
     if args.seed is not None:
         profile = replace(profile, seed=args.seed)
     out = Path(args.out or f"runs/{profile.name}")
-    run_chain(out, profile, Path(args.sessions) if args.sessions else DEFAULT_SESSIONS, debug=args.debug,
-              run_command=main)
+    run_chain(out, profile, Path(args.sessions) if args.sessions else DEFAULT_SESSIONS, debug=args.debug)
     print(f"klfd run: report at {out / 'report.md'} and {out / 'report.html'}")
     return 0

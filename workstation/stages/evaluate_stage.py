@@ -1,0 +1,160 @@
+"""``klfd evaluate`` as a function: the learned skills and the demonstrations
+replayed in the simulated world and measured (``evaluation``), the table
+printed, the metrics, the goal map and the recording written."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M
+from workstation.config_options import option
+
+EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl", "goal_map/*")
+"""Files ``klfd evaluate`` writes; earlier ones are kept in DIR/earlier/N/ (recorder.files.earlier_results)."""
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    """One session's evaluation (the goal map: ``map`` and its ``map_*`` fields)."""
+
+    directory: Path = option(help="session directory (manifest.json, demos/, model/)", positional=True,
+                             metavar="DIR")
+    trials: int = option(10, always=True, help="trials per learned method")
+    replays: int = option(3, always=True, help="replays of each demonstration at its own location")
+    seed: int = option(0, always=True, help="base seed of every trial's beans")
+    beans: int | None = option(None, help="beans per trial (default: the session's)")
+    map: bool = option(False, help="also run each learned method once at every goal of a grid over the table "
+                                   "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
+    map_spacing: float | None = option(None, metavar="M", help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
+    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr (default: "
+                                            "demos, klfd, and klfd_paper and gmm_gmr when DIR/model/gmm_gmr.json "
+                                            "exists, as 'klfd learn' writes it for trajectory sessions)")
+    workers: int | None = option(None, help="local worker processes (default: cores)")
+    dask: str | None = option(None, metavar="ADDRESS",
+                              help="run trials on the Dask scheduler at ADDRESS instead of local processes")
+    goal: str | None = option(None, metavar="X,Y",
+                              help="held-out goal location in metres (default: from the session manifest)")
+    map_margin: float | None = option(None, metavar="M", help="goal map: how far beyond the teaching goals' hull, "
+                                                              f"metres (default {DEFAULT_MARGIN_M:g})")
+    map_no_turn: bool = option(False, help="goal map: keep every skill as taught (no turn about the goal object "
+                                           "where it is out of reach; evaluation.skill_turn)")
+    no_recording: bool = option(False, help="do not write evaluate.rrd")
+    quiet: bool = option(False, help="no progress bar")
+
+
+def _parse_goal(text):
+    if text is None:
+        return None
+    from klfd.errors import UserError
+
+    try:
+        x, y = (float(part) for part in text.split(","))
+    except ValueError:
+        raise UserError(f"--goal: expected X,Y in metres (e.g. 0.62,-0.25), got {text!r}") from None
+    return (x, y)
+
+
+def evaluate_main(config: EvaluateConfig) -> int:
+    """Evaluate ``config``'s session and print the table; returns the exit
+    code (0 when some trial completed, else 1)."""
+    import time
+
+    from evaluation.executors import run_trials
+    from evaluation.report import format_table, metrics_frame, write_metrics
+    from evaluation.session_plan import default_methods, parse_methods, plan_session
+    from klfd.errors import UserError
+    from recorder.files.earlier_results import describe_kept, keep_earlier
+
+    methods = parse_methods(config.methods) if config.methods else default_methods(config.directory)
+    if config.beans is not None and config.beans < 0:
+        raise UserError(f"--beans: expected a non-negative number, got {config.beans}")
+    started = time.perf_counter()
+    plan = plan_session(config.directory, methods, trials=config.trials, replays=config.replays, n_beans=config.beans,
+                        base_seed=config.seed, goal_xy=_parse_goal(config.goal))
+    print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
+          f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
+    goal_map = _plan_map(config, plan)
+    specs = plan.specs + (goal_map.specs if goal_map else [])
+    results = run_trials(specs, workers=config.workers, dask_address=config.dask, progress=not config.quiet)
+    if goal_map:
+        from evaluation.goal_map import is_map_location
+
+        map_results = [r for r in results if is_map_location(r.row["location"])]
+        results = [r for r in results if not is_map_location(r.row["location"])]
+    frame = metrics_frame([r.row for r in results])
+    kept = describe_kept(plan.directory, keep_earlier(plan.directory, EVALUATE_OUTPUTS))
+    if kept:
+        print(f"klfd evaluate: {kept}", file=sys.stderr)
+    written = list(write_metrics(frame, plan.directory))
+    print(format_table(frame))
+    for _, row in frame[~frame["completed"]].iterrows():
+        print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
+              f"{row['reason']}", file=sys.stderr)
+    timings = [r.timings for r in results if r.timings]
+    if timings:
+        parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
+                 for key in ("wall", "cpu", "world", "ik", "physics", "control")}
+        print("mean seconds per trial: " + ", ".join(f"{k} {v:.2f}" for k, v in parts.items())
+              + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    recorded_map = None
+    if goal_map:
+        recorded_map, paths = _write_map(goal_map, map_results, plan.directory, time.perf_counter() - started)
+        written.extend(paths)
+    if not config.no_recording:
+        from recorder.world.assets import robot_urdf_path
+        from recorder.world.world import WorldConfig
+        from viewer_blueprints.evaluate_log import write_evaluation_recording
+
+        urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
+        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
+                                                  [r.series for r in results], str(urdf), goal_map=recorded_map))
+    print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
+    return 0 if frame["completed"].any() else 1
+
+
+def _plan_map(config, plan):
+    """The goal map's trials (``--map``), one per learned method and goal, or None."""
+    from klfd.errors import UserError
+
+    if not config.map:
+        if config.map_spacing is not None or config.map_margin is not None or config.map_no_turn:
+            raise UserError("--map-spacing, --map-margin and --map-no-turn: only with --map")
+        return None
+    from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M, plan_goal_map, session_teaching_goals
+
+    templates = {}
+    for spec in plan.specs:
+        if spec.method != "demos" and spec.method not in templates:
+            templates[spec.method] = spec
+    if not templates:
+        raise UserError("--map: maps the learned methods; --methods names none of klfd, gmm_gmr")
+    spacing = DEFAULT_SPACING_M if config.map_spacing is None else config.map_spacing
+    margin = DEFAULT_MARGIN_M if config.map_margin is None else config.map_margin
+    goal_map = plan_goal_map(list(templates.values()), session_teaching_goals(plan.directory), plan.held_out_xy,
+                             spacing_m=spacing, margin_m=margin, base_seed=config.seed,
+                             turn_skills=not config.map_no_turn)
+    print(f"klfd evaluate: goal map, {len(goal_map.goals)} goals ({spacing * 100:g} cm grid, teaching goals' hull "
+          f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}"
+          + ("" if config.map_no_turn else ", skills turned about the goal object where out of reach as taught"),
+          file=sys.stderr)
+    return goal_map
+
+
+def _write_map(goal_map, map_results, directory, seconds):
+    """Write DIR/goal_map/ and print its summary; returns (the map for evaluate.rrd, paths written)."""
+    from evaluation.goal_map import goal_map_frame, summary_lines
+    from workstation.goal_map_outputs import write_goal_map_outputs
+
+    frame = goal_map_frame(goal_map, [r.row for r in map_results])
+    summary = summary_lines(frame, goal_map.skill)
+    timings = [r.timings for r in map_results if r.timings]
+    if timings:
+        summary.append("per map trial: " + ", ".join(
+            f"{key} {sum(t.get(key, 0.0) for t in timings) / len(timings):.2f} s" for key in ("wall", "cpu")))
+    for line in summary:
+        print(f"klfd evaluate: goal map: {line}", file=sys.stderr)
+    paths = write_goal_map_outputs(directory, goal_map, frame, summary, seconds)
+    recorded = dict(frame=frame, skill=goal_map.skill, teaching_goals=goal_map.teaching_goals,
+                    held_out_xy=goal_map.held_out_xy, spacing_m=goal_map.spacing_m, summary=summary)
+    return recorded, paths
