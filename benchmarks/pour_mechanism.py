@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 
 from evaluation.session_plan import plan_session  # noqa: E402
 from evaluation.tracking_controller import ComputedTorque, execute  # noqa: E402
-from evaluation.trials import plan_replay  # noqa: E402
+from evaluation.trials import UnreachableReplay, plan_replay  # noqa: E402
 from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 COUNT_HZ = 30.0
@@ -51,10 +51,11 @@ def traced_trial(spec) -> dict:
     world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
                                       seed=spec.seed, mode="replay", **spec.world_options))
     try:
-        replay = plan_replay(world, spec.t, spec.x, settings, q_reference=spec.q_reference)
-        if isinstance(replay, str):
-            raise SystemExit(f"{spec.source}: {replay}")
-        plan, _, _, _, _, joints = replay
+        try:
+            replay = plan_replay(world, spec.t, spec.x, settings, q_reference=spec.q_reference)
+        except UnreachableReplay as error:
+            raise SystemExit(f"{spec.source}: {error}") from None
+        plan, joints = replay.plan, replay.joint_indices
         controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         limits = np.array([pybullet.getJointInfo(world.arm, j, physicsClientId=world.client)[8:10] for j in joints])
         to_object = inverse(world.object_frame)

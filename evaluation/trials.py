@@ -24,11 +24,16 @@ from __future__ import annotations
 import time
 import traceback
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from recorder.world.skills import SKILLS
+
+if TYPE_CHECKING:
+    from evaluation.tracking_controller import JointPlan
 
 METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr")
 
@@ -149,7 +154,31 @@ def resample_poses(t: np.ndarray, x: np.ndarray, rate_hz: float) -> tuple[np.nda
     return grid - grid[0], out
 
 
-def plan_replay(world, t, x, settings: TrialSettings, q_reference=None):
+class UnreachableReplay(Exception):
+    """:func:`plan_replay` cannot plan the poses: the message says which
+    sample is unreachable (one line, with joint and limit)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ReplayPlan:
+    """What :func:`plan_replay` planned.
+
+    plan: the joint motion (``evaluation.tracking_controller.JointPlan``:
+    approach, skill, brake, hold); t_ik (m,) s and x_ik (m, 7) the
+    resampled tool poses in the object frame; targets (m, 7) the same in
+    the base frame; planned_end (3,) m, base frame, the tool position the
+    plan ends at; joint_indices (7,): the arm's joints in the world's URDF.
+    """
+
+    plan: JointPlan
+    t_ik: np.ndarray
+    x_ik: np.ndarray
+    targets: np.ndarray
+    planned_end: np.ndarray
+    joint_indices: Sequence[int]
+
+
+def plan_replay(world, t, x, settings: TrialSettings, q_reference=None) -> ReplayPlan:
     """The joint plan replaying tool poses ``x`` (n, 7), object frame, at
     times ``t`` (n,) s on ``world`` (a ``recorder.world.TeachingWorld``) from
     its joints now: resampled at ``settings.ik_rate_hz``, placed in the base
@@ -162,9 +191,8 @@ def plan_replay(world, t, x, settings: TrialSettings, q_reference=None):
     Only then, since the teacher pushed the last joint past its stop, which
     the replayed arm stops at (``docs/goal-map.md``).
 
-    Returns ``(plan, t_ik, x_ik, targets, planned_end, joint_indices)``
-    (``targets`` (m, 7) base frame, ``planned_end`` (3,) the tool position
-    the plan ends at), or a string saying which sample is unreachable."""
+    Returns a :class:`ReplayPlan`; raises :class:`UnreachableReplay`
+    saying which sample is unreachable."""
     from evaluation.tracking_controller import plan_joint_motion
     from recorder.world.inverse_kinematics import InverseKinematics, place_in_base
 
@@ -183,14 +211,14 @@ def plan_replay(world, t, x, settings: TrialSettings, q_reference=None):
             recorded_branch = ik.solve(targets, first.q, stop_at_unreachable=True, q_reference=reference)
             solution = recorded_branch if recorded_branch.ok else solution
         if not solution.ok:
-            return solution.describe_unreachable(t_ik)
+            raise UnreachableReplay(solution.describe_unreachable(t_ik))
         plan = plan_joint_motion(t_ik, solution.q, targets[:, :3], world.time_step, q_current=first.q,
                                  approach_speed_rad_s=settings.approach_speed_rad_s,
                                  approach_min_s=settings.approach_min_s, brake_s=settings.brake_s,
                                  hold_s=settings.hold_s)
         planned_end = ik.tool_pose(plan.q[-1])[:3]
         joints = ik.joint_indices  # the same URDF as the world's arm
-    return plan, t_ik, x_ik, targets, planned_end, joints
+    return ReplayPlan(plan, t_ik, x_ik, targets, planned_end, joints)
 
 
 def _row(spec: TrialSpec, **values) -> dict:
@@ -217,14 +245,14 @@ def run_trial(spec: TrialSpec) -> TrialResult:
 
 
 def stops_passed(world, replay) -> str:
-    """'' if the joint plan of ``replay`` (:func:`plan_replay`'s tuple) keeps
+    """'' if the joint plan of ``replay`` (a :class:`ReplayPlan`) keeps
     every joint but the last inside its URDF stop, else which joint it plans
     past its stop and by how much. The solver's soft allowance past the stops
     (``recorder.world.inverse_kinematics``) exists for the last joint, which
     the teacher's hand pushes past its stop in every pour; the replayed arm
     stops at the others' stops, so a plan past them is not followed (the
     tool leaves its path while the beans leave, ``docs/goal-map.md``)."""
-    q = replay[0].q
+    q = replay.plan.q
     lower, upper = world.joint_limits()
     below, above = lower - q.min(axis=0), q.max(axis=0) - upper
     past = np.flatnonzero(np.maximum(below, above)[:-1] > STOP_TOLERANCE_RAD)
@@ -259,9 +287,10 @@ def turned_reasons(spec: TrialSpec, turn_deg: float) -> tuple[str, str]:
     except UnreachablePose as error:
         return f"start pose: {error}", ""
     try:
-        replay = plan_replay(world, spec.t, spec.x, spec.settings)
-        if isinstance(replay, str):
-            return replay, ""
+        try:
+            replay = plan_replay(world, spec.t, spec.x, spec.settings)
+        except UnreachableReplay as error:
+            return str(error), ""
         return "", stops_passed(world, replay)
     finally:
         world.close()
@@ -269,9 +298,10 @@ def turned_reasons(spec: TrialSpec, turn_deg: float) -> tuple[str, str]:
 
 def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     """The trial's world with the skill turned by ``turn_deg`` about the goal
-    object (0: as taught) and its replay plan (:func:`plan_replay`), or the
-    one-line reason it is unreachable (the world is then closed). Adds the
-    "world" and "ik" wall seconds to ``timings``."""
+    object (0: as taught) and its replay plan (:func:`plan_replay`); raises
+    :class:`UnreachableReplay` with the one-line reason it is unreachable
+    (the world is then closed). Adds the "world" and "ik" wall seconds to
+    ``timings``."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
@@ -283,18 +313,19 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
                                           **spec.world_options))
     except UnreachablePose as error:
         timings["world"] = timings.get("world", 0.0) + time.perf_counter() - start
-        return f"unreachable{turned}: {error}"
+        raise UnreachableReplay(f"unreachable{turned}: {error}") from None
     timings["world"] = timings.get("world", 0.0) + time.perf_counter() - start
     start = time.perf_counter()
     try:
         replay = plan_replay(world, spec.t, spec.x, spec.settings, q_reference=None if turn_deg else spec.q_reference)
+    except UnreachableReplay as error:
+        timings["ik"] = timings.get("ik", 0.0) + time.perf_counter() - start
+        world.close()
+        raise UnreachableReplay(f"unreachable at goal ({spec.goal_xy[0]:.3f}, {spec.goal_xy[1]:.3f}){turned}: {error}") from None
     except BaseException:
         world.close()
         raise
     timings["ik"] = timings.get("ik", 0.0) + time.perf_counter() - start
-    if isinstance(replay, str):
-        world.close()
-        return f"unreachable at goal ({spec.goal_xy[0]:.3f}, {spec.goal_xy[1]:.3f}){turned}: {replay}"
     return world, replay
 
 
@@ -311,15 +342,34 @@ def _search_turns(spec: TrialSpec, timings: dict) -> tuple[float | None, float |
     return found
 
 
-def _run(spec: TrialSpec) -> TrialResult:
-    # Heavy imports here: the module itself stays importable without pybullet.
-    from evaluation.tracking_controller import ComputedTorque, execute
+class _UnreachableTrial(Exception):
+    """A trial no turn of its skill makes replayable: the reason, and the
+    turn it was last planned at (NaN when no turn was reachable)."""
 
+    def __init__(self, reason: str, turn_deg: float) -> None:
+        super().__init__(reason)
+        self.turn_deg = turn_deg
+
+
+def _turned(spec: TrialSpec, turn_deg: float, timings: dict):
+    """(world, replay, ``turn_deg``) of the skill turned by ``turn_deg``, or :class:`_UnreachableTrial`."""
+    try:
+        world, replay = _world_and_replay(spec, turn_deg, timings)
+    except UnreachableReplay as error:
+        raise _UnreachableTrial(str(error), turn_deg) from None
+    return world, replay, turn_deg
+
+
+def _planned_world(spec: TrialSpec, timings: dict):
+    """(world, replay plan, turn in degrees) of the trial: as taught, or
+    turned about the goal object by ``evaluation.skill_turn``'s rule where
+    ``settings.turn_about_object``; raises :class:`_UnreachableTrial`."""
     settings = spec.settings
-    timings = {}
-    turn_deg = 0.0
-    built = _world_and_replay(spec, turn_deg, timings)
-    if isinstance(built, str) and settings.turn_about_object:
+    try:
+        world, replay = _world_and_replay(spec, 0.0, timings)
+    except UnreachableReplay as unreachable:
+        if not settings.turn_about_object:
+            raise _UnreachableTrial(str(unreachable), 0.0) from None
         from evaluation.skill_turn import describe_turns
         from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
@@ -327,26 +377,34 @@ def _run(spec: TrialSpec) -> TrialResult:
         inside_stops, reachable, tried = _search_turns(spec, timings)
         chosen = reachable if inside_stops is None else inside_stops  # the rule's step 2
         if chosen is None:
-            return TrialResult(_row(spec, reason=f"{built}; {describe_turns(symmetry)} ({tried} turn"
-                                    f"{'' if tried == 1 else 's'}): none reachable", skill_turn_deg=np.nan),
-                               {}, timings)
-        turn_deg = chosen
-        built = _world_and_replay(spec, turn_deg, timings)
-    elif settings.turn_about_object and stops_passed(*built):
+            raise _UnreachableTrial(f"{unreachable}; {describe_turns(symmetry)} ({tried} turn"
+                                    f"{'' if tried == 1 else 's'}): none reachable", np.nan) from None
+        return _turned(spec, chosen, timings)
+    if settings.turn_about_object and stops_passed(world, replay):
         # Reached as taught only through the soft allowance past a stop the
         # replayed arm stops at: the nearest turn inside the stops, if any
         # (evaluation.skill_turn's rule, step 1); else as taught.
         chosen, _, _ = _search_turns(spec, timings)
         if chosen is not None:
-            built[0].close()
-            turn_deg = chosen
-            built = _world_and_replay(spec, turn_deg, timings)
-    if isinstance(built, str):
-        return TrialResult(_row(spec, reason=built, skill_turn_deg=turn_deg), {}, timings)
-    world, replay = built
+            world.close()
+            return _turned(spec, chosen, timings)
+    return world, replay, 0.0
+
+
+def _run(spec: TrialSpec) -> TrialResult:
+    # Heavy imports here: the module itself stays importable without pybullet.
+    from evaluation.tracking_controller import ComputedTorque, execute
+
+    settings = spec.settings
+    timings = {}
+    try:
+        world, replay, turn_deg = _planned_world(spec, timings)
+    except _UnreachableTrial as error:
+        return TrialResult(_row(spec, reason=str(error), skill_turn_deg=error.turn_deg), {}, timings)
     try:
         position, quaternion = world.object_frame
-        plan, t_ik, x_ik, targets, planned_end, joints = replay
+        plan, t_ik, x_ik, targets, joints = replay.plan, replay.t_ik, replay.x_ik, replay.targets, replay.joint_indices
+        planned_end = replay.planned_end
         controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         release_step = None
         if spec.skill == "place":

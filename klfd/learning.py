@@ -22,6 +22,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +34,11 @@ from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
 from klfd.spd import DEFAULT_RATE_HZ, SPD
 from klfd.spd_estimation import estimate_spd
+
+if TYPE_CHECKING:  # for the annotations only; learn_from_prepared imports them where it uses them
+    from klfd.aligned_learning import DenseAlignment
+    from klfd.alignment import MultiSequenceAlignment
+    from klfd.clustering.clustering import Cluster
 
 
 MODE_GAP = 5.2
@@ -248,13 +254,13 @@ class LearningStages:
     demonstrations: list[Demonstration]
     keyframe_sequences: list[KeyframeSequence]
     conversion_traces: list[ConversionTrace]
-    alignment: object
-    clusters: list
+    alignment: MultiSequenceAlignment
+    clusters: list[Cluster]
     cluster_members: list[np.ndarray]
     spd: SPD
-    timings: dict = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
     learner: str = "paper"
-    dense_alignment: object = None
+    dense_alignment: DenseAlignment | None = None
 
 
 def _check_demonstrations(demos) -> list[Demonstration]:

@@ -11,6 +11,7 @@ from evaluation.executors import run_dask, run_local
 from evaluation.nominal_paths import nominal_path
 from evaluation.report import metrics_frame
 from evaluation.trials import TrialSettings, TrialSpec, trial_seed
+from klfd.errors import ParameterError
 
 SETTINGS = TrialSettings(approach_min_s=0.3, hold_s=0.3)
 
@@ -71,9 +72,9 @@ def test_dask_local_cluster_gives_the_same_table(local_results):
 
 
 def test_bad_worker_count_and_unreachable_scheduler_are_reported():
-    with pytest.raises(ValueError, match="--workers"):
+    with pytest.raises(ParameterError, match="^workers: expected a positive number, got 0"):  # its own name
         run_local(_specs()[:1], workers=0, progress=False)
-    with pytest.raises(OSError, match="--dask tcp://127.0.0.1:9"):
+    with pytest.raises(OSError, match="Dask scheduler at tcp://127.0.0.1:9"):
         run_dask(_specs()[:1], "tcp://127.0.0.1:9", progress=False, connect_timeout_s=1.0)
 
 

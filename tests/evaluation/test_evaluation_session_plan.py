@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from evaluation.session_plan import default_methods, parse_methods, plan_session, recorded_path
-from klfd.errors import UserError
+from klfd.errors import ParameterError, UserError
 
 
 
@@ -85,7 +85,7 @@ def test_missing_held_out_goal_is_named(session, tmp_path):
 
 @pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
 def test_bad_counts_and_missing_session_are_named(session, tmp_path):
-    with pytest.raises(UserError, match="--trials"):
+    with pytest.raises(ParameterError, match="^trials: "):
         plan_session(session, ["klfd"], trials=0)
     with pytest.raises(UserError, match="manifest.json"):
         plan_session(tmp_path, ["klfd"])

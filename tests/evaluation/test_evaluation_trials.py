@@ -95,7 +95,7 @@ def test_goal_out_of_the_world_is_a_not_completed_row_not_an_exception():
 def test_a_demonstration_the_solver_cannot_follow_on_its_own_branch_is_planned_on_the_teachers():
     # demo 004 of the pour session (goal (0.64, 0.28)), resampled at 50 Hz with its recorded joints: from
     # the world's start pose the solver's own branch needs joint 2 past its stop at sample 138
-    from evaluation.trials import plan_replay
+    from evaluation.trials import UnreachableReplay, plan_replay
     from recorder.world.inverse_kinematics import SOFT_LIMIT_MARGIN_RAD
     from recorder.world.world import TeachingWorld, WorldConfig
 
@@ -103,11 +103,10 @@ def test_a_demonstration_the_solver_cannot_follow_on_its_own_branch_is_planned_o
     settings = TrialSettings()
     with TeachingWorld(WorldConfig(skill="pour", goal_xy=tuple(data["goal_xy"]), n_beans=0, spoon_load=0,
                                    settle_time=0.0, mode="replay")) as world:
-        alone = plan_replay(world, data["t"], data["x"], settings)
-        assert isinstance(alone, str) and "lbr_iiwa_joint_2" in alone
+        with pytest.raises(UnreachableReplay, match="lbr_iiwa_joint_2"):
+            plan_replay(world, data["t"], data["x"], settings)
         replay = plan_replay(world, data["t"], data["x"], settings, q_reference=data["q"])
-        assert not isinstance(replay, str)
-        plan, _, _, targets, planned_end, _ = replay
+        plan, targets, planned_end = replay.plan, replay.targets, replay.planned_end
         lower, upper = world.joint_limits()
         margin = SOFT_LIMIT_MARGIN_RAD + 1e-9
         assert np.all(plan.q >= lower - margin) and np.all(plan.q <= upper + margin)

@@ -23,17 +23,18 @@ def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
     seconds). Raises ``recorder.daemon.state_machine.CommandRejected`` when the
     world is busy, ValueError when the skill cannot be reached here."""
     from evaluation.tracking_controller import ComputedTorque, execute  # noqa: PLC0415 - pybullet
-    from evaluation.trials import TrialSettings, plan_replay  # noqa: PLC0415
+    from evaluation.trials import TrialSettings, UnreachableReplay, plan_replay  # noqa: PLC0415
 
     settings = TrialSettings()
     trajectory = spd.reproduce()
     with daemon.exclusive_motion("replay") as step:
         world = daemon.world
         before = world.state()
-        replay = plan_replay(world, np.asarray(trajectory.t), np.asarray(trajectory.x), settings)
-        if isinstance(replay, str):
-            raise ValueError(f"replay: the skill is out of reach here ({replay})")
-        plan, t_ik, x_ik, _, _, joints = replay
+        try:
+            replay = plan_replay(world, np.asarray(trajectory.t), np.asarray(trajectory.x), settings)
+        except UnreachableReplay as error:
+            raise ValueError(f"replay: the skill is out of reach here ({error})") from None
+        plan, t_ik, x_ik, joints = replay.plan, replay.t_ik, replay.x_ik, replay.joint_indices
         controller = ComputedTorque(world.client, world.arm, joints, settings.kp, settings.kd)
         release_step = None
         if world.config.skill == "place":
