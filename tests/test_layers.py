@@ -23,6 +23,10 @@ LAYERS = ("ros_packages", "klfd", "recorder", "evaluation", "viewer_blueprints",
 PURE_LAYERS = ("ros_packages", "klfd")
 FORBIDDEN_IN_KLFD = ("pybullet", "rerun", "mcap", "foxglove")
 """Top-level names the pure layers never import (``mcap`` covers every ``mcap*``)."""
+BUILT_MODULE_LOADERS = {"klfd.compiled_dtw": "klfd.<MODULE_PREFIX><hash>, the ahead-of-time DTW kernels it builds"}
+"""Modules that load, by a computed name, a module they build, never one of
+the sources: their partly-known names (``f"klfd.{module_name()}"``) are not
+edges."""
 
 
 def _module_name(path: Path) -> str:
@@ -38,24 +42,78 @@ def _source_files() -> dict[str, Path]:
     return files
 
 
-def _literal_import_module(node: ast.Call) -> str | None:
+def _string_constants(tree: ast.Module) -> dict[str, str]:
+    """Module-level ``NAME = "text"`` assignments (a module named through a constant)."""
+    constants = {}
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+        value = getattr(node, "value", None)
+        if isinstance(value, ast.Constant) and isinstance(value.value, str):
+            constants.update({target.id: value.value for target in targets if isinstance(target, ast.Name)})
+    return constants
+
+
+def _known_text(node, constants: dict[str, str]) -> tuple[str, bool] | None:
+    """(the text of a string expression, whether all of it is known): a
+    literal, a module-level constant, or an f-string's known beginning."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, str):
+        return node.value, True
+    if isinstance(node, ast.Name) and node.id in constants:
+        return constants[node.id], True
+    if isinstance(node, ast.JoinedStr):
+        text = ""
+        for part in node.values:
+            if isinstance(part, ast.Constant):
+                text += str(part.value)
+            elif isinstance(part, ast.FormattedValue) and part.format_spec is None and \
+                    isinstance(part.value, ast.Name) and part.value.id in constants:
+                text += constants[part.value.id]
+            else:
+                return (text, False) if text else None
+        return text, True
+    return None
+
+
+def _named_module(node, constants: dict[str, str]) -> str | None:
+    """The module a string expression names: its text, or ``prefix*`` where
+    only its beginning is known (``f"workstation.cli.{name}"``: any module
+    under ``workstation.cli``)."""
+    known = _known_text(node, constants)
+    if known is None:
+        return None
+    text, complete = known
+    return text if complete else text + "*"
+
+
+def _literal_import_module(node: ast.Call, constants: dict[str, str]) -> str | None:
     function = node.func
     name = function.attr if isinstance(function, ast.Attribute) else getattr(function, "id", None)
     if name != "import_module" or not node.args:
         return None
-    argument = node.args[0]
-    if isinstance(argument, ast.Constant) and isinstance(argument.value, str):
-        return argument.value
-    if isinstance(argument, ast.JoinedStr) and argument.values and isinstance(argument.values[0], ast.Constant):
-        return str(argument.values[0].value).rstrip(".") or None
-    return None
+    return _named_module(node.args[0], constants)
+
+
+def _run_as_module(node: ast.List | ast.Tuple, constants: dict[str, str]) -> list[str]:
+    """Modules a command line in a list names after ``-m`` (``[python, "-m", "pkg.mod", ...]``)."""
+    names = []
+    for flag, argument in zip(node.elts, node.elts[1:]):
+        if isinstance(flag, ast.Constant) and flag.value == "-m":
+            named = _named_module(argument, constants)
+            if named:
+                names.append(named)
+    return names
 
 
 def _imported_names(module: str, path: Path) -> list[tuple[str, int]]:
-    """Every (dotted name, line) the module imports; ``from a import b`` gives ``a.b``."""
+    """Every (dotted name, line) the module imports; ``from a import b`` gives
+    ``a.b``. A module loaded by name (``importlib.import_module``) or run as a
+    module (``-m NAME`` in a list of command-line arguments) counts as
+    imported; a name only partly known ends in ``*``."""
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    tree = ast.parse(path.read_text(), str(path))
+    constants = _string_constants(tree)
     names = []
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names += [(alias.name, node.lineno) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -67,10 +125,24 @@ def _imported_names(module: str, path: Path) -> list[tuple[str, int]]:
             names.append((source, node.lineno))
             names += [(f"{source}.{alias.name}", node.lineno) for alias in node.names if alias.name != "*"]
         elif isinstance(node, ast.Call):
-            literal = _literal_import_module(node)
+            literal = _literal_import_module(node, constants)
             if literal:
                 names.append((literal, node.lineno))
+        elif isinstance(node, (ast.List, ast.Tuple)):
+            names += [(name, node.lineno) for name in _run_as_module(node, constants)]
     return names
+
+
+def _targets(name: str, files: dict[str, Path]) -> list[str]:
+    """The modules of this repository an imported name stands for: the
+    module itself (a package run with ``-m`` runs its ``__main__``), or
+    every module a ``prefix*`` name could be."""
+    if name.endswith("*"):
+        prefix = name[:-1]
+        return sorted(m for m in files if m.startswith(prefix) and m != prefix.rstrip("."))
+    if f"{name}.__main__" in files:
+        return [name, f"{name}.__main__"]
+    return [name] if name in files else []
 
 
 def _import_graph():
@@ -81,9 +153,12 @@ def _import_graph():
     for module, path in files.items():
         for name, line in _imported_names(module, path):
             if name.split(".")[0] in LAYERS:
-                if name in files and name != module:
-                    edges[module].add(name)
-                    lines.setdefault((module, name), line)
+                if name.endswith("*") and module in BUILT_MODULE_LOADERS:
+                    continue
+                for target in _targets(name, files):
+                    if target != module:
+                        edges[module].add(target)
+                        lines.setdefault((module, target), line)
             else:
                 external[module].add((name.split(".")[0], line))
     # ``from a import b`` where b is a name, not a module, leaves only ``a``:
@@ -162,7 +237,37 @@ def test_every_package_module_is_seen():
     _, edges, _, _ = _import_graph()
     assert "workstation.chain" in edges["workstation.cli.run"]  # an import inside a function
     assert "recorder.world.assets" in edges["recorder.world.world"]  # ``from recorder.world import assets``
-    assert "workstation.cli" in edges["workstation.cli.main"]  # ``importlib.import_module(f"workstation.cli.{name}")``
+    assert "workstation.cli.run" in edges["workstation.cli.main"]  # ``importlib.import_module(f"workstation.cli.{name}")``
+    assert "recorder.daemon.__main__" in edges["recorder.teacher.teach_session"]  # ``[python, "-m", DAEMON_PROCESS]``
+
+
+def _names_in(tmp_path, source: str) -> set[str]:
+    path = tmp_path / "probe.py"
+    path.write_text(source)
+    return {name for name, _ in _imported_names("recorder.probe", path)}
+
+
+def test_a_module_named_in_a_string_counts_as_imported(tmp_path):
+    """Run as a module in a subprocess's arguments, or loaded by name through
+    a literal, a constant or an f-string: each is an import of that module."""
+    source = """
+import importlib, subprocess, sys
+PACKAGE = "workstation.cli"
+ENTRY = "workstation.cli.main"
+subprocess.run([sys.executable, "-m", "workstation.cli.main", "daemon"])
+subprocess.Popen((sys.executable, "-m", ENTRY))
+importlib.import_module("viewer_blueprints.teaching_recording")
+importlib.import_module(f"{PACKAGE}.{name}")
+importlib.import_module(f"evaluation.{name}")
+command = ["-m", f"{PACKAGE}.run"]
+"""
+    assert _names_in(tmp_path, source) >= {"workstation.cli.main", "viewer_blueprints.teaching_recording",
+                                           "workstation.cli.*", "evaluation.*", "workstation.cli.run"}
+    assert _names_in(tmp_path, 'print("-m", "x")\nhelp = "python -m workstation.cli.main"\n') == set()
+    files = {"workstation.cli": Path(), "workstation.cli.main": Path(), "workstation.cli.run": Path(),
+             "recorder.daemon": Path(), "recorder.daemon.__main__": Path()}
+    assert _targets("workstation.cli.*", files) == ["workstation.cli.main", "workstation.cli.run"]
+    assert _targets("recorder.daemon", files) == ["recorder.daemon", "recorder.daemon.__main__"]
 
 
 def test_no_module_imports_a_layer_above_its_own():
