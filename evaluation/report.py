@@ -30,9 +30,10 @@ VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "pytho
 VERSION_COLUMNS = list(VERSION_PACKAGES)
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "klfd_paper": "Learned skills (KLfD, paper)",
                  "gmm_gmr": "Learned skills (GMM+GMR)"}
-#: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10.
+#: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10. The paper's
+#: KLfD is its own chain, so its values stand beside ``klfd_paper`` (once; the default learner
+#: ``klfd`` has no published counterpart).
 PAPER_TABLE_1 = {("scoop", "demos"): (38.4, 7.3), ("pour", "demos"): (26.2, 5.8),
-                 ("scoop", "klfd"): (41.5, 2.0), ("pour", "klfd"): (23.0, 1.7),
                  ("scoop", "klfd_paper"): (41.5, 2.0), ("pour", "klfd_paper"): (23.0, 1.7),
                  ("scoop", "gmm_gmr"): (37.8, 1.4), ("pour", "gmm_gmr"): (27.8, 2.3)}
 
@@ -108,7 +109,8 @@ def format_table(frame: pd.DataFrame, with_paper: bool = True) -> str:
     table = summary(frame)
     skills = [s for s in SKILLS if s in set(table["skill"])]
     methods = [m for m in METHOD_LABELS if m in set(table["method"])]
-    header = ["method"] + [f"{s} ({'mm' if s == 'place' else 'g'})" for s in skills] + ["tracking error (mm)"]
+    header = (["method"] + [f"{s} ({'mm' if s == 'place' else 'g'})" for s in skills]
+              + [f"tracking error (mm): {' / '.join(skills)}"])
     lines = []
     for method in methods:
         cells = [METHOD_LABELS[method]]

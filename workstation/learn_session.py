@@ -98,7 +98,9 @@ class LearnResult:
             lines.append(f"skipped: {len(self.skipped)} file(s)")
         lines.append("keyframes per demonstration: " + ", ".join(str(s.n_keyframes) for s in stages.keyframe_sequences))
         spd = stages.spd
-        lines.append(f"SPD ({stages.learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        learner = stages.learner if stages.learner == stages.config.learner else (
+            f"{stages.config.learner} preset, the paper's chain on keyframe-only input")
+        lines.append(f"SPD ({learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
         if self.paper_stages is not None and self.paper_stages is not stages:
             paper = self.paper_stages.spd
             lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")

@@ -100,7 +100,8 @@ def _robot_section(run_dir: Path, skills) -> list:
     frame = pd.concat(frames, ignore_index=True)
     blocks += [("p", "Mean (standard deviation) over completed trials [completed/trials]; grams for scoop and pour, "
                      "millimetres from the target for place; the paper's values beside them (demonstrations: 18 "
-                     "samples, learned skills: 10)."),
+                     "samples, learned skills: 10; the paper's KLfD beside the paper's chain, KLfD, paper); the "
+                     "tracking error is the mean per skill, in the skills' order."),
                ("code", format_table(frame, with_paper=True))]
     failures = frame[~frame["completed"]]
     if len(failures):
@@ -144,8 +145,8 @@ def _letters_section(run_dir: Path) -> list:
                  for letter, row in a.iterrows()]),
                ("p", "(b) KLfD by input type (KD + velocities: keyframe clusters with velocities estimated from their "
                      "neighbours instead of §4.3's zeros):"),
-               ("table", ["letter", "TD", "KD", "HD", "best", "paper TD", "paper KD", "paper HD", "paper best",
-                          "KD + velocities", "paper's best"],
+               ("table", ["letter", "TD", "KD", "HD", "best", "KLfD (paper) TD", "KLfD (paper) KD",
+                          "KLfD (paper) HD", "KLfD (paper) best", "KD + velocities", "best input in the paper"],
                 [[letter] + [fmt(row[c]) for c in ("TD", "KD", "HD", "best")]
                  + [fmt(column(paper_b, letter, c)) for c in ("TD", "KD", "HD", "best")]
                  + [fmt(column(velocities_b, letter, "KD")), PAPER_BEST_INPUT.get(letter, "–")]

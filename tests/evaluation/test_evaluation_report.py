@@ -65,3 +65,12 @@ def test_table_prints_mean_std_per_skill_and_method():
     klfd_line = next(line for line in lines if line.startswith("Learned skills (KLfD)"))
     assert "41.0 (1.0) [3/3]" in klfd_line and "12.0 (–) [1/1]" in klfd_line
     assert "[2/3]" in next(line for line in lines if "GMM+GMR" in line)
+
+
+def test_table_labels_the_tracking_errors_and_shows_the_papers_values_once():
+    rows = _rows() + [dict(row, method="klfd_paper") for row in _rows() if row["method"] == "klfd"]
+    lines = format_table(metrics_frame(rows)).splitlines()
+    assert "tracking error (mm): scoop / place" in lines[0]
+    klfd_line = next(line for line in lines if line.startswith("Learned skills (KLfD)"))
+    paper_line = next(line for line in lines if line.startswith("Learned skills (KLfD, paper)"))
+    assert "paper 41.5 (2.0)" in paper_line and "paper" not in klfd_line.removeprefix("Learned skills (KLfD)")

@@ -239,3 +239,19 @@ def test_bad_parameters_are_named_before_anything_is_read(tmp_path, capsys, opti
     code, _, err = _learn(capsys, tmp_path / "not-even-a-session", option, value)
     assert code == 2 and err.startswith(f"klfd learn: {option}: ") and "expected" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_the_summary_names_each_spd_once_when_keyframe_input_falls_back_to_the_papers_chain(tmp_path):
+    from types import SimpleNamespace
+
+    from workstation.learn_session import LearnResult
+
+    def stages(preset_learner):
+        spd = SimpleNamespace(means=np.zeros((3, 7)), durations=np.ones(2))
+        return SimpleNamespace(keyframe_sequences=[], spd=spd, learner="paper",
+                               config=SimpleNamespace(learner=preset_learner))
+
+    result = LearnResult(tmp_path, stages=stages("aligned"), paper_stages=stages("paper"), gmm_skipped="no trajectories")
+    lines = result.summary_lines()
+    assert sum(line.startswith("SPD (paper)") for line in lines) == 1
+    assert any(line.startswith("SPD (aligned preset, the paper's chain on keyframe-only input)") for line in lines)

@@ -16,7 +16,8 @@ Modules: ``hand_target`` (the pose the page moves), ``hand_driver`` (streams
 it to the daemon at real-time pace and measures the real-time factor),
 ``live_demonstrations`` (the demonstrations in memory), ``live_learning``
 (relearning in the background), ``replay`` (playing the skill on the arm),
-``live_viewer`` (the Rerun web viewer process), ``server`` (page and
+``server`` (page and
 WebSocket, with the Origin/Host checks of ``workstation.page_security``),
-``station`` (wiring it together).
+``station`` (wiring it together, with the Rerun web viewer process of
+``viewer_blueprints.viewer_process``).
 """

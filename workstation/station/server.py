@@ -6,7 +6,7 @@ Routes::
     GET /      the page (page.html, package data)
     GET /ws    WebSocket: JSON messages both ways
 
-Every request passes :mod:`.security` first (Host and Origin must be the
+Every request passes :mod:`workstation.page_security` first (Host and Origin must be the
 station's own), else 403 with the reason.
 
 One controlling client at a time: the first WebSocket controls the arm;
