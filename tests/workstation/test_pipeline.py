@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slow
+from recorder.world.skills import SKILLS
 
-SKILLS = ("scoop", "pour", "place")
+pytestmark = pytest.mark.slow
 
 
 def _klfd(log: Path, *args: str, **kwargs) -> subprocess.Popen:
