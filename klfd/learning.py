@@ -27,6 +27,7 @@ import numpy as np
 
 from klfd.clustering.cluster_methods import check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
+from klfd.covariance_reproduction import DEFAULT_JERK_WEIGHT as COVARIANCE_JERK_WEIGHT
 from klfd.demonstration import Demonstration
 from klfd.filtering import PAPER_CUTOFF_HZ
 from klfd.keyframes import KeyframeSequence
@@ -38,6 +39,10 @@ from klfd.spd_estimation import estimate_spd
 MODE_GAP = 5.2
 """Default ``LearningConfig.mode_gap``: chosen on half of LASA, checked on
 the other half (``docs/learning-parameters.md``)."""
+
+REPRODUCTIONS = ("quintic", "covariance")
+"""``LearningConfig.reproduction``: quintics through the means (§4.3) or
+covariance-aware (§4.3.1, ``klfd.covariance_reproduction``)."""
 
 LEARNERS = ("paper", "aligned")
 """KLfD learners: the paper's §4.1-§4.3 chain, and joint keyframes after a
@@ -117,6 +122,16 @@ class LearningConfig:
         whose members are all marked keyframes from the neighbouring
         clusters and the durations (``klfd.keyframe_velocities``) instead
         of §4.3's zeros.
+    reproduction : str
+        How ``SPD.reproduce`` makes the path: "quintic" (default, §4.3,
+        through the means) or "covariance" (§4.3.1: jerk against
+        precision-weighted deviation, ``klfd.covariance_reproduction``).
+    covariance_jerk_weight : float
+        "covariance": ρ, the dimensionless jerk weight
+        (``klfd.covariance_reproduction``).
+
+    The last two are left out of :meth:`to_dict` while they hold their
+    defaults, so models learned with the defaults keep their files.
     """
 
     threshold: float = 0.01
@@ -136,6 +151,8 @@ class LearningConfig:
     correspondence_smoothing: float = 2.0
     mode_gap: float | None = MODE_GAP
     keyframe_velocities: bool = False
+    reproduction: str = "quintic"
+    covariance_jerk_weight: float = COVARIANCE_JERK_WEIGHT
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -160,6 +177,9 @@ class LearningConfig:
         if not isinstance(self.keyframe_velocities, (bool, np.bool_)):
             raise ValueError(f"LearningConfig.keyframe_velocities: expected true or false, got {self.keyframe_velocities!r}")
         set_("keyframe_velocities", bool(self.keyframe_velocities))
+        if self.reproduction not in REPRODUCTIONS:
+            raise ValueError(f"LearningConfig.reproduction: expected one of {', '.join(REPRODUCTIONS)}, got {self.reproduction!r}")
+        set_("covariance_jerk_weight", _positive("covariance_jerk_weight", self.covariance_jerk_weight))
         if self.weights is not None:
             try:
                 weights = tuple(float(w) for w in np.asarray(self.weights, dtype=float).reshape(-1))
@@ -185,6 +205,9 @@ class LearningConfig:
     def to_dict(self) -> dict:
         values = dataclasses.asdict(self)
         values["weights"] = None if self.weights is None else list(self.weights)
+        for name, default in (("reproduction", "quintic"), ("covariance_jerk_weight", COVARIANCE_JERK_WEIGHT)):
+            if values[name] == default:
+                del values[name]
         return values
 
     def check_dimensions(self, d: int) -> None:

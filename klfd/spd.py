@@ -139,21 +139,36 @@ class SPD:
             return np.broadcast_to(self.means[0], shape).copy(), np.zeros(shape), np.zeros(shape)
         return evaluate_spline(self.knot_times, self.coefficients(), t)
 
-    def reproduce(self, rate_hz: float | None = None) -> Trajectory:
-        """The skill as a trajectory of quintics through the cluster means (§4.3).
+    def reproduce(self, rate_hz: float | None = None, method: str | None = None) -> Trajectory:
+        """The skill as a trajectory of quintics through the cluster means (§4.3),
+        or covariance-aware (§4.3.1, ``klfd.covariance_reproduction``).
 
         Parameters
         ----------
         rate_hz : float, optional
             Samples per second; default the rate stored in ``metadata``
             (``reproduction_rate_hz``) or 100 Hz. The last sample is the last
-            cluster mean exactly.
+            cluster mean exactly ("quintic").
+        method : {"quintic", "covariance"}, optional
+            Default: the learning configuration's ``reproduction`` in
+            ``metadata``, else "quintic". "covariance" reproduces through the
+            knot states that minimise jerk plus precision-weighted deviation
+            (``LearningConfig.covariance_jerk_weight``).
 
         Returns
         -------
         klfd.Trajectory with t (n,) from 0 s, x, velocity, acceleration (n, d);
         quaternion components renormalised (with their derivatives).
         """
+        config = self.metadata.get("config", {}) if isinstance(self.metadata.get("config"), dict) else {}
+        method = config.get("reproduction", "quintic") if method is None else method
+        if method == "covariance":
+            from klfd.covariance_reproduction import DEFAULT_JERK_WEIGHT, covariance_aware_spd
+
+            rho = float(config.get("covariance_jerk_weight", DEFAULT_JERK_WEIGHT))
+            return covariance_aware_spd(self, rho).reproduce(rate_hz, method="quintic")
+        if method != "quintic":
+            raise ValueError(f"SPD.reproduce: method: expected 'quintic' or 'covariance', got {method!r}")
         if rate_hz is None:
             rate_hz = float(self.metadata.get("reproduction_rate_hz", DEFAULT_RATE_HZ))
         if not (rate_hz > 0 and np.isfinite(rate_hz)):

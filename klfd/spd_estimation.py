@@ -108,6 +108,34 @@ def _spanning_duration(sequences, grouped, k, distances):
     return float(np.mean(samples)) if samples else None
 
 
+def cluster_statistics(sequences: list[KeyframeSequence], cluster_members: list[np.ndarray], quaternion_start: int | None = None,
+                       covariance_regularization=1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Means (K, d), covariances (K, d, d), velocities and accelerations
+    (K, d) of the clusters (module docstring), quaternion means made
+    sign-continuous along k; the statistics part of :func:`estimate_spd`."""
+    d = sequences[0].n_dims
+    regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
+    K = len(cluster_members)
+    means, covariances = np.empty((K, d)), np.empty((K, d, d))
+    velocities, accelerations = np.empty((K, d)), np.empty((K, d))
+    for k, members in enumerate(cluster_members):
+        members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
+        if members.shape[0] == 0:
+            raise ValueError(f"clusters: cluster {k} has no members")
+        x, v, acc = _gather(sequences, members)
+        means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
+    if quaternion_start is not None:
+        q = slice(quaternion_start, quaternion_start + 4)
+        signs = continuity_signs(means[:, q])
+        flip = np.ones((K, d))
+        flip[:, q] = signs[:, None]
+        means *= flip
+        velocities *= flip
+        accelerations *= flip
+        covariances *= flip[:, :, None] * flip[:, None, :]
+    return means, covariances, velocities, accelerations
+
+
 def estimate_spd(
     sequences: list[KeyframeSequence],
     cluster_members: list[np.ndarray],
@@ -148,27 +176,13 @@ def estimate_spd(
         raise ValueError("clusters: expected at least one cluster")
     d = sequences[0].n_dims
     w = np.ones(d) if weights is None else np.asarray(weights, dtype=float)
-    regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
     K = len(cluster_members)
-    means, covariances = np.empty((K, d)), np.empty((K, d, d))
-    velocities, accelerations = np.empty((K, d)), np.empty((K, d))
+    means, covariances, velocities, accelerations = cluster_statistics(sequences, cluster_members, quaternion_start,
+                                                                       covariance_regularization)
     grouped = []
-    for k, members in enumerate(cluster_members):
+    for members in cluster_members:
         members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
-        if members.shape[0] == 0:
-            raise ValueError(f"clusters: cluster {k} has no members")
-        x, v, acc = _gather(sequences, members)
-        means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
         grouped.append({int(s): members[members[:, 0] == s, 1] for s in np.unique(members[:, 0])})
-    if quaternion_start is not None:
-        q = slice(quaternion_start, quaternion_start + 4)
-        signs = continuity_signs(means[:, q])
-        flip = np.ones((K, d))
-        flip[:, q] = signs[:, None]
-        means *= flip
-        velocities *= flip
-        accelerations *= flip
-        covariances *= flip[:, :, None] * flip[:, None, :]
     durations = np.empty(K - 1)
     sources = []
     distances = np.linalg.norm(w * np.diff(means, axis=0), axis=1)
