@@ -41,6 +41,8 @@ the quintic reproduction does.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import scipy.sparse as sparse
 from scipy.sparse.linalg import splu
@@ -129,12 +131,8 @@ def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.nd
 
 
 def covariance_aware_spd(spd, rho: float = DEFAULT_JERK_WEIGHT):
-    """``spd`` with its means, velocities and accelerations replaced by the
-    optimal knot states (covariances, durations and metadata kept); its
-    quintic reproduction is the covariance-aware path."""
-    from klfd.spd import SPD
-
+    """``spd`` (a klfd.SPD) with its means, velocities and accelerations
+    replaced by the optimal knot states (covariances, durations and metadata
+    kept); its quintic reproduction is the covariance-aware path."""
     means, velocities, accelerations = covariance_aware_knots(spd, rho)
-    return SPD(means=means, covariances=spd.covariances, velocities=velocities, accelerations=accelerations,
-               durations=spd.durations, member_counts=spd.member_counts, quaternion_start=spd.quaternion_start,
-               metadata=spd.metadata)
+    return dataclasses.replace(spd, means=means, velocities=velocities, accelerations=accelerations)

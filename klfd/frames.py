@@ -155,3 +155,19 @@ def to_frame(x: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, pose
         velocity[i] = inverse @ velocity[i]
         acceleration[i] = inverse @ acceleration[i]
     return x, velocity, acceleration
+
+
+def check_frames(frames, n_demonstrations: int) -> tuple:
+    """The frame names shared by every demonstration's frame dict, in the
+    first one's order; ValueError naming the demonstration otherwise."""
+    frames = list(frames)
+    if len(frames) != n_demonstrations:
+        raise ValueError(f"frames: expected one dict of frame poses per demonstration ({n_demonstrations}), got {len(frames)}")
+    if not frames or not isinstance(frames[0], dict) or not frames[0]:
+        raise ValueError("frames[0]: expected a non-empty dict frame name -> (position, quaternion)")
+    names = tuple(frames[0])
+    for index, poses in enumerate(frames):
+        if not isinstance(poses, dict) or set(poses) != set(names):
+            got = sorted(poses) if isinstance(poses, dict) else type(poses).__name__
+            raise ValueError(f"frames[{index}]: expected the frames {list(names)}, got {got}")
+    return names

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from klfd.frames import as_frame_pose, check_state_layout, frame_poses_at, to_frame
+from klfd.frames import as_frame_pose, check_frames, check_state_layout, frame_poses_at, to_frame
 from klfd.gaussian_product import CovarianceFloor
 from klfd.learning import LearningConfig, LearningStages, learn_stages
 from klfd.spd_estimation import cluster_statistics
@@ -57,22 +57,6 @@ class TaskLearningStages:
     model: TaskParameterisedSPD
     frame_sequences: dict
     timings: dict
-
-
-def check_frames(frames, n_demonstrations: int) -> tuple:
-    """The frame names shared by every demonstration's frame dict, in the
-    first one's order; ValueError naming the demonstration otherwise."""
-    frames = list(frames)
-    if len(frames) != n_demonstrations:
-        raise ValueError(f"frames: expected one dict of frame poses per demonstration ({n_demonstrations}), got {len(frames)}")
-    if not frames or not isinstance(frames[0], dict) or not frames[0]:
-        raise ValueError("frames[0]: expected a non-empty dict frame name -> (position, quaternion)")
-    names = tuple(frames[0])
-    for index, poses in enumerate(frames):
-        if not isinstance(poses, dict) or set(poses) != set(names):
-            got = sorted(poses) if isinstance(poses, dict) else type(poses).__name__
-            raise ValueError(f"frames[{index}]: expected the frames {list(names)}, got {got}")
-    return names
 
 
 def _is_fixed(value) -> bool:

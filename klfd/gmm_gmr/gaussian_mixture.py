@@ -303,3 +303,12 @@ def fit_gaussian_mixture(
         n_iter=len(history) - 1,
         converged=converged,
     )
+
+
+def mixture_bic(mean_log_likelihood: float, n_samples: int, n_components: int, dim: int) -> float:
+    """Bayesian information criterion ``-2 N LL + p ln N`` of a fitted
+    mixture of K full-covariance Gaussians in D dimensions (``LL`` the mean
+    log-likelihood per sample, nats; p = K (D + D (D + 1) / 2) + K - 1 free
+    parameters), the criterion Calinon et al. (2007) choose K by."""
+    parameters = n_components * (dim + dim * (dim + 1) / 2) + (n_components - 1)
+    return float(-2.0 * n_samples * mean_log_likelihood + parameters * np.log(n_samples))
