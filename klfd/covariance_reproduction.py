@@ -26,12 +26,14 @@ the remaining eigen-directions. Learned SPDs carry
 clusters are exact only when that regularisation is below the threshold.
 
 Jerk weight (the stated rule, the same for every skill and domain): r_i =
-ρ · T̄⁵ / s_i², with T̄ the mean interval duration and s_i² the mean over
-clusters of Σ_k,ii; ρ = ``LearningConfig.covariance_jerk_weight``
-(dimensionless). So the trade-off does not depend on the state's units: a
-rest-to-rest move by one typical standard deviation over one typical
-interval costs 720·ρ, as much as missing a mean by √(720ρ) of its
-standard deviations.
+ρ · T̄⁵ / e_i², with T̄ the mean interval duration and e_i² the variance
+of the cluster means in column i (the skill's extent there; 1 where the
+means do not vary); ρ = ``LearningConfig.covariance_jerk_weight``
+(dimensionless). So the trade-off does not depend on the state's units or
+the skill's size: a rest-to-rest move across the skill's extent over one
+typical interval costs 720·ρ, as much as missing a mean by √(720ρ) of its
+standard deviations; a cluster is "tight" when its standard deviation is
+small against the extent.
 
 Orientation: the quaternion components are treated like the other columns
 (the same coordinates the quintics spline in), with the SPD's component
@@ -73,10 +75,9 @@ def jerk_forms(durations: np.ndarray) -> np.ndarray:
 
 def jerk_weights(spd, rho: float) -> np.ndarray:
     """r (d,) of the module docstring."""
-    variances = np.mean(np.diagonal(spd.covariances, axis1=1, axis2=2), axis=0)
-    typical = max(float(np.mean(spd.durations)), 1e-9)
-    scale = np.where(variances > EXACT_VARIANCE, variances, max(float(np.max(variances)), 1.0))
-    return rho * typical**5 / scale
+    extent = np.var(spd.means, axis=0)
+    typical = float(np.mean(spd.durations))
+    return rho * typical**5 / np.where(extent > EXACT_VARIANCE, extent, 1.0)
 
 
 def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
