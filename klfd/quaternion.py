@@ -113,29 +113,35 @@ def average(q, weights=None) -> np.ndarray:
 
     Parameters
     ----------
-    q : array-like, shape (m, 4)
-        Quaternions, any signs; normalised before averaging.
+    q : array-like, shape (m, 4) or (G, m, 4)
+        Quaternions, any signs; normalised before averaging. With a leading
+        axis, G groups of m are averaged at once.
     weights : array-like, shape (m,), optional
         Non-negative, not all zero; default equal.
 
     Returns
     -------
-    ndarray, shape (4,), unit, on the hemisphere of the members (module docstring).
+    ndarray, shape (4,) (or (G, 4)), unit, on the hemisphere of the members
+    (module docstring).
     """
     q = normalize(q)
-    if q.ndim != 2 or q.shape[1] != 4 or q.shape[0] == 0:
-        raise ValueError(f"quaternions: expected shape (m, 4) with m >= 1, got {q.shape}")
-    w = np.ones(q.shape[0]) if weights is None else np.asarray(weights, dtype=float)
-    if w.shape != (q.shape[0],) or np.any(w < 0) or not np.any(w > 0):
-        raise ValueError(f"weights: expected {q.shape[0]} non-negative weights, not all zero")
-    if q.shape[0] == 1:
-        return q[0].copy()
-    scatter = (q * w[:, None]).T @ q
-    _, vectors = np.linalg.eigh(scatter)
-    mean = vectors[:, -1]
-    if float(np.dot(w, q @ mean)) < 0.0:
-        mean = -mean
-    return mean / np.linalg.norm(mean)
+    if q.ndim not in (2, 3) or q.shape[-1] != 4 or q.shape[-2] == 0:
+        raise ValueError(f"quaternions: expected shape (m, 4) or (G, m, 4) with m >= 1, got {q.shape}")
+    m = q.shape[-2]
+    w = np.ones(m) if weights is None else np.asarray(weights, dtype=float)
+    if w.shape != (m,) or np.any(w < 0) or not np.any(w > 0):
+        raise ValueError(f"weights: expected {m} non-negative weights, not all zero")
+    groups = q if q.ndim == 3 else q[None]
+    if m == 1:
+        means = groups[:, 0].copy()
+    else:
+        scatter = np.swapaxes(groups * w[:, None], 1, 2) @ groups
+        _, vectors = np.linalg.eigh(scatter)
+        means = vectors[:, :, -1]
+        agreement = np.einsum("m,gmi,gi->g", w, groups, means)
+        means = np.where((agreement < 0.0)[:, None], -means, means)
+        means = means / np.linalg.norm(means, axis=1, keepdims=True)
+    return means if q.ndim == 3 else means[0]
 
 
 def multiply(p, q) -> np.ndarray:

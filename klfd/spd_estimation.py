@@ -47,31 +47,29 @@ from klfd.quaternion import average, continuity_signs
 from klfd.spd import SPD
 
 
-def _gather(sequences: list[KeyframeSequence], members: np.ndarray):
-    s, i = members[:, 0], members[:, 1]
-    x = np.stack([sequences[a].x[b] for a, b in zip(s, i)])
-    v = np.stack([sequences[a].velocity[b] for a, b in zip(s, i)])
-    acc = np.stack([sequences[a].acceleration[b] for a, b in zip(s, i)])
-    moving = np.array([sequences[a].from_trajectory[b] for a, b in zip(s, i)], dtype=bool)
+def _group_moments(keyframes, members: np.ndarray, quaternion_start, regularization):
+    """Moments of G clusters of M members each, ``members`` (G, M, 2): means,
+    covariances, velocities, accelerations, each with a leading G axis.
+    ``keyframes`` holds every sequence's keyframes concatenated
+    (offsets, x, velocity, acceleration, from_trajectory)."""
+    offsets, x_all, v_all, a_all, moving_all = keyframes
+    rows = offsets[members[..., 0]] + members[..., 1]
+    x, v, acc = x_all[rows], v_all[rows], a_all[rows]
+    moving = moving_all[rows]
     v[~moving] = 0.0
     acc[~moving] = 0.0
-    return x, v, acc
-
-
-def _cluster_moments(x, v, acc, quaternion_start, regularization):
-    mean = x.mean(axis=0)
+    mean = x.mean(axis=1)
     if quaternion_start is not None:
         q = slice(quaternion_start, quaternion_start + 4)
-        mean[q] = average(x[:, q])
-        signs = np.where(x[:, q] @ mean[q] < 0.0, -1.0, 1.0)[:, None]
-        x, v, acc = x.copy(), v.copy(), acc.copy()
-        x[:, q] *= signs
-        v[:, q] *= signs
-        acc[:, q] *= signs
-    centred = x - mean
-    covariance = centred.T @ centred / x.shape[0]
-    covariance = 0.5 * (covariance + covariance.T) + np.diag(regularization)
-    return mean, covariance, v.mean(axis=0), acc.mean(axis=0)
+        mean[:, q] = average(x[:, :, q])
+        signs = np.where(np.einsum("gmi,gi->gm", x[:, :, q], mean[:, q]) < 0.0, -1.0, 1.0)[..., None]
+        x[:, :, q] *= signs
+        v[:, :, q] *= signs
+        acc[:, :, q] *= signs
+    centred = x - mean[:, None]
+    covariance = np.swapaxes(centred, 1, 2) @ centred / x.shape[1]
+    covariance = 0.5 * (covariance + np.swapaxes(covariance, 1, 2)) + np.diag(regularization)
+    return mean, covariance, v.mean(axis=1), acc.mean(axis=1)
 
 
 def _interval_duration(sequences, by_sequence_k, by_sequence_next):
@@ -118,12 +116,21 @@ def cluster_statistics(sequences: list[KeyframeSequence], cluster_members: list[
     K = len(cluster_members)
     means, covariances = np.empty((K, d)), np.empty((K, d, d))
     velocities, accelerations = np.empty((K, d)), np.empty((K, d))
-    for k, members in enumerate(cluster_members):
-        members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
-        if members.shape[0] == 0:
+    members = [np.asarray(m, dtype=np.int64).reshape(-1, 2) for m in cluster_members]
+    for k, member in enumerate(members):
+        if member.shape[0] == 0:
             raise ValueError(f"clusters: cluster {k} has no members")
-        x, v, acc = _gather(sequences, members)
-        means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
+        if np.any(member[:, 0] < 0) or np.any(member[:, 0] >= len(sequences)) or np.any(member[:, 1] < 0) or np.any(
+                member[:, 1] >= np.array([sequences[s].n_keyframes for s in member[:, 0]])):
+            raise IndexError(f"clusters: cluster {k} names a keyframe that does not exist")
+    keyframes = (np.cumsum([0] + [s.n_keyframes for s in sequences]), np.concatenate([s.x for s in sequences]),
+                 np.concatenate([s.velocity for s in sequences]), np.concatenate([s.acceleration for s in sequences]),
+                 np.concatenate([s.from_trajectory for s in sequences]).astype(bool))
+    sizes = np.array([len(m) for m in members])
+    for size in np.unique(sizes):  # clusters of equal size at once (numbers as one cluster at a time gives them)
+        group = np.flatnonzero(sizes == size)
+        result = _group_moments(keyframes, np.stack([members[k] for k in group]), quaternion_start, regularization)
+        means[group], covariances[group], velocities[group], accelerations[group] = result
     if quaternion_start is not None:
         q = slice(quaternion_start, quaternion_start + 4)
         signs = continuity_signs(means[:, q])

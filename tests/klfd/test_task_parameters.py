@@ -53,6 +53,14 @@ def test_one_frame_model_file_and_reproduction_are_todays_bit_for_bit_on_recorde
     assert np.all(reproduced.position_weights == 1.0)
 
 
+def test_a_one_frame_model_of_the_recorded_pours_is_the_file_the_code_before_task_frames_wrote(tmp_path):
+    # tests/data/pour_spd_before_task_frames.json: ROBOT on the recorded pours, learned and saved before task frames existed
+    demos = pour_demonstrations()
+    model = learn_task_stages(demos, [{"object": IDENTITY} for _ in demos], ROBOT).model
+    model.save(tmp_path / "pour.json")
+    assert (tmp_path / "pour.json").read_bytes() == (DATA / "pour_spd_before_task_frames.json").read_bytes()
+
+
 def test_a_file_written_before_task_frames_loads_as_a_one_frame_model_and_saves_back_identically(tmp_path):
     path = DATA / "spd_file_before_task_frames.json"
     model = TaskParameterisedSPD.load(path, single_frame_name="cup")
