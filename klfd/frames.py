@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from klfd.quaternion import conjugate, make_continuous, normalize
 
@@ -35,6 +34,16 @@ def left_product_matrix(p) -> np.ndarray:
     """L(p) (4, 4) with ``L(p) @ q == klfd.quaternion.multiply(p, q)`` (x-y-z-w)."""
     x, y, z, w = np.asarray(p, dtype=float)
     return np.array([[w, -z, y, x], [z, w, -x, y], [-y, x, w, z], [-x, -y, -z, w]])
+
+
+def rotation_matrix(q) -> np.ndarray:
+    """R (3, 3) of a unit x-y-z-w quaternion."""
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,7 +72,7 @@ class FramePose:
         """``(T (d, d), c (d,))`` of ``x_base = T x_frame + c`` (module docstring)."""
         check_state_layout(d, quaternion_start)
         T = np.eye(d)
-        T[:3, :3] = Rotation.from_quat(self.quaternion).as_matrix()
+        T[:3, :3] = rotation_matrix(self.quaternion)
         if quaternion_start is not None:
             q = slice(quaternion_start, quaternion_start + 4)
             T[q, q] = left_product_matrix(self.quaternion)

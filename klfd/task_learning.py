@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from klfd.frames import as_frame_pose, check_frames, check_state_layout, frame_poses_at, to_frame
+from klfd.frames import check_frames, check_state_layout, frame_poses_at, to_frame
 from klfd.gaussian_product import CovarianceFloor
 from klfd.learning import LearningConfig, LearningStages, learn_stages
 from klfd.spd_estimation import cluster_statistics
@@ -46,8 +46,9 @@ class TaskLearningStages:
     stages : klfd.LearningStages
         The chain, in the base frame.
     model : klfd.task_spd.TaskParameterisedSPD
-    frame_sequences : dict str -> list of klfd.KeyframeSequence
-        Every demonstration's keyframes in each frame.
+    frame_sequences : dict str -> list of FrameKeyframes
+        Every demonstration's keyframes in each frame (the base frame's are
+        the chain's klfd.KeyframeSequence).
     timings : dict
         The chain's stage seconds plus "frames" (expressing and statistics in
         every frame).
@@ -59,18 +60,42 @@ class TaskLearningStages:
     timings: dict
 
 
-def _is_fixed(value) -> bool:
+@dataclass(frozen=True, eq=False)
+class FrameKeyframes:
+    """One demonstration's keyframes expressed in one frame: times ``t``
+    (k,) s, states ``x``, ``velocity``, ``acceleration`` (k, d) and
+    ``from_trajectory`` (k,), as in its klfd.KeyframeSequence."""
+
+    t: np.ndarray
+    x: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    from_trajectory: np.ndarray
+
+    @property
+    def n_keyframes(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def n_dims(self) -> int:
+        return int(self.x.shape[1])
+
+
+def _is_identity(value) -> bool:
+    """Is ``value`` a fixed pose equal to the identity (the base itself)?"""
     try:
         position, quaternion = value
     except (TypeError, ValueError):
         return False
-    return np.shape(position) == (3,) and np.shape(quaternion) == (4,)
+    position, quaternion = np.asarray(position), np.asarray(quaternion)
+    return (position.shape == (3,) and quaternion.shape == (4,) and bool(np.all(position == 0.0))
+            and bool(np.all(quaternion[:3] == 0.0)) and float(quaternion[3]) == 1.0)
 
 
-def _in_frame(sequence, demo, value, quaternion_start, source):
+def _in_frame(sequence, demo, value, quaternion_start, source) -> FrameKeyframes:
     poses = frame_poses_at(value, demo.t, sequence.t, source)
     x, velocity, acceleration = to_frame(sequence.x, sequence.velocity, sequence.acceleration, poses, quaternion_start)
-    return dataclasses.replace(sequence, x=x, velocity=velocity, acceleration=acceleration)
+    return FrameKeyframes(t=sequence.t, x=x, velocity=velocity, acceleration=acceleration, from_trajectory=sequence.from_trajectory)
 
 
 def learn_task_stages(demos, frames, config: LearningConfig | None = None, covariance_floor: CovarianceFloor | None = None,
@@ -101,7 +126,7 @@ def learn_task_stages(demos, frames, config: LearningConfig | None = None, covar
     w = config.weight_vector(chain.n_dims)
     models, frame_sequences = {}, {}
     for name in names:
-        if all(as_frame_pose(poses[name], f"frames[{name!r}]").is_identity if _is_fixed(poses[name]) else False for poses in frames):
+        if all(_is_identity(poses[name]) for poses in frames):
             models[name], frame_sequences[name] = chain, list(stages.keyframe_sequences)  # the base itself
             continue
         sequences = [_in_frame(sequence, demo, poses[name], config.quaternion_start, f"frames[{index}][{name!r}]")
