@@ -31,7 +31,15 @@ Modules, by the paper's chain:
 - :mod:`klfd.spd_estimation` and :mod:`klfd.spd` (§4.2, §4.3: the SPD model,
   its reproduction and its file);
 - :mod:`klfd.learning`: the whole chain, ``LearningConfig``, ``learn``;
-- :mod:`klfd.gmm_gmr` (§6): the GMM+GMR baseline;
+- :mod:`klfd.covariance_reproduction` (§4.3.1): the jerk-minimising,
+  covariance-weighted reproduction (``LearningConfig.reproduction``);
+- :mod:`klfd.frames`, :mod:`klfd.gaussian_product`,
+  :mod:`klfd.task_learning`, :mod:`klfd.task_spd`: task-parameterised SPDs
+  (statistics in every candidate frame, fused by a product of Gaussians);
+  :mod:`klfd.two_object_demonstrations`: synthetic two-object data with a
+  known answer;
+- :mod:`klfd.gmm_gmr` (§6): the GMM+GMR baseline, and TP-GMM + GMR
+  (:mod:`klfd.gmm_gmr.task_gmm_gmr`);
 - :mod:`klfd.metrics` (§5.1) and :mod:`klfd.letters` (§5.1): the letters
   domain's data and scoring;
 - :mod:`klfd.atomic_files`, :mod:`klfd.versioned_documents`,
@@ -73,6 +81,11 @@ _EXPORTS = {
     "learn": "klfd.learning",
     "learn_stages": "klfd.learning",
     "GMMGMR": "klfd.gmm_gmr.gmm_gmr",
+    "TaskGMMGMR": "klfd.gmm_gmr.task_gmm_gmr",
+    "TaskParameterisedSPD": "klfd.task_spd",
+    "learn_task_parameterised": "klfd.task_learning",
+    "learn_task_stages": "klfd.task_learning",
+    "FramePose": "klfd.frames",
     "resample_by_arc_length": "klfd.metrics",
     "normalized_dtw_cost": "klfd.metrics",
 }

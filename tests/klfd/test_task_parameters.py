@@ -150,3 +150,15 @@ def test_bad_frames_and_files_are_named(two_object_model, tmp_path):
         TaskParameterisedSPD.load(broken)
     with pytest.raises(ValueError, match="frame pose"):
         FramePose([0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+
+
+def test_the_configuration_selects_the_covariance_aware_reproduction_and_keeps_quintics_by_default(two_object_model):
+    demos, frames, model = two_object_model
+    poses = {"base": IDENTITY, "bowl": yaw_pose(*NEW_PAIRS[0][0]), "cup": yaw_pose(*NEW_PAIRS[0][1])}
+    assert np.array_equal(model.reproduce(poses).trajectory.x, model.reproduce(poses, method="quintic").trajectory.x)
+    covariance_model = learn_task_stages(demos, frames, ROBOT.replace(reproduction="covariance")).model
+    by_config = covariance_model.reproduce(poses).trajectory.x
+    assert np.array_equal(by_config, model.reproduce(poses, method="covariance").trajectory.x)
+    assert not np.array_equal(by_config, model.reproduce(poses).trajectory.x)
+    bottom = in_base(yaw_pose(*NEW_PAIRS[0][0]), SCOOP[1:2], DOWN[None])[0][0]
+    assert np.min(np.linalg.norm(by_config[:, :3] - bottom, axis=1)) < 3e-3
