@@ -207,11 +207,10 @@ def gmm_gmr_bic(model) -> float:
     """Bayesian information criterion of a fitted ``klfd.GMMGMR`` on its
     aligned data: ``-2 N LL + p ln N`` with N the aligned samples and p the
     free parameters of K full-covariance Gaussians in 1 + d dimensions."""
+    from klfd.gmm_gmr.gaussian_mixture import mixture_bic
+
     n_demos, m, d = model.aligned_states.shape
-    n = n_demos * m
-    k, dim = len(model.priors), 1 + d
-    parameters = k * (dim + dim * (dim + 1) / 2) + (k - 1)
-    return float(-2.0 * n * model.log_likelihood + parameters * np.log(n))
+    return mixture_bic(model.log_likelihood, n_demos * m, len(model.priors), 1 + d)
 
 
 def fit_gmm_gmr(demos, config: ExperimentConfig):
