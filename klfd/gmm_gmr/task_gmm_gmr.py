@@ -24,22 +24,37 @@ baseline, on the same frames and the same time alignment.
 
 Frames must be fixed per demonstration here (a pose per sample would need
 the warping paths; task-parameterised KLfD takes either).
+
+File: JSON ``{"format": "klfd.task_gmm_gmr", "version": 1, "frames": [...],
+"components": [...], "options": {...}, "quaternion_start": int|null,
+"covariance_floor": {...}, "n_components": K, "bic": {K: value},
+"priors": (K,), "frame_means": {name: (K, 1 + d)}, "frame_covariances":
+{name: (K, 1 + d, 1 + d)}, "aligned_times": (m,)}``, no pickle.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
 
 import numpy as np
 
 from klfd import quaternion
+from klfd.atomic_files import write_text
+from klfd.errors import ModelFormatError
 from klfd.frames import as_frame_pose, check_frames, check_state_layout, to_frame
 from klfd.gaussian_product import CovarianceFloor, FusedGaussians, fuse_gaussians
 from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture, mixture_bic
 from klfd.gmm_gmr.gmm_gmr import align_in_time, gaussian_mixture_regression, prepare_states
 from klfd.trajectory import Trajectory
 
+from klfd.versioned_documents import check_header
+
 DEFAULT_COMPONENTS = (5, 10, 15, 20)
+FORMAT = "klfd.task_gmm_gmr"
+VERSION = 1
 
 
 class TaskGMMGMR:
@@ -111,8 +126,8 @@ class TaskGMMGMR:
         self.frame_means, self.frame_covariances = {}, {}
         for j, name in enumerate(names):
             index = np.concatenate(([0], 1 + j * d + np.arange(d)))
-            self.frame_means[name] = mixture.means[:, index]
-            self.frame_covariances[name] = mixture.covariances[:, index][:, :, index]
+            self.frame_means[name] = np.ascontiguousarray(mixture.means[:, index])
+            self.frame_covariances[name] = np.ascontiguousarray(mixture.covariances[:, index][:, :, index])
         self.aligned_times = times
         self.n_dims = d
         return self
@@ -152,3 +167,65 @@ class TaskGMMGMR:
         velocity = np.gradient(x, t, axis=0, edge_order=edge)
         acceleration = np.gradient(velocity, t, axis=0, edge_order=edge)
         return Trajectory(t=t, x=x, velocity=velocity, acceleration=acceleration, covariance=fused.covariance)
+
+    # -- files ---------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        if not self.frame_names:
+            raise RuntimeError("TaskGMMGMR.to_dict: the model is not fitted")
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "frames": list(self.frame_names),
+            "components": list(self.components),
+            "options": dict(self.options),
+            "quaternion_start": self.quaternion_start,
+            "covariance_floor": asdict(self.covariance_floor),
+            "n_components": self.n_components,
+            "bic": {str(k): v for k, v in self.bic.items()},
+            "priors": self.priors.tolist(),
+            "frame_means": {n: self.frame_means[n].tolist() for n in self.frame_names},
+            "frame_covariances": {n: self.frame_covariances[n].tolist() for n in self.frame_names},
+            "aligned_times": self.aligned_times.tolist(),
+        }
+
+    def save(self, path) -> Path:
+        """Write the model as JSON (temporary file, then rename)."""
+        return write_text(Path(path), json.dumps(self.to_dict(), allow_nan=False, separators=(",", ":")))
+
+    @classmethod
+    def load(cls, path) -> TaskGMMGMR:
+        """Read a model written by :meth:`save`; klfd.errors.ModelFormatError
+        names the file and the field otherwise."""
+        path = Path(path)
+        source = str(path)
+        try:
+            document = json.loads(path.read_text(encoding="utf-8"))
+        except OSError as error:
+            raise ModelFormatError(f"{path}: cannot read model ({error.strerror or error})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            raise ModelFormatError(f"{path}: not a JSON model ({error})") from None
+        check_header(document, source, FORMAT, VERSION)
+        try:
+            names = tuple(document["frames"])
+            model = cls(document["components"], quaternion_start=document["quaternion_start"],
+                        covariance_floor=CovarianceFloor(**document["covariance_floor"]), **document["options"])
+            model.frame_names = names
+            model.n_components = int(document["n_components"])
+            model.bic = {int(k): float(v) for k, v in document["bic"].items()}
+            model.priors = np.array(document["priors"], dtype=float)
+            model.frame_means = {n: np.array(document["frame_means"][n], dtype=float) for n in names}
+            model.frame_covariances = {n: np.array(document["frame_covariances"][n], dtype=float) for n in names}
+            model.aligned_times = np.array(document["aligned_times"], dtype=float)
+        except (KeyError, TypeError, ValueError) as error:
+            raise ModelFormatError(f"{source}: field {error.args[0] if error.args else ''!r}: missing or malformed") from None
+        K = model.n_components
+        model.n_dims = model.frame_means[names[0]].shape[-1] - 1 if names else 0
+        shapes = {"priors": (model.priors, (K,))}
+        for n in names:
+            shapes[f"frame_means[{n!r}]"] = (model.frame_means[n], (K, 1 + model.n_dims))
+            shapes[f"frame_covariances[{n!r}]"] = (model.frame_covariances[n], (K, 1 + model.n_dims, 1 + model.n_dims))
+        for name, (array, shape) in shapes.items():
+            if array.shape != shape or not np.all(np.isfinite(array)):
+                raise ModelFormatError(f"{source}: field {name}: expected finite numbers of shape {shape}, got {array.shape}")
+        return model

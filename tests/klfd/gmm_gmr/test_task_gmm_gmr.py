@@ -44,3 +44,17 @@ def test_frames_must_be_fixed_per_demonstration_and_named_alike(fitted):
         TaskGMMGMR(components=(2,), quaternion_start=3).fit(demos, [frames[0], {"bowl": frames[1]["bowl"]}])
     with pytest.raises(ValueError, match="frame poses: expected exactly the frames"):
         fitted.predict([0.0], {"bowl": IDENTITY})
+
+
+def test_the_model_round_trips_through_its_file(fitted, tmp_path):
+    path = fitted.save(tmp_path / "tp_gmm.json")
+    loaded = TaskGMMGMR.load(path)
+    poses = {"base": IDENTITY, "bowl": yaw_pose(0.5, -0.2, 0.1), "cup": yaw_pose(0.5, 0.3, -0.1)}
+    assert np.array_equal(loaded.reproduce(poses).x, fitted.reproduce(poses).x)
+    document = fitted.to_dict()
+    document["priors"] = document["priors"][:-1]
+    (tmp_path / "bad.json").write_text(__import__("json").dumps(document))
+    from klfd.errors import ModelFormatError
+
+    with pytest.raises(ModelFormatError, match="bad.json: field priors"):
+        TaskGMMGMR.load(tmp_path / "bad.json")
