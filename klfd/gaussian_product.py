@@ -1,9 +1,10 @@
-"""Fusing one Gaussian per frame by their product (Calinon 2016, eq. 5),
+"""Fusing one Gaussian per frame by their product (Calinon 2016),
 orientations included; shared by task-parameterised KLfD
 (``klfd.task_spd``) and TP-GMM + GMR (``klfd.gmm_gmr.task_gmm_gmr``).
 
 Input: for each of F frames, already mapped to the base frame, a state
-mean μ_j (d,), covariance Σ_j (d, d) in the state's coordinates (a
+mean μ_j (d,) (its quaternion need not be unit: GMR means are not; it is
+normalised here), covariance Σ_j (d, d) in the state's coordinates (a
 quaternion as four components), and a velocity and acceleration (d,);
 every array carries a leading batch axis (clusters or time steps).
 
@@ -47,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from klfd.quaternion import conjugate, exp_map, log_map
+from klfd.quaternion import conjugate, exp_map, log_map, normalize
 
 ITERATIONS = 20
 STEP_TOLERANCE = 1e-12
@@ -159,7 +160,7 @@ def fuse_gaussians(means, covariances, velocities, accelerations, quaternion_sta
     floor = CovarianceFloor() if floor is None else floor
     q0 = quaternion_start
     part = None if q0 is None else slice(q0, q0 + 4)
-    P = [_to_tangent(d, q0, None if q0 is None else means[j, :, part], n) for j in range(F)]
+    P = [_to_tangent(d, q0, None if q0 is None else normalize(means[j, :, part]), n) for j in range(F)]
     tangent_covariances = np.stack([P[j] @ covariances[j] @ np.swapaxes(P[j], -1, -2) for j in range(F)])
     diagonal = np.eye(tangent_covariances.shape[-1]) * np.diagonal(tangent_covariances, axis1=-2, axis2=-1)[..., None, :]
     shrunk = (1.0 - floor.shrinkage) * tangent_covariances + floor.shrinkage * diagonal
