@@ -71,8 +71,8 @@ def main() -> None:
     with threadpool_limits(1):
         print(f"\n{'learning (ms, median of ' + str(repetitions) + ')':40s} {'cpu':>8s} {'wall':>8s} {'/ one-frame':>12s}")
         for label, config in (("default (aligned)", ROBOT), ("paper", ROBOT_PAPER)):
-            one_cpu, one_wall, _ = timed(lambda: learn_stages(demos, config), repetitions)
-            tp_cpu, tp_wall, stages = timed(lambda: learn_task_stages(demos, frames, config, clock=time.thread_time), repetitions)
+            one_cpu, one_wall, _ = timed(lambda config=config: learn_stages(demos, config), repetitions)
+            tp_cpu, tp_wall, stages = timed(lambda config=config: learn_task_stages(demos, frames, config, clock=time.thread_time), repetitions)
             print(f"{'one-frame KLfD, ' + label:40s} {1e3 * one_cpu:8.1f} {1e3 * one_wall:8.1f} {1.0:12.2f}")
             print(f"{'TP-KLfD (3 frames), ' + label:40s} {1e3 * tp_cpu:8.1f} {1e3 * tp_wall:8.1f} {tp_cpu / one_cpu:12.2f}"
                   f"   frames stage {1e3 * stages.timings['frames']:.1f} ms, K = {stages.model.frame_model('base').n_clusters}")
@@ -88,7 +88,7 @@ def main() -> None:
 
         print(f"\n{'reproduction for a new (bowl, cup) pair (ms)':40s} {'cpu':>8s} {'wall':>8s}")
         for label, method in (("TP-KLfD fusion + quintics", "quintic"), ("TP-KLfD fusion + covariance-aware", "covariance")):
-            cpu, wall, _ = timed(lambda: model.reproduce(NEW_POSES, method=method), repetitions)
+            cpu, wall, _ = timed(lambda method=method: model.reproduce(NEW_POSES, method=method), repetitions)
             print(f"{label:40s} {1e3 * cpu:8.1f} {1e3 * wall:8.1f}")
         cpu, wall, _ = timed(lambda: gmm.reproduce(NEW_POSES), repetitions)
         print(f"{'TP-GMM + GMR fused per time step':40s} {1e3 * cpu:8.1f} {1e3 * wall:8.1f}")

@@ -46,7 +46,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import scipy.sparse as sparse
+from scipy import sparse
 from scipy.sparse.linalg import splu
 
 from klfd.quintic import quintic_coefficients
@@ -64,7 +64,8 @@ def jerk_forms(durations: np.ndarray) -> np.ndarray:
     T = np.asarray(durations, dtype=float)
     S = T.size
     basis = np.eye(6)
-    coefficients = quintic_coefficients(*(np.broadcast_to(basis[i], (S, 6)) for i in range(6)), T)  # (S, 6 powers, 6 basis)
+    e = [np.broadcast_to(basis[i], (S, 6)) for i in range(6)]
+    coefficients = quintic_coefficients(e[0], e[1], e[2], e[3], e[4], e[5], T)  # (S, 6 powers, 6 basis)
     upper = coefficients[:, 3:6, :]
     T1, T2, T3, T4, T5 = T, T**2, T**3, T**4, T**5
     G = np.stack([np.stack([36 * T1, 72 * T2, 120 * T3], -1),
@@ -89,7 +90,7 @@ def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.nd
     if not (rho > 0 and np.isfinite(rho)):
         raise ValueError(f"covariance_jerk_weight: expected a positive number, got {rho!r}")
     n = 3 * d * K
-    index = lambda k, part, i: k * 3 * d + part * d + i  # noqa: E731
+    index = lambda k, part, i: k * 3 * d + part * d + i
     forms = jerk_forms(spd.durations)
     r = jerk_weights(spd, rho)
     rows, cols, values = [], [], []

@@ -105,7 +105,7 @@ def left_product_matrices(q: np.ndarray) -> np.ndarray:
 
 def _to_tangent(d: int, q0: int | None, q: np.ndarray | None, n: int) -> np.ndarray:
     """P (n, D', d): state coordinates -> tangent coordinates at quaternions q (n, 4)."""
-    if q0 is None:
+    if q0 is None or q is None:
         return np.broadcast_to(np.eye(d), (n, d, d))
     P = np.zeros((n, d - 1, d))
     linear = [i for i in range(d) if not q0 <= i < q0 + 4]
@@ -117,7 +117,7 @@ def _to_tangent(d: int, q0: int | None, q: np.ndarray | None, n: int) -> np.ndar
 
 def _from_tangent(d: int, q0: int | None, q: np.ndarray | None, n: int) -> np.ndarray:
     """B (n, d, D'): tangent coordinates at q (n, 4) -> state coordinates."""
-    if q0 is None:
+    if q0 is None or q is None:
         return np.broadcast_to(np.eye(d), (n, d, d))
     B = np.zeros((n, d, d - 1))
     linear = [i for i in range(d) if not q0 <= i < q0 + 4]
@@ -201,7 +201,7 @@ def fuse_gaussians(means, covariances, velocities, accelerations, quaternion_sta
     state_covariance = B @ covariance @ np.swapaxes(B, -1, -2)
     if q0 is not None:
         state_covariance[:, part, part] += regularization * np.eye(4)
-    traces = lambda block: np.trace(gains[:, :, block, block], axis1=-2, axis2=-1).T / 3.0  # noqa: E731
+    traces = lambda block: np.trace(gains[:, :, block, block], axis1=-2, axis2=-1).T / 3.0
     position_weights = traces(slice(0, 3))
     orientation_weights = position_weights if q0 is None else traces(slice(q0, q0 + 3))
     return FusedGaussians(mean, 0.5 * (state_covariance + np.swapaxes(state_covariance, -1, -2)), rates[0], rates[1],

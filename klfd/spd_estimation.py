@@ -106,11 +106,15 @@ def _spanning_duration(sequences, grouped, k, distances):
     return float(np.mean(samples)) if samples else None
 
 
-def cluster_statistics(sequences: list[KeyframeSequence], cluster_members: list[np.ndarray], quaternion_start: int | None = None,
+def cluster_statistics(sequences: list, cluster_members: list[np.ndarray], quaternion_start: int | None = None,
                        covariance_regularization=1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Means (K, d), covariances (K, d, d), velocities and accelerations
     (K, d) of the clusters (module docstring), quaternion means made
-    sign-continuous along k; the statistics part of :func:`estimate_spd`."""
+    sign-continuous along k; the statistics part of :func:`estimate_spd`.
+    ``sequences`` are klfd.KeyframeSequence or anything with their ``x``,
+    ``velocity``, ``acceleration``, ``from_trajectory``, ``n_keyframes`` and
+    ``n_dims`` (keyframes expressed in a task frame,
+    ``klfd.task_learning.FrameKeyframes``)."""
     d = sequences[0].n_dims
     regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
     K = len(cluster_members)

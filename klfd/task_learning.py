@@ -33,6 +33,7 @@ import numpy as np
 from klfd.frames import check_frames, check_state_layout, frame_poses_at, to_frame
 from klfd.gaussian_product import CovarianceFloor
 from klfd.learning import LearningConfig, LearningStages, learn_stages
+from klfd.spd import SPD
 from klfd.spd_estimation import cluster_statistics
 from klfd.task_spd import TaskParameterisedSPD
 
@@ -124,7 +125,8 @@ def learn_task_stages(demos, frames, config: LearningConfig | None = None, covar
     started = clock()
     chain = stages.spd
     w = config.weight_vector(chain.n_dims)
-    models, frame_sequences = {}, {}
+    models: dict[str, SPD] = {}
+    frame_sequences: dict[str, list] = {}
     for name in names:
         if all(_is_identity(poses[name]) for poses in frames):
             models[name], frame_sequences[name] = chain, list(stages.keyframe_sequences)  # the base itself

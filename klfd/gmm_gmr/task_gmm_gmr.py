@@ -38,6 +38,7 @@ import json
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -49,7 +50,6 @@ from klfd.gaussian_product import CovarianceFloor, FusedGaussians, fuse_gaussian
 from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture, mixture_bic
 from klfd.gmm_gmr.gmm_gmr import align_in_time, gaussian_mixture_regression, prepare_states
 from klfd.trajectory import Trajectory
-
 from klfd.versioned_documents import check_header
 
 DEFAULT_COMPONENTS = (5, 10, 15, 20)
@@ -78,7 +78,7 @@ class TaskGMMGMR:
         if not components or min(components) < 1:
             raise ValueError(f"TaskGMMGMR.components: expected positive integers, got {components}")
         self.components = components
-        self.options = {"seed": seed, "reg_covar": reg_covar, "max_iter": max_iter, "tol": tol, "init": init}
+        self.options: dict[str, Any] = {"seed": seed, "reg_covar": reg_covar, "max_iter": max_iter, "tol": tol, "init": init}
         self.quaternion_start = quaternion_start
         self.covariance_floor = CovarianceFloor() if covariance_floor is None else covariance_floor
         self.frame_names: tuple = ()
@@ -120,6 +120,8 @@ class TaskGMMGMR:
             self.bic[k] = mixture_bic(float(mixture.log_likelihoods[-1]), data.shape[0], k, data.shape[1])
             if best is None or self.bic[k] < self.bic[best[0]]:
                 best = (k, mixture)
+        if best is None:
+            raise ValueError(f"TaskGMMGMR.fit: every candidate of {self.components} has more components than the {data.shape[0]} samples")
         self.n_components, mixture = best
         self.frame_names = names
         self.priors = mixture.priors
@@ -163,9 +165,12 @@ class TaskGMMGMR:
         q0 = self.quaternion_start
         if q0 is not None:
             x[:, q0 : q0 + 4] = quaternion.make_continuous(quaternion.normalize(x[:, q0 : q0 + 4]))
-        edge = 2 if t.size >= 3 else 1
-        velocity = np.gradient(x, t, axis=0, edge_order=edge)
-        acceleration = np.gradient(velocity, t, axis=0, edge_order=edge)
+        if t.size >= 3:
+            velocity = np.gradient(x, t, axis=0, edge_order=2)
+            acceleration = np.gradient(velocity, t, axis=0, edge_order=2)
+        else:
+            velocity = np.gradient(x, t, axis=0, edge_order=1)
+            acceleration = np.gradient(velocity, t, axis=0, edge_order=1)
         return Trajectory(t=t, x=x, velocity=velocity, acceleration=acceleration, covariance=fused.covariance)
 
     # -- files ---------------------------------------------------------------
@@ -221,7 +226,7 @@ class TaskGMMGMR:
             raise ModelFormatError(f"{source}: field {error.args[0] if error.args else ''!r}: missing or malformed") from None
         K = model.n_components
         model.n_dims = model.frame_means[names[0]].shape[-1] - 1 if names else 0
-        shapes = {"priors": (model.priors, (K,))}
+        shapes: dict[str, tuple[np.ndarray, tuple[int, ...]]] = {"priors": (model.priors, (K,))}
         for n in names:
             shapes[f"frame_means[{n!r}]"] = (model.frame_means[n], (K, 1 + model.n_dims))
             shapes[f"frame_covariances[{n!r}]"] = (model.frame_covariances[n], (K, 1 + model.n_dims, 1 + model.n_dims))

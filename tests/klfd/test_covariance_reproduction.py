@@ -70,7 +70,7 @@ def test_the_covariance_path_has_less_jerk_than_the_quintics_when_clusters_are_w
     spd = _spd([0.2] * 5)
     quintic = spd.reproduce(method="quintic")
     covariance = spd.reproduce(method="covariance")
-    jerk = lambda path: np.sum(np.gradient(path.acceleration, path.t, axis=0) ** 2)  # noqa: E731
+    jerk = lambda path: np.sum(np.gradient(path.acceleration, path.t, axis=0) ** 2)
     assert jerk(covariance) < 0.9 * jerk(quintic)
     assert covariance.t.shape == quintic.t.shape
 
