@@ -30,6 +30,13 @@ from urllib.parse import quote
 from klfd.errors import UserError
 from recorder.daemon.loopback import LOOPBACK
 
+#: Ports a browser never connects to (the Fetch standard's "bad ports" that
+#: need no privileges to listen on): Rerun's own page and data servers listen
+#: on these, so a web page that rebinds its name to 127.0.0.1 cannot reach
+#: them; the browser gets the viewer through ``workstation.viewer_proxy``,
+#: which checks Host and Origin (docs/rerun-mcap.md).
+BROWSER_BLOCKED_PORTS = (1719, 1720, 1723, 2049, 3659, 4045, 4190, 5060, 5061, 6000, 6566, 6665, 6666, 6667, 6668,
+                         6669, 6679, 6697, 10080)
 
 
 def has_display(environ=None) -> bool:
@@ -66,6 +73,22 @@ def free_port(host: str = LOOPBACK) -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.bind((host, 0))
         return int(probe.getsockname()[1])
+
+
+def blocked_free_ports(count: int, host: str = LOOPBACK) -> list[int]:
+    """``count`` free ports of :data:`BROWSER_BLOCKED_PORTS` on ``host``, in a
+    random order (two viewers starting at once rarely pick the same);
+    UserError when too few are free."""
+    import random  # noqa: PLC0415
+
+    candidates = list(BROWSER_BLOCKED_PORTS)
+    random.SystemRandom().shuffle(candidates)
+    free = [port for port in candidates if port_is_free(port, host)][:count]
+    if len(free) < count:
+        raise UserError(f"the Rerun viewer needs {count} free ports among the ports browsers refuse "
+                        f"({', '.join(map(str, BROWSER_BLOCKED_PORTS))}) on {host}; "
+                        f"only {len(free)} are free: stop another viewer or station")
+    return free
 
 
 def web_address(web_port: int, grpc_port: int) -> str:

@@ -11,6 +11,8 @@ server's own page may.
   (``http://127.0.0.1:PORT`` or ``http://localhost:PORT``); an HTTP request
   with another ``Origin`` is refused too. Browsers always send ``Origin`` on
   WebSocket handshakes and cross-site requests, and a page cannot forge it.
+- Each of ``Host`` and ``Origin`` appears at most once: a request with
+  two is refused (which one a server reads would decide who gets in).
 - The page may not be framed by another site (``frame-ancestors 'none'``).
 """
 
@@ -36,3 +38,16 @@ def refusal(host: str | None, origin: str | None, port: int, websocket: bool) ->
     if origin not in own_origins(port):
         return f"refused: Origin {origin!r} is not this page's (http://127.0.0.1:{port})"
     return None
+
+
+def header_refusal(get_all, port: int, websocket: bool) -> str | None:
+    """:func:`refusal` for a request whose headers ``get_all(name)`` gives
+    (every value of ``name``: a list, or None when absent); a request with
+    two ``Host`` or two ``Origin`` headers is refused."""
+    values = {}
+    for name in ("Host", "Origin"):
+        found = list(get_all(name) or [])
+        if len(found) > 1:
+            return f"refused: {len(found)} {name} headers; expected one"
+        values[name] = found[0] if found else None
+    return refusal(values["Host"], values["Origin"], port, websocket)

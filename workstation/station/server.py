@@ -38,11 +38,13 @@ from websockets.http11 import Response
 
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, encode_message
 from recorder.daemon.server import loopback_host
-from workstation.page_security import refusal
+from workstation.page_security import header_refusal
 
 #: Daemon commands the page may send (hand and settle are the hand driver's; shutdown is the terminal's).
 PAGE_COMMANDS = ("start", "keyframe", "segment", "end", "discard", "reset", "release", "status")
 STATUS_PERIOD_S = 0.2
+#: Deepest nesting of arrays and objects a page message may have (the page's own are 3 deep).
+MAX_MESSAGE_DEPTH = 16
 READ_ONLY_MESSAGE = "read-only: another tab controls the arm; close it to take over"
 
 
@@ -101,7 +103,7 @@ class StationServer:
 
     def _process_request(self, connection, request):
         path = request.path.split("?", 1)[0]
-        reason = refusal(request.headers.get("Host"), request.headers.get("Origin"), self.port, path == "/ws")
+        reason = header_refusal(request.headers.get_all, self.port, path == "/ws")
         if reason is not None:
             return _response(http.HTTPStatus.FORBIDDEN, reason.encode(), "text/plain; charset=utf-8")
         if path == "/ws":
@@ -137,20 +139,22 @@ class StationServer:
                                                         "this tab now controls the arm"})
 
     async def _message(self, connection, text) -> None:
-        try:
-            message = json.loads(text)
-            if not isinstance(message, dict):
-                raise ValueError("expected a JSON object")
-        except ValueError as error:
-            await self._send(connection, {"type": "reply", "id": None, "ok": False, "error": f"malformed message: {error}"})
+        message, problem = parse_page_message(text)
+        request_id = message.get("id") if message else None
+        if problem is not None:
+            await self._send(connection, {"type": "reply", "id": request_id, "ok": False, "error": problem})
             return
-        op, request_id = message.get("op"), message.get("id")
+        op = message.get("op")
         if self._role(connection) != "control":
             if request_id is not None:
                 await self._send(connection, {"type": "reply", "id": request_id, "op": op, "ok": False,
                                               "error": READ_ONLY_MESSAGE})
             return
-        reply = await self.station.run(self.station.page_message, message)
+        try:
+            reply = await self.station.run(self.station.page_message, message)
+        except Exception as error:  # noqa: BLE001 - one bad message never costs the tab its control
+            reply = {"ok": False, "error": f"{op}: internal error {type(error).__name__}: {str(error)[:200]}".splitlines()[0]}
+            self.station.log(f"klfd station: {reply['error']}")
         if request_id is not None:
             await self._send(connection, {"type": "reply", "id": request_id, "op": op, **reply})
 
@@ -168,6 +172,41 @@ class StationServer:
             status = await self.station.run(self.station.status)
             for connection in list(self._clients):
                 await self._send(connection, {"type": "status", "role": self._role(connection), "status": status})
+
+
+def parse_page_message(text) -> tuple[dict | None, str | None]:
+    """A page message (a JSON object, text or UTF-8 bytes) and None, or what
+    is wrong with it (one line naming the field); the message is returned
+    with the problem when its ``id`` can be echoed."""
+    try:
+        message = json.loads(text)
+    except RecursionError:
+        return None, f"malformed message: nested more than {MAX_MESSAGE_DEPTH} levels deep"
+    except ValueError as error:  # also UnicodeDecodeError and integers of too many digits
+        return None, f"malformed message: {str(error)[:160]}".splitlines()[0]
+    if not isinstance(message, dict):
+        return None, "malformed message: expected a JSON object with an 'op' field"
+    if _depth(message) > MAX_MESSAGE_DEPTH:
+        return None, f"malformed message: nested more than {MAX_MESSAGE_DEPTH} levels deep"
+    request_id = message.get("id")
+    if request_id is not None and (isinstance(request_id, bool) or not isinstance(request_id, (str, int, float))):
+        return None, "field 'id': expected a string or a number"
+    op = message.get("op")
+    if not isinstance(op, str):
+        return message, "field 'op': expected one of command, grab, move, let_go, replay"
+    return message, None
+
+
+def _depth(value) -> int:
+    """How deeply arrays and objects nest in ``value`` (0 for a number), without recursion."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, (dict, list)):
+            deepest = max(deepest, level)
+            if level <= MAX_MESSAGE_DEPTH:
+                stack.extend((child, level + 1) for child in (item.values() if isinstance(item, dict) else item))
+    return deepest
 
 
 def _response(status: http.HTTPStatus, body: bytes, content_type: str, extra: dict | None = None) -> Response:

@@ -41,6 +41,7 @@ class Station:
         self.daemon = TeachingDaemon(self.out_dir, world_config, session=session, pace="realtime")
         self._viewer_process = None
         self._viewer_ports: tuple[int, int] | None = None
+        self.viewer_proxy = None
         self._state_lock = threading.Lock()
         self.last_demo: dict | None = None
         self.learned: dict | None = None
@@ -50,13 +51,17 @@ class Station:
         try:
             grpc_url = None
             if viewer:
-                web_port, grpc_port = vp.free_port(), vp.free_port()
+                from workstation.viewer_proxy import ViewerProxy  # noqa: PLC0415
+
+                # Rerun's servers on ports browsers refuse; the page's frame reaches them through the checked proxy
+                web_port, grpc_port = vp.blocked_free_ports(2)
                 self._viewer_process = vp.start_viewer(vp.live_viewer_command(web_port, grpc_port), quiet=True)
                 if not (vp.wait_for_port(web_port, self._viewer_process)
                         and vp.wait_for_port(grpc_port, self._viewer_process)):
                     raise RuntimeError(f"the Rerun web viewer did not start (exit code {self._viewer_process.poll()})")
                 self._viewer_ports = (web_port, grpc_port)
-                grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+                self.viewer_proxy = ViewerProxy(web_port, grpc_port, log=self.log)
+                grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"  # the SDK is no browser: straight to the server
             # the live view at 30 Hz with bean snapshots at 5 Hz: half the default data for the viewer to
             # take in while it paints; the demonstration files keep every step
             self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=30.0, bean_period=0.2)
@@ -68,6 +73,10 @@ class Station:
             self.target = HandTarget(self._tool_pose())
             self.driver = HandDriver(self.daemon, self.target).start()
             self.server = StationServer(self, port=port)
+            if self.viewer_proxy is not None:
+                from workstation.page_security import own_origins  # noqa: PLC0415
+
+                self.viewer_proxy.framers = tuple(sorted(own_origins(self.server.port)))
         except BaseException:
             self.close()
             raise
@@ -78,15 +87,12 @@ class Station:
         return self.server.url
 
     def viewer_url(self) -> str | None:
-        """The web viewer's page, pointed at the live stream (None without a viewer)."""
-        if self._viewer_ports is None:
-            return None
-        from viewer_blueprints.viewer_process import web_address  # noqa: PLC0415
-
-        return web_address(*self._viewer_ports)
+        """The web viewer's page, pointed at the live stream, both through the
+        checked proxy (None without a viewer)."""
+        return None if self.viewer_proxy is None else self.viewer_proxy.viewer_url()
 
     def viewer_origin(self) -> str:
-        return "'none'" if self._viewer_ports is None else f"http://127.0.0.1:{self._viewer_ports[0]}"
+        return "'none'" if self.viewer_proxy is None else self.viewer_proxy.origin
 
     def _send_blueprint(self) -> None:
         from viewer_blueprints.robot_model import RobotModel  # noqa: PLC0415
@@ -111,7 +117,7 @@ class Station:
         op = message.get("op")
         try:
             if op == "move":
-                pose = self.target.move(message.get("translation", [0, 0, 0]), message.get("rotation", [0, 0, 0]))
+                pose = self.target.move(_increment(message, "translation", "m"), _increment(message, "rotation", "rad"))
                 return {"ok": True, "target": pose.tolist()}
             if op == "grab":
                 self.target.grab(self._tool_pose())
@@ -123,7 +129,7 @@ class Station:
                 return self.start_replay()
             if op == "command":
                 return self.command(message.get("request"))
-        except (ValueError, TypeError) as error:
+        except (ValueError, TypeError, OverflowError) as error:
             return {"ok": False, "error": f"{op}: {error}"}
         return {"ok": False, "error": f"unknown op {op!r}; expected command, grab, move, let_go or replay"}
 
@@ -226,13 +232,28 @@ class Station:
         from viewer_blueprints.viewer_process import stop_group  # noqa: PLC0415
 
         self._closed = True
-        for part in ("server", "driver"):
+        for part in ("server", "driver", "viewer_proxy"):
             component = getattr(self, part, None)
             if component is not None:
-                (component.close if part == "server" else component.stop)()
+                (component.stop if part == "driver" else component.close)()
         learner = getattr(self, "learner", None)
         if learner is not None:
             learner.close()
         self.daemon.close("station closed")
         if self._viewer_process is not None:
             stop_group(self._viewer_process)
+
+
+def _increment(message: dict, field: str, unit: str) -> list[float]:
+    """``message[field]`` (default zeros) as 3 floats; ValueError naming the field otherwise."""
+    value = message.get(field, [0, 0, 0])
+    if (not isinstance(value, list) or len(value) != 3
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        raise ValueError(f"field {field!r}: expected 3 numbers ({unit}, base frame)")
+    try:
+        numbers = [float(v) for v in value]
+    except OverflowError:
+        raise ValueError(f"field {field!r}: expected 3 finite numbers ({unit}), got an integer beyond the float range") from None
+    if not all(np.isfinite(numbers)):
+        raise ValueError(f"field {field!r}: expected 3 finite numbers ({unit})")
+    return numbers

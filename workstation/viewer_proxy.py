@@ -1,0 +1,208 @@
+"""The Rerun web viewer through a checked loopback server (``klfd station``,
+``klfd view --web``).
+
+Rerun's own servers (the viewer's page server and its gRPC data server)
+answer any ``Host`` and ``Origin``: a page that rebinds its DNS name to
+127.0.0.1 could load them and read the live stream. So they listen on
+ports that browsers refuse to connect to (the Fetch standard's "bad
+ports", ``viewer_blueprints.viewer_process.BROWSER_BLOCKED_PORTS``), and
+the browser reaches them only through :class:`ViewerProxy`, which checks
+every request as the station's page does (``workstation.page_security``)
+and then relays it:
+
+- ``/rerun.*`` (the gRPC-web calls of the viewer's
+  ``rerun+http://HOST:PORT/proxy`` data source) to the data server,
+- everything else (``/``, ``/re_viewer.js``, ``/re_viewer_bg.wasm``, ...)
+  to the page server.
+
+Responses are streamed as they arrive (a live stream never ends), request
+bodies are bounded by :data:`MAX_BODY_BYTES`. One thread per browser
+connection.
+"""
+
+from __future__ import annotations
+
+import http.client
+import threading
+from http import HTTPStatus
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+from recorder.daemon.loopback import LOOPBACK
+from workstation.page_security import header_refusal
+
+#: Largest request body relayed (the viewer's gRPC-web requests are a few bytes).
+MAX_BODY_BYTES = 1 << 20
+#: Bytes relayed per read: a read returns as soon as some data arrived.
+RELAY_CHUNK = 1 << 16
+#: Headers that belong to one connection (RFC 9110 §7.6.1), never relayed.
+HOP_BY_HOP = {"connection", "keep-alive", "proxy-connection", "transfer-encoding", "te", "trailer", "upgrade",
+              "proxy-authenticate", "proxy-authorization", "host", "origin", "content-length"}
+#: Path prefix of the viewer's gRPC-web calls (``/rerun.sdk_comms.v1alpha1.MessageProxyService/...``).
+GRPC_PREFIX = "/rerun."
+
+
+class ViewerProxy:
+    """Serve the web viewer of Rerun's page server on 127.0.0.1:``web_port``
+    and data server on 127.0.0.1:``grpc_port`` at 127.0.0.1:``port`` (0 = a
+    free port), in background threads.
+
+    ``framers``: origins allowed to show the viewer in a frame (the
+    station's page); the viewer's own origin always may. ``log``: called
+    with one line per refused request.
+    """
+
+    def __init__(self, web_port: int, grpc_port: int, port: int = 0, framers: tuple[str, ...] = (),
+                 log=None) -> None:
+        self.web_port, self.grpc_port = web_port, grpc_port
+        self.framers = tuple(framers)
+        self.log = log or (lambda line: None)
+        #: bytes relayed from the page server and from the data server
+        self.relayed = {"page": 0, "data": 0}
+        self._server = ThreadingHTTPServer((LOOPBACK, port), _RelayHandler)
+        self._server.daemon_threads = True
+        self._server.proxy = self
+        self.port = int(self._server.server_address[1])
+        self._thread = threading.Thread(target=self._server.serve_forever, kwargs={"poll_interval": 0.2},
+                                        name="klfd-viewer-proxy", daemon=True)
+        self._thread.start()
+
+    @property
+    def origin(self) -> str:
+        return f"http://{LOOPBACK}:{self.port}"
+
+    def viewer_url(self) -> str:
+        """The page to open: the viewer, its data source this proxy too."""
+        from viewer_blueprints.viewer_process import web_address  # noqa: PLC0415
+
+        return web_address(self.port, self.port)
+
+    def close(self) -> None:
+        self._server.shutdown()
+        self._server.server_close()
+        self._thread.join(timeout=5)
+
+
+class _RelayHandler(BaseHTTPRequestHandler):
+    protocol_version = "HTTP/1.1"
+    server_version = "klfd-viewer"
+    sys_version = ""
+
+    def version_string(self) -> str:
+        return self.server_version
+
+    def log_message(self, format, *args) -> None:  # noqa: A002 - the base class's name
+        pass
+
+    def log_error(self, format, *args) -> None:  # noqa: A002 - malformed requests get a 400, one line is enough
+        pass
+
+    @property
+    def proxy(self) -> ViewerProxy:
+        return self.server.proxy
+
+    def do_GET(self) -> None:  # noqa: N802 - http.server's names
+        self._relay()
+
+    def do_HEAD(self) -> None:  # noqa: N802
+        self._relay()
+
+    def do_POST(self) -> None:  # noqa: N802
+        self._relay()
+
+    def do_OPTIONS(self) -> None:  # noqa: N802
+        self._relay()
+
+    # ---------------------------------------------------------------- relaying
+    def _plain(self, status: HTTPStatus, text: str) -> None:
+        body = (text + "\n").encode()
+        self.send_response(status.value)
+        self.send_header("Content-Type", "text/plain; charset=utf-8")
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Cache-Control", "no-store")
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+
+    def _relay(self) -> None:
+        proxy = self.proxy
+        reason = header_refusal(self.headers.get_all, proxy.port, websocket=False)
+        if reason is not None:
+            proxy.log(f"klfd viewer: {reason}")
+            self.close_connection = True
+            self._plain(HTTPStatus.FORBIDDEN, reason)
+            return
+        body = self._request_body()
+        if body is None:
+            return
+        grpc = self.path.startswith(GRPC_PREFIX)
+        if not grpc and self.command not in ("GET", "HEAD"):
+            self._plain(HTTPStatus.METHOD_NOT_ALLOWED, f"{self.command} {self.path[:80]}: the viewer's pages are read-only")
+            return
+        upstream = http.client.HTTPConnection(LOOPBACK, proxy.grpc_port if grpc else proxy.web_port, timeout=30)
+        try:
+            headers = {name: value for name, value in self.headers.items() if name.lower() not in HOP_BY_HOP}
+            headers["Host"] = f"{LOOPBACK}:{upstream.port}"
+            headers["Connection"] = "close"
+            if body or self.command == "POST":
+                headers["Content-Length"] = str(len(body))
+            upstream.request(self.command, self.path, body=body or None, headers=headers)
+            reply = upstream.getresponse()
+        except OSError as error:
+            upstream.close()
+            self._plain(HTTPStatus.BAD_GATEWAY, f"the viewer's {'data' if grpc else 'page'} server did not answer ({error})")
+            return
+        if grpc:
+            upstream.sock.settimeout(None)  # a live stream may be quiet for a long time
+        try:
+            self._stream_reply(reply, "data" if grpc else "page")
+        except OSError:  # the browser went away
+            self.close_connection = True
+        finally:
+            upstream.close()
+
+    def _request_body(self) -> bytes | None:
+        """The request's body (b"" when none); None after refusing it."""
+        if "chunked" in self.headers.get("Transfer-Encoding", "").lower():
+            self.close_connection = True
+            self._plain(HTTPStatus.LENGTH_REQUIRED, "Transfer-Encoding: chunked requests are not relayed; send Content-Length")
+            return None
+        lengths = self.headers.get_all("Content-Length") or []
+        try:
+            length = int(lengths[0]) if len(lengths) == 1 else (0 if not lengths else -1)
+        except ValueError:
+            length = -1
+        if not 0 <= length <= MAX_BODY_BYTES:
+            self.close_connection = True
+            self._plain(HTTPStatus.BAD_REQUEST, f"Content-Length: expected one length of 0 to {MAX_BODY_BYTES} bytes")
+            return None
+        return self.rfile.read(length) if length else b""
+
+    def _stream_reply(self, reply: http.client.HTTPResponse, route: str) -> None:
+        self.send_response(reply.status, reply.reason)
+        length = reply.getheader("Content-Length")
+        for name, value in reply.getheaders():
+            if name.lower() not in HOP_BY_HOP and not name.lower().startswith("access-control-"):
+                self.send_header(name, value)
+        ancestors = " ".join(("'self'", *self.proxy.framers))
+        self.send_header("Content-Security-Policy", f"frame-ancestors {ancestors}")
+        self.send_header("X-Content-Type-Options", "nosniff")
+        if self.command == "HEAD" or reply.status in (204, 304):
+            if length is not None:
+                self.send_header("Content-Length", length)
+            self.end_headers()
+            return
+        chunked = length is None
+        self.send_header("Content-Length", length) if not chunked else self.send_header("Transfer-Encoding", "chunked")
+        self.end_headers()
+        while True:
+            data = reply.read1(RELAY_CHUNK)
+            if not data:
+                break
+            self.wfile.write(b"%x\r\n%s\r\n" % (len(data), data) if chunked else data)
+            self.wfile.flush()
+            self.proxy.relayed[route] += len(data)
+        if chunked:
+            self.wfile.write(b"0\r\n\r\n")
+            self.wfile.flush()
+        else:
+            self.close_connection = self.close_connection or reply.length not in (0, None)
