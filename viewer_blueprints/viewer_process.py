@@ -31,12 +31,13 @@ from klfd.errors import UserError
 from recorder.daemon.loopback import LOOPBACK
 
 #: Ports a browser never connects to (the Fetch standard's "bad ports" that
-#: need no privileges to listen on): Rerun's own page and data servers listen
-#: on these, so a web page that rebinds its name to 127.0.0.1 cannot reach
-#: them; the browser gets the viewer through ``workstation.viewer_proxy``,
-#: which checks Host and Origin (docs/rerun-mcap.md).
-BROWSER_BLOCKED_PORTS = (1719, 1720, 1723, 2049, 3659, 4045, 4190, 5060, 5061, 6000, 6566, 6665, 6666, 6667, 6668,
-                         6669, 6679, 6697, 10080)
+#: need no privileges to listen on, less 4190 and 6679, which Chromium 156
+#: still opens): Rerun's own page and data servers listen on these, so a web
+#: page that rebinds its name to 127.0.0.1 cannot reach them; the browser
+#: gets the viewer through ``workstation.viewer_proxy``, which checks Host
+#: and Origin (docs/rerun-mcap.md).
+BROWSER_BLOCKED_PORTS = (1719, 1720, 1723, 2049, 3659, 4045, 5060, 5061, 6000, 6566, 6665, 6666, 6667, 6668, 6669,
+                         6697, 10080)
 
 
 def has_display(environ=None) -> bool:

@@ -100,6 +100,13 @@ class _RelayHandler(BaseHTTPRequestHandler):
     def proxy(self) -> ViewerProxy:
         return self.server.proxy
 
+    def handle_one_request(self) -> None:
+        try:
+            super().handle_one_request()
+        except Exception as error:  # noqa: BLE001 - one line in the log, never a traceback; the connection ends
+            self.close_connection = True
+            self.proxy.log(f"klfd viewer: {self.command} {str(self.path)[:80]}: {type(error).__name__}: {error}"[:300])
+
     def do_GET(self) -> None:  # noqa: N802 - http.server's names
         self._relay()
 
@@ -146,13 +153,13 @@ class _RelayHandler(BaseHTTPRequestHandler):
             if body or self.command == "POST":
                 headers["Content-Length"] = str(len(body))
             upstream.request(self.command, self.path, body=body or None, headers=headers)
+            if grpc:
+                upstream.sock.settimeout(None)  # a live stream may be quiet for a long time
             reply = upstream.getresponse()
         except OSError as error:
             upstream.close()
             self._plain(HTTPStatus.BAD_GATEWAY, f"the viewer's {'data' if grpc else 'page'} server did not answer ({error})")
             return
-        if grpc:
-            upstream.sock.settimeout(None)  # a live stream may be quiet for a long time
         try:
             self._stream_reply(reply, "data" if grpc else "page")
         except OSError:  # the browser went away

@@ -17,8 +17,8 @@ EXAMPLES = """examples:
   klfd station --session sessions/scoop.toml --out runs/by-hand        # then open the printed address
   klfd station --session sessions/place.toml --out runs/place --port 8770
   klfd station --session sessions/scoop.toml --small --out runs/quick --no-viewer
-over ssh: ssh -L 8770:127.0.0.1:8770 -L WEB:127.0.0.1:WEB -L GRPC:127.0.0.1:GRPC host
-(the page, the viewer's page and its data; the ports are printed; keep the same port numbers)
+over ssh: ssh -L 8770:127.0.0.1:8770 -L VIEW:127.0.0.1:VIEW host
+(the page and the 3D view's port, printed at the start; keep the same port numbers)
 """
 
 
