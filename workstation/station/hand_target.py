@@ -61,7 +61,8 @@ class HandTarget:
         r = np.asarray(rotation, dtype=float).reshape(3)
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(r))):
             raise ValueError("move: expected finite numbers")
-        if np.linalg.norm(d) > MAX_STEP or np.linalg.norm(r) > MAX_STEP:
+        if np.max(np.abs(d)) > MAX_STEP or np.max(np.abs(r)) > MAX_STEP or \
+                np.linalg.norm(d) > MAX_STEP or np.linalg.norm(r) > MAX_STEP:
             raise ValueError(f"move: steps of at most {MAX_STEP} m and {MAX_STEP} rad per message")
         with self._lock:
             pose = self._pose.copy()
