@@ -36,7 +36,7 @@ from klfd.errors import UserError
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import CANVAS_HEIGHT, CANVAS_WIDTH
 from recorder.daemon.loopback import LOOPBACK
-from workstation.page_security import refusal
+from workstation.page_security import header_refusal
 
 HOST = LOOPBACK
 MAX_BODY_BYTES = 5_000_000
@@ -133,8 +133,7 @@ class _Handler(BaseHTTPRequestHandler):
 
     def _refused(self) -> bool:
         """Answer 403 to a request from another site (workstation/page_security.py)."""
-        reason = refusal(self.headers.get("Host"), self.headers.get("Origin"), self.server.server_address[1],
-                         websocket=False)
+        reason = header_refusal(self.headers.get_all, self.server.server_address[1], websocket=False)
         if reason is not None:
             self.server.log(reason)
             self._json(HTTPStatus.FORBIDDEN, {"error": reason})

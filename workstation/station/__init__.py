@@ -8,7 +8,8 @@
         ├─ teaching commands (start, keyframe, segment, end, discard, reset) ──► TeachingDaemon.handle
         └─ replay ──► replay.replay_skill (evaluation's computed-torque controller on the daemon's arm)
     TeachingDaemon observers:
-        ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer (iframe)
+        ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer
+        │      (iframe, served with its data through workstation.viewer_proxy, Host/Origin checked)
         └─ live_demonstrations.LiveDemonstrations ──each end──► live_learning.LiveLearner
                                                             ──► DIR/model/*.json, reproduction in the view
 

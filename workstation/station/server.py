@@ -6,8 +6,13 @@ Routes::
     GET /      the page (page.html, package data)
     GET /ws    WebSocket: JSON messages both ways
 
-Every request passes :mod:`.security` first (Host and Origin must be the
-station's own), else 403 with the reason.
+Every request passes ``workstation.page_security`` first (one Host and at
+most one Origin, both the station's own), else 403 with the reason. Every
+page message is checked (:func:`parse_page_message`: a JSON object at most
+:data:`MAX_MESSAGE_DEPTH` deep, ``op`` a string, ``id`` a string or
+number); a bad one, or one whose command fails, gets a one-line error reply
+and the tab keeps its role. The 3D view is served on its own checked port
+(``workstation.viewer_proxy``).
 
 One controlling client at a time: the first WebSocket controls the arm;
 later ones are read-only (they see everything, their commands get an error

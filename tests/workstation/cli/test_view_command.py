@@ -97,7 +97,8 @@ def test_web_viewer_on_loopback_with_blueprint_and_ctrl_c_stops_everything(recor
             assert reply.status == 200 and b"<html" in reply.read(4096).lower()
         viewer_groups = {os.getpgid(pid) for pid in _all_descendants(process.pid)}
         listening = [a for g in viewer_groups for a in _listening_addresses(_group_pids(g))]
-        assert {port, source.port} <= {p for _, p in listening}
+        listening += _listening_addresses({process.pid})  # the checked port the browser uses (viewer and data)
+        assert source.port == port and port in {p for _, p in listening} and len(listening) == 3
         assert all(host == "127.0.0.1" for host, _ in listening), listening
         command_lines = [open(f"/proc/{pid}/cmdline").read() for g in viewer_groups for pid in _group_pids(g)]
         assert any("teach.rbl" in line for line in command_lines)

@@ -2,8 +2,9 @@
 session, no beans): a keyframe demonstration of placing made by dragging the
 tool and pressing space, a trajectory demonstration made by dragging, the
 files, the manifest and the live model they give, a command refused in the
-wrong state, a foreign Origin or Host refused, a second tab read-only, and a
-screenshot with the Rerun web viewer painted."""
+wrong state, a foreign Origin or Host refused (by the page's server and by the
+3D view's proxy), a second tab read-only, and a screenshot with the Rerun web
+viewer painted, its data through the proxy."""
 
 import json
 import time
@@ -104,6 +105,7 @@ def test_a_second_tab_is_read_only_and_the_viewer_paints(browser, station, tmp_p
             break
         first.wait_for_timeout(1000)
     assert _painted(shot)
+    assert station.viewer_proxy.relayed["data"] > 100_000  # the live stream reached the frame through the proxy
 
     # the controlling tab closes: the second takes over
     first.close()
@@ -216,9 +218,22 @@ def test_foreign_origin_or_host_is_refused_and_every_port_is_loopback(station):
         assert refused.value.response.status_code == 403
     with connect(f"ws://127.0.0.1:{port}/ws", origin=f"http://127.0.0.1:{port}", open_timeout=5) as socket:
         assert json.loads(socket.recv())["type"] == "hello"
-    listening = _listening_addresses({port, *station._viewer_ports})
-    assert {p for _, p in listening} == {port, *station._viewer_ports}
+    proxy = station.viewer_proxy
+    listening = _listening_addresses({port, proxy.port, *station._viewer_ports})
+    assert {p for _, p in listening} == {port, proxy.port, *station._viewer_ports}
     assert {address for address, _ in listening} == {"127.0.0.1"}
+    # the 3D view: Rerun's own servers on ports browsers refuse, the page's frame served through the checked proxy
+    from viewer_blueprints.viewer_process import BROWSER_BLOCKED_PORTS
+
+    assert set(station._viewer_ports) <= set(BROWSER_BLOCKED_PORTS)
+    assert station.viewer_url().startswith(proxy.origin + "/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A" + str(proxy.port))
+    assert _request(proxy.origin + "/", {})[0] == 200
+    for headers in ({"Host": f"evil.example:{proxy.port}"}, {"Origin": "http://evil.example"}):
+        status, body = _request(proxy.origin + "/", headers)
+        assert status == 403 and next(iter(headers)).encode() in body
+    status, body = _request(proxy.origin + "/rerun.sdk_comms.v1alpha1.MessageProxyService/ReadMessages",
+                            {"Origin": "http://evil.example", "Content-Type": "application/grpc-web"})
+    assert status == 403
 
 
 def _listening_addresses(ports):
