@@ -143,6 +143,7 @@ class _RelayHandler(BaseHTTPRequestHandler):
             return
         grpc = self.path.startswith(GRPC_PREFIX)
         if not grpc and self.command not in ("GET", "HEAD"):
+            self.close_connection = True
             self._plain(HTTPStatus.METHOD_NOT_ALLOWED, f"{self.command} {self.path[:80]}: the viewer's pages are read-only")
             return
         upstream = http.client.HTTPConnection(LOOPBACK, proxy.grpc_port if grpc else proxy.web_port, timeout=30)
@@ -198,8 +199,11 @@ class _RelayHandler(BaseHTTPRequestHandler):
                 self.send_header("Content-Length", length)
             self.end_headers()
             return
-        chunked = length is None
-        self.send_header("Content-Length", length) if not chunked else self.send_header("Transfer-Encoding", "chunked")
+        chunked = length is None  # a stream: relayed in chunks as they come
+        if chunked:
+            self.send_header("Transfer-Encoding", "chunked")
+        else:
+            self.send_header("Content-Length", length)
         self.end_headers()
         while True:
             data = reply.read1(RELAY_CHUNK)
