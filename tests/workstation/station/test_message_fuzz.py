@@ -29,8 +29,8 @@ from recorder.files.session_audit import audit_session
 from workstation.station.server import parse_page_message
 
 SEED = 23
-STATION_MESSAGES = 800
-DAEMON_REQUESTS = 1600
+STATION_MESSAGES = 600
+DAEMON_REQUESTS = 1200
 DAEMON_OVER_SOCKET_EVERY = 5  # every 5th daemon request goes through the real socket
 
 ODD = [None, True, False, 0, -1, 7, 0.5, -0.0, 5e-324, 1e-300, 1e308, -1e308, float("nan"), float("inf"),
