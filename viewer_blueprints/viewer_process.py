@@ -8,7 +8,11 @@
   ``serve_grpc`` / ``serve_web_viewer`` functions bind every interface and
   are never used; ``docs/rerun-mcap.md``.)
 
-Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
+Both also bind the viewer's own gRPC server to 127.0.0.1. Every port a
+Rerun server of the project listens on is one browsers refuse to open
+(:data:`BROWSER_BLOCKED_PORTS`): Rerun's servers answer any Host and Origin,
+so a browser reaches the web viewer only through the checked
+``workstation.viewer_proxy``. The viewer runs
 in its own process group; stopping (Ctrl-C) terminates the whole group,
 since ``rerun_cli`` starts the real viewer as a child process. Its
 environment puts the shipped ROS packages (``ros_packages``) first on
