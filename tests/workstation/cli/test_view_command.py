@@ -156,6 +156,7 @@ def test_address_points_the_web_viewer_at_the_local_data_server():
     (["{dir}/teach.rbl"], "expected a .rrd recording or a .mcap demonstration file"),
     (["{dir}/teach.rrd", "--view", "nope"], "no blueprint for view 'nope' (found: teach.scene.rbl)"),
     (["{dir}/teach.rrd", "--web", "--port", "0"], "--port: expected a port number"),
+    (["{dir}/teach.rrd", "--web", "--grpc-port", "5555"], "--grpc-port: expected one of the ports browsers refuse"),
 ])
 def test_bad_input_is_a_one_line_error(recording, capsys, arguments, message):
     code = main(["view", *[a.format(dir=recording.parent) for a in arguments]])
