@@ -131,7 +131,7 @@ class Station:
                 return self.command(message.get("request"))
         except (ValueError, TypeError, OverflowError) as error:
             return {"ok": False, "error": f"{op}: {error}"}
-        return {"ok": False, "error": f"unknown op {op!r}; expected command, grab, move, let_go or replay"}
+        return {"ok": False, "error": f"unknown op {str(op)[:40]!r}; expected command, grab, move, let_go or replay"}
 
     def command(self, request) -> dict:
         """One teaching command, a daemon request object (``recorder.daemon.protocol``)."""
