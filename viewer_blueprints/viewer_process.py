@@ -170,3 +170,17 @@ def wait_for_port(port: int, process: subprocess.Popen, timeout: float = 20.0) -
                 return True
         time.sleep(0.1)
     return False
+
+
+def start_on_blocked_ports(command_for, count: int, quiet: bool = False, attempts: int = 3):
+    """Start the viewer command ``command_for(*ports)`` on ``count`` free
+    ports of :data:`BROWSER_BLOCKED_PORTS` and wait until it listens on all;
+    other ports are tried when it ends first (another viewer took one in
+    the meantime). Returns (process, ports); RuntimeError after ``attempts``."""
+    for _ in range(attempts):
+        ports = blocked_free_ports(count)
+        process = start_viewer(command_for(*ports), quiet=quiet)
+        if all(wait_for_port(port, process) for port in ports):
+            return process, ports
+        stop_group(process)
+    raise RuntimeError(f"the Rerun viewer did not start on ports browsers refuse (exit code {process.poll()})")

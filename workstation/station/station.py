@@ -54,11 +54,8 @@ class Station:
                 from workstation.viewer_proxy import ViewerProxy  # noqa: PLC0415
 
                 # Rerun's servers on ports browsers refuse; the page's frame reaches them through the checked proxy
-                web_port, grpc_port = vp.blocked_free_ports(2)
-                self._viewer_process = vp.start_viewer(vp.live_viewer_command(web_port, grpc_port), quiet=True)
-                if not (vp.wait_for_port(web_port, self._viewer_process)
-                        and vp.wait_for_port(grpc_port, self._viewer_process)):
-                    raise RuntimeError(f"the Rerun web viewer did not start (exit code {self._viewer_process.poll()})")
+                self._viewer_process, (web_port, grpc_port) = vp.start_on_blocked_ports(vp.live_viewer_command, 2,
+                                                                                        quiet=True)
                 self._viewer_ports = (web_port, grpc_port)
                 self.viewer_proxy = ViewerProxy(web_port, grpc_port, log=self.log)
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"  # the SDK is no browser: straight to the server
