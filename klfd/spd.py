@@ -25,6 +25,9 @@ import numpy as np
 
 from klfd.atomic_files import write_text
 from klfd.errors import ModelFormatError
+from klfd.json_limits import read_json
+from klfd.model_bounds import (MAX_MAGNITUDE, MAX_SKILL_SECONDS, MIN_INTERVAL_SECONDS, check_magnitudes,
+                               check_unit_quaternions)
 from klfd.quaternion import normalize_with_derivatives
 from klfd.quintic import evaluate_quintic, evaluate_spline, quintic_coefficients
 from klfd.trajectory import Trajectory
@@ -33,6 +36,8 @@ from klfd.versioned_documents import check_header
 FORMAT = "klfd.spd"
 VERSION = 1
 DEFAULT_RATE_HZ = 100.0
+MAX_SAMPLES = 10_000_000
+"""Most samples :meth:`SPD.reproduce` makes (about 28 hours at 100 Hz)."""
 
 
 def _json_value(value):
@@ -159,6 +164,9 @@ class SPD:
         if not (rate_hz > 0 and np.isfinite(rate_hz)):
             raise ValueError(f"rate_hz: expected a positive number of samples per second, got {rate_hz!r}")
         total = self.duration
+        if total * rate_hz > MAX_SAMPLES:
+            raise ValueError(f"rate_hz: {rate_hz:g} samples per second over {total:g} s is more than "
+                             f"{MAX_SAMPLES} samples")
         step = 1.0 / rate_hz
         t = np.arange(0.0, total, step)
         if t.size == 0 or total - t[-1] > 1e-9 * max(1.0, total):
@@ -208,12 +216,7 @@ class SPD:
             field of the wrong shape; the message names the file and field.
         """
         path = Path(path)
-        try:
-            document = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as error:
-            raise ModelFormatError(f"{path}: cannot read SPD model ({error.strerror or error})") from None
-        except (UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise ModelFormatError(f"{path}: not a JSON SPD model ({error})") from None
+        document = read_json(path, "SPD model", ModelFormatError)
         return cls.from_json_dict(document, source=str(path))
 
     @classmethod
@@ -245,8 +248,28 @@ class SPD:
         q0 = document.get("quaternion_start")
         if q0 is not None and not isinstance(q0, int):
             raise ModelFormatError(f"{source}: field 'quaternion_start': expected an integer or null, got {q0!r}")
+        _check_bounds(fields, q0, source)
         try:
             return cls(quaternion_start=q0, metadata=metadata, **fields)
         except ValueError as error:
             field_name = str(error).split(":")[0].removeprefix("SPD.")
             raise ModelFormatError(f"{source}: field {field_name!r}: {str(error).split(': ', 1)[-1]}") from None
+
+
+def _check_bounds(fields: dict, quaternion_start, source: str) -> None:
+    """The physical bounds of a model file (``klfd.model_bounds``), each
+    failure a ModelFormatError naming ``source`` and the field."""
+    check_magnitudes(source, fields, {"means": MAX_MAGNITUDE, "velocities": MAX_MAGNITUDE,
+                                      "accelerations": MAX_MAGNITUDE, "covariances": MAX_MAGNITUDE**2})
+    durations = fields["durations"]
+    if durations.size and np.all(np.isfinite(durations)):
+        if np.any(durations < MIN_INTERVAL_SECONDS):
+            index = int(np.argmax(durations < MIN_INTERVAL_SECONDS))
+            raise ModelFormatError(f"{source}: field 'durations': interval {index} is {durations[index]:g} s, "
+                                   f"expected at least {MIN_INTERVAL_SECONDS:g} s")
+        if durations.sum() > MAX_SKILL_SECONDS:
+            raise ModelFormatError(f"{source}: field 'durations': {durations.sum():g} s in all, "
+                                   f"expected at most {MAX_SKILL_SECONDS:g} s")
+    if isinstance(quaternion_start, int) and 0 <= quaternion_start <= fields["means"].shape[1] - 4:
+        check_unit_quaternions(source, "means", fields["means"][:, quaternion_start:quaternion_start + 4],
+                               quaternion_start)

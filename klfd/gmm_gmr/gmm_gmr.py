@@ -49,6 +49,7 @@ from klfd import quaternion
 from klfd.atomic_files import write_text
 from klfd.dtw import dtw
 from klfd.errors import ModelFormatError
+from klfd.json_limits import read_json
 from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture
 from klfd.gmm_gmr.gmm_gmr_format import DEFAULT_OPTIONS, FORMAT, GMR_COVARIANCES, VERSION, checked_options, read_document
 from klfd.preprocessing import quaternion_reference, with_continuous_quaternions
@@ -341,10 +342,7 @@ class GMMGMR:
         field, or arrays of the wrong shape or with non-finite values.
         """
         path = Path(path)
-        try:
-            document = json.loads(path.read_text(encoding="utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as error:
-            raise ModelFormatError(f"{path}: not a JSON model file ({error})") from None
+        document = read_json(path, "model file", ModelFormatError)
         options, fitted = read_document(document, str(path))
         model = cls(**options)
         model._fitted = fitted

@@ -19,6 +19,8 @@ import numpy as np
 
 from klfd.errors import ModelFormatError
 from klfd.gmm_gmr.gaussian_mixture import INITIALISATIONS
+from klfd.model_bounds import (MAX_MAGNITUDE, MAX_SKILL_SECONDS, MIN_MIXTURE_QUATERNION_NORM, check_magnitudes,
+                               check_unit_quaternions)
 from klfd.versioned_documents import check_header
 
 FORMAT = "klfd.gmm_gmr"
@@ -151,9 +153,17 @@ def read_document(document, source: str) -> tuple[dict, dict]:
         raise ModelFormatError(f"{source}: field 'covariances': expected positive definite matrices") from None
     if np.any(np.diff(times) <= 0):
         raise ModelFormatError(f"{source}: field 'aligned_times': expected increasing times")
+    if times[0] < 0 or times[-1] > MAX_SKILL_SECONDS:
+        raise ModelFormatError(f"{source}: field 'aligned_times': from {times[0]:g} to {times[-1]:g} s, expected "
+                               f"times in 0..{MAX_SKILL_SECONDS:g} s")
+    check_magnitudes(source, {"means": means[:, 1:], "aligned_states": states, "covariances": covariances},
+                     {"means": MAX_MAGNITUDE, "aligned_states": MAX_MAGNITUDE, "covariances": MAX_MAGNITUDE**2})
     start = options["quaternion_start"]
     if start is not None and start + 4 > d:
         raise ModelFormatError(f"{source}: field 'options': quaternion_start = {start} needs 4 of the d = {d} state components")
+    if start is not None:
+        check_unit_quaternions(source, "means", means[:, 1 + start:5 + start], 1 + start,
+                               minimum=MIN_MIXTURE_QUATERNION_NORM)
     n_iter = _integer(document, "n_iter", 0, None, source)
     _expect_shape("log_likelihoods", log_likelihoods, (n_iter + 1,), source)
     if not isinstance(document["converged"], bool):

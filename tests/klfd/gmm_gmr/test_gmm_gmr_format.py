@@ -75,7 +75,7 @@ def test_non_finite_numbers_are_rejected(tmp_path, document):
     means = np.array(document["means"])
     means[1, 2] = np.nan
     path = write(tmp_path, json.dumps(changed(document, means=means.tolist())))  # json writes NaN
-    with pytest.raises(ModelFormatError, match="'means'.*NaN"):
+    with pytest.raises(ModelFormatError, match=r"field 'means\[1\]\[2\]': NaN"):
         klfd.GMMGMR.load(path)
 
 
