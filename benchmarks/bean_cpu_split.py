@@ -28,7 +28,7 @@ from pathlib import Path
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--root", required=True, help="the checkout whose code runs")
     parser.add_argument("--kind", choices=("demo", "trial", "teach"), required=True)
     parser.add_argument("--seed", type=int, required=True)

@@ -88,7 +88,7 @@ def _mean_sd(values) -> tuple[float, float]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--skills", default="scoop,pour")
     parser.add_argument("--kinds", default="demo,trial")
     parser.add_argument("--seeds", type=int, default=4, help="runs per skill and kind")

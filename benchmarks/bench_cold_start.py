@@ -90,7 +90,7 @@ def one_install(name: str, code: Path, session: Path, scratch: Path) -> dict:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("session", help="a recorded session directory (demos/, manifest.json)")
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--skip-today", action="store_true",

@@ -88,7 +88,7 @@ def format_seconds(seconds: float) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="a tenth of the repetitions")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(SEED)

@@ -67,7 +67,7 @@ def _sim_seconds(result) -> float:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--skills", default="scoop,pour")
     parser.add_argument("--trials", type=int, default=2, help="sequential trials per skill")
     parser.add_argument("--beans", type=int, default=None, help="default: the session file's")

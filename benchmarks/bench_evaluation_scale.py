@@ -253,7 +253,7 @@ def _print_scaling(one: dict, two: dict, label: str) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--skills", default="scoop,pour", help="skills of the nominal-path trials")
     parser.add_argument("--trials", type=int, default=10, help="trials per learned method")
     parser.add_argument("--demos", type=int, default=6, help="demonstrations replayed (nominal specs)")

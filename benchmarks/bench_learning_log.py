@@ -27,7 +27,7 @@ os.environ.setdefault("RERUN_DISABLE_ANALYTICS", "1")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=2400, help="samples per demonstration (240 Hz)")
     args = parser.parse_args()
 

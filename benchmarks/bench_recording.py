@@ -81,7 +81,7 @@ def _run(root: Path, steps: int) -> dict:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=4800)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--today", default=None, help="a checkout of today's code (default: git archive)")

@@ -75,7 +75,7 @@ def _same(a, b) -> bool:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("directory", help="a session directory (demos/*.mcap, manifest.json)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--today", default=None, help="a checkout of today's code (default: git archive)")

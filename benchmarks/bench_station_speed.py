@@ -61,7 +61,7 @@ def run_case(seconds: float, observers: str) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per case")
     args = parser.parse_args(argv)
     rows = [(name, *run_case(args.seconds, name)) for name in ("none", "station")]

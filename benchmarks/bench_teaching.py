@@ -207,7 +207,7 @@ def recording_cost(steps: int) -> dict:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--beans", type=int, default=450, help="beans for the loaded measurement")
     parser.add_argument("--steps", type=int, default=4800, help="steps of the recording-cost measurement")

@@ -122,7 +122,7 @@ def bench_with_beans(n_beans: int) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="skip the 450-bean demonstration")
     parser.add_argument("--beans", type=int, default=450)
     args = parser.parse_args()

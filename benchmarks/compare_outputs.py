@@ -121,7 +121,7 @@ def differences(old: Path, new: Path) -> tuple[list[str], int]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--old", default=None, metavar="DIR", help=f"old checkout (default: commit {PRE_REDESIGN})")
     parser.add_argument("--old-commit", default=PRE_REDESIGN, help=f"commit used when --old is not given (default {PRE_REDESIGN})")
     parser.add_argument("--new", default=str(REPOSITORY), metavar="DIR", help="new checkout (default: this tree)")

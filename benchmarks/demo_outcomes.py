@@ -45,7 +45,7 @@ def outcome(skill: str, goal, world_seed: int, teacher_seed: int, mode: str | No
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n")[0])
     parser.add_argument("--skill", choices=("scoop", "pour", "place"), action="append")
     parser.add_argument("--mode", choices=("trajectory", "keyframe", "hybrid"), default=None)
     parser.add_argument("--demos", type=int, default=2, help="demonstrations per location")

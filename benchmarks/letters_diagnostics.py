@@ -107,7 +107,7 @@ def _override(item: str) -> tuple[str, float | int | None]:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
     parser.add_argument("--source", choices=("lasa", "synthetic"), default="lasa")
     parser.add_argument("--seed", type=int, default=0, help="synthetic teacher's and GMM's seed")
     parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",

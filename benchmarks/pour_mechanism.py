@@ -130,7 +130,7 @@ def figure(traces: list[tuple[str, dict]], path: Path) -> None:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n")[0])
     parser.add_argument("session", type=Path, help="a learned pour session directory")
     parser.add_argument("--methods", default="demos,klfd,klfd_paper,gmm_gmr")
     parser.add_argument("--figure", type=Path, help="write the traces as a PNG figure")

@@ -31,11 +31,13 @@ import numpy as np
 
 from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
 from klfd.errors import UserError
+from recorder.files.result_names import MODEL_FILES
 
-MODEL_FILES = {"klfd": "model/klfd.spd.json", "klfd_paper": "model/klfd_paper.spd.json", "gmm_gmr": "model/gmm_gmr.json"}
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
 HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
+MAX_GOAL_DISTANCE_M = 10.0
+"""A held-out goal farther than this from the arm's base (m) is refused at once (the arm reaches under 1 m)."""
 #: Session facts that configure the trial worlds as they configured the teaching world.
 WORLD_KEYS = ("time_step", "settle_time", "spoon_load")
 
@@ -95,7 +97,28 @@ def _held_out(session: dict, directory: Path, override) -> tuple[float, float]:
         x, y = (float(v) for v in value)
     except (TypeError, ValueError):
         raise UserError(f"held-out goal location: expected [x, y] in metres, got {value!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y) and np.hypot(x, y) <= MAX_GOAL_DISTANCE_M):
+        raise UserError(f"held-out goal location: expected [x, y] within {MAX_GOAL_DISTANCE_M:g} m of the arm's "
+                        f"base, got {[x, y]!r}"[:300])
     return (x, y)
+
+
+def held_out_problem(plan: EvaluationPlan) -> str | None:
+    """Why no method can run at the plan's held-out goal (the skill's start
+    pose there is out of the arm's reach, as ``klfd teach`` refuses such a
+    goal), or None. One world without beans, inverse kinematics only (about
+    0.4 s); checked before any trial runs or any result is moved."""
+    from recorder.world.inverse_kinematics import UnreachablePose
+    from recorder.world.world import TeachingWorld, WorldConfig
+
+    world_options = plan.specs[0].world_options if plan.specs else {}
+    options = dict(world_options, n_beans=0, spoon_load=0, settle_time=0.0, resting_beans=False)
+    try:
+        world = TeachingWorld(WorldConfig(skill=plan.skill, goal_xy=plan.held_out_xy, mode="replay", **options))
+    except UnreachablePose as error:
+        return str(error).splitlines()[0][:300]
+    world.close()
+    return None
 
 
 def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndarray, str]:

@@ -28,10 +28,14 @@ threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
 ``klfd_paper``; when the settings' learner is the paper's, both files hold
 the same model.
 
-Earlier results (models, ``learn.rrd`` and its blueprints) are moved into
-``DIR/earlier/N/`` before the new ones are written
-(``recorder.files.earlier_results``), and ``model/`` may not be a symbolic link
-out of the session.
+Outputs (``recorder.files.result_names.LEARN_OUTPUTS``) are written whole into a staging folder
+first and swapped in only once all are complete; the earlier ones (models,
+``learn.rrd`` and its blueprints) then move together into ``DIR/earlier/N/``
+(``recorder.files.earlier_results``), so a failed run (a full disk, an
+error, Ctrl-C) leaves the current models where they were. One ``klfd learn``
+or ``klfd evaluate`` per session directory at a time
+(``recorder.files.results_lock``); ``model/`` may not be a symbolic link out
+of the session.
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -47,12 +51,12 @@ from pathlib import Path
 
 from klfd.errors import UserError
 from klfd.learning import LearningConfig
-from recorder.files.earlier_results import describe_kept, keep_earlier
+from recorder.files.earlier_results import describe_kept, staged_results
+from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES
+from recorder.files.results_lock import results_lock
 from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
 
-LEARN_OUTPUTS = ("model/klfd.spd.json", "model/gmm_gmr.json", "learn.rrd", "learn.rbl", "learn.*.rbl")
-"""Files ``klfd learn`` writes (relative to the session directory)."""
 
 
 @dataclass(frozen=True)
@@ -115,14 +119,20 @@ class LearnResult:
         return lines
 
 
+def check_session_directory(directory: Path) -> None:
+    """Raise UserError naming ``directory`` unless it is a recorded session's folder."""
+    if not directory.is_dir():
+        what = "a file" if directory.exists() else "not found"
+        raise UserError(f"{directory}: {what}; expected a session directory (with demos/ and manifest.json)")
+    if not (directory / "demos").is_dir() and not (directory / "manifest.json").is_file():
+        raise UserError(f"{directory}: no demos/ folder or manifest.json; not a recorded session")
+
+
 def read_usable(directory: Path):
     """Usable demonstrations of a session and the warnings about skipped files."""
     from recorder.files.session_reader import read_session
 
-    if not directory.is_dir():
-        raise UserError(f"{directory}: not a directory (expected a session directory with demos/)")
-    if not (directory / "demos").is_dir() and not (directory / "manifest.json").is_file():
-        raise UserError(f"{directory}: no demos/ folder or manifest.json; not a recorded session")
+    check_session_directory(directory)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recorded = read_session(directory)
@@ -164,16 +174,21 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
         from workstation.learning_recording import RecordingProcess
 
         recording = RecordingProcess()
+    directory = Path(directory)
     try:
-        return _learn(Path(directory), settings, recording)
+        check_session_directory(directory)
+        with results_lock(directory, "klfd learn"):
+            with staged_results(directory, "learn", LEARN_OUTPUTS) as staging:
+                result = _learn(directory, settings, recording, staging)
+            result.kept = staging.kept
+            return result
     except BaseException:
         if recording is not None:
             recording.cancel()
-            (Path(directory) / "learn.rrd.part").unlink(missing_ok=True)
         raise
 
 
-def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
+def _learn(directory: Path, settings: LearnSettings, recording, staging) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
@@ -186,7 +201,7 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:
-        recording.send(RecordingStart(directory=str(directory.resolve()), used=[r.path.name for r in result.used],
+        recording.send(RecordingStart(directory=str(staging.path.resolve()), used=[r.path.name for r in result.used],
                                       skipped=list(result.skipped), cutoff_hz=settings.learning.cutoff_hz,
                                       compare_paper=paper_separate, **robot_of(result.used[0])))
 
@@ -209,17 +224,15 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
         result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
 
-    models = directory / "model"
     refuse_links_out(directory, "model")
-    result.kept = keep_earlier(directory, LEARN_OUTPUTS)
-    models.mkdir(exist_ok=True)
-    result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
-    result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
+    staged = [result.stages.spd.save(staging.path / MODEL_FILES["klfd"]),
+              result.paper_stages.spd.save(staging.path / MODEL_FILES["klfd_paper"])]
     if result.gmm is not None:
-        result.written.append(result.gmm.save(models / "gmm_gmr.json"))
+        staged.append(result.gmm.save(staging.path / MODEL_FILES["gmm_gmr"]))
     if recording is not None:
         clock = time.perf_counter()
         recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
-        result.written += recording.result(directory)
+        staged += recording.result(staging.path)
         result.seconds["recording"] = time.perf_counter() - clock  # what did not overlap learning
+    result.written = [staging.final(path) for path in staged]
     return result

@@ -7,7 +7,11 @@ demonstrations are replayed at their own teaching locations, three times
 each (the paper's 18-sample reference row). Every trial resets the beans
 with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and
 DIR/evaluate.rrd (+ .rbl), and prints a table like the paper's Table 1.
-Results of an earlier evaluation are moved into DIR/earlier/N/ first.
+The outputs are written whole into a staging folder first; only then are
+the results of an earlier evaluation moved into DIR/earlier/N/ and the new
+ones swapped in (``recorder.files.earlier_results``), one learn or evaluate
+per directory at a time (``recorder.files.results_lock``). A held-out goal
+the arm cannot reach is refused before any trial runs.
 
 ``--map`` also runs the learned methods once at every goal of a grid over the
 table (``evaluation.goal_map``; where a skill is out of reach as taught it is
@@ -22,8 +26,6 @@ import sys
 
 HELP = "replay learned skills at a held-out goal and measure them"
 
-EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl", "goal_map/*")
-"""Files ``klfd evaluate`` writes; earlier ones are kept in DIR/earlier/N/ (recorder.files.earlier_results)."""
 
 EXAMPLES = """examples:
   klfd evaluate runs/scoop                       # demos x3, klfd and gmm_gmr x10, all cores
@@ -78,14 +80,29 @@ def _parse_goal(text):
 
 
 def run(args) -> int:
+    from pathlib import Path
+
+    from klfd.errors import UserError
+    from recorder.files.results_lock import results_lock
+
+    directory = Path(args.directory)
+    if not directory.is_dir():
+        what = "a file" if directory.exists() else "not found"
+        raise UserError(f"{directory}: {what}; expected a session directory (manifest.json, demos/, model/)")
+    with results_lock(directory, "klfd evaluate"):
+        return _evaluate(args)
+
+
+def _evaluate(args) -> int:
     import sys
     import time
 
     from evaluation.executors import run_trials
-    from evaluation.report import format_table, metrics_frame, write_metrics
-    from evaluation.session_plan import default_methods, parse_methods, plan_session
+    from evaluation.report import metrics_frame
+    from evaluation.session_plan import default_methods, held_out_problem, parse_methods, plan_session
     from klfd.errors import UserError
-    from recorder.files.earlier_results import describe_kept, keep_earlier
+    from recorder.files.earlier_results import describe_kept, staged_results
+    from recorder.files.result_names import EVALUATE_OUTPUTS
 
     methods = parse_methods(args.methods) if args.methods else default_methods(args.directory)
     if args.beans is not None and args.beans < 0:
@@ -93,6 +110,10 @@ def run(args) -> int:
     started = time.perf_counter()
     plan = plan_session(args.directory, methods, trials=args.trials, replays=args.replays, n_beans=args.beans,
                         base_seed=args.seed, goal_xy=_parse_goal(args.goal))
+    problem = held_out_problem(plan)
+    if problem:
+        where = f"--goal {args.goal}" if args.goal is not None else "the session's held-out goal ('evaluation_goal')"
+        raise UserError(f"{where}: {problem}; nothing was run or moved")
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
     goal_map = _plan_map(args, plan)
@@ -104,10 +125,23 @@ def run(args) -> int:
         map_results = [r for r in results if is_map_location(r.row["location"])]
         results = [r for r in results if not is_map_location(r.row["location"])]
     frame = metrics_frame([r.row for r in results])
-    kept = describe_kept(plan.directory, keep_earlier(plan.directory, EVALUATE_OUTPUTS))
+    with staged_results(plan.directory, "evaluate", EVALUATE_OUTPUTS) as staging:
+        _write_outputs(args, plan, frame, results, goal_map, map_results if goal_map else None, staging.path,
+                       started)
+    kept = describe_kept(plan.directory, staging.kept)
     if kept:
         print(f"klfd evaluate: {kept}", file=sys.stderr)
-    written = list(write_metrics(frame, plan.directory))
+    print("wrote " + ", ".join(str(p) for p in staging.written), file=sys.stderr)
+    return 0 if frame["completed"].any() else 1
+
+
+def _write_outputs(args, plan, frame, results, goal_map, map_results, out, started) -> None:
+    """Print the table and write every output of the evaluation into ``out`` (the staging folder)."""
+    import time
+
+    from evaluation.report import format_table, write_metrics
+
+    write_metrics(frame, out)
     print(format_table(frame))
     for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
@@ -120,18 +154,15 @@ def run(args) -> int:
               + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
     recorded_map = None
     if goal_map:
-        recorded_map, paths = _write_map(goal_map, map_results, plan.directory, time.perf_counter() - started)
-        written.extend(paths)
+        recorded_map, _ = _write_map(goal_map, map_results, out, time.perf_counter() - started)
     if not args.no_recording:
         from recorder.world.assets import robot_urdf_path
         from recorder.world.world import WorldConfig
         from viewer_blueprints.evaluate_log import write_evaluation_recording
 
         urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
-        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
-                                                  [r.series for r in results], str(urdf), goal_map=recorded_map))
-    print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
-    return 0 if frame["completed"].any() else 1
+        write_evaluation_recording(out / "evaluate.rrd", [r.row for r in results], [r.series for r in results],
+                                   str(urdf), goal_map=recorded_map)
 
 
 def _plan_map(args, plan):

@@ -44,6 +44,7 @@ COMMANDS = {
 def _build_root_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="klfd",
+        allow_abbrev=False,
         description="Keyframe-based Learning from Demonstration workstation.",
         epilog="Run 'klfd COMMAND --help' for a command's options and an example.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -51,7 +52,7 @@ def _build_root_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, summary in COMMANDS.items():
-        sub.add_parser(name, help=summary, add_help=False)
+        sub.add_parser(name, help=summary, add_help=False, allow_abbrev=False)
     return parser
 
 
@@ -75,6 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = argparse.ArgumentParser(
             prog=f"klfd {name}",
+            allow_abbrev=False,  # "--smal" is an error, not "--small"
             description=(module.__doc__ or COMMANDS[name]).strip().split("\n\n")[0],
             epilog=getattr(module, "EXAMPLES", None),
             formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -120,12 +120,12 @@ def test_missing_session_and_bad_goal_are_named(tmp_path, session, capsys):
 @pytest.mark.slow
 def test_unreachable_goal_is_recorded_as_not_completed_with_its_reason(session, tmp_path, capsys):
     directory = _copy(session, tmp_path)
-    code = main(["evaluate", str(directory), "--methods", "klfd", "--trials", "1", "--goal", "1.6,0",
+    code = main(["evaluate", str(directory), "--methods", "klfd", "--trials", "1", "--goal", "1.0,0",
                  "--workers", "1", "--quiet"])
     err = capsys.readouterr().err
     assert code == 1  # nothing completed
     frame = pd.read_csv(directory / "metrics.csv")
     assert not frame["completed"].any()
     assert "reach" in frame["reason"][0]
-    assert "not completed: klfd at held-out (1.600, 0.000)" in err and "reach" in err
+    assert "not completed: klfd at held-out (1.000, 0.000)" in err and "reach" in err
     assert (directory / "evaluate.rrd").is_file()  # the recording still lists the failed trial

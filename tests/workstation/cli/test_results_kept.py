@@ -13,20 +13,20 @@ pytestmark = pytest.mark.slow  # uses the recorded small scooping session (tests
 
 def test_learning_again_keeps_the_earlier_models(learned_small_scoop, capsys):
     directory = learned_small_scoop
-    first = {name: (directory / "model" / name).read_bytes() for name in ("klfd.spd.json", "gmm_gmr.json")}
+    first = {name: (directory / "model" / name).read_bytes() for name in ("klfd.spd.json", "klfd_paper.spd.json", "gmm_gmr.json")}
     assert main(["learn", str(directory), "--no-recording", "--threshold", "0.01"]) == 0
     out = capsys.readouterr().out
     kept = directory / "earlier" / "1"
-    assert f"kept the earlier model/gmm_gmr.json, model/klfd.spd.json in {kept}/" in out
+    assert f"kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json in {kept}/" in out
     assert {name: (kept / "model" / name).read_bytes() for name in first} == first
     assert (directory / "model" / "klfd.spd.json").read_bytes() != first["klfd.spd.json"]  # another threshold
 
 
 def test_evaluating_again_keeps_the_earlier_metrics(learned_small_scoop, capsys):
     directory = learned_small_scoop
-    command = ["evaluate", str(directory), "--methods", "klfd", "--trials", "1", "--goal", "1.6,0", "--workers", "1",
+    command = ["evaluate", str(directory), "--methods", "klfd", "--trials", "1", "--goal", "1.0,0", "--workers", "1",
                "--quiet", "--no-recording"]
-    assert main(command) == 1  # unreachable: nothing completes, quickly
+    assert main(command) == 1  # unreachable along the path (the start pose is reachable): nothing completes, quickly
     first = (directory / "metrics.csv").read_bytes()
     assert "kept the earlier" not in capsys.readouterr().err
     assert main(command + ["--seed", "5"]) == 1
