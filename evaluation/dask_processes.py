@@ -8,7 +8,9 @@ every worker has joined, yields the scheduler address for
 ``evaluation.executors.run_dask`` and stops the processes it started on
 exit. Workers get ``--nthreads 1`` (a trial is one single-threaded pybullet
 world) and the caller's environment, with this checkout first on
-``PYTHONPATH`` so they import the same trial code.
+``PYTHONPATH`` so they import the same trial code. Each is started through
+``python -m evaluation.parent_watch``, so if this process is killed they
+end too (with the worker processes the Dask nanny started).
 """
 
 from __future__ import annotations
@@ -27,8 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _start(arguments: list[str], env: dict, log) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "dask", *arguments], env=env, stdout=log, stderr=log,
-                            start_new_session=True)
+    """``python -m dask ARGUMENTS`` in a session of its own, ended with its
+    children when this process ends (``evaluation.parent_watch``)."""
+    return subprocess.Popen([sys.executable, "-m", "evaluation.parent_watch", str(os.getpid()), "dask", *arguments],
+                            env=env, stdout=log, stderr=log, start_new_session=True)
 
 
 def _stop(process: subprocess.Popen) -> None:

@@ -9,6 +9,8 @@ finished. Progress is shown with tqdm as trials complete.
   ``workers`` processes (default: the machine's cores). Each trial holds its
   own pybullet client; BLAS is limited to one thread inside workers.
   ``workers=1`` runs in this process (no pool), which is handy for debugging.
+  Workers die with this process, even when it is killed
+  (``evaluation.parent_watch``).
 - Dask: ``distributed.Client(address)``; the workers need this project
   importable (installed, or run from the checkout). Trials are submitted
   with ``pure=False`` so none is skipped as a duplicate.
@@ -26,7 +28,13 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _worker_init() -> None:
+def _worker_init(parent_pid: int | None = None) -> None:
+    """A worker: BLAS on one thread; a pool worker (``parent_pid`` given) dies
+    with its parent (``evaluation.parent_watch``)."""
+    if parent_pid is not None:
+        from evaluation.parent_watch import die_with_parent
+
+        die_with_parent(parent_pid)
     for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[variable] = "1"
     try:
@@ -64,7 +72,8 @@ def run_local(specs: Iterable[TrialSpec], workers: int | None = None, *, progres
                 pairs.append((index, run_trial(spec)))
                 _report(bar, spec, pairs[-1][1], on_result)
         else:
-            with ProcessPoolExecutor(max_workers=min(workers, len(specs)), initializer=_worker_init) as pool:
+            with ProcessPoolExecutor(max_workers=min(workers, len(specs)), initializer=_worker_init,
+                                     initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(run_trial, spec): index for index, spec in enumerate(specs)}
                 for future in as_completed(futures):
                     index = futures[future]
