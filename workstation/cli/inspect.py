@@ -96,10 +96,11 @@ def _inspect_mcap(path: Path) -> int:
 
 
 def _inspect_model(path: Path) -> None:
-    try:
-        kind = json.loads(path.read_text()).get("format")
-    except (OSError, ValueError, AttributeError) as error:
-        raise UserError(f"{path}: not a readable JSON model ({error})") from None
+    from klfd.errors import ModelFormatError
+    from klfd.json_limits import read_json
+
+    document = read_json(path, "model file", ModelFormatError)  # bounded depth and size (klfd.json_limits)
+    kind = document.get("format") if isinstance(document, dict) else None
     if kind == "klfd.spd":
         from klfd.spd import SPD
 
