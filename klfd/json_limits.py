@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,10 @@ INTEGER_LIMIT = 2**63
 """Integers are accepted in -2⁶³ < n < 2⁶³ (counts, indices, seeds, nanoseconds)."""
 
 _OPEN, _CLOSE = (ord("["), ord("{")), (ord("]"), ord("}"))
+_SUSPECT = re.compile(rb"NaN|Infinity|[eE]\+?0*[1-9][0-9]{2,}|[0-9]{19,}")
+"""Text that can parse to a non-finite or out-of-range number (an exponent of
+100 or more, 19 digits in a row, the NaN and Infinity literals); a document
+without any is not walked (:func:`first_bad_number`)."""
 
 
 def nesting_depth(data: bytes) -> int:
@@ -118,7 +123,7 @@ def parse_json(data: bytes, source: str, what: str, error: type[Exception],
         raise error(f"{source}: JSON nested too deeply for a {what}") from None
     except ValueError as problem:  # JSONDecodeError, or an integer literal of thousands of digits
         raise error(f"{source}: not a JSON {what} ({problem})") from None
-    bad = first_bad_number(document)
+    bad = first_bad_number(document) if _SUSPECT.search(data) else None
     if bad is not None:
         field, value = bad
         kind = "integer outside ±2^63" if isinstance(value, int) else "NaN or infinite number"

@@ -67,19 +67,37 @@ def _leaves(value, path=()):
 
 
 def _replace(document, path, text_of_value: str) -> str:
-    """The document's JSON with the value at ``path`` replaced by raw JSON text."""
-    marker = "\u0001MARK\u0001"
-    copy = json.loads(json.dumps(document))
+    """The document's JSON with the value at ``path`` replaced by raw JSON
+    text (the document is changed only while it is written)."""
     if not path:
         return text_of_value
-    target = copy
+    marker = "\u0001MARK\u0001"
+    target = document
     for part in path[:-1]:
         target = target[part]
+    original = target[path[-1]]
     target[path[-1]] = marker
-    return json.dumps(copy).replace(json.dumps(marker), text_of_value)
+    try:
+        return json.dumps(document).replace(json.dumps(marker), text_of_value)
+    finally:
+        target[path[-1]] = original
 
 
-def _mutate(text: str, kind: str, rng: random.Random) -> str | bytes:
+class _Model:
+    """A model's text, its parsed document and the paths mutations pick from (computed once)."""
+
+    def __init__(self, text: str):
+        self.text = text
+        self.document = json.loads(text)
+        leaves = list(_leaves(self.document))
+        self.shallow = [path for path, _ in leaves if len(path) <= 3]
+        self.top = [path for path, _ in leaves if len(path) <= 2]
+        self.numbers = [path for path, value in leaves
+                        if isinstance(value, (int, float)) and not isinstance(value, bool)]
+
+
+def _mutate(model: _Model, kind: str, rng: random.Random) -> str | bytes:
+    text = model.text
     if kind == "bit flip":
         data = bytearray(text.encode())
         for _ in range(rng.choice((1, 1, 2, 8))):
@@ -88,24 +106,21 @@ def _mutate(text: str, kind: str, rng: random.Random) -> str | bytes:
         return bytes(data)
     if kind == "truncation":
         return text[: rng.randrange(len(text))]
-    document = json.loads(text)
-    leaves = list(_leaves(document))
+    document = model.document
     if kind == "type swap":
-        path, _ = rng.choice(leaves[:1] + [leaf for leaf in leaves if len(leaf[0]) <= 3])
+        path = rng.choice(model.shallow)
         return _replace(document, path, rng.choice(('"text"', "null", "true", "{}", "[]", "[[1, 2], [3]]", "7",
                                                     '{"format": "klfd.spd"}', "-0.0")))
     if kind == "number":
-        numbers = [path for path, value in leaves if isinstance(value, (int, float)) and not isinstance(value, bool)]
-        return _replace(document, rng.choice(numbers), rng.choice(NUMBERS))
+        return _replace(document, rng.choice(model.numbers), rng.choice(NUMBERS))
     if kind == "deep nesting":
         depth = rng.choice((65, 1000, 200_000))
-        path, _ = rng.choice([leaf for leaf in leaves if len(leaf[0]) <= 2])
+        path = rng.choice(model.top)
         return _replace(document, path, "[" * depth + "1" + "]" * depth)
     # zero quaternion in one mean (columns 3..6 of the SPD, 4..7 of the mixture's time-first means)
     means = np.array(document["means"], dtype=float)
     means[rng.randrange(len(means)), (3 if document["format"] == "klfd.spd" else 4):][:4] = 0.0
-    document["means"] = means.tolist()
-    return json.dumps(document)
+    return json.dumps({**document, "means": means.tolist()})
 
 
 class _Hang(Exception):
@@ -142,6 +157,7 @@ def test_mutated_model_files_end_in_success_or_a_one_line_error(models, tmp_path
     from evaluation.session_plan import _model_trajectory
 
     session, texts = models
+    parsed = {method: _Model(text) for method, text in texts.items()}
     current = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in (session / "model").iterdir()}
     rng = random.Random(SEED)
     counts = {}
@@ -151,7 +167,7 @@ def test_mutated_model_files_end_in_success_or_a_one_line_error(models, tmp_path
         for method, file_name in (("klfd", "klfd.spd.json"), ("gmm_gmr", "gmm_gmr.json")):
             for case in range(CASES_PER_MODEL):
                 kind = MUTATIONS[case % len(MUTATIONS)]
-                mutated = _mutate(texts[method], kind, rng)
+                mutated = _mutate(parsed[method], kind, rng)
                 scratch = tmp_path / f"{method}-{case:03d}"
                 path = scratch / "model" / file_name
                 path.parent.mkdir(parents=True)
