@@ -28,8 +28,9 @@ threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
 ``klfd_paper``; when the settings' learner is the paper's, both files hold
 the same model.
 
-Outputs (``recorder.files.result_names.LEARN_OUTPUTS``) are written whole into a staging folder
-first and swapped in only once all are complete; the earlier ones (models,
+The outputs (``recorder.files.result_names.LEARN_OUTPUTS``) are written
+whole into a staging folder first and swapped in only once all are
+complete; the earlier ones (models,
 ``learn.rrd`` and its blueprints) then move together into ``DIR/earlier/N/``
 (``recorder.files.earlier_results``), so a failed run (a full disk, an
 error, Ctrl-C) leaves the current models where they were. One ``klfd learn``
@@ -123,7 +124,8 @@ def check_session_directory(directory: Path) -> None:
     """Raise UserError naming ``directory`` unless it is a recorded session's folder."""
     if not directory.is_dir():
         what = "a file" if directory.exists() else "not found"
-        raise UserError(f"{directory}: {what}; expected a session directory (with demos/ and manifest.json)")
+        raise UserError(f"{directory}: not a directory ({what}); expected a session directory "
+                        "(with demos/ and manifest.json)")
     if not (directory / "demos").is_dir() and not (directory / "manifest.json").is_file():
         raise UserError(f"{directory}: no demos/ folder or manifest.json; not a recorded session")
 

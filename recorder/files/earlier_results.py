@@ -184,13 +184,15 @@ def staged_results(directory, stage: str, outputs) -> Iterator[StagedResults]:
     and swap them in when the block completes (module docstring); when it
     raises, the staged files are removed and nothing current is moved.
 
-    ``outputs``: relative paths and glob patterns the stage may write.
+    ``outputs``: relative paths and glob patterns the stage may write. Call
+    it with the session's results lock held (``recorder.files.results_lock``):
+    staging folders already there are then those of runs that died, and are
+    removed first.
     """
     directory = Path(directory)
     refuse_links_out(directory, EARLIER)
+    remove_abandoned_staging(directory)
     path = directory / f"{STAGING_PREFIX}{stage}-{os.getpid()}"
-    if path.exists():
-        shutil.rmtree(path)
     path.mkdir()
     staging = StagedResults(directory, path, tuple(outputs))
     try:

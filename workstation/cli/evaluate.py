@@ -88,7 +88,8 @@ def run(args) -> int:
     directory = Path(args.directory)
     if not directory.is_dir():
         what = "a file" if directory.exists() else "not found"
-        raise UserError(f"{directory}: {what}; expected a session directory (manifest.json, demos/, model/)")
+        raise UserError(f"{directory}: not a directory ({what}); expected a session directory "
+                        "(manifest.json, demos/, model/)")
     with results_lock(directory, "klfd evaluate"):
         return _evaluate(args)
 

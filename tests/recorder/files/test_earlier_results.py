@@ -87,6 +87,16 @@ def test_a_failure_in_the_middle_of_the_swap_puts_everything_back(session, monke
     assert not (session / "earlier" / "1").exists()
 
 
+def test_a_killed_runs_staging_folder_is_removed_by_the_next_run(session):
+    abandoned = session / ".staging-run-999999"
+    write_text(abandoned / "model" / "a.json", "half of a killed run")
+    with staged_results(session, "run", OUTPUTS) as staging:
+        write_text(staging.path / "run.rrd", "new rrd")
+        assert not abandoned.exists()
+    assert _tree(session)["earlier/1/model/a.json"] == "current a" and _tree(session)["run.rrd"] == "new rrd"
+    assert not list(session.glob(".staging-*"))
+
+
 def test_a_staged_file_not_declared_is_not_overwritten_either(session):
     write_text(session / "notes.txt", "current notes")
     with staged_results(session, "run", OUTPUTS) as staging:

@@ -23,7 +23,7 @@ def test_a_file_given_as_the_session_directory_is_named_in_one_line(tmp_path, ca
     demo.write_bytes(b"\x89MCAP0\r\n")
     assert main([command, str(demo)]) == 2  # learn starts its recording process first, then refuses
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"klfd {command}: {demo}: a file; expected a session directory "
+    assert err == [f"klfd {command}: {demo}: not a directory (a file); expected a session directory "
                    + ("(with demos/ and manifest.json)" if command == "learn" else "(manifest.json, demos/, model/)")]
     assert sorted(p.name for p in demo.parent.iterdir()) == ["000.mcap"]  # nothing written beside it
 

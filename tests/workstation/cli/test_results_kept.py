@@ -158,3 +158,22 @@ def test_an_unreachable_goal_is_refused_before_anything_is_moved(learned_small_s
     assert (directory / "metrics.csv").read_text() == "the current evaluation\n"
     assert (directory / "goal_map" / "summary.txt").read_text() == "the current goal map\n"
     assert _earlier_sets(directory) == earlier
+
+
+def test_a_learn_killed_after_writing_its_models_leaves_the_current_ones(learned_small_scoop, capsys):
+    import signal
+    import time
+
+    directory = learned_small_scoop
+    before, earlier = _models(directory), _earlier_sets(directory)
+    run = _klfd("learn", str(directory), "--threshold", "0.015")  # with learn.rrd: the models wait for it
+    deadline = time.monotonic() + 300
+    while not list(directory.glob(".staging-learn-*/model/klfd_paper.spd.json")):
+        assert run.poll() is None and time.monotonic() < deadline, run.stderr.read()
+        time.sleep(0.02)
+    os.kill(run.pid, signal.SIGKILL)
+    run.wait()
+    assert _models(directory) == before and _earlier_sets(directory) == earlier
+    assert main(["learn", str(directory), "--no-recording"]) == 0  # the dead run's lock and staging taken over
+    assert not list(directory.glob(".staging-*"))
+    assert f"kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json" in capsys.readouterr().out
