@@ -96,7 +96,8 @@ class RecordingEnd:
 
 class RecordingFailed(OSError):
     """The recording process exited without writing the recording (the
-    models are written; the command line prints it as one line)."""
+    command line prints it as one line; the run's new models are not swapped
+    in, ``recorder.files.earlier_results``)."""
 
 
 class RecordingProcess:
