@@ -28,7 +28,7 @@ PROGRAM = "python -m recorder.daemon"
 
 def parse_settings(argv: list[str]) -> tuple[DaemonSettings, str | None]:
     """The settings and the ``--attach`` name of a command line."""
-    parser = argparse.ArgumentParser(prog=PROGRAM, description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog=PROGRAM, description=__doc__.split("\n\n")[0], allow_abbrev=False)
     parser.add_argument("--directory", required=True, type=Path)
     parser.add_argument("--session-file", type=Path, default=None)
     parser.add_argument("--small", action="store_true")

@@ -11,8 +11,6 @@ from pathlib import Path
 from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M
 from workstation.config_options import option
 
-EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", "evaluate.rrd", "evaluate.rbl", "evaluate.*.rbl", "goal_map/*")
-"""Files ``klfd evaluate`` writes; earlier ones are kept in DIR/earlier/N/ (recorder.files.earlier_results)."""
 
 @dataclass(frozen=True)
 class EvaluateConfig:
@@ -57,14 +55,34 @@ def _parse_goal(text):
 
 def evaluate_main(config: EvaluateConfig) -> int:
     """Evaluate ``config``'s session and print the table; returns the exit
-    code (0 when some trial completed, else 1)."""
+    code (0 when some trial completed, else 1).
+
+    The outputs are written whole into a staging folder first; only then are
+    the results of an earlier evaluation moved into DIR/earlier/N/ and the
+    new ones swapped in (``recorder.files.earlier_results``), one learn or
+    evaluate per directory at a time (``recorder.files.results_lock``). A
+    held-out goal the arm cannot reach is refused before any trial runs."""
+    from klfd.errors import UserError
+    from recorder.files.results_lock import results_lock
+
+    directory = Path(config.directory)
+    if not directory.is_dir():
+        what = "a file" if directory.exists() else "not found"
+        raise UserError(f"{directory}: not a directory ({what}); expected a session directory "
+                        "(manifest.json, demos/, model/)")
+    with results_lock(directory, "klfd evaluate"):
+        return _evaluate(config)
+
+
+def _evaluate(config: EvaluateConfig) -> int:
     import time
 
     from evaluation.executors import run_trials
-    from evaluation.report import format_table, metrics_frame, write_metrics
-    from evaluation.session_plan import default_methods, parse_methods, plan_session
+    from evaluation.report import metrics_frame
+    from evaluation.session_plan import default_methods, held_out_problem, parse_methods, plan_session
     from klfd.errors import UserError
-    from recorder.files.earlier_results import describe_kept, keep_earlier
+    from recorder.files.earlier_results import describe_kept, staged_results
+    from recorder.files.result_names import EVALUATE_OUTPUTS
 
     methods = parse_methods(config.methods) if config.methods else default_methods(config.directory)
     if config.beans is not None and config.beans < 0:
@@ -72,6 +90,10 @@ def evaluate_main(config: EvaluateConfig) -> int:
     started = time.perf_counter()
     plan = plan_session(config.directory, methods, trials=config.trials, replays=config.replays, n_beans=config.beans,
                         base_seed=config.seed, goal_xy=_parse_goal(config.goal))
+    problem = held_out_problem(plan)
+    if problem:
+        where = f"--goal {config.goal}" if config.goal is not None else "the session's held-out goal ('evaluation_goal')"
+        raise UserError(f"{where}: {problem}; nothing was run or moved")
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
     goal_map = _plan_map(config, plan)
@@ -83,10 +105,23 @@ def evaluate_main(config: EvaluateConfig) -> int:
         map_results = [r for r in results if is_map_location(r.row["location"])]
         results = [r for r in results if not is_map_location(r.row["location"])]
     frame = metrics_frame([r.row for r in results])
-    kept = describe_kept(plan.directory, keep_earlier(plan.directory, EVALUATE_OUTPUTS))
+    with staged_results(plan.directory, "evaluate", EVALUATE_OUTPUTS) as staging:
+        _write_outputs(config, plan, frame, results, goal_map, map_results if goal_map else None, staging.path,
+                       started)
+    kept = describe_kept(plan.directory, staging.kept)
     if kept:
         print(f"klfd evaluate: {kept}", file=sys.stderr)
-    written = list(write_metrics(frame, plan.directory))
+    print("wrote " + ", ".join(str(p) for p in staging.written), file=sys.stderr)
+    return 0 if frame["completed"].any() else 1
+
+
+def _write_outputs(config, plan, frame, results, goal_map, map_results, out, started) -> None:
+    """Print the table and write every output of the evaluation into ``out`` (the staging folder)."""
+    import time
+
+    from evaluation.report import format_table, write_metrics
+
+    write_metrics(frame, out)
     print(format_table(frame))
     for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
@@ -99,18 +134,15 @@ def evaluate_main(config: EvaluateConfig) -> int:
               + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
     recorded_map = None
     if goal_map:
-        recorded_map, paths = _write_map(goal_map, map_results, plan.directory, time.perf_counter() - started)
-        written.extend(paths)
+        recorded_map, _ = _write_map(goal_map, map_results, out, time.perf_counter() - started)
     if not config.no_recording:
         from recorder.world.assets import robot_urdf_path
         from recorder.world.world import WorldConfig
         from viewer_blueprints.evaluate_log import write_evaluation_recording
 
         urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
-        written.append(write_evaluation_recording(plan.directory / "evaluate.rrd", [r.row for r in results],
-                                                  [r.series for r in results], str(urdf), goal_map=recorded_map))
-    print("wrote " + ", ".join(str(p) for p in written), file=sys.stderr)
-    return 0 if frame["completed"].any() else 1
+        write_evaluation_recording(out / "evaluate.rrd", [r.row for r in results], [r.series for r in results],
+                                   str(urdf), goal_map=recorded_map)
 
 
 def _plan_map(config, plan):
