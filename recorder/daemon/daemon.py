@@ -62,9 +62,11 @@ import numpy as np
 
 from recorder.world.hand_path import step_targets
 from recorder.files.manifest import SessionManifest
-from recorder.files.mcap_writer import DemoWriter, RecordingConfig
+from recorder.files.mcap_writer import DemoWriter, RecordingConfig, part_path
 from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
-from recorder.files.session_directory import check_same_session, lock_directory, recover_leftovers, refuse_links_out
+from recorder.files.session_directory import (
+    check_same_session, lock_directory, recover_leftovers, refuse_links_out, unlock_directory,
+)
 from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
 from recorder.files.versions import software_versions
 
@@ -116,7 +118,7 @@ class TeachingDaemon:
             self.manifest.save()
         except BaseException:
             self.world.close()
-            self._lock_file.close()
+            unlock_directory(self.out_dir, self._lock_file)
             raise
 
         self._lock = threading.RLock()
@@ -175,7 +177,10 @@ class TeachingDaemon:
             raise NonFiniteWorld(f"the simulation became non-finite at t = {world.time:.4f} s")
         self._last_state = state
         if writer is not None:
-            writer.write_state(state)
+            try:
+                writer.write_state(state)
+            except OSError as error:  # e.g. a full disk at a flush
+                raise WriteFailed(self._end_write_failure(error), error) from None
             self._samples += 1
         for observer in self.observers:
             self._notify(observer, state, None)
@@ -209,6 +214,8 @@ class TeachingDaemon:
                         self._step(target)
                     except NonFiniteWorld as error:
                         raise CommandRejected(f"{cmd}: {self._end_non_finite(str(error))}") from None
+                    except WriteFailed as error:
+                        raise CommandRejected(f"{cmd}: {error}") from None
                     if target is not None:
                         self._last_target = target
                 steps += 1
@@ -244,6 +251,26 @@ class TeachingDaemon:
         self._last_state = None
         return message + "; the world was rebuilt"
 
+    def _end_write_failure(self, error: OSError) -> str:
+        """Writing the open demonstration failed (caller holds the lock), e.g.
+        on a full disk: end it as ``failed`` (not usable) and return to idle.
+        Its ``.part`` is closed as it is, never written to again (a failed
+        write may have left a torn record), and keeps everything flushed
+        before: a daemon started on the session again recovers it
+        (``recorder.files.recovery``). Returns the one-line reason for the reply."""
+        demo = self.machine.discard()
+        writer, self._writer = self._writer, None
+        writer.abandon()
+        reason = f"writing failed ({error})"[:500]
+        self.manifest.upsert(demo.index, status="failed", usable=False, samples=self._samples, reason=reason,
+                             end_time=self.world.time)
+        kept = f"{writer.part.name} keeps what was flushed and is recovered when the daemon starts again"
+        try:
+            self.manifest.save()
+        except OSError:
+            kept += f"; {self.manifest.path.name} was not updated"
+        return f"demonstration {demo.index} {reason}; it ended as failed (not usable), {kept}; the daemon is idle"
+
     # ------------------------------------------------------------------ events
     def _event(self, event: str, detail: str = "", sample: int | None = None, observer_state=None) -> dict:
         """Record an event in the open file (if any) and tell the observers
@@ -255,8 +282,11 @@ class TeachingDaemon:
             info.update(demo_index=demo.index, demo_type=demo.demo_type,
                         keyframe_count=len(demo.keyframes), segment_count=len(demo.segments))
         if self._writer is not None and demo is not None:
-            self._writer.write_event(self.world.time, event, demo.demo_type, demo.index, len(demo.keyframes),
-                                     len(demo.segments), sample_index, detail)
+            try:
+                self._writer.write_event(self.world.time, event, demo.demo_type, demo.index, len(demo.keyframes),
+                                         len(demo.segments), sample_index, detail)
+            except OSError as error:  # e.g. a full disk
+                raise WriteFailed(self._end_write_failure(error), error) from None
         if self.observers:
             state = self.world.state() if observer_state is None else observer_state
             for observer in list(self.observers):
@@ -273,23 +303,55 @@ class TeachingDaemon:
             path = self.demos_dir / f"{index:03d}.mcap"
             world = self.world
             meta = self._facts(index, type, facts or {})
-            self._writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
-                                      world.base_link_name, world.object_frame, world.time, self.recording,
-                                      block_frame=getattr(world, "block", None) is not None)
-            self.machine.start(type, index)
-            self._samples = 0
-            state = world.state()
-            self._writer.write_state(state)
-            self._samples = 1
-            self.manifest.upsert(
-                index, file=f"demos/{path.name}", status="recording", usable=False, demo_type=type,
-                skill=world.config.skill, goal_xy=list(world.config.goal_xy), seed=world.config.seed,
-                start_time=world.time, started_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                facts=dict(facts or {}),
-            )
-            self.manifest.save()
-            self._event("start")
+            part = part_path(path)
+            if part.exists():  # never the case (next_index counts it); the writer would refuse it anyway
+                raise FileExistsError(f"{part} exists; refusing to record over it")
+            try:
+                writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
+                                    world.base_link_name, world.object_frame, world.time, self.recording,
+                                    block_frame=getattr(world, "block", None) is not None)
+            except (OSError, ValueError) as error:
+                part.unlink(missing_ok=True)  # made by this writer (it opens only a new name)
+                raise CommandRejected(_start_failed(index, error)) from None
+            except BaseException:
+                part.unlink(missing_ok=True)
+                raise
+            try:
+                self._writer = writer
+                self.machine.start(type, index)
+                self._samples = 0
+                state = world.state()
+                self._writer.write_state(state)
+                self._samples = 1
+                self.manifest.upsert(
+                    index, file=f"demos/{path.name}", status="recording", usable=False, demo_type=type,
+                    skill=world.config.skill, goal_xy=list(world.config.goal_xy), seed=world.config.seed,
+                    start_time=world.time, started_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                    facts=dict(facts or {}),
+                )
+                self.manifest.save()
+                self._event("start")
+            except BaseException as error:
+                self._undo_start(index, writer)
+                if isinstance(error, (OSError, ValueError, WriteFailed)):
+                    raise CommandRejected(_start_failed(index, getattr(error, "cause", error))) from None
+                raise
             return {"state": self.machine.state, "demo_index": index, "demo_type": type, "file": str(path)}
+
+    def _undo_start(self, index: int, writer: DemoWriter) -> None:
+        """A ``start`` that failed part way (e.g. a full disk): delete its
+        file, drop its manifest entry and return to idle (caller holds the lock)."""
+        self._writer = None
+        self._samples = 0
+        writer.abort()
+        if self.machine.demo is not None:
+            self.machine.discard()
+        if self.manifest.entry(index) is not None:
+            self.manifest.demos = [d for d in self.manifest.demos if d.get("index") != index]
+            try:
+                self.manifest.save()
+            except OSError as error:  # the entry on disk says "recording"; the next daemon settles it
+                print(f"klfd daemon: warning: {self.manifest.path} not updated ({error})", file=sys.stderr)
 
     def _facts(self, index: int, demo_type: str, client_facts: dict) -> dict:
         world = self.world
@@ -353,8 +415,13 @@ class TeachingDaemon:
             "status": status, "samples": self._samples, "keyframes": len(demo.keyframes),
             "segments": len(demo.segments), "end_time": self.world.time,
         }
-        path = writer.close({**summary, **extra, "demo_index": demo.index, "demo_type": demo.demo_type,
-                             "message_counts": json.dumps(writer.message_counts)})
+        try:
+            path = writer.close({**summary, **extra, "demo_index": demo.index, "demo_type": demo.demo_type,
+                                 "message_counts": json.dumps(writer.message_counts)})
+        except OSError as error:  # e.g. a full disk: the demonstration cannot be finished, the daemon goes on
+            self._writer = writer
+            self.machine.demo = demo
+            raise CommandRejected(self._end_write_failure(error)) from None
         entry = self.manifest.entry(demo.index) or {}
         duration = self.world.time - float(entry.get("start_time", self.world.time))
         self.manifest.upsert(demo.index, usable=usable, duration=duration, keyframe_samples=list(demo.keyframes),
@@ -486,8 +553,11 @@ class TeachingDaemon:
             interrupted = None
             if self.machine.demo is not None and self._writer is not None:
                 interrupted = self.machine.demo.index
-                self._event("interrupted", detail=reason)
-                self._close_demo("interrupted", usable=False, reason=reason)
+                try:
+                    self._event("interrupted", detail=reason)
+                    self._close_demo("interrupted", usable=False, reason=reason)
+                except CommandRejected as error:  # it could not be written: ended as failed
+                    print(f"klfd daemon: warning: {error}", file=sys.stderr)
             self.closed = True
             for observer in self.observers:
                 close = getattr(observer, "close", None)
@@ -496,9 +566,11 @@ class TeachingDaemon:
                         close()
                     except Exception as error:  # noqa: BLE001
                         print(f"klfd daemon: warning: observer close failed ({error})", file=sys.stderr)
-            self.world.close()
-            self.manifest.save()
-            self._lock_file.close()
+            try:
+                self.world.close()
+                self.manifest.save()
+            finally:
+                unlock_directory(self.out_dir, self._lock_file)
             return interrupted
 
 
@@ -508,6 +580,20 @@ class WorldBuildError(ValueError):
 
 class NonFiniteWorld(Exception):
     """The world's state holds NaN or an infinity."""
+
+
+class WriteFailed(CommandRejected):
+    """Writing the open demonstration failed; it was ended (the message says
+    how); ``cause`` is the OSError."""
+
+    def __init__(self, message: str, cause: OSError) -> None:
+        super().__init__(message)
+        self.cause = cause
+
+
+def _start_failed(index: int, error: Exception) -> str:
+    return (f"start: demonstration {index} could not be written ({str(error)[:200]}); nothing was recorded, "
+            "the daemon is idle")
 
 
 def _wants_bean_counts(observer, world_time: float) -> bool:

@@ -160,6 +160,10 @@ def _check_args(cmd: str, args: dict) -> dict:
             for k, v in facts.items()
         ):
             raise ProtocolError("start.facts: expected at most 64 {name: string or number} pairs")
+        for k, v in facts.items():
+            if not (_unicode(k) and _unicode(str(v))):
+                raise ProtocolError(f"start.facts: {k[:64]!r}: expected valid Unicode text (a lone surrogate "
+                                    "cannot be recorded)")
         out["facts"] = {k: str(v)[:1000] for k, v in facts.items()}
     elif cmd == "segment":
         if args["state"] not in ("on", "off"):
@@ -243,6 +247,15 @@ def error_reply(cmd: str | None, message: str, request_id=None) -> dict:
 def encode_message(message: dict) -> bytes:
     """One reply or request as a JSON line (NaN/inf become null)."""
     return (json.dumps(_finite(message), separators=(",", ":")) + "\n").encode("utf-8")
+
+
+def _unicode(text: str) -> bool:
+    """Whether ``text`` can be written as UTF-8 (JSON's "\\ud800" escapes decode to lone surrogates, which cannot)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _finite(value):

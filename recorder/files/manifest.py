@@ -34,6 +34,7 @@ import tempfile
 from pathlib import Path
 
 from klfd.errors import UserError
+from recorder.files.bounded_json import loads_bounded
 from recorder.files.manifest_checks import check_entries, check_session_facts
 
 FORMAT = "klfd.session_manifest"
@@ -61,9 +62,15 @@ class SessionManifest:
         if not path.exists():
             return cls(directory)
         try:
-            data = json.loads(path.read_text())
+            text = path.read_text()
         except (OSError, ValueError) as error:
             raise UserError(f"{path}: not a readable JSON manifest ({error})") from None
+        try:
+            data = loads_bounded(text, str(path))
+        except ValueError as error:
+            message = str(error)
+            raise UserError(message if message.startswith(str(path)) else
+                            f"{path}: not a readable JSON manifest ({message})") from None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise UserError(f"{path}: 'format' is not {FORMAT!r}")
         if data.get("version") != VERSION:

@@ -12,8 +12,11 @@ in metres, got 'x'``.
 - ``demos[i]``: every field the daemon and the recovery write (see
   :data:`ENTRY_CHECKS`); unknown fields are rejected; indices are unique;
 - ``file`` must name a ``.mcap`` file inside the session directory: a
-  relative path without ``..`` that does not lead out through a symbolic
-  link (``../../../etc/passwd`` is refused).
+  relative path of printable characters (no NUL) without ``..`` that does
+  not lead out through a symbolic link (``../../../etc/passwd`` is refused)
+  and resolves (a link to itself is refused); no two entries may name the
+  same file, also not through a symbolic link to another demonstration;
+- ``goal_xy`` lies within the session files' goal bound (2 m).
 """
 
 from __future__ import annotations
@@ -39,7 +42,25 @@ def _text(v) -> bool:
 
 
 def _goal(v) -> bool:
-    return isinstance(v, list) and len(v) == 2 and all(_finite(x) for x in v)
+    from recorder.teacher.session_config import _goal as session_goal  # noqa: PLC0415 - one home for the bound
+
+    return session_goal(v)
+
+
+def _path_text(v) -> bool:
+    """A file name a manifest may hold: printable text (no NUL or other
+    control character, no lone surrogate) of at most 1,000 characters."""
+    if not isinstance(v, str) or len(v) > 1000 or not v.isprintable():
+        return False
+    try:
+        v.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _end_time(v) -> bool:
+    return v is None or _finite(v)
 
 
 def _integers(v) -> bool:
@@ -58,15 +79,15 @@ def entry_checks(statuses) -> dict:
     """``{field: (check, expected)}`` of a manifest entry."""
     return {
         "index": (_integer, "an integer >= 0"),
-        "file": (_text, "a path inside the session directory"),
+        "file": (_path_text, "a path of printable characters inside the session directory"),
         "status": (lambda v: v in statuses, "one of " + ", ".join(statuses)),
         "usable": (lambda v: isinstance(v, bool), "true or false"),
         "demo_type": (lambda v: v in DEMO_TYPES, "one of " + ", ".join(DEMO_TYPES)),
         "skill": (_text, "a skill name"),
-        "goal_xy": (_goal, "[x, y] in metres"),
+        "goal_xy": (_goal, "[x, y] in metres, each within 2 m"),
         "seed": (_integer, "an integer >= 0"),
         "start_time": (_finite, "seconds"),
-        "end_time": (_finite, "seconds"),
+        "end_time": (_end_time, "seconds (null: nothing was recorded)"),
         "duration": (_finite, "seconds"),
         "started_at": (_text, "a date and time"),
         "facts": (_facts, "an object of names and strings or numbers"),
@@ -88,10 +109,20 @@ def check_file_field(directory: Path, value: str, where: str) -> None:
     if relative.is_absolute() or ".." in relative.parts or not relative.parts or relative.suffix != ".mcap":
         raise UserError(f"{where} field 'file': expected a relative path to a .mcap file inside the session "
                         f"directory, got {value!r}"[:300])
+    target = resolved_file(directory, value, where)
     root = Path(directory).resolve()
-    target = (Path(directory) / relative).resolve()
     if root != target and root not in target.parents:
         raise UserError(f"{where} field 'file': {value!r} leads out of the session directory (to {target})"[:300])
+
+
+def resolved_file(directory: Path, value: str, where: str) -> Path:
+    """The real path of the entry file ``value``; raises UserError naming it
+    when it cannot be resolved (a symbolic link loop, e.g. to itself)."""
+    try:
+        return (Path(directory) / value).resolve()
+    except (RuntimeError, OSError, ValueError) as error:  # Python 3.11 raises RuntimeError on a loop
+        raise UserError(f"{where} field 'file': {Path(directory) / value} cannot be resolved "
+                        f"({str(error)[:100] or type(error).__name__})"[:300]) from None
 
 
 def check_entries(path: Path, demos, statuses) -> None:
@@ -115,6 +146,21 @@ def check_entries(path: Path, demos, statuses) -> None:
         seen.add(entry["index"])
         if "file" in entry:
             check_file_field(path.parent, entry["file"], where)
+    check_distinct_files(path, demos)
+
+
+def check_distinct_files(path: Path, demos: list) -> None:
+    """Refuse two entries that name one file (by name, or through a symbolic
+    link to another demonstration's file): it would be learned twice."""
+    named: dict[Path, int] = {}
+    for number, entry in enumerate(demos):
+        value = entry.get("file", f"demos/{entry['index']:03d}.mcap")
+        target = resolved_file(path.parent, value, f"{path}: demos[{number}]")
+        if target in named:
+            first = named[target]
+            raise UserError(f"{path}: demos[{number}] field 'file': {value!r} is the file of demos[{first}] "
+                            f"({target}); each demonstration needs its own file"[:400])
+        named[target] = number
 
 
 def check_session_facts(path: Path, session) -> None:

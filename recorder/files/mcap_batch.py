@@ -13,7 +13,8 @@ File layout (MCAP spec, profile "ros2"): magic, Header, Schema and Channel
 records in the data section (outside chunks, so a streaming reader of a
 truncated file sees them first), Metadata and Attachment records, then one
 Chunk (+ MessageIndex records) per flush; on :meth:`McapFile.finish` the
-DataEnd, a summary (schemas, channels, statistics, chunk / attachment /
+DataEnd (with the CRC-32 of the whole data section, which readers check,
+``recorder.files.mcap_bulk_reader``), a summary (schemas, channels, statistics, chunk / attachment /
 metadata indexes, summary offsets), the Footer and the closing magic.
 Within a chunk each channel's messages are in time order; channels are
 written one block after another (the message indexes give time order
@@ -156,11 +157,17 @@ class McapFile:
         self._pending_size = 0
         self._chunk_start: int | None = None
         self._chunk_end = 0
-        self._stream.write(MAGIC)
+        self._data_crc = 0  # CRC-32 of every byte of the data section so far (the DataEnd record's)
+        self._write_data(MAGIC)
         self._write_record(Header(profile=profile, library=library))
 
     def tell(self) -> int:
         return self._stream.tell()
+
+    def _write_data(self, data: bytes) -> None:
+        """Write bytes of the data section, adding them to its CRC (about 1 ms per MB)."""
+        self._data_crc = zlib.crc32(data, self._data_crc)
+        self._stream.write(data)
 
     def _write_record(self, record) -> tuple[int, int]:
         """Write one record; returns (length in bytes, file offset)."""
@@ -168,7 +175,7 @@ class McapFile:
         record.write(builder)
         data = builder.end()
         offset = self._stream.tell()
-        self._stream.write(data)
+        self._write_data(data)
         return len(data), offset
 
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
@@ -254,8 +261,8 @@ class McapFile:
                               self._chunk_start, self._chunk_end, len(data), zlib.crc32(data))
                   + struct.pack("<I", len(name)) + name + struct.pack("<Q", len(compressed)))
         chunk_offset = self._stream.tell()
-        self._stream.write(header)
-        self._stream.write(compressed)
+        self._write_data(header)
+        self._write_data(compressed)
         chunk_length = len(header) + len(compressed)
         index_start = self._stream.tell()
         index_offsets = {}
@@ -276,7 +283,7 @@ class McapFile:
             index_offsets[channel] = position
             position += len(block)
             blocks.append(block)
-        self._stream.write(b"".join(blocks))
+        self._write_data(b"".join(blocks))
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=self._chunk_start, message_end_time=self._chunk_end, chunk_start_offset=chunk_offset,
             chunk_length=chunk_length, message_index_offsets=index_offsets,
@@ -295,7 +302,7 @@ class McapFile:
     def finish(self) -> None:
         """Write the summary and footer (the stream stays open)."""
         self.write_chunk()
-        self._write_record(DataEnd(data_section_crc=0))
+        self._write_record(DataEnd(data_section_crc=self._data_crc))
         summary_start = self._stream.tell()
         builder = RecordBuilder()
         offsets = []

@@ -146,6 +146,7 @@ class DemoWriter:
         if self.path.exists():
             raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
         self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
+        _check_text(facts)  # before any file exists too: text MCAP cannot hold leaves none
         self._stream = open(self.part, "xb")
         self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
         self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
@@ -323,12 +324,42 @@ class DemoWriter:
         self.closed = True
         return self.path
 
+    def abort(self) -> None:
+        """Close and delete the ``.part`` of a demonstration that never began
+        (its ``start`` failed): nothing of it is left behind."""
+        self.closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+        self.part.unlink(missing_ok=True)
+
+    def abandon(self) -> None:
+        """Close the ``.part`` without finishing it (writing failed, e.g. a
+        full disk): what was flushed stays for :mod:`recorder.files.recovery`."""
+        self.closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+
     def _add_rosbag2_metadata(self) -> None:
         """The "rosbag2" metadata record (``recorder.files.rosbag2_metadata``)."""
         start, end = self._file.time_range
         topics = [(topic, kind, topic in LATCHED_TOPICS, self.message_counts[topic]) for topic, kind in self.topics.items()]
         self._file.add_metadata(rosbag2_metadata.RECORD_NAME,
                                 rosbag2_metadata.bag_record(self.path.name, topics, start, end))
+
+
+def _check_text(facts: dict) -> None:
+    """Raise ValueError naming the first fact whose name or value is not
+    text UTF-8 can hold (a lone surrogate such as ``"\\ud800"``)."""
+    for key, value in facts.items():
+        for text in (str(key), str(value)):
+            try:
+                text.encode("utf-8")
+            except UnicodeEncodeError:
+                raise ValueError(f"fact {str(key)[:64]!r}: not valid Unicode text (a lone surrogate?)") from None
 
 
 def _fsync_directory(directory: Path) -> None:

@@ -93,7 +93,7 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
                 stopped = record
                 break
             if isinstance(record, Header):
-                writer = Writer(stream, compression=CompressionType.ZSTD)
+                writer = Writer(stream, compression=CompressionType.ZSTD, enable_data_crcs=True)
                 writer.start(profile=record.profile, library=f"{record.library} (recovered)")
             elif writer is None or isinstance(record, Footer):
                 break
@@ -126,7 +126,7 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
             elif isinstance(record, Attachment):
                 writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
         if writer is None:
-            writer = Writer(stream, compression=CompressionType.ZSTD)
+            writer = Writer(stream, compression=CompressionType.ZSTD, enable_data_crcs=True)
             writer.start(profile="ros2", library="klfd-recorder (recovered)")
         if rosbag2_metadata.RECORD_NAME not in metadata_names and channel_types:
             topics = [(topic, kind, topic in LATCHED_TOPICS, topic_counts.get(topic, 0))

@@ -2,15 +2,22 @@
 
 For every manifest entry the file is opened: its MCAP summary must read,
 its ``/joint_states`` count must equal the entry's ``samples`` (when
-given), and every joint position and velocity must be finite. Files in
-``demos/`` the manifest does not list (a ``.part`` left by a crash, or a
-stray copy) are reported too. ``klfd inspect DIR`` prints the result; the
-test suite's random command sequences use it after each run.
+given), and it must pass every check ``klfd learn`` makes before using a
+file (``recorder.files.session_reader.read_demo_file``: CRCs, finite and
+physically possible states, its own facts agreeing with the manifest), so
+``klfd inspect`` reports what ``learn`` would refuse. Files in ``demos/``
+the manifest does not list (a ``.part`` left by a crash, or a stray copy)
+are reported too. ``klfd inspect DIR`` prints the result; the test suite's
+random command sequences use it after each run.
+
+A file that holds no samples is a problem only when the manifest marks it
+usable: a demonstration recovered from a crash before its first sample
+(or a ``start`` that left an empty file) is listed as not usable, and
+reported as such, without failing the whole session.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,31 +46,41 @@ def open_summary(path: Path, stream):
     return reader, summary
 
 
-def check_demo_file(path: Path, entry: dict) -> str:
-    """``"ok"``, or what is wrong with the demonstration file ``path``
-    listed by the manifest ``entry``."""
-    from mcap_ros2.decoder import DecoderFactory  # noqa: PLC0415
+def used_by_learning(entry: dict) -> bool:
+    """Whether ``klfd learn`` would use the manifest ``entry`` (as ``read_session`` decides)."""
+    status = entry.get("status")
+    return status not in ("discarded", "recording") and entry.get("usable", status in (None, "complete")) is True
+
+
+NOTE = "not usable"
+"""Start of a verdict that is reported but is no problem: an intact file
+that holds no samples and is not used, or whose samples make no
+demonstration of its type (learning skips it)."""
+
+
+def check_demo_file(path: Path, entry: dict, session: dict | None = None) -> str:
+    """``"ok"``, a note starting with :data:`NOTE`, or what is wrong with the
+    demonstration file ``path`` listed by the manifest ``entry`` of a session
+    with facts ``session``."""
+    from recorder.files.session_reader import DemoFileError, UnusableDemonstration, read_demo_file  # noqa: PLC0415
 
     if not path.is_file():
         return "missing"
     try:
         with open(path, "rb") as stream:
-            reader, summary = open_summary(path, stream)
-            channels = [cid for cid, c in summary.channels.items() if c.topic == JOINT_STATES]
-            samples = sum(summary.statistics.channel_message_counts.get(cid, 0) for cid in channels)
-            if samples == 0:
-                return f"no {JOINT_STATES} messages"
-            if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
-                return f"{samples} joint-state samples, the manifest says {entry['samples']}"
-            stream.seek(0)
-            from mcap.reader import make_reader  # noqa: PLC0415
-
-            decoding = make_reader(stream, decoder_factories=[DecoderFactory()])
-            for _, _, message, decoded in decoding.iter_decoded_messages(topics=[JOINT_STATES]):
-                if not all(math.isfinite(v) for v in (*decoded.position, *decoded.velocity)):
-                    return f"non-finite joint state at {message.log_time * 1e-9:.4f} s"
-    except UserError as error:
-        return str(error).split(": ", 1)[-1]
+            _, summary = open_summary(path, stream)
+        channels = [cid for cid, c in summary.channels.items() if c.topic == JOINT_STATES]
+        samples = sum(summary.statistics.channel_message_counts.get(cid, 0) for cid in channels)
+        if samples == 0:
+            return f"{NOTE}: no {JOINT_STATES} messages" if not used_by_learning(entry) else f"no {JOINT_STATES} messages"
+        if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
+            return f"{samples} joint-state samples, the manifest says {entry['samples']}"
+        read_demo_file(path, entry.get("index"), entry.get("status"), entry.get("usable"), entry.get("goal_xy"),
+                       session=session)
+    except UnusableDemonstration as error:
+        return f"{NOTE} for learning: " + str(error).split(": ", 1)[-1].removeprefix("not a usable ")
+    except (UserError, DemoFileError) as error:
+        return str(error).split(": ", 1)[-1] if str(error).startswith(str(path)) else str(error)
     except Exception as error:  # noqa: BLE001 - a summary that points at damaged records
         return f"damaged records ({type(error).__name__})"
     return "ok"
@@ -91,9 +108,9 @@ def audit_session(directory) -> SessionAudit:
             audit.files[relative] = "being recorded"
             audit.files[relative + PART_SUFFIX] = "being recorded"
             continue
-        check = check_demo_file(directory / relative, entry)
+        check = check_demo_file(directory / relative, entry, audit.manifest.session)
         audit.files[relative] = check
-        if check != "ok":
+        if check != "ok" and not check.startswith(NOTE):
             audit.problems.append(f"{directory / relative}: {check}")
     demos = directory / "demos"
     for path in sorted(demos.glob("*.mcap*")) if demos.is_dir() else []:

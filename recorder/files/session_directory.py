@@ -3,11 +3,14 @@ what a crash left behind put right before anything new is recorded.
 
 ``DIR/.daemon.lock`` is held with ``flock`` for the daemon's life (the
 operating system releases it even after SIGKILL), so a second daemon on the
-same directory is refused instead of writing beside the first.
+same directory is refused instead of writing beside the first; a clean exit
+removes it (a killed daemon's stays, harmless: the next one locks it again).
 
 On start every ``demos/NNN.mcap.part`` (a demonstration whose daemon died)
 is rewritten into ``NNN.mcap`` by :func:`recorder.files.recovery.recover_partial`
-and marked ``recovered``, not usable, in the manifest; finished files are
+and marked ``recovered``, not usable, in the manifest (an empty ``.part``, or
+one killed before its first sample, gives a file without samples and an
+entry with a ``reason``, which every reader accepts); finished files are
 never touched. Manifest entries still at ``recording`` whose file was closed
 (a crash between the rename and the manifest update) become ``recovered``
 too, or ``interrupted`` with a note when the file is missing.
@@ -62,18 +65,41 @@ def check_same_session(directory, recorded: dict, new: dict) -> None:
 
 def lock_directory(directory: Path):
     """Hold an exclusive lock on ``directory/.daemon.lock``; returns the open
-    file (close it to release). Raises ValueError when another daemon holds it."""
-    handle = open(Path(directory) / ".daemon.lock", "a+")
-    try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        handle.close()
-        raise ValueError(f"{directory}: another daemon is recording into this directory") from None
+    file (release it with :func:`unlock_directory`). Raises ValueError when
+    another daemon holds it. The lock file is removed on a clean exit, so a
+    lock taken on a file another daemon removed meanwhile is taken again on
+    the new file."""
+    path = Path(directory) / ".daemon.lock"
+    for _ in range(10):
+        handle = open(path, "a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            raise ValueError(f"{directory}: another daemon is recording into this directory") from None
+        try:
+            same = os.path.samestat(os.fstat(handle.fileno()), os.stat(path))
+        except OSError:
+            same = False
+        if same:
+            break
+        handle.close()  # the file was removed by the daemon that held it: lock the new one
     handle.seek(0)
     handle.truncate()
     handle.write(str(os.getpid()))
     handle.flush()
     return handle
+
+
+def unlock_directory(directory: Path, handle) -> None:
+    """Remove ``directory/.daemon.lock`` (still holding it) and release it."""
+    try:
+        path = Path(directory) / ".daemon.lock"
+        if os.path.samestat(os.fstat(handle.fileno()), os.stat(path)):
+            path.unlink()
+    except (OSError, ValueError):
+        pass
+    handle.close()
 
 
 def recover_leftovers(directory: Path, manifest: SessionManifest) -> list[RecoveryResult]:
@@ -95,11 +121,14 @@ def recover_leftovers(directory: Path, manifest: SessionManifest) -> list[Recove
             print(f"klfd daemon: warning: {part} left alone, {final.name} exists", file=sys.stderr)
             continue
         result = recover_partial(part, final)
-        manifest.upsert(
-            int(stem), file=f"demos/{final.name}", status="recovered", usable=False,
-            samples=result.topic_counts.get("/joint_states", 0), events=list(result.events),
-            end_time=result.last_time, recovery=result.stopped_at[:200],
-        )
+        samples = result.topic_counts.get("/joint_states", 0)
+        fields = {"file": f"demos/{final.name}", "status": "recovered", "usable": False, "samples": samples,
+                  "events": list(result.events), "recovery": result.stopped_at[:200]}
+        if result.last_time is not None:  # a file without messages has no end; the entry says so by leaving it out
+            fields["end_time"] = result.last_time
+        if samples == 0:
+            fields["reason"] = "no joint states were recorded before the daemon stopped"
+        manifest.upsert(int(stem), **fields)
         results.append(result)
     for demo in manifest.demos:
         if demo.get("status") == "recording":

@@ -29,13 +29,24 @@ time of ``/tool_pose/object``, which the writer records in the same row as
 
 Which demonstrations: status ``complete`` always; ``interrupted`` or
 ``recovered`` ones only if the manifest marks them ``usable`` (or with
-``include_unusable=True``); ``discarded`` never. A file that is missing,
-truncated or corrupt is skipped with a warning naming it.
+``include_unusable=True``); ``discarded`` never (files the manifest marks
+unusable are not opened). A file that is missing, truncated or corrupt is
+skipped with a one-line warning naming it (:class:`SkippedDemoWarning`).
+
+What a file must hold to be used (each refusal a :class:`DemoFileError`
+naming the file; ``klfd inspect`` runs the same checks): intact CRCs and
+records (``recorder.files.mcap_bulk_reader``); tool poses on
+``/tool_pose/object`` at increasing times; finite joint positions and
+velocities; tool positions within :data:`MAX_TOOL_DISTANCE` of the object
+and quaternion norms within :data:`QUATERNION_NORMS` (a value of 1e300 is
+damage, not a pose); and, when read through a manifest, its own
+``klfd.demo`` facts must agree with its entry and the session (demo index,
+goal, session facts): a demonstration copied in from another session or
+over another index is refused.
 """
 
 from __future__ import annotations
 
-import json
 import struct
 import warnings
 from pathlib import Path
@@ -43,6 +54,8 @@ from pathlib import Path
 import numpy as np
 
 from klfd.demonstration import Demonstration
+from recorder.daemon.protocol import WORKSPACE_HALF_WIDTH
+from recorder.files.bounded_json import loads_bounded
 from recorder.files.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
@@ -58,8 +71,36 @@ evaluation's replays, the teaching station, the learning recording's robot)."""
 _JOINT_ATTRIBUTES = {"position": "joint_positions", "velocity": "joint_velocities", "effort": "joint_efforts"}
 
 
+MAX_TOOL_DISTANCE = 2 * WORKSPACE_HALF_WIDTH
+"""Metres: the farthest a tool position in the object frame can be (tool and
+goal object each within the 2 m workspace of the base, docs/bad-input.md)."""
+QUATERNION_NORMS = (0.5, 1.5)
+"""Recorded orientations are unit quaternions; the control protocol's bound."""
+_IGNORED_SESSION_FACTS = ("source",)
+"""Session facts that may differ between a file and its manifest (the
+session file's path as typed: ``session_directory.IGNORED_FACTS``)."""
+
+
 class DemoFileError(ValueError):
     """A demonstration file that cannot be read (message names the file)."""
+
+
+class UnusableDemonstration(DemoFileError):
+    """An intact file whose samples do not make a demonstration of its type
+    (too few samples or keyframes): learning skips it, nothing is damaged."""
+
+
+class SkippedDemoWarning(UserWarning):
+    """A file ``read_session`` skipped; shown as one line, ``warning: MESSAGE``."""
+
+
+def _format_warning(message, category, filename, lineno, line=None, _default=warnings.formatwarning):
+    if isinstance(category, type) and issubclass(category, SkippedDemoWarning):
+        return f"warning: {message}\n"
+    return _default(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _format_warning
 
 
 class RecordedDemonstration:
@@ -99,7 +140,7 @@ class RecordedDemonstration:
         raw = self.metadata.get(FACTS_METADATA, {}).get("object_frame")
         if not raw:
             return None
-        position, quaternion = json.loads(raw)
+        position, quaternion = loads_bounded(raw, f"{self.path}: metadata object_frame")
         return np.array(position), np.array(quaternion)
 
     def _channel(self, name: str) -> np.ndarray:
@@ -146,15 +187,15 @@ def _fixed(messages: ChannelMessages) -> ChannelMessages:
 
 
 def _check_finite_joint_states(path: Path, contents: McapContents) -> None:
-    """A broken simulation (non-finite joint positions, or tool poses) is
-    not a usable demonstration; the daemon ends such demonstrations as
-    failed, older files may hold them. Joint positions are decoded in bulk
-    here and kept for the lazy attributes."""
+    """A broken simulation (non-finite joint positions or velocities, or tool
+    poses) is not a usable demonstration; the daemon ends such
+    demonstrations as failed, older files may hold them."""
     joints = contents.gather(("/joint_states",)).get("/joint_states")
     if joints is None or not len(joints):
         return
     n, offsets = joint_state_offsets(_fixed(joints).first())
-    broken = ~np.isfinite(joints.float64(offsets["position"], n)).all(axis=1)
+    values = np.hstack((joints.float64(offsets["position"], n), joints.float64(offsets["velocity"], n)))
+    broken = ~np.isfinite(values).all(axis=1)
     if broken.any():
         first = int(np.flatnonzero(broken)[0])
         raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
@@ -189,14 +230,62 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
     return out
 
 
+def _check_tool_poses(path: Path, pose_object: np.ndarray) -> None:
+    """Finite, physically possible tool poses (n, 7) or DemoFileError."""
+    if not np.isfinite(pose_object).all():
+        raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
+    far = np.abs(pose_object[:, :3]).max(axis=1)
+    norms = np.linalg.norm(pose_object[:, 3:], axis=1)
+    low, high = QUATERNION_NORMS
+    bad = (far > MAX_TOOL_DISTANCE) | (norms < low) | (norms > high)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise DemoFileError(f"{path}: /tool_pose/object sample {k}: position within {MAX_TOOL_DISTANCE:g} m and a "
+                            f"quaternion norm from {low} to {high} expected, got {far[k]:.3g} m and norm "
+                            f"{norms[k]:.3g}; not a usable demonstration")
+
+
+def _check_facts(path: Path, facts: dict, index: int | None, goal_xy, session: dict | None) -> None:
+    """The file's own ``klfd.demo`` facts agree with its manifest entry and
+    session, or DemoFileError (a demonstration copied from elsewhere)."""
+    where = f"{path}: its own metadata {FACTS_METADATA!r}"
+    if index is not None and "demo_index" in facts and facts["demo_index"] != str(int(index)):
+        raise DemoFileError(f"{where} says demonstration {facts['demo_index'][:20]!r}, the manifest lists it as "
+                            f"{int(index)} (a file copied from another demonstration or session?)")
+    if goal_xy is not None and "goal_xy" in facts:
+        recorded = _fact_json(path, facts, "goal_xy")
+        if not (isinstance(recorded, list) and len(recorded) == 2
+                and all(isinstance(x, (int, float)) and abs(x - float(g)) <= 1e-9 for x, g in zip(recorded, goal_xy))):
+            raise DemoFileError(f"{where} has goal_xy {facts['goal_xy'][:60]}, the manifest {list(goal_xy)}")
+    if session and "session" in facts:
+        recorded = _fact_json(path, facts, "session")
+        if not isinstance(recorded, dict):
+            raise DemoFileError(f"{where} field 'session': expected an object of session facts")
+        for key in sorted(set(recorded) & set(session)):
+            if key not in _IGNORED_SESSION_FACTS and recorded[key] != session[key]:
+                raise DemoFileError(f"{where} has session fact {key!r} = {recorded[key]!r}, the manifest "
+                                    f"{session[key]!r} (a file from another session?)"[:400])
+
+
+def _fact_json(path: Path, facts: dict, name: str):
+    try:
+        return loads_bounded(facts[name], f"{path}: metadata {FACTS_METADATA!r} field {name!r}")
+    except ValueError as error:
+        raise DemoFileError(str(error)[:300]) from None
+
+
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
-                   goal_xy=None) -> RecordedDemonstration:
+                   goal_xy=None, session: dict | None = None, check_facts: bool = True) -> RecordedDemonstration:
     """Read one ``NNN.mcap`` (the learning channels now, the others on first
-    use); raises :class:`DemoFileError` if it cannot."""
+    use); raises :class:`DemoFileError` if it cannot. ``index``, ``goal_xy``
+    and ``session`` (the manifest's session facts), when given, must agree
+    with the file's own facts (unless ``check_facts`` is false)."""
     path = Path(path)
     contents = _read(path, _LEARNING_TOPICS)
     metadata = contents.metadata
     facts = metadata.get(FACTS_METADATA, {})
+    if check_facts:
+        _check_facts(path, facts, index, goal_xy, session)
     poses = contents.channels.get("/tool_pose/object")
     if poses is None or not len(poses):
         raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
@@ -208,8 +297,7 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
     _check_finite_joint_states(path, contents)
-    if not np.isfinite(pose_object).all():
-        raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
+    _check_tool_poses(path, pose_object)
     events = []
     for t, payload in _payloads(contents.channels.get("/events")):
         try:
@@ -230,10 +318,14 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         end = metadata.get(END_METADATA, {})
         status = end.get("status") or ("recovered" if RECOVERY_METADATA in metadata else "interrupted")
     if goal_xy is None:
-        goal_xy = tuple(json.loads(facts["goal_xy"])) if "goal_xy" in facts else (float("nan"), float("nan"))
+        goal_xy = _fact_goal(path, facts)
+    try:
+        own_index = int(facts.get("demo_index", -1))
+    except ValueError:
+        raise DemoFileError(f"{path}: metadata {FACTS_METADATA!r} field 'demo_index': expected an integer") from None
     return RecordedDemonstration(
         path=path,
-        index=int(facts.get("demo_index", -1)) if index is None else int(index),
+        index=own_index if index is None else int(index),
         demo_type=demo_type, status=status, usable=(status == "complete") if usable is None else bool(usable),
         skill=facts.get("skill", ""), goal_xy=(float(goal_xy[0]), float(goal_xy[1])),
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
@@ -241,6 +333,16 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
         raw=lambda: (contents.gather(_RAW_TOPICS), t_ns), attachments=contents.attachments,
     )
+
+
+def _fact_goal(path: Path, facts: dict) -> tuple[float, float]:
+    """The goal the file records ((NaN, NaN) without one)."""
+    if "goal_xy" not in facts:
+        return (float("nan"), float("nan"))
+    goal = _fact_json(path, facts, "goal_xy")
+    if not (isinstance(goal, list) and len(goal) == 2 and all(isinstance(x, (int, float)) for x in goal)):
+        raise DemoFileError(f"{path}: metadata {FACTS_METADATA!r} field 'goal_xy': expected [x, y] in metres")
+    return (float(goal[0]), float(goal[1]))
 
 
 def _payloads(messages: ChannelMessages | None):
@@ -270,7 +372,7 @@ def demonstration_from_marks(path, demo_type: str, times, poses, keyframes, segm
     """The ``klfd.Demonstration`` of recorded samples (module docstring):
     ``times`` (n,) s since start, ``poses`` (n, 7) object frame, keyframe
     sample indices and (on, off) segments; ``path`` names the source in
-    errors (:class:`DemoFileError`). The teaching station builds its
+    errors (:class:`UnusableDemonstration`). The teaching station builds its
     in-memory demonstrations with it too."""
     n = len(times)
     if demo_type == "trajectory":
@@ -286,7 +388,7 @@ def demonstration_from_marks(path, demo_type: str, times, poses, keyframes, segm
     try:
         return Demonstration(times[take], poses[take], keyframe=marks)
     except ValueError as error:
-        raise DemoFileError(f"{path}: not a usable {demo_type} demonstration ({error})") from None
+        raise UnusableDemonstration(f"{path}: not a usable {demo_type} demonstration ({error})") from None
 
 
 def read_session(directory, include_unusable: bool = False) -> list[RecordedDemonstration]:
@@ -304,14 +406,17 @@ def read_session(directory, include_unusable: bool = False) -> list[RecordedDemo
         if status in ("discarded", "recording"):
             continue
         usable = entry.get("usable", status == "complete") if status is not None else None
+        if usable is False and not include_unusable:
+            continue
         path = directory / entry.get("file", f"demos/{int(entry['index']):03d}.mcap")
         if not path.exists():
-            warnings.warn(f"{path}: listed in the manifest but missing; skipped", stacklevel=2)
+            warnings.warn(f"{path}: listed in the manifest but missing; skipped", SkippedDemoWarning, stacklevel=2)
             continue
         try:
-            demo = read_demo_file(path, entry.get("index"), status, usable, entry.get("goal_xy"))
+            demo = read_demo_file(path, entry.get("index"), status, usable, entry.get("goal_xy"),
+                                  session=manifest.session, check_facts=bool(manifest.demos))
         except DemoFileError as error:
-            warnings.warn(f"{error}; skipped", stacklevel=2)
+            warnings.warn(f"{error}; skipped", SkippedDemoWarning, stacklevel=2)
             continue
         if demo.status == "discarded" or not (demo.usable or include_unusable):
             continue

@@ -172,7 +172,7 @@ _CHECKS = {
     "evaluation_goal": (_goal, "[x, y] in metres", lambda v: (float(v[0]), float(v[1]))),
     "n_beans": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 5000,
                 "an integer from 0 to 5000", int),
-    "time_step": (lambda v: _is_number(v) and 0 < v <= 0.01, "seconds, 0 < time_step <= 0.01", float),
+    "time_step": (lambda v: _is_number(v) and 1e-4 <= v <= 0.01, "seconds, 0.0001 <= time_step <= 0.01", float),
     "spoon_load": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 500,
                    "an integer from 0 to 500 (beans in the spoon before pouring)", int),
     "settle_time": (lambda v: _is_number(v) and 0 <= v <= 10, "seconds from 0 to 10", float),

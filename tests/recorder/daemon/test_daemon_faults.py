@@ -157,4 +157,4 @@ def test_a_nan_recording_of_an_unchecked_daemon_is_never_used(tmp_path, monkeypa
     with pytest.warns(UserWarning, match=r"000.mcap: non-finite joint states from sample \d+ on"):
         assert read_session(daemon.out_dir) == []
     problems = audit_session(daemon.out_dir).problems
-    assert len(problems) == 1 and "000.mcap: non-finite joint state at" in problems[0]
+    assert len(problems) == 1 and "000.mcap: non-finite joint states from sample" in problems[0]

@@ -25,16 +25,17 @@ PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time
 SESSIONS = Path(__file__).resolve().parents[3] / "sessions"
 
 
-def _one_demo(directory: Path) -> Path:
+def _one_demo(directory: Path, count: int = 1) -> Path:
     daemon = TeachingDaemon(directory, PLACE, session={"skill": "place", "evaluation_goal": [0.6, 0.0]}, pace="fast")
     server = ControlServer(daemon.handle, port=0)
     server.start_thread()
     try:
         with DaemonClient(port=server.address[1]) as client:
-            client.call("start", type="trajectory")
-            pose = client.call("status")["tool_pose_base"]
-            client.call("hand", waypoints=[[0.2, pose[0], pose[1], pose[2] + 0.02, *pose[3:]]], pace="fast")
-            client.call("end")
+            for _ in range(count):
+                client.call("start", type="trajectory")
+                pose = client.call("status")["tool_pose_base"]
+                client.call("hand", waypoints=[[0.2, pose[0], pose[1], pose[2] + 0.02, *pose[3:]]], pace="fast")
+                client.call("end")
     finally:
         server.close()
         daemon.close("test finished")
@@ -77,7 +78,7 @@ def _entry(**fields):
         (_entry(file="../../../../tmp/x.mcap"), "demos[0] field 'file'"),
         (_entry(file="/etc/passwd.mcap"), "demos[0] field 'file'"),
         (_entry(status="great"), "demos[0] field 'status': expected one of recording, complete"),
-        (_entry(goal_xy="x"), "demos[0] field 'goal_xy': expected [x, y] in metres, got 'x'"),
+        (_entry(goal_xy="x"), "demos[0] field 'goal_xy': expected [x, y] in metres, each within 2 m, got 'x'"),
         (_entry(usable="yes"), "demos[0] field 'usable': expected true or false"),
         (_entry(samples=-4), "demos[0] field 'samples'"),
         (_entry(index="0"), "demos[0] field 'index'"),
@@ -146,12 +147,11 @@ def test_a_demos_link_out_of_the_session_is_refused(tmp_path):
     assert not (directory / ".daemon.lock").exists()
 
 
-def test_a_model_link_out_of_the_session_is_refused(session, tmp_path, capsys):
+def test_a_model_link_out_of_the_session_is_refused(tmp_path, capsys):
+    session = _one_demo(tmp_path / "session", count=2)  # two usable files to learn from
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     (session / "model").symlink_to(outside)
-    shutil.copy(session / "demos" / "000.mcap", session / "demos" / "001.mcap")  # two usable files to learn from
-    _edit(session, lambda d: d["demos"].append({**d["demos"][0], "index": 1, "file": "demos/001.mcap"}))
     assert main(["learn", str(session), "--no-recording"]) == 2
     err = capsys.readouterr().err
     assert f"{session / 'model'}: a symbolic link out of the session directory" in err
