@@ -76,7 +76,7 @@ def check_demo_file(path: Path, entry: dict, session: dict | None = None) -> str
         if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
             return f"{samples} joint-state samples, the manifest says {entry['samples']}"
         read_demo_file(path, entry.get("index"), entry.get("status"), entry.get("usable"), entry.get("goal_xy"),
-                       session=session)
+                       session=session, entry=entry)
     except UnusableDemonstration as error:
         return f"{NOTE} for learning: " + str(error).split(": ", 1)[-1].removeprefix("not a usable ")
     except (UserError, DemoFileError) as error:

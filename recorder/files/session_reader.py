@@ -261,10 +261,27 @@ def _check_facts(path: Path, facts: dict, index: int | None, goal_xy, session: d
         recorded = _fact_json(path, facts, "session")
         if not isinstance(recorded, dict):
             raise DemoFileError(f"{where} field 'session': expected an object of session facts")
-        for key in sorted(set(recorded) & set(session)):
-            if key not in _IGNORED_SESSION_FACTS and recorded[key] != session[key]:
+        for key in sorted(recorded):  # a session's facts only gain keys (``--append``), never lose or change one
+            if key not in _IGNORED_SESSION_FACTS and recorded[key] != session.get(key, _ABSENT):
+                theirs = repr(session[key]) if key in session else "does not have it"
                 raise DemoFileError(f"{where} has session fact {key!r} = {recorded[key]!r}, the manifest "
-                                    f"{session[key]!r} (a file from another session?)"[:400])
+                                    f"{theirs} (a file from another session?)"[:400])
+
+
+_ABSENT = object()
+
+
+def _check_entry(path: Path, entry: dict, start_ns: int, samples: int) -> None:
+    """The file's start time and sample count agree with its manifest ``entry``
+    (``start_time`` s, ``samples``), or DemoFileError."""
+    where = f"{path}: its recording"
+    start = entry.get("start_time")
+    if isinstance(start, (int, float)) and not isinstance(start, bool) and abs(start_ns * 1e-9 - start) > 1e-6:
+        raise DemoFileError(f"{where} starts at {start_ns * 1e-9:.6f} s, the manifest says {start:.6f} s "
+                            "(a file copied from another demonstration or session?)")
+    count = entry.get("samples")
+    if entry.get("status") == "complete" and isinstance(count, int) and count != samples:
+        raise DemoFileError(f"{where} holds {samples} tool-pose samples, the manifest says {count}")
 
 
 def _fact_json(path: Path, facts: dict, name: str):
@@ -275,11 +292,13 @@ def _fact_json(path: Path, facts: dict, name: str):
 
 
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
-                   goal_xy=None, session: dict | None = None, check_facts: bool = True) -> RecordedDemonstration:
+                   goal_xy=None, session: dict | None = None, check_facts: bool = True,
+                   entry: dict | None = None) -> RecordedDemonstration:
     """Read one ``NNN.mcap`` (the learning channels now, the others on first
     use); raises :class:`DemoFileError` if it cannot. ``index``, ``goal_xy``
     and ``session`` (the manifest's session facts), when given, must agree
-    with the file's own facts (unless ``check_facts`` is false)."""
+    with the file's own facts, and the file's start time and samples with
+    the manifest ``entry`` (unless ``check_facts`` is false)."""
     path = Path(path)
     contents = _read(path, _LEARNING_TOPICS)
     metadata = contents.metadata
@@ -310,6 +329,8 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
                        "demo_index": m["demo_index"], "keyframe_count": m["keyframe_count"],
                        "segment_count": m["segment_count"], "detail": m["detail"]})
     start_ns = next((e["time_ns"] for e in events if e["event"] == "start"), int(t_ns[0]))
+    if check_facts and entry is not None:
+        _check_entry(path, entry, start_ns, len(t_ns))
     demo_type = facts.get("demo_type") or next((e["demo_type"] for e in events), "trajectory")
     keyframes, segments = _marks(events)
     times = (t_ns - start_ns) * 1e-9
@@ -414,7 +435,7 @@ def read_session(directory, include_unusable: bool = False) -> list[RecordedDemo
             continue
         try:
             demo = read_demo_file(path, entry.get("index"), status, usable, entry.get("goal_xy"),
-                                  session=manifest.session, check_facts=bool(manifest.demos))
+                                  session=manifest.session, check_facts=bool(manifest.demos), entry=entry)
         except DemoFileError as error:
             warnings.warn(f"{error}; skipped", SkippedDemoWarning, stacklevel=2)
             continue

@@ -6,7 +6,8 @@
   against the manifest's), and each problem is printed as one line on
   stderr (exit code 1);
 - ``NNN.mcap``: channels with message counts, metadata records, attachments
-  (or that the file has no summary, i.e. it was not closed);
+  (or that the file has no summary, i.e. it was not closed), then every
+  record and CRC is checked (a damaged file is one line on stderr, exit 2);
 - ``*.spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
 """
 
@@ -92,7 +93,19 @@ def _inspect_mcap(path: Path) -> int:
                 print(f"  attachment {attachment.name} ({attachment.media_type}, {len(attachment.data)} bytes)")
         except Exception as error:  # noqa: BLE001 - a summary pointing at damaged records
             raise UserError(f"{path}: damaged metadata or attachment records ({type(error).__name__})") from None
+    check_integrity(path)
     return 0
+
+
+def check_integrity(path: Path) -> None:
+    """Every record and CRC of an MCAP file (``recorder.files.mcap_bulk_reader``); UserError in one line."""
+    from recorder.files.mcap_bulk_reader import read_mcap
+
+    try:
+        contents = read_mcap(path, ())
+        contents.gather(contents.topics)
+    except Exception as error:  # noqa: BLE001 - any failure means damaged bytes
+        raise UserError(f"{path}: damaged ({type(error).__name__}: {str(error)[:200]})") from None
 
 
 def _inspect_model(path: Path) -> None:
