@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 MAGIC = b"\x89MCAP0\r\n"
+_SCHEMA = 3
 _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX, _ATTACHMENT, _METADATA, _DATA_END, _FOOTER = 4, 5, 6, 7, 9, 12, 15, 2
 _MESSAGE_HEAD = 1 + 8 + 2 + 4 + 8 + 8
 """Bytes of a Message record before its payload: opcode, length, channel,
@@ -93,13 +94,15 @@ class ChannelMessages:
 
 class McapContents:
     """What :func:`read_mcap` found: ``metadata`` {name: {key: value}},
-    ``topics`` {topic: channel id}, ``channels`` {topic: ChannelMessages}
+    ``topics`` {topic: channel id}, ``types`` {topic: schema name} (the
+    message type its channel declares, "" without a schema), ``channels`` {topic: ChannelMessages}
     for the wanted topics present, ``attachments`` {name: bytes}. :meth:`gather` reads more channels from
     the bytes already read and decompressed (kept while this object lives)."""
 
     def __init__(self, data, metadata, topics, chunks, loose) -> None:
         self.metadata: dict[str, dict[str, str]] = metadata
         self.topics: dict[str, int] = topics
+        self.types: dict[str, str] = {}
         self.channels: dict[str, ChannelMessages] = {}
         self.attachments: dict[str, bytes] = {}
         self._data, self._chunks, self._loose = data, chunks, loose
@@ -194,10 +197,12 @@ def read_mcap(path, topics) -> McapContents:
     wanted = list(topics)
     metadata: dict[str, dict[str, str]] = {}
     channel_topics: dict[int, str] = {}
+    channel_schemas: dict[int, int] = {}
+    schema_names: dict[int, str] = {}
     chunks: list[_Chunk] = []
     attachments: dict[str, bytes] = {}
     loose: dict[int, list[tuple[int, bytes]]] = {}
-    at, size, ended = 8, len(data), False
+    at, size, ended, footer = 8, len(data), False, False
     while at + 9 <= size:
         opcode, length = data[at], _U64.unpack_from(data, at + 1)[0]
         body, end = at + 9, at + 9 + length
@@ -205,7 +210,13 @@ def read_mcap(path, topics) -> McapContents:
             raise McapFormatError(f"record at byte {at} is cut off (truncated file)")
         if opcode == _CHANNEL:
             topic, _ = _string(data, body + 4)
-            channel_topics[_U16.unpack_from(data, body)[0]] = topic
+            channel = _U16.unpack_from(data, body)[0]
+            if channel_topics.get(channel, topic) != topic:
+                raise McapFormatError(f"channel {channel} is defined twice, as {channel_topics[channel]!r} and {topic!r}")
+            channel_topics[channel] = topic
+            channel_schemas[channel] = _U16.unpack_from(data, body + 2)[0]
+        elif opcode == _SCHEMA:
+            schema_names[_U16.unpack_from(data, body)[0]], _ = _string(data, body + 2)
         elif opcode == _METADATA and not ended:
             name, after = _string(data, body)
             metadata[name] = _string_map(data, after)
@@ -235,12 +246,20 @@ def read_mcap(path, topics) -> McapContents:
             start = summary_start or at  # 0: no summary, the CRC covers the footer's fields alone
             if crc and (not 0 < start <= at or zlib.crc32(data[start:body + 16]) != crc):
                 raise McapFormatError("summary CRC mismatch (damaged summary)")
+            if bytes(data[end:]) != MAGIC:
+                raise McapFormatError("the footer is not followed by the closing magic (damaged or extended file)")
+            footer = True
             break
         at = end
     if not ended:
         raise McapFormatError("no data-end record (truncated file)")
+    if not footer:
+        raise McapFormatError("no footer (truncated file)")
     ids = {topic: channel for channel, topic in channel_topics.items()}
+    if len(ids) != len(channel_topics):
+        raise McapFormatError("two channels have one topic")
     contents = McapContents(data, metadata, ids, chunks, loose)
+    contents.types = {topic: schema_names.get(channel_schemas[channel], "") for topic, channel in ids.items()}
     contents.attachments = attachments
     contents.gather(wanted)
     return contents

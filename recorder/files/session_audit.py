@@ -75,8 +75,9 @@ def check_demo_file(path: Path, entry: dict, session: dict | None = None) -> str
             return f"{NOTE}: no {JOINT_STATES} messages" if not used_by_learning(entry) else f"no {JOINT_STATES} messages"
         if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
             return f"{samples} joint-state samples, the manifest says {entry['samples']}"
-        read_demo_file(path, entry.get("index"), entry.get("status"), entry.get("usable"), entry.get("goal_xy"),
-                       session=session, entry=entry)
+        demo = read_demo_file(path, entry.get("index"), entry.get("status"), entry.get("usable"),
+                              entry.get("goal_xy"), session=session, entry=entry)
+        demo.joint_positions  # noqa: B018 - decodes every other channel (what replays and viewers read)
     except UnusableDemonstration as error:
         return f"{NOTE} for learning: " + str(error).split(": ", 1)[-1].removeprefix("not a usable ")
     except (UserError, DemoFileError) as error:

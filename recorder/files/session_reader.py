@@ -56,10 +56,11 @@ import numpy as np
 from klfd.demonstration import Demonstration
 from recorder.daemon.protocol import WORKSPACE_HALF_WIDTH
 from recorder.files.bounded_json import loads_bounded
-from recorder.files.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
+from recorder.files.cdr_reader import CdrCursor, bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
 from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
+from recorder.files.ros2_messages import OBJECT_FRAME, TOPICS
 
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
@@ -68,12 +69,22 @@ _RAW_TOPICS = ("/joint_states", "/tool_pose/base", "/teacher_wrench", "/beans")
 """Decoded on first use of the matching attribute (``inspect``, the
 evaluation's replays, the teaching station, the learning recording's robot)."""
 
+_REQUIRED_TOPICS = ("/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench", "/events")
+"""Channels every recorded demonstration has (``recorder.files.mcap_writer``)."""
+_STEP_TOPICS = ("/tool_pose/base", "/teacher_wrench")
+"""Raw channels written at every recorded step, with /tool_pose/object."""
+
 _JOINT_ATTRIBUTES = {"position": "joint_positions", "velocity": "joint_velocities", "effort": "joint_efforts"}
 
 
 MAX_TOOL_DISTANCE = 2 * WORKSPACE_HALF_WIDTH
 """Metres: the farthest a tool position in the object frame can be (tool and
 goal object each within the 2 m workspace of the base, docs/bad-input.md)."""
+MAX_JOINT_ANGLE = 2 * np.pi
+"""Radians: no joint of the arm turns further (the iiwa's limits are within ±3.05 rad)."""
+MAX_JOINT_SPEED = 100.0
+"""Radians per second: far beyond anything the 60 N hand can drive the arm to
+(the iiwa's own limits are below 2.5 rad/s)."""
 QUATERNION_NORMS = (0.5, 1.5)
 """Recorded orientations are unit quaternions; the control protocol's bound."""
 _IGNORED_SESSION_FACTS = ("source",)
@@ -145,7 +156,15 @@ class RecordedDemonstration:
 
     def _channel(self, name: str) -> np.ndarray:
         if self._decoded is None:
-            self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+            try:
+                self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+            except DemoFileError as error:
+                message = str(error)
+                raise DemoFileError(message if message.startswith(f"{self.path}: ") else
+                                    f"{self.path}: {message}") from None
+            except (ValueError, struct.error, IndexError, OverflowError) as error:
+                raise DemoFileError(f"{self.path}: undecodable records ({type(error).__name__}: "
+                                    f"{str(error)[:200]})") from None
         return self._decoded[name]
 
     tool_pose_base = property(lambda self: self._channel("tool_pose_base"))
@@ -186,16 +205,23 @@ def _fixed(messages: ChannelMessages) -> ChannelMessages:
     return messages
 
 
-def _check_finite_joint_states(path: Path, contents: McapContents) -> None:
+def _check_finite_joint_states(path: Path, contents: McapContents, t_ns: np.ndarray) -> None:
     """A broken simulation (non-finite joint positions or velocities, or tool
     poses) is not a usable demonstration; the daemon ends such
     demonstrations as failed, older files may hold them."""
     joints = contents.gather(("/joint_states",)).get("/joint_states")
     if joints is None or not len(joints):
         return
+    if not np.array_equal(joints.log_time, t_ns):
+        raise DemoFileError(f"{path}: /joint_states and /tool_pose/object are not sampled together")
     n, offsets = joint_state_offsets(_fixed(joints).first())
-    values = np.hstack((joints.float64(offsets["position"], n), joints.float64(offsets["velocity"], n)))
-    broken = ~np.isfinite(values).all(axis=1)
+    positions, velocities = joints.float64(offsets["position"], n), joints.float64(offsets["velocity"], n)
+    broken = ~np.isfinite(np.hstack((positions, velocities))).all(axis=1)
+    absurd = (np.abs(positions) > MAX_JOINT_ANGLE).any(axis=1) | (np.abs(velocities) > MAX_JOINT_SPEED).any(axis=1)
+    if absurd.any() and not broken.any():
+        first = int(np.flatnonzero(absurd)[0])
+        raise DemoFileError(f"{path}: /joint_states sample {first}: joint angles within {MAX_JOINT_ANGLE:.3g} rad and "
+                            f"speeds within {MAX_JOINT_SPEED:g} rad/s expected; not a usable demonstration")
     if broken.any():
         first = int(np.flatnonzero(broken)[0])
         raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
@@ -205,6 +231,10 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
                 start_time: float) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
     joints = channels.get("/joint_states")
+    for topic in _STEP_TOPICS:  # recorded in the same row as /tool_pose/object at every step
+        messages = channels.get(topic)
+        if messages is not None and not np.array_equal(messages.log_time, t_ns):
+            raise DemoFileError(f"{path}: {topic} and /tool_pose/object are not sampled together")
     out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
            "hand_wrench": _aligned(channels.get("/teacher_wrench"), t_ns, stamped_offset, 6)}
     if joints is not None and len(joints):
@@ -230,6 +260,15 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
     return out
 
 
+def _check_types(path: Path, contents: McapContents) -> None:
+    """Each channel read declares the message type the project records on it
+    (``ros2_messages.TOPICS``): a file with swapped schemas is refused."""
+    for topic in (*_LEARNING_TOPICS, *_RAW_TOPICS):
+        declared = contents.types.get(topic)
+        if declared is not None and declared != TOPICS[topic]:
+            raise DemoFileError(f"{path}: {topic} declares type {declared[:80]!r}, expected {TOPICS[topic]}")
+
+
 def _check_tool_poses(path: Path, pose_object: np.ndarray) -> None:
     """Finite, physically possible tool poses (n, 7) or DemoFileError."""
     if not np.isfinite(pose_object).all():
@@ -245,10 +284,23 @@ def _check_tool_poses(path: Path, pose_object: np.ndarray) -> None:
                             f"{norms[k]:.3g}; not a usable demonstration")
 
 
-def _check_facts(path: Path, facts: dict, index: int | None, goal_xy, session: dict | None) -> None:
+def _check_facts(path: Path, facts: dict, index: int | None, goal_xy, session: dict | None,
+                 entry: dict | None) -> None:
     """The file's own ``klfd.demo`` facts agree with its manifest entry and
     session, or DemoFileError (a demonstration copied from elsewhere)."""
     where = f"{path}: its own metadata {FACTS_METADATA!r}"
+    if entry is not None and not facts:
+        raise DemoFileError(f"{path}: no {FACTS_METADATA!r} metadata record; not a recorded demonstration")
+    kind = (entry or {}).get("demo_type")
+    if kind is not None and "demo_type" in facts and facts["demo_type"] != kind:
+        raise DemoFileError(f"{where} says a {facts['demo_type'][:20]!r} demonstration, the manifest {kind!r}")
+    if "object_frame" in facts:
+        frame = _fact_json(path, facts, "object_frame")
+        if not (isinstance(frame, list) and len(frame) == 2 and [len(p) if isinstance(p, list) else 0 for p in frame]
+                == [3, 4] and all(isinstance(x, (int, float)) and np.isfinite(x) for p in frame for x in p)
+                and np.abs(frame[0]).max() <= WORKSPACE_HALF_WIDTH and abs(np.linalg.norm(frame[1]) - 1) <= 1e-6):
+            raise DemoFileError(f"{where} field 'object_frame': expected [[x, y, z], [qx, qy, qz, qw]] within "
+                                f"{WORKSPACE_HALF_WIDTH:g} m and a unit quaternion")
     if index is not None and "demo_index" in facts and facts["demo_index"] != str(int(index)):
         raise DemoFileError(f"{where} says demonstration {facts['demo_index'][:20]!r}, the manifest lists it as "
                             f"{int(index)} (a file copied from another demonstration or session?)")
@@ -285,10 +337,12 @@ def _check_entry(path: Path, entry: dict, start_ns: int, samples: int) -> None:
 
 
 def _fact_json(path: Path, facts: dict, name: str):
+    where = f"{path}: metadata {FACTS_METADATA!r} field {name!r}"
     try:
-        return loads_bounded(facts[name], f"{path}: metadata {FACTS_METADATA!r} field {name!r}")
+        return loads_bounded(facts[name], where)
     except ValueError as error:
-        raise DemoFileError(str(error)[:300]) from None
+        message = str(error)
+        raise DemoFileError((message if message.startswith(where) else f"{where}: not JSON ({message})")[:300]) from None
 
 
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
@@ -300,22 +354,38 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     with the file's own facts, and the file's start time and samples with
     the manifest ``entry`` (unless ``check_facts`` is false)."""
     path = Path(path)
+    try:
+        return _read_demo_file(path, index, status, usable, goal_xy, session, check_facts, entry)
+    except DemoFileError:
+        raise
+    except (ValueError, struct.error, IndexError, OverflowError) as error:  # payloads no layout check foresaw
+        raise DemoFileError(f"{path}: undecodable records ({type(error).__name__}: {str(error)[:200]})") from None
+
+
+def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_facts, entry) -> RecordedDemonstration:
     contents = _read(path, _LEARNING_TOPICS)
     metadata = contents.metadata
     facts = metadata.get(FACTS_METADATA, {})
     if check_facts:
-        _check_facts(path, facts, index, goal_xy, session)
+        _check_facts(path, facts, index, goal_xy, session, entry)
+    _check_types(path, contents)
+    missing = [topic for topic in _REQUIRED_TOPICS if topic not in contents.topics]
+    if missing:
+        raise DemoFileError(f"{path}: no {missing[0]} channel; not a recorded demonstration")
     poses = contents.channels.get("/tool_pose/object")
     if poses is None or not len(poses):
         raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
     t_ns = poses.log_time
     try:
+        frame = CdrCursor(poses.first()).header()[2]
         pose_object = _fixed(poses).float64(stamped_offset(poses.first()), 7)
     except (ValueError, struct.error) as error:
         raise DemoFileError(f"{path}: /tool_pose/object is not a PoseStamped ({error})") from None
+    if frame != OBJECT_FRAME:
+        raise DemoFileError(f"{path}: /tool_pose/object is in frame {frame[:40]!r}, expected {OBJECT_FRAME!r}")
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
-    _check_finite_joint_states(path, contents)
+    _check_finite_joint_states(path, contents, t_ns)
     _check_tool_poses(path, pose_object)
     events = []
     for t, payload in _payloads(contents.channels.get("/events")):
@@ -328,6 +398,9 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
                        "recorded_sample_index": m["sample_index"], "demo_type": m["demo_type"],
                        "demo_index": m["demo_index"], "keyframe_count": m["keyframe_count"],
                        "segment_count": m["segment_count"], "detail": m["detail"]})
+    names = {e["event"] for e in events}
+    if "start" not in names:
+        raise DemoFileError(f"{path}: no start event on /events")
     start_ns = next((e["time_ns"] for e in events if e["event"] == "start"), int(t_ns[0]))
     if check_facts and entry is not None:
         _check_entry(path, entry, start_ns, len(t_ns))
@@ -338,6 +411,8 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     if status is None:
         end = metadata.get(END_METADATA, {})
         status = end.get("status") or ("recovered" if RECOVERY_METADATA in metadata else "interrupted")
+    if status == "complete" and "end" not in names:
+        raise DemoFileError(f"{path}: a complete demonstration without an end event on /events")
     if goal_xy is None:
         goal_xy = _fact_goal(path, facts)
     try:
