@@ -274,7 +274,8 @@ def _check_tool_poses(path: Path, pose_object: np.ndarray) -> None:
     if not np.isfinite(pose_object).all():
         raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
     far = np.abs(pose_object[:, :3]).max(axis=1)
-    norms = np.linalg.norm(pose_object[:, 3:], axis=1)
+    with np.errstate(over="ignore"):  # a norm of 1e300 components is inf, and refused
+        norms = np.linalg.norm(pose_object[:, 3:], axis=1)
     low, high = QUATERNION_NORMS
     bad = (far > MAX_TOOL_DISTANCE) | (norms < low) | (norms > high)
     if bad.any():
