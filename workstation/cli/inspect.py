@@ -109,10 +109,14 @@ def check_integrity(path: Path) -> None:
 
 
 def _inspect_model(path: Path) -> None:
+    from recorder.files.bounded_json import loads_bounded
+
     try:
-        kind = json.loads(path.read_text()).get("format")
+        kind = loads_bounded(path.read_text(), str(path)).get("format")
     except (OSError, ValueError, AttributeError) as error:
-        raise UserError(f"{path}: not a readable JSON model ({error})") from None
+        message = str(error)
+        raise UserError(message if message.startswith(f"{path}: ") else
+                        f"{path}: not a readable JSON model ({message})") from None
     if kind == "klfd.spd":
         from klfd.spd import SPD
 

@@ -100,14 +100,14 @@ def test_a_recovered_file_without_samples_is_an_unusable_entry_every_tool_accept
 
     daemon = open_daemon(session)  # recovers the .part
     daemon.close("test")
+    code, out, err = _run(capsys, "inspect", session)
+    assert code == 0 and err == "", err
+    assert "demos/003.mcap (not usable: no /joint_states messages)" in out
     entry = SessionManifest.load(session).entry(3)
     assert entry["status"] == "recovered" and entry["usable"] is False and entry["samples"] == 0
     assert "no joint states" in entry["reason"]
     assert ("end_time" not in entry) if content != "no samples" else isinstance(entry["end_time"], float)
     assert not part.exists() and (session / "demos" / "003.mcap").is_file()
-    code, out, err = _run(capsys, "inspect", session)
-    assert code == 0 and err == "", err
-    assert "demos/003.mcap (not usable: no /joint_states messages)" in out
     demos, skipped = _read_quietly(session)
     assert [d.index for d in demos] == [0, 1, 2] and skipped == []
     assert {p.name: p.read_bytes() for p in (session / "demos").glob("00[0-2].mcap")} == before
@@ -319,3 +319,10 @@ def test_a_skipped_file_is_one_warning_line_naming_it(session, tmp_path):
     assert lines[0].endswith("; skipped")
     with pytest.warns(SkippedDemoWarning):
         read_session(session)
+
+
+def test_inspect_of_a_model_nested_200000_deep_is_one_line(tmp_path, capsys):
+    path = tmp_path / "klfd.spd.json"
+    path.write_text("[" * 200_000 + "]" * 200_000)
+    code, _, err = _run(capsys, "inspect", path)
+    assert code == 2 and _one_line(err) == f"klfd inspect: {path}: JSON nested 200000 levels deep, at most 64 expected"
