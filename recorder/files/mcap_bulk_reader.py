@@ -282,7 +282,7 @@ def _rows(buffer: np.ndarray, starts: np.ndarray, size: int) -> np.ndarray:
 
 def _gather(data, topic: str, channel: int, chunks: list[_Chunk], loose) -> ChannelMessages:
     """One channel's messages from every chunk (and outside chunks), in log-time order."""
-    times, blocks, singles = [], [], []
+    times, blocks, heads, index_times, indexed_times = [], [], [], [], []
     for chunk in chunks:
         if chunk.index:
             pairs = chunk.index.get(channel)
@@ -298,23 +298,27 @@ def _gather(data, topic: str, channel: int, chunks: list[_Chunk], loose) -> Chan
         if int(offsets.min()) < 0 or int(offsets.max()) + _MESSAGE_HEAD > len(buffer):
             raise McapFormatError(f"{topic}: message index points past its chunk")
         head = _rows(buffer, offsets, _MESSAGE_HEAD)
-        channels = head[:, 9:11].copy().view("<u2")[:, 0]
-        if np.any(head[:, 0] != _MESSAGE) or np.any(channels != channel):
-            raise McapFormatError(f"{topic}: message index of the chunk at byte {chunk.offset} points at "
-                                  "no message of its channel")
+        heads.append(head[:, :11])
         lengths = head[:, 1:9].copy().view("<u8")[:, 0].astype(np.int64) - (_MESSAGE_HEAD - 9)
         record_times = head[:, 15:23].copy().view("<u8")[:, 0].astype(np.int64)
-        if chunk.index and not np.array_equal(record_times, pairs[:, 0].astype(np.int64)):
-            raise McapFormatError(f"{topic}: message index times of the chunk at byte {chunk.offset} "
-                                  "differ from its messages'")
-        if np.any(lengths < 0) or int((offsets + _MESSAGE_HEAD + lengths).max()) > len(buffer):
-            raise McapFormatError(f"{topic}: a message overruns the chunk at byte {chunk.offset}")
+        if chunk.index:
+            index_times.append(pairs[:, 0])
+            indexed_times.append(record_times)
         times.append(record_times)
         start = offsets + _MESSAGE_HEAD
-        if np.all(lengths == lengths[0]) and int(start.max() + lengths[0]) <= len(buffer):
+        if np.all(lengths == lengths[0]) and lengths[0] >= 0 and int(start.max() + lengths[0]) <= len(buffer):
             blocks.append(_rows(buffer, start, int(lengths[0])))
         else:
+            if np.any(lengths < 0) or int((start + lengths).max()) > len(buffer):
+                raise McapFormatError(f"{topic}: a message overruns the chunk at byte {chunk.offset}")
             blocks.append([buffer[s:s + n].tobytes() for s, n in zip(start.tolist(), lengths.tolist())])
+    if heads:  # every index entry points at a Message record of this channel, at the index's time
+        head = np.concatenate(heads)
+        if np.any(head[:, 0] != _MESSAGE) or np.any(head[:, 9:11].copy().view("<u2")[:, 0] != channel):
+            raise McapFormatError(f"{topic}: a message index points at no message of its channel")
+        if index_times and not np.array_equal(np.concatenate(index_times).astype(np.int64),
+                                              np.concatenate(indexed_times)):
+            raise McapFormatError(f"{topic}: message index times differ from the messages'")
     if loose:
         times.append(np.array([t for t, _ in loose], dtype=np.int64))
         blocks.append([payload for _, payload in loose])
