@@ -54,13 +54,17 @@ from pathlib import Path
 import numpy as np
 
 from klfd.demonstration import Demonstration
-from recorder.daemon.protocol import WORKSPACE_HALF_WIDTH
 from recorder.files.bounded_json import loads_bounded
 from recorder.files.cdr_reader import CdrCursor, bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
+from recorder.files.demo_file_checks import (  # noqa: F401 - the errors and bounds are re-exported
+    MAX_JOINT_ANGLE, MAX_JOINT_SPEED, MAX_TOOL_DISTANCE, QUATERNION_NORMS, REQUIRED_TOPICS, DemoFileError,
+    UnusableDemonstration, check_entry, check_file_facts, check_finite_joint_states, check_tool_poses, check_types,
+    fact_goal, fixed,
+)
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
 from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
-from recorder.files.ros2_messages import OBJECT_FRAME, TOPICS
+from recorder.files.ros2_messages import OBJECT_FRAME
 
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
@@ -69,36 +73,10 @@ _RAW_TOPICS = ("/joint_states", "/tool_pose/base", "/teacher_wrench", "/beans")
 """Decoded on first use of the matching attribute (``inspect``, the
 evaluation's replays, the teaching station, the learning recording's robot)."""
 
-_REQUIRED_TOPICS = ("/joint_states", "/tool_pose/base", "/tool_pose/object", "/teacher_wrench", "/events")
-"""Channels every recorded demonstration has (``recorder.files.mcap_writer``)."""
 _STEP_TOPICS = ("/tool_pose/base", "/teacher_wrench")
 """Raw channels written at every recorded step, with /tool_pose/object."""
 
 _JOINT_ATTRIBUTES = {"position": "joint_positions", "velocity": "joint_velocities", "effort": "joint_efforts"}
-
-
-MAX_TOOL_DISTANCE = 2 * WORKSPACE_HALF_WIDTH
-"""Metres: the farthest a tool position in the object frame can be (tool and
-goal object each within the 2 m workspace of the base, docs/bad-input.md)."""
-MAX_JOINT_ANGLE = 2 * np.pi
-"""Radians: no joint of the arm turns further (the iiwa's limits are within ±3.05 rad)."""
-MAX_JOINT_SPEED = 100.0
-"""Radians per second: far beyond anything the 60 N hand can drive the arm to
-(the iiwa's own limits are below 2.5 rad/s)."""
-QUATERNION_NORMS = (0.5, 1.5)
-"""Recorded orientations are unit quaternions; the control protocol's bound."""
-_IGNORED_SESSION_FACTS = ("source",)
-"""Session facts that may differ between a file and its manifest (the
-session file's path as typed: ``session_directory.IGNORED_FACTS``)."""
-
-
-class DemoFileError(ValueError):
-    """A demonstration file that cannot be read (message names the file)."""
-
-
-class UnusableDemonstration(DemoFileError):
-    """An intact file whose samples do not make a demonstration of its type
-    (too few samples or keyframes): learning skips it, nothing is damaged."""
 
 
 class SkippedDemoWarning(UserWarning):
@@ -192,39 +170,11 @@ def _aligned(messages: ChannelMessages | None, t_ns: np.ndarray, offset_of, widt
     out = np.full((len(t_ns), width), np.nan)
     if messages is None or not len(messages):
         return out
-    values = _fixed(messages).float64(offset_of(messages.first()), width)
+    values = fixed(messages).float64(offset_of(messages.first()), width)
     k = np.searchsorted(t_ns, messages.log_time)
     hit = (k < len(t_ns)) & (t_ns[np.minimum(k, len(t_ns) - 1)] == messages.log_time)
     out[k[hit]] = values[hit]
     return out
-
-
-def _fixed(messages: ChannelMessages) -> ChannelMessages:
-    if not messages.fixed:
-        raise DemoFileError(f"{messages.topic}: messages of different sizes (not a fixed layout)")
-    return messages
-
-
-def _check_finite_joint_states(path: Path, contents: McapContents, t_ns: np.ndarray) -> None:
-    """A broken simulation (non-finite joint positions or velocities, or tool
-    poses) is not a usable demonstration; the daemon ends such
-    demonstrations as failed, older files may hold them."""
-    joints = contents.gather(("/joint_states",)).get("/joint_states")
-    if joints is None or not len(joints):
-        return
-    if not np.array_equal(joints.log_time, t_ns):
-        raise DemoFileError(f"{path}: /joint_states and /tool_pose/object are not sampled together")
-    n, offsets = joint_state_offsets(_fixed(joints).first())
-    positions, velocities = joints.float64(offsets["position"], n), joints.float64(offsets["velocity"], n)
-    broken = ~np.isfinite(np.hstack((positions, velocities))).all(axis=1)
-    absurd = (np.abs(positions) > MAX_JOINT_ANGLE).any(axis=1) | (np.abs(velocities) > MAX_JOINT_SPEED).any(axis=1)
-    if absurd.any() and not broken.any():
-        first = int(np.flatnonzero(absurd)[0])
-        raise DemoFileError(f"{path}: /joint_states sample {first}: joint angles within {MAX_JOINT_ANGLE:.3g} rad and "
-                            f"speeds within {MAX_JOINT_SPEED:g} rad/s expected; not a usable demonstration")
-    if broken.any():
-        first = int(np.flatnonzero(broken)[0])
-        raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
 
 
 def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
@@ -238,7 +188,7 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
     out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
            "hand_wrench": _aligned(channels.get("/teacher_wrench"), t_ns, stamped_offset, 6)}
     if joints is not None and len(joints):
-        n, offsets = joint_state_offsets(_fixed(joints).first())
+        n, offsets = joint_state_offsets(fixed(joints).first())
         if not np.array_equal(joints.log_time, t_ns):
             raise DemoFileError(f"{path}: /joint_states and /tool_pose/object are not sampled together")
         for name, attribute in _JOINT_ATTRIBUTES.items():
@@ -248,7 +198,7 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
             out[attribute] = np.zeros((0, 7))
     beans = channels.get("/beans")
     if beans is not None and len(beans):
-        counts_at, grams_at = bean_counts_offsets(_fixed(beans).first())
+        counts_at, grams_at = bean_counts_offsets(fixed(beans).first())
         counts = beans.column(counts_at, "<u4", 2).astype(np.int64)
         grams = beans.float64(grams_at, 2)
         out.update(bean_times=(beans.log_time - int(round(start_time * 1e9))) * 1e-9,
@@ -258,92 +208,6 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
         out.update(bean_times=np.zeros(0), beans_in_spoon=np.zeros(0, dtype=np.int64),
                    beans_in_cup=np.zeros(0, dtype=np.int64), grams_in_spoon=np.zeros(0), grams_in_cup=np.zeros(0))
     return out
-
-
-def _check_types(path: Path, contents: McapContents) -> None:
-    """Each channel read declares the message type the project records on it
-    (``ros2_messages.TOPICS``): a file with swapped schemas is refused."""
-    for topic in (*_LEARNING_TOPICS, *_RAW_TOPICS):
-        declared = contents.types.get(topic)
-        if declared is not None and declared != TOPICS[topic]:
-            raise DemoFileError(f"{path}: {topic} declares type {declared[:80]!r}, expected {TOPICS[topic]}")
-
-
-def _check_tool_poses(path: Path, pose_object: np.ndarray) -> None:
-    """Finite, physically possible tool poses (n, 7) or DemoFileError."""
-    if not np.isfinite(pose_object).all():
-        raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
-    far = np.abs(pose_object[:, :3]).max(axis=1)
-    with np.errstate(over="ignore"):  # a norm of 1e300 components is inf, and refused
-        norms = np.linalg.norm(pose_object[:, 3:], axis=1)
-    low, high = QUATERNION_NORMS
-    bad = (far > MAX_TOOL_DISTANCE) | (norms < low) | (norms > high)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise DemoFileError(f"{path}: /tool_pose/object sample {k}: position within {MAX_TOOL_DISTANCE:g} m and a "
-                            f"quaternion norm from {low} to {high} expected, got {far[k]:.3g} m and norm "
-                            f"{norms[k]:.3g}; not a usable demonstration")
-
-
-def _check_facts(path: Path, facts: dict, index: int | None, goal_xy, session: dict | None,
-                 entry: dict | None) -> None:
-    """The file's own ``klfd.demo`` facts agree with its manifest entry and
-    session, or DemoFileError (a demonstration copied from elsewhere)."""
-    where = f"{path}: its own metadata {FACTS_METADATA!r}"
-    if entry is not None and not facts:
-        raise DemoFileError(f"{path}: no {FACTS_METADATA!r} metadata record; not a recorded demonstration")
-    kind = (entry or {}).get("demo_type")
-    if kind is not None and "demo_type" in facts and facts["demo_type"] != kind:
-        raise DemoFileError(f"{where} says a {facts['demo_type'][:20]!r} demonstration, the manifest {kind!r}")
-    if "object_frame" in facts:
-        frame = _fact_json(path, facts, "object_frame")
-        if not (isinstance(frame, list) and len(frame) == 2 and [len(p) if isinstance(p, list) else 0 for p in frame]
-                == [3, 4] and all(isinstance(x, (int, float)) and np.isfinite(x) for p in frame for x in p)
-                and np.abs(frame[0]).max() <= WORKSPACE_HALF_WIDTH and abs(np.linalg.norm(frame[1]) - 1) <= 1e-6):
-            raise DemoFileError(f"{where} field 'object_frame': expected [[x, y, z], [qx, qy, qz, qw]] within "
-                                f"{WORKSPACE_HALF_WIDTH:g} m and a unit quaternion")
-    if index is not None and "demo_index" in facts and facts["demo_index"] != str(int(index)):
-        raise DemoFileError(f"{where} says demonstration {facts['demo_index'][:20]!r}, the manifest lists it as "
-                            f"{int(index)} (a file copied from another demonstration or session?)")
-    if goal_xy is not None and "goal_xy" in facts:
-        recorded = _fact_json(path, facts, "goal_xy")
-        if not (isinstance(recorded, list) and len(recorded) == 2
-                and all(isinstance(x, (int, float)) and abs(x - float(g)) <= 1e-9 for x, g in zip(recorded, goal_xy))):
-            raise DemoFileError(f"{where} has goal_xy {facts['goal_xy'][:60]}, the manifest {list(goal_xy)}")
-    if session and "session" in facts:
-        recorded = _fact_json(path, facts, "session")
-        if not isinstance(recorded, dict):
-            raise DemoFileError(f"{where} field 'session': expected an object of session facts")
-        for key in sorted(recorded):  # a session's facts only gain keys (``--append``), never lose or change one
-            if key not in _IGNORED_SESSION_FACTS and recorded[key] != session.get(key, _ABSENT):
-                theirs = repr(session[key]) if key in session else "does not have it"
-                raise DemoFileError(f"{where} has session fact {key!r} = {recorded[key]!r}, the manifest "
-                                    f"{theirs} (a file from another session?)"[:400])
-
-
-_ABSENT = object()
-
-
-def _check_entry(path: Path, entry: dict, start_ns: int, samples: int) -> None:
-    """The file's start time and sample count agree with its manifest ``entry``
-    (``start_time`` s, ``samples``), or DemoFileError."""
-    where = f"{path}: its recording"
-    start = entry.get("start_time")
-    if isinstance(start, (int, float)) and not isinstance(start, bool) and abs(start_ns * 1e-9 - start) > 1e-6:
-        raise DemoFileError(f"{where} starts at {start_ns * 1e-9:.6f} s, the manifest says {start:.6f} s "
-                            "(a file copied from another demonstration or session?)")
-    count = entry.get("samples")
-    if entry.get("status") == "complete" and isinstance(count, int) and count != samples:
-        raise DemoFileError(f"{where} holds {samples} tool-pose samples, the manifest says {count}")
-
-
-def _fact_json(path: Path, facts: dict, name: str):
-    where = f"{path}: metadata {FACTS_METADATA!r} field {name!r}"
-    try:
-        return loads_bounded(facts[name], where)
-    except ValueError as error:
-        message = str(error)
-        raise DemoFileError((message if message.startswith(where) else f"{where}: not JSON ({message})")[:300]) from None
 
 
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
@@ -368,9 +232,9 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
     metadata = contents.metadata
     facts = metadata.get(FACTS_METADATA, {})
     if check_facts:
-        _check_facts(path, facts, index, goal_xy, session, entry)
-    _check_types(path, contents)
-    missing = [topic for topic in _REQUIRED_TOPICS if topic not in contents.topics]
+        check_file_facts(path, facts, index, goal_xy, session, entry)
+    check_types(path, contents)
+    missing = [topic for topic in REQUIRED_TOPICS if topic not in contents.topics]
     if missing:
         raise DemoFileError(f"{path}: no {missing[0]} channel; not a recorded demonstration")
     poses = contents.channels.get("/tool_pose/object")
@@ -379,15 +243,15 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
     t_ns = poses.log_time
     try:
         frame = CdrCursor(poses.first()).header()[2]
-        pose_object = _fixed(poses).float64(stamped_offset(poses.first()), 7)
+        pose_object = fixed(poses).float64(stamped_offset(poses.first()), 7)
     except (ValueError, struct.error) as error:
         raise DemoFileError(f"{path}: /tool_pose/object is not a PoseStamped ({error})") from None
     if frame != OBJECT_FRAME:
         raise DemoFileError(f"{path}: /tool_pose/object is in frame {frame[:40]!r}, expected {OBJECT_FRAME!r}")
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
-    _check_finite_joint_states(path, contents, t_ns)
-    _check_tool_poses(path, pose_object)
+    check_finite_joint_states(path, contents, t_ns)
+    check_tool_poses(path, pose_object)
     events = []
     for t, payload in _payloads(contents.channels.get("/events")):
         try:
@@ -404,7 +268,7 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
         raise DemoFileError(f"{path}: no start event on /events")
     start_ns = next((e["time_ns"] for e in events if e["event"] == "start"), int(t_ns[0]))
     if check_facts and entry is not None:
-        _check_entry(path, entry, start_ns, len(t_ns))
+        check_entry(path, entry, start_ns, len(t_ns))
     demo_type = facts.get("demo_type") or next((e["demo_type"] for e in events), "trajectory")
     keyframes, segments = _marks(events)
     times = (t_ns - start_ns) * 1e-9
@@ -415,7 +279,7 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
     if status == "complete" and "end" not in names:
         raise DemoFileError(f"{path}: a complete demonstration without an end event on /events")
     if goal_xy is None:
-        goal_xy = _fact_goal(path, facts)
+        goal_xy = fact_goal(path, facts)
     try:
         own_index = int(facts.get("demo_index", -1))
     except ValueError:
@@ -430,16 +294,6 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
         raw=lambda: (contents.gather(_RAW_TOPICS), t_ns), attachments=contents.attachments,
     )
-
-
-def _fact_goal(path: Path, facts: dict) -> tuple[float, float]:
-    """The goal the file records ((NaN, NaN) without one)."""
-    if "goal_xy" not in facts:
-        return (float("nan"), float("nan"))
-    goal = _fact_json(path, facts, "goal_xy")
-    if not (isinstance(goal, list) and len(goal) == 2 and all(isinstance(x, (int, float)) for x in goal)):
-        raise DemoFileError(f"{path}: metadata {FACTS_METADATA!r} field 'goal_xy': expected [x, y] in metres")
-    return (float(goal[0]), float(goal[1]))
 
 
 def _payloads(messages: ChannelMessages | None):
