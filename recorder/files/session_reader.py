@@ -29,13 +29,24 @@ time of ``/tool_pose/object``, which the writer records in the same row as
 
 Which demonstrations: status ``complete`` always; ``interrupted`` or
 ``recovered`` ones only if the manifest marks them ``usable`` (or with
-``include_unusable=True``); ``discarded`` never. A file that is missing,
-truncated or corrupt is skipped with a warning naming it.
+``include_unusable=True``); ``discarded`` never (files the manifest marks
+unusable are not opened). A file that is missing, truncated or corrupt is
+skipped with a one-line warning naming it (:class:`SkippedDemoWarning`).
+
+What a file must hold to be used (each refusal a :class:`DemoFileError`
+naming the file; ``klfd inspect`` runs the same checks): intact CRCs and
+records (``recorder.files.mcap_bulk_reader``); tool poses on
+``/tool_pose/object`` at increasing times; finite joint positions and
+velocities; tool positions within :data:`MAX_TOOL_DISTANCE` of the object
+and quaternion norms within :data:`QUATERNION_NORMS` (a value of 1e300 is
+damage, not a pose); and, when read through a manifest, its own
+``klfd.demo`` facts must agree with its entry and the session (demo index,
+goal, session facts): a demonstration copied in from another session or
+over another index is refused.
 """
 
 from __future__ import annotations
 
-import json
 import struct
 import warnings
 from pathlib import Path
@@ -43,10 +54,17 @@ from pathlib import Path
 import numpy as np
 
 from klfd.demonstration import Demonstration
-from recorder.files.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
+from recorder.files.bounded_json import loads_bounded
+from recorder.files.cdr_reader import CdrCursor, bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
+from recorder.files.demo_file_checks import (  # noqa: F401 - the errors and bounds are re-exported
+    MAX_JOINT_ANGLE, MAX_JOINT_SPEED, MAX_TOOL_DISTANCE, QUATERNION_NORMS, REQUIRED_TOPICS, DemoFileError,
+    UnusableDemonstration, check_entry, check_file_facts, check_finite_joint_states, check_tool_poses, check_types,
+    fact_goal, fixed,
+)
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
 from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
+from recorder.files.ros2_messages import OBJECT_FRAME
 
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
@@ -55,11 +73,23 @@ _RAW_TOPICS = ("/joint_states", "/tool_pose/base", "/teacher_wrench", "/beans")
 """Decoded on first use of the matching attribute (``inspect``, the
 evaluation's replays, the teaching station, the learning recording's robot)."""
 
+_STEP_TOPICS = ("/tool_pose/base", "/teacher_wrench")
+"""Raw channels written at every recorded step, with /tool_pose/object."""
+
 _JOINT_ATTRIBUTES = {"position": "joint_positions", "velocity": "joint_velocities", "effort": "joint_efforts"}
 
 
-class DemoFileError(ValueError):
-    """A demonstration file that cannot be read (message names the file)."""
+class SkippedDemoWarning(UserWarning):
+    """A file ``read_session`` skipped; shown as one line, ``warning: MESSAGE``."""
+
+
+def _format_warning(message, category, filename, lineno, line=None, _default=warnings.formatwarning):
+    if isinstance(category, type) and issubclass(category, SkippedDemoWarning):
+        return f"warning: {message}\n"
+    return _default(message, category, filename, lineno, line)
+
+
+warnings.formatwarning = _format_warning
 
 
 class RecordedDemonstration:
@@ -99,12 +129,20 @@ class RecordedDemonstration:
         raw = self.metadata.get(FACTS_METADATA, {}).get("object_frame")
         if not raw:
             return None
-        position, quaternion = json.loads(raw)
+        position, quaternion = loads_bounded(raw, f"{self.path}: metadata object_frame")
         return np.array(position), np.array(quaternion)
 
     def _channel(self, name: str) -> np.ndarray:
         if self._decoded is None:
-            self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+            try:
+                self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+            except DemoFileError as error:
+                message = str(error)
+                raise DemoFileError(message if message.startswith(f"{self.path}: ") else
+                                    f"{self.path}: {message}") from None
+            except (ValueError, struct.error, IndexError, OverflowError) as error:
+                raise DemoFileError(f"{self.path}: undecodable records ({type(error).__name__}: "
+                                    f"{str(error)[:200]})") from None
         return self._decoded[name]
 
     tool_pose_base = property(lambda self: self._channel("tool_pose_base"))
@@ -132,42 +170,25 @@ def _aligned(messages: ChannelMessages | None, t_ns: np.ndarray, offset_of, widt
     out = np.full((len(t_ns), width), np.nan)
     if messages is None or not len(messages):
         return out
-    values = _fixed(messages).float64(offset_of(messages.first()), width)
+    values = fixed(messages).float64(offset_of(messages.first()), width)
     k = np.searchsorted(t_ns, messages.log_time)
     hit = (k < len(t_ns)) & (t_ns[np.minimum(k, len(t_ns) - 1)] == messages.log_time)
     out[k[hit]] = values[hit]
     return out
 
 
-def _fixed(messages: ChannelMessages) -> ChannelMessages:
-    if not messages.fixed:
-        raise DemoFileError(f"{messages.topic}: messages of different sizes (not a fixed layout)")
-    return messages
-
-
-def _check_finite_joint_states(path: Path, contents: McapContents) -> None:
-    """A broken simulation (non-finite joint positions, or tool poses) is
-    not a usable demonstration; the daemon ends such demonstrations as
-    failed, older files may hold them. Joint positions are decoded in bulk
-    here and kept for the lazy attributes."""
-    joints = contents.gather(("/joint_states",)).get("/joint_states")
-    if joints is None or not len(joints):
-        return
-    n, offsets = joint_state_offsets(_fixed(joints).first())
-    broken = ~np.isfinite(joints.float64(offsets["position"], n)).all(axis=1)
-    if broken.any():
-        first = int(np.flatnonzero(broken)[0])
-        raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
-
-
 def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
                 start_time: float) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
     joints = channels.get("/joint_states")
+    for topic in _STEP_TOPICS:  # recorded in the same row as /tool_pose/object at every step
+        messages = channels.get(topic)
+        if messages is not None and not np.array_equal(messages.log_time, t_ns):
+            raise DemoFileError(f"{path}: {topic} and /tool_pose/object are not sampled together")
     out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
            "hand_wrench": _aligned(channels.get("/teacher_wrench"), t_ns, stamped_offset, 6)}
     if joints is not None and len(joints):
-        n, offsets = joint_state_offsets(_fixed(joints).first())
+        n, offsets = joint_state_offsets(fixed(joints).first())
         if not np.array_equal(joints.log_time, t_ns):
             raise DemoFileError(f"{path}: /joint_states and /tool_pose/object are not sampled together")
         for name, attribute in _JOINT_ATTRIBUTES.items():
@@ -177,7 +198,7 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
             out[attribute] = np.zeros((0, 7))
     beans = channels.get("/beans")
     if beans is not None and len(beans):
-        counts_at, grams_at = bean_counts_offsets(_fixed(beans).first())
+        counts_at, grams_at = bean_counts_offsets(fixed(beans).first())
         counts = beans.column(counts_at, "<u4", 2).astype(np.int64)
         grams = beans.float64(grams_at, 2)
         out.update(bean_times=(beans.log_time - int(round(start_time * 1e9))) * 1e-9,
@@ -190,26 +211,47 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
 
 
 def read_demo_file(path, index: int | None = None, status: str | None = None, usable: bool | None = None,
-                   goal_xy=None) -> RecordedDemonstration:
+                   goal_xy=None, session: dict | None = None, check_facts: bool = True,
+                   entry: dict | None = None) -> RecordedDemonstration:
     """Read one ``NNN.mcap`` (the learning channels now, the others on first
-    use); raises :class:`DemoFileError` if it cannot."""
+    use); raises :class:`DemoFileError` if it cannot. ``index``, ``goal_xy``
+    and ``session`` (the manifest's session facts), when given, must agree
+    with the file's own facts, and the file's start time and samples with
+    the manifest ``entry`` (unless ``check_facts`` is false)."""
     path = Path(path)
+    try:
+        return _read_demo_file(path, index, status, usable, goal_xy, session, check_facts, entry)
+    except DemoFileError:
+        raise
+    except (ValueError, struct.error, IndexError, OverflowError) as error:  # payloads no layout check foresaw
+        raise DemoFileError(f"{path}: undecodable records ({type(error).__name__}: {str(error)[:200]})") from None
+
+
+def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_facts, entry) -> RecordedDemonstration:
     contents = _read(path, _LEARNING_TOPICS)
     metadata = contents.metadata
     facts = metadata.get(FACTS_METADATA, {})
+    if check_facts:
+        check_file_facts(path, facts, index, goal_xy, session, entry)
+    check_types(path, contents)
+    missing = [topic for topic in REQUIRED_TOPICS if topic not in contents.topics]
+    if missing:
+        raise DemoFileError(f"{path}: no {missing[0]} channel; not a recorded demonstration")
     poses = contents.channels.get("/tool_pose/object")
     if poses is None or not len(poses):
         raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
     t_ns = poses.log_time
     try:
-        pose_object = _fixed(poses).float64(stamped_offset(poses.first()), 7)
+        frame = CdrCursor(poses.first()).header()[2]
+        pose_object = fixed(poses).float64(stamped_offset(poses.first()), 7)
     except (ValueError, struct.error) as error:
         raise DemoFileError(f"{path}: /tool_pose/object is not a PoseStamped ({error})") from None
+    if frame != OBJECT_FRAME:
+        raise DemoFileError(f"{path}: /tool_pose/object is in frame {frame[:40]!r}, expected {OBJECT_FRAME!r}")
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
-    _check_finite_joint_states(path, contents)
-    if not np.isfinite(pose_object).all():
-        raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
+    check_finite_joint_states(path, contents, t_ns)
+    check_tool_poses(path, pose_object)
     events = []
     for t, payload in _payloads(contents.channels.get("/events")):
         try:
@@ -221,7 +263,12 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
                        "recorded_sample_index": m["sample_index"], "demo_type": m["demo_type"],
                        "demo_index": m["demo_index"], "keyframe_count": m["keyframe_count"],
                        "segment_count": m["segment_count"], "detail": m["detail"]})
+    names = {e["event"] for e in events}
+    if "start" not in names:
+        raise DemoFileError(f"{path}: no start event on /events")
     start_ns = next((e["time_ns"] for e in events if e["event"] == "start"), int(t_ns[0]))
+    if check_facts and entry is not None:
+        check_entry(path, entry, start_ns, len(t_ns))
     demo_type = facts.get("demo_type") or next((e["demo_type"] for e in events), "trajectory")
     keyframes, segments = _marks(events)
     times = (t_ns - start_ns) * 1e-9
@@ -229,11 +276,17 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     if status is None:
         end = metadata.get(END_METADATA, {})
         status = end.get("status") or ("recovered" if RECOVERY_METADATA in metadata else "interrupted")
+    if status == "complete" and "end" not in names:
+        raise DemoFileError(f"{path}: a complete demonstration without an end event on /events")
     if goal_xy is None:
-        goal_xy = tuple(json.loads(facts["goal_xy"])) if "goal_xy" in facts else (float("nan"), float("nan"))
+        goal_xy = fact_goal(path, facts)
+    try:
+        own_index = int(facts.get("demo_index", -1))
+    except ValueError:
+        raise DemoFileError(f"{path}: metadata {FACTS_METADATA!r} field 'demo_index': expected an integer") from None
     return RecordedDemonstration(
         path=path,
-        index=int(facts.get("demo_index", -1)) if index is None else int(index),
+        index=own_index if index is None else int(index),
         demo_type=demo_type, status=status, usable=(status == "complete") if usable is None else bool(usable),
         skill=facts.get("skill", ""), goal_xy=(float(goal_xy[0]), float(goal_xy[1])),
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
@@ -270,7 +323,7 @@ def demonstration_from_marks(path, demo_type: str, times, poses, keyframes, segm
     """The ``klfd.Demonstration`` of recorded samples (module docstring):
     ``times`` (n,) s since start, ``poses`` (n, 7) object frame, keyframe
     sample indices and (on, off) segments; ``path`` names the source in
-    errors (:class:`DemoFileError`). The teaching station builds its
+    errors (:class:`UnusableDemonstration`). The teaching station builds its
     in-memory demonstrations with it too."""
     n = len(times)
     if demo_type == "trajectory":
@@ -286,7 +339,7 @@ def demonstration_from_marks(path, demo_type: str, times, poses, keyframes, segm
     try:
         return Demonstration(times[take], poses[take], keyframe=marks)
     except ValueError as error:
-        raise DemoFileError(f"{path}: not a usable {demo_type} demonstration ({error})") from None
+        raise UnusableDemonstration(f"{path}: not a usable {demo_type} demonstration ({error})") from None
 
 
 def read_session(directory, include_unusable: bool = False) -> list[RecordedDemonstration]:
@@ -304,14 +357,17 @@ def read_session(directory, include_unusable: bool = False) -> list[RecordedDemo
         if status in ("discarded", "recording"):
             continue
         usable = entry.get("usable", status == "complete") if status is not None else None
+        if usable is False and not include_unusable:
+            continue
         path = directory / entry.get("file", f"demos/{int(entry['index']):03d}.mcap")
         if not path.exists():
-            warnings.warn(f"{path}: listed in the manifest but missing; skipped", stacklevel=2)
+            warnings.warn(f"{path}: listed in the manifest but missing; skipped", SkippedDemoWarning, stacklevel=2)
             continue
         try:
-            demo = read_demo_file(path, entry.get("index"), status, usable, entry.get("goal_xy"))
+            demo = read_demo_file(path, entry.get("index"), status, usable, entry.get("goal_xy"),
+                                  session=manifest.session, check_facts=bool(manifest.demos), entry=entry)
         except DemoFileError as error:
-            warnings.warn(f"{error}; skipped", stacklevel=2)
+            warnings.warn(f"{error}; skipped", SkippedDemoWarning, stacklevel=2)
             continue
         if demo.status == "discarded" or not (demo.usable or include_unusable):
             continue
