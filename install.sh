@@ -15,11 +15,11 @@ fi
 
 python3 -m pip install -q --disable-pip-version-check -e '.[test,bench]'
 
-# Compile the DTW kernels ahead of time into klfd/_dtw_ahead_*.so (imported
+# Compile the DTW kernels ahead of time into klfd/dtw/_dtw_ahead_*.so (imported
 # without numba) and into numba's on-disk cache (klfd/__pycache__ of this
 # checkout, or numba's user cache if that is read-only), so the first
 # 'klfd learn' compiles nothing (docs/cold-start.md).
-python3 -c "from klfd.dtw import compile_kernels; compile_kernels()"
+python3 -c "from klfd.dtw.distance import compile_kernels; compile_kernels()"
 
 # Byte-compile the project's modules now: an editable install leaves them
 # as source, and compiling them cost the first command about 0.3 CPU s (and

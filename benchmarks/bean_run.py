@@ -65,7 +65,7 @@ def _imports():
     if _new_layout():
         from recorder.teacher.goals import TEACHING_GOALS
         from recorder.teacher.script_runner import run_script
-        from recorder.teacher.teacher import teacher_script
+        from recorder.teacher.virtual_teacher import teacher_script
         from recorder.world.world import TeachingWorld, WorldConfig
     else:  # today's checkout, before the layout redesign
         from recorder.goals import TEACHING_GOALS

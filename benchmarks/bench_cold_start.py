@@ -51,7 +51,7 @@ BEFORE = "858f795"
 """The code before these cold-start changes (DTW through numba's cache, the recording in process)."""
 
 PACKAGES = ["klfd", "recorder", "evaluation", "viewer_blueprints", "workstation", "ros_packages"]
-COMPILE_KERNELS = ["-c", "from klfd.dtw import compile_kernels; compile_kernels()"]
+COMPILE_KERNELS = ["-c", "from klfd.dtw.distance import compile_kernels; compile_kernels()"]
 CODES = {  # name: (commit, command-line module, install steps as python arguments)
     "today": (TODAY, "klfd.cli.main", []),
     "before": (BEFORE, "workstation.cli.main", [COMPILE_KERNELS]),

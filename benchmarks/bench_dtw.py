@@ -27,7 +27,7 @@ import numpy as np
 from dtaidistance import dtw_cc, dtw_ndim
 from threadpoolctl import threadpool_limits
 
-from klfd.dtw import dtw, dtw_cost, pairwise_dtw_costs
+from klfd.dtw.distance import dtw, dtw_cost, pairwise_dtw_costs
 
 SEED = 0
 D = 7

@@ -192,7 +192,7 @@ def run_name(kind: str, workers: int) -> str:
 
 
 def _table(rows):
-    from evaluation.report import metrics_frame
+    from evaluation.metrics_table import metrics_frame
 
     return metrics_frame(rows, versions={})
 
@@ -270,7 +270,7 @@ def main() -> int:
     sys.path.insert(0, str(ROOT))
     import pandas as pd
 
-    from evaluation.report import format_table
+    from evaluation.metrics_table import format_table
 
     runs_asked = parse_runs(args.runs)
     out = Path(args.out) if args.out else None

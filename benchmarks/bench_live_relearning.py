@@ -13,7 +13,7 @@ marked). Timed: the relearning after the 6th demonstration arrives, i.e.
 reproduction; beside it ``klfd.learn_stages`` over all six from scratch (what
 ``klfd learn`` does after reading the files). Target: under 100 ms.
 
-Letters (the collection page, ``workstation.letters.live_learning``): relearning a
+Letters (the collection page, ``workstation.letters.collection_learning``): relearning a
 cell of four simulated-teacher demonstrations of P with KLfD, per input
 type (target under 100 ms), and the GMM+GMR baseline's BIC search for TD,
 which the page runs in the background.
@@ -92,8 +92,8 @@ def robot_rows(repetitions: int) -> list[tuple[str, float, float, float, float]]
 
 
 def letters_rows(repetitions: int) -> list[tuple[str, float, float]]:
-    from workstation.letters.live_learning import LiveLetters
-    from klfd.letters.teacher import demonstrations as letter_demonstrations
+    from workstation.letters.collection_learning import LiveLetters
+    from klfd.letters.mouse_teacher import demonstrations as letter_demonstrations
 
     rows = []
     for kind in ("TD", "KD", "HD"):

@@ -45,10 +45,10 @@ from recorder.daemon.client import DaemonClient  # noqa: E402
 from recorder.daemon.daemon import TeachingDaemon  # noqa: E402
 from recorder.files.mcap_writer import DemoWriter  # noqa: E402
 from recorder.teacher.script_runner import run_script  # noqa: E402
-from recorder.daemon.server import ControlServer  # noqa: E402
+from recorder.daemon.socket_server import ControlServer  # noqa: E402
 from recorder.teacher.session_config import load_session  # noqa: E402
 from recorder.teacher.teach_session import play_script, teach_session  # noqa: E402
-from recorder.teacher.teacher import Variation, teacher_script  # noqa: E402
+from recorder.teacher.virtual_teacher import Variation, teacher_script  # noqa: E402
 from recorder.world.world import TeachingWorld  # noqa: E402
 from viewer_blueprints.teaching_recording import TeachingRecording, attach_teaching_recording  # noqa: E402
 

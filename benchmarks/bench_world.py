@@ -28,7 +28,7 @@ from threadpoolctl import threadpool_limits  # noqa: E402
 
 from recorder.teacher.goals import TEACHING_GOALS  # noqa: E402
 from recorder.teacher.script_runner import run_script  # noqa: E402
-from recorder.teacher.teacher import teacher_script  # noqa: E402
+from recorder.teacher.virtual_teacher import teacher_script  # noqa: E402
 from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 

@@ -24,7 +24,7 @@ import numpy as np  # noqa: E402
 
 from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS  # noqa: E402
 from recorder.teacher.script_runner import run_script  # noqa: E402
-from recorder.teacher.teacher import teacher_script  # noqa: E402
+from recorder.teacher.virtual_teacher import teacher_script  # noqa: E402
 from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 

@@ -44,7 +44,7 @@ import math
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from klfd.dtw import dtw
+from klfd.dtw.distance import dtw
 from klfd.learning import learn_stages
 from klfd.metrics import resample_by_arc_length
 from workstation.letters.experiment import ExperimentConfig, fit_gmm_gmr, lasa_cells, synthetic_cells

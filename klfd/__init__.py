@@ -25,10 +25,10 @@ Modules, by the paper's chain:
   §5.2.2);
 - :mod:`klfd.quintic` (§4.3) and :mod:`klfd.conversion` (§4.1, trajectory
   segments to keyframes);
-- :mod:`klfd.dtw` and :mod:`klfd.alignment` (§4.2, multi-sequence alignment);
+- :mod:`klfd.dtw` and :mod:`klfd.dtw.alignment` (§4.2, multi-sequence alignment);
 - :mod:`klfd.clustering` (§4.2, §4.2.1: connected components and the
   alternatives);
-- :mod:`klfd.spd_estimation` and :mod:`klfd.spd` (§4.2, §4.3: the SPD model,
+- :mod:`klfd.spd.estimation` and :mod:`klfd.spd` (§4.2, §4.3: the SPD model,
   its reproduction and its file);
 - :mod:`klfd.learning`: the whole chain, ``LearningConfig``, ``learn``;
 - :mod:`klfd.covariance_reproduction` (§4.3.1): the jerk-minimising,
@@ -67,15 +67,15 @@ _EXPORTS = {
     "trajectory_to_keyframes": "klfd.conversion",
     "demonstration_to_keyframes": "klfd.conversion",
     "ConversionTrace": "klfd.conversion",
-    "dtw": "klfd.dtw",
-    "dtw_cost": "klfd.dtw",
-    "pairwise_dtw_costs": "klfd.dtw",
-    "align_sequences": "klfd.alignment",
-    "MultiSequenceAlignment": "klfd.alignment",
+    "dtw": "klfd.dtw.distance",
+    "dtw_cost": "klfd.dtw.distance",
+    "pairwise_dtw_costs": "klfd.dtw.distance",
+    "align_sequences": "klfd.dtw.alignment",
+    "MultiSequenceAlignment": "klfd.dtw.alignment",
     "cluster_keyframes": "klfd.clustering.clustering",
     "Cluster": "klfd.clustering.clustering",
     "cluster_with": "klfd.clustering.cluster_methods",
-    "SPD": "klfd.spd",
+    "SPD": "klfd.spd.model",
     "LearningConfig": "klfd.learning",
     "LearningStages": "klfd.learning",
     "learn": "klfd.learning",

@@ -11,7 +11,7 @@ correspond, and then clusters them (§4.2). Here correspondence comes first:
    s-th sample, marked keyframes, first and last kept) and described by the
    features ``[w ⊙ x, alignment_velocity_weight · w ⊙ v]`` (the velocity
    term, in seconds, tells a stroke from its way back over the same pixels).
-   DTW barycenter averaging (``klfd.barycenter``, ``barycenter_iterations``)
+   DTW barycenter averaging (``klfd.dtw.barycenter``, ``barycenter_iterations``)
    gives an average of L points and each demonstration's warping path onto
    it. Where the demonstrations fall into clearly separate *modes* (groups
    taking different ways, ``klfd.modes``, ``mode_gap``), the average is
@@ -21,7 +21,7 @@ correspond, and then clusters them (§4.2). Here correspondence comes first:
    keyframes) but join no cluster.
 2. *Corresponding times.* Each path becomes a strictly increasing clock
    τ_i(j) of demonstration i at every average point j
-   (``klfd.correspondence``, ``correspondence_smoothing``); τ_i(0) and
+   (``klfd.dtw.correspondence``, ``correspondence_smoothing``); τ_i(0) and
    τ_i(L − 1) are its first and last sample. A hybrid demonstration's marked
    keyframes are *anchors*: the average point their sample meets reads
    their time exactly and is a keyframe of every demonstration.
@@ -41,7 +41,7 @@ correspond, and then clusters them (§4.2). Here correspondence comes first:
    is one mode), the demonstration at τ_i(j_k): clusters never join
    different phases, keep time order, and the first and last hold every
    such demonstration's first and last sample.
-6. *Statistics* as for the paper (``klfd.spd_estimation``): means,
+6. *Statistics* as for the paper (``klfd.spd.estimation``): means,
    covariances, mean velocities and accelerations of corresponding samples,
    durations the mean time between them. The SPD's reproduction is then the
    insertion's final reproduction, within ``threshold`` of the aligned mean.
@@ -61,12 +61,12 @@ from typing import cast
 
 import numpy as np
 
-from klfd.alignment import AlignmentStep, MultiSequenceAlignment
-from klfd.barycenter import Barycenter, dtw_barycenter
-from klfd.dtw import dtw, pairwise_dtw_costs
+from klfd.dtw.alignment import AlignmentStep, MultiSequenceAlignment
+from klfd.dtw.barycenter import Barycenter, dtw_barycenter
+from klfd.dtw.distance import dtw, pairwise_dtw_costs
 from klfd.clustering.clustering import Cluster
 from klfd.conversion import ConversionTrace, trajectory_to_keyframes
-from klfd.correspondence import corresponding_times, interpolated, interpolation_weights
+from klfd.dtw.correspondence import corresponding_times, interpolated, interpolation_weights
 from klfd.demonstration import Demonstration
 from klfd.keyframes import KeyframeSequence
 from klfd.modes import demonstration_modes, followed_mode
@@ -84,7 +84,7 @@ class DenseAlignment:
 
     Attributes
     ----------
-    barycenter : klfd.barycenter.Barycenter
+    barycenter : klfd.dtw.barycenter.Barycenter
         Of the thinned feature sequences of the followed mode; ``paths``,
         ``costs``, ``medoid`` and ``pairwise_cost`` index all N
         demonstrations (the others' paths and costs against the same

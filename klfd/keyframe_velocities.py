@@ -28,7 +28,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from klfd.spd import SPD
+from klfd.spd.model import SPD
 
 
 FULL_SPEED_TURN_DEG = 45.0

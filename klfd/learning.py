@@ -33,12 +33,12 @@ from klfd.demonstration import Demonstration
 from klfd.filtering import PAPER_CUTOFF_HZ
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
-from klfd.spd import DEFAULT_RATE_HZ, SPD
-from klfd.spd_estimation import estimate_spd
+from klfd.spd.model import DEFAULT_RATE_HZ, SPD
+from klfd.spd.estimation import estimate_spd
 
 if TYPE_CHECKING:  # for the annotations only; learn_from_prepared imports them where it uses them
     from klfd.aligned_learning import DenseAlignment
-    from klfd.alignment import MultiSequenceAlignment
+    from klfd.dtw.alignment import MultiSequenceAlignment
     from klfd.clustering.clustering import Cluster
 
 
@@ -116,10 +116,10 @@ class LearningConfig:
         "aligned": at most this many samples per demonstration enter the
         dense alignment (thinned evenly; marked keyframes always).
     barycenter_iterations : int
-        "aligned": DTW barycenter averaging updates (``klfd.barycenter``).
+        "aligned": DTW barycenter averaging updates (``klfd.dtw.barycenter``).
     correspondence_smoothing : float
         "aligned": σ, in average points, of the corresponding times
-        (``klfd.correspondence``).
+        (``klfd.dtw.correspondence``).
     mode_gap : float or None
         "aligned": demonstrations whose DTW costs to each other exceed this
         many times the median nearest-neighbour cost form separate modes,
@@ -358,7 +358,7 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
     session that grows one demonstration at a time converts only the new one
     (live relearning). The aligned learner chooses keyframes jointly over all
     demonstrations and ignores ``converted``."""
-    from klfd.alignment import align_sequences
+    from klfd.dtw.alignment import align_sequences
     from klfd.clustering.cluster_methods import cluster_with
 
     timings = {} if timings is None else timings

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from klfd.dtw import dtw_cost
+from klfd.dtw.distance import dtw_cost
 
 NORMALIZATIONS = ("points", "arc_length")
 

@@ -10,7 +10,7 @@ once, then every cluster's statistics in every candidate frame.
 2. Each demonstration's keyframes are expressed in each frame
    (``klfd.frames``; the frame's pose at the keyframe's time, interpolated
    when the demonstration carries a pose per sample), and the statistics
-   of ``klfd.spd_estimation`` (means, covariances, velocities,
+   of ``klfd.spd.estimation`` (means, covariances, velocities,
    accelerations; Markley quaternion means, sign handling) are computed
    from the same cluster members, giving one SPD per frame. Their durations
    are the chain's (a frame does not change the timing), and so is their
@@ -33,8 +33,8 @@ import numpy as np
 from klfd.frames import check_frames, check_state_layout, frame_poses_at, to_frame
 from klfd.gaussian_product import CovarianceFloor
 from klfd.learning import LearningConfig, LearningStages, learn_stages
-from klfd.spd import SPD
-from klfd.spd_estimation import cluster_statistics
+from klfd.spd.model import SPD
+from klfd.spd.estimation import cluster_statistics
 from klfd.task_spd import TaskParameterisedSPD
 
 

@@ -32,7 +32,7 @@ from klfd.errors import ModelFormatError
 from klfd.frames import as_frame_pose
 from klfd.gaussian_product import CovarianceFloor, fuse_gaussians
 from klfd.quaternion import continuity_signs
-from klfd.spd import SPD, _json_value
+from klfd.spd.model import SPD, _json_value
 from klfd.trajectory import Trajectory
 from klfd.versioned_documents import check_header
 

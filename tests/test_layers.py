@@ -23,7 +23,7 @@ LAYERS = ("ros_packages", "klfd", "recorder", "evaluation", "viewer_blueprints",
 PURE_LAYERS = ("ros_packages", "klfd")
 FORBIDDEN_IN_KLFD = ("pybullet", "rerun", "mcap", "foxglove")
 """Top-level names the pure layers never import (``mcap`` covers every ``mcap*``)."""
-BUILT_MODULE_LOADERS = {"klfd.compiled_dtw": "klfd.<MODULE_PREFIX><hash>, the ahead-of-time DTW kernels it builds"}
+BUILT_MODULE_LOADERS = {"klfd.dtw.compiled": "klfd.dtw.<MODULE_PREFIX><hash>, the ahead-of-time DTW kernels it builds"}
 """Modules that load, by a computed name, a module they build, never one of
 the sources: their partly-known names (``f"klfd.{module_name()}"``) are not
 edges."""

@@ -80,7 +80,7 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
     Parameters
     ----------
     rows : list of dict
-        Table rows (``evaluation.report.COLUMNS``), in table order.
+        Table rows (``evaluation.metrics_table.COLUMNS``), in table order.
     series : list of dict
         Per row, :class:`evaluation.trials.TrialResult.series` ("t" (k,) s,
         "q" (k, 7) rad, "grams_in_spoon"/"grams_in_cup" (k,), "bean_positions"

@@ -149,7 +149,7 @@ def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, 
     Raises :class:`UserError` naming the stage that failed (completed stages
     stay recorded, so the next run resumes there).
     """
-    from workstation.report import write_report
+    from workstation.run_report import write_report
 
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)

@@ -13,11 +13,11 @@ from pathlib import Path
 
 
 def goal_map_section(run_dir: Path, skills) -> list:
-    """Report blocks (see ``workstation.report``); empty if no skill has a map."""
+    """Report blocks (see ``workstation.run_report``); empty if no skill has a map."""
     import pandas as pd
 
     from evaluation.goal_map import target_lines
-    from evaluation.report import read_metrics
+    from evaluation.metrics_table import read_metrics
     from workstation.goal_map_outputs import MAP_DIRECTORY, TABLE_NAME
 
     blocks = []

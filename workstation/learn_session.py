@@ -190,7 +190,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
     function returning (used, skipped) read elsewhere (a dataset's,
     :func:`read_dataset_usable`) instead of ``directory``'s recordings, the
     results still go to ``directory``. The recording is
-    written by a second process (``workstation.learning_recording``), so
+    written by a second process (``workstation.learning_recording_process``), so
     importing rerun and logging overlap reading and learning; ``recording``
     is one already started (``klfd learn`` starts it before its imports),
     else one is started here (and one not needed is stopped)."""
@@ -199,7 +199,7 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
         recording.cancel()
         recording = None
     if settings.write_recording and recording is None:
-        from workstation.learning_recording import RecordingProcess
+        from workstation.learning_recording_process import RecordingProcess
 
         recording = RecordingProcess()
     directory = Path(directory)
@@ -229,7 +229,7 @@ def _learn(directory: Path, settings: LearnSettings, recording, staging, read=No
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
-    from workstation.learning_recording import PAPER_PREFIX, LearnedStages, RecordingEnd, RecordingStart, robot_of
+    from workstation.learning_recording_process import PAPER_PREFIX, LearnedStages, RecordingEnd, RecordingStart, robot_of
     from workstation.presets import paper_variant
 
     result = LearnResult(directory=directory)

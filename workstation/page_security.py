@@ -2,7 +2,7 @@
 drives the robot and the letters page writes demonstrations, so only the
 server's own page may.
 
-- The server listens on a loopback address only (``recorder.daemon.server.loopback_host``).
+- The server listens on a loopback address only (``recorder.daemon.socket_server.loopback_host``).
 - Every HTTP request and WebSocket handshake must carry ``Host`` equal to
   the server's own address (``127.0.0.1:PORT`` or ``localhost:PORT``): a
   page on another site that rebinds its name to 127.0.0.1 sends its own

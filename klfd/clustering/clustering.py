@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
-from klfd.alignment import MultiSequenceAlignment
+from klfd.dtw.alignment import MultiSequenceAlignment
 from klfd.clustering.graph_components import strong_components, undirected_components
 
 

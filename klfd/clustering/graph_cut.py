@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from klfd.alignment import MultiSequenceAlignment
+from klfd.dtw.alignment import MultiSequenceAlignment
 from klfd.clustering.clustering import Cluster, alignment_edges, clusters_from_labels, keyframe_offsets, node_positions
 from klfd.clustering.graph_components import undirected_components
 

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from klfd.alignment import MultiSequenceAlignment
+from klfd.dtw.alignment import MultiSequenceAlignment
 from klfd.clustering.clustering import Cluster, average_position, keyframe_offsets, node_positions
 from klfd.clustering.ordered_assignment import ordered_assignment, squared_distances
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from klfd import quaternion
 from klfd.atomic_files import write_text
-from klfd.dtw import dtw
+from klfd.dtw.distance import dtw
 from klfd.errors import ModelFormatError
 from klfd.json_limits import read_json
 from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture

@@ -18,7 +18,7 @@ Notation, used throughout the sub-package:
   ``klfd.normalized_dtw_cost`` (resampling at 1 px, DTW, divided by length).
 - demonstration: a ``klfd.Demonstration`` with state ``[x, y]`` in pixels and
   time in seconds; clicks are keyframes, drag samples trajectory segments.
-  Sources: the simulated mouse teacher (:mod:`klfd.letters.teacher`), files
+  Sources: the simulated mouse teacher (:mod:`klfd.letters.mouse_teacher`), files
   saved by the browser page (:mod:`klfd.letters.demo_files`; the page itself
   is :mod:`workstation.letters.collect`), and LASA handwriting
   (:mod:`klfd.letters.lasa`).

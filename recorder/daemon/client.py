@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from recorder.daemon.protocol import encode_message
-from recorder.daemon.server import loopback_host
+from recorder.daemon.socket_server import loopback_host
 
 DEFAULT_PORT = 45710
 ADDRESS_FILE = "daemon.json"

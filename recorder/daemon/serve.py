@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from klfd.errors import ParameterError
-from recorder.daemon.server import IDLE_TIMEOUT_SECONDS
+from recorder.daemon.socket_server import IDLE_TIMEOUT_SECONDS
 from recorder.world.skills import SKILLS
 
 
@@ -82,7 +82,7 @@ def serve_daemon(settings: DaemonSettings, attach: Callable | None = None,
     one with a ``path`` (reported). Returns 0."""
     from recorder.daemon.client import ADDRESS_FILE, DEFAULT_PORT
     from recorder.daemon.daemon import TeachingDaemon, WorldBuildError
-    from recorder.daemon.server import ControlServer, loopback_host
+    from recorder.daemon.socket_server import ControlServer, loopback_host
 
     host = loopback_host(settings.host)
     world, session = world_and_session(settings)

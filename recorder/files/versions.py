@@ -1,6 +1,6 @@
 """Software versions: stored with every recording (session facts, §5.2.2
-data), as columns of the metrics table (``evaluation.report``) and in the run
-report (``workstation.report``). The one place versions are looked up."""
+data), as columns of the metrics table (``evaluation.metrics_table``) and in the run
+report (``workstation.run_report``). The one place versions are looked up."""
 
 from __future__ import annotations
 

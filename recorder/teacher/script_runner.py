@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from recorder.teacher.teacher import TeacherScript
+from recorder.teacher.virtual_teacher import TeacherScript
 from recorder.world.world import TeachingWorld
 from recorder.world.world_state import WorldState
 

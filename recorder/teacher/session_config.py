@@ -15,7 +15,7 @@ evaluation. Example (``sessions/scoop.toml``)::
     teaching_goals = [[0.74, -0.06], [0.78, 0.0], [0.74, 0.06]]   # m, base frame
     evaluation_goal = [0.76, 0.03]
 
-    [teacher]                         # the virtual teacher (recorder.teacher.teacher.Variation)
+    [teacher]                         # the virtual teacher (recorder.teacher.virtual_teacher.Variation)
     tempo = 1.0                       # > 1 shows the skill faster
     rate_hz = 100.0                   # hand targets per second
     tempo_sd = 0.10                   # log-normal sd of the overall tempo
@@ -60,7 +60,7 @@ DEMO_TYPES = ("trajectory", "keyframe", "hybrid")
 
 @dataclass(frozen=True)
 class TeacherConfig:
-    """The scripted teacher's settings (``recorder.teacher.teacher.teacher_script``
+    """The scripted teacher's settings (``recorder.teacher.virtual_teacher.teacher_script``
     and its ``Variation``); angles in degrees here, radians there."""
 
     tempo: float = 1.0
@@ -75,7 +75,7 @@ class TeacherConfig:
     settle_s: tuple[float, float] = (0.4, 0.8)
 
     def variation_kwargs(self) -> dict:
-        """Keyword arguments of ``recorder.teacher.teacher.Variation``."""
+        """Keyword arguments of ``recorder.teacher.virtual_teacher.Variation``."""
         return {
             "tempo_sd": self.tempo_sd, "duration_sd": self.duration_sd, "position_sd": self.position_sd,
             "angle_sd": math.radians(self.angle_sd_deg), "tremor_position": self.tremor_position,

@@ -176,7 +176,7 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
     same facts (default: refuse, naming the directory). Returns a
     :class:`TeachSummary`.
     """
-    from recorder.teacher.teacher import Variation, teacher_script  # noqa: PLC0415
+    from recorder.teacher.virtual_teacher import Variation, teacher_script  # noqa: PLC0415
 
     out_dir = Path(out_dir)
     check_teaching_directory(out_dir, append)
@@ -188,7 +188,7 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
         client = DaemonClient(port=process.port)
     else:
         from recorder.daemon.daemon import TeachingDaemon, WorldBuildError  # noqa: PLC0415
-        from recorder.daemon.server import ControlServer  # noqa: PLC0415
+        from recorder.daemon.socket_server import ControlServer  # noqa: PLC0415
 
         try:
             daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast")

@@ -3,7 +3,7 @@ every layer reads (the world, session files, trials, ``klfd run``).
 
 A skill's name is its key everywhere: ``WorldConfig.skill`` picks its tool
 and objects (``recorder.world.world``), the teacher's plans script it
-(``recorder.teacher.teacher``), a session file names it
+(``recorder.teacher.virtual_teacher``), a session file names it
 (``sessions/<skill>.toml``), the trials measure it (``evaluation.trials``)
 and ``klfd run`` teaches, learns and evaluates every one in this order.
 Adding a skill: ``docs/design.md``, "Adding a skill".

@@ -9,7 +9,7 @@ import pytest
 
 from evaluation.executors import run_dask, run_local
 from evaluation.nominal_paths import nominal_path
-from evaluation.report import metrics_frame
+from evaluation.metrics_table import metrics_frame
 from evaluation.trials import TrialSettings, TrialSpec, trial_seed
 from klfd.errors import ParameterError
 

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from evaluation.report import (COLUMNS, VERSION_COLUMNS, format_table, metrics_frame, read_metrics, summary,
+from evaluation.metrics_table import (COLUMNS, VERSION_COLUMNS, format_table, metrics_frame, read_metrics, summary,
                                write_metrics)
 
 

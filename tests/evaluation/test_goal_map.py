@@ -72,7 +72,7 @@ def test_place_map_end_to_end(tmp_path):
     assert "Goal map: KLfD" in names
     # the run report's section beside Table 1 (the session directory is named after its skill, as in klfd run)
     from workstation.goal_map_report import goal_map_section
-    from workstation.report import render_markdown
+    from workstation.run_report import render_markdown
 
     section = render_markdown(goal_map_section(tmp_path, ["place"]))
     assert "![place: klfd over the table](place/goal_map/klfd.png)" in section

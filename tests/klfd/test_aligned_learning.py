@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from klfd.barycenter import dtw_barycenter
+from klfd.dtw.barycenter import dtw_barycenter
 from klfd.conversion import demonstration_to_keyframes
-from klfd.correspondence import corresponding_times, states_at
+from klfd.dtw.correspondence import corresponding_times, states_at
 from klfd.demonstration import Demonstration
 from klfd.learning import LearningConfig, learn_stages
 from klfd.preprocessing import prepare_demonstrations
@@ -116,7 +116,7 @@ def test_every_demonstration_starts_and_ends_in_the_first_and_last_cluster_and_c
 
 def test_d_reaches_where_its_demonstrations_end():
     """Regression: the paper's learner stopped D 60 px short of the end every demonstration reaches."""
-    from klfd.letters.teacher import demonstrations
+    from klfd.letters.mouse_teacher import demonstrations
 
     demos = demonstrations("D", "TD", 4, 0)
     end = np.mean([d.x[-1] for d in demos], axis=0)

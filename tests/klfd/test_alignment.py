@@ -1,4 +1,4 @@
-"""Multi-sequence alignment (klfd.alignment, §4.2): the pool starts with the
+"""Multi-sequence alignment (klfd.dtw.alignment, §4.2): the pool starts with the
 cheapest pair, grows by the cheapest outsider, and every sequence ends on the
 final average through a warping path."""
 
@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.alignment import align_sequences
-from klfd.dtw import dtw, pairwise_dtw_costs
+from klfd.dtw.alignment import align_sequences
+from klfd.dtw.distance import dtw, pairwise_dtw_costs
 
 
 def assert_warping_path_onto(path: np.ndarray, keyframe_count: int, average_length: int) -> None:

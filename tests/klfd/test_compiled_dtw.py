@@ -1,4 +1,4 @@
-"""The DTW kernels compiled ahead of time (klfd.compiled_dtw): the same
+"""The DTW kernels compiled ahead of time (klfd.dtw.compiled): the same
 results bit for bit as numba's, used only for the kernel source, CPU and
 numpy they were built for, and no numba import at run time."""
 
@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from klfd import compiled_dtw, dtw_kernels
+from klfd.dtw import compiled as compiled_dtw, kernels as dtw_kernels
 
 
 def _load(path):
@@ -75,8 +75,8 @@ def test_threaded_pairs_use_the_kernels_that_release_the_gil():
 
 def test_installed_build_runs_without_numba():
     if compiled_dtw.ahead_of_time_module() is None:
-        pytest.skip("no ahead-of-time build for this checkout (install.sh builds it: python -m klfd.compiled_dtw)")
-    code = ("import sys; from klfd.dtw import dtw, dtw_cost; import numpy as np; "
+        pytest.skip("no ahead-of-time build for this checkout (install.sh builds it: python -m klfd.dtw.compiled)")
+    code = ("import sys; from klfd.dtw.distance import dtw, dtw_cost; import numpy as np; "
             "c, p = dtw(np.zeros((5, 2)), np.ones((4, 2))); dtw_cost(np.zeros((5, 2)), np.ones((4, 2))); "
             "assert 'numba' not in sys.modules, 'numba imported'")
     subprocess.run([sys.executable, "-c", code], check=True)

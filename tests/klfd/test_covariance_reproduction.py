@@ -11,7 +11,7 @@ from klfd.covariance_reproduction import covariance_aware_knots, jerk_forms
 from klfd.demonstration import Demonstration
 from klfd.learning import LearningConfig, learn
 from klfd.quintic import evaluate_quintic, quintic_coefficients
-from klfd.spd import SPD
+from klfd.spd.model import SPD
 
 MEANS = np.array([[0.0, 0.0], [1.0, 2.0], [2.0, -1.0], [3.0, 1.5], [4.0, 0.0]])
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.dtw import dtw, dtw_cost, pairwise_dtw_costs
+from klfd.dtw.distance import dtw, dtw_cost, pairwise_dtw_costs
 
 
 def brute_force_dtw_cost(a: np.ndarray, b: np.ndarray) -> float:

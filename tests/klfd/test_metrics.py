@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.dtw import dtw_cost
+from klfd.dtw.distance import dtw_cost
 from klfd.metrics import normalized_dtw_cost, resample_by_arc_length
 
 

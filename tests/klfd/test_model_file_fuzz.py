@@ -1,5 +1,5 @@
 """Seeded fuzzing of model files (klfd/json_limits.py, klfd/model_bounds.py,
-klfd/spd.py, klfd/gmm_gmr/gmm_gmr_format.py).
+klfd/spd/model.py, klfd/gmm_gmr/gmm_gmr_format.py).
 
 An SPD and a GMM+GMR model learned from the six recorded pours
 (tests/data/pour_demonstrations.npz) are mutated: bit flips, truncations,

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from klfd.errors import ModelFormatError
-from klfd.spd import SPD
+from klfd.spd.model import SPD
 
 
 def _spd(K=4, d=3, seed=0, quaternion_start=None):

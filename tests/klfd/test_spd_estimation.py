@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from klfd.keyframes import KeyframeSequence
-from klfd.spd_estimation import estimate_spd
+from klfd.spd.estimation import estimate_spd
 
 
 def _sequence(x, t=None, velocity=None, from_trajectory=None, timed=None):

@@ -1,4 +1,4 @@
-"""The learning recording's process (workstation/learning_recording.py): a
+"""The learning recording's process (workstation/learning_recording_process.py): a
 child that fails is one error line and leaves no partial file, a child whose
 parent goes away removes its partial file, and ``klfd learn`` starts one
 only when it will write the recording. (The recording it writes is checked
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from workstation.cli.learn import early_start
-from workstation.learning_recording import RecordingEnd, RecordingFailed, RecordingProcess, RecordingStart
+from workstation.learning_recording_process import RecordingEnd, RecordingFailed, RecordingProcess, RecordingStart
 
 
 def test_a_failing_child_is_one_error_line_and_leaves_no_partial_file(tmp_path):
@@ -32,7 +32,7 @@ def test_a_failing_child_is_one_error_line_and_leaves_no_partial_file(tmp_path):
 
 def test_a_child_whose_parent_goes_away_removes_its_partial_file(tmp_path):
     start = pickle.dumps(RecordingStart(directory=str(tmp_path), used=["000.mcap", "001.mcap"]))
-    result = subprocess.run([sys.executable, "-m", "workstation.learning_recording"], input=start,
+    result = subprocess.run([sys.executable, "-m", "workstation.learning_recording_process"], input=start,
                             capture_output=True, timeout=120)
     assert result.returncode == 1, result.stderr.decode()[-2000:]
     assert not any(tmp_path.iterdir())

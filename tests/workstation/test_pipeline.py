@@ -81,7 +81,7 @@ def test_interrupted_run_stops_and_resumes_without_redoing_completed_stages(resu
 def test_every_recording_and_model_reads_back(resumed_run):
     from rerun.chunk import RrdReader
 
-    from klfd.spd import SPD
+    from klfd.spd.model import SPD
     from recorder.files.session_reader import read_session
 
     run_dir = resumed_run[0]

@@ -39,7 +39,7 @@ def add_world_arguments(parser) -> None:
 
 
 def configure(parser) -> None:
-    from recorder.daemon.server import IDLE_TIMEOUT_SECONDS
+    from recorder.daemon.socket_server import IDLE_TIMEOUT_SECONDS
 
     add_world_arguments(parser)
     where = parser.add_mutually_exclusive_group()

@@ -115,7 +115,7 @@ def _inspect_model(path: Path) -> None:
     document = read_json(path, "model file", ModelFormatError)  # bounded depth and size (klfd.json_limits)
     kind = document.get("format") if isinstance(document, dict) else None
     if kind == "klfd.spd":
-        from klfd.spd import SPD
+        from klfd.spd.model import SPD
 
         model = SPD.load(path)
         print(f"{path}: SPD with {len(model.means)} clusters over {model.means.shape[1]} state dimensions, "

@@ -31,11 +31,11 @@ robot preset of workstation/presets.py; --threshold 0.005 weighted units is
 
 def early_start(argv: list[str]):
     """Start the learning recording's process now, before this command's
-    imports (``workstation.learning_recording``, ``docs/cold-start.md``);
+    imports (``workstation.learning_recording_process``, ``docs/cold-start.md``);
     None for help or ``--no-recording``. ``run`` gets it as ``args.early_start``."""
     if any(arg in ("-h", "--help", "--no-recording") for arg in argv):
         return None
-    from workstation.learning_recording import RecordingProcess
+    from workstation.learning_recording_process import RecordingProcess
 
     return RecordingProcess()
 

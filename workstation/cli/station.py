@@ -37,7 +37,7 @@ def run(args) -> int:
 
     from workstation.cli.daemon import world_and_session
     from klfd.errors import UserError
-    from workstation.station.station import Station
+    from workstation.station.teaching_station import Station
 
     if not 0 <= args.port <= 65535:
         raise UserError(f"--port: expected a port number 0-65535, got {args.port}")

@@ -6,7 +6,7 @@ a drag a trajectory segment; "Save" sends the demonstration with its
 declared type (TD, KD or HD) to the server, which checks it and writes it
 into DIR (:mod:`klfd.letters.demo_files`). ``klfd letters --source DIR``
 then learns from it. After each save the server also relearns that letter
-and type from its demonstrations in memory (:mod:`workstation.letters.live_learning`:
+and type from its demonstrations in memory (:mod:`workstation.letters.collection_learning`:
 KLfD at once, GMM+GMR for TD in the background) and the page draws the
 reproductions with their cost against the skeleton.
 
@@ -106,7 +106,7 @@ class CollectionServer(ThreadingHTTPServer):
 def _live_letters(out_dir: Path, log):
     """A ``LiveLetters`` holding the demonstrations already in ``out_dir``."""
     from klfd.letters.demo_files import read_directory
-    from workstation.letters.live_learning import LiveLetters
+    from workstation.letters.collection_learning import LiveLetters
 
     cells, problems = read_directory(out_dir)
     for problem in problems:

@@ -56,7 +56,7 @@ import numpy as np
 
 from klfd.learning import LearningConfig
 from klfd.letters import INPUT_TYPES, LETTERS
-from klfd.letters.teacher import MouseTeacherModel
+from klfd.letters.mouse_teacher import MouseTeacherModel
 from workstation.presets import LETTERS as LETTERS_PRESET
 
 COLUMNS = ("letter", "input", "method", "demo", "cost")
@@ -289,7 +289,7 @@ def score_leave_one_out(cell: Cell, config: ExperimentConfig) -> list[dict]:
 
 def synthetic_cells(config: ExperimentConfig) -> list[Cell]:
     """Demonstrations of the simulated teacher for every letter and type."""
-    from klfd.letters.teacher import demonstration_seed, demonstrations
+    from klfd.letters.mouse_teacher import demonstration_seed, demonstrations
 
     cells = []
     for letter in config.letters or LETTERS:

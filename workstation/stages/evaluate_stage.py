@@ -78,7 +78,7 @@ def _evaluate(config: EvaluateConfig) -> int:
     import time
 
     from evaluation.executors import run_trials
-    from evaluation.report import metrics_frame
+    from evaluation.metrics_table import metrics_frame
     from evaluation.session_plan import default_methods, held_out_problem, parse_methods, plan_session
     from klfd.errors import UserError
     from recorder.files.earlier_results import describe_kept, staged_results
@@ -119,7 +119,7 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
     """Print the table and write every output of the evaluation into ``out`` (the staging folder)."""
     import time
 
-    from evaluation.report import format_table, write_metrics
+    from evaluation.metrics_table import format_table, write_metrics
 
     write_metrics(frame, out)
     print(format_table(frame))

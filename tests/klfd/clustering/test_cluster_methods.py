@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.alignment import align_sequences
+from klfd.dtw.alignment import align_sequences
 from klfd.demonstration import Demonstration
 from klfd.clustering.cluster_methods import CLUSTERINGS, cluster_with
 from klfd.clustering.clustering import cluster_keyframes

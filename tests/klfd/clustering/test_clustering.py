@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.alignment import align_sequences
+from klfd.dtw.alignment import align_sequences
 from klfd.clustering.clustering import Cluster, cluster_keyframes
 
 

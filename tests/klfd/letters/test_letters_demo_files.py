@@ -13,7 +13,7 @@ from klfd.letters.demo_files import (
     read_directory,
     save_document,
 )
-from klfd.letters.teacher import demonstrate
+from klfd.letters.mouse_teacher import demonstrate
 
 
 def _document(kind, events, letter="P"):

@@ -8,7 +8,7 @@ import pytest
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import Arc, design
 from klfd.letters.skeleton import ground_truth
-from klfd.letters.teacher import (
+from klfd.letters.mouse_teacher import (
     MouseTeacherModel,
     _drift,
     _tremor,

@@ -1,4 +1,4 @@
-"""The teaching daemon's API (recorder/daemon/daemon.py, recorder/daemon/server.py) on the
+"""The teaching daemon's API (recorder/daemon/daemon.py, recorder/daemon/socket_server.py) on the
 real simulated world: every misuse gets an error reply and changes nothing;
 malformed and oversized requests are rejected; two clients at once; loopback
 only; demonstrations land in DIR/demos with the manifest."""
@@ -17,7 +17,7 @@ from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
 from recorder.files.manifest import SessionManifest
 from recorder.daemon.protocol import MAX_REQUEST_BYTES
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.world.world import WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)

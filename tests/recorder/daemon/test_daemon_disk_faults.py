@@ -15,7 +15,7 @@ import pytest
 
 import recorder.daemon.daemon as daemon_module
 from recorder.daemon.protocol import Request
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_writer import DemoWriter
 from recorder.files.session_audit import audit_session

@@ -16,7 +16,7 @@ from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
 from recorder.files.manifest import SessionManifest
 from recorder.daemon.protocol import ProtocolError, Request, parse_request
-from recorder.daemon.server import CONTROL_SLOTS, MAX_CLIENTS, ControlServer
+from recorder.daemon.socket_server import CONTROL_SLOTS, MAX_CLIENTS, ControlServer
 from recorder.files.session_reader import read_demo_file
 from recorder.world.world import WorldConfig
 

@@ -1,5 +1,5 @@
 """The control protocol (recorder/daemon/protocol.py) and the loopback-only rule
-(recorder/daemon/server.py): malformed, unknown or oversized requests are rejected
+(recorder/daemon/socket_server.py): malformed, unknown or oversized requests are rejected
 with a one-line reason."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import json
 import pytest
 
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, ProtocolError, encode_message, parse_request
-from recorder.daemon.server import loopback_host
+from recorder.daemon.socket_server import loopback_host
 
 Q = [0.0, 0.0, 0.0, 1.0]
 

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from recorder.daemon.daemon import TeachingDaemon
 from recorder.files.session_audit import audit_session
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.files.session_reader import read_demo_file
 from recorder.world.world import WorldConfig
 

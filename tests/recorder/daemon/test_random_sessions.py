@@ -12,7 +12,7 @@ import pytest
 
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.files.session_audit import audit_session
 from recorder.files.session_reader import read_session
 from recorder.world.world import WorldConfig

@@ -6,7 +6,7 @@ import pytest
 
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.world.world import WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)

@@ -23,7 +23,7 @@ from recorder.daemon.daemon import TeachingDaemon
 from recorder.files.mcap_writer import DemoWriter
 from recorder.files.recovery import recover_partial
 from recorder.files.ros2_messages import DEFINITIONS, TOPICS
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.world.world import TeachingWorld, WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)
@@ -266,7 +266,7 @@ def test_beans_on_the_file_are_the_worlds_counts_at_their_steps(tmp_path):
     counted at every step."""
     from recorder.teacher.script_runner import run_script
     from recorder.teacher.teach_session import play_script
-    from recorder.teacher.teacher import teacher_script
+    from recorder.teacher.virtual_teacher import teacher_script
 
     config = WorldConfig(skill="pour", goal_xy=(0.72, 0.08), spoon_load=30, settle_time=0.2)
     world = TeachingWorld(config)

@@ -28,7 +28,7 @@ from rerun.chunk import RrdReader
 
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.files import rosbag2_metadata
 from recorder.files.mcap_writer import URDF_ATTACHMENT
 from recorder.files.ros2_messages import DEFINITIONS, LATCHED_TOPICS, TOPICS

@@ -14,7 +14,7 @@ from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
 from recorder.files.manifest import SessionManifest
 from recorder.world.poses import compose, inverse
-from recorder.daemon.server import ControlServer
+from recorder.daemon.socket_server import ControlServer
 from recorder.files.session_reader import read_demo_file, read_session
 from recorder.world.world import WorldConfig
 

@@ -14,7 +14,7 @@ from recorder.files.manifest import SessionManifest
 from recorder.teacher.session_config import load_session
 from recorder.files.session_reader import read_session
 from recorder.teacher.teach_session import _step_chunks, teach_session
-from recorder.teacher.teacher import teacher_script
+from recorder.teacher.virtual_teacher import teacher_script
 
 SESSIONS = Path(__file__).resolve().parents[3] / "sessions"
 
@@ -49,7 +49,7 @@ def test_streaming_through_the_api_reproduces_the_direct_run_exactly(tmp_path):
     from recorder.daemon.client import DaemonClient
     from recorder.daemon.daemon import TeachingDaemon
     from recorder.teacher.script_runner import run_script
-    from recorder.daemon.server import ControlServer
+    from recorder.daemon.socket_server import ControlServer
     from recorder.teacher.teach_session import play_script
     from recorder.world.world import TeachingWorld, WorldConfig
 

@@ -1,4 +1,4 @@
-"""The scripted virtual teacher (recorder/teacher/teacher.py) and running its scripts
+"""The scripted virtual teacher (recorder/teacher/virtual_teacher.py) and running its scripts
 in the real simulation (recorder/teacher/script_runner.py)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS
 from recorder.world.poses import compose, yaw_quaternion
 from recorder.teacher.script_runner import run_script
 from recorder.teacher.skill_plans import PLANS
-from recorder.teacher.teacher import EVENTS, Variation, teacher_script
+from recorder.teacher.virtual_teacher import EVENTS, Variation, teacher_script
 from recorder.world.world import REST_POSE_OBJECT, TeachingWorld, WorldConfig
 
 

@@ -223,7 +223,7 @@ def test_bean_counts_from_the_broadphase_equal_counting_every_bean(skill, goal, 
     """The counts in ``state()`` read only the beans the broadphase finds near
     the spoon or cup; along a whole demonstration they equal testing every
     bean, and beans do get counted."""
-    from recorder.teacher.teacher import teacher_script
+    from recorder.teacher.virtual_teacher import teacher_script
 
     with _world(skill=skill, goal_xy=goal, settle_time=0.3, **beans_kw) as w:
         counter = w._counter

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from evaluation.report import COLUMNS, VERSION_COLUMNS
+from evaluation.metrics_table import COLUMNS, VERSION_COLUMNS
 from workstation.cli.main import main
 
 REPO = Path(__file__).resolve().parents[3]

@@ -11,7 +11,7 @@ import pytest
 
 from workstation.letters.collect import CollectionServer
 from klfd.letters.demo_files import demonstration_document, read_demonstration_file, read_directory
-from klfd.letters.teacher import demonstrate
+from klfd.letters.mouse_teacher import demonstrate
 
 
 

@@ -14,7 +14,7 @@ from klfd.letters.demo_files import demonstration_document, save_document
 from workstation.letters.experiment import (Cell, ExperimentConfig, learn_cell, run_experiment, score_against_template,
                                            synthetic_cells)
 from workstation.letters.results_files import read_table
-from klfd.letters.teacher import demonstrations
+from klfd.letters.mouse_teacher import demonstrations
 
 SMALL = ["--letters", "P,O", "--demos", "2"]
 FIGURES = ["fig14a.png", "fig14b.png", "fig09_trajectory.png", "fig10_keyframe.png", "fig11_hybrid.png", "fig03_stages_P.png"]
@@ -187,7 +187,7 @@ def test_same_seed_same_rows():
 
 
 def test_the_letters_domain_imports_no_simulation_viewer_or_file_format_package():
-    modules = ["klfd.letters." + name for name in ("geometry", "skeleton", "teacher", "demo_files", "lasa")]
+    modules = ["klfd.letters." + name for name in ("geometry", "skeleton", "mouse_teacher", "demo_files", "lasa")]
     modules += ["workstation.letters." + name for name in ("collect", "experiment", "summary", "figures", "results_files")]
     script = "import sys\n" + "".join(f"import {m}\n" for m in modules + ["workstation.cli.letters"])
     script += "print(sorted({m.split('.')[0] for m in sys.modules} & {'pybullet', 'rerun', 'mcap', 'mcap_ros2'}))"

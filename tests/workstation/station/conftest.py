@@ -16,7 +16,7 @@ REPOSITORY = Path(__file__).resolve().parents[3]
 def plain_station(tmp_path_factory):
     """``Station`` on the small place session without a viewer; ``.logged`` holds its log lines."""
     from recorder.teacher.session_config import load_session
-    from workstation.station.station import Station
+    from workstation.station.teaching_station import Station
 
     config = load_session(REPOSITORY / "sessions/place.toml", small=True)
     logged: list[str] = []

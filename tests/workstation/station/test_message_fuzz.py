@@ -26,7 +26,7 @@ import pytest
 
 from recorder.daemon.protocol import ProtocolError, encode_message, error_reply, parse_request
 from recorder.files.session_audit import audit_session
-from workstation.station.server import parse_page_message
+from workstation.station.page_server import parse_page_message
 
 SEED = 23
 STATION_MESSAGES = 600
@@ -229,7 +229,7 @@ class _DaemonConnection:
 @pytest.fixture
 def fast_daemon(tmp_path):
     from recorder.daemon.daemon import TeachingDaemon
-    from recorder.daemon.server import ControlServer
+    from recorder.daemon.socket_server import ControlServer
     from recorder.world.world import WorldConfig
 
     config = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)
@@ -244,7 +244,7 @@ def fast_daemon(tmp_path):
 
 
 def _in_process(daemon, line: bytes) -> dict:
-    """What the daemon's socket handler does with one line (recorder/daemon/server.py), without the socket."""
+    """What the daemon's socket handler does with one line (recorder/daemon/socket_server.py), without the socket."""
     try:
         request = parse_request(line)
     except ProtocolError as error:

@@ -1,4 +1,4 @@
-"""Bad input never costs the controlling tab its control (workstation/station/server.py):
+"""Bad input never costs the controlling tab its control (workstation/station/page_server.py):
 a ``move`` with an integer beyond the float range, a message nested 50,000
 deep, a field of the wrong type, and a handshake with two ``Host`` headers
 each get a one-line error naming the field or header; the tab keeps control,

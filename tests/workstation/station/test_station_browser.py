@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def station(tmp_path_factory):
     from recorder.teacher.session_config import load_session
-    from workstation.station.station import Station
+    from workstation.station.teaching_station import Station
 
     config = load_session(REPOSITORY / "sessions/place.toml", small=True)
     out = tmp_path_factory.mktemp("station") / "session"

@@ -20,7 +20,7 @@ from workstation.station.hand_driver import HandDriver
 from workstation.station.hand_target import HandTarget
 from workstation.station.live_demonstrations import LiveDemonstrations
 from workstation.station.live_learning import LiveLearner
-from workstation.station.server import PAGE_COMMANDS, StationServer
+from workstation.station.page_server import PAGE_COMMANDS, StationServer
 
 
 class Station:

@@ -42,7 +42,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Response
 
 from recorder.daemon.protocol import MAX_REQUEST_BYTES, encode_message
-from recorder.daemon.server import loopback_host
+from recorder.daemon.socket_server import loopback_host
 from workstation.page_security import header_refusal
 
 #: Daemon commands the page may send (hand and settle are the hand driver's; shutdown is the terminal's).

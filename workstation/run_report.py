@@ -38,7 +38,7 @@ def _box_plot(frame, skill: str, path: Path) -> Path | None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from evaluation.report import METHOD_LABELS, measure_name
+    from evaluation.metrics_table import METHOD_LABELS, measure_name
 
     measure = measure_name(skill)
     done = frame[(frame["skill"] == skill) & frame["completed"]]
@@ -60,7 +60,7 @@ def _box_plot(frame, skill: str, path: Path) -> Path | None:
 
 
 def _run_section(run_dir: Path, profile, stages: dict, skills) -> list:
-    from evaluation.report import version_columns
+    from evaluation.metrics_table import version_columns
     from recorder.files.versions import package_version
 
     versions = dict(version_columns())
@@ -91,7 +91,7 @@ def _run_section(run_dir: Path, profile, stages: dict, skills) -> list:
 def _robot_section(run_dir: Path, skills) -> list:
     import pandas as pd
 
-    from evaluation.report import format_table, read_metrics
+    from evaluation.metrics_table import format_table, read_metrics
 
     frames = [read_metrics(run_dir / skill / "metrics.csv") for skill in skills if (run_dir / skill / "metrics.csv").exists()]
     blocks = [("h2", "Robot skills (Table 1, Fig. 15)")]

@@ -44,7 +44,7 @@ import numpy as np
 
 from klfd.keyframes import KeyframeSequence
 from klfd.quaternion import average, continuity_signs
-from klfd.spd import SPD
+from klfd.spd.model import SPD
 
 
 def _group_moments(keyframes, members: np.ndarray, quaternion_start, regularization):

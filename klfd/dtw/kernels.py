@@ -2,7 +2,7 @@
 written for numba.
 
 Only these functions are compiled. ``klfd.dtw`` calls them through
-``klfd.compiled_dtw.kernels()``, which prefers the ahead-of-time build of
+``klfd.dtw.compiled.kernels()``, which prefers the ahead-of-time build of
 this very file (no numba import at run time; ``docs/cold-start.md``) and
 falls back to compiling them here with ``numba.njit`` (``cache=True``: the
 first call in a process compiles them or loads numba's on-disk cache).

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from klfd.dtw import dtw, pairwise_dtw_costs
+from klfd.dtw.distance import dtw, pairwise_dtw_costs
 
 
 @dataclass(frozen=True, eq=False)

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from klfd.dtw import _as_sequence, dtw, pairwise_dtw_costs
+from klfd.dtw.distance import _as_sequence, dtw, pairwise_dtw_costs
 
 
 @dataclass(frozen=True, eq=False)

@@ -4,7 +4,7 @@
 Importing rerun and logging every stage cost a first ``klfd learn`` about as
 much as reading and learning; both are single-threaded and the machine has
 at least two cores. So :class:`RecordingProcess` starts
-``python -m workstation.learning_recording`` first (``klfd learn`` before
+``python -m workstation.learning_recording_process`` first (``klfd learn`` before
 its own imports); the child imports rerun while the parent reads and learns,
 and logs each result as it comes. Messages, pickled on the child's stdin (by
 a thread of the parent, which so never waits for the child to read):
@@ -108,7 +108,7 @@ class RecordingProcess:
         code_root = str(Path(__file__).resolve().parents[1])  # the child runs this very code
         path = os.environ.get("PYTHONPATH")
         env = {**os.environ, "PYTHONPATH": code_root + (os.pathsep + path if path else "")}
-        self._process = subprocess.Popen([sys.executable, "-m", "workstation.learning_recording"],
+        self._process = subprocess.Popen([sys.executable, "-m", "workstation.learning_recording_process"],
                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                          env=env, cwd=tempfile.gettempdir())  # a checkout in the cwd is not imported
         self._writers: list[threading.Thread] = []
@@ -295,6 +295,6 @@ def serve(stdin, stdout) -> int:
 
 if __name__ == "__main__":
     # the module's own name, not __main__: the pickled messages name its classes so
-    from workstation.learning_recording import serve as serve_here
+    from workstation.learning_recording_process import serve as serve_here
 
     sys.exit(serve_here(sys.stdin.buffer, sys.stdout))

@@ -9,12 +9,12 @@ included). This is not the ``sqrt(Σ‖·‖²)`` variant some libraries use by
 default; it equals ``dtaidistance.dtw_cc.warping_path_ndim(...,
 inner_dist='euclidean')`` (definitions and speeds measured: ``docs/performance.md``).
 
-Implementation: one compiled kernel (``klfd/dtw_kernels.py``) sweeps the
+Implementation: one compiled kernel (``klfd/dtw/kernels.py``) sweeps the
 cost matrix row by row, keeping two rows of accumulated cost (O(m) floats)
 and, when the path is wanted, one byte of back-pointer per cell (``n·m``
 bytes: 24 MiB at 5000×5000 instead of 191 MiB for a float matrix). Ties
 between predecessors prefer the diagonal, then ``(i − 1, j)``, then
-``(i, j − 1)``. The kernels come from ``klfd.compiled_dtw.kernels()``: the
+``(i, j − 1)``. The kernels come from ``klfd.dtw.compiled.kernels()``: the
 build compiled ahead of time at install, else numba's (which release the
 GIL, so ``pairwise_dtw_costs`` can use threads).
 
@@ -29,7 +29,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from klfd.compiled_dtw import kernels
+from klfd.dtw.compiled import kernels
 
 _FLOAT64 = np.dtype(np.float64)
 _NDARRAY = np.ndarray
@@ -175,13 +175,13 @@ def pairwise_dtw_costs(sequences, n_threads: int = 1) -> np.ndarray:
 def compile_kernels() -> None:
     """Make the first DTW of a fresh installation cheap (``install.sh`` runs
     this; ``docs/cold-start.md``): compile the kernels ahead of time
-    (``klfd.compiled_dtw.build``) and, for the threaded path and as the
+    (``klfd.dtw.compiled.build``) and, for the threaded path and as the
     fallback, into numba's on-disk cache for the inputs every caller passes
     (float64, C-contiguous, (n, d)). Without a C compiler (or a numba
     without ``numba.pycc``) only the cache is filled, with a warning."""
     import warnings
 
-    from klfd import compiled_dtw, dtw_kernels
+    from klfd.dtw import compiled as compiled_dtw, kernels as dtw_kernels
 
     try:
         compiled_dtw.build()

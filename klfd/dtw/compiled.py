@@ -1,6 +1,6 @@
 """The DTW kernels compiled ahead of time (``docs/cold-start.md``).
 
-``klfd.dtw_kernels`` holds the kernels as numba functions. Compiled with
+``klfd.dtw.kernels`` holds the kernels as numba functions. Compiled with
 ``numba.njit`` they cost every new process about 1.4 CPU seconds before the
 first DTW (importing numba, then loading its on-disk cache, which imports
 and registers numba's whole code generator), more than the rest of a
@@ -9,11 +9,11 @@ once, at install time, with ``numba.pycc`` into an extension module next to
 this file; importing it takes under a millisecond and needs no numba.
 
 The module's name carries a key of what it was compiled from: the text of
-``klfd/dtw_kernels.py``, the CPU it was compiled for (machine code for this
+``klfd/dtw/kernels.py``, the CPU it was compiled for (machine code for this
 host's instruction set) and the numpy version. :func:`kernels` imports the
 module of the current key, so an edited kernel file, another CPU or another
 numpy never runs a stale build: it falls back to the numba functions (and
-``python -m klfd.compiled_dtw`` builds the module again). The results are
+``python -m klfd.dtw.compiled`` builds the module again). The results are
 the same bit for bit either way (same source, same LLVM, no fast-math).
 
 Exception: the ahead-of-time functions keep the GIL, so
@@ -21,7 +21,7 @@ Exception: the ahead-of-time functions keep the GIL, so
 
 Usage::
 
-    python -m klfd.compiled_dtw          # build (install.sh runs it)
+    python -m klfd.dtw.compiled          # build (install.sh runs it)
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-KERNEL_SOURCE = HERE / "dtw_kernels.py"
+KERNEL_SOURCE = HERE / "kernels.py"
 MODULE_PREFIX = "_dtw_ahead_"
 
 _loaded: tuple | None = None
@@ -65,21 +65,21 @@ def module_name() -> str:
 def ahead_of_time_module():
     """The compiled module for the current key, or None when it is not built."""
     try:
-        return importlib.import_module(f"klfd.{module_name()}")
+        return importlib.import_module(f"{__package__}.{module_name()}")
     except ImportError:
         return None
 
 
 def kernels(threaded: bool = False) -> tuple:
     """(path kernel, cost kernel): ``(a, b) -> (cost, path)`` and ``(a, b) -> cost``
-    for C-contiguous float64 ``a`` (n, d) and ``b`` (m, d) (``klfd.dtw_kernels``).
+    for C-contiguous float64 ``a`` (n, d) and ``b`` (m, d) (``klfd.dtw.kernels``).
 
     The ahead-of-time build when it exists for the current key, else the numba
     functions; ``threaded=True`` always gives the numba ones (they release the GIL).
     """
     global _loaded
     if threaded:
-        from klfd import dtw_kernels
+        from klfd.dtw import kernels as dtw_kernels
 
         return dtw_kernels.dtw_path_kernel, dtw_kernels.dtw_cost_kernel
     if _loaded is None:
@@ -92,12 +92,12 @@ def kernels(threaded: bool = False) -> tuple:
 
 
 def build(output_dir: Path = HERE) -> Path:
-    """Compile ``klfd.dtw_kernels`` into ``output_dir/<module_name()>.<suffix>``
+    """Compile ``klfd.dtw.kernels`` into ``output_dir/<module_name()>.<suffix>``
     (host CPU), remove builds of other keys there, and return the new file.
     Needs numba and a C compiler; takes about 10 CPU seconds."""
     import warnings
 
-    from klfd import dtw_kernels
+    from klfd.dtw import kernels as dtw_kernels
 
     name = module_name()
     with warnings.catch_warnings():
