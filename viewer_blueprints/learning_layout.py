@@ -32,6 +32,7 @@ entity                                    timeline            content
 ``P/reproduction/*/tool``                 time                the moving reproduced point
 ``P/reproduction/gmm_gmr/components``     static              GMM components (position block)
 ``P/log``                                 all three at 0      parameters and decisions (``TextLog``)
+``P/key``                                 static              colour of every series (``TextDocument``)
 ========================================  ==================  =====================================
 """
 
@@ -51,6 +52,8 @@ PALETTE = np.array(
     ],
     dtype=np.uint8,
 )
+#: Names of the :data:`PALETTE` colours, in order (for the colour key).
+PALETTE_NAMES = ("blue", "orange", "green", "red", "purple", "brown", "pink", "grey", "olive", "cyan")
 KLFD_COLOR = np.array([255, 255, 255], dtype=np.uint8)
 GMM_COLOR = np.array([250, 200, 40], dtype=np.uint8)
 AVERAGE_COLOR = np.array([255, 255, 255], dtype=np.uint8)
@@ -59,6 +62,11 @@ AVERAGE_COLOR = np.array([255, 255, 255], dtype=np.uint8)
 def demo_color(index: int) -> np.ndarray:
     """RGB colour (3,) uint8 of demonstration ``index``."""
     return PALETTE[index % len(PALETTE)]
+
+
+def demo_color_name(index: int) -> str:
+    """Name of :func:`demo_color` ``(index)``."""
+    return PALETTE_NAMES[index % len(PALETTE_NAMES)]
 
 
 def dimension_names(n_dims: int, quaternion_start: int | None = None) -> list[str]:
@@ -102,3 +110,7 @@ class LearningPaths:
     @property
     def log(self) -> str:
         return self("log")
+
+    @property
+    def key(self) -> str:
+        return self("key")

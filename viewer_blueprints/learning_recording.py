@@ -13,7 +13,8 @@ table in :mod:`.learning_layout`):
 - the KLfD (SPD) and GMM+GMR reproductions beside the demonstrations, over
   ``time`` and in 3D, and the GMM components;
 - parameters and decisions as a ``TextLog`` at ``P/log``, at 0 on all three
-  timelines so it reads the same whichever is selected;
+  timelines so it reads the same whichever is selected, and the colour of
+  every plotted series as a ``TextDocument`` at ``P/key``;
 - optionally the robot (URDF static, replaying one demonstration's joint
   positions on ``time``) with ``P`` placed at that demonstration's object
   frame, so object-frame data sit where the robot worked.
@@ -33,7 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 
-from viewer_blueprints.learning_layout import GMM_COLOR, KLFD_COLOR, TIMELINES, LearningPaths, dimension_names
+from viewer_blueprints.learning_layout import (GMM_COLOR, KLFD_COLOR, TIMELINES, LearningPaths, demo_color_name,
+                                              dimension_names)
 from viewer_blueprints.log_alignment import log_alignment
 from viewer_blueprints.log_clusters import log_clusters, log_gmm_components
 from viewer_blueprints.log_conversion import DEFAULT_MAX_REPRODUCTIONS, log_conversion
@@ -207,3 +209,15 @@ def log_baseline_and_decisions(rec: rr.RecordingStream, stages, info: dict, gmm=
     lines = describe(stages, gmm, gmm_skipped) + list(notes)
     log_text_rows(rec, paths.log, lines)
     info["log_lines"] = len(lines)
+    rec.log(paths.key, rr.TextDocument(colour_key(stages.demonstrations, gmm is not None), media_type="text/markdown"),
+            static=True)
+
+
+def colour_key(demonstrations, with_gmm: bool) -> str:
+    """Markdown naming the colour of every series in the plots: each
+    demonstration, the KLfD reproduction and, ``with_gmm``, GMM+GMR."""
+    lines = [f"- demo {i} ({demo.kind}): {demo_color_name(i)}" for i, demo in enumerate(demonstrations)]
+    lines.append("- KLfD (SPD): white")
+    if with_gmm:
+        lines.append("- GMM+GMR: yellow")
+    return "\n".join(lines)

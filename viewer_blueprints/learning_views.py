@@ -15,6 +15,13 @@ one per view, each selecting the timeline its stage lives on:
 
 The default ``learn.rbl`` holds all five as tabs. Robot meshes are shown
 (collision geometries hidden) when the recording has a robot.
+
+The small per-dimension plots draw no legend (Rerun's legend lies over the
+curves and lists only what fits); the "Colour key" document beside them
+(``P/key``, static) names every series' colour. Plots with few series keep
+their legend, in the corner the curves leave free. The time panel starts
+"following": the cursor sits at the end of the selected timeline, where
+every stage's data and log rows are shown.
 """
 
 from __future__ import annotations
@@ -38,8 +45,13 @@ def _robot(robot_name: str | None) -> list[str]:
     return [f"+ /{robot_name}/**", f"- /{robot_name}/collision_geometries/**"]
 
 
+NO_LEGEND = rrb.PlotLegend(visible=False)
+
+
 def _state_plots(paths: LearningPaths, dimensions: list[str]) -> rrb.Grid:
-    return rrb.Grid(*[rrb.TimeSeriesView(name=f"{dim} over time", origin=paths("state", dim)) for dim in dimensions])
+    plots = [rrb.TimeSeriesView(name=f"{dim} over time", origin=paths("state", dim), plot_legend=NO_LEGEND)
+             for dim in dimensions]
+    return rrb.Grid(*plots, rrb.TextDocumentView(name="Colour key", origin=paths.key))
 
 
 def _log(paths: LearningPaths) -> rrb.TextLogView:
@@ -63,7 +75,8 @@ def conversion_view(paths: LearningPaths) -> rrb.Container:
         contents=[f"+ {paths('conversion', 'keyframes')}/**", f"+ {paths('conversion', 'reproduction')}/**",
                   f"+ {paths('demos', 'path')}/**"],
     )
-    error = rrb.TimeSeriesView(name="Largest weighted error per iteration", origin=paths("conversion", "error"))
+    error = rrb.TimeSeriesView(name="Largest weighted error per iteration", origin=paths("conversion", "error"),
+                               plot_legend=rrb.PlotLegend("RightTop"))  # errors fall from the left
     return rrb.Horizontal(scene, rrb.Vertical(error, _log(paths)), column_shares=[3, 2], name="Conversion")
 
 
@@ -76,7 +89,7 @@ def alignment_view(paths: LearningPaths) -> rrb.Container:
     )
     side = rrb.Vertical(
         rrb.TextLogView(name="Alignment steps", origin=paths("alignment", "log")),
-        rrb.TimeSeriesView(name="Join cost", origin=paths("alignment", "cost")),
+        rrb.TimeSeriesView(name="Join cost", origin=paths("alignment", "cost"), plot_legend=NO_LEGEND),
         rrb.TensorView(name="Pairwise DTW costs", origin=paths("alignment", "pairwise_cost")),
     )
     return rrb.Horizontal(scene, side, column_shares=[3, 2], name="Alignment")
@@ -101,6 +114,11 @@ def reproduction_view(paths: LearningPaths, dimensions: list[str], robot_name: s
     return rrb.Horizontal(scene, _state_plots(paths, dimensions), column_shares=[1, 1], name="Reproduction")
 
 
+def time_panel(timeline: str) -> rrb.TimePanel:
+    """The time panel on ``timeline``, its cursor following the end (module docstring)."""
+    return rrb.TimePanel(timeline=timeline, play_state="following")
+
+
 def learning_views(prefix: str, dimensions: list[str], robot_name: str | None = None) -> dict[str, rrb.Container]:
     """The five views of one skill, by name (keys of :data:`VIEW_TIMELINES`)."""
     paths = LearningPaths(prefix)
@@ -121,9 +139,9 @@ def learning_blueprints(prefix: str, dimensions: list[str], robot_name: str | No
     logged in the same recording."""
     def single(name: str) -> rrb.Blueprint:
         view = learning_views(prefix, dimensions, robot_name)[name]
-        return rrb.Blueprint(view, rrb.TimePanel(timeline=VIEW_TIMELINES[name]), collapse_panels=True)
+        return rrb.Blueprint(view, time_panel(VIEW_TIMELINES[name]), collapse_panels=True)
 
     tabs = list(learning_views(prefix, dimensions, robot_name).values())
     tabs += [clusters_view(LearningPaths(other), name) for name, other in (compared or {}).items()]
-    default = rrb.Blueprint(rrb.Tabs(*tabs), rrb.TimePanel(timeline="time"), collapse_panels=True)
+    default = rrb.Blueprint(rrb.Tabs(*tabs), time_panel("time"), collapse_panels=True)
     return default, {name: single(name) for name in VIEW_TIMELINES}

@@ -10,9 +10,14 @@ ground-truth skeleton path, so the reproduction view shows what the metric
 compares against (absent for LASA shapes, which have no template). Each
 skill's text log also carries its scores.
 
-Blueprint: one tab per letter and input type, each holding the five
-learning views of that skill (:mod:`.learning_views`); saved in the file
-and as ``letters.rbl`` beside it.
+Blueprint: one tab per letter, holding one 3D view per input type (its
+demonstrations, the KLfD and GMM+GMR reproductions and the skeleton) and
+the letter's parameter, decision and score logs; saved in the file and as
+``letters.rbl`` beside it. A few dozen views load in seconds; the five
+learning views of every skill (16 views each, about 600 for a full run)
+kept the viewer busy for minutes. Every stage of one skill stays in the
+file for a learning blueprint (:func:`.learning_views.learning_blueprints`
+with :func:`skill_prefix`).
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ import rerun.blueprint as rrb
 from viewer_blueprints.display_geometry import embed_3d
 from viewer_blueprints.learning_layout import dimension_names
 from viewer_blueprints.learning_recording import log_learning
-from viewer_blueprints.learning_views import VIEW_TIMELINES, learning_views
+from viewer_blueprints.learning_views import VIEW_TIMELINES, time_panel
 from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprint, blueprint_path
 
 SKELETON_COLOR = (220, 30, 30)
@@ -38,11 +43,22 @@ def skill_prefix(letter: str, kind: str) -> str:
 
 
 def letters_blueprint(keys: list[tuple[str, str]]) -> rrb.Blueprint:
-    """Tabs ``"<letter> <input>"``, each with the five learning views."""
-    dimensions = dimension_names(2)
-    tabs = [rrb.Tabs(*learning_views(skill_prefix(letter, kind), dimensions).values(), name=f"{letter} {kind}")
-            for letter, kind in keys]
-    return rrb.Blueprint(rrb.Tabs(*tabs), rrb.TimePanel(timeline=VIEW_TIMELINES["overview"]), collapse_panels=True)
+    """One tab per letter (module docstring): a 3D view ``"<letter> <input>"``
+    per input type and a text log ``"<letter>: parameters, decisions,
+    scores"`` of them all."""
+    kinds: dict[str, list[str]] = {}
+    for letter, kind in keys:
+        kinds.setdefault(letter, []).append(kind)
+    tabs = []
+    for letter, letter_kinds in kinds.items():
+        scenes = [rrb.Spatial3DView(name=f"{letter} {kind}", origin="/",
+                                    contents=[f"+ /{skill_prefix(letter, kind)}/reproduction/**",
+                                              f"+ /{skill_prefix(letter, kind)}/demos/path/**"])
+                  for kind in letter_kinds]
+        log = rrb.TextLogView(name=f"{letter}: parameters, decisions, scores", origin=f"/letters/{letter}",
+                              contents=[f"+ /{skill_prefix(letter, kind)}/log" for kind in letter_kinds])
+        tabs.append(rrb.Vertical(rrb.Grid(*scenes), log, row_shares=[3, 1], name=letter))
+    return rrb.Blueprint(rrb.Tabs(*tabs), time_panel(VIEW_TIMELINES["overview"]), collapse_panels=True)
 
 
 def _score_lines(rows, letter: str, kind: str) -> list[str]:

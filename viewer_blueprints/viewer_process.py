@@ -1,12 +1,19 @@
 """Starting the Rerun viewer on a recording with its blueprint (``klfd view``).
 
 - Native viewer where there is a display (``DISPLAY`` or ``WAYLAND_DISPLAY``
-  set): ``python -m rerun_cli FILE.rrd FILE.rbl``.
+  set): ``python -m rerun_cli -`` with ``FILE.rrd`` then ``FILE.rbl``
+  streamed on its standard input.
 - Web viewer otherwise (or on request): ``python -m rerun_cli --serve-web
-  --bind 127.0.0.1 ...``, serving the page and the data on the loopback
-  interface only; the address to open is printed. (The Python
+  --bind 127.0.0.1 ... -``, the same stream, serving the page and the data on
+  the loopback interface only; the address to open is printed. (The Python
   ``serve_grpc`` / ``serve_web_viewer`` functions bind every interface and
   are never used; ``docs/rerun-mcap.md``.)
+
+Rerun 0.41 loads files named on its command line one by one as separate
+data sources, and a blueprint file alone fails ("Data source finished
+without loading a recording"); streamed after the recording on standard
+input, the blueprint applies to it (``docs/rerun-mcap.md``). A
+demonstration file (``.mcap``) is still named on the command line.
 
 Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
 in its own process group; stopping (Ctrl-C) terminates the whole group,
@@ -19,10 +26,12 @@ meshes (``docs/ros-interop.md``).
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 from urllib.parse import quote
@@ -74,14 +83,28 @@ def web_address(web_port: int, grpc_port: int) -> str:
     return f"http://{LOOPBACK}:{web_port}/?url={quote(source, safe='')}"
 
 
-def viewer_command(rrd_path: Path, blueprint: Path | None, web: bool, web_port: int, grpc_port: int) -> list[str]:
-    """The ``python -m rerun_cli`` command line."""
+#: The viewer's argument for "read the recording from standard input".
+STANDARD_INPUT = "-"
+
+
+def streamed_files(path: Path, blueprint: Path | None) -> list[Path]:
+    """What :func:`start_viewer` streams to the viewer for ``path``: a
+    recording (``.rrd``) then its blueprint; nothing for a demonstration
+    file (``.mcap``, named on the command line)."""
+    path = Path(path)
+    if path.suffix != ".rrd":
+        return []
+    return [path] + ([Path(blueprint)] if blueprint is not None else [])
+
+
+def viewer_command(path: Path, blueprint: Path | None, web: bool, web_port: int, grpc_port: int) -> list[str]:
+    """The ``python -m rerun_cli`` command line; a recording and its
+    ``blueprint`` come on standard input (:func:`streamed_files`)."""
     command = [sys.executable, "-m", "rerun_cli"]
     if web:
         command += ["--serve-web", "--web-viewer-port", str(web_port)]
-    command += ["--bind", LOOPBACK, "--port", str(grpc_port), str(rrd_path)]
-    if blueprint is not None:
-        command.append(str(blueprint))
+    command += ["--bind", LOOPBACK, "--port", str(grpc_port)]
+    command.append(STANDARD_INPUT if streamed_files(path, blueprint) else str(path))
     return command
 
 
@@ -124,11 +147,27 @@ def viewer_environment(environ=None) -> dict[str, str]:
     return environment
 
 
-def start_viewer(command: list[str], quiet: bool = False) -> subprocess.Popen:
-    """Start ``command`` in a new process group (:func:`viewer_environment`)."""
+def start_viewer(command: list[str], quiet: bool = False, stream: list[Path] = ()) -> subprocess.Popen:
+    """Start ``command`` in a new process group (:func:`viewer_environment`);
+    the files ``stream`` are written, one after the other, to its standard
+    input by a thread, which then closes it."""
     environment = viewer_environment()
     output = subprocess.DEVNULL if quiet else None
-    return subprocess.Popen(command, env=environment, start_new_session=True, stdout=output, stderr=output)
+    process = subprocess.Popen(command, env=environment, start_new_session=True, stdout=output, stderr=output,
+                               stdin=subprocess.PIPE if stream else None)
+    if stream:
+        threading.Thread(target=_feed, args=(process.stdin, list(stream)), name="viewer-input", daemon=True).start()
+    return process
+
+
+def _feed(pipe, files: list[Path]) -> None:
+    try:
+        with pipe:
+            for path in files:
+                with open(path, "rb") as source:
+                    shutil.copyfileobj(source, pipe, 1 << 20)
+    except (BrokenPipeError, OSError, ValueError):
+        pass  # the viewer closed first (stopped, or failed: its exit code tells)
 
 
 def wait_for_port(port: int, process: subprocess.Popen, timeout: float = 20.0) -> bool:

@@ -29,8 +29,13 @@ def test_every_skill_is_logged_under_its_prefix_with_the_skeleton(result, tmp_pa
     methods = [text.split(":", 1)[0] if text.startswith("score demos") else text.split(": mean", 1)[0] for text in scores]
     assert methods[0] == "score demos" and "score klfd" in methods[1:]
     assert all(method.startswith("score klfd") for method in methods[1:]) and len(set(methods)) == len(methods)
-    assert sorted({v["origin"] for v in blueprint_views(written[1]) if v["kind"] == "TextLog" and v["name"] == "Parameters and decisions"}) \
-        == [f"/letters/G/{kind}/log" for kind in ("HD", "KD", "TD")]
+    views = blueprint_views(written[1])
+    logs = [v for v in views if v["kind"] == "TextLog"]
+    assert len(logs) == 1 and sorted(logs[0]["contents"]) == [f"+ /letters/G/{kind}/log" for kind in ("HD", "KD", "TD")]
+    scenes = {v["name"]: v["contents"] for v in views if v["kind"] == "3D"}
+    assert sorted(scenes) == ["G HD", "G KD", "G TD"]
+    assert "+ /letters/G/TD/reproduction/**" in scenes["G TD"] and "+ /letters/G/TD/demos/path/**" in scenes["G TD"]
+    assert len(views) == 4  # one letter: three scenes and its log (a blueprint of a few dozen views loads in seconds)
 
 
 @pytest.mark.slow

@@ -69,7 +69,7 @@ def run(args) -> int:
 
     signal.signal(signal.SIGTERM, interrupted)
     signal.signal(signal.SIGINT, signal.default_int_handler)  # also when started with SIGINT ignored
-    process = vp.start_viewer(command)
+    process = vp.start_viewer(command, stream=vp.streamed_files(path, blueprint))
     try:
         if web:
             if not vp.wait_for_port(args.port, process):

@@ -99,8 +99,8 @@ def test_web_viewer_on_loopback_with_blueprint_and_ctrl_c_stops_everything(recor
         listening = [a for g in viewer_groups for a in _listening_addresses(_group_pids(g))]
         assert {port, source.port} <= {p for _, p in listening}
         assert all(host == "127.0.0.1" for host, _ in listening), listening
-        command_lines = [open(f"/proc/{pid}/cmdline").read() for g in viewer_groups for pid in _group_pids(g)]
-        assert any("teach.rbl" in line for line in command_lines)
+        command_lines = [open(f"/proc/{pid}/cmdline").read().split("\0") for g in viewer_groups for pid in _group_pids(g)]
+        assert any("rerun_cli" in line and line[-2] == vp.STANDARD_INPUT for line in command_lines), command_lines
         os.kill(process.pid, signal.SIGINT)
         process.wait(timeout=20)
         time.sleep(0.3)
@@ -136,9 +136,14 @@ def test_view_picks_the_blueprint_beside_the_recording(recording):
     command = vp.viewer_command(recording, vp.blueprint_for(recording), web=True, web_port=9999, grpc_port=5555)
     assert command[:3] == [sys.executable, "-m", "rerun_cli"]
     assert command[command.index("--bind") + 1] == "127.0.0.1" and "--serve-web" in command
-    assert command[-2:] == [str(recording), str(recording.with_suffix(".rbl"))]
+    assert command[-1] == vp.STANDARD_INPUT  # named files each load as their own data source; streamed, the blueprint applies
+    assert vp.streamed_files(recording, vp.blueprint_for(recording)) == [recording, recording.with_suffix(".rbl")]
     native = vp.viewer_command(recording, None, web=False, web_port=9999, grpc_port=5555)
     assert "--serve-web" not in native and native[native.index("--bind") + 1] == "127.0.0.1"
+    assert vp.streamed_files(recording, None) == [recording]
+    demo = recording.with_name("000.mcap")
+    assert vp.viewer_command(demo, None, web=False, web_port=9999, grpc_port=5555)[-1] == str(demo)
+    assert vp.streamed_files(demo, None) == []
 
 
 def test_display_detection():
