@@ -1,0 +1,68 @@
+"""Every blueprint ``klfd view`` offers for learn.rrd and letters.rrd draws
+its data in a headless Rerun viewer when sent as ``klfd view`` sends it
+(tests/viewer_blueprints/view_screenshots.py): each screenshot differs
+clearly from the same blueprint over an empty recording. Opened by name,
+Rerun 0.41 showed "Failed to load File: learn.alignment.rbl: Data source
+finished without loading a recording" instead."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from tests.viewer_blueprints.view_screenshots import drawn_fraction, empty_recording, has_mesa, screenshot
+from viewer_blueprints.learning_views import VIEW_TIMELINES
+from viewer_blueprints.recording_files import blueprint_path
+
+SESSIONS = Path(__file__).resolve().parents[2] / "sessions"
+#: Least fraction of the views' area a blueprint with data must change
+#: (the thin lines of the clusters view change about 2.5 %; an error page 0).
+DRAWN = 0.01
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no headless viewer")]
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    """A small scoop session (four demonstrations), learned with ``klfd learn``."""
+    from recorder.teacher.session_config import load_session
+    from recorder.teacher.teach_session import teach_session
+    from workstation.cli.main import main
+
+    directory = tmp_path_factory.mktemp("view") / "session"
+    config = dataclasses.replace(load_session(SESSIONS / "scoop.toml", small=True), demos_per_location=2, n_beans=20)
+    teach_session(config, directory, small=True, progress=False, live_recording=False)
+    assert main(["learn", str(directory)]) == 0
+    return directory
+
+
+@pytest.fixture(scope="module")
+def empty_learn(tmp_path_factory):
+    return empty_recording(tmp_path_factory.mktemp("empty") / "learn.rrd", "learn")
+
+
+@pytest.mark.parametrize("view", [None, *VIEW_TIMELINES])
+def test_each_learning_blueprint_draws_its_data(learned, empty_learn, tmp_path, view):
+    rrd = learned / "learn.rrd"
+    rbl = blueprint_path(rrd, view)
+    screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_learn, rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
+
+
+def test_the_letters_blueprint_draws_in_seconds(tmp_path):
+    from klfd.letters.skeleton import ground_truth
+    from viewer_blueprints.letters_log import write_letters_recording
+    from workstation.letters.experiment import ExperimentConfig, run_experiment
+
+    result = run_experiment("synthetic", ExperimentConfig(letters=("G", "P"), n_demos=2, seed=4))
+    rrd, rbl = write_letters_recording(tmp_path / "letters.rrd", result, {k: ground_truth(k).path for k in "GP"})
+    seconds = screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", "letters"), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"letters.rbl: {drawn:.4f} of the views' area drawn"
+    assert seconds < 60, f"letters.rrd with letters.rbl took {seconds:.0f} s to draw"

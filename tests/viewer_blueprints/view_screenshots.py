@@ -1,0 +1,68 @@
+"""Headless screenshots of a recording with a blueprint, sent the way
+``klfd view`` sends them (viewer_blueprints/viewer_process.py: the
+recording then the blueprint on the viewer's standard input), and a pixel
+measure of how much data they draw against the same blueprint over an
+empty recording of the same application."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from viewer_blueprints import viewer_process as vp
+
+WINDOW = (1200, 800)
+
+
+def has_mesa() -> bool:
+    """Debian's software Vulkan renderer (mesa-vulkan-drivers), which a headless viewer needs."""
+    return subprocess.run(["dpkg", "-s", "mesa-vulkan-drivers"], capture_output=True).returncode == 0
+
+
+def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 180.0) -> float:
+    """Screenshot of ``rrd`` with ``blueprint`` as ``klfd view`` streams them;
+    returns the seconds until the viewer wrote it. The viewer's process
+    group is stopped whole on a time-out."""
+    command = vp.viewer_command(rrd, blueprint, web=False, web_port=0, grpc_port=vp.free_port())
+    assert command[-1] == vp.STANDARD_INPUT
+    command[-1:-1] = ["--headless", "--window-size", f"{WINDOW[0]}x{WINDOW[1]}", "--screenshot-to", str(out)]
+    clock = time.monotonic()
+    viewer = vp.start_viewer(command, quiet=True, stream=vp.streamed_files(rrd, blueprint))
+    try:
+        code = viewer.wait(timeout=timeout)
+    finally:
+        vp.stop_group(viewer)
+    assert code == 0 and out.is_file(), f"headless viewer exit code {code}, no {out.name}"
+    return time.monotonic() - clock
+
+
+def empty_recording(path: Path, stage: str) -> Path:
+    """A recording of ``stage``'s application with nothing in it."""
+    from viewer_blueprints.recording_files import new_recording
+
+    rec = new_recording(stage)
+    rec.save(str(path))
+    rec.flush()
+    rec.disconnect()
+    return path
+
+
+def drawn_fraction(shot: Path, blank: Path) -> float:
+    """Fraction of the views' area (below the top bar, above the time panel,
+    without the corner where the viewer's notices pop up) whose colour
+    differs clearly (> 60 of 255 in some channel) between ``shot`` and
+    ``blank``."""
+    from PIL import Image
+
+    a = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+    b = np.asarray(Image.open(blank).convert("RGB")).astype(int)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    h, w, _ = a.shape
+    differs = np.abs(a - b).max(axis=2) > 60
+    region = np.zeros((h, w), dtype=bool)
+    region[int(0.05 * h): int(0.68 * h), :] = True
+    region[: int(0.35 * h), int(0.72 * w):] = False  # notices
+    return float(np.count_nonzero(differs & region)) / float(np.count_nonzero(region))
