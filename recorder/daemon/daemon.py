@@ -62,7 +62,7 @@ import numpy as np
 
 from recorder.world.hand_path import step_targets
 from recorder.files.manifest import SessionManifest
-from recorder.files.mcap_writer import DemoWriter, RecordingConfig
+from recorder.files.mcap_writer import DemoWriter, RecordingConfig, seconds_to_ns
 from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
 from recorder.files.session_directory import check_same_session, lock_directory, recover_leftovers, refuse_links_out
 from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
@@ -128,6 +128,8 @@ class TeachingDaemon:
         self._last_target = None
         self._last_state = None
         self._versions = software_versions()
+        self.clock_offset_ns = time.time_ns() - seconds_to_ns(self.world.time)
+        """Wall-clock ns since 1970 at simulated time 0: the files' clock is this plus simulated time."""
         self.closed = False
 
     # ------------------------------------------------------------------ setup
@@ -275,7 +277,8 @@ class TeachingDaemon:
             meta = self._facts(index, type, facts or {})
             self._writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
                                       world.base_link_name, world.object_frame, world.time, self.recording,
-                                      block_frame=getattr(world, "block", None) is not None)
+                                      block_frame=getattr(world, "block", None) is not None,
+                                      clock_offset_ns=self.clock_offset_ns)
             self.machine.start(type, index)
             self._samples = 0
             state = world.state()

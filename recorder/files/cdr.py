@@ -157,6 +157,13 @@ def bean_counts_layout(frame_id: str = "") -> FixedMessage:
     return layout.build()
 
 
+def clock_layout() -> FixedMessage:
+    """``rosgraph_msgs/msg/Clock``: only its time (field ``stamp``)."""
+    layout = _Layout()
+    layout.variable("stamp", "iI")
+    return layout.build()
+
+
 def tf_message_layout(frames: Sequence[tuple[str, str]]) -> FixedMessage:
     """``tf2_msgs/msg/TFMessage`` for fixed (child, parent) frames: fields
     ``stamp<i>`` and ``transform<i>`` (7,) [x, y, z, qx, qy, qz, qw] per frame."""

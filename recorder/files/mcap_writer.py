@@ -20,7 +20,8 @@ the cup), ``/block_position`` (place skill: the block's centre, base frame),
 ``/tf`` (every link of the arm and tool, from the joint positions and the
 URDF: ``recorder.world.urdf_kinematics``; with ``block_frame`` also the block's
 pose relative to the world frame), ``/tf_static`` (base → object),
-``/robot_description`` (the URDF text), ``/events``. A file declares only
+``/robot_description`` (the URDF text), ``/events``, ``/clock`` (the
+files' clock, ``rosgraph_msgs/Clock``, with ``/tf``). A file declares only
 the channels it writes: ``/block_position`` only with ``block_frame``.
 
 Metadata for ROS 2 tools (``recorder.files.rosbag2_metadata``): every channel
@@ -33,9 +34,13 @@ file names its meshes by ``package://klfd_description/...`` URIs
 Decisions (the paper records "time stamped coordinates and rotation
 quaternions of the end-effector", §5.2.2; the rest is ours):
 
-- Clock: ``log_time`` and header stamps are simulated time in nanoseconds
-  (the world's clock), not wall time; read with Rerun's
-  ``timeline_type="duration_ns"`` or as plain numbers.
+- Clock: ``log_time``, ``publish_time``, header stamps and ``/clock`` are
+  the wall-clock time at which the session's simulated clock was 0 plus the
+  simulated time, in nanoseconds since 1970 (UTC): ``clock_offset_ns`` +
+  simulated ns. Tools then show the session's real date; the simulated time
+  runs at the world's pace (faster than the wall clock in fast sessions). The
+  offset is in the facts record (``clock_offset_ns``); readers subtract it
+  (``recorder.files.session_reader``), files without it have offset 0.
 - Rates: the learning data (joint states, poses, wrench, hand target) is
   recorded every physics step; ``/tf``, ``/beans`` and ``/block_position``
   are context for viewers and change slowly, so they are written every
@@ -64,7 +69,9 @@ import numpy as np
 
 from recorder.files import cdr, rosbag2_metadata
 from recorder.files.mcap_batch import McapFile, RecordGroup
-from recorder.files.record_names import END_METADATA, FACTS_METADATA, URDF_ATTACHMENT  # noqa: F401 - re-exported
+from recorder.files.record_names import (  # noqa: F401 - re-exported
+    CLOCK_OFFSET_FACT, END_METADATA, FACTS_METADATA, URDF_ATTACHMENT,
+)
 from recorder.files.ros2_messages import (
     BLOCK_FRAME, BLOCK_TOPICS, DEFINITIONS, LATCHED_TOPICS, OBJECT_FRAME, TOPICS,
 )
@@ -101,7 +108,7 @@ class RecordingConfig:
 
 
 def seconds_to_ns(t: float) -> int:
-    """Simulated seconds to integer nanoseconds (rounded), the files' clock."""
+    """Simulated seconds to integer nanoseconds (rounded)."""
     return int(round(t * 1e9))
 
 
@@ -136,16 +143,20 @@ class DemoWriter:
         Put the block on ``/tf`` under this frame name (True:
         ``ros2_messages.BLOCK_FRAME``), from every context state's
         ``block_position`` and ``block_orientation`` (place skill).
+    clock_offset_ns : int
+        Wall-clock nanoseconds since 1970 at simulated time 0, added to every
+        time on file (module docstring); stored in the facts record.
     """
 
     def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None,
-                 block_frame=None):
+                 block_frame=None, clock_offset_ns: int = 0):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.config = config or RecordingConfig()
         if self.path.exists():
             raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
         self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
+        self.clock_offset_ns = int(clock_offset_ns)
         self._stream = open(self.part, "xb")
         self._file = McapFile(self._stream, profile="ros2", library=LIBRARY, compression=self.config.compression)
         self.block_frame = BLOCK_FRAME if block_frame is True else block_frame
@@ -172,13 +183,15 @@ class DemoWriter:
             self.tf_frames.append((self.block_frame, self._kinematics.world_frame))
         self._context_group = RecordGroup([
             (ch["/tf"], cdr.tf_message_layout(self.tf_frames)),
-            (ch["/beans"], cdr.bean_counts_layout(base_frame))])
+            (ch["/beans"], cdr.bean_counts_layout(base_frame)),
+            (ch["/clock"], cdr.clock_layout())])
         self._block_group = (RecordGroup([(ch["/block_position"], cdr.point_stamped_layout(base_frame))])
                              if self.block_frame else None)
         self._reset_buffers()
 
-        start_ns = seconds_to_ns(start_time)
-        self._file.add_metadata(FACTS_METADATA, {str(k): str(v) for k, v in facts.items()})
+        start_ns = self._ns(start_time)
+        self._file.add_metadata(FACTS_METADATA, {**{str(k): str(v) for k, v in facts.items()},
+                                                 CLOCK_OFFSET_FACT: str(self.clock_offset_ns)})
         self._file.add_attachment(time.time_ns(), start_ns, URDF_ATTACHMENT, "application/xml", urdf_text.encode())
         self._add("/robot_description", start_ns, cdr.encode_string(urdf_text))
         position, quaternion = object_pose
@@ -188,6 +201,10 @@ class DemoWriter:
         self._last_flush = start_time
         self._next_context = start_time
         self.flush()
+
+    def _ns(self, t: float) -> int:
+        """The file's time (ns) of simulated time ``t`` (s)."""
+        return seconds_to_ns(t) + self.clock_offset_ns
 
     def _add(self, topic: str, t_ns: int, data: bytes) -> None:
         self._file.add_message(self._channels[topic], t_ns, data, self.message_counts[topic])
@@ -222,7 +239,7 @@ class DemoWriter:
                     segment_count: int, sample_index: int, detail: str = "") -> None:
         """Record one teaching event and flush, so no event is lost in a crash."""
         self._encode_buffered()
-        t_ns = seconds_to_ns(t)
+        t_ns = self._ns(t)
         self._add("/events", t_ns, cdr.encode_demo_event(t_ns, event, demo_type, demo_index, keyframe_count,
                                                           segment_count, sample_index, detail))
         self.flush(t)
@@ -253,7 +270,7 @@ class DemoWriter:
         with_hand = hand is not None
         group = self._groups[with_hand]
         topics = self._step_topics + (["/hand_target"] if with_hand else [])
-        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64) + self.clock_offset_ns
         n = len(times)
         matrix = np.concatenate(packed).reshape(n, PACKED_SIZE)
         values = {
@@ -273,7 +290,7 @@ class DemoWriter:
 
     def _encode_contexts(self, times: list, q: list, beans: list, block: list) -> None:
         n = len(times)
-        t_ns = np.round(np.array(times) * 1e9).astype(np.int64)
+        t_ns = np.round(np.array(times) * 1e9).astype(np.int64) + self.clock_offset_ns
         transforms = self._kinematics.transforms(np.concatenate(q).reshape(n, -1))
         values = {(0, f"transform{i}"): transforms[:, i] for i in range(transforms.shape[1])}
         if self.block_frame:
@@ -284,10 +301,11 @@ class DemoWriter:
         counts = np.array(beans, dtype=float)
         values[(1, "counts")] = counts[:, :2]
         values[(1, "grams")] = counts[:, 2:]
-        rows = self._context_group.encode(t_ns, [self.message_counts["/tf"], self.message_counts["/beans"]], values)
+        counters = [self.message_counts[topic] for topic in ("/tf", "/beans", "/clock")]
+        rows = self._context_group.encode(t_ns, counters, values)
         self._file.add_rows(self._context_group, rows)
-        self.message_counts["/tf"] += n
-        self.message_counts["/beans"] += n
+        for topic in ("/tf", "/beans", "/clock"):
+            self.message_counts[topic] += n
         with_block = [k for k, (position, _) in enumerate(block) if position is not None]
         if with_block and self._block_group is not None:
             points = np.array([block[k][0] for k in with_block], dtype=float)

@@ -92,6 +92,7 @@ DEFINITIONS: dict[str, str] = {
         "geometry_msgs/Quaternion",
     ),
     "std_msgs/msg/String": "string data\n",
+    "rosgraph_msgs/msg/Clock": _definition("builtin_interfaces/Time clock\n", "builtin_interfaces/Time"),
     "klfd_msgs/msg/DemoEvent": _definition(
         message_definition("klfd_msgs/msg/DemoEvent"),
         "std_msgs/Header",
@@ -116,6 +117,7 @@ TOPICS: dict[str, str] = {
     "/events": "klfd_msgs/msg/DemoEvent",
     "/beans": "klfd_msgs/msg/BeanCounts",
     "/block_position": "geometry_msgs/msg/PointStamped",
+    "/clock": "rosgraph_msgs/msg/Clock",
 }
 
 LATCHED_TOPICS = frozenset({"/tf_static", "/robot_description"})

@@ -25,7 +25,10 @@ reader builds each demonstration from ``/tool_pose/object`` and ``/events``
 (what learning needs, read at once); the other channels are decoded together,
 from the bytes already read, the first time one of their attributes is used. The sample clock is the log
 time of ``/tool_pose/object``, which the writer records in the same row as
-``/joint_states`` for every recorded physics step.
+``/joint_states`` for every recorded physics step, less the file's clock
+offset (facts ``clock_offset_ns``, wall-clock ns at simulated time 0; 0 in
+files written before it): times, ``start_time`` and event ``time_ns`` are
+simulated, as learning has always read them.
 
 Which demonstrations: status ``complete`` always; ``interrupted`` or
 ``recovered`` ones only if the manifest marks them ``usable`` (or with
@@ -46,7 +49,7 @@ from klfd.demonstration import Demonstration
 from recorder.files.cdr_reader import bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
-from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
+from recorder.files.record_names import CLOCK_OFFSET_FACT, END_METADATA, FACTS_METADATA, RECOVERY_METADATA
 
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
@@ -86,6 +89,7 @@ class RecordedDemonstration:
         self.times, self.tool_pose_object = times, tool_pose_object
         self.keyframe_samples, self.segments, self.events = keyframe_samples, segments, events
         self.metadata, self.start_time = metadata, start_time
+        self.clock_offset_ns = clock_offset_ns(metadata.get(FACTS_METADATA, {}))
         self.attachments: dict[str, bytes] = dict(attachments or {})
         self._raw = raw  # () -> ({topic: ChannelMessages} of _RAW_TOPICS, sample log times (n,) ns)
         self._decoded: dict[str, np.ndarray] | None = None
@@ -104,7 +108,7 @@ class RecordedDemonstration:
 
     def _channel(self, name: str) -> np.ndarray:
         if self._decoded is None:
-            self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+            self._decoded = _decode_raw(self.path, *self._raw(), self.start_time, self.clock_offset_ns)
         return self._decoded[name]
 
     tool_pose_base = property(lambda self: self._channel("tool_pose_base"))
@@ -161,7 +165,7 @@ def _check_finite_joint_states(path: Path, contents: McapContents) -> None:
 
 
 def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
-                start_time: float) -> dict[str, np.ndarray]:
+                start_time: float, clock_offset_ns: int = 0) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
     joints = channels.get("/joint_states")
     out = {"tool_pose_base": _aligned(channels.get("/tool_pose/base"), t_ns, stamped_offset, 7),
@@ -180,7 +184,7 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
         counts_at, grams_at = bean_counts_offsets(_fixed(beans).first())
         counts = beans.column(counts_at, "<u4", 2).astype(np.int64)
         grams = beans.float64(grams_at, 2)
-        out.update(bean_times=(beans.log_time - int(round(start_time * 1e9))) * 1e-9,
+        out.update(bean_times=(beans.log_time - clock_offset_ns - int(round(start_time * 1e9))) * 1e-9,
                    beans_in_spoon=counts[:, 0], beans_in_cup=counts[:, 1],
                    grams_in_spoon=grams[:, 0], grams_in_cup=grams[:, 1])
     else:
@@ -200,7 +204,9 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     poses = contents.channels.get("/tool_pose/object")
     if poses is None or not len(poses):
         raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
-    t_ns = poses.log_time
+    offset = clock_offset_ns(facts, path)
+    file_t_ns = poses.log_time  # the file's clock; simulated ns below
+    t_ns = file_t_ns - offset
     try:
         pose_object = _fixed(poses).float64(stamped_offset(poses.first()), 7)
     except (ValueError, struct.error) as error:
@@ -211,7 +217,8 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
     if not np.isfinite(pose_object).all():
         raise DemoFileError(f"{path}: non-finite tool poses on /tool_pose/object; not a usable demonstration")
     events = []
-    for t, payload in _payloads(contents.channels.get("/events")):
+    for file_t, payload in _payloads(contents.channels.get("/events")):
+        t = file_t - offset
         try:
             m = decode_demo_event(payload)
         except (ValueError, struct.error, UnicodeDecodeError) as error:
@@ -239,8 +246,19 @@ def read_demo_file(path, index: int | None = None, status: str | None = None, us
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
-        raw=lambda: (contents.gather(_RAW_TOPICS), t_ns), attachments=contents.attachments,
+        raw=lambda: (contents.gather(_RAW_TOPICS), file_t_ns), attachments=contents.attachments,
     )
+
+
+def clock_offset_ns(facts: dict, path=None) -> int:
+    """Wall-clock ns at simulated time 0 of a file's facts record (0 for
+    files written before it was recorded; ``recorder.files.mcap_writer``)."""
+    raw = facts.get(CLOCK_OFFSET_FACT, "0")
+    try:
+        return int(raw)
+    except ValueError:
+        raise DemoFileError(f"{path or 'facts record'}: {CLOCK_OFFSET_FACT}: expected integer nanoseconds, "
+                            f"got {raw!r}") from None
 
 
 def _payloads(messages: ChannelMessages | None):
