@@ -115,10 +115,11 @@ class RobotModel:
         quaternion = matrices_to_quaternions(rotation)
         return translation, quaternion
 
-    def log_joint_positions(self, rec: rr.RecordingStream, index: rr.TimeColumn, q: np.ndarray) -> None:
+    def log_joint_positions(self, rec: rr.RecordingStream, index, q: np.ndarray) -> None:
         """Send joint values ``q`` (n, n_joints), radians (metres for
         prismatic joints), as transform columns on the time column ``index``
-        (n rows; n × n_joints rows are sent on :data:`JOINT_TRANSFORMS`).
+        (or a list of time columns of one length; n rows; n × n_joints rows
+        are sent on :data:`JOINT_TRANSFORMS`).
 
         Only over time: Rerun refuses a second *static* transform for a link
         frame the URDF loader already defined statically (its zero pose), so a
@@ -131,8 +132,8 @@ class RobotModel:
             raise ValueError(f"joint positions: expected {len(self.joints)} columns ({self.joint_names}), got shape {q.shape}")
         n, J = q.shape
         translation, quaternion = self.joint_transforms(q)
-        repeated = _repeat_time_column(index, J)
-        rec.send_columns(JOINT_TRANSFORMS, indexes=[repeated], columns=rr.Transform3D.columns(
+        indexes = [_repeat_time_column(column, J) for column in (index if isinstance(index, (list, tuple)) else [index])]
+        rec.send_columns(JOINT_TRANSFORMS, indexes=indexes, columns=rr.Transform3D.columns(
             translation=translation.reshape(-1, 3), quaternion=quaternion.reshape(-1, 4),
             child_frame=self._children * n, parent_frame=self._parents * n))
 

@@ -14,7 +14,11 @@ is a few list appends.
 ``sim_time`` is the session's simulated clock: the world's clock restarts at
 0 when the daemon resets the world (a new goal location), so each restart
 continues :data:`RESET_GAP` seconds after the last step seen, and the object
-frame is logged again from there.
+frame is logged again from there. Everything on ``sim_time`` is also on
+``wall_time``, a timestamp timeline: the wall-clock time at which the
+session clock was 0 (``clock_offset_ns``, the daemon's, as in the
+demonstration files) plus ``sim_time``, so the viewer shows the session's
+date.
 
 Entities (all in the robot base frame, metres, newtons):
 
@@ -51,6 +55,7 @@ same layout as ``teach.rrd`` opened with ``teach.rbl``.
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from urllib.parse import urlparse
 
@@ -59,6 +64,7 @@ import rerun as rr
 
 from klfd.errors import UserError
 from recorder.daemon.loopback import loopback_address
+from recorder.files.mcap_writer import CLOCK_RESET_GAP
 from viewer_blueprints.recording_files import finish, new_recording, partial_path
 from viewer_blueprints.robot_model import RobotModel
 from viewer_blueprints.teaching_view import teaching_blueprint
@@ -68,8 +74,8 @@ FORCE_ARROW_SCALE = 0.005
 #: Length of the tool / hand / object frame axes (metres).
 AXIS_LENGTH = 0.08
 #: Seconds of session clock between the last step before a world reset and
-#: the first one after it.
-RESET_GAP = 0.5
+#: the first one after it (the demonstration files' clock moves on as much).
+RESET_GAP = CLOCK_RESET_GAP
 
 _STATE_OF_EVENT = {
     "start": "recording",
@@ -125,11 +131,14 @@ class TeachingRecording:
     viewer_url : str, optional
         Also stream live to a viewer at this loopback URL.
     recording_id : str, optional
+    clock_offset_ns : int, optional
+        Wall-clock ns since 1970 at session time 0 (``wall_time``); default now.
     """
 
     def __init__(self, path, urdf_path=None, joint_names=None, object_frame=None, bean_source=None,
                  object_frame_source=None, rate_hz: float = 60.0, bean_period: float = 0.1,
-                 flush_period: float = 0.5, viewer_url: str | None = None, recording_id: str | None = None) -> None:
+                 flush_period: float = 0.5, viewer_url: str | None = None, recording_id: str | None = None,
+                 clock_offset_ns: int | None = None) -> None:
         self.path = Path(path)
         if self.path.exists():
             raise UserError(f"{self.path}: exists already; a teaching recording is never overwritten")
@@ -140,6 +149,7 @@ class TeachingRecording:
         self.bean_period = float(bean_period)
         self.flush_period = float(flush_period)
         self._temporary = partial_path(self.path)
+        self.clock_offset_ns = time.time_ns() if clock_offset_ns is None else int(clock_offset_ns)
         self.rec = new_recording("teach", recording_id)
         sinks = [rr.FileSink(str(self._temporary))]
         if viewer_url is not None:
@@ -189,7 +199,7 @@ class TeachingRecording:
         else:
             self.rec.send_columns(
                 "/world/object_frame",
-                indexes=[rr.TimeColumn("sim_time", duration=[float(t)])],
+                indexes=self.indexes([float(t)]),
                 columns=rr.Transform3D.columns(translation=[position], quaternion=[quaternion]),
             )
 
@@ -291,7 +301,7 @@ class TeachingRecording:
         self.flush()
         if name == "start":
             self._next_kept = float(t) + self._min_step
-        index = [rr.TimeColumn("sim_time", duration=[float(t)])]
+        index = self.indexes([float(t)])
         parts = [name]
         if demo_index is not None:
             parts.append(f"demo {demo_index}")
@@ -309,35 +319,41 @@ class TeachingRecording:
         self.rows_sent["events"] += 1
 
     # -- sending --------------------------------------------------------
+    def indexes(self, t) -> list[rr.TimeColumn]:
+        """The time columns of session times ``t`` (n,) s: ``sim_time`` and ``wall_time``."""
+        t = np.asarray(t, dtype=float)
+        wall = (np.round(t * 1e9).astype(np.int64) + self.clock_offset_ns).astype("datetime64[ns]")
+        return [rr.TimeColumn("sim_time", duration=t), rr.TimeColumn("wall_time", timestamp=wall)]
+
     def flush(self) -> None:
         """Send every buffered step as columns."""
         rec = self.rec
         if self._t:
             t = np.asarray(self._t)
-            index = rr.TimeColumn("sim_time", duration=t)
+            index = self.indexes(t)
             tool = np.asarray(self._tool)
             wrench = np.asarray(self._wrench)
             grams = np.asarray(self._grams)
             if self.robot is not None:
                 self.robot.log_joint_positions(rec, index, np.asarray(self._q))
-            rec.send_columns("/world/tool", indexes=[index],
+            rec.send_columns("/world/tool", indexes=index,
                              columns=rr.Transform3D.columns(translation=tool[:, :3], quaternion=tool[:, 3:7]))
-            rec.send_columns("/world/hand_force", indexes=[index],
+            rec.send_columns("/world/hand_force", indexes=index,
                              columns=rr.Arrows3D.columns(origins=tool[:, :3], vectors=FORCE_ARROW_SCALE * wrench[:, :3]))
-            rec.send_columns("/plots/hand_force", indexes=[index], columns=rr.Scalars.columns(scalars=wrench[:, :3]))
-            rec.send_columns("/plots/beans", indexes=[index], columns=rr.Scalars.columns(scalars=grams))
-            rec.send_columns("/plots/joints/q", indexes=[index], columns=rr.Scalars.columns(scalars=np.asarray(self._q)))
+            rec.send_columns("/plots/hand_force", indexes=index, columns=rr.Scalars.columns(scalars=wrench[:, :3]))
+            rec.send_columns("/plots/beans", indexes=index, columns=rr.Scalars.columns(scalars=grams))
+            rec.send_columns("/plots/joints/q", indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(self._q)))
             self.rows_sent["steps"] += len(self._t)
         if self._hand_t:
             hand = np.asarray(self._hand)
-            rec.send_columns("/world/hand", indexes=[rr.TimeColumn("sim_time", duration=self._hand_t)],
+            rec.send_columns("/world/hand", indexes=self.indexes(self._hand_t),
                              columns=rr.Transform3D.columns(translation=hand[:, :3], quaternion=hand[:, 3:7]))
         if self._block_t:
-            rec.send_columns("/world/block", indexes=[rr.TimeColumn("sim_time", duration=self._block_t)],
+            rec.send_columns("/world/block", indexes=self.indexes(self._block_t),
                              columns=rr.Points3D.columns(positions=np.asarray(self._block)))
         if self._bean_t:
             lengths = [len(b) for b in self._beans]
-            rec.send_columns("/world/beans", indexes=[rr.TimeColumn("sim_time", duration=self._bean_t)],
+            rec.send_columns("/world/beans", indexes=self.indexes(self._bean_t),
                              columns=rr.Points3D.columns(positions=np.concatenate(self._beans)).partition(lengths))
             self.rows_sent["beans"] += len(self._bean_t)
         self._reset_buffers()
@@ -373,7 +389,7 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
     recording = TeachingRecording(
         path, urdf_path=world.urdf_path, joint_names=list(world.joint_names),
         bean_source=lambda: daemon.world.bean_positions(), object_frame_source=lambda: daemon.world.object_frame,
-        viewer_url=viewer_url, **options,
+        viewer_url=viewer_url, clock_offset_ns=daemon.clock_offset_ns, **options,
     )
     save_blueprints(path, application_id("teach"), recording.blueprint, {})
     daemon.observers.append(recording)

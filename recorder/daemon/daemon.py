@@ -62,7 +62,7 @@ import numpy as np
 
 from recorder.world.hand_path import step_targets
 from recorder.files.manifest import SessionManifest
-from recorder.files.mcap_writer import DemoWriter, RecordingConfig, seconds_to_ns
+from recorder.files.mcap_writer import CLOCK_RESET_GAP, DemoWriter, RecordingConfig, seconds_to_ns
 from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
 from recorder.files.session_directory import check_same_session, lock_directory, recover_leftovers, refuse_links_out
 from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
@@ -433,8 +433,10 @@ class TeachingDaemon:
                 raise CommandRejected("reset: a hand stream is running")
             config = replace(self.world_config, goal_xy=tuple(goal_xy), seed=int(seed))
             world = self._build_world(config)
+            end_ns = self.clock_offset_ns + seconds_to_ns(self.world.time)
             self.world.close()
             self.world, self.world_config = world, config
+            self.clock_offset_ns = end_ns + seconds_to_ns(CLOCK_RESET_GAP) - seconds_to_ns(world.time)
             self._last_target = None
             return {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
 

@@ -40,7 +40,10 @@ quaternions of the end-effector", §5.2.2; the rest is ours):
   simulated ns. Tools then show the session's real date; the simulated time
   runs at the world's pace (faster than the wall clock in fast sessions). The
   offset is in the facts record (``clock_offset_ns``); readers subtract it
-  (``recorder.files.session_reader``), files without it have offset 0.
+  (``recorder.files.session_reader``), files without it have offset 0. When
+  the daemon resets the world (its clock restarts at 0) the offset moves so
+  the files' clock continues :data:`CLOCK_RESET_GAP` after the last step,
+  as ``teach.rrd``'s session clock does.
 - Rates: the learning data (joint states, poses, wrench, hand target) is
   recorded every physics step; ``/tf``, ``/beans`` and ``/block_position``
   are context for viewers and change slowly, so they are written every
@@ -105,6 +108,10 @@ class RecordingConfig:
             raise ValueError(f"RecordingConfig.context_period: expected seconds > 0, got {self.context_period}")
         if self.compression not in ("zstd", "lz4", "none"):
             raise ValueError(f"RecordingConfig.compression: expected zstd, lz4 or none, got {self.compression!r}")
+
+
+CLOCK_RESET_GAP = 0.5
+"""Seconds the session clock moves on past a world reset (module docstring)."""
 
 
 def seconds_to_ns(t: float) -> int:

@@ -233,7 +233,7 @@ def test_while_a_demonstration_records_the_recording_keeps_its_files_bean_steps(
     finally:
         daemon.close()
     beans = read_mcap(tmp_path / "s" / "demos" / "000.mcap", ["/beans"]).channels["/beans"]
-    file_t = beans.log_time / 1e9
+    file_t = (beans.log_time - daemon.clock_offset_ns) / 1e9  # the files' clock: wall-clock start + simulated time
     times, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
     kept = np.array([t for t in times if start + 1e-6 < t < file_t[-1] + 1e-6])
     np.testing.assert_allclose(kept, file_t[1:][file_t[1:] > start + 1e-6], atol=1e-6)

@@ -285,7 +285,7 @@ def test_beans_on_the_file_are_the_worlds_counts_at_their_steps(tmp_path):
     finally:
         server.close()
         daemon.close()
-    recorded = {t: (m.beans_in_spoon, m.beans_in_cup)
+    recorded = {t - daemon.clock_offset_ns: (m.beans_in_spoon, m.beans_in_cup)  # back to simulated ns
                 for topic, t, m in _read(tmp_path / "s" / "demos" / "000.mcap")[4] if topic == "/beans"}
     common = [t for t in recorded if t in expected]
     assert len(common) >= len(recorded) - 2 and len(common) > 60
