@@ -313,3 +313,21 @@ def test_streams_live_to_a_viewer_on_loopback(tmp_path):
         assert recording.path.is_file()  # the file is written as well
     finally:
         stop_group(viewer)
+
+
+def test_every_step_is_also_on_the_wall_clock_of_the_demonstration_files(session):
+    """``wall_time`` (nanoseconds since 1970) is the files' clock: the
+    daemon's offset plus the session clock; the MCAP's /tool_pose/object
+    stamps are among its values."""
+    from recorder.files.mcap_bulk_reader import read_mcap
+
+    directory, recording, _, _ = session
+    sim, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
+    wall, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "wall_time")
+    assert len(wall) == len(sim) > 0
+    assert np.abs(wall - (np.round(sim * 1e9).astype(np.int64) + recording.clock_offset_ns)).max() <= 1  # sim read back as float s
+    assert abs(wall[0] - time.time_ns()) < 3600 * 1e9  # today, not 1970
+    file_ns = read_mcap(directory / "demos" / "000.mcap", ["/tool_pose/object"]).channels["/tool_pose/object"].log_time
+    missing = sorted(set(file_ns.tolist()) - set(wall.tolist()))
+    # every step (240 Hz) at the same instant, but the file's first sample (the state taken at "start")
+    assert len(file_ns) > 100 and missing == [int(file_ns[0])], missing
