@@ -37,7 +37,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from viewer_blueprints.goal_map_log import goal_map_views, log_goal_map
-from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprints
+from viewer_blueprints.recording_files import finish, new_recording, partial_path, save_blueprints, session_application_id
 from viewer_blueprints.robot_model import RobotModel
 
 GAP_S = 0.5
@@ -95,8 +95,8 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
         played back (their rows are in the map's table).
     """
     path = Path(path)
-    app = application_id("evaluate")
-    rec = new_recording("evaluate")
+    app = session_application_id("evaluate", path.parent)
+    rec = new_recording("evaluate", app_id=app)
     temporary = partial_path(path)
     robot = RobotModel(urdf_path, joint_names) if urdf_path else None
     map_methods = list(dict.fromkeys(goal_map["frame"]["method"])) if goal_map else []

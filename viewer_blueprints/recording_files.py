@@ -7,8 +7,12 @@ Layout next to a recording ``DIR/learn.rrd`` (same for teach and evaluate):
 - ``DIR/learn.<view>.rbl``: one blueprint per view (``klfd view --view
   <view>``), e.g. ``learn.alignment.rbl``.
 
-A blueprint only applies to recordings of the same application id, so every
-stage has a fixed id (:data:`APPLICATION_IDS`). Files are written under a
+A blueprint only applies to recordings of the same application id. Each
+stage has its id (:data:`APPLICATION_IDS`), followed, for a session's
+recordings, by the session's skill and name from its manifest
+(:func:`session_application_id`, e.g. ``klfd_learn-scoop-scoop-small``), so
+the viewer names a recording by what it holds rather than by its file path;
+its blueprints are saved with the same id. Files are written under a
 temporary name (``*.part``) and renamed when complete, so a reader never sees
 half a file under the final name. Recordings are written without the
 wall-clock ``log_time`` timeline (deterministic and smaller files).
@@ -17,6 +21,7 @@ wall-clock ``log_time`` timeline (deterministic and smaller files).
 from __future__ import annotations
 
 import os
+import re
 import uuid
 from pathlib import Path
 
@@ -34,18 +39,41 @@ APPLICATION_IDS = {
 }
 
 
-def application_id(stage: str) -> str:
-    """The application id of a stage ("teach", "learn", "evaluate", "letters")."""
+def application_id(stage: str, skill: str | None = None, session: str | None = None) -> str:
+    """The application id of a stage ("teach", "learn", "evaluate", "letters"),
+    with ``-<skill>`` and ``-<session>`` when given. Rerun 0.41 takes only
+    letters, digits, ``_`` and ``-`` as they are (it rewrites other ids and
+    appends a hash), so other characters of the parts become ``_``."""
     try:
-        return APPLICATION_IDS[stage]
+        base = APPLICATION_IDS[stage]
     except KeyError:
         raise ValueError(f"unknown recording stage {stage!r}; expected one of {sorted(APPLICATION_IDS)}") from None
+    return "-".join([base, *(re.sub(r"[^A-Za-z0-9_-]", "_", str(part)) for part in (skill, session) if part)])
 
 
-def new_recording(stage: str, recording_id: str | None = None) -> rr.RecordingStream:
+def session_application_id(stage: str, directory, skill: str | None = None) -> str:
+    """:func:`application_id` of ``stage`` for the session in ``directory``:
+    the skill (else ``skill``) and name of its ``manifest.json`` (the
+    directory's name when the manifest names none); the stage's own id when
+    there is no readable manifest."""
+    from klfd.errors import UserError
+    from recorder.files.manifest import SessionManifest
+
+    directory = Path(directory)
+    if not (directory / "manifest.json").is_file():
+        return application_id(stage)
+    try:
+        session = SessionManifest.load(directory).session
+    except UserError:
+        return application_id(stage)
+    return application_id(stage, session.get("skill") or skill, session.get("name") or directory.resolve().name)
+
+
+def new_recording(stage: str, recording_id: str | None = None, app_id: str | None = None) -> rr.RecordingStream:
     """A fresh recording stream for ``stage`` (not the global one), with the
-    wall-clock timelines off. ``recording_id`` defaults to a random UUID."""
-    rec = rr.RecordingStream(application_id(stage), recording_id=recording_id or str(uuid.uuid4()))
+    wall-clock timelines off. ``recording_id`` defaults to a random UUID;
+    ``app_id`` (e.g. :func:`session_application_id`) to the stage's id."""
+    rec = rr.RecordingStream(app_id or application_id(stage), recording_id=recording_id or str(uuid.uuid4()))
     rec.set_log_time_enabled(False)
     rec.set_log_tick_enabled(False)
     return rec

@@ -65,7 +65,7 @@ import rerun as rr
 from klfd.errors import UserError
 from recorder.daemon.loopback import loopback_address
 from recorder.files.mcap_writer import CLOCK_RESET_GAP
-from viewer_blueprints.recording_files import finish, new_recording, partial_path
+from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path
 from viewer_blueprints.robot_model import RobotModel
 from viewer_blueprints.teaching_view import teaching_blueprint
 
@@ -133,12 +133,14 @@ class TeachingRecording:
     recording_id : str, optional
     clock_offset_ns : int, optional
         Wall-clock ns since 1970 at session time 0 (``wall_time``); default now.
+    app_id : str, optional
+        Application id (default the teach stage's; the blueprint gets it too).
     """
 
     def __init__(self, path, urdf_path=None, joint_names=None, object_frame=None, bean_source=None,
                  object_frame_source=None, rate_hz: float = 60.0, bean_period: float = 0.1,
                  flush_period: float = 0.5, viewer_url: str | None = None, recording_id: str | None = None,
-                 clock_offset_ns: int | None = None) -> None:
+                 clock_offset_ns: int | None = None, app_id: str | None = None) -> None:
         self.path = Path(path)
         if self.path.exists():
             raise UserError(f"{self.path}: exists already; a teaching recording is never overwritten")
@@ -150,7 +152,8 @@ class TeachingRecording:
         self.flush_period = float(flush_period)
         self._temporary = partial_path(self.path)
         self.clock_offset_ns = time.time_ns() if clock_offset_ns is None else int(clock_offset_ns)
-        self.rec = new_recording("teach", recording_id)
+        self.rec = new_recording("teach", recording_id, app_id)
+        self.app_id = app_id or application_id("teach")
         sinks = [rr.FileSink(str(self._temporary))]
         if viewer_url is not None:
             sinks.append(rr.GrpcSink(check_loopback_url(viewer_url)))
@@ -381,7 +384,7 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
     ``rate_hz`` (in ``options``) defaults to the rate of the daemon's
     demonstration files' ``/tf`` and ``/beans`` samples
     (``RecordingConfig.context_period``), so both keep the same steps."""
-    from viewer_blueprints.recording_files import application_id, save_blueprints
+    from viewer_blueprints.recording_files import save_blueprints, session_application_id
 
     world = daemon.world
     path = free_path(daemon.out_dir, "teach") if path is None else Path(path)
@@ -389,9 +392,10 @@ def attach_teaching_recording(daemon, path=None, viewer_url: str | None = None, 
     recording = TeachingRecording(
         path, urdf_path=world.urdf_path, joint_names=list(world.joint_names),
         bean_source=lambda: daemon.world.bean_positions(), object_frame_source=lambda: daemon.world.object_frame,
-        viewer_url=viewer_url, clock_offset_ns=daemon.clock_offset_ns, **options,
+        viewer_url=viewer_url, clock_offset_ns=daemon.clock_offset_ns,
+        app_id=session_application_id("teach", daemon.out_dir, world.config.skill), **options,
     )
-    save_blueprints(path, application_id("teach"), recording.blueprint, {})
+    save_blueprints(path, recording.app_id, recording.blueprint, {})
     daemon.observers.append(recording)
     return recording
 

@@ -176,7 +176,7 @@ class LearningRecordingWriter:
         from viewer_blueprints.learning_layout import dimension_names
         from viewer_blueprints.learning_recording import RobotContext, log_robot
         from viewer_blueprints.learning_views import learning_blueprints
-        from viewer_blueprints.recording_files import new_recording, partial_path
+        from viewer_blueprints.recording_files import new_recording, partial_path, session_application_id
         from viewer_blueprints.robot_model import RobotModel
 
         self.start = start
@@ -192,7 +192,8 @@ class LearningRecordingWriter:
             robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
             compared = {"Clusters (paper)": PAPER_PREFIX} if start.compare_paper else None
             self.default, self.views = learning_blueprints("learn", dimension_names(7, 3), robot_name, compared=compared)
-            self.rec = new_recording("learn")
+            self.app_id = session_application_id("learn", start.directory)
+            self.rec = new_recording("learn", app_id=self.app_id)
             self.rec.save(str(self.temporary), default_blueprint=self.default)
             if robot is not None:
                 try:
@@ -223,7 +224,7 @@ class LearningRecordingWriter:
         """Log the learner's baseline and decisions, complete ``learn.rrd`` and
         write the blueprints; the files written."""
         from viewer_blueprints.learning_recording import log_baseline_and_decisions
-        from viewer_blueprints.recording_files import application_id, finish, save_blueprints
+        from viewer_blueprints.recording_files import finish, save_blueprints
 
         start = self.start
         notes = [f"learned from {', '.join(start.used)} (object frame, {start.cutoff_hz} Hz Gaussian filter)"
@@ -238,7 +239,7 @@ class LearningRecordingWriter:
             self.abandon()
             raise
         finish(self.rec, self.temporary, self.path)
-        return [self.path, *save_blueprints(self.path, application_id("learn"), self.default, self.views)]
+        return [self.path, *save_blueprints(self.path, self.app_id, self.default, self.views)]
 
     def abandon(self) -> None:
         """Close the recording and remove its unfinished file."""

@@ -27,6 +27,26 @@ def test_each_stage_has_its_own_application_id():
         application_id("lern")
 
 
+def test_a_sessions_recordings_are_named_by_its_skill_and_name(tmp_path):
+    import json
+
+    from viewer_blueprints.recording_files import session_application_id
+
+    assert application_id("learn", "scoop", "morning") == "klfd_learn-scoop-morning"
+    assert application_id("learn", "scoop", "run 2/b.c") == "klfd_learn-scoop-run_2_b_c"  # ids Rerun keeps as they are
+    assert session_application_id("learn", tmp_path) == "klfd_learn"  # no manifest
+    (tmp_path / "manifest.json").write_text(json.dumps({"format": "klfd.session_manifest", "version": 1, "demos": [],
+                                                        "session": {"name": "scoop-small", "skill": "scoop"}}))
+    assert session_application_id("teach", tmp_path) == "klfd_teach-scoop-scoop-small"
+    rec = new_recording("teach", app_id=session_application_id("teach", tmp_path))
+    rec.save(str(tmp_path / "teach.rrd"))
+    rec.flush()
+    rec.disconnect()
+    from rerun.chunk import RrdReader
+
+    assert [r.application_id for r in RrdReader(str(tmp_path / "teach.rrd")).recordings()] == ["klfd_teach-scoop-scoop-small"]
+
+
 def test_blueprint_names_beside_the_recording(tmp_path):
     rrd = tmp_path / "learn.rrd"
     assert blueprint_path(rrd) == tmp_path / "learn.rbl"

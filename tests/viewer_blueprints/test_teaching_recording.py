@@ -81,7 +81,7 @@ def test_teach_rrd_and_its_blueprint_are_written_beside_the_demos(session):
             "Demonstration state"} <= set(views)
     assert any(c.endswith("/collision_geometries/**") and c.startswith("- ") for c in views["Teaching scene"]["contents"])
     assert blueprint_timeline(directory / "teach.rbl") == "sim_time"
-    assert {v["application_id"] for v in views.values()} == {"klfd_teach"}
+    assert {v["application_id"] for v in views.values()} == {recording.app_id} == {"klfd_teach-scoop-session"}  # skill, directory
     result = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(recording.path)],
                             capture_output=True, text=True, env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
@@ -303,7 +303,7 @@ def test_streams_live_to_a_viewer_on_loopback(tmp_path):
             deadline = time.monotonic() + 20
             seen = []
             while time.monotonic() < deadline:
-                seen = [r for r in client.get_state().recordings if r.store_id.startswith("Recording:klfd_teach:")]
+                seen = [r for r in client.get_state().recordings if r.store_id.startswith(f"Recording:{recording.app_id}:")]
                 if seen and any(t.name == "sim_time" and t.end > 0 for t in seen[0].timelines):
                     break
                 time.sleep(0.2)

@@ -39,17 +39,12 @@ def learned(tmp_path_factory):
     return directory
 
 
-@pytest.fixture(scope="module")
-def empty_learn(tmp_path_factory):
-    return empty_recording(tmp_path_factory.mktemp("empty") / "learn.rrd", "learn")
-
-
 @pytest.mark.parametrize("view", [None, *VIEW_TIMELINES])
-def test_each_learning_blueprint_draws_its_data(learned, empty_learn, tmp_path, view):
+def test_each_learning_blueprint_draws_its_data(learned, tmp_path, view):
     rrd = learned / "learn.rrd"
     rbl = blueprint_path(rrd, view)
     screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_learn, rbl, tmp_path / "blank.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
     drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
     assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
 
@@ -62,7 +57,7 @@ def test_the_letters_blueprint_draws_in_seconds(tmp_path):
     result = run_experiment("synthetic", ExperimentConfig(letters=("G", "P"), n_demos=2, seed=4))
     rrd, rbl = write_letters_recording(tmp_path / "letters.rrd", result, {k: ground_truth(k).path for k in "GP"})
     seconds = screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_recording(tmp_path / "empty.rrd", "letters"), rbl, tmp_path / "blank.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
     drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
     assert drawn > DRAWN, f"letters.rbl: {drawn:.4f} of the views' area drawn"
     assert seconds < 60, f"letters.rrd with letters.rbl took {seconds:.0f} s to draw"

@@ -39,11 +39,12 @@ def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 18
     return time.monotonic() - clock
 
 
-def empty_recording(path: Path, stage: str) -> Path:
-    """A recording of ``stage``'s application with nothing in it."""
+def empty_recording(path: Path, blueprint: Path) -> Path:
+    """A recording with nothing in it, of the application ``blueprint`` applies to."""
     from viewer_blueprints.recording_files import new_recording
+    from viewer_blueprints.rrd_contents import blueprint_views
 
-    rec = new_recording(stage)
+    rec = new_recording("learn", app_id=blueprint_views(blueprint)[0]["application_id"])
     rec.save(str(path))
     rec.flush()
     rec.disconnect()
