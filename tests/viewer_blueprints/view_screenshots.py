@@ -22,21 +22,29 @@ def has_mesa() -> bool:
     return subprocess.run(["dpkg", "-s", "mesa-vulkan-drivers"], capture_output=True).returncode == 0
 
 
-def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 180.0) -> float:
+def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 120.0, attempts: int = 2) -> float:
     """Screenshot of ``rrd`` with ``blueprint`` as ``klfd view`` streams them;
     returns the seconds until the viewer wrote it. The viewer's process
-    group is stopped whole on a time-out."""
-    command = vp.viewer_command(rrd, blueprint, web=False, web_port=0, grpc_port=vp.free_port())
-    assert command[-1] == vp.STANDARD_INPUT
-    command[-1:-1] = ["--headless", "--window-size", f"{WINDOW[0]}x{WINDOW[1]}", "--screenshot-to", str(out)]
-    clock = time.monotonic()
-    viewer = vp.start_viewer(command, quiet=True, stream=vp.streamed_files(rrd, blueprint))
-    try:
-        code = viewer.wait(timeout=timeout)
-    finally:
-        vp.stop_group(viewer)
-    assert code == 0 and out.is_file(), f"headless viewer exit code {code}, no {out.name}"
-    return time.monotonic() - clock
+    group is stopped whole on a time-out. On the loaded test machine the
+    headless viewer now and then never took its screenshot (3 of 7 runs
+    under a load average of 20, none of 12 under less); it is then started
+    once more."""
+    for attempt in range(attempts):
+        command = vp.viewer_command(rrd, blueprint, web=False, web_port=0, grpc_port=vp.free_port())
+        assert command[-1] == vp.STANDARD_INPUT
+        command[-1:-1] = ["--headless", "--window-size", f"{WINDOW[0]}x{WINDOW[1]}", "--screenshot-to", str(out)]
+        clock = time.monotonic()
+        viewer = vp.start_viewer(command, quiet=True, stream=vp.streamed_files(rrd, blueprint))
+        try:
+            code = viewer.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            if attempt + 1 == attempts:
+                raise
+            continue
+        finally:
+            vp.stop_group(viewer)
+        assert code == 0 and out.is_file(), f"headless viewer exit code {code}, no {out.name}"
+        return time.monotonic() - clock
 
 
 def empty_recording(path: Path, blueprint: Path) -> Path:
