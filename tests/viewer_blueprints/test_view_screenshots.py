@@ -1,4 +1,4 @@
-"""Every blueprint ``klfd view`` offers for learn.rrd and letters.rrd draws
+"""Every blueprint ``klfd view`` offers for learn.rrd, letters.rrd and teach.rrd draws
 its data in a headless Rerun viewer when sent as ``klfd view`` sends it
 (tests/viewer_blueprints/view_screenshots.py): each screenshot differs
 clearly from the same blueprint over an empty recording. Opened by name,
@@ -61,3 +61,26 @@ def test_the_letters_blueprint_draws_in_seconds(tmp_path):
     drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
     assert drawn > DRAWN, f"letters.rbl: {drawn:.4f} of the views' area drawn"
     assert seconds < 60, f"letters.rrd with letters.rbl took {seconds:.0f} s to draw"
+
+
+def test_the_teaching_blueprint_draws_the_arm(tmp_path):
+    from recorder.daemon.daemon import TeachingDaemon
+    from recorder.daemon.protocol import Request
+    from recorder.world.world import WorldConfig
+    from viewer_blueprints.teaching_recording import attach_teaching_recording
+
+    daemon = TeachingDaemon(tmp_path / "session", WorldConfig(skill="scoop", goal_xy=(0.74, -0.08), n_beans=12,
+                                                              settle_time=0.2), pace="fast")
+    recording = attach_teaching_recording(daemon)
+    try:
+        assert daemon.handle(Request("start", {"type": "trajectory"}))["ok"]
+        pose = daemon.world.state().tool_pose_base.tolist()
+        assert daemon.handle(Request("hand", {"waypoints": [[0.3, pose[0], pose[1], pose[2] + 0.03, *pose[3:]]]}))["ok"]
+        assert daemon.handle(Request("end"))["ok"]
+    finally:
+        daemon.close()
+    rrd, rbl = recording.path, blueprint_path(recording.path)
+    screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"teach.rbl: {drawn:.4f} of the views' area drawn"

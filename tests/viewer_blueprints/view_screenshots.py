@@ -22,13 +22,13 @@ def has_mesa() -> bool:
     return subprocess.run(["dpkg", "-s", "mesa-vulkan-drivers"], capture_output=True).returncode == 0
 
 
-def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 120.0, attempts: int = 2) -> float:
+def screenshot(rrd: Path, blueprint: Path | None, out: Path, timeout: float = 300.0, attempts: int = 2) -> float:
     """Screenshot of ``rrd`` with ``blueprint`` as ``klfd view`` streams them;
     returns the seconds until the viewer wrote it. The viewer's process
     group is stopped whole on a time-out. On the loaded test machine the
-    headless viewer now and then never took its screenshot (3 of 7 runs
-    under a load average of 20, none of 12 under less); it is then started
-    once more."""
+    headless viewer now and then took no screenshot within minutes (4 of
+    14 runs under a load average of 17-20, none of 12 under less; the same
+    views otherwise take 5-15 s); it is then started once more."""
     for attempt in range(attempts):
         command = vp.viewer_command(rrd, blueprint, web=False, web_port=0, grpc_port=vp.free_port())
         assert command[-1] == vp.STANDARD_INPUT
