@@ -62,7 +62,7 @@ import numpy as np
 
 from recorder.world.hand_path import step_targets
 from recorder.files.manifest import SessionManifest
-from recorder.files.mcap_writer import DemoWriter, RecordingConfig, part_path
+from recorder.files.mcap_writer import CLOCK_RESET_GAP, DemoWriter, RecordingConfig, part_path, seconds_to_ns
 from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
 from recorder.files.session_directory import (
     check_same_session, lock_directory, recover_leftovers, refuse_links_out, unlock_directory,
@@ -130,6 +130,8 @@ class TeachingDaemon:
         self._last_target = None
         self._last_state = None
         self._versions = software_versions()
+        self.clock_offset_ns = time.time_ns() - seconds_to_ns(self.world.time)
+        """Wall-clock ns since 1970 at simulated time 0: the files' clock is this plus simulated time."""
         self.closed = False
 
     # ------------------------------------------------------------------ setup
@@ -309,7 +311,8 @@ class TeachingDaemon:
             try:
                 writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
                                     world.base_link_name, world.object_frame, world.time, self.recording,
-                                    block_frame=getattr(world, "block", None) is not None)
+                                    block_frame=getattr(world, "block", None) is not None,
+                                    clock_offset_ns=self.clock_offset_ns)
             except (OSError, ValueError) as error:
                 part.unlink(missing_ok=True)  # made by this writer (it opens only a new name)
                 raise CommandRejected(_start_failed(index, error)) from None
@@ -497,8 +500,10 @@ class TeachingDaemon:
                 raise CommandRejected("reset: a hand stream is running")
             config = replace(self.world_config, goal_xy=tuple(goal_xy), seed=int(seed))
             world = self._build_world(config)
+            end_ns = self.clock_offset_ns + seconds_to_ns(self.world.time)
             self.world.close()
             self.world, self.world_config = world, config
+            self.clock_offset_ns = end_ns + seconds_to_ns(CLOCK_RESET_GAP) - seconds_to_ns(world.time)
             self._last_target = None
             return {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.frames import rotation_matrix
 from recorder.daemon.protocol import WORKSPACE_HALF_WIDTH
 from recorder.files.bounded_json import loads_bounded
 from recorder.files.cdr_reader import joint_state_offsets
@@ -56,7 +57,8 @@ def fixed(messages: ChannelMessages) -> ChannelMessages:
 def check_finite_joint_states(path: Path, contents: McapContents, t_ns: np.ndarray) -> None:
     """A broken simulation (non-finite joint positions or velocities, or tool
     poses) is not a usable demonstration; the daemon ends such
-    demonstrations as failed, older files may hold them."""
+    demonstrations as failed, older files may hold them. ``t_ns``: (n,) int64
+    log times of ``/tool_pose/object`` on the file's clock (ns)."""
     joints = contents.gather(("/joint_states",)).get("/joint_states")
     if joints is None or not len(joints):
         return
@@ -73,6 +75,30 @@ def check_finite_joint_states(path: Path, contents: McapContents, t_ns: np.ndarr
     if broken.any():
         first = int(np.flatnonzero(broken)[0])
         raise DemoFileError(f"{path}: non-finite joint states from sample {first} on; not a usable demonstration")
+
+
+TOOL_FRAME_TOLERANCE = 1e-6
+"""m: how far ``/tool_pose/base`` may lie from the object frame applied to
+``/tool_pose/object`` (both come from one forward-kinematics pose; float64)."""
+
+
+def check_tool_frames(path: Path, tool_pose_base: np.ndarray, tool_pose_object: np.ndarray,
+                      object_frame: tuple[np.ndarray, np.ndarray] | None) -> None:
+    """The tool poses in the base frame (n, 7) and in the object frame (n, 7)
+    must be one pose: base position = object position + R(object) @ object-frame
+    position (m), for the object frame of the file's facts (position (3,),
+    x-y-z-w quaternion (4,)). Rows missing from ``/tool_pose/base`` (NaN) are
+    not compared; without an object frame nothing is."""
+    if object_frame is None or not len(tool_pose_base):
+        return
+    position, quaternion = object_frame
+    predicted = position + tool_pose_object[:, :3] @ rotation_matrix(quaternion).T
+    recorded = np.isfinite(tool_pose_base[:, 0])
+    gap = np.linalg.norm(tool_pose_base[recorded, :3] - predicted[recorded], axis=1)
+    if len(gap) and not gap.max() <= TOOL_FRAME_TOLERANCE:
+        sample = int(np.flatnonzero(recorded)[int(np.nanargmax(gap)) if np.isfinite(gap).all() else 0])
+        raise DemoFileError(f"{path}: /tool_pose/base is not /tool_pose/object in the facts' object frame "
+                            f"(sample {sample}: {float(np.nanmax(gap)) * 1000:.3g} mm apart)")
 
 
 def check_types(path: Path, contents: McapContents) -> None:

@@ -25,7 +25,10 @@ reader builds each demonstration from ``/tool_pose/object`` and ``/events``
 (what learning needs, read at once); the other channels are decoded together,
 from the bytes already read, the first time one of their attributes is used. The sample clock is the log
 time of ``/tool_pose/object``, which the writer records in the same row as
-``/joint_states`` for every recorded physics step.
+``/joint_states`` for every recorded physics step, less the file's clock
+offset (facts ``clock_offset_ns``, wall-clock ns at simulated time 0; 0 in
+files written before it): times, ``start_time`` and event ``time_ns`` are
+simulated, as learning has always read them.
 
 Which demonstrations: status ``complete`` always; ``interrupted`` or
 ``recovered`` ones only if the manifest marks them ``usable`` (or with
@@ -58,12 +61,12 @@ from recorder.files.bounded_json import loads_bounded
 from recorder.files.cdr_reader import CdrCursor, bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
 from recorder.files.demo_file_checks import (  # noqa: F401 - the errors and bounds are re-exported
     MAX_JOINT_ANGLE, MAX_JOINT_SPEED, MAX_TOOL_DISTANCE, QUATERNION_NORMS, REQUIRED_TOPICS, DemoFileError,
-    UnusableDemonstration, check_entry, check_file_facts, check_finite_joint_states, check_tool_poses, check_types,
-    fact_goal, fixed,
+    UnusableDemonstration, check_entry, check_file_facts, check_finite_joint_states, check_tool_frames,
+    check_tool_poses, check_types, fact_goal, fixed,
 )
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
-from recorder.files.record_names import END_METADATA, FACTS_METADATA, RECOVERY_METADATA
+from recorder.files.record_names import CLOCK_OFFSET_FACT, END_METADATA, FACTS_METADATA, RECOVERY_METADATA
 from recorder.files.ros2_messages import OBJECT_FRAME
 
 
@@ -116,6 +119,7 @@ class RecordedDemonstration:
         self.times, self.tool_pose_object = times, tool_pose_object
         self.keyframe_samples, self.segments, self.events = keyframe_samples, segments, events
         self.metadata, self.start_time = metadata, start_time
+        self.clock_offset_ns = clock_offset_ns(metadata.get(FACTS_METADATA, {}))
         self.attachments: dict[str, bytes] = dict(attachments or {})
         self._raw = raw  # () -> ({topic: ChannelMessages} of _RAW_TOPICS, sample log times (n,) ns)
         self._decoded: dict[str, np.ndarray] | None = None
@@ -135,7 +139,9 @@ class RecordedDemonstration:
     def _channel(self, name: str) -> np.ndarray:
         if self._decoded is None:
             try:
-                self._decoded = _decode_raw(self.path, *self._raw(), self.start_time)
+                decoded = _decode_raw(self.path, *self._raw(), self.start_time, self.clock_offset_ns)
+                check_tool_frames(self.path, decoded["tool_pose_base"], self.tool_pose_object, self.object_frame)
+                self._decoded = decoded
             except DemoFileError as error:
                 message = str(error)
                 raise DemoFileError(message if message.startswith(f"{self.path}: ") else
@@ -178,7 +184,7 @@ def _aligned(messages: ChannelMessages | None, t_ns: np.ndarray, offset_of, widt
 
 
 def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarray,
-                start_time: float) -> dict[str, np.ndarray]:
+                start_time: float, clock_offset_ns: int = 0) -> dict[str, np.ndarray]:
     """The raw channels of one file as arrays (``RecordedDemonstration``'s lazy attributes)."""
     joints = channels.get("/joint_states")
     for topic in _STEP_TOPICS:  # recorded in the same row as /tool_pose/object at every step
@@ -201,7 +207,7 @@ def _decode_raw(path: Path, channels: dict[str, ChannelMessages], t_ns: np.ndarr
         counts_at, grams_at = bean_counts_offsets(fixed(beans).first())
         counts = beans.column(counts_at, "<u4", 2).astype(np.int64)
         grams = beans.float64(grams_at, 2)
-        out.update(bean_times=(beans.log_time - int(round(start_time * 1e9))) * 1e-9,
+        out.update(bean_times=(beans.log_time - clock_offset_ns - int(round(start_time * 1e9))) * 1e-9,
                    beans_in_spoon=counts[:, 0], beans_in_cup=counts[:, 1],
                    grams_in_spoon=grams[:, 0], grams_in_cup=grams[:, 1])
     else:
@@ -240,7 +246,9 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
     poses = contents.channels.get("/tool_pose/object")
     if poses is None or not len(poses):
         raise DemoFileError(f"{path}: no tool poses recorded on /tool_pose/object")
-    t_ns = poses.log_time
+    offset = clock_offset_ns(facts, path)
+    file_t_ns = poses.log_time  # the file's clock; simulated ns below
+    t_ns = file_t_ns - offset
     try:
         frame = CdrCursor(poses.first()).header()[2]
         pose_object = fixed(poses).float64(stamped_offset(poses.first()), 7)
@@ -250,10 +258,11 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
         raise DemoFileError(f"{path}: /tool_pose/object is in frame {frame[:40]!r}, expected {OBJECT_FRAME!r}")
     if len(t_ns) > 1 and np.any(np.diff(t_ns) <= 0):
         raise DemoFileError(f"{path}: /tool_pose/object has repeated or unordered times")
-    check_finite_joint_states(path, contents, t_ns)
+    check_finite_joint_states(path, contents, file_t_ns)
     check_tool_poses(path, pose_object)
     events = []
-    for t, payload in _payloads(contents.channels.get("/events")):
+    for file_t, payload in _payloads(contents.channels.get("/events")):
+        t = file_t - offset
         try:
             m = decode_demo_event(payload)
         except (ValueError, struct.error, UnicodeDecodeError) as error:
@@ -292,8 +301,19 @@ def _read_demo_file(path: Path, index, status, usable, goal_xy, session, check_f
         demonstration=demonstration, times=times, tool_pose_object=pose_object,
         keyframe_samples=np.array(keyframes, dtype=np.int64), segments=segments,
         events=events, metadata=metadata, start_time=start_ns * 1e-9,
-        raw=lambda: (contents.gather(_RAW_TOPICS), t_ns), attachments=contents.attachments,
+        raw=lambda: (contents.gather(_RAW_TOPICS), file_t_ns), attachments=contents.attachments,
     )
+
+
+def clock_offset_ns(facts: dict, path=None) -> int:
+    """Wall-clock ns at simulated time 0 of a file's facts record (0 for
+    files written before it was recorded; ``recorder.files.mcap_writer``)."""
+    raw = facts.get(CLOCK_OFFSET_FACT, "0")
+    try:
+        return int(raw)
+    except ValueError:
+        raise DemoFileError(f"{path or 'facts record'}: {CLOCK_OFFSET_FACT}: expected integer nanoseconds, "
+                            f"got {raw!r}") from None
 
 
 def _payloads(messages: ChannelMessages | None):

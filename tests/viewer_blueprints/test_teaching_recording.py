@@ -81,7 +81,7 @@ def test_teach_rrd_and_its_blueprint_are_written_beside_the_demos(session):
             "Demonstration state"} <= set(views)
     assert any(c.endswith("/collision_geometries/**") and c.startswith("- ") for c in views["Teaching scene"]["contents"])
     assert blueprint_timeline(directory / "teach.rbl") == "sim_time"
-    assert {v["application_id"] for v in views.values()} == {"klfd_teach"}
+    assert {v["application_id"] for v in views.values()} == {recording.app_id} == {"klfd_teach-scoop-session"}  # skill, directory
     result = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(recording.path)],
                             capture_output=True, text=True, env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
@@ -233,7 +233,7 @@ def test_while_a_demonstration_records_the_recording_keeps_its_files_bean_steps(
     finally:
         daemon.close()
     beans = read_mcap(tmp_path / "s" / "demos" / "000.mcap", ["/beans"]).channels["/beans"]
-    file_t = beans.log_time / 1e9
+    file_t = (beans.log_time - daemon.clock_offset_ns) / 1e9  # the files' clock: wall-clock start + simulated time
     times, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
     kept = np.array([t for t in times if start + 1e-6 < t < file_t[-1] + 1e-6])
     np.testing.assert_allclose(kept, file_t[1:][file_t[1:] > start + 1e-6], atol=1e-6)
@@ -303,7 +303,7 @@ def test_streams_live_to_a_viewer_on_loopback(tmp_path):
             deadline = time.monotonic() + 20
             seen = []
             while time.monotonic() < deadline:
-                seen = [r for r in client.get_state().recordings if r.store_id.startswith("Recording:klfd_teach:")]
+                seen = [r for r in client.get_state().recordings if r.store_id.startswith(f"Recording:{recording.app_id}:")]
                 if seen and any(t.name == "sim_time" and t.end > 0 for t in seen[0].timelines):
                     break
                 time.sleep(0.2)
@@ -313,3 +313,21 @@ def test_streams_live_to_a_viewer_on_loopback(tmp_path):
         assert recording.path.is_file()  # the file is written as well
     finally:
         stop_group(viewer)
+
+
+def test_every_step_is_also_on_the_wall_clock_of_the_demonstration_files(session):
+    """``wall_time`` (nanoseconds since 1970) is the files' clock: the
+    daemon's offset plus the session clock; the MCAP's /tool_pose/object
+    stamps are among its values."""
+    from recorder.files.mcap_bulk_reader import read_mcap
+
+    directory, recording, _, _ = session
+    sim, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
+    wall, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "wall_time")
+    assert len(wall) == len(sim) > 0
+    assert np.abs(wall - (np.round(sim * 1e9).astype(np.int64) + recording.clock_offset_ns)).max() <= 1  # sim read back as float s
+    assert abs(wall[0] - time.time_ns()) < 3600 * 1e9  # today, not 1970
+    file_ns = read_mcap(directory / "demos" / "000.mcap", ["/tool_pose/object"]).channels["/tool_pose/object"].log_time
+    missing = sorted(set(file_ns.tolist()) - set(wall.tolist()))
+    # every step (240 Hz) at the same instant, but the file's first sample (the state taken at "start")
+    assert len(file_ns) > 100 and missing == [int(file_ns[0])], missing

@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import time
 import logging
 import math
 import random
@@ -174,7 +175,14 @@ def test_random_station_messages(plain_station, page, caplog):
                     {"cmd": "end"}):
         text = (json.dumps({"op": "command", "id": "setup", "request": request}) if request else
                 json.dumps({"op": "move", "id": "setup", "translation": [0.01, 0.01, 0]}))
-        assert page.reply(text)["ok"], text
+        moved_at = station.daemon.world.time
+        reply = page.reply(text)
+        assert reply["ok"], (text, reply)
+        if request is None:  # the next keyframe needs a recorded sample after the move: the simulation steps on its own
+            deadline = time.monotonic() + 10
+            while station.daemon.world.time < moved_at + 3 * station.daemon.world.config.time_step:
+                assert time.monotonic() < deadline, "the station's simulation did not step"
+                time.sleep(0.005)
     manifest = json.loads((station.out_dir / "manifest.json").read_text())
     earlier = manifest["demos"][-1]
     assert earlier["status"] == "complete"

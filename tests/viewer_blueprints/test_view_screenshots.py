@@ -1,0 +1,86 @@
+"""Every blueprint ``klfd view`` offers for learn.rrd, letters.rrd and teach.rrd draws
+its data in a headless Rerun viewer when sent as ``klfd view`` sends it
+(tests/viewer_blueprints/view_screenshots.py): each screenshot differs
+clearly from the same blueprint over an empty recording. Opened by name,
+Rerun 0.41 showed "Failed to load File: learn.alignment.rbl: Data source
+finished without loading a recording" instead."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from tests.viewer_blueprints.view_screenshots import drawn_fraction, empty_recording, has_mesa, screenshot
+from viewer_blueprints.learning_views import VIEW_TIMELINES
+from viewer_blueprints.recording_files import blueprint_path
+
+SESSIONS = Path(__file__).resolve().parents[2] / "sessions"
+#: Least fraction of the views' area a blueprint with data must change
+#: (the thin lines of the clusters view change about 2.5 %; an error page 0).
+DRAWN = 0.01
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no headless viewer")]
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    """A small scoop session (four demonstrations), learned with ``klfd learn``."""
+    from recorder.teacher.session_config import load_session
+    from recorder.teacher.teach_session import teach_session
+    from workstation.cli.main import main
+
+    directory = tmp_path_factory.mktemp("view") / "session"
+    config = dataclasses.replace(load_session(SESSIONS / "scoop.toml", small=True), demos_per_location=2, n_beans=20)
+    teach_session(config, directory, small=True, progress=False, live_recording=False)
+    assert main(["learn", str(directory)]) == 0
+    return directory
+
+
+@pytest.mark.parametrize("view", [None, *VIEW_TIMELINES])
+def test_each_learning_blueprint_draws_its_data(learned, tmp_path, view):
+    rrd = learned / "learn.rrd"
+    rbl = blueprint_path(rrd, view)
+    screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
+
+
+def test_the_letters_blueprint_draws_in_seconds(tmp_path):
+    from klfd.letters.skeleton import ground_truth
+    from viewer_blueprints.letters_log import write_letters_recording
+    from workstation.letters.experiment import ExperimentConfig, run_experiment
+
+    result = run_experiment("synthetic", ExperimentConfig(letters=("G", "P"), n_demos=2, seed=4))
+    rrd, rbl = write_letters_recording(tmp_path / "letters.rrd", result, {k: ground_truth(k).path for k in "GP"})
+    seconds = screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"letters.rbl: {drawn:.4f} of the views' area drawn"
+    assert seconds < 60, f"letters.rrd with letters.rbl took {seconds:.0f} s to draw"
+
+
+def test_the_teaching_blueprint_draws_the_arm(tmp_path):
+    from recorder.daemon.daemon import TeachingDaemon
+    from recorder.daemon.protocol import Request
+    from recorder.world.world import WorldConfig
+    from viewer_blueprints.teaching_recording import attach_teaching_recording
+
+    daemon = TeachingDaemon(tmp_path / "session", WorldConfig(skill="scoop", goal_xy=(0.74, -0.08), n_beans=12,
+                                                              settle_time=0.2), pace="fast")
+    recording = attach_teaching_recording(daemon)
+    try:
+        assert daemon.handle(Request("start", {"type": "trajectory"}))["ok"]
+        pose = daemon.world.state().tool_pose_base.tolist()
+        assert daemon.handle(Request("hand", {"waypoints": [[0.3, pose[0], pose[1], pose[2] + 0.03, *pose[3:]]]}))["ok"]
+        assert daemon.handle(Request("end"))["ok"]
+    finally:
+        daemon.close()
+    rrd, rbl = recording.path, blueprint_path(recording.path)
+    screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"teach.rbl: {drawn:.4f} of the views' area drawn"
