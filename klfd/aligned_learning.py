@@ -131,6 +131,53 @@ class DenseAlignment:
     motion: tuple
 
 
+class AlignmentInputs:
+    """What the dense alignment needs of each demonstration alone, kept
+    between calls so a session that grows one demonstration at a time
+    (live relearning) computes it for the new one only: the thinned sample
+    indices, the features, the segment owners, the thinned mode paths and
+    the DTW costs between pairs of them. The costs of a pair are those
+    :func:`klfd.dtw.pairwise_dtw_costs` gives over all demonstrations, so
+    the learned model is the same as without the cache.
+
+    Entries are keyed by the prepared demonstration object (held, so its
+    identity stays unique) and by the parameters they depend on
+    (``alignment_samples``, ``alignment_velocity_weight``, the weights)."""
+
+    def __init__(self) -> None:
+        self._demos: dict[int, tuple] = {}  # id -> (demo, key, indices, features, owner, mode path)
+        self._costs: dict[tuple, float] = {}  # (kind, id a, id b, key) -> cost
+
+    def of(self, demo: Demonstration, config, w: np.ndarray) -> tuple:
+        """(indices (n',), features (n', f), segment owners (n,), mode path (m, d)) of ``demo``."""
+        key = _input_key(config, w)
+        entry = self._demos.get(id(demo))
+        if entry is None or entry[0] is not demo or entry[1] != key:
+            indices = thinned_indices(demo, config.alignment_samples)
+            entry = (demo, key, indices, _features(demo, indices, w, config.alignment_velocity_weight),
+                     _segment_of_samples(demo), demo.x[thinned_indices(demo, MODE_SAMPLES)] * w)
+            self._demos[id(demo)] = entry
+        return entry[2:]
+
+    def pairwise(self, kind: str, prepared: list[Demonstration], sequences: list[np.ndarray], key) -> np.ndarray:
+        """DTW costs (N, N) between ``sequences`` (one per ``prepared``), as
+        :func:`klfd.dtw.pairwise_dtw_costs` gives them, reusing known pairs."""
+        count = len(sequences)
+        matrix = np.zeros((count, count))
+        for p in range(count):
+            for q in range(p + 1, count):
+                pair = (kind, id(prepared[p]), id(prepared[q]), key)
+                if pair not in self._costs:
+                    self._costs[pair] = float(pairwise_dtw_costs([sequences[p], sequences[q]])[0, 1])
+                matrix[p, q] = matrix[q, p] = self._costs[pair]
+        return matrix
+
+
+def _input_key(config, w: np.ndarray) -> tuple:
+    """The parameters a demonstration's own alignment inputs depend on."""
+    return int(config.alignment_samples), float(config.alignment_velocity_weight), tuple(np.asarray(w, float).tolist())
+
+
 def _segment_of_samples(demo: Demonstration) -> np.ndarray:
     """Per sample: the number of its trajectory segment (≥ 2 samples), −1 elsewhere."""
     from klfd.preprocessing import motion_segments
@@ -224,26 +271,30 @@ def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: n
                       pairwise_cost=pairwise, iterations=chosen.iterations)
 
 
-def _modes_of(prepared: list[Demonstration], w: np.ndarray, gap) -> tuple[np.ndarray, np.ndarray]:
+def _modes_of(prepared: list[Demonstration], paths: list[np.ndarray], gap, pairwise_of) -> tuple[np.ndarray, np.ndarray]:
     """Mode labels (N,) and the followed demonstrations (``klfd.modes``),
-    from DTW costs of weighted positions alone, thinned to
-    ``MODE_SAMPLES``: modes are different ways, not different speeds."""
+    from DTW costs of weighted positions alone (``paths``), thinned to
+    ``MODE_SAMPLES``: modes are different ways, not different speeds.
+    ``pairwise_of(paths)``: their DTW costs (N, N)."""
     if gap is None or len(prepared) <= 2:
         everyone = np.arange(len(prepared))
         return np.zeros(len(prepared), dtype=np.int64), everyone
-    paths = [demo.x[thinned_indices(demo, MODE_SAMPLES)] * w for demo in prepared]
-    pairwise = pairwise_dtw_costs(paths)
+    pairwise = pairwise_of(paths)
     modes = demonstration_modes(pairwise, gap)
     return modes, followed_mode(pairwise, modes, paths)
 
 
-def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> DenseAlignment:
+def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray, inputs: AlignmentInputs | None = None) -> DenseAlignment:
     """Steps 1-4 of the module docstring for prepared demonstrations
-    (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig."""
-    indices = [thinned_indices(demo, config.alignment_samples) for demo in prepared]
-    features = [_features(demo, i, w, config.alignment_velocity_weight) for demo, i in zip(prepared, indices)]
-    pairwise = pairwise_dtw_costs(features)
-    modes, followed = _modes_of(prepared, w, config.mode_gap)
+    (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig;
+    ``inputs`` keeps each demonstration's own part between calls
+    (:class:`AlignmentInputs`; the result is the same without it)."""
+    if inputs is None:
+        inputs = AlignmentInputs()
+    indices, features, owners, mode_paths = (list(part) for part in zip(*(inputs.of(demo, config, w) for demo in prepared)))
+    pairwise = inputs.pairwise("features", prepared, features, _input_key(config, w))
+    modes, followed = _modes_of(prepared, mode_paths, config.mode_gap,
+                                lambda paths: inputs.pairwise("modes", prepared, paths, _input_key(config, w)))
     barycenter = _barycenter_of(features, followed, pairwise, config.barycenter_iterations)
     length = len(barycenter.average)
     taken: set = set()
@@ -254,7 +305,6 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray) -> Den
         corresponding_times(path, demo.t[i], length, config.correspondence_smoothing, pinned)
         for demo, i, path, pinned in zip(prepared, indices, barycenter.paths, pins)
     ])
-    owners = [_segment_of_samples(demo) for demo in prepared]
     motion = [_motion_at(demo, owner, tau) for demo, owner, tau in zip(prepared, owners, times)]
     states, velocities, accelerations, moving = (np.stack(part) for part in zip(*motion))
     mean = np.mean(states[followed], axis=0)
@@ -344,9 +394,11 @@ class AlignedKeyframes:
     clusters: list
 
 
-def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray) -> AlignedKeyframes:
-    """Joint keyframes of prepared demonstrations (module docstring, steps 1-5)."""
-    dense = dense_alignment(prepared, config, w)
+def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray,
+                      inputs: AlignmentInputs | None = None) -> AlignedKeyframes:
+    """Joint keyframes of prepared demonstrations (module docstring, steps
+    1-5); ``inputs`` as for :func:`dense_alignment`."""
+    dense = dense_alignment(prepared, config, w, inputs)
     points = dense.keyframe_points
     sequences = [_keyframe_sequence(dense, i, demo, config.quaternion_start) for i, demo in enumerate(prepared)]
     traces = [_demo_trace(dense, sequence) for sequence in sequences]

@@ -295,7 +295,7 @@ def convert_demonstration(demo, config: LearningConfig):
 
 
 def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None, clock=time.perf_counter,
-                        timings: dict | None = None) -> LearningStages:
+                        timings: dict | None = None, alignment_inputs=None) -> LearningStages:
     """The part of :func:`learn_stages` after preprocessing: keyframes,
     alignment, clustering and statistics.
 
@@ -306,7 +306,10 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
     :func:`convert_demonstration`; only the paper's chain uses them, so a
     session that grows one demonstration at a time converts only the new one
     (live relearning). The aligned learner chooses keyframes jointly over all
-    demonstrations and ignores ``converted``."""
+    demonstrations and ignores ``converted``; ``alignment_inputs``
+    (``klfd.aligned_learning.AlignmentInputs``), if given, keeps each
+    demonstration's own part of the dense alignment between calls (the
+    same result, computed for a new demonstration only)."""
     from klfd.alignment import align_sequences
     from klfd.clustering.cluster_methods import cluster_with
 
@@ -320,7 +323,7 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
         from klfd.aligned_learning import aligned_keyframes
 
         started = clock()
-        joint = aligned_keyframes(prepared, config, w)
+        joint = aligned_keyframes(prepared, config, w, alignment_inputs)
         timings["alignment"] = clock() - started
         dense, sequences, traces, alignment, clusters = joint.dense, joint.sequences, joint.traces, joint.alignment, joint.clusters
     else:

@@ -74,17 +74,22 @@ def _cluster_moments(x, v, acc, quaternion_start, regularization):
     return mean, covariance, v.mean(axis=0), acc.mean(axis=0)
 
 
-def _interval_duration(sequences, by_sequence_k, by_sequence_next):
+def _mean_time(sequence: KeyframeSequence, keyframes: np.ndarray) -> float:
+    """Mean time (s) of ``keyframes`` (indices into ``sequence``); one keyframe's own time."""
+    return float(sequence.t[keyframes[0]]) if len(keyframes) == 1 else float(sequence.t[keyframes].mean())
+
+
+def _interval_duration(sequences, by_sequence_k, by_sequence_next, times_k, times_next):
+    """``times_k`` / ``times_next``: each sequence's mean member time in clusters k and k + 1 (:func:`_mean_time`)."""
     samples = []
     for s, first in by_sequence_k.items():
         following = by_sequence_next.get(s)
         if following is None:
             continue
-        sequence = sequences[s]
         lo, hi = int(first.min()), int(following.max())
-        if hi <= lo or not np.all(sequence.timed_interval[lo:hi]):
+        if hi <= lo or not sequences[s].timed_interval[lo:hi].all():
             continue
-        duration = float(sequence.t[following].mean() - sequence.t[first].mean())
+        duration = times_next[s] - times_k[s]
         if duration > 0:
             samples.append(duration)
     return float(np.mean(samples)) if samples else None
@@ -152,7 +157,7 @@ def estimate_spd(
     K = len(cluster_members)
     means, covariances = np.empty((K, d)), np.empty((K, d, d))
     velocities, accelerations = np.empty((K, d)), np.empty((K, d))
-    grouped = []
+    grouped, mean_times = [], []
     for k, members in enumerate(cluster_members):
         members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
         if members.shape[0] == 0:
@@ -160,6 +165,7 @@ def estimate_spd(
         x, v, acc = _gather(sequences, members)
         means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
         grouped.append({int(s): members[members[:, 0] == s, 1] for s in np.unique(members[:, 0])})
+        mean_times.append({s: _mean_time(sequences[s], keyframes) for s, keyframes in grouped[-1].items()})
     if quaternion_start is not None:
         q = slice(quaternion_start, quaternion_start + 4)
         signs = continuity_signs(means[:, q])
@@ -173,7 +179,7 @@ def estimate_spd(
     sources = []
     distances = np.linalg.norm(w * np.diff(means, axis=0), axis=1)
     for k in range(K - 1):
-        demonstrated = _interval_duration(sequences, grouped[k], grouped[k + 1])
+        demonstrated = _interval_duration(sequences, grouped[k], grouped[k + 1], mean_times[k], mean_times[k + 1])
         spanning = None if demonstrated is not None else _spanning_duration(sequences, grouped, k, distances)
         if demonstrated is not None:
             durations[k] = demonstrated

@@ -134,8 +134,10 @@ def read_usable(directory: Path):
     return recorded, skipped
 
 
-def fit_baseline(stages, settings: LearnSettings):
-    """(GMMGMR or None, reason it was skipped or None)."""
+def baseline_plan(stages, settings: LearnSettings):
+    """(unfitted GMMGMR, its trajectory demonstrations) or (None, reason it
+    is skipped): what :func:`fit_baseline` fits, for a fit elsewhere (the
+    teaching station fits it in a separate process)."""
     from klfd import GMMGMR
 
     trajectories = [demo for demo in stages.demonstrations if demo.kind == "TD"]
@@ -146,7 +148,15 @@ def fit_baseline(stages, settings: LearnSettings):
     samples = min(demo.n_samples for demo in trajectories)
     components = max(1, min(settings.gmm_components, samples // 2))
     return GMMGMR(n_components=components, seed=settings.gmm_seed,
-                  quaternion_start=settings.learning.quaternion_start).fit(trajectories), None
+                  quaternion_start=settings.learning.quaternion_start), trajectories
+
+
+def fit_baseline(stages, settings: LearnSettings):
+    """(GMMGMR or None, reason it was skipped or None)."""
+    model, trajectories = baseline_plan(stages, settings)
+    if model is None:
+        return None, trajectories
+    return model.fit(trajectories), None
 
 
 def learn_session(directory, settings: LearnSettings | None = None, recording=None) -> LearnResult:

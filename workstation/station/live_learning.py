@@ -10,8 +10,13 @@ done once, when its demonstration arrives
 per-demonstration §4.1 conversion (``klfd.learning.convert_demonstration``)
 when the preset's learner is ``paper``; keyframes chosen jointly (the
 aligned learner), alignment, clustering and statistics (§4.2, §4.3) run over
-all of them (``klfd.learning.learn_from_prepared``). GMM+GMR (§6's baseline) is fitted
-after the SPD is published, when there are two trajectory demonstrations.
+all of them (``klfd.learning.learn_from_prepared``); each demonstration's own part
+of the dense alignment (thinning, features, DTW costs between pairs) is kept
+too (``klfd.aligned_learning.AlignmentInputs``). GMM+GMR (§6's baseline) is
+fitted after the SPD is published, when there are two trajectory
+demonstrations, in a separate lower-priority process
+(``workstation.station.baseline_fitter``): a newer demonstration cancels a
+fit still running.
 
 Models go to ``DIR/model/klfd.spd.json`` and ``DIR/model/gmm_gmr.json``
 (written to a temporary name and renamed, ``klfd.atomic_files``). Learning
@@ -31,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.aligned_learning import AlignmentInputs
 from klfd.learning import convert_demonstration, learn_from_prepared
 from klfd.preprocessing import prepare_demonstration, quaternion_reference
 
@@ -78,6 +84,7 @@ class IncrementalLearner:
         self.prepared: list = []
         self.converted: list = []
         self._reference = None
+        self.alignment_inputs = AlignmentInputs()
 
     def add(self, demonstration) -> None:
         """Prepare one more ``klfd.Demonstration`` (and convert it, for the paper's chain)."""
@@ -95,12 +102,14 @@ class IncrementalLearner:
         other = IncrementalLearner(self.config)
         other.demos, other.prepared, other.converted = list(self.demos), list(self.prepared), list(self.converted)
         other._reference = self._reference
+        other.alignment_inputs = self.alignment_inputs  # keyed by demonstration: shared safely
         return other
 
     def stages(self):
         """``klfd.LearningStages`` over every demonstration added."""
         converted = self.converted if self.config.learner == "paper" else None
-        return learn_from_prepared(self.demos, self.prepared, self.config, converted=converted)
+        return learn_from_prepared(self.demos, self.prepared, self.config, converted=converted,
+                                   alignment_inputs=self.alignment_inputs)
 
 
 def warm_up(config) -> None:
@@ -128,6 +137,7 @@ class LiveLearner:
 
     def __init__(self, model_dir, on_result=None, on_error=None, settings=None) -> None:
         from workstation.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
+        from workstation.station.baseline_fitter import BaselineFitter  # noqa: PLC0415
 
         self.settings = settings or LearnSettings(write_recording=False)
         self.learner = IncrementalLearner(self.settings.learning)
@@ -135,6 +145,7 @@ class LiveLearner:
         self.on_result = on_result or (lambda result: None)
         self.on_error = on_error or (lambda message: None)
         self.latest: LearnedSkill | None = None
+        self.fitter = BaselineFitter(self._on_baseline, self._on_baseline_failed)
         self._queue: queue.Queue = queue.Queue()
         self._idle = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="klfd-station-learn", daemon=True)
@@ -146,12 +157,20 @@ class LiveLearner:
         self._queue.put(live)
 
     def wait_idle(self, timeout: float | None = None) -> bool:
-        """Wait until everything submitted is learned; True if it was."""
-        return self._idle.wait(timeout)
+        """Wait until everything submitted is learned, GMM+GMR included; True if it was."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        if not self._idle.wait(timeout):
+            return False
+        return self.fitter.wait_idle(None if deadline is None else max(0.0, deadline - time.monotonic()))
+
+    def baseline_status(self) -> dict:
+        """What the GMM+GMR fit is doing (``BaselineFitter.status``)."""
+        return self.fitter.status()
 
     def close(self) -> None:
         self._queue.put(None)
         self._thread.join(timeout=10)
+        self.fitter.close()
 
     def _loop(self) -> None:
         warm_up(self.learner.config)
@@ -173,8 +192,9 @@ class LiveLearner:
                     self._idle.set()
 
     def relearn(self, demonstration) -> LearnedSkill:
-        """Add ``demonstration`` and learn again (called on the learning thread)."""
-        from workstation.learn_session import fit_baseline  # noqa: PLC0415
+        """Add ``demonstration`` and learn again (called on the learning
+        thread); GMM+GMR goes to the background process."""
+        from workstation.learn_session import baseline_plan  # noqa: PLC0415
 
         started = time.perf_counter()
         self.learner.add(demonstration)
@@ -188,16 +208,24 @@ class LiveLearner:
             reproduction=np.asarray(trajectory.x), seconds=seconds,
             files=[stages.spd.save(self.model_dir / "klfd.spd.json")],
         )
+        model, trajectories = baseline_plan(stages, self.settings)
+        if model is None:
+            result.gmm_skipped = trajectories
+            self.fitter.skip(trajectories)
         self.latest = result
         self.on_result(result)
-        started = time.perf_counter()
-        gmm, skipped = fit_baseline(stages, self.settings)
-        if gmm is None:
-            result.gmm_skipped = skipped
-        else:
-            result.gmm = gmm
-            result.gmm_reproduction = np.asarray(gmm.reproduce().x)
-            result.files.append(gmm.save(self.model_dir / "gmm_gmr.json"))
-        seconds["gmm_gmr"] = time.perf_counter() - started
-        self.on_result(result)
+        if model is not None:
+            self.fitter.submit(result.demonstrations, model, trajectories, self.model_dir / "gmm_gmr.json")
         return result
+
+    def _on_baseline(self, generation: int, model, reproduction, seconds: float) -> None:
+        result = self.latest
+        if result is None or result.demonstrations != generation:
+            return  # a newer demonstration's relearning is under way
+        result.gmm, result.gmm_reproduction = model, reproduction
+        result.seconds["gmm_gmr"] = seconds
+        result.files.append(self.model_dir / "gmm_gmr.json")
+        self.on_result(result)
+
+    def _on_baseline_failed(self, generation: int, message: str) -> None:
+        self.on_error(f"after demonstration {generation}: {message}")

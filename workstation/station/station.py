@@ -217,6 +217,7 @@ class Station:
         return {"daemon": reply, "speed": self.driver.speed(), "hand_error": self.driver.last_error,
                 "grabbed": self.target.grabbed, "target": self.target.pose().tolist(),
                 "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
+                "baseline": self.learner.baseline_status(),
                 "replay": self.replay_state, "out_dir": str(self.out_dir)}
 
     # ------------------------------------------------------------ closing
