@@ -53,8 +53,9 @@ session file's path as typed)."""
 def check_same_session(directory, recorded: dict, new: dict) -> None:
     """Raise ValueError naming the first fact that differs between the
     manifest's session facts ``recorded`` and ``new`` (facts only one side
-    has are not compared)."""
-    for key in sorted(set(recorded) & set(new)):
+    has are not compared): the skill first, as the fact that tells the
+    sessions apart, then the others in alphabetical order."""
+    for key in sorted(set(recorded) & set(new), key=lambda fact: (fact != "skill", fact)):
         if key not in IGNORED_FACTS and recorded[key] != new[key]:
             raise ValueError(f"{directory}: recorded under other session facts ({key!r} is {recorded[key]!r} "
                              f"in manifest.json, {new[key]!r} now); teach into a new directory"[:400])

@@ -7,6 +7,8 @@ Demonstrations are recorded to DIR/demos/NNN.mcap as with 'klfd daemon';
 the live teaching recording is DIR/teach.rrd; the relearned models are
 DIR/model/klfd.spd.json (and gmm_gmr.json with two trajectory
 demonstrations). Ctrl-C closes an open demonstration cleanly (interrupted).
+pybullet's build-time banner is kept off the terminal: stdout carries the
+page's address, and an error is the only line a failed start prints.
 """
 
 from __future__ import annotations
@@ -30,6 +32,28 @@ def configure(parser) -> None:
     parser.add_argument("--no-viewer", action="store_true", help="no 3D view (saves the viewer's CPU)")
 
 
+def _import_pybullet_quietly() -> None:
+    """Import pybullet with file descriptors 1 and 2 on /dev/null: its
+    module prints "pybullet build time: ..." through C's stdio when imported."""
+    import ctypes
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved, quiet = [os.dup(1), os.dup(2)], os.open(os.devnull, os.O_WRONLY)
+    os.dup2(quiet, 1)
+    os.dup2(quiet, 2)
+    try:
+        import pybullet  # noqa: F401
+    finally:
+        ctypes.CDLL(None).fflush(None)  # C's buffered banner goes to /dev/null, not later to the terminal
+        for descriptor, copy in ((1, saved[0]), (2, saved[1])):
+            os.dup2(copy, descriptor)
+            os.close(copy)
+        os.close(quiet)
+
+
 def run(args) -> int:
     import signal
     import sys
@@ -41,6 +65,7 @@ def run(args) -> int:
 
     if not 0 <= args.port <= 65535:
         raise UserError(f"--port: expected a port number 0-65535, got {args.port}")
+    _import_pybullet_quietly()
     world, session = world_and_session(args)
     try:
         station = Station(args.out, world, session=session, port=args.port, viewer=not args.no_viewer)
@@ -64,6 +89,8 @@ def run(args) -> int:
         while not stop.wait(0.2) and not station.daemon.closed:
             pass
     finally:
-        print("klfd station: stopping (an open demonstration is closed as interrupted)", file=sys.stderr)
+        demo = station.daemon.machine.demo
+        closing = "" if demo is None else f" (demonstration {demo.index} is closed as interrupted)"
+        print(f"klfd station: stopping{closing}", file=sys.stderr)
         station.close()
     return 0
