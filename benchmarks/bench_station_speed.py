@@ -2,6 +2,8 @@
 
     python benchmarks/bench_station_speed.py            # 4 simulated seconds per case
     python benchmarks/bench_station_speed.py --seconds 10
+    python benchmarks/bench_station_speed.py --page     # the real page in Chromium, place and scoop
+    python benchmarks/bench_station_speed.py --page --page-seconds 60 --full
 
 The scoop scene with 450 beans, a trajectory demonstration recorded while
 the hand follows a slow circle, streamed as the station's hand driver does
@@ -14,6 +16,21 @@ Printed: simulated seconds per CPU second of the stepping thread
 (``time.thread_time``, load-independent: above 1 the scene keeps up on one
 free core) and per wall second (what this machine gave now), and the
 ratio of each case's CPU cost to the recording-only case.
+
+``--page``: the station as a person uses it, for place and scoop, with and
+without relearning (``Station(relearn=...)``): headless Chromium (the test
+environment's, software GL) opens the page with the Rerun viewer embedded,
+and for each of three trajectory demonstrations the mouse drags the tool in
+a circle for ``--page-seconds`` while the hand driver's real-time factor is
+sampled five times a second; then ``end``. Printed per case: the real-time
+factor (median and lowest over the samples of demonstrations 2 and 3, when
+GMM+GMR of the earlier ones fits in the background), the input delay of the
+page's moves (``workstation.station.input_delay``: median, 95th percentile,
+worst), KLfD's relearning (ms, the station's own measure) and how long
+after the last ``end`` GMM+GMR's model was ready. The view's lag is not
+measured (the viewer's timeline is drawn on its canvas, not readable from
+the page). The load average is printed before and after: the machine is
+shared, and the figures are what it gave then.
 """
 
 from __future__ import annotations
@@ -60,10 +77,111 @@ def run_case(seconds: float, observers: str) -> tuple[float, float]:
     return seconds / cpu, seconds / wall
 
 
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run", "--use-gl=angle", "--use-angle=swiftshader",
+                 "--enable-unsafe-swiftshader"]
+
+
+def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
+    """One station driven through its page (module docstring, ``--page``)."""
+    import os
+    import statistics
+
+    from playwright.sync_api import sync_playwright
+
+    from recorder.teacher.session_config import load_session
+    from workstation.station.station import Station
+
+    config = load_session(REPOSITORY / f"sessions/{skill}.toml", small=small)
+    rtf, delays, klfd_ms = [], [], []
+    with tempfile.TemporaryDirectory() as out:
+        station = Station(Path(out) / "session", config.world_config(), session=config.to_dict(), port=0,
+                          viewer=True, log=lambda line: None, relearn=relearn)
+        try:
+            with sync_playwright() as playwright:
+                browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                page = browser.new_page(viewport={"width": 1280, "height": 720})
+                page.goto(station.url)
+                page.wait_for_function("document.getElementById('state').textContent === 'idle'", timeout=120000)
+                page.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=120000)
+                box = page.locator("#pad").bounding_box(timeout=120000)
+                cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+                ended = None
+                for demo in range(3):
+                    page.keyboard.press("t")
+                    page.wait_for_function("document.getElementById('state').textContent === 'recording'",
+                                           timeout=120000)
+                    page.mouse.move(cx + 60, cy)
+                    page.mouse.down()
+                    started = time.perf_counter()
+                    last_sample = started
+                    before = station.input_delay.count
+                    while (now := time.perf_counter()) - started < seconds:
+                        a = 2 * math.pi * (now - started) / 8.0
+                        page.mouse.move(cx + 60 * math.cos(a), cy + 40 * math.sin(a))
+                        if now - last_sample >= 0.2:
+                            last_sample = now
+                            factor = station.driver.speed()["realtime_factor"]
+                            if demo >= 1 and factor is not None:
+                                rtf.append(factor)
+                        page.wait_for_timeout(50)
+                    page.mouse.up()
+                    delays.extend(station.input_delay.last(station.input_delay.count - before))
+                    page.keyboard.press("Enter")
+                    page.wait_for_function(f"document.getElementById('recorded').textContent === '{demo + 1}'",
+                                           timeout=120000)
+                    ended = time.perf_counter()
+                gmm_ready = None
+                if relearn:
+                    station.learner.wait_idle(600)
+                    gmm_ready = time.perf_counter() - ended
+                    learned = station.learned or {}
+                    klfd_ms = [learned.get("milliseconds", {}).get("klfd")]
+                browser.close()
+        finally:
+            station.close()
+    return {"skill": skill, "relearn": relearn,
+            "rtf_median": statistics.median(rtf) if rtf else None, "rtf_min": min(rtf) if rtf else None,
+            "delay_median": statistics.median(delays) if delays else None,
+            "delay_p95": sorted(delays)[int(0.95 * (len(delays) - 1))] if delays else None,
+            "delay_max": max(delays) if delays else None, "moves": len(delays),
+            "klfd_ms": klfd_ms[-1] if klfd_ms else None, "gmm_ready_s": gmm_ready,
+            "load": os.getloadavg()}
+
+
+def page_main(args) -> int:
+    import os
+
+    print(f"load average before: {' '.join(f'{x:.1f}' for x in os.getloadavg())} ({os.cpu_count()} CPUs)")
+    print(f"station through its page: 3 trajectory demonstrations of {args.page_seconds:g} s each, "
+          f"{'full' if args.full else 'small'} sessions, viewer embedded")
+    header = (f"{'case':<22} {'RTF med':>8} {'RTF min':>8} {'delay med':>10} {'p95':>7} {'max':>7} {'moves':>6} "
+              f"{'KLfD ms':>8} {'GMM ready s':>12} {'view lag':>9} {'load 1 min':>10}")
+    print(header)
+    fmt = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
+    for skill in ("place", "scoop"):
+        for relearn in (False, True):
+            row = page_case(skill, relearn, args.page_seconds, small=not args.full)
+            name = f"{skill}, {'relearning' if relearn else 'no relearning'}"
+            print(f"{name:<22} {fmt(row['rtf_median']):>8} {fmt(row['rtf_min']):>8} {fmt(row['delay_median'], 0):>10} "
+                  f"{fmt(row['delay_p95'], 0):>7} {fmt(row['delay_max'], 0):>7} {row['moves']:>6} "
+                  f"{fmt(row['klfd_ms'], 1):>8} {fmt(row['gmm_ready_s'], 1):>12} {'n/a':>9} {row['load'][0]:>10.1f}",
+                  flush=True)
+    print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    print("delays in ms from the pointer event to the station; RTF over demonstrations 2 and 3; view lag not measured")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per case")
+    parser.add_argument("--page", action="store_true", help="drive the real page in Chromium (place and scoop)")
+    parser.add_argument("--page-seconds", type=float, default=15.0, help="seconds of dragging per demonstration")
+    parser.add_argument("--full", action="store_true", help="the full sessions (450 beans), not their [small] part")
     args = parser.parse_args(argv)
+    if args.page:
+        return page_main(args)
     rows = [(name, *run_case(args.seconds, name)) for name in ("none", "station")]
     print(f"scoop, 450 beans, {args.seconds:g} simulated s per case")
     print(f"{'observers':<18} {'sim s / CPU s':>14} {'sim s / wall s':>15} {'CPU cost vs none':>17}")

@@ -9,9 +9,11 @@ from __future__ import annotations
 import rerun.blueprint as rrb
 
 
-def teaching_blueprint(robot_name: str | None = None) -> rrb.Blueprint:
+def teaching_blueprint(robot_name: str | None = None, follow_live: bool = False) -> rrb.Blueprint:
     """The ``teach.rbl`` blueprint. ``robot_name`` is the URDF's robot name
-    (``RobotModel.name``), whose ``collision_geometries`` are hidden."""
+    (``RobotModel.name``), whose ``collision_geometries`` are hidden.
+    ``follow_live``: the time panel follows the newest data (a live stream,
+    also after the tab reloads) instead of starting at its beginning."""
     hidden = [f"- /{robot_name}/collision_geometries/**"] if robot_name else []
     scene = rrb.Spatial3DView(
         name="Teaching scene",
@@ -29,6 +31,6 @@ def teaching_blueprint(robot_name: str | None = None) -> rrb.Blueprint:
     )
     return rrb.Blueprint(
         rrb.Horizontal(scene, side, column_shares=[3, 2]),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline="sim_time", play_state="following" if follow_live else None),
         collapse_panels=True,
     )

@@ -4,12 +4,15 @@ station's simulation.
 
 The fit (DTW alignment of the trajectory demonstrations, then EM) takes tens
 of seconds for minute-long demonstrations; in the station's own process it
-slowed the arm. Here one worker process (``multiprocessing``'s spawn
-context, so it shares no pybullet state) lowers its priority by
+slowed the arm. Here one worker process (``python -m
+workstation.station.baseline_fitter``: a fresh interpreter sharing no
+pybullet state, and not re-running the caller's main module as
+``multiprocessing``'s spawn would) lowers its priority by
 :data:`NICE_INCREMENT` (``os.nice``), uses one BLAS thread, and fits one
 model at a time: it receives the unfitted ``klfd.GMMGMR`` and its
-demonstrations, writes the model file (``GMMGMR.save``: temporary name, then
-renamed) and sends back the fitted model and its reproduction.
+demonstrations (pickled over its standard input), writes the model file
+(``GMMGMR.save``: temporary name, then renamed) and sends back the fitted
+model and its reproduction over its standard output.
 
 A newer demonstration makes a running fit stale: :meth:`BaselineFitter.submit`
 ends the worker (SIGKILL; nothing half-written is renamed into place) and
@@ -20,14 +23,32 @@ cancelled (by which demonstration), failed (why).
 
 from __future__ import annotations
 
-import multiprocessing
 import os
+import pickle
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
 
+REPOSITORY = Path(__file__).resolve().parents[2]
+
 #: Added to the worker's nice value: the scheduler prefers the simulation.
 NICE_INCREMENT = 10
+
+
+class _Pipe:
+    """Pickled messages over a pair of binary streams."""
+
+    def __init__(self, reading, writing) -> None:
+        self.reading, self.writing = reading, writing
+
+    def send(self, message) -> None:
+        pickle.dump(message, self.writing, protocol=pickle.HIGHEST_PROTOCOL)
+        self.writing.flush()
+
+    def recv(self):
+        return pickle.load(self.reading)  # EOFError at the end
 
 
 def _worker(connection, nice_increment: int) -> None:
@@ -40,7 +61,7 @@ def _worker(connection, nice_increment: int) -> None:
         while True:
             try:
                 job = connection.recv()
-            except (EOFError, OSError):
+            except (EOFError, OSError, pickle.UnpicklingError):
                 return
             if job is None:
                 return
@@ -68,7 +89,6 @@ class BaselineFitter:
         self.on_fitted = on_fitted
         self.on_failed = on_failed
         self.nice_increment = int(nice_increment)
-        self._context = multiprocessing.get_context("spawn")
         self._lock = threading.Lock()
         self._idle = threading.Event()
         self._idle.set()
@@ -82,22 +102,26 @@ class BaselineFitter:
         self._start_worker()
 
     def _start_worker(self) -> None:
-        parent, child = self._context.Pipe()
-        process = self._context.Process(target=_worker, args=(child, self.nice_increment), name="klfd-station-gmm",
-                                        daemon=True)
-        process.start()
-        child.close()
-        self._process, self._connection = process, parent
-        threading.Thread(target=self._read, args=(process, parent), name="klfd-station-gmm-reader", daemon=True).start()
+        path = os.environ.get("PYTHONPATH")
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPOSITORY), *([path] if path else [])])}
+        process = subprocess.Popen([sys.executable, "-m", "workstation.station.baseline_fitter", str(self.nice_increment)],
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, cwd=str(REPOSITORY))
+        connection = _Pipe(process.stdout, process.stdin)
+        self._process, self._connection = process, connection
+        threading.Thread(target=self._read, args=(process, connection), name="klfd-station-gmm-reader",
+                         daemon=True).start()
 
     def _end_worker(self) -> None:
-        process, connection = self._process, self._connection
+        process = self._process
         self._process = self._connection = None
         if process is not None:
             process.kill()
-            process.join(timeout=5)
-        if connection is not None:
-            connection.close()
+            process.wait(timeout=5)
+            for stream in (process.stdin, process.stdout):
+                try:
+                    stream.close()
+                except OSError:
+                    pass
 
     # ------------------------------------------------------------ jobs
     def submit(self, generation: int, model, trajectories, path) -> None:
@@ -147,14 +171,14 @@ class BaselineFitter:
         while True:
             try:
                 kind, generation, payload, reproduction, seconds = connection.recv()
-            except (EOFError, OSError):
+            except (EOFError, OSError, ValueError, pickle.UnpicklingError):
                 with self._lock:
                     ended_by_itself = self._process is process and not self._closed
                     generation = self._job if ended_by_itself else None
                     if ended_by_itself:
                         self._job = None
                         self._status = {"state": "failed", "message": "GMM+GMR: the fitting process ended "
-                                        f"(exit code {process.exitcode})"}
+                                        f"(exit code {process.poll()})"}
                         self._end_worker()
                         self._start_worker()
                         self._idle.set()
@@ -180,3 +204,16 @@ class BaselineFitter:
                 with self._lock:
                     if self._job is None:
                         self._idle.set()
+
+
+def _main() -> None:
+    """The worker's messages go out on the original standard output alone:
+    anything a library prints goes to standard error."""
+    channel = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    _worker(_Pipe(sys.stdin.buffer, channel), int(sys.argv[1]) if len(sys.argv) > 1 else NICE_INCREMENT)
+
+
+if __name__ == "__main__":
+    _main()

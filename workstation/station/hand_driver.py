@@ -12,6 +12,9 @@ over the last ``window_s`` (2 s), counting the time between requests too.
 At real-time pace it is at most about 1; below :data:`BEHIND_RTF` the
 simulation is falling behind the wall clock, and the page says so (time is
 never stretched silently: the recorded times are the simulated ones).
+While the driver is paused (a replay or a reset has the world) there is no
+factor to give (None, not behind), and the window starts afresh when it
+resumes, so neither a stale figure nor the pause itself is shown as speed.
 """
 
 from __future__ import annotations
@@ -63,6 +66,8 @@ class HandDriver:
         try:
             yield
         finally:
+            with self._samples_lock:
+                self._samples.clear()
             self._running.set()
 
     def _loop(self) -> None:
@@ -105,7 +110,8 @@ class HandDriver:
         return simulated / wall if wall > 0 else None
 
     def speed(self) -> dict:
-        """``{"realtime_factor": float | None, "behind": bool}`` for the page."""
+        """``{"realtime_factor": float | None, "behind": bool, "paused": bool}`` for the page."""
+        if not self._running.is_set():
+            return {"realtime_factor": None, "behind": False, "paused": True}
         rtf = self.realtime_factor()
-        return {"realtime_factor": rtf, "behind": rtf is not None and rtf < BEHIND_RTF,
-                "paused": not self._running.is_set()}
+        return {"realtime_factor": rtf, "behind": rtf is not None and rtf < BEHIND_RTF, "paused": False}

@@ -8,6 +8,10 @@ while a demonstration is recorded, joint friction off, observers see every
 step, nothing is written to a demonstration file). Grams moved: for scoop,
 the grams in the spoon at the end less those at the start; for pour, the
 grams in the cup likewise; for place, the block's distance from the goal.
+A scoop that moved no bean says which of two things happened: the tool
+never came down to the beans (its lowest point above the highest bean), or
+it went among them and lifted none; either way the replay itself ran to its
+end (a replay that fails reports its error instead).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
     with daemon.exclusive_motion("replay") as step:
         world = daemon.world
         before = world.state()
+        beans_before = np.asarray(world.bean_positions(), dtype=float).reshape(-1, 3)
         replay = plan_replay(world, np.asarray(trajectory.t), np.asarray(trajectory.x), settings)
         if isinstance(replay, str):
             raise ValueError(f"replay: the skill is out of reach here ({replay})")
@@ -60,6 +65,8 @@ def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
     if world.config.skill == "scoop":
         result["grams"] = float(after.grams_in_spoon - before.grams_in_spoon)
         result["what"] = "grams scooped into the spoon"
+        lowest_m = float(np.min(log.observed_tool[:, 2])) if len(log.observed_tool) else None
+        result["why"] = scoop_outcome(result["grams"], lowest_m, beans_before)
     elif world.config.skill == "pour":
         result["grams"] = float(after.grams_in_cup - before.grams_in_cup)
         result["what"] = "grams poured into the cup"
@@ -68,3 +75,21 @@ def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
         result["placement_error_mm"] = 1000.0 * float(np.linalg.norm(np.asarray(after.block_position)[:2] - goal))
         result["what"] = "block placed from the goal"
     return result
+
+
+def scoop_outcome(grams: float, lowest_m: float | None, beans) -> str:
+    """Why a scoop moved ``grams``: ``lowest_m`` the tool's lowest height
+    during the replay (m, base frame), ``beans`` (n, 3) the bean centres
+    before it (m). Empty when beans were scooped."""
+    if grams > 0:
+        return ""
+    if len(beans) == 0:
+        return "the replay ran to its end; there are no beans in the bowl"
+    top = float(np.max(beans[:, 2]))
+    if lowest_m is None:
+        return "the replay ran to its end; the tool's height was not observed"
+    if lowest_m > top:
+        return (f"the replay ran to its end, but no bean was reached: the tool's lowest point stayed "
+                f"{1000 * (lowest_m - top):.0f} mm above the highest bean")
+    return (f"the replay ran to its end and the tool went {1000 * (top - lowest_m):.0f} mm below the highest bean, "
+            "but no bean stayed in the spoon")

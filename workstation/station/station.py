@@ -18,9 +18,21 @@ from recorder.daemon.protocol import ProtocolError, parse_request
 from recorder.daemon.state_machine import CommandRejected
 from workstation.station.hand_driver import HandDriver
 from workstation.station.hand_target import HandTarget
+from workstation.station.input_delay import InputDelay
 from workstation.station.live_demonstrations import LiveDemonstrations
 from workstation.station.live_learning import LiveLearner
 from workstation.station.server import PAGE_COMMANDS, StationServer
+
+
+#: The live stream's budget, what the viewer takes in while it paints (``docs/station-live-view.md``):
+#: arm, tool and plots at LIVE_RATE_HZ, bean centres every LIVE_BEAN_PERIOD_S, meshes once (static); the
+#: viewer's data server keeps LIVE_SERVER_MEMORY of it for a tab that (re)connects, which then follows live.
+LIVE_RATE_HZ = 30.0
+LIVE_BEAN_PERIOD_S = 0.2
+LIVE_SERVER_MEMORY = "256MiB"
+#: The viewer's page is embedded from this host name, another site than the page's 127.0.0.1: the
+#: browser gives it its own renderer process, so its frame work cannot starve the page's input.
+VIEWER_HOST = "localhost"
 
 
 class Station:
@@ -29,9 +41,12 @@ class Station:
 
     ``viewer``: start the Rerun web viewer (False: no 3D view, e.g. for a
     machine without the CPU to spare). ``port``: the page's port (0 = free).
+    ``relearn``: learn again after each demonstration (False: record only,
+    e.g. to measure what relearning costs the simulation).
     """
 
-    def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None) -> None:
+    def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None,
+                 relearn: bool = True) -> None:
         from recorder.daemon.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
         from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
         from viewer_blueprints.teaching_recording import attach_teaching_recording  # noqa: PLC0415
@@ -46,20 +61,23 @@ class Station:
         self.learned: dict | None = None
         self.learning_error: str | None = None
         self.replay_state: dict = {"running": False}
+        self.relearn = relearn
+        self.input_delay = InputDelay()
         self._closed = False
         try:
             grpc_url = None
             if viewer:
                 web_port, grpc_port = vp.free_port(), vp.free_port()
-                self._viewer_process = vp.start_viewer(vp.live_viewer_command(web_port, grpc_port), quiet=True)
+                command = vp.live_viewer_command(web_port, grpc_port, server_memory_limit=LIVE_SERVER_MEMORY)
+                self._viewer_process = vp.start_viewer(command, quiet=True)
                 if not (vp.wait_for_port(web_port, self._viewer_process)
                         and vp.wait_for_port(grpc_port, self._viewer_process)):
                     raise RuntimeError(f"the Rerun web viewer did not start (exit code {self._viewer_process.poll()})")
                 self._viewer_ports = (web_port, grpc_port)
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
-            # the live view at 30 Hz with bean snapshots at 5 Hz: half the default data for the viewer to
-            # take in while it paints; the demonstration files keep every step
-            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=30.0, bean_period=0.2)
+            # the live stream's budget (LIVE_RATE_HZ, LIVE_BEAN_PERIOD_S); the demonstration files keep every step
+            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=LIVE_RATE_HZ,
+                                                       bean_period=LIVE_BEAN_PERIOD_S)
             self._send_blueprint()
             self._log_goal_object()
             self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
@@ -78,15 +96,19 @@ class Station:
         return self.server.url
 
     def viewer_url(self) -> str | None:
-        """The web viewer's page, pointed at the live stream (None without a viewer)."""
+        """The web viewer's page, pointed at the live stream (None without
+        a viewer), on the host name ``localhost`` (:data:`VIEWER_HOST`)."""
         if self._viewer_ports is None:
             return None
         from viewer_blueprints.viewer_process import web_address  # noqa: PLC0415
 
-        return web_address(*self._viewer_ports)
+        return web_address(*self._viewer_ports).replace("http://127.0.0.1:", f"http://{VIEWER_HOST}:", 1)
 
     def viewer_origin(self) -> str:
-        return "'none'" if self._viewer_ports is None else f"http://127.0.0.1:{self._viewer_ports[0]}"
+        """The frame sources the page may embed (its Content-Security-Policy)."""
+        if self._viewer_ports is None:
+            return "'none'"
+        return f"http://{VIEWER_HOST}:{self._viewer_ports[0]} http://127.0.0.1:{self._viewer_ports[0]}"
 
     def _send_blueprint(self) -> None:
         from viewer_blueprints.robot_model import RobotModel  # noqa: PLC0415
@@ -94,7 +116,8 @@ class Station:
 
         world = self.daemon.world
         robot = RobotModel(world.urdf_path, list(world.joint_names)).name
-        self.recording.rec.send_blueprint(teaching_blueprint(robot), make_active=True, make_default=True)
+        self.recording.rec.send_blueprint(teaching_blueprint(robot, follow_live=True), make_active=True,
+                                          make_default=True)
 
     def _log_goal_object(self) -> None:
         from viewer_blueprints.station_log import log_goal_object  # noqa: PLC0415
@@ -112,6 +135,7 @@ class Station:
         try:
             if op == "move":
                 pose = self.target.move(message.get("translation", [0, 0, 0]), message.get("rotation", [0, 0, 0]))
+                self.input_delay.record(message.get("event_ms"))
                 return {"ok": True, "target": pose.tolist()}
             if op == "grab":
                 self.target.grab(self._tool_pose())
@@ -193,7 +217,8 @@ class Station:
                           "grams_in_spoon": live.grams_in_spoon, "grams_in_cup": live.grams_in_cup,
                           "samples": int(live.path_base.shape[0])}
         log_demonstration_path(self.recording.rec, live.index, live.path_base)
-        self.learner.submit(live)
+        if self.relearn:
+            self.learner.submit(live)
 
     def _on_learned(self, result) -> None:
         from recorder.world.poses import compose  # noqa: PLC0415
@@ -218,7 +243,8 @@ class Station:
                 "grabbed": self.target.grabbed, "target": self.target.pose().tolist(),
                 "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
                 "baseline": self.learner.baseline_status(),
-                "replay": self.replay_state, "out_dir": str(self.out_dir)}
+                "replay": self.replay_state, "out_dir": str(self.out_dir), "skill": self.daemon.world.config.skill,
+                "input_delay": self.input_delay.summary()}
 
     # ------------------------------------------------------------ closing
     def close(self) -> None:

@@ -68,7 +68,7 @@ def test_gmm_gmr_is_fitted_in_a_lower_priority_process_and_a_newer_demonstration
         learner.relearn(demos[1])
         assert learner.baseline_status()["state"] == "fitting"
         learner.relearn(demos[2])  # the fit on two is stale: cancelled, the worker replaced
-        assert learner.fitter.cancelled == 1 and learner.fitter._process is not process and not process.is_alive()
+        assert learner.fitter.cancelled == 1 and learner.fitter._process is not process and process.poll() is not None
         assert learner.wait_idle(180), learner.baseline_status()
         assert errors == []
         status = learner.baseline_status()
