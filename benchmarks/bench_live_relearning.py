@@ -7,7 +7,8 @@ letters page, beside learning everything again from scratch.
 Robot (the teaching station, ``workstation.station.live_learning``): 6
 trajectory demonstrations of 10 s at 240 Hz (2400 samples × 7, the data of
 ``bench_learn.py``), and 6 keyframe demonstrations (their every 200th sample
-marked). Timed: the relearning after the 6th demonstration arrives, i.e.
+marked), and 6 trajectory demonstrations of 60 s (aligned learner: a
+scoop session taught by hand). Timed: the relearning after the 6th demonstration arrives, i.e.
 ``IncrementalLearner.add`` (preprocess and convert the new one) plus
 ``stages()`` (alignment, clustering, statistics over all six) and the
 reproduction; beside it ``klfd.learn_stages`` over all six from scratch (what
@@ -36,7 +37,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_learn import LEARNERS, demonstrations  # noqa: E402 - the same data as the learning benchmark
+from bench_learn import LEARNERS, RATE_HZ, demonstrations, robot_demonstration  # noqa: E402 - the learning benchmark's data
 
 from klfd.demonstration import Demonstration  # noqa: E402
 from klfd.learning import learn_stages  # noqa: E402
@@ -72,6 +73,9 @@ def robot_rows(repetitions: int) -> list[tuple[str, float, float, float, float]]
     trajectories = demonstrations()
     cases = [(f"{name}, {learner}", demos, config) for learner, config in LEARNERS.items()
              for name, demos in (("6 TD of 10 s", trajectories), ("6 KD", keyframe_versions(trajectories)))]
+    rng = np.random.default_rng(0)  # a scoop session taught by hand: minute-long demonstrations
+    minute = [robot_demonstration(rng, samples=int(60 * RATE_HZ)) for _ in range(6)]
+    cases.append(("6 TD of 60 s, aligned", minute, LEARNERS["aligned"]))
     for name, demos, config in cases:
         base = IncrementalLearner(config)
         for demo in demos[:-1]:

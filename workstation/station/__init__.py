@@ -10,13 +10,17 @@
     TeachingDaemon observers:
         ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer (iframe)
         └─ live_demonstrations.LiveDemonstrations ──each end──► live_learning.LiveLearner
-                                                            ──► DIR/model/*.json, reproduction in the view
+                                                            ──► DIR/model/klfd.spd.json, reproduction in the view
+                                                            └─ baseline_fitter (niced process) ──► DIR/model/gmm_gmr.json
 
 Modules: ``hand_target`` (the pose the page moves), ``hand_driver`` (streams
 it to the daemon at real-time pace and measures the real-time factor),
 ``live_demonstrations`` (the demonstrations in memory), ``live_learning``
-(relearning in the background), ``replay`` (playing the skill on the arm),
+(relearning in the background), ``baseline_fitter`` (GMM+GMR in a separate,
+lower-priority process), ``input_delay`` (how long the page's moves take to
+arrive), ``replay`` (playing the skill on the arm),
 ``live_viewer`` (the Rerun web viewer process), ``server`` (page and
 WebSocket, with the Origin/Host checks of ``workstation.page_security``),
-``station`` (wiring it together).
+``station`` (wiring it together). CPU, the live view and the page's input:
+``docs/station-live-view.md``.
 """
