@@ -7,7 +7,9 @@ Entities: ``/world/demonstrations/NNN`` (``LineStrips3D``, grey-blue, one
 per demonstration), ``/world/reproduction/klfd`` (orange, the SPD's
 reproduction, §4.3) and ``/world/reproduction/gmm_gmr`` (green, the
 baseline), replaced at every relearning; ``/world/replay`` the tool path of
-the last replay on the arm.
+the last replay on the arm. ``/demo/state`` starts at "idle" when the
+station opens, so the demonstration state panel shows the station's state
+before the first demonstration instead of an empty placeholder.
 """
 
 from __future__ import annotations
@@ -18,6 +20,12 @@ import rerun as rr
 DEMONSTRATION_COLOUR = [120, 140, 200]
 KLFD_COLOUR = [255, 140, 0]
 GMM_GMR_COLOUR = [40, 180, 90]
+
+
+def log_idle_state(rec: rr.RecordingStream, t: float) -> None:
+    """The demonstration state "idle" from session time ``t`` (s) on (the station logs it at 0)."""
+    rec.send_columns("/demo/state", indexes=[rr.TimeColumn("sim_time", duration=[float(t)])],
+                     columns=rr.StateChange.columns(state=["idle"]))
 
 
 def log_demonstration_path(rec: rr.RecordingStream, index: int, positions) -> None:

@@ -80,6 +80,7 @@ class Station:
                                                        bean_period=LIVE_BEAN_PERIOD_S)
             self._send_blueprint()
             self._log_goal_object()
+            self._log_idle_state()
             self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
             self.daemon.observers.append(self.demos)
             self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned, on_error=self._on_learning_error)
@@ -118,6 +119,11 @@ class Station:
         robot = RobotModel(world.urdf_path, list(world.joint_names)).name
         self.recording.rec.send_blueprint(teaching_blueprint(robot, follow_live=True), make_active=True,
                                           make_default=True)
+
+    def _log_idle_state(self) -> None:
+        from viewer_blueprints.station_log import log_idle_state  # noqa: PLC0415
+
+        log_idle_state(self.recording.rec, 0.0)
 
     def _log_goal_object(self) -> None:
         from viewer_blueprints.station_log import log_goal_object  # noqa: PLC0415

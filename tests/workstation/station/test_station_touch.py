@@ -87,6 +87,13 @@ def test_touch_drags_like_the_mouse_and_two_fingers_move_the_height(browser, sta
 
 
 def test_the_place_page_shows_no_bean_rows_names_noviewer_and_logs_each_error_once(browser, station):
+    from viewer_blueprints.rrd_contents import column_values
+
+    # the demonstration state panel has a state before the first demonstration (the live file, still .part)
+    station.recording.rec.flush()
+    _, states = column_values(station.out_dir / "teach.rrd.part", "/demo/state", "StateChange:state", "sim_time")
+    assert states and "idle" in str(states[0]), states
+
     page = browser.new_page(viewport={"width": 900, "height": 600})
     page.goto(station.url + "?noviewer")
     page.wait_for_function("document.getElementById('state').textContent === 'idle'")
