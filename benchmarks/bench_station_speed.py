@@ -109,7 +109,7 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
                 cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
                 ended = None
                 for demo in range(3):
-                    page.keyboard.press("t")
+                    page.click("#start-trajectory", timeout=120000)  # buttons: the viewer's frame may hold the focus
                     page.wait_for_function("document.getElementById('state').textContent === 'recording'",
                                            timeout=120000)
                     page.mouse.move(cx + 60, cy)
@@ -128,7 +128,7 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
                         page.wait_for_timeout(50)
                     page.mouse.up()
                     delays.extend(station.input_delay.last(station.input_delay.count - before))
-                    page.keyboard.press("Enter")
+                    page.click("#end", timeout=120000)
                     page.wait_for_function(f"document.getElementById('recorded').textContent === '{demo + 1}'",
                                            timeout=120000)
                     ended = time.perf_counter()
