@@ -174,7 +174,7 @@ def page_main(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per case")
     parser.add_argument("--page", action="store_true", help="drive the real page in Chromium (place and scoop)")
     parser.add_argument("--page-seconds", type=float, default=15.0, help="seconds of dragging per demonstration")

@@ -22,11 +22,13 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from klfd.clustering.cluster_methods import check_clustering
+from klfd.clustering.cluster_methods import CLUSTERINGS, check_clustering
 from klfd.conversion import ConversionTrace, demonstration_to_keyframes
+from klfd.covariance_reproduction import DEFAULT_JERK_WEIGHT as COVARIANCE_JERK_WEIGHT
 from klfd.demonstration import Demonstration
 from klfd.filtering import PAPER_CUTOFF_HZ
 from klfd.keyframes import KeyframeSequence
@@ -34,10 +36,19 @@ from klfd.preprocessing import prepare_demonstrations
 from klfd.spd import DEFAULT_RATE_HZ, SPD
 from klfd.spd_estimation import estimate_spd
 
+if TYPE_CHECKING:  # for the annotations only; learn_from_prepared imports them where it uses them
+    from klfd.aligned_learning import DenseAlignment
+    from klfd.alignment import MultiSequenceAlignment
+    from klfd.clustering.clustering import Cluster
+
 
 MODE_GAP = 5.2
 """Default ``LearningConfig.mode_gap``: chosen on half of LASA, checked on
 the other half (``docs/learning-parameters.md``)."""
+
+REPRODUCTIONS = ("quintic", "covariance")
+"""``LearningConfig.reproduction``: quintics through the means (§4.3) or
+covariance-aware (§4.3.1, ``klfd.covariance_reproduction``)."""
 
 LEARNERS = ("paper", "aligned")
 """KLfD learners: the paper's §4.1-§4.3 chain, and joint keyframes after a
@@ -58,7 +69,9 @@ def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = Fal
 @dataclass(frozen=True)
 class LearningConfig:
     """Parameters of learning (validated on creation; frozen, so a typo cannot
-    add a field).
+    add a field). Each field's metadata holds a one-line ``help``: the
+    workstation's commands offer every field as an option from it
+    (``workstation.config_options``), so a new field needs no other edit.
 
     Attributes
     ----------
@@ -117,25 +130,57 @@ class LearningConfig:
         whose members are all marked keyframes from the neighbouring
         clusters and the durations (``klfd.keyframe_velocities``) instead
         of §4.3's zeros.
+    reproduction : str
+        How ``SPD.reproduce`` makes the path: "quintic" (default, §4.3,
+        through the means) or "covariance" (§4.3.1: jerk against
+        precision-weighted deviation, ``klfd.covariance_reproduction``).
+    covariance_jerk_weight : float
+        "covariance": ρ, the dimensionless jerk weight
+        (``klfd.covariance_reproduction``).
+
+    The last two are left out of :meth:`to_dict` while they hold their
+    defaults, so models learned with the defaults keep their files.
     """
 
-    threshold: float = 0.01
-    weights: tuple[float, ...] | None = None
-    cutoff_hz: float | None = PAPER_CUTOFF_HZ
-    keyframe_speed: float = 0.1
-    min_keyframe_duration: float = 0.05
-    cluster_distance_threshold: float | None = None
-    clustering: str = "connected"
-    quaternion_start: int | None = None
-    covariance_regularization: float = 1e-6
-    reproduction_rate_hz: float = DEFAULT_RATE_HZ
-    learner: str = "paper"
-    alignment_velocity_weight: float = 0.2
-    alignment_samples: int = 200
-    barycenter_iterations: int = 3
-    correspondence_smoothing: float = 2.0
-    mode_gap: float | None = MODE_GAP
-    keyframe_velocities: bool = False
+    threshold: float = field(default=0.01, metadata={
+        "help": "§4.1 conversion error threshold, weighted state units"})
+    weights: tuple[float, ...] | None = field(default=None, metadata={
+        "help": "per-dimension factors of the distance, comma-separated (d numbers), or none for all ones"})
+    cutoff_hz: float | None = field(default=PAPER_CUTOFF_HZ, metadata={
+        "help": "Gaussian filter cut-off, Hz, or none for no smoothing"})
+    keyframe_speed: float = field(default=0.1, metadata={
+        "help": "weighted state units per second between keyframes no trajectory times (§4.3)"})
+    min_keyframe_duration: float = field(default=0.05, metadata={
+        "help": "seconds, the shortest such interval"})
+    cluster_distance_threshold: float | None = field(default=None, metadata={
+        "help": "split clusters whose keyframes are farther apart, weighted units (§4.2.1), or none"})
+    clustering: str = field(default="connected", metadata={
+        "help": "how keyframes become clusters: connected (§4.2) or a §4.2.1 alternative", "choices": CLUSTERINGS})
+    quaternion_start: int | None = field(default=None, metadata={
+        "help": "column of the x-y-z-w quaternion in the state, or none"})
+    covariance_regularization: float = field(default=1e-6, metadata={
+        "help": "added to each cluster covariance's diagonal, state units squared"})
+    reproduction_rate_hz: float = field(default=DEFAULT_RATE_HZ, metadata={
+        "help": "sample rate of a reproduction, Hz"})
+    learner: str = field(default="paper", metadata={
+        "help": "paper (§4.1-§4.3 as published) or aligned (joint keyframes after a dense alignment)", "choices": LEARNERS})
+    alignment_velocity_weight: float = field(default=0.2, metadata={
+        "help": "aligned: seconds, weight of the velocity features of the dense alignment"})
+    alignment_samples: int = field(default=200, metadata={
+        "help": "aligned: at most this many samples per demonstration in the dense alignment"})
+    barycenter_iterations: int = field(default=3, metadata={
+        "help": "aligned: DTW barycenter averaging updates"})
+    correspondence_smoothing: float = field(default=2.0, metadata={
+        "help": "aligned: sigma of the corresponding times, in average points"})
+    mode_gap: float | None = field(default=MODE_GAP, metadata={
+        "help": "aligned: cost ratio that separates modes of demonstrations, or none for one mode"})
+    keyframe_velocities: bool = field(default=False, metadata={
+        "help": "estimate velocities at keyframe-only clusters instead of §4.3's zeros"})
+    reproduction: str = field(default="quintic", metadata={
+        "help": "how a reproduction is made: quintic (§4.3, through the means) or covariance (§4.3.1)",
+        "choices": REPRODUCTIONS})
+    covariance_jerk_weight: float = field(default=COVARIANCE_JERK_WEIGHT, metadata={
+        "help": "covariance: rho, the dimensionless jerk weight"})
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -160,6 +205,9 @@ class LearningConfig:
         if not isinstance(self.keyframe_velocities, (bool, np.bool_)):
             raise ValueError(f"LearningConfig.keyframe_velocities: expected true or false, got {self.keyframe_velocities!r}")
         set_("keyframe_velocities", bool(self.keyframe_velocities))
+        if self.reproduction not in REPRODUCTIONS:
+            raise ValueError(f"LearningConfig.reproduction: expected one of {', '.join(REPRODUCTIONS)}, got {self.reproduction!r}")
+        set_("covariance_jerk_weight", _positive("covariance_jerk_weight", self.covariance_jerk_weight))
         if self.weights is not None:
             try:
                 weights = tuple(float(w) for w in np.asarray(self.weights, dtype=float).reshape(-1))
@@ -185,6 +233,9 @@ class LearningConfig:
     def to_dict(self) -> dict:
         values = dataclasses.asdict(self)
         values["weights"] = None if self.weights is None else list(self.weights)
+        for name, default in (("reproduction", "quintic"), ("covariance_jerk_weight", COVARIANCE_JERK_WEIGHT)):
+            if values[name] == default:
+                del values[name]
         return values
 
     def check_dimensions(self, d: int) -> None:
@@ -229,13 +280,13 @@ class LearningStages:
     demonstrations: list[Demonstration]
     keyframe_sequences: list[KeyframeSequence]
     conversion_traces: list[ConversionTrace]
-    alignment: object
-    clusters: list
+    alignment: MultiSequenceAlignment
+    clusters: list[Cluster]
     cluster_members: list[np.ndarray]
     spd: SPD
-    timings: dict = field(default_factory=dict)
+    timings: dict[str, float] = field(default_factory=dict)
     learner: str = "paper"
-    dense_alignment: object = None
+    dense_alignment: DenseAlignment | None = None
 
 
 def _check_demonstrations(demos) -> list[Demonstration]:

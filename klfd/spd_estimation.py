@@ -47,31 +47,29 @@ from klfd.quaternion import average, continuity_signs
 from klfd.spd import SPD
 
 
-def _gather(sequences: list[KeyframeSequence], members: np.ndarray):
-    s, i = members[:, 0], members[:, 1]
-    x = np.stack([sequences[a].x[b] for a, b in zip(s, i)])
-    v = np.stack([sequences[a].velocity[b] for a, b in zip(s, i)])
-    acc = np.stack([sequences[a].acceleration[b] for a, b in zip(s, i)])
-    moving = np.array([sequences[a].from_trajectory[b] for a, b in zip(s, i)], dtype=bool)
+def _group_moments(keyframes, members: np.ndarray, quaternion_start, regularization):
+    """Moments of G clusters of M members each, ``members`` (G, M, 2): means,
+    covariances, velocities, accelerations, each with a leading G axis.
+    ``keyframes`` holds every sequence's keyframes concatenated
+    (offsets, x, velocity, acceleration, from_trajectory)."""
+    offsets, x_all, v_all, a_all, moving_all = keyframes
+    rows = offsets[members[..., 0]] + members[..., 1]
+    x, v, acc = x_all[rows], v_all[rows], a_all[rows]
+    moving = moving_all[rows]
     v[~moving] = 0.0
     acc[~moving] = 0.0
-    return x, v, acc
-
-
-def _cluster_moments(x, v, acc, quaternion_start, regularization):
-    mean = x.mean(axis=0)
+    mean = x.mean(axis=1)
     if quaternion_start is not None:
         q = slice(quaternion_start, quaternion_start + 4)
-        mean[q] = average(x[:, q])
-        signs = np.where(x[:, q] @ mean[q] < 0.0, -1.0, 1.0)[:, None]
-        x, v, acc = x.copy(), v.copy(), acc.copy()
-        x[:, q] *= signs
-        v[:, q] *= signs
-        acc[:, q] *= signs
-    centred = x - mean
-    covariance = centred.T @ centred / x.shape[0]
-    covariance = 0.5 * (covariance + covariance.T) + np.diag(regularization)
-    return mean, covariance, v.mean(axis=0), acc.mean(axis=0)
+        mean[:, q] = average(x[:, :, q])
+        signs = np.where(np.einsum("gmi,gi->gm", x[:, :, q], mean[:, q]) < 0.0, -1.0, 1.0)[..., None]
+        x[:, :, q] *= signs
+        v[:, :, q] *= signs
+        acc[:, :, q] *= signs
+    centred = x - mean[:, None]
+    covariance = np.swapaxes(centred, 1, 2) @ centred / x.shape[1]
+    covariance = 0.5 * (covariance + np.swapaxes(covariance, 1, 2)) + np.diag(regularization)
+    return mean, covariance, v.mean(axis=1), acc.mean(axis=1)
 
 
 def _mean_time(sequence: KeyframeSequence, keyframes: np.ndarray) -> float:
@@ -111,6 +109,47 @@ def _spanning_duration(sequences, grouped, k, distances):
         if span > 0:
             samples.append(span * share)
     return float(np.mean(samples)) if samples else None
+
+
+def cluster_statistics(sequences: list, cluster_members: list[np.ndarray], quaternion_start: int | None = None,
+                       covariance_regularization=1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Means (K, d), covariances (K, d, d), velocities and accelerations
+    (K, d) of the clusters (module docstring), quaternion means made
+    sign-continuous along k; the statistics part of :func:`estimate_spd`.
+    ``sequences`` are klfd.KeyframeSequence or anything with their ``x``,
+    ``velocity``, ``acceleration``, ``from_trajectory``, ``n_keyframes`` and
+    ``n_dims`` (keyframes expressed in a task frame,
+    ``klfd.task_learning.FrameKeyframes``)."""
+    d = sequences[0].n_dims
+    regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
+    K = len(cluster_members)
+    means, covariances = np.empty((K, d)), np.empty((K, d, d))
+    velocities, accelerations = np.empty((K, d)), np.empty((K, d))
+    members = [np.asarray(m, dtype=np.int64).reshape(-1, 2) for m in cluster_members]
+    for k, member in enumerate(members):
+        if member.shape[0] == 0:
+            raise ValueError(f"clusters: cluster {k} has no members")
+        if np.any(member[:, 0] < 0) or np.any(member[:, 0] >= len(sequences)) or np.any(member[:, 1] < 0) or np.any(
+                member[:, 1] >= np.array([sequences[s].n_keyframes for s in member[:, 0]])):
+            raise IndexError(f"clusters: cluster {k} names a keyframe that does not exist")
+    keyframes = (np.cumsum([0] + [s.n_keyframes for s in sequences]), np.concatenate([s.x for s in sequences]),
+                 np.concatenate([s.velocity for s in sequences]), np.concatenate([s.acceleration for s in sequences]),
+                 np.concatenate([s.from_trajectory for s in sequences]).astype(bool))
+    sizes = np.array([len(m) for m in members])
+    for size in np.unique(sizes):  # clusters of equal size at once (numbers as one cluster at a time gives them)
+        group = np.flatnonzero(sizes == size)
+        result = _group_moments(keyframes, np.stack([members[k] for k in group]), quaternion_start, regularization)
+        means[group], covariances[group], velocities[group], accelerations[group] = result
+    if quaternion_start is not None:
+        q = slice(quaternion_start, quaternion_start + 4)
+        signs = continuity_signs(means[:, q])
+        flip = np.ones((K, d))
+        flip[:, q] = signs[:, None]
+        means *= flip
+        velocities *= flip
+        accelerations *= flip
+        covariances *= flip[:, :, None] * flip[:, None, :]
+    return means, covariances, velocities, accelerations
 
 
 def estimate_spd(
@@ -153,28 +192,14 @@ def estimate_spd(
         raise ValueError("clusters: expected at least one cluster")
     d = sequences[0].n_dims
     w = np.ones(d) if weights is None else np.asarray(weights, dtype=float)
-    regularization = np.broadcast_to(np.asarray(covariance_regularization, dtype=float), (d,))
     K = len(cluster_members)
-    means, covariances = np.empty((K, d)), np.empty((K, d, d))
-    velocities, accelerations = np.empty((K, d)), np.empty((K, d))
+    means, covariances, velocities, accelerations = cluster_statistics(sequences, cluster_members, quaternion_start,
+                                                                       covariance_regularization)
     grouped, mean_times = [], []
-    for k, members in enumerate(cluster_members):
+    for members in cluster_members:
         members = np.asarray(members, dtype=np.int64).reshape(-1, 2)
-        if members.shape[0] == 0:
-            raise ValueError(f"clusters: cluster {k} has no members")
-        x, v, acc = _gather(sequences, members)
-        means[k], covariances[k], velocities[k], accelerations[k] = _cluster_moments(x, v, acc, quaternion_start, regularization)
         grouped.append({int(s): members[members[:, 0] == s, 1] for s in np.unique(members[:, 0])})
         mean_times.append({s: _mean_time(sequences[s], keyframes) for s, keyframes in grouped[-1].items()})
-    if quaternion_start is not None:
-        q = slice(quaternion_start, quaternion_start + 4)
-        signs = continuity_signs(means[:, q])
-        flip = np.ones((K, d))
-        flip[:, q] = signs[:, None]
-        means *= flip
-        velocities *= flip
-        accelerations *= flip
-        covariances *= flip[:, :, None] * flip[:, None, :]
     durations = np.empty(K - 1)
     sources = []
     distances = np.linalg.norm(w * np.diff(means, axis=0), axis=1)

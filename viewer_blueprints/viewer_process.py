@@ -8,7 +8,11 @@
   ``serve_grpc`` / ``serve_web_viewer`` functions bind every interface and
   are never used; ``docs/rerun-mcap.md``.)
 
-Both also bind the viewer's own gRPC server to 127.0.0.1. The viewer runs
+Both also bind the viewer's own gRPC server to 127.0.0.1. Every port a
+Rerun server of the project listens on is one browsers refuse to open
+(:data:`BROWSER_BLOCKED_PORTS`): Rerun's servers answer any Host and Origin,
+so a browser reaches the web viewer only through the checked
+``workstation.viewer_proxy``. The viewer runs
 in its own process group; stopping (Ctrl-C) terminates the whole group,
 since ``rerun_cli`` starts the real viewer as a child process. Its
 environment puts the shipped ROS packages (``ros_packages``) first on
@@ -30,6 +34,14 @@ from urllib.parse import quote
 from klfd.errors import UserError
 from recorder.daemon.loopback import LOOPBACK
 
+#: Ports a browser never connects to (the Fetch standard's "bad ports" that
+#: need no privileges to listen on, less 4190 and 6679, which Chromium 156
+#: still opens): Rerun's own page and data servers listen on these, so a web
+#: page that rebinds its name to 127.0.0.1 cannot reach them; the browser
+#: gets the viewer through ``workstation.viewer_proxy``, which checks Host
+#: and Origin (docs/rerun-mcap.md).
+BROWSER_BLOCKED_PORTS = (1719, 1720, 1723, 2049, 3659, 4045, 5060, 5061, 6000, 6566, 6665, 6666, 6667, 6668, 6669,
+                         6697, 10080)
 
 
 def has_display(environ=None) -> bool:
@@ -66,6 +78,22 @@ def free_port(host: str = LOOPBACK) -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.bind((host, 0))
         return int(probe.getsockname()[1])
+
+
+def blocked_free_ports(count: int, host: str = LOOPBACK) -> list[int]:
+    """``count`` free ports of :data:`BROWSER_BLOCKED_PORTS` on ``host``, in a
+    random order (two viewers starting at once rarely pick the same);
+    UserError when too few are free."""
+    import random  # noqa: PLC0415
+
+    candidates = list(BROWSER_BLOCKED_PORTS)
+    random.SystemRandom().shuffle(candidates)
+    free = [port for port in candidates if port_is_free(port, host)][:count]
+    if len(free) < count:
+        raise UserError(f"the Rerun viewer needs {count} free ports among the ports browsers refuse "
+                        f"({', '.join(map(str, BROWSER_BLOCKED_PORTS))}) on {host}; "
+                        f"only {len(free)} are free: stop another viewer or station")
+    return free
 
 
 def web_address(web_port: int, grpc_port: int) -> str:
@@ -142,3 +170,17 @@ def wait_for_port(port: int, process: subprocess.Popen, timeout: float = 20.0) -
                 return True
         time.sleep(0.1)
     return False
+
+
+def start_on_blocked_ports(command_for, count: int, quiet: bool = False, attempts: int = 3):
+    """Start the viewer command ``command_for(*ports)`` on ``count`` free
+    ports of :data:`BROWSER_BLOCKED_PORTS` and wait until it listens on all;
+    other ports are tried when it ends first (another viewer took one in
+    the meantime). Returns (process, ports); RuntimeError after ``attempts``."""
+    for _ in range(attempts):
+        ports = blocked_free_ports(count)
+        process = start_viewer(command_for(*ports), quiet=quiet)
+        if all(wait_for_port(port, process) for port in ports):
+            return process, ports
+        stop_group(process)
+    raise RuntimeError(f"the Rerun viewer did not start on ports browsers refuse (exit code {process.poll()})")

@@ -13,7 +13,9 @@ stage (paper §4, §5.2.2, §6).
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
 and recovered or interrupted ones only where the manifest marks them usable;
 a missing, truncated or corrupt file is skipped with a warning naming it.
-Fewer than two usable demonstrations is an error.
+Fewer than two usable demonstrations is an error. A LeRobot v3 dataset
+(``klfd learn DATASET --out DIR``) is read by ``recorder.datasets.lerobot_reader``
+into the same demonstrations (:func:`read_dataset_usable`); the results go to DIR.
 
 Preprocessing (§5.2.2): the reader gives the tool pose in the goal object's
 frame; ``klfd.learn_stages`` applies the Gaussian filter (``cutoff_hz``, 2 Hz)
@@ -28,10 +30,15 @@ threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
 ``klfd_paper``; when the settings' learner is the paper's, both files hold
 the same model.
 
-Earlier results (models, ``learn.rrd`` and its blueprints) are moved into
-``DIR/earlier/N/`` before the new ones are written
-(``recorder.files.earlier_results``), and ``model/`` may not be a symbolic link
-out of the session.
+The outputs (``recorder.files.result_names.LEARN_OUTPUTS``) are written
+whole into a staging folder first and swapped in only once all are
+complete; the earlier ones (models,
+``learn.rrd`` and its blueprints) then move together into ``DIR/earlier/N/``
+(``recorder.files.earlier_results``), so a failed run (a full disk, an
+error, Ctrl-C) leaves the current models where they were. One ``klfd learn``
+or ``klfd evaluate`` per session directory at a time
+(``recorder.files.results_lock``); ``model/`` may not be a symbolic link out
+of the session.
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -47,12 +54,12 @@ from pathlib import Path
 
 from klfd.errors import UserError
 from klfd.learning import LearningConfig
-from recorder.files.earlier_results import describe_kept, keep_earlier
+from recorder.files.earlier_results import describe_kept, staged_results
+from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES
+from recorder.files.results_lock import results_lock
 from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
 
-LEARN_OUTPUTS = ("model/klfd.spd.json", "model/gmm_gmr.json", "learn.rrd", "learn.rbl", "learn.*.rbl")
-"""Files ``klfd learn`` writes (relative to the session directory)."""
 
 
 @dataclass(frozen=True)
@@ -98,7 +105,9 @@ class LearnResult:
             lines.append(f"skipped: {len(self.skipped)} file(s)")
         lines.append("keyframes per demonstration: " + ", ".join(str(s.n_keyframes) for s in stages.keyframe_sequences))
         spd = stages.spd
-        lines.append(f"SPD ({stages.learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
+        learner = stages.learner if stages.learner == stages.config.learner else (
+            f"{stages.config.learner} preset, the paper's chain on keyframe-only input")
+        lines.append(f"SPD ({learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
         if self.paper_stages is not None and self.paper_stages is not stages:
             paper = self.paper_stages.spd
             lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")
@@ -115,23 +124,49 @@ class LearnResult:
         return lines
 
 
-def read_usable(directory: Path):
-    """Usable demonstrations of a session and the warnings about skipped files."""
-    from recorder.files.session_reader import read_session
-
+def check_session_directory(directory: Path) -> None:
+    """Raise UserError naming ``directory`` unless it is a recorded session's folder."""
     if not directory.is_dir():
-        raise UserError(f"{directory}: not a directory (expected a session directory with demos/)")
+        what = "a file" if directory.exists() else "not found"
+        raise UserError(f"{directory}: not a directory ({what}); expected a session directory "
+                        "(with demos/ and manifest.json)")
     if not (directory / "demos").is_dir() and not (directory / "manifest.json").is_file():
         raise UserError(f"{directory}: no demos/ folder or manifest.json; not a recorded session")
+
+
+def read_usable(directory: Path, minimum: int = 2):
+    """Usable demonstrations of a session and the warnings about skipped
+    files; fewer than ``minimum`` is an error (learning needs two)."""
+    from recorder.files.session_reader import read_session
+
+    check_session_directory(directory)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recorded = read_session(directory)
-    skipped = [str(w.message) for w in caught]
+    return _at_least(directory, recorded, [str(w.message) for w in caught], minimum)
+
+
+def _at_least(source: Path, recorded, skipped: list[str], minimum: int = 2):
     recorded = sorted(recorded, key=lambda r: r.index)
-    if len(recorded) < 2:
+    if len(recorded) < minimum:
         detail = f"; skipped: {'; '.join(skipped)}" if skipped else ""
-        raise UserError(f"{directory}: {len(recorded)} usable demonstration(s), at least two are needed{detail}")
+        needed = {1: "at least one is needed", 2: "at least two are needed"}.get(minimum, f"at least {minimum} are needed")
+        raise UserError(f"{source}: {len(recorded)} usable demonstration(s), {needed}{detail}")
     return recorded, skipped
+
+
+def read_dataset_usable(dataset: Path, pose_column: str, pose_start: int = 0, object_column: str | None = None):
+    """The episodes of a LeRobot v3 dataset as demonstrations
+    (``recorder.datasets.lerobot_reader``) and the warnings about skipped ones."""
+    from recorder.datasets.lerobot_reader import read_lerobot
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            recorded = read_lerobot(dataset, pose_column, pose_start, object_column)
+        except ValueError as error:
+            raise UserError(str(error)) from None
+    return _at_least(dataset, recorded, [str(w.message) for w in caught])
 
 
 def baseline_plan(stages, settings: LearnSettings):
@@ -159,9 +194,12 @@ def fit_baseline(stages, settings: LearnSettings):
     return model.fit(trajectories), None
 
 
-def learn_session(directory, settings: LearnSettings | None = None, recording=None) -> LearnResult:
+def learn_session(directory, settings: LearnSettings | None = None, recording=None, read=None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
-    models and the learning recording (module docstring). The recording is
+    models and the learning recording (module docstring); ``read``: a
+    function returning (used, skipped) read elsewhere (a dataset's,
+    :func:`read_dataset_usable`) instead of ``directory``'s recordings, the
+    results still go to ``directory``. The recording is
     written by a second process (``workstation.learning_recording``), so
     importing rerun and logging overlap reading and learning; ``recording``
     is one already started (``klfd learn`` starts it before its imports),
@@ -174,16 +212,30 @@ def learn_session(directory, settings: LearnSettings | None = None, recording=No
         from workstation.learning_recording import RecordingProcess
 
         recording = RecordingProcess()
+    directory = Path(directory)
     try:
-        return _learn(Path(directory), settings, recording)
+        if read is None:
+            check_session_directory(directory)
+        else:  # a dataset: read it first, so a bad one leaves no results directory
+            read = _read_once(read)
+        with results_lock(directory, "klfd learn"):
+            with staged_results(directory, "learn", LEARN_OUTPUTS) as staging:
+                result = _learn(directory, settings, recording, staging, read)
+            result.kept = staging.kept
+            return result
     except BaseException:
         if recording is not None:
             recording.cancel()
-            (Path(directory) / "learn.rrd.part").unlink(missing_ok=True)
         raise
 
 
-def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
+def _read_once(read):
+    """``read`` called now (it may raise), as a function returning its result."""
+    done = read()
+    return lambda: done
+
+
+def _learn(directory: Path, settings: LearnSettings, recording, staging, read=None) -> LearnResult:
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
@@ -192,11 +244,11 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
 
     result = LearnResult(directory=directory)
     clock = time.perf_counter()
-    result.used, result.skipped = read_usable(directory)
+    result.used, result.skipped = read_usable(directory) if read is None else read()
     result.seconds["read"] = time.perf_counter() - clock
     paper_separate = settings.learning.learner != "paper"
     if recording is not None:
-        recording.send(RecordingStart(directory=str(directory.resolve()), used=[r.path.name for r in result.used],
+        recording.send(RecordingStart(directory=str(staging.path.resolve()), used=[r.path.name for r in result.used],
                                       skipped=list(result.skipped), cutoff_hz=settings.learning.cutoff_hz,
                                       compare_paper=paper_separate, **robot_of(result.used[0])))
 
@@ -219,17 +271,15 @@ def _learn(directory: Path, settings: LearnSettings, recording) -> LearnResult:
         result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
 
-    models = directory / "model"
     refuse_links_out(directory, "model")
-    result.kept = keep_earlier(directory, LEARN_OUTPUTS)
-    models.mkdir(exist_ok=True)
-    result.written.append(result.stages.spd.save(models / "klfd.spd.json"))
-    result.written.append(result.paper_stages.spd.save(models / "klfd_paper.spd.json"))
+    staged = [result.stages.spd.save(staging.path / MODEL_FILES["klfd"]),
+              result.paper_stages.spd.save(staging.path / MODEL_FILES["klfd_paper"])]
     if result.gmm is not None:
-        result.written.append(result.gmm.save(models / "gmm_gmr.json"))
+        staged.append(result.gmm.save(staging.path / MODEL_FILES["gmm_gmr"]))
     if recording is not None:
         clock = time.perf_counter()
         recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))
-        result.written += recording.result(directory)
+        staged += recording.result(staging.path)
         result.seconds["recording"] = time.perf_counter() - clock  # what did not overlap learning
+    result.written = [staging.final(path) for path in staged]
     return result

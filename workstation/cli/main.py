@@ -6,9 +6,15 @@ Every sub-command lives in its own module ``workstation.cli.<name>`` exposing
 - ``configure(parser)``: adds its arguments (with an example in the epilog);
 - ``run(args) -> int``: does the work, returns the exit code.
 
-Errors a user can cause are raised as :class:`klfd.errors.UserError` (or
-``ValueError`` / ``OSError``) and printed as one line naming the command, with
-exit code 2; ``--debug`` shows the traceback instead.
+- ``PARAMETER_FLAGS`` (optional): the option of each parameter of a lower
+  layer whose name differs from the option's (``--`` and the name with
+  hyphens otherwise).
+
+A command's work is a function of a configuration (``workstation.stages``);
+``configure`` and ``run`` only build that configuration from the arguments
+(``workstation.config_options``) and call it. Errors a user can cause are
+printed as one line naming the command, with exit code 2
+(``workstation.command_errors``); ``--debug`` shows the traceback instead.
 
 Examples::
 
@@ -25,7 +31,7 @@ import importlib
 import os
 import sys
 
-from klfd.errors import UserError
+from workstation.command_errors import exit_code_of
 
 COMMANDS = {
     "run": "the whole chain on the default sessions, with a report",
@@ -38,12 +44,14 @@ COMMANDS = {
     "letters": "the 2D letters experiment (and collecting mouse demonstrations)",
     "view": "open a .rrd recording with its blueprint",
     "inspect": "summarise a session directory, an MCAP file or a model",
+    "export": "export a session as a LeRobot v3 dataset or a robomimic HDF5 file",
 }
 
 
 def _build_root_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="klfd",
+        allow_abbrev=False,
         description="Keyframe-based Learning from Demonstration workstation.",
         epilog="Run 'klfd COMMAND --help' for a command's options and an example.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -51,7 +59,7 @@ def _build_root_parser() -> argparse.ArgumentParser:
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, summary in COMMANDS.items():
-        sub.add_parser(name, help=summary, add_help=False)
+        sub.add_parser(name, help=summary, add_help=False, allow_abbrev=False)
     return parser
 
 
@@ -75,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = argparse.ArgumentParser(
             prog=f"klfd {name}",
+            allow_abbrev=False,  # "--smal" is an error, not "--small"
             description=(module.__doc__ or COMMANDS[name]).strip().split("\n\n")[0],
             epilog=getattr(module, "EXAMPLES", None),
             formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -87,16 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         raise
     args.debug = debug
     args.early_start = early
-    try:
-        return int(module.run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"klfd {name}: interrupted", file=sys.stderr)
-        return 130
-    except (UserError, ValueError, OSError) as error:
-        if debug:
-            raise
-        print(f"klfd {name}: {error}", file=sys.stderr)
-        return 2
+    return exit_code_of(name, lambda: module.run(args), debug=debug, flags=getattr(module, "PARAMETER_FLAGS", None))
 
 
 if __name__ == "__main__":

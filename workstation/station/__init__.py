@@ -8,7 +8,8 @@
         ├─ teaching commands (start, keyframe, segment, end, discard, reset) ──► TeachingDaemon.handle
         └─ replay ──► replay.replay_skill (evaluation's computed-torque controller on the daemon's arm)
     TeachingDaemon observers:
-        ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer (iframe)
+        ├─ viewer_blueprints.teaching_recording ──► DIR/teach.rrd and the live Rerun web viewer
+        │      (iframe, served with its data through workstation.viewer_proxy, Host/Origin checked)
         └─ live_demonstrations.LiveDemonstrations ──each end──► live_learning.LiveLearner
                                                             ──► DIR/model/klfd.spd.json, reproduction in the view
                                                             └─ baseline_fitter (niced process) ──► DIR/model/gmm_gmr.json
@@ -18,9 +19,9 @@ it to the daemon at real-time pace and measures the real-time factor),
 ``live_demonstrations`` (the demonstrations in memory), ``live_learning``
 (relearning in the background), ``baseline_fitter`` (GMM+GMR in a separate,
 lower-priority process), ``input_delay`` (how long the page's moves take to
-arrive), ``replay`` (playing the skill on the arm),
-``live_viewer`` (the Rerun web viewer process), ``server`` (page and
+arrive), ``replay`` (playing the skill on the arm), ``server`` (page and
 WebSocket, with the Origin/Host checks of ``workstation.page_security``),
-``station`` (wiring it together). CPU, the live view and the page's input:
-``docs/station-live-view.md``.
+``station`` (wiring it together, with the Rerun web viewer process of
+``viewer_blueprints.viewer_process``). CPU, the live view and the page's
+input: ``docs/station-live-view.md``.
 """

@@ -97,7 +97,8 @@ def test_web_viewer_on_loopback_with_blueprint_and_ctrl_c_stops_everything(recor
             assert reply.status == 200 and b"<html" in reply.read(4096).lower()
         viewer_groups = {os.getpgid(pid) for pid in _all_descendants(process.pid)}
         listening = [a for g in viewer_groups for a in _listening_addresses(_group_pids(g))]
-        assert {port, source.port} <= {p for _, p in listening}
+        listening += _listening_addresses({process.pid})  # the checked port the browser uses (viewer and data)
+        assert source.port == port and port in {p for _, p in listening} and len(listening) == 3
         assert all(host == "127.0.0.1" for host, _ in listening), listening
         command_lines = [open(f"/proc/{pid}/cmdline").read() for g in viewer_groups for pid in _group_pids(g)]
         assert any("teach.rbl" in line for line in command_lines)
@@ -155,6 +156,7 @@ def test_address_points_the_web_viewer_at_the_local_data_server():
     (["{dir}/teach.rbl"], "expected a .rrd recording or a .mcap demonstration file"),
     (["{dir}/teach.rrd", "--view", "nope"], "no blueprint for view 'nope' (found: teach.scene.rbl)"),
     (["{dir}/teach.rrd", "--web", "--port", "0"], "--port: expected a port number"),
+    (["{dir}/teach.rrd", "--web", "--grpc-port", "5555"], "--grpc-port: expected one of the ports browsers refuse"),
 ])
 def test_bad_input_is_a_one_line_error(recording, capsys, arguments, message):
     code = main(["view", *[a.format(dir=recording.parent) for a in arguments]])
