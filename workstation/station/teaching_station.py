@@ -18,9 +18,24 @@ from recorder.daemon.protocol import ProtocolError, parse_request
 from recorder.daemon.state_machine import CommandRejected
 from workstation.station.hand_driver import HandDriver
 from workstation.station.hand_target import HandTarget
+from workstation.station.input_delay import InputDelay
 from workstation.station.live_demonstrations import LiveDemonstrations
 from workstation.station.live_learning import LiveLearner
 from workstation.station.page_server import PAGE_COMMANDS, StationServer
+
+
+#: The live stream's budget, what the viewer takes in while it paints (``docs/station-live-view.md``):
+#: arm, tool and plots at LIVE_RATE_HZ, bean centres every LIVE_BEAN_PERIOD_S, meshes once (static); the
+#: viewer's data server keeps LIVE_SERVER_MEMORY of it for a tab that (re)connects, which then follows live.
+LIVE_RATE_HZ = 30.0
+LIVE_BEAN_PERIOD_S = 0.2
+LIVE_SERVER_MEMORY = "256MiB"
+
+
+def _live_viewer_command(web_port: int, grpc_port: int) -> list[str]:
+    from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
+
+    return vp.live_viewer_command(web_port, grpc_port, server_memory_limit=LIVE_SERVER_MEMORY)
 
 
 class Station:
@@ -29,9 +44,12 @@ class Station:
 
     ``viewer``: start the Rerun web viewer (False: no 3D view, e.g. for a
     machine without the CPU to spare). ``port``: the page's port (0 = free).
+    ``relearn``: learn again after each demonstration (False: record only,
+    e.g. to measure what relearning costs the simulation).
     """
 
-    def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None) -> None:
+    def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None,
+                 relearn: bool = True) -> None:
         from recorder.daemon.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
         from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
         from viewer_blueprints.teaching_recording import attach_teaching_recording  # noqa: PLC0415
@@ -47,6 +65,8 @@ class Station:
         self.learned: dict | None = None
         self.learning_error: str | None = None
         self.replay_state: dict = {"running": False}
+        self.relearn = relearn
+        self.input_delay = InputDelay()
         self._closed = False
         try:
             grpc_url = None
@@ -54,16 +74,17 @@ class Station:
                 from workstation.viewer_proxy import ViewerProxy  # noqa: PLC0415
 
                 # Rerun's servers on ports browsers refuse; the page's frame reaches them through the checked proxy
-                self._viewer_process, (web_port, grpc_port) = vp.start_on_blocked_ports(vp.live_viewer_command, 2,
+                self._viewer_process, (web_port, grpc_port) = vp.start_on_blocked_ports(_live_viewer_command, 2,
                                                                                         quiet=True)
                 self._viewer_ports = (web_port, grpc_port)
                 self.viewer_proxy = ViewerProxy(web_port, grpc_port, log=self.log)
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"  # the SDK is no browser: straight to the server
-            # the live view at 30 Hz with bean snapshots at 5 Hz: half the default data for the viewer to
-            # take in while it paints; the demonstration files keep every step
-            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=30.0, bean_period=0.2)
+            # the live stream's budget (LIVE_RATE_HZ, LIVE_BEAN_PERIOD_S); the demonstration files keep every step
+            self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=LIVE_RATE_HZ,
+                                                       bean_period=LIVE_BEAN_PERIOD_S)
             self._send_blueprint()
             self._log_goal_object()
+            self._log_idle_state()
             self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
             self.daemon.observers.append(self.demos)
             self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned, on_error=self._on_learning_error)
@@ -97,7 +118,13 @@ class Station:
 
         world = self.daemon.world
         robot = RobotModel(world.urdf_path, list(world.joint_names)).name
-        self.recording.rec.send_blueprint(teaching_blueprint(robot), make_active=True, make_default=True)
+        self.recording.rec.send_blueprint(teaching_blueprint(robot, follow_live=True), make_active=True,
+                                          make_default=True)
+
+    def _log_idle_state(self) -> None:
+        from viewer_blueprints.station_log import log_idle_state  # noqa: PLC0415
+
+        log_idle_state(self.recording.rec, 0.0)
 
     def _log_goal_object(self) -> None:
         from viewer_blueprints.station_log import log_goal_object  # noqa: PLC0415
@@ -115,6 +142,7 @@ class Station:
         try:
             if op == "move":
                 pose = self.target.move(_increment(message, "translation", "m"), _increment(message, "rotation", "rad"))
+                self.input_delay.record(message.get("event_ms"))
                 return {"ok": True, "target": pose.tolist()}
             if op == "grab":
                 self.target.grab(self._tool_pose())
@@ -196,7 +224,8 @@ class Station:
                           "grams_in_spoon": live.grams_in_spoon, "grams_in_cup": live.grams_in_cup,
                           "samples": int(live.path_base.shape[0])}
         log_demonstration_path(self.recording.rec, live.index, live.path_base)
-        self.learner.submit(live)
+        if self.relearn:
+            self.learner.submit(live)
 
     def _on_learned(self, result) -> None:
         from recorder.world.poses import compose  # noqa: PLC0415
@@ -220,7 +249,9 @@ class Station:
         return {"daemon": reply, "speed": self.driver.speed(), "hand_error": self.driver.last_error,
                 "grabbed": self.target.grabbed, "target": self.target.pose().tolist(),
                 "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
-                "replay": self.replay_state, "out_dir": str(self.out_dir)}
+                "baseline": self.learner.baseline_status(),
+                "replay": self.replay_state, "out_dir": str(self.out_dir), "skill": self.daemon.world.config.skill,
+                "input_delay": self.input_delay.summary()}
 
     # ------------------------------------------------------------ closing
     def close(self) -> None:
