@@ -2,7 +2,9 @@
 
 ``DIR/metrics.csv`` and ``DIR/metrics.parquet`` hold one row per trial with
 the columns :data:`COLUMNS` followed by the software versions
-(:data:`VERSION_COLUMNS`, the same value on every row). The summary gives,
+(:data:`VERSION_COLUMNS`, the same value on every row); ``skill_turn_deg``
+is the turn (deg) of the skill about the goal object's vertical axis (0:
+as taught, NaN: no allowed turn reached; ``evaluation.skill_turn``). The summary gives,
 per skill and method, the mean (standard deviation) of the skill's measure
 over completed trials (grams for scoop and pour, metres for place; §6.2.2,
 Table 1), the mean tracking error, and how many trials completed.
@@ -22,7 +24,7 @@ from klfd.atomic_files import replacing
 from recorder.files.versions import software_versions
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
-           "tracking_error_max_m", "completed", "reason", "source"]
+           "tracking_error_max_m", "completed", "reason", "source", "skill_turn_deg"]
 VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "python", "version_numpy": "numpy",
                     "version_pybullet": "pybullet"}
 """Version column -> the distribution it names (``recorder.files.versions.package_version``)."""
@@ -48,10 +50,26 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
     frame = frame.astype({"skill": str, "method": str, "location": str, "trial": "int64", "seed": "int64",
                           "grams": float, "placement_error_m": float, "tracking_error_m": float,
                           "tracking_error_max_m": float, "completed": bool, "reason": str,
-                          "source": str})
+                          "source": str, "skill_turn_deg": float})
     for name, value in (versions or version_columns()).items():
         frame[name] = value
     return frame
+
+
+def turned_lines(frame: pd.DataFrame) -> list[str]:
+    """One line per (method, location) whose trials were turned about the goal
+    object: 'klfd at held-out (0.620, 0.240): 3 of 3 trials turned +10° about
+    the goal object (out of reach as taught or past a joint's stop)'."""
+    if "skill_turn_deg" not in frame:
+        return []
+    lines = []
+    turned = frame[np.isfinite(frame["skill_turn_deg"]) & (frame["skill_turn_deg"] != 0)]
+    for (method, location), group in turned.groupby(["method", "location"], sort=False):
+        turns = ", ".join(f"{turn:+g}°" for turn in sorted(set(group["skill_turn_deg"])))
+        total = int(((frame["method"] == method) & (frame["location"] == location)).sum())
+        lines.append(f"{method} at {location}: {len(group)} of {total} trials turned {turns} about the goal object "
+                     f"(out of reach as taught or past a joint's stop)")
+    return lines
 
 
 def write_metrics(frame: pd.DataFrame, directory) -> tuple[Path, Path]:

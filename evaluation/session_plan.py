@@ -3,7 +3,10 @@
 For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 
 - ``klfd``: the SPD of ``DIR/model/klfd.spd.json`` reproduced (§4.3) and
-  executed ``trials`` times at the held-out goal location;
+  executed ``trials`` times at the held-out goal location, turned about the
+  goal object where the arm cannot do it as taught (the goal map's rule,
+  ``evaluation.skill_turn``; ``plan_session(turn_skills=False)``, ``klfd
+  evaluate --no-turn``: as taught);
 - ``klfd_paper``: the SPD of the paper's chain, ``DIR/model/klfd_paper.spd.json``
   (``klfd learn`` writes it beside the default learner's), the same way;
 - ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
@@ -24,7 +27,7 @@ a pour starts with the load the teacher poured. The held-out location comes from
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -155,8 +158,15 @@ def recorded_joints(demo) -> np.ndarray | None:
 
 
 def plan_session(directory, methods: list[str], *, trials: int = 10, replays: int = 3, n_beans: int | None = None,
-                 base_seed: int = 0, goal_xy=None, settings: TrialSettings = TrialSettings()) -> EvaluationPlan:
+                 base_seed: int = 0, goal_xy=None, settings: TrialSettings = TrialSettings(),
+                 turn_skills: bool = True) -> EvaluationPlan:
     """Build every trial of ``methods`` for the session in ``directory``.
+
+    ``turn_skills``: the learned methods' trials at the held-out goal turn a
+    skill the arm cannot do as taught about the goal object's vertical axis
+    (``TrialSettings.turn_about_object``, ``evaluation.skill_turn``), by the
+    same rule as the goal map's trials; the demonstrations are replayed as
+    taught at their own goals.
 
     Raises UserError naming the file or field when the session, a model
     file or the held-out location is missing or malformed.
@@ -174,10 +184,13 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
     beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
     world_options = {key: session[key] for key in WORLD_KEYS if key in session}
 
+    learned_settings = replace(settings, turn_about_object=bool(turn_skills))
+
     def spec(method, location, goal, trial, t, x, source, q_reference=None):
         return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
                          seed=trial_seed(base_seed, skill, location, trial), t=t, x=x, n_beans=beans,
-                         source=source, world_options=world_options, settings=settings, q_reference=q_reference)
+                         source=source, world_options=world_options,
+                         settings=settings if method == "demos" else learned_settings, q_reference=q_reference)
 
     specs: list[TrialSpec] = []
     for method in methods:

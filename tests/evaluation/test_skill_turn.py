@@ -152,3 +152,51 @@ def _quick_pour_poses() -> np.ndarray:
 
     trajectory = klfd.SPD.load(QUICK_POUR_MODEL).reproduce(rate_hz=100.0)
     return resample_poses(np.asarray(trajectory.t), np.asarray(trajectory.x), 100.0)
+
+
+def _pour_session(directory: Path, model: Path = QUICK_POUR_MODEL) -> Path:
+    """A pour session directory holding only what evaluating its KLfD model needs: the
+    manifest's session facts (sessions/pour.toml's, a small spoon load) and the model file."""
+    import json
+    import shutil
+
+    (directory / "model").mkdir(parents=True)
+    shutil.copy(model, directory / "model" / "klfd.spd.json")
+    facts = {"skill": "pour", "n_beans": 0, "spoon_load": 20, "settle_time": 0.3, "time_step": 1.0 / 240.0,
+             "teaching_goals": [[0.72, 0.08], [0.70, 0.20], [0.64, 0.28]], "evaluation_goal": [0.68, 0.16]}
+    (directory / "manifest.json").write_text(json.dumps({"format": "klfd.session_manifest", "version": 1,
+                                                         "session": facts, "demos": []}))
+    return directory
+
+
+ONE_MILLIMETRE_OUT = (0.62, 0.24)
+"""3.3 cm outside the pour's teaching goals' hull: as taught, the start pose needs
+joint 4 at -2.177 rad, the tool 1.3 mm short of it at the soft allowance (-2.164 rad)."""
+
+
+@pytest.mark.slow
+def test_a_single_goal_evaluation_turns_the_pour_its_start_pose_misses_by_a_millimetre(tmp_path):
+    """``klfd evaluate --goal`` runs the goal map's rule: the pour whose start
+    pose is out of reach as taught (joint 4, the elbow, is fixed by the tool
+    pose, so no elbow swivel reaches it) is turned about the cup and pours."""
+    import pandas as pd
+
+    from workstation.cli.main import main
+
+    session = _pour_session(tmp_path / "pour")
+    arguments = ["evaluate", str(session), "--methods", "klfd", "--trials", "1", "--workers", "1", "--quiet",
+                 "--no-recording", "--goal", f"{ONE_MILLIMETRE_OUT[0]},{ONE_MILLIMETRE_OUT[1]}"]
+    assert main(arguments) == 0
+    row = pd.read_csv(session / "metrics.csv").iloc[0]
+    assert row["completed"], row["reason"]
+    assert row["grams"] > 0 and row["skill_turn_deg"] != 0 and abs(row["skill_turn_deg"]) <= 60
+    # the same turn as a map trial at that goal: one rule, one code path
+    spec = replace(_pour_spec(ONE_MILLIMETRE_OUT), t=_quick_pour_poses()[0], x=_quick_pour_poses()[1])
+    assert search_turns(lambda turn: turned_reasons(spec, turn), SKILL_TURN_SYMMETRY_DEG["pour"])[0] == \
+        row["skill_turn_deg"]
+    # as taught (--no-turn) it is out of reach: joint 4 at the start pose, 1.3 mm short
+    assert main(arguments + ["--no-turn"]) == 1
+    taught = pd.read_csv(session / "metrics.csv").iloc[0]
+    assert not taught["completed"] and taught["skill_turn_deg"] == 0
+    assert "start pose" in taught["reason"] and "lbr_iiwa_joint_4 needs -2.177 rad" in taught["reason"]
+    assert "1.3 mm" in taught["reason"]

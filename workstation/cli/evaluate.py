@@ -2,7 +2,11 @@
 
 Per method the skill, a tool-pose trajectory in the object frame, is placed at
 the held-out goal location, turned into joint targets by iterative inverse
-kinematics and executed under computed-torque control (§6.2.2). The
+kinematics and executed under computed-torque control (§6.2.2). Where the
+arm cannot do a learned skill as taught there, it is turned about the goal
+object's vertical axis as far as the object allows, by the goal map's rule
+(``evaluation.skill_turn``; ``--no-turn`` keeps it as taught; the turn is
+``skill_turn_deg`` in metrics.csv). The
 demonstrations are replayed at their own teaching locations, three times
 each (the paper's 18-sample reference row). Every trial resets the beans
 with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and
@@ -58,6 +62,9 @@ def configure(parser) -> None:
                         help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     parser.add_argument("--map-margin", type=float, default=None, metavar="M",
                         help=f"goal map: how far beyond the teaching goals' hull, metres (default {DEFAULT_MARGIN_M:g})")
+    parser.add_argument("--no-turn", action="store_true",
+                        help="keep every learned skill as taught, at the held-out goal and in the map (no turn about "
+                             "the goal object where it is out of reach; evaluation.skill_turn)")
     parser.add_argument("--map-no-turn", action="store_true",
                         help="goal map: keep every skill as taught (no turn about the goal object where it is out of "
                              "reach; evaluation.skill_turn)")
@@ -82,7 +89,7 @@ def run(args) -> int:
     import time
 
     from evaluation.executors import run_trials
-    from evaluation.report import format_table, metrics_frame, write_metrics
+    from evaluation.report import format_table, metrics_frame, turned_lines, write_metrics
     from evaluation.session_plan import default_methods, parse_methods, plan_session
     from klfd.errors import UserError
     from recorder.files.earlier_results import describe_kept, keep_earlier
@@ -92,7 +99,7 @@ def run(args) -> int:
         raise UserError(f"--beans: expected a non-negative number, got {args.beans}")
     started = time.perf_counter()
     plan = plan_session(args.directory, methods, trials=args.trials, replays=args.replays, n_beans=args.beans,
-                        base_seed=args.seed, goal_xy=_parse_goal(args.goal))
+                        base_seed=args.seed, goal_xy=_parse_goal(args.goal), turn_skills=not args.no_turn)
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
     goal_map = _plan_map(args, plan)
@@ -112,6 +119,8 @@ def run(args) -> int:
     for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
               f"{row['reason']}", file=sys.stderr)
+    for line in turned_lines(frame):
+        print(f"klfd evaluate: {line}", file=sys.stderr)
     timings = [r.timings for r in results if r.timings]
     if timings:
         parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
@@ -152,12 +161,12 @@ def _plan_map(args, plan):
         raise UserError("--map: maps the learned methods; --methods names none of klfd, gmm_gmr")
     spacing = DEFAULT_SPACING_M if args.map_spacing is None else args.map_spacing
     margin = DEFAULT_MARGIN_M if args.map_margin is None else args.map_margin
+    turn = not (args.map_no_turn or args.no_turn)
     goal_map = plan_goal_map(list(templates.values()), session_teaching_goals(plan.directory), plan.held_out_xy,
-                             spacing_m=spacing, margin_m=margin, base_seed=args.seed,
-                             turn_skills=not args.map_no_turn)
+                             spacing_m=spacing, margin_m=margin, base_seed=args.seed, turn_skills=turn)
     print(f"klfd evaluate: goal map, {len(goal_map.goals)} goals ({spacing * 100:g} cm grid, teaching goals' hull "
           f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}"
-          + ("" if args.map_no_turn else ", skills turned about the goal object where out of reach as taught"),
+          + (", skills turned about the goal object where out of reach as taught" if turn else ""),
           file=sys.stderr)
     return goal_map
 
