@@ -29,6 +29,15 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   3. only then pybullet's answer if it lies inside the soft allowance, and
      last the bounded solver inside the widened limits (from the previous
      answer, then from pybullet's).
+  4. for a pose with no branch to keep (a single pose such as the world's
+     start pose, or a trajectory's first sample) that pybullet's answer
+     reaches past a limit of a joint other than the elbow: the elbow swivel
+     is walked both ways from that answer (``SWIVEL_STEPS`` steps of
+     ``SWIVEL_STEP_RAD`` along the Jacobian's null space, each converged
+     back onto the pose, :meth:`InverseKinematics._swivel_seeds`), and the
+     first configuration inside the URDF limits, else inside the soft
+     allowance, is taken. Only where everything above failed, so every
+     pose solved before is solved as before.
   A sample none of whose reached answers stays within ``max_joint_step_rad``
   of the previous one has no answer on the trajectory's branch: it is
   unreachable, named by the joint pybullet's answer (the branch's own
@@ -59,7 +68,9 @@ Decisions (the paper is silent; parameters on :class:`InverseKinematics`):
   so by the tool pose alone; the redundant "elbow swivel" moves the other
   joints only. A tool pose that needs the elbow folded past ±120° is out of
   reach whatever the solver (the tool too close to the base; measured
-  figures in ``docs/simulation.md``).
+  figures in ``docs/simulation.md``), and its reason says so; a skill's
+  start pose there is reached by turning the skill about its goal object
+  instead (``evaluation.skill_turn``).
 - The solver either owns a private pybullet DIRECT client holding only the
   arm (:class:`InverseKinematics` from a URDF, so a world's physics is never
   touched) or works on a given client's arm (``client=``, ``body=``; the
@@ -91,6 +102,11 @@ _AT_LIMIT_RAD = 1e-6
 CENTRING_START = 0.85
 CENTRING_STEP_RAD = 0.03
 CENTRING_ROUNDS = 2
+SWIVEL_STEP_RAD = 0.15
+SWIVEL_STEPS = 40
+ELBOW_JOINT = 3
+"""Index of the iiwa's elbow (joint 4): its angle is fixed by the shoulder–wrist
+distance, so by the tool pose; no elbow swivel changes it (module docstring)."""
 
 
 class UnreachablePose(ValueError):
@@ -214,7 +230,9 @@ class IKResult:
                        else (self.upper[joint], self.urdf_upper[joint]))
         allowance = f" ({limit:+.3f} with the soft allowance)" if abs(limit - urdf) > 1e-9 else ""
         need = f"needs {needed:+.3f} rad, past its limit" if np.isfinite(needed) else "is held at its limit"
-        return f"{self.joint_names[joint]} {need} {urdf:+.3f} rad{allowance}, {miss}"
+        elbow = (" (the elbow's angle is set by the tool pose: no elbow swivel reaches it)"
+                 if joint == ELBOW_JOINT and len(self.joint_names) == 7 else "")
+        return f"{self.joint_names[joint]} {need} {urdf:+.3f} rad{allowance}, {miss}{elbow}"
 
     def describe_unreachable(self, times=None) -> str:
         """One line: how many samples are unreachable, the first of them
@@ -381,6 +399,30 @@ class InverseKinematics:
             q = q + step * scale
         return q
 
+    def _swivel_seeds(self, q: np.ndarray, target: np.ndarray):
+        """Configurations (7,) along the arm's self-motion through ``q`` (a
+        configuration that reaches ``target``): from ``q`` both ways along the
+        Jacobian's one-dimensional null space (the elbow swivel), steps of
+        ``SWIVEL_STEP_RAD``, each converged back onto ``target`` by tier 1;
+        yields (q, error m, angle rad, rounds) of each step, nearest first."""
+        zeros = [0.0] * len(self.joint_indices)
+        walkers = []
+        for sign in (1.0, -1.0):
+            walkers.append([np.asarray(q, dtype=float), None, sign])
+        for _ in range(SWIVEL_STEPS):
+            for walker in walkers:
+                here, previous, sign = walker
+                linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0],
+                                                             list(here), zeros, zeros, physicsClientId=self._client)
+                null = np.linalg.svd(np.vstack([np.asarray(linear), np.asarray(angular)]))[2][-1]
+                if previous is None:
+                    null = null * sign
+                elif float(null @ previous) < 0.0:  # the null space's sign is arbitrary: keep walking one way
+                    null = -null
+                candidate = self._iterate(target, here + SWIVEL_STEP_RAD * null)
+                walker[0], walker[1] = candidate[0], null
+                yield candidate
+
     def _solve_bounded(self, target: np.ndarray, start: np.ndarray, lower: np.ndarray, upper: np.ndarray):
         """Tier 3: damped least squares inside ``lower``..``upper`` from ``start`` (pulled in).
 
@@ -487,6 +529,17 @@ class InverseKinematics:
             rounds += candidate[3]
             if good(candidate, lower, upper):
                 return (*candidate[:3], rounds, unconstrained)
+        elbow_inside = self.lower[ELBOW_JOINT] <= unconstrained[ELBOW_JOINT] <= self.upper[ELBOW_JOINT]
+        if first and elbow_inside and self._reached(*naive[1:3]):
+            in_allowance = None
+            for candidate in self._swivel_seeds(unconstrained, target):
+                rounds += candidate[3]
+                if good(candidate, self.urdf_lower, self.urdf_upper):
+                    return (*candidate[:3], rounds, unconstrained)
+                if in_allowance is None and good(candidate, self.lower, self.upper):
+                    in_allowance = candidate
+            if in_allowance is not None:
+                return (*in_allowance[:3], rounds, unconstrained)
         if best is None:
             best = naive
         return (*best[:3], rounds, unconstrained)

@@ -274,3 +274,59 @@ def test_a_pour_whose_only_answers_inside_the_limits_leave_the_branch_is_reporte
     assert "\n" not in message and "lbr_iiwa_joint_2" in message and "+2.094 rad" in message
     assert "leaves the branch" in message
     assert held_out.ok
+
+
+# -- the elbow swivel: a single pose at the edge of the joint limits --------------------------------------------------
+EDGE_Q = np.array([-1.557, 2.039, 0.765, -1.745, 1.129, 2.059, -2.443])
+"""Joints inside the URDF limits, joint 2 and joint 6 at 97-98 % of theirs: from
+the world's seed posture pybullet's answer reaches the tool pose with joint 6
+at -3.10 rad, and the centring and bounded tiers find nothing inside."""
+
+
+def _spoon_solver():
+    """The world's start-pose solver on the arm with the spoon (its tolerances: 1e-7 converged, 1 mm / 0.01 rad reached)."""
+    import pybullet
+
+    from recorder.world import assets
+
+    urdf = str(assets.robot_urdf_path("spoon"))
+    client = pybullet.connect(pybullet.DIRECT)
+    body = pybullet.loadURDF(urdf, useFixedBase=True, physicsClientId=client)
+    links = [pybullet.getJointInfo(body, j, physicsClientId=client)[12].decode()
+             for j in range(pybullet.getNumJoints(body, physicsClientId=client))]
+    pybullet.disconnect(client)
+    return InverseKinematics(urdf, links.index("tool"), converge_tolerance_m=1e-7, converge_tolerance_rad=1e-7,
+                             max_rounds=100, residual_threshold=1e-9, reach_tolerance_m=1e-3, reach_tolerance_rad=0.01)
+
+
+def test_a_pose_at_the_joint_limits_edge_is_solved_through_the_elbow_swivel():
+    """It used to be reported out of reach ('joint 6 needs -3.100 rad', 264 mm
+    short); walking the elbow swivel from pybullet's answer finds joints inside
+    every URDF limit. The elbow keeps its angle: the tool pose sets it."""
+    import math
+
+    from recorder.world.world import IK_SEED_POSTURE
+
+    with _spoon_solver() as solver:
+        pose = solver.tool_pose(EDGE_Q)
+        seed = np.array(IK_SEED_POSTURE["spoon"])
+        seed[0] = math.atan2(pose[1], pose[0])
+        q = solver.solve_pose(pose[:3], pose[3:], seed)
+        assert np.all(q >= solver.urdf_lower) and np.all(q <= solver.urdf_upper)
+        reached = solver.tool_pose(q)
+        assert np.linalg.norm(reached[:3] - pose[:3]) < 1e-6 and orientation_error(reached[3:], pose[3:]) < 1e-5
+        assert q[3] == pytest.approx(EDGE_Q[3], abs=1e-4)  # the swivel leaves the elbow where the pose puts it
+        assert np.abs(q - EDGE_Q).max() > 0.1  # another configuration than the one the pose was made from
+
+
+def test_an_elbow_the_pose_folds_past_its_limit_is_named_as_beyond_any_swivel():
+    """The pour's start pose at (0.62, 0.24): joint 4 needs -2.177 rad, 1.3 mm
+    short at the allowance; the reason says no swivel helps (the skill is
+    turned about the cup instead, ``evaluation.skill_turn``)."""
+    from recorder.world.inverse_kinematics import UnreachablePose
+
+    with pytest.raises(UnreachablePose) as error:
+        _pour_world((0.62, 0.24)).close()
+    message = str(error.value)
+    assert "lbr_iiwa_joint_4 needs -2.177 rad" in message and "1.3 mm" in message
+    assert "no elbow swivel reaches it" in message and "\n" not in message
