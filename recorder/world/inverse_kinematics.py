@@ -404,12 +404,13 @@ class InverseKinematics:
         configuration that reaches ``target``): from ``q`` both ways along the
         Jacobian's one-dimensional null space (the elbow swivel), steps of
         ``SWIVEL_STEP_RAD``, each converged back onto ``target`` by tier 1;
-        yields (q, error m, angle rad, rounds) of each step, nearest first."""
+        yields (q, error m, angle rad, rounds) of each step, nearest first.
+        A way stops where a step does not converge back onto the pose (a
+        singularity or the end of the self-motion's reach)."""
         zeros = [0.0] * len(self.joint_indices)
-        walkers = []
-        for sign in (1.0, -1.0):
-            walkers.append([np.asarray(q, dtype=float), None, sign])
+        walkers = [[np.asarray(q, dtype=float), None, sign] for sign in (1.0, -1.0)]
         for _ in range(SWIVEL_STEPS):
+            walkers = [walker for walker in walkers if walker[0] is not None]
             for walker in walkers:
                 here, previous, sign = walker
                 linear, angular = pybullet.calculateJacobian(self._body, self.tool_link, [0.0, 0.0, 0.0],
@@ -420,7 +421,7 @@ class InverseKinematics:
                 elif float(null @ previous) < 0.0:  # the null space's sign is arbitrary: keep walking one way
                     null = -null
                 candidate = self._iterate(target, here + SWIVEL_STEP_RAD * null)
-                walker[0], walker[1] = candidate[0], null
+                walker[0], walker[1] = (candidate[0] if self._reached(*candidate[1:3]) else None), null
                 yield candidate
 
     def _solve_bounded(self, target: np.ndarray, start: np.ndarray, lower: np.ndarray, upper: np.ndarray):
