@@ -65,3 +65,18 @@ def test_table_prints_mean_std_per_skill_and_method():
     klfd_line = next(line for line in lines if line.startswith("Learned skills (KLfD)"))
     assert "41.0 (1.0) [3/3]" in klfd_line and "12.0 (–) [1/1]" in klfd_line
     assert "[2/3]" in next(line for line in lines if "GMM+GMR" in line)
+
+
+def test_turned_trials_are_kept_in_the_table_and_named():
+    from evaluation.report import turned_lines
+
+    rows = _rows()
+    for row in rows:
+        row["skill_turn_deg"] = 0.0
+    rows[4]["skill_turn_deg"] = rows[5]["skill_turn_deg"] = 10.0  # two of klfd's three trials turned
+    rows[6]["skill_turn_deg"] = math.nan  # klfd trial 2: no allowed turn reached
+    frame = metrics_frame(rows)
+    assert frame["skill_turn_deg"].dtype == float
+    assert turned_lines(frame) == ["klfd at held-out (0.700, 0.100): 2 of 3 trials turned +10° about the goal object "
+                                   "(out of reach as taught or past a joint's stop)"]
+    assert turned_lines(metrics_frame(_rows())) == []  # rows without a turn (older tables): none

@@ -46,6 +46,10 @@ def test_plan_places_models_at_the_held_out_goal_and_demos_at_their_own(session)
     for spec in plan.specs:
         assert spec.x.shape == (spec.t.shape[0], 7) and spec.t[0] == 0.0
     assert {s.source for s in learned} == {"model/klfd.spd.json", "model/gmm_gmr.json"}
+    # the learned skills at the held-out goal turn where out of reach, as the goal map's do; the demos as taught
+    assert all(s.settings.turn_about_object for s in learned) and not any(s.settings.turn_about_object for s in demos)
+    taught = plan_session(session, ["klfd"], trials=1, turn_skills=False)
+    assert not taught.specs[0].settings.turn_about_object
 
 
 @pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once)
