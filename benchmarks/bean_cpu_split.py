@@ -40,9 +40,8 @@ def main() -> int:
         parser.error("--while-recording: only with --kind teach")
     sys.path.insert(0, args.root)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import pybullet
-
     import bean_run
+    import pybullet
 
     spent: dict[str, float] = collections.defaultdict(float)
     calls: collections.Counter = collections.Counter()

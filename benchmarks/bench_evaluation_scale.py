@@ -54,10 +54,9 @@ LOAD_SAMPLE_S = 5.0
 def build_specs(skills, trials: int, demos: int, replays: int, sessions=None, methods: str = "") -> list:
     """The trials of the profile (module docstring), in table order; ``methods``
     (comma-separated) replaces each session's default methods."""
+    import recorder
     from evaluation.nominal_paths import nominal_path
     from evaluation.trials import TrialSpec, trial_seed
-
-    import recorder
 
     if (Path(recorder.__file__).parent / "files").is_dir():  # by the folders: see bean_run._new_layout
         from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS

@@ -31,10 +31,10 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=2400, help="samples per demonstration (240 Hz)")
     args = parser.parse_args()
 
+    import rerun as rr
     from threadpoolctl import threadpool_limits
 
     import klfd
-    import rerun as rr
     from tests.viewer_blueprints.test_learning_recording import ROBOT_CONFIG, robot_demo
     from viewer_blueprints.learning_recording import log_learning
     from viewer_blueprints.recording_files import new_recording

@@ -96,8 +96,8 @@ def robot_rows(repetitions: int) -> list[tuple[str, float, float, float, float]]
 
 
 def letters_rows(repetitions: int) -> list[tuple[str, float, float]]:
-    from workstation.letters.collection_learning import LiveLetters
     from klfd.letters.mouse_teacher import demonstrations as letter_demonstrations
+    from workstation.letters.collection_learning import LiveLetters
 
     rows = []
     for kind in ("TD", "KD", "HD"):

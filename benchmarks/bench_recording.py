@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_beans import TODAY, checkout_today  # noqa: E402
+from bench_beans import checkout_today  # noqa: E402
 
 _CHILD = r"""
 import json, sys, tempfile, time

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from recorder.teacher.skill_plans import PLANS, REFERENCE_EULER
 from recorder.world.hand_path import slerp
 from recorder.world.poses import quaternion_from_euler, quaternion_multiply
-from recorder.teacher.skill_plans import PLANS, REFERENCE_EULER
 
 
 def nominal_path(skill: str, rate_hz: float = 100.0, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:

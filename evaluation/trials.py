@@ -236,7 +236,7 @@ def run_trial(spec: TrialSpec) -> TrialResult:
     wall, cpu = time.perf_counter(), time.process_time()
     try:
         result = _run(spec)
-    except Exception as error:  # a trial's failure is data; the others run on
+    except Exception as error:  # noqa: BLE001 - a trial's failure is data; the others run on
         where = traceback.extract_tb(error.__traceback__)[-1]
         reason = f"{type(error).__name__}: {error} (at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
         result = TrialResult(_row(spec, reason=reason), {}, {})

@@ -61,17 +61,16 @@ from typing import cast
 
 import numpy as np
 
-from klfd.dtw.alignment import AlignmentStep, MultiSequenceAlignment
-from klfd.dtw.barycenter import Barycenter, dtw_barycenter
-from klfd.dtw.distance import dtw, pairwise_dtw_costs
 from klfd.clustering.clustering import Cluster
 from klfd.conversion import ConversionTrace, trajectory_to_keyframes
-from klfd.dtw.correspondence import corresponding_times, interpolated, interpolation_weights
 from klfd.demonstration import Demonstration
+from klfd.dtw.alignment import AlignmentStep, MultiSequenceAlignment
+from klfd.dtw.barycenter import Barycenter, dtw_barycenter
+from klfd.dtw.correspondence import corresponding_times, interpolated, interpolation_weights
+from klfd.dtw.distance import dtw, pairwise_dtw_costs
 from klfd.keyframes import KeyframeSequence
 from klfd.modes import demonstration_modes, followed_mode
 from klfd.quaternion import normalize
-
 
 MODE_SAMPLES = 60
 """Samples per demonstration in the DTW costs that find modes (positions

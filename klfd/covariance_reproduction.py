@@ -90,7 +90,10 @@ def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.nd
     if not (rho > 0 and np.isfinite(rho)):
         raise ValueError(f"covariance_jerk_weight: expected a positive number, got {rho!r}")
     n = 3 * d * K
-    index = lambda k, part, i: k * 3 * d + part * d + i
+
+    def index(k: int, part: int, i: int) -> int:
+        return k * 3 * d + part * d + i
+
     forms = jerk_forms(spd.durations)
     r = jerk_weights(spd, rho)
     rows, cols, values = [], [], []

@@ -201,7 +201,10 @@ def fuse_gaussians(means, covariances, velocities, accelerations, quaternion_sta
     state_covariance = B @ covariance @ np.swapaxes(B, -1, -2)
     if q0 is not None:
         state_covariance[:, part, part] += regularization * np.eye(4)
-    traces = lambda block: np.trace(gains[:, :, block, block], axis1=-2, axis2=-1).T / 3.0
+
+    def traces(block: slice) -> np.ndarray:
+        return np.trace(gains[:, :, block, block], axis1=-2, axis2=-1).T / 3.0
+
     position_weights = traces(slice(0, 3))
     orientation_weights = position_weights if q0 is None else traces(slice(q0, q0 + 3))
     return FusedGaussians(mean, 0.5 * (state_covariance + np.swapaxes(state_covariance, -1, -2)), rates[0], rates[1],

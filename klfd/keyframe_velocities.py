@@ -28,8 +28,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from klfd.spd.model import SPD
 
+from klfd.spd.model import SPD
 
 FULL_SPEED_TURN_DEG = 45.0
 """Turns up to this angle keep the full estimated velocity (module docstring)."""

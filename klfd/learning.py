@@ -33,13 +33,13 @@ from klfd.demonstration import Demonstration
 from klfd.filtering import PAPER_CUTOFF_HZ
 from klfd.keyframes import KeyframeSequence
 from klfd.preprocessing import prepare_demonstrations
-from klfd.spd.model import DEFAULT_RATE_HZ, SPD
 from klfd.spd.estimation import estimate_spd
+from klfd.spd.model import DEFAULT_RATE_HZ, SPD
 
 if TYPE_CHECKING:  # for the annotations only; learn_from_prepared imports them where it uses them
     from klfd.aligned_learning import DenseAlignment
-    from klfd.dtw.alignment import MultiSequenceAlignment
     from klfd.clustering.clustering import Cluster
+    from klfd.dtw.alignment import MultiSequenceAlignment
 
 
 MODE_GAP = 5.2
@@ -361,8 +361,8 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
     (``klfd.aligned_learning.AlignmentInputs``), if given, keeps each
     demonstration's own part of the dense alignment between calls (the
     same result, computed for a new demonstration only)."""
-    from klfd.dtw.alignment import align_sequences
     from klfd.clustering.cluster_methods import cluster_with
+    from klfd.dtw.alignment import align_sequences
 
     timings = {} if timings is None else timings
     w = config.weight_vector(prepared[0].n_dims)

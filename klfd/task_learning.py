@@ -33,8 +33,8 @@ import numpy as np
 from klfd.frames import check_frames, check_state_layout, frame_poses_at, to_frame
 from klfd.gaussian_product import CovarianceFloor
 from klfd.learning import LearningConfig, LearningStages, learn_stages
-from klfd.spd.model import SPD
 from klfd.spd.estimation import cluster_statistics
+from klfd.spd.model import SPD
 from klfd.task_spd import TaskParameterisedSPD
 
 

@@ -6,10 +6,10 @@ for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "
     os.environ.setdefault(variable, "1")
 os.environ.setdefault("RERUN_DISABLE_ANALYTICS", "1")
 
-import shutil
-from pathlib import Path
+import shutil  # noqa: E402 - after the thread settings above
+from pathlib import Path  # noqa: E402
 
-import pytest
+import pytest  # noqa: E402
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 

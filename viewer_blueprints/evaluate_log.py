@@ -37,7 +37,13 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from viewer_blueprints.goal_map_log import goal_map_views, log_goal_map
-from viewer_blueprints.recording_files import finish, new_recording, partial_path, save_blueprints, session_application_id
+from viewer_blueprints.recording_files import (
+    finish,
+    new_recording,
+    partial_path,
+    save_blueprints,
+    session_application_id,
+)
 from viewer_blueprints.robot_model import RobotModel
 
 GAP_S = 0.5

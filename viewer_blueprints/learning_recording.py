@@ -34,8 +34,14 @@ from dataclasses import dataclass
 import numpy as np
 import rerun as rr
 
-from viewer_blueprints.learning_layout import (GMM_COLOR, KLFD_COLOR, TIMELINES, LearningPaths, demo_color_name,
-                                              dimension_names)
+from viewer_blueprints.learning_layout import (
+    GMM_COLOR,
+    KLFD_COLOR,
+    TIMELINES,
+    LearningPaths,
+    demo_color_name,
+    dimension_names,
+)
 from viewer_blueprints.log_alignment import log_alignment
 from viewer_blueprints.log_clusters import log_clusters, log_gmm_components
 from viewer_blueprints.log_conversion import DEFAULT_MAX_REPRODUCTIONS, log_conversion

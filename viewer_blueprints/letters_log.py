@@ -29,10 +29,16 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from viewer_blueprints.display_geometry import embed_3d
-from viewer_blueprints.learning_layout import dimension_names
 from viewer_blueprints.learning_recording import log_learning
 from viewer_blueprints.learning_views import VIEW_TIMELINES, time_panel
-from viewer_blueprints.recording_files import application_id, finish, new_recording, partial_path, save_blueprint, blueprint_path
+from viewer_blueprints.recording_files import (
+    application_id,
+    blueprint_path,
+    finish,
+    new_recording,
+    partial_path,
+    save_blueprint,
+)
 
 SKELETON_COLOR = (220, 30, 30)
 

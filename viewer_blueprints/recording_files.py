@@ -26,9 +26,9 @@ import uuid
 from pathlib import Path
 
 import rerun as rr
+import rerun.blueprint as rrb
 
 from klfd.atomic_files import replacing
-import rerun.blueprint as rrb
 
 #: Application id of each stage's recording (blueprints must match it).
 APPLICATION_IDS = {

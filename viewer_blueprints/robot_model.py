@@ -144,8 +144,8 @@ def _with_package_files(path: Path) -> Path:
     the shipped packages (``ros_packages``) resolved to absolute paths:
     Rerun's URDF loader finds ``package://`` files only through
     ``ROS_PACKAGE_PATH``, which need not be set."""
-    from recorder.world.assets import cached_urdf  # noqa: PLC0415
-    from ros_packages import resolve_package_uris  # noqa: PLC0415
+    from recorder.world.assets import cached_urdf
+    from ros_packages import resolve_package_uris
 
     text = path.read_text()
     if "package://" not in text:

@@ -93,7 +93,7 @@ def blocked_free_ports(count: int, host: str = LOOPBACK) -> list[int]:
     """``count`` free ports of :data:`BROWSER_BLOCKED_PORTS` on ``host``, in a
     random order (two viewers starting at once rarely pick the same);
     UserError when too few are free."""
-    import random  # noqa: PLC0415
+    import random
 
     candidates = list(BROWSER_BLOCKED_PORTS)
     random.SystemRandom().shuffle(candidates)
@@ -167,7 +167,7 @@ def stop_group(process: subprocess.Popen, timeout: float = 5.0) -> None:
 def viewer_environment(environ=None) -> dict[str, str]:
     """``environ`` (default ``os.environ``) with analytics off and the
     shipped ROS packages first on ``ROS_PACKAGE_PATH``."""
-    from ros_packages import ROS_PACKAGE_PATH  # noqa: PLC0415
+    from ros_packages import ROS_PACKAGE_PATH
 
     environment = dict(os.environ if environ is None else environ, RERUN_DISABLE_ANALYTICS="1")
     entries = [e for e in environment.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if e and e != str(ROS_PACKAGE_PATH)]

@@ -36,7 +36,8 @@ NONE_WORD = "none"
 """How a None value of a field that may be None is written on the command line."""
 
 
-def option(default=dataclasses.MISSING, *, help: str, flag: str | None = None, positional: bool = False,
+def option(default=dataclasses.MISSING, *, help: str, flag: str | None = None,  # noqa: A002 - argparse's name
+           positional: bool = False,
            choices=None, metavar: str | None = None, always: bool = False):
     """A dataclass field that is also a command-line option.
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-
 MAP_DIRECTORY = "goal_map"
 TABLE_NAME = "goal_map"
 

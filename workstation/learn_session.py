@@ -61,7 +61,6 @@ from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
 
 
-
 @dataclass(frozen=True)
 class LearnSettings:
     """Parameters of ``klfd learn``: the learning configuration of the SPD
@@ -239,7 +238,13 @@ def _learn(directory: Path, settings: LearnSettings, recording, staging, read=No
     from threadpoolctl import threadpool_limits
 
     from klfd import learn_stages
-    from workstation.learning_recording_process import PAPER_PREFIX, LearnedStages, RecordingEnd, RecordingStart, robot_of
+    from workstation.learning_recording_process import (
+        PAPER_PREFIX,
+        LearnedStages,
+        RecordingEnd,
+        RecordingStart,
+        robot_of,
+    )
     from workstation.presets import paper_variant
 
     result = LearnResult(directory=directory)

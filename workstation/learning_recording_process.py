@@ -271,6 +271,7 @@ def serve(stdin, stdout) -> int:
     answer on ``stdout``; 0 when written, 1 when the parent went away first."""
     sys.meta_path.insert(0, _NoPandas)
     import rerun  # noqa: F401 - the slow import, made while the parent reads
+
     import viewer_blueprints.learning_recording  # noqa: F401
     import viewer_blueprints.learning_views  # noqa: F401
 

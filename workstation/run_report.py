@@ -117,7 +117,14 @@ def _robot_section(run_dir: Path, skills) -> list:
 
 def _letters_section(run_dir: Path) -> list:
     from workstation.letters.results_files import read_table
-    from workstation.letters.summary import PAPER_BEST_INPUT, alternative_clusterings, findings, rows_as_klfd, table_a, table_b
+    from workstation.letters.summary import (
+        PAPER_BEST_INPUT,
+        alternative_clusterings,
+        findings,
+        rows_as_klfd,
+        table_a,
+        table_b,
+    )
 
     letters_dir = run_dir / "letters"
     blocks = [("h2", "Letters (Fig. 14)")]

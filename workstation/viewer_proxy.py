@@ -72,7 +72,7 @@ class ViewerProxy:
 
     def viewer_url(self) -> str:
         """The page to open: the viewer, its data source this proxy too."""
-        from viewer_blueprints.viewer_process import web_address  # noqa: PLC0415
+        from viewer_blueprints.viewer_process import web_address
 
         return web_address(self.port, self.port)
 

@@ -46,8 +46,9 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
-from klfd.dtw.alignment import MultiSequenceAlignment
+
 from klfd.clustering.graph_components import strong_components, undirected_components
+from klfd.dtw.alignment import MultiSequenceAlignment
 
 
 @dataclass(frozen=True, eq=False)

@@ -33,9 +33,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from klfd.dtw.alignment import MultiSequenceAlignment
 from klfd.clustering.clustering import Cluster, average_position, keyframe_offsets, node_positions
 from klfd.clustering.ordered_assignment import ordered_assignment, squared_distances
+from klfd.dtw.alignment import MultiSequenceAlignment
 
 KEYFRAME_COUNTS = ("median", "max")
 

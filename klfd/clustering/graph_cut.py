@@ -29,9 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from klfd.dtw.alignment import MultiSequenceAlignment
 from klfd.clustering.clustering import Cluster, alignment_edges, clusters_from_labels, keyframe_offsets, node_positions
 from klfd.clustering.graph_components import undirected_components
+from klfd.dtw.alignment import MultiSequenceAlignment
 
 
 def _normalized_cut_bisection(weights: np.ndarray) -> np.ndarray:

@@ -181,7 +181,8 @@ def compile_kernels() -> None:
     without ``numba.pycc``) only the cache is filled, with a warning."""
     import warnings
 
-    from klfd.dtw import compiled as compiled_dtw, kernels as dtw_kernels
+    from klfd.dtw import compiled as compiled_dtw
+    from klfd.dtw import kernels as dtw_kernels
 
     try:
         compiled_dtw.build()

@@ -49,9 +49,16 @@ from klfd import quaternion
 from klfd.atomic_files import write_text
 from klfd.dtw.distance import dtw
 from klfd.errors import ModelFormatError
-from klfd.json_limits import read_json
 from klfd.gmm_gmr.gaussian_mixture import fit_gaussian_mixture
-from klfd.gmm_gmr.gmm_gmr_format import DEFAULT_OPTIONS, FORMAT, GMR_COVARIANCES, VERSION, checked_options, read_document
+from klfd.gmm_gmr.gmm_gmr_format import (
+    DEFAULT_OPTIONS,
+    FORMAT,
+    GMR_COVARIANCES,
+    VERSION,
+    checked_options,
+    read_document,
+)
+from klfd.json_limits import read_json
 from klfd.preprocessing import quaternion_reference, with_continuous_quaternions
 from klfd.trajectory import Trajectory
 

@@ -19,8 +19,13 @@ import numpy as np
 
 from klfd.errors import ModelFormatError
 from klfd.gmm_gmr.gaussian_mixture import INITIALISATIONS
-from klfd.model_bounds import (MAX_MAGNITUDE, MAX_SKILL_SECONDS, MIN_MIXTURE_QUATERNION_NORM, check_magnitudes,
-                               check_unit_quaternions)
+from klfd.model_bounds import (
+    MAX_MAGNITUDE,
+    MAX_SKILL_SECONDS,
+    MIN_MIXTURE_QUATERNION_NORM,
+    check_magnitudes,
+    check_unit_quaternions,
+)
 from klfd.versioned_documents import check_header
 
 FORMAT = "klfd.gmm_gmr"

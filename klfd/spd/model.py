@@ -26,8 +26,13 @@ import numpy as np
 from klfd.atomic_files import write_text
 from klfd.errors import ModelFormatError
 from klfd.json_limits import read_json
-from klfd.model_bounds import (MAX_MAGNITUDE, MAX_SKILL_SECONDS, MIN_INTERVAL_SECONDS, check_magnitudes,
-                               check_unit_quaternions)
+from klfd.model_bounds import (
+    MAX_MAGNITUDE,
+    MAX_SKILL_SECONDS,
+    MIN_INTERVAL_SECONDS,
+    check_magnitudes,
+    check_unit_quaternions,
+)
 from klfd.quaternion import normalize_with_derivatives
 from klfd.quintic import evaluate_quintic, evaluate_spline, quintic_coefficients
 from klfd.trajectory import Trajectory

@@ -60,15 +60,19 @@ from pathlib import Path
 
 import numpy as np
 
-from recorder.world.hand_path import step_targets
+from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
+from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_writer import CLOCK_RESET_GAP, DemoWriter, RecordingConfig, part_path, seconds_to_ns
-from recorder.daemon.protocol import PACES, WORKSPACE_HALF_WIDTH, Request, error_reply, ok_reply
 from recorder.files.session_directory import (
-    check_same_session, lock_directory, recover_leftovers, refuse_links_out, unlock_directory,
+    check_same_session,
+    lock_directory,
+    recover_leftovers,
+    refuse_links_out,
+    unlock_directory,
 )
-from recorder.daemon.state_machine import CommandRejected, TeachingStateMachine
 from recorder.files.versions import software_versions
+from recorder.world.hand_path import step_targets
 
 
 class TeachingDaemon:
@@ -137,7 +141,7 @@ class TeachingDaemon:
     # ------------------------------------------------------------------ setup
     @staticmethod
     def _build_world(config):
-        from recorder.world.world import TeachingWorld  # noqa: PLC0415 - pybullet only when a daemon runs
+        from recorder.world.world import TeachingWorld
 
         try:
             return TeachingWorld(config)
@@ -492,7 +496,7 @@ class TeachingDaemon:
             return {"time": self.world.time}
 
     def _cmd_reset(self, goal_xy, seed: int = 0) -> dict:
-        from dataclasses import replace  # noqa: PLC0415
+        from dataclasses import replace
 
         with self._lock:
             self.machine.require_idle("reset")
@@ -620,14 +624,14 @@ def _finite_state(state) -> bool:
 
 def _object_to_base(object_frame, poses: np.ndarray) -> np.ndarray:
     """Poses (n, 7) in the object frame → base frame."""
-    from recorder.world.poses import compose  # noqa: PLC0415
+    from recorder.world.poses import compose
 
     position, quaternion = compose(object_frame, (poses[:, :3], poses[:, 3:]))
     return np.hstack((position, quaternion))
 
 
 def _jsonable(value):
-    from dataclasses import asdict, is_dataclass  # noqa: PLC0415
+    from dataclasses import asdict, is_dataclass
 
     if is_dataclass(value):
         value = asdict(value)

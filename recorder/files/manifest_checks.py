@@ -42,7 +42,7 @@ def _text(v) -> bool:
 
 
 def _goal(v) -> bool:
-    from recorder.teacher.session_config import _goal as session_goal  # noqa: PLC0415 - one home for the bound
+    from recorder.teacher.session_config import _goal as session_goal
 
     return session_goal(v)
 
@@ -165,7 +165,7 @@ def check_distinct_files(path: Path, demos: list) -> None:
 
 def check_session_facts(path: Path, session) -> None:
     """Check the manifest's session facts with the session files' table."""
-    from recorder.teacher.session_config import session_fact_problem  # noqa: PLC0415 - keeps the import graph flat
+    from recorder.teacher.session_config import session_fact_problem
 
     if not isinstance(session, dict):
         raise UserError(f"{path}: 'session' must be an object of session facts")

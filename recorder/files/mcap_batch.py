@@ -31,8 +31,18 @@ import numpy as np
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (
-    Attachment, AttachmentIndex, Channel, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex,
-    Schema, Statistics, SummaryOffset,
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
 )
 
 from recorder.files.cdr import FixedMessage
@@ -54,11 +64,11 @@ def _compressor(compression: str):
     ``ZSTD_LEVEL``, "lz4" or "none"); the zstd context is made once per file
     (making one costs about as much as compressing a chunk)."""
     if compression == "zstd":
-        import zstandard  # noqa: PLC0415
+        import zstandard
 
         return zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress
     if compression == "lz4":
-        import lz4.frame  # noqa: PLC0415
+        import lz4.frame
 
         return lz4.frame.compress
     return bytes

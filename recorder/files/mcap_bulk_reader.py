@@ -136,11 +136,11 @@ def _decompress(compression: str, data: bytes, size: int) -> bytes:
     if compression == "":
         return bytes(data)
     if compression == "zstd":
-        import zstandard  # noqa: PLC0415 - only files that use it pay the import
+        import zstandard
 
         return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
     if compression == "lz4":
-        import lz4.frame  # noqa: PLC0415
+        import lz4.frame
 
         return lz4.frame.decompress(data)
     raise McapFormatError(f"unknown chunk compression {compression!r}")

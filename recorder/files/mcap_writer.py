@@ -73,10 +73,18 @@ import numpy as np
 from recorder.files import cdr, rosbag2_metadata
 from recorder.files.mcap_batch import McapFile, RecordGroup
 from recorder.files.record_names import (  # noqa: F401 - re-exported
-    CLOCK_OFFSET_FACT, END_METADATA, FACTS_METADATA, URDF_ATTACHMENT,
+    CLOCK_OFFSET_FACT,
+    END_METADATA,
+    FACTS_METADATA,
+    URDF_ATTACHMENT,
 )
 from recorder.files.ros2_messages import (
-    BLOCK_FRAME, BLOCK_TOPICS, DEFINITIONS, LATCHED_TOPICS, OBJECT_FRAME, TOPICS,
+    BLOCK_FRAME,
+    BLOCK_TOPICS,
+    DEFINITIONS,
+    LATCHED_TOPICS,
+    OBJECT_FRAME,
+    TOPICS,
 )
 from recorder.world.urdf_kinematics import UrdfKinematics
 from recorder.world.world_state import PACKED_FIELDS, PACKED_SIZE, PACKED_SLICES

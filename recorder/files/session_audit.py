@@ -30,7 +30,7 @@ JOINT_STATES = "/joint_states"
 
 def open_summary(path: Path, stream):
     """(reader, summary) of an MCAP file; raises UserError in one line."""
-    from mcap.reader import make_reader  # noqa: PLC0415
+    from mcap.reader import make_reader
 
     try:
         reader = make_reader(stream)
@@ -62,7 +62,7 @@ def check_demo_file(path: Path, entry: dict, session: dict | None = None) -> str
     """``"ok"``, a note starting with :data:`NOTE`, or what is wrong with the
     demonstration file ``path`` listed by the manifest ``entry`` of a session
     with facts ``session``."""
-    from recorder.files.session_reader import DemoFileError, UnusableDemonstration, read_demo_file  # noqa: PLC0415
+    from recorder.files.session_reader import DemoFileError, UnusableDemonstration, read_demo_file
 
     if not path.is_file():
         return "missing"

@@ -58,17 +58,34 @@ import numpy as np
 
 from klfd.demonstration import Demonstration
 from recorder.files.bounded_json import loads_bounded
-from recorder.files.cdr_reader import CdrCursor, bean_counts_offsets, decode_demo_event, joint_state_offsets, stamped_offset
+from recorder.files.cdr_reader import (
+    CdrCursor,
+    bean_counts_offsets,
+    decode_demo_event,
+    joint_state_offsets,
+    stamped_offset,
+)
 from recorder.files.demo_file_checks import (  # noqa: F401 - the errors and bounds are re-exported
-    MAX_JOINT_ANGLE, MAX_JOINT_SPEED, MAX_TOOL_DISTANCE, QUATERNION_NORMS, REQUIRED_TOPICS, DemoFileError,
-    UnusableDemonstration, check_entry, check_file_facts, check_finite_joint_states, check_tool_frames,
-    check_tool_poses, check_types, fact_goal, fixed,
+    MAX_JOINT_ANGLE,
+    MAX_JOINT_SPEED,
+    MAX_TOOL_DISTANCE,
+    QUATERNION_NORMS,
+    REQUIRED_TOPICS,
+    DemoFileError,
+    UnusableDemonstration,
+    check_entry,
+    check_file_facts,
+    check_finite_joint_states,
+    check_tool_frames,
+    check_tool_poses,
+    check_types,
+    fact_goal,
+    fixed,
 )
 from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_bulk_reader import ChannelMessages, McapContents, read_mcap
 from recorder.files.record_names import CLOCK_OFFSET_FACT, END_METADATA, FACTS_METADATA, RECOVERY_METADATA
 from recorder.files.ros2_messages import OBJECT_FRAME
-
 
 _LEARNING_TOPICS = ("/tool_pose/object", "/events")
 """What learning needs: the tool in the object frame and the teaching events."""

@@ -21,7 +21,7 @@ def package_version(name: str) -> str:
         return metadata.version(name)
     except metadata.PackageNotFoundError:
         if name == "klfd-workstation":
-            import klfd  # noqa: PLC0415
+            import klfd
 
             return klfd.__version__
         return "unknown"

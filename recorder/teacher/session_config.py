@@ -123,7 +123,7 @@ class SessionConfig:
     def world_config(self, goal_xy=None, seed: int | None = None):
         """The ``recorder.world.world.WorldConfig`` of one demonstration (default:
         the first teaching goal and the first world seed)."""
-        from recorder.world.world import WorldConfig  # noqa: PLC0415 - pybullet only when a world is built
+        from recorder.world.world import WorldConfig
 
         plan = self.demo_plan()[0]
         return WorldConfig(

@@ -176,7 +176,7 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
     same facts (default: refuse, naming the directory). Returns a
     :class:`TeachSummary`.
     """
-    from recorder.teacher.virtual_teacher import Variation, teacher_script  # noqa: PLC0415
+    from recorder.teacher.virtual_teacher import Variation, teacher_script
 
     out_dir = Path(out_dir)
     check_teaching_directory(out_dir, append)
@@ -187,8 +187,8 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
         process = _DaemonProcess(out_dir, Path(config.source), small, process_attach)
         client = DaemonClient(port=process.port)
     else:
-        from recorder.daemon.daemon import TeachingDaemon, WorldBuildError  # noqa: PLC0415
-        from recorder.daemon.socket_server import ControlServer  # noqa: PLC0415
+        from recorder.daemon.daemon import TeachingDaemon, WorldBuildError
+        from recorder.daemon.socket_server import ControlServer
 
         try:
             daemon = TeachingDaemon(out_dir, config.world_config(), session=config.to_dict(), pace="fast")
@@ -259,6 +259,6 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
 def _progress_bar(enabled: bool, total: int, name: str):
     if not enabled:
         return None
-    from tqdm import tqdm  # noqa: PLC0415
+    from tqdm import tqdm
 
     return tqdm(total=total, desc=f"teach {name}", unit="demo", file=sys.stderr, dynamic_ncols=True)

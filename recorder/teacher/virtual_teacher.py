@@ -40,8 +40,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
-from recorder.world.poses import compose, quaternion_from_euler, quaternion_multiply
 from recorder.teacher.skill_plans import PLANS, REFERENCE_EULER, Waypoint
+from recorder.world.poses import compose, quaternion_from_euler, quaternion_multiply
 
 MODES = ("trajectory", "keyframe", "hybrid")
 MODE_ALIASES = {"TD": "trajectory", "KD": "keyframe", "HD": "hybrid"}

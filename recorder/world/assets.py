@@ -218,7 +218,7 @@ def description_urdf_text(tool: str) -> str:
     module docstring): visual meshes by ``package://`` URI, no collision
     elements. Joints, links, inertials and tool geometry equal
     :func:`robot_urdf_text`'s."""
-    from ros_packages import DESCRIPTION_PACKAGE, package_dir, package_uri  # noqa: PLC0415
+    from ros_packages import DESCRIPTION_PACKAGE, package_dir, package_uri
 
     text = _COLLISION.sub("", robot_urdf_text(tool))
     meshes = package_dir(DESCRIPTION_PACKAGE) / DESCRIPTION_MESHES

@@ -45,7 +45,6 @@ import pybullet as p
 
 from recorder.world.beans import BEAN_MASS, BEAN_RADIUS, positions_of, rows3
 
-
 DYNAMIC_GROUP, DYNAMIC_MASK = 1, -1
 """Collision filter of a dynamic bean: pybullet's default for a body with mass."""
 STATIC_GROUP, STATIC_MASK = 2, 1

@@ -72,8 +72,8 @@ from recorder.world.hand import HandConfig, VirtualHand
 from recorder.world.inverse_kinematics import InverseKinematics, UnreachablePose
 from recorder.world.poses import compose, compose_scalar, inverse, inverse_scalar, quaternion_from_euler, yaw_quaternion
 from recorder.world.resting_beans import RestingBeans
-from recorder.world.world_state import PACKED_SLICES as _PACKED
 from recorder.world.world_config import MODES, SKILLS, WorldConfig  # noqa: F401 - re-exported
+from recorder.world.world_state import PACKED_SLICES as _PACKED
 from recorder.world.world_state import WorldState
 
 __all__ = ["HandConfig", "REST_POSE_OBJECT", "TeachingWorld", "WorldConfig", "WorldState"]

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 PACKED_FIELDS = (("q", 7), ("qd", 7), ("effort", 7), ("tool_pose_base", 7), ("tool_pose_object", 7),
                  ("hand_wrench", 6))
 """(field, width) of ``WorldState.packed`` in order."""

@@ -9,8 +9,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from evaluation.metrics_table import (COLUMNS, VERSION_COLUMNS, format_table, metrics_frame, read_metrics, summary,
-                               write_metrics)
+from evaluation.metrics_table import (
+    COLUMNS,
+    VERSION_COLUMNS,
+    format_table,
+    metrics_frame,
+    read_metrics,
+    summary,
+    write_metrics,
+)
 
 
 def _rows():
@@ -74,3 +81,18 @@ def test_table_labels_the_tracking_errors_and_shows_the_papers_values_once():
     klfd_line = next(line for line in lines if line.startswith("Learned skills (KLfD)"))
     paper_line = next(line for line in lines if line.startswith("Learned skills (KLfD, paper)"))
     assert "paper 41.5 (2.0)" in paper_line and "paper" not in klfd_line.removeprefix("Learned skills (KLfD)")
+
+
+def test_turned_trials_are_kept_in_the_table_and_named():
+    from evaluation.metrics_table import turned_lines
+
+    rows = _rows()
+    for row in rows:
+        row["skill_turn_deg"] = 0.0
+    rows[4]["skill_turn_deg"] = rows[5]["skill_turn_deg"] = 10.0  # two of klfd's three trials turned
+    rows[6]["skill_turn_deg"] = math.nan  # klfd trial 2: no allowed turn reached
+    frame = metrics_frame(rows)
+    assert frame["skill_turn_deg"].dtype == float
+    assert turned_lines(frame) == ["klfd at held-out (0.700, 0.100): 2 of 3 trials turned +10° about the goal object "
+                                   "(out of reach as taught or past a joint's stop)"]
+    assert turned_lines(metrics_frame(_rows())) == []  # rows without a turn (older tables): none

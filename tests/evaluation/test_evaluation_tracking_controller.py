@@ -8,8 +8,8 @@ import numpy as np
 import pybullet
 import pytest
 
-from recorder.world.inverse_kinematics import IIWA_FLANGE_LINK, IIWA_URDF, InverseKinematics
 from evaluation.tracking_controller import ComputedTorque, execute, plan_joint_motion
+from recorder.world.inverse_kinematics import IIWA_FLANGE_LINK, IIWA_URDF, InverseKinematics
 
 TIME_STEP = 1.0 / 240.0
 Q_HOME = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0])

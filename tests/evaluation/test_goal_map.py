@@ -44,8 +44,8 @@ def test_short_reasons_name_the_joint():
 
 @pytest.mark.slow
 def test_place_map_end_to_end(tmp_path):
-    from workstation.cli.main import main
     from viewer_blueprints.rrd_contents import blueprint_views, entity_rows
+    from workstation.cli.main import main
 
     session = tmp_path / "place"
     assert main(["teach", str(REPOSITORY_SESSIONS / "place.toml"), "--out", str(session), "--small", "--quiet"]) == 0

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from klfd.dtw.barycenter import dtw_barycenter
 from klfd.conversion import demonstration_to_keyframes
-from klfd.dtw.correspondence import corresponding_times, states_at
 from klfd.demonstration import Demonstration
+from klfd.dtw.barycenter import dtw_barycenter
+from klfd.dtw.correspondence import corresponding_times, states_at
 from klfd.learning import LearningConfig, learn_stages
 from klfd.preprocessing import prepare_demonstrations
 

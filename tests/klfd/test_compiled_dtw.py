@@ -11,7 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from klfd.dtw import compiled as compiled_dtw, kernels as dtw_kernels
+from klfd.dtw import compiled as compiled_dtw
+from klfd.dtw import kernels as dtw_kernels
 
 
 def _load(path):

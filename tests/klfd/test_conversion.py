@@ -7,7 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from klfd.conversion import conversion_derivatives, demonstration_to_keyframes, reproduce_through, trajectory_to_keyframes
+from klfd.conversion import (
+    conversion_derivatives,
+    demonstration_to_keyframes,
+    reproduce_through,
+    trajectory_to_keyframes,
+)
 from klfd.demonstration import Demonstration
 from klfd.learning import LearningConfig
 

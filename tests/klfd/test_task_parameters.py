@@ -17,7 +17,16 @@ from klfd.quaternion import log_map
 from klfd.spd.model import SPD
 from klfd.task_learning import learn_task_stages
 from klfd.task_spd import TaskParameterisedSPD
-from klfd.two_object_demonstrations import ABOVE, DOWN, SCOOP, TEACHING_BOWLS, TEACHING_CUPS, in_base, two_object_set, yaw_pose
+from klfd.two_object_demonstrations import (
+    ABOVE,
+    DOWN,
+    SCOOP,
+    TEACHING_BOWLS,
+    TEACHING_CUPS,
+    in_base,
+    two_object_set,
+    yaw_pose,
+)
 from tests.klfd.test_pour_tilt import pour_demonstrations
 from workstation.presets import ROBOT, ROBOT_PAPER
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -125,7 +124,7 @@ def test_alignment_step_by_step(robot):
     weights = np.asarray(ROBOT_CONFIG.weights)
     np.testing.assert_allclose(averages[-1], (alignment.average / weights)[:, :3], atol=1e-6)
     _, links = column_values(path, "/learn/alignment/links", "LineStrips3D:strips", "alignment_step")
-    assert [len(l) for l in links[:-1]] == [len(step.path) for step in alignment.steps]
+    assert [len(link) for link in links[:-1]] == [len(step.path) for step in alignment.steps]
     assert len(links[-1]) == sum(len(p) for p in alignment.paths)
     _, texts = column_values(path, "/learn/alignment/log", "TextLog:text", "alignment_step")
     assert f"sequence {alignment.steps[1].joined} joined" in texts[1][0]

@@ -3,10 +3,10 @@ the skeleton beside the reproductions, scores in the text log, a blueprint tab p
 
 import pytest
 
-from workstation.letters.experiment import ExperimentConfig, run_experiment
 from klfd.letters.skeleton import ground_truth
 from viewer_blueprints.letters_log import skill_prefix, write_letters_recording
 from viewer_blueprints.rrd_contents import STATIC, blueprint_views, column_values, entity_rows
+from workstation.letters.experiment import ExperimentConfig, run_experiment
 
 
 @pytest.fixture(scope="module")

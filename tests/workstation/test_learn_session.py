@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 import klfd
-from workstation.cli.main import main
 from recorder.teacher.session_config import load_session
 from recorder.teacher.teach_session import teach_session
 from viewer_blueprints.rrd_contents import column_values, entity_rows, timeline_names
+from workstation.cli.main import main
 
 SESSIONS = Path(__file__).resolve().parents[2] / "sessions"
 pytestmark = pytest.mark.slow
@@ -121,9 +121,9 @@ def test_learn_rrd_holds_every_stage_of_the_demonstrations_used(learned, learn_o
 
 
 def test_demonstrations_in_the_recording_are_the_readers(learned, learn_output):
-    from recorder.files.session_reader import read_session
-
     import warnings
+
+    from recorder.files.session_reader import read_session
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

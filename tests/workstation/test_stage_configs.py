@@ -16,8 +16,15 @@ from klfd.learning import LearningConfig
 from workstation import config_options
 from workstation.chain import PROFILES, plan
 from workstation.cli import evaluate, learn, letters, teach
-from workstation.config_options import (add_options, add_overrides, apply_overrides, command_line, config_from,
-                                        option, translated)
+from workstation.config_options import (
+    add_options,
+    add_overrides,
+    apply_overrides,
+    command_line,
+    config_from,
+    option,
+    translated,
+)
 from workstation.presets import LETTERS, ROBOT, ROBOT_PAPER
 from workstation.stages.learn_stage import LearnConfig
 

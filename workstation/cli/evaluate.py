@@ -2,7 +2,11 @@
 
 Per method the skill, a tool-pose trajectory in the object frame, is placed at
 the held-out goal location, turned into joint targets by iterative inverse
-kinematics and executed under computed-torque control (§6.2.2). The
+kinematics and executed under computed-torque control (§6.2.2). Where the
+arm cannot do a learned skill as taught there, it is turned about the goal
+object's vertical axis as far as the object allows, by the goal map's rule
+(``evaluation.skill_turn``; ``--no-turn`` keeps it as taught; the turn is
+``skill_turn_deg`` in metrics.csv). The
 demonstrations are replayed at their own teaching locations, three times
 each (the paper's 18-sample reference row). Every trial resets the beans
 with its own seed. Writes DIR/metrics.csv, DIR/metrics.parquet and

@@ -59,8 +59,8 @@ def run(args) -> int:
     import sys
     import threading
 
-    from workstation.cli.daemon import world_and_session
     from klfd.errors import UserError
+    from workstation.cli.daemon import world_and_session
     from workstation.station.teaching_station import Station
 
     if not 0 <= args.port <= 65535:

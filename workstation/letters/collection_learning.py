@@ -70,9 +70,9 @@ class LiveLetters:
 
     def fit_baseline(self, letter: str, kind: str) -> dict:
         """Fit GMM+GMR on the cell's smoothed demonstrations (TD) and score it."""
-        from workstation.letters.experiment import fit_gmm_gmr
         from klfd.letters.skeleton import ground_truth
         from klfd.metrics import normalized_dtw_cost
+        from workstation.letters.experiment import fit_gmm_gmr
 
         with self._lock:
             learned = self.learned.get((letter, kind))

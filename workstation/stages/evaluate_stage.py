@@ -35,6 +35,8 @@ class EvaluateConfig:
                               help="held-out goal location in metres (default: from the session manifest)")
     map_margin: float | None = option(None, metavar="M", help="goal map: how far beyond the teaching goals' hull, "
                                                               f"metres (default {DEFAULT_MARGIN_M:g})")
+    no_turn: bool = option(False, help="keep every learned skill as taught, at the held-out goal and in the map (no "
+                                       "turn about the goal object where it is out of reach; evaluation.skill_turn)")
     map_no_turn: bool = option(False, help="goal map: keep every skill as taught (no turn about the goal object "
                                            "where it is out of reach; evaluation.skill_turn)")
     no_recording: bool = option(False, help="do not write evaluate.rrd")
@@ -89,7 +91,8 @@ def _evaluate(config: EvaluateConfig) -> int:
         raise UserError(f"--beans: expected a non-negative number, got {config.beans}")
     started = time.perf_counter()
     plan = plan_session(config.directory, methods, trials=config.trials, replays=config.replays, n_beans=config.beans,
-                        base_seed=config.seed, goal_xy=_parse_goal(config.goal))
+                        base_seed=config.seed, goal_xy=_parse_goal(config.goal),
+                        turn_skills=not config.no_turn)
     problem = held_out_problem(plan)
     if problem:
         where = f"--goal {config.goal}" if config.goal is not None else "the session's held-out goal ('evaluation_goal')"
@@ -119,13 +122,15 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
     """Print the table and write every output of the evaluation into ``out`` (the staging folder)."""
     import time
 
-    from evaluation.metrics_table import format_table, write_metrics
+    from evaluation.metrics_table import format_table, turned_lines, write_metrics
 
     write_metrics(frame, out)
     print(format_table(frame))
     for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
               f"{row['reason']}", file=sys.stderr)
+    for line in turned_lines(frame):
+        print(f"klfd evaluate: {line}", file=sys.stderr)
     timings = [r.timings for r in results if r.timings]
     if timings:
         parts = {key: sum(t.get(key, 0.0) for t in timings) / len(timings)
@@ -163,12 +168,12 @@ def _plan_map(config, plan):
         raise UserError("--map: maps the learned methods; --methods names none of klfd, gmm_gmr")
     spacing = DEFAULT_SPACING_M if config.map_spacing is None else config.map_spacing
     margin = DEFAULT_MARGIN_M if config.map_margin is None else config.map_margin
+    turn = not (config.map_no_turn or config.no_turn)
     goal_map = plan_goal_map(list(templates.values()), session_teaching_goals(plan.directory), plan.held_out_xy,
-                             spacing_m=spacing, margin_m=margin, base_seed=config.seed,
-                             turn_skills=not config.map_no_turn)
+                             spacing_m=spacing, margin_m=margin, base_seed=config.seed, turn_skills=turn)
     print(f"klfd evaluate: goal map, {len(goal_map.goals)} goals ({spacing * 100:g} cm grid, teaching goals' hull "
           f"+ {margin * 100:g} cm) x {', '.join(goal_map.methods)}"
-          + ("" if config.map_no_turn else ", skills turned about the goal object where out of reach as taught"),
+          + (", skills turned about the goal object where out of reach as taught" if turn else ""),
           file=sys.stderr)
     return goal_map
 

@@ -54,8 +54,8 @@ class _Pipe:
 def _worker(connection, nice_increment: int) -> None:
     """The worker process: fit each job received, until None or EOF."""
     os.nice(nice_increment)
-    import numpy as np  # noqa: PLC0415 - after the nice, in the child
-    from threadpoolctl import threadpool_limits  # noqa: PLC0415
+    import numpy as np
+    from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
         while True:

@@ -115,7 +115,7 @@ class IncrementalLearner:
 def warm_up(config) -> None:
     """Learn once from two made-up demonstrations so the compiled parts
     (numba's DTW) are ready before the first real one arrives."""
-    from klfd.demonstration import Demonstration  # noqa: PLC0415
+    from klfd.demonstration import Demonstration
 
     t = np.linspace(0.0, 1.0, 60)
     d = config.quaternion_start
@@ -136,8 +136,8 @@ class LiveLearner:
     again with it when one is fitted), each failure to ``on_error(message)``."""
 
     def __init__(self, model_dir, on_result=None, on_error=None, settings=None) -> None:
-        from workstation.learn_session import LearnSettings  # noqa: PLC0415 - the robot's parameters
-        from workstation.station.baseline_fitter import BaselineFitter  # noqa: PLC0415
+        from workstation.learn_session import LearnSettings
+        from workstation.station.baseline_fitter import BaselineFitter
 
         self.settings = settings or LearnSettings(write_recording=False)
         self.learner = IncrementalLearner(self.settings.learning)
@@ -194,7 +194,7 @@ class LiveLearner:
     def relearn(self, demonstration) -> LearnedSkill:
         """Add ``demonstration`` and learn again (called on the learning
         thread); GMM+GMR goes to the background process."""
-        from workstation.learn_session import baseline_plan  # noqa: PLC0415
+        from workstation.learn_session import baseline_plan
 
         started = time.perf_counter()
         self.learner.add(demonstration)

@@ -26,8 +26,8 @@ def replay_skill(daemon, spd, should_stop=lambda: False) -> dict:
     returns what the page shows (grams or placement error, tracking error,
     seconds). Raises ``recorder.daemon.state_machine.CommandRejected`` when the
     world is busy, ValueError when the skill cannot be reached here."""
-    from evaluation.tracking_controller import ComputedTorque, execute  # noqa: PLC0415 - pybullet
-    from evaluation.trials import TrialSettings, UnreachableReplay, plan_replay  # noqa: PLC0415
+    from evaluation.tracking_controller import ComputedTorque, execute
+    from evaluation.trials import TrialSettings, UnreachableReplay, plan_replay
 
     settings = TrialSettings()
     trajectory = spd.reproduce()

@@ -23,7 +23,6 @@ from workstation.station.live_demonstrations import LiveDemonstrations
 from workstation.station.live_learning import LiveLearner
 from workstation.station.page_server import PAGE_COMMANDS, StationServer
 
-
 #: The live stream's budget, what the viewer takes in while it paints (``docs/station-live-view.md``):
 #: arm, tool and plots at LIVE_RATE_HZ, bean centres every LIVE_BEAN_PERIOD_S, meshes once (static); the
 #: viewer's data server keeps LIVE_SERVER_MEMORY of it for a tab that (re)connects, which then follows live.
@@ -33,7 +32,7 @@ LIVE_SERVER_MEMORY = "256MiB"
 
 
 def _live_viewer_command(web_port: int, grpc_port: int) -> list[str]:
-    from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
+    from viewer_blueprints import viewer_process as vp
 
     return vp.live_viewer_command(web_port, grpc_port, server_memory_limit=LIVE_SERVER_MEMORY)
 
@@ -50,9 +49,9 @@ class Station:
 
     def __init__(self, out_dir, world_config, session=None, port: int = 0, viewer: bool = True, log=None,
                  relearn: bool = True) -> None:
-        from recorder.daemon.daemon import TeachingDaemon  # noqa: PLC0415 - pybullet only when a station runs
-        from viewer_blueprints import viewer_process as vp  # noqa: PLC0415
-        from viewer_blueprints.teaching_recording import attach_teaching_recording  # noqa: PLC0415
+        from recorder.daemon.daemon import TeachingDaemon
+        from viewer_blueprints import viewer_process as vp
+        from viewer_blueprints.teaching_recording import attach_teaching_recording
 
         self.log = log or (lambda line: print(line, file=sys.stderr, flush=True))
         self.out_dir = Path(out_dir)
@@ -71,7 +70,7 @@ class Station:
         try:
             grpc_url = None
             if viewer:
-                from workstation.viewer_proxy import ViewerProxy  # noqa: PLC0415
+                from workstation.viewer_proxy import ViewerProxy
 
                 # Rerun's servers on ports browsers refuse; the page's frame reaches them through the checked proxy
                 self._viewer_process, (web_port, grpc_port) = vp.start_on_blocked_ports(_live_viewer_command, 2,
@@ -92,7 +91,7 @@ class Station:
             self.driver = HandDriver(self.daemon, self.target).start()
             self.server = StationServer(self, port=port)
             if self.viewer_proxy is not None:
-                from workstation.page_security import own_origins  # noqa: PLC0415
+                from workstation.page_security import own_origins
 
                 self.viewer_proxy.framers = tuple(sorted(own_origins(self.server.port)))
         except BaseException:
@@ -113,8 +112,8 @@ class Station:
         return "'none'" if self.viewer_proxy is None else self.viewer_proxy.origin
 
     def _send_blueprint(self) -> None:
-        from viewer_blueprints.robot_model import RobotModel  # noqa: PLC0415
-        from viewer_blueprints.teaching_view import teaching_blueprint  # noqa: PLC0415
+        from viewer_blueprints.robot_model import RobotModel
+        from viewer_blueprints.teaching_view import teaching_blueprint
 
         world = self.daemon.world
         robot = RobotModel(world.urdf_path, list(world.joint_names)).name
@@ -122,12 +121,12 @@ class Station:
                                           make_default=True)
 
     def _log_idle_state(self) -> None:
-        from viewer_blueprints.station_log import log_idle_state  # noqa: PLC0415
+        from viewer_blueprints.station_log import log_idle_state
 
         log_idle_state(self.recording.rec, 0.0)
 
     def _log_goal_object(self) -> None:
-        from viewer_blueprints.station_log import log_goal_object  # noqa: PLC0415
+        from viewer_blueprints.station_log import log_goal_object
 
         log_goal_object(self.recording.rec, self.daemon.world.goal_object_boxes())
 
@@ -203,7 +202,7 @@ class Station:
         return {"ok": True, "replaying": True}
 
     def _replay(self, spd) -> None:
-        from workstation.station.replay import replay_skill  # noqa: PLC0415
+        from workstation.station.replay import replay_skill
 
         state: dict = {"running": False}
         try:
@@ -218,7 +217,7 @@ class Station:
 
     # ------------------------------------------------------------ learning
     def _on_demonstration(self, live) -> None:
-        from viewer_blueprints.station_log import log_demonstration_path  # noqa: PLC0415
+        from viewer_blueprints.station_log import log_demonstration_path
 
         self.last_demo = {"index": live.index, "type": live.demo_type, "duration_s": live.duration,
                           "grams_in_spoon": live.grams_in_spoon, "grams_in_cup": live.grams_in_cup,
@@ -228,8 +227,8 @@ class Station:
             self.learner.submit(live)
 
     def _on_learned(self, result) -> None:
-        from recorder.world.poses import compose  # noqa: PLC0415
-        from viewer_blueprints.station_log import log_reproduction  # noqa: PLC0415
+        from recorder.world.poses import compose
+        from viewer_blueprints.station_log import log_reproduction
 
         frame = self.daemon.world.object_frame
         for method, poses in (("klfd", result.reproduction), ("gmm_gmr", result.gmm_reproduction)):
@@ -257,7 +256,7 @@ class Station:
     def close(self) -> None:
         """Stop serving, close an open demonstration (interrupted), the
         recording and the viewer."""
-        from viewer_blueprints.viewer_process import stop_group  # noqa: PLC0415
+        from viewer_blueprints.viewer_process import stop_group
 
         self._closed = True
         for part in ("server", "driver", "viewer_proxy"):

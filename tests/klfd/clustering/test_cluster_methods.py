@@ -12,15 +12,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.dtw.alignment import align_sequences
-from klfd.demonstration import Demonstration
 from klfd.clustering.cluster_methods import CLUSTERINGS, cluster_with
 from klfd.clustering.clustering import cluster_keyframes
 from klfd.clustering.count_clustering import cluster_by_keyframe_count, selected_count
 from klfd.clustering.graph_cut import graph_cut_clusters
-from klfd.learning import LearningConfig
 from klfd.clustering.ordered_assignment import ordered_assignment
 from klfd.clustering.ordered_split import split_to_one_per_sequence
+from klfd.demonstration import Demonstration
+from klfd.dtw.alignment import align_sequences
+from klfd.learning import LearningConfig
 
 
 def cluster_of_each_keyframe(clusters, lengths) -> list[np.ndarray]:

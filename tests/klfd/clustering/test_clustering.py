@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from klfd.dtw.alignment import align_sequences
 from klfd.clustering.clustering import Cluster, cluster_keyframes
+from klfd.dtw.alignment import align_sequences
 
 
 def members_of(clusters: list[Cluster]) -> list[list[list[int]]]:

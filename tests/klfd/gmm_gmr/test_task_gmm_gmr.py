@@ -9,7 +9,16 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
-from klfd.two_object_demonstrations import DOWN, POUR_AT, SCOOP, TEACHING_BOWLS, TEACHING_CUPS, in_base, two_object_set, yaw_pose
+from klfd.two_object_demonstrations import (
+    DOWN,
+    POUR_AT,
+    SCOOP,
+    TEACHING_BOWLS,
+    TEACHING_CUPS,
+    in_base,
+    two_object_set,
+    yaw_pose,
+)
 
 IDENTITY = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
 

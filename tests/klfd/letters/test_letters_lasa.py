@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from klfd.errors import UserError
-from workstation.letters.experiment import Cell, ExperimentConfig, score_leave_one_out
 from klfd.letters.lasa import LASA_LETTERS, LASA_SHAPES, lasa_directory, load_shape, read_shape_mm
+from workstation.letters.experiment import Cell, ExperimentConfig, score_leave_one_out
 
 
 def test_the_data_files_ship_with_the_installed_package():

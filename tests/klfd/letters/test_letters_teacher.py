@@ -7,7 +7,6 @@ import pytest
 
 from klfd.letters import INPUT_TYPES, LETTERS
 from klfd.letters.geometry import Arc, design
-from klfd.letters.skeleton import ground_truth
 from klfd.letters.mouse_teacher import (
     MouseTeacherModel,
     _drift,
@@ -17,6 +16,7 @@ from klfd.letters.mouse_teacher import (
     demonstrations,
     drawing_plan,
 )
+from klfd.letters.skeleton import ground_truth
 
 MODEL = MouseTeacherModel()
 

@@ -15,9 +15,9 @@ import pytest
 
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.files.manifest import SessionManifest
 from recorder.daemon.protocol import MAX_REQUEST_BYTES
 from recorder.daemon.socket_server import ControlServer
+from recorder.files.manifest import SessionManifest
 from recorder.world.world import WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)

@@ -24,6 +24,7 @@ from recorder.datasets.lerobot_reader import read_lerobot
 from recorder.files.session_reader import read_session
 from workstation.cli.main import main
 
+
 @pytest.fixture(scope="module")
 def dataset(session, tmp_path_factory):
     out = tmp_path_factory.mktemp("lerobot") / "dataset"

@@ -19,7 +19,12 @@ from recorder.files.manifest import SessionManifest
 from recorder.files.mcap_writer import DemoWriter
 from recorder.files.session_reader import DemoFileError, SkippedDemoWarning, read_demo_file, read_session
 from tests.recorder.files.fault_files import (
-    flip_bit, open_daemon, record_demo, record_session, with_facts, with_pose_value,
+    flip_bit,
+    open_daemon,
+    record_demo,
+    record_session,
+    with_facts,
+    with_pose_value,
 )
 from workstation.cli.main import main
 

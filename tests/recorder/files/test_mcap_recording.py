@@ -17,13 +17,13 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_ros2.writer import Writer as ReferenceWriter
 
-from recorder.files import cdr
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
+from recorder.daemon.socket_server import ControlServer
+from recorder.files import cdr
 from recorder.files.mcap_writer import DemoWriter
 from recorder.files.recovery import recover_partial
 from recorder.files.ros2_messages import DEFINITIONS, TOPICS
-from recorder.daemon.socket_server import ControlServer
 from recorder.world.world import TeachingWorld, WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)

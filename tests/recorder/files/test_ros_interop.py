@@ -98,8 +98,8 @@ def test_every_declared_channel_is_written_in_every_skill(recordings):
 
 # ----------------------------------------------------------------- item 12
 def test_latched_topics_are_offered_transient_local_as_rosbag2_reads_them(recordings):
-    from rosbags.interfaces import QosDurability, QosHistory, QosReliability  # noqa: PLC0415
-    from rosbags.rosbag2.storage_mcap import McapReader  # noqa: PLC0415
+    from rosbags.interfaces import QosDurability, QosHistory, QosReliability
+    from rosbags.rosbag2.storage_mcap import McapReader
 
     reader = McapReader(recordings["scoop"])
     reader.open()
@@ -119,8 +119,8 @@ def test_latched_topics_are_offered_transient_local_as_rosbag2_reads_them(record
 
 
 def test_the_rosbag2_record_describes_the_file_as_jazzy_metadata_version_9(recordings):
-    from rosbags.rosbag2.metadata import parse_qos  # noqa: PLC0415
-    from ruamel.yaml import YAML  # noqa: PLC0415
+    from rosbags.rosbag2.metadata import parse_qos
+    from ruamel.yaml import YAML
 
     summary, metadata = _summary(recordings["place"])
     assert metadata["rosbag2"]["ROS_DISTRO"] == "jazzy"
@@ -137,11 +137,11 @@ def test_the_rosbag2_record_describes_the_file_as_jazzy_metadata_version_9(recor
 
 
 def test_a_file_recovered_from_a_crash_gets_the_rosbag2_record_of_what_it_kept(tmp_path):
-    from ruamel.yaml import YAML  # noqa: PLC0415
+    from ruamel.yaml import YAML
 
-    from recorder.files.mcap_writer import DemoWriter  # noqa: PLC0415
-    from recorder.files.recovery import recover_partial  # noqa: PLC0415
-    from recorder.world.world import TeachingWorld  # noqa: PLC0415
+    from recorder.files.mcap_writer import DemoWriter
+    from recorder.files.recovery import recover_partial
+    from recorder.world.world import TeachingWorld
 
     world = TeachingWorld(SKILLS["place"])
     try:
@@ -168,8 +168,8 @@ def test_a_file_recovered_from_a_crash_gets_the_rosbag2_record_of_what_it_kept(t
 
 # ----------------------------------------------------------------- item 13
 def test_message_package_files_are_the_schemas_and_decode_the_files(recordings):
-    from rosbags.rosbag2.storage_mcap import McapReader  # noqa: PLC0415
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: PLC0415
+    from rosbags.rosbag2.storage_mcap import McapReader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     package = package_dir(MESSAGE_PACKAGE)
     files = sorted((package / "msg").glob("*.msg"))
@@ -212,7 +212,7 @@ FOXGLOVE_READER = Path(__file__).with_name("foxglove_reader")
 @pytest.mark.skipif(shutil.which("node") is None or not (FOXGLOVE_READER / "node_modules" / "@mcap" / "core").is_dir(),
                     reason="Foxglove's libraries are not installed (install.sh runs npm ci in tests/recorder/files/foxglove_reader)")
 def test_foxglove_libraries_decode_every_message_with_the_written_schemas(recordings):
-    import json  # noqa: PLC0415
+    import json
 
     for skill, path in recordings.items():
         result = subprocess.run(["node", str(FOXGLOVE_READER / "read_mcap.mjs"), str(path)], capture_output=True,
@@ -308,9 +308,9 @@ def test_rerun_mcap_loader_draws_every_arm_link_from_a_copied_package_folder(rec
 
 
 def test_learn_side_robot_model_loads_the_recorded_urdf_without_ros_package_path(recordings, tmp_path, monkeypatch):
-    import rerun as rr  # noqa: PLC0415
+    import rerun as rr
 
-    from viewer_blueprints.robot_model import RobotModel  # noqa: PLC0415
+    from viewer_blueprints.robot_model import RobotModel
 
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     urdf = tmp_path / "robot.urdf"

@@ -12,10 +12,10 @@ import pytest
 
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.files.manifest import SessionManifest
-from recorder.world.poses import compose, inverse
 from recorder.daemon.socket_server import ControlServer
+from recorder.files.manifest import SessionManifest
 from recorder.files.session_reader import read_demo_file, read_session
+from recorder.world.poses import compose, inverse
 from recorder.world.world import WorldConfig
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)

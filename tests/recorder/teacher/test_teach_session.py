@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from recorder.files.manifest import SessionManifest
-from recorder.teacher.session_config import load_session
 from recorder.files.session_reader import read_session
+from recorder.teacher.session_config import load_session
 from recorder.teacher.teach_session import _step_chunks, teach_session
 from recorder.teacher.virtual_teacher import teacher_script
 
@@ -48,8 +48,8 @@ def test_streaming_through_the_api_reproduces_the_direct_run_exactly(tmp_path):
     to the physics."""
     from recorder.daemon.client import DaemonClient
     from recorder.daemon.daemon import TeachingDaemon
-    from recorder.teacher.script_runner import run_script
     from recorder.daemon.socket_server import ControlServer
+    from recorder.teacher.script_runner import run_script
     from recorder.teacher.teach_session import play_script
     from recorder.world.world import TeachingWorld, WorldConfig
 

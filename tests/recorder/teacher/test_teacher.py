@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from recorder.teacher.goals import EVALUATION_GOAL, TEACHING_GOALS
-from recorder.world.poses import compose, yaw_quaternion
 from recorder.teacher.script_runner import run_script
 from recorder.teacher.skill_plans import PLANS
 from recorder.teacher.virtual_teacher import EVENTS, Variation, teacher_script
+from recorder.world.poses import compose, yaw_quaternion
 from recorder.world.world import REST_POSE_OBJECT, TeachingWorld, WorldConfig
 
 

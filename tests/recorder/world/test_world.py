@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from recorder.world import assets, beans, objects
-from recorder.world.poses import quaternion_conjugate, quaternion_from_euler, quaternion_multiply, rotvec_from_quaternion
+from recorder.world.poses import (
+    quaternion_conjugate,
+    quaternion_from_euler,
+    quaternion_multiply,
+    rotvec_from_quaternion,
+)
 from recorder.world.world import REST_POSE_OBJECT, TeachingWorld, WorldConfig
 
 

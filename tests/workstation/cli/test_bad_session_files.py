@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pytest
 
-from workstation.cli.main import main
 from klfd.errors import UserError
 from recorder.daemon.client import DaemonClient
 from recorder.daemon.daemon import TeachingDaemon
-from recorder.files.manifest import SessionManifest
 from recorder.daemon.socket_server import ControlServer
+from recorder.files.manifest import SessionManifest
 from recorder.world.world import WorldConfig
+from workstation.cli.main import main
 
 PLACE = WorldConfig(skill="place", goal_xy=(0.62, -0.05), n_beans=0, settle_time=0.0)
 SESSIONS = Path(__file__).resolve().parents[3] / "sessions"

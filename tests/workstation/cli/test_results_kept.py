@@ -176,4 +176,4 @@ def test_a_learn_killed_after_writing_its_models_leaves_the_current_ones(learned
     assert _models(directory) == before and _earlier_sets(directory) == earlier
     assert main(["learn", str(directory), "--no-recording"]) == 0  # the dead run's lock and staging taken over
     assert not list(directory.glob(".staging-*"))
-    assert f"kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json" in capsys.readouterr().out
+    assert "kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json" in capsys.readouterr().out

@@ -16,10 +16,10 @@ from urllib.parse import parse_qs, urlparse
 
 import pytest
 
-from workstation.cli.main import main
 from viewer_blueprints import viewer_process as vp
 from viewer_blueprints.recording_files import application_id, new_recording, save_blueprints
 from viewer_blueprints.teaching_view import teaching_blueprint
+from workstation.cli.main import main
 
 
 @pytest.fixture

@@ -112,7 +112,8 @@ def proxied_viewer(recording):
     from workstation.viewer_proxy import ViewerProxy
 
     web_port, grpc_port = vp.blocked_free_ports(2)
-    viewer = vp.start_viewer(vp.viewer_command(recording, None, True, web_port, grpc_port), quiet=True)
+    viewer = vp.start_viewer(vp.viewer_command(recording, None, True, web_port, grpc_port), quiet=True,
+                             stream=vp.streamed_files(recording, None))
     refused = []
     try:
         assert vp.wait_for_port(web_port, viewer) and vp.wait_for_port(grpc_port, viewer)

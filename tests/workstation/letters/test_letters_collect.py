@@ -9,10 +9,9 @@ import urllib.request
 import numpy as np
 import pytest
 
-from workstation.letters.collect import CollectionServer
 from klfd.letters.demo_files import demonstration_document, read_demonstration_file, read_directory
 from klfd.letters.mouse_teacher import demonstrate
-
+from workstation.letters.collect import CollectionServer
 
 
 @pytest.fixture()

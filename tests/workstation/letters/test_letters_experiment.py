@@ -9,12 +9,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from workstation.cli.main import main
 from klfd.letters.demo_files import demonstration_document, save_document
-from workstation.letters.experiment import (Cell, ExperimentConfig, learn_cell, run_experiment, score_against_template,
-                                           synthetic_cells)
-from workstation.letters.results_files import read_table
 from klfd.letters.mouse_teacher import demonstrations
+from workstation.cli.main import main
+from workstation.letters.experiment import (
+    Cell,
+    ExperimentConfig,
+    learn_cell,
+    run_experiment,
+    score_against_template,
+    synthetic_cells,
+)
+from workstation.letters.results_files import read_table
 
 SMALL = ["--letters", "P,O", "--demos", "2"]
 FIGURES = ["fig14a.png", "fig14b.png", "fig09_trajectory.png", "fig10_keyframe.png", "fig11_hybrid.png", "fig03_stages_P.png"]

@@ -17,11 +17,11 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-import time
 import logging
 import math
 import random
 import socket
+import time
 
 import pytest
 

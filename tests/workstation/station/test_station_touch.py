@@ -7,7 +7,6 @@ bound; the benchmark has the tight one); and the page's rough edges: the
 place skill shows no bean rows, ``?noviewer`` says so, an error is logged
 with its command named once."""
 
-import time
 from pathlib import Path
 
 import numpy as np
