@@ -85,7 +85,7 @@ def first_bad_number(document) -> tuple[str, object] | None:
     """(field, value) of the first NaN, infinity or out-of-range integer in
     ``document`` (parsed JSON), depth first; None if every number is fine.
     Iterative, so any depth is safe."""
-    stack = [([], document)]
+    stack: list[tuple[list[str | int], object]] = [([], document)]
     while stack:
         path, value = stack.pop()
         if isinstance(value, bool) or value is None or isinstance(value, str):
