@@ -34,7 +34,7 @@ def learned(tmp_path_factory):
 
     directory = tmp_path_factory.mktemp("view") / "session"
     config = dataclasses.replace(load_session(SESSIONS / "scoop.toml", small=True), demos_per_location=2, n_beans=20)
-    teach_session(config, directory, small=True, progress=False, live_recording=False)
+    teach_session(config, directory, small=True, progress=False)
     assert main(["learn", str(directory)]) == 0
     return directory
 
