@@ -227,7 +227,8 @@ def _anchor_pins(demo: Demonstration, indices: np.ndarray, path: np.ndarray, tak
     return pins
 
 
-def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.ndarray, hi_time: np.ndarray) -> np.ndarray:
+def _inside_segment(owner: np.ndarray, sample_times: np.ndarray, lo_time: np.ndarray,
+                    hi_time: np.ndarray) -> np.ndarray:
     """For each time span [lo, hi]: do all samples from the one at or before
     lo to the one at or after hi belong to one trajectory segment? (Segments
     are contiguous runs, so the two end samples being in the same one says so.)"""
@@ -249,11 +250,13 @@ def _motion_at(demo: Demonstration, owner: np.ndarray, tau: np.ndarray):
     return x, np.where(moving[:, None], velocity, 0.0), np.where(moving[:, None], acceleration, 0.0), moving
 
 
-def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: np.ndarray, iterations: int) -> Barycenter:
+def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: np.ndarray,
+                   iterations: int) -> Barycenter:
     """The barycenter of the ``followed`` demonstrations' features, with the
     paths and costs of every demonstration against it (the others aligned
     onto the same average) and indices over all demonstrations."""
-    chosen = dtw_barycenter([features[i] for i in followed], iterations, pairwise_cost=pairwise[np.ix_(followed, followed)])
+    chosen = dtw_barycenter([features[i] for i in followed], iterations,
+                            pairwise_cost=pairwise[np.ix_(followed, followed)])
     if len(followed) == len(features):
         return chosen
     paths, costs = [], []
@@ -270,7 +273,8 @@ def _barycenter_of(features: list[np.ndarray], followed: np.ndarray, pairwise: n
                       pairwise_cost=pairwise, iterations=chosen.iterations)
 
 
-def _modes_of(prepared: list[Demonstration], paths: list[np.ndarray], gap, pairwise_of) -> tuple[np.ndarray, np.ndarray]:
+def _modes_of(prepared: list[Demonstration], paths: list[np.ndarray], gap,
+              pairwise_of) -> tuple[np.ndarray, np.ndarray]:
     """Mode labels (N,) and the followed demonstrations (``klfd.modes``),
     from DTW costs of weighted positions alone (``paths``), thinned to
     ``MODE_SAMPLES``: modes are different ways, not different speeds.
@@ -283,14 +287,16 @@ def _modes_of(prepared: list[Demonstration], paths: list[np.ndarray], gap, pairw
     return modes, followed_mode(pairwise, modes, paths)
 
 
-def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray, inputs: AlignmentInputs | None = None) -> DenseAlignment:
+def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray,
+                    inputs: AlignmentInputs | None = None) -> DenseAlignment:
     """Steps 1-4 of the module docstring for prepared demonstrations
     (``klfd.preprocessing.prepare_demonstrations``) and a LearningConfig;
     ``inputs`` keeps each demonstration's own part between calls
     (:class:`AlignmentInputs`; the result is the same without it)."""
     if inputs is None:
         inputs = AlignmentInputs()
-    indices, features, owners, mode_paths = (list(part) for part in zip(*(inputs.of(demo, config, w) for demo in prepared)))
+    indices, features, owners, mode_paths = (list(part)
+                                             for part in zip(*(inputs.of(demo, config, w) for demo in prepared)))
     pairwise = inputs.pairwise("features", prepared, features, _input_key(config, w))
     modes, followed = _modes_of(prepared, mode_paths, config.mode_gap,
                                 lambda paths: inputs.pairwise("modes", prepared, paths, _input_key(config, w)))
@@ -313,7 +319,8 @@ def dense_alignment(prepared: list[Demonstration], config, w: np.ndarray, inputs
     mean_velocity, mean_acceleration = np.mean(velocities[followed], axis=0), np.mean(accelerations[followed], axis=0)
     mean_times = np.mean((times - times[:, :1])[followed], axis=0)
     anchors = np.array(sorted(taken), dtype=np.int64)
-    trace = trajectory_to_keyframes(mean_times, mean, mean_velocity, mean_acceleration, config.threshold, w, fixed=anchors)
+    trace = trajectory_to_keyframes(mean_times, mean, mean_velocity, mean_acceleration, config.threshold, w,
+                                    fixed=anchors)
     return DenseAlignment(
         barycenter=barycenter,
         sample_indices=indices,
@@ -362,7 +369,8 @@ def _demo_trace(dense: DenseAlignment, sequence: KeyframeSequence) -> Conversion
     )
 
 
-def _keyframe_alignment(dense: DenseAlignment, sequences: list[KeyframeSequence], w: np.ndarray) -> MultiSequenceAlignment:
+def _keyframe_alignment(dense: DenseAlignment, sequences: list[KeyframeSequence],
+                        w: np.ndarray) -> MultiSequenceAlignment:
     """The correspondence of step 5 in the shape of §4.2's alignment: every
     demonstration's keyframe k on point k of the weighted mean keyframes;
     the medoid first, the others joining it (costs: dense DTW costs)."""
@@ -374,11 +382,12 @@ def _keyframe_alignment(dense: DenseAlignment, sequences: list[KeyframeSequence]
     steps = [
         AlignmentStep(joined=i, nearest=-1 if s == 0 else medoid,
                       cost=0.0 if s == 0 else float(dense.barycenter.pairwise_cost[i, medoid]),
-                      average_cost=float(dense.barycenter.costs[i]), average=centres, path=identity, pool=order[: s + 1])
+                      average_cost=float(dense.barycenter.costs[i]), average=centres, path=identity,
+                      pool=order[: s + 1])
         for s, i in enumerate(order)
     ]
-    return MultiSequenceAlignment(pairwise_cost=dense.barycenter.pairwise_cost, order=order, steps=steps, average=centres,
-                                  paths=[identity.copy() for _ in sequences])
+    return MultiSequenceAlignment(pairwise_cost=dense.barycenter.pairwise_cost, order=order, steps=steps,
+                                  average=centres, paths=[identity.copy() for _ in sequences])
 
 
 @dataclass(frozen=True, eq=False)
@@ -402,7 +411,8 @@ def aligned_keyframes(prepared: list[Demonstration], config, w: np.ndarray,
     sequences = [_keyframe_sequence(dense, i, demo, config.quaternion_start) for i, demo in enumerate(prepared)]
     traces = [_demo_trace(dense, sequence) for sequence in sequences]
     followed = dense.followed
-    clusters = [Cluster(members=np.column_stack([followed, np.full(len(followed), k)]).astype(np.int64), average_position=float(k))
+    clusters = [Cluster(members=np.column_stack([followed, np.full(len(followed), k)]).astype(np.int64),
+                        average_position=float(k))
                 for k in range(len(points))]
-    return AlignedKeyframes(dense=dense, sequences=sequences, traces=traces, alignment=_keyframe_alignment(dense, sequences, w),
-                            clusters=clusters)
+    return AlignedKeyframes(dense=dense, sequences=sequences, traces=traces,
+                            alignment=_keyframe_alignment(dense, sequences, w), clusters=clusters)

@@ -99,7 +99,8 @@ class ConversionTrace:
 
 def _interval_positions(t, x, v, a, i: int, j: int) -> np.ndarray:
     """Quintic reproduction from keyframe i to keyframe j at samples i+1..j-1, shape (j-i-1, d)."""
-    c = unchecked_coefficients(x[i : i + 1], v[i : i + 1], a[i : i + 1], x[j : j + 1], v[j : j + 1], a[j : j + 1], np.array([t[j] - t[i]]))
+    c = unchecked_coefficients(x[i : i + 1], v[i : i + 1], a[i : i + 1], x[j : j + 1], v[j : j + 1], a[j : j + 1],
+                               np.array([t[j] - t[i]]))
     return segment_positions(c[0], t[i + 1 : j] - t[i])
 
 
@@ -198,7 +199,8 @@ def trajectory_to_keyframes(t, x, velocity, acceleration, threshold: float, weig
     return _convert(t, x, v, a, _weights(weights, x.shape[1]), _check_threshold(threshold), segments)
 
 
-def conversion_derivatives(demo, cutoff_hz: float | None, quaternion_start: int | None) -> tuple[np.ndarray, np.ndarray]:
+def conversion_derivatives(demo, cutoff_hz: float | None,
+                           quaternion_start: int | None) -> tuple[np.ndarray, np.ndarray]:
     """Velocity and acceleration (n, d) the conversion uses: the demonstration's
     own where it carries both, else smoothed derivatives per trajectory segment
     (``klfd.preprocessing.smooth_demonstration`` at ``cutoff_hz``, None = no

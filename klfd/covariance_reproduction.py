@@ -97,7 +97,8 @@ def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.nd
     forms = jerk_forms(spd.durations)
     r = jerk_weights(spd, rho)
     rows, cols, values = [], [], []
-    ends = np.array([[index(0, p, 0), index(1, p, 0)] for p in range(3)]).T.reshape(-1)  # (x0, v0, a0, x1, v1, a1) offsets of dimension 0
+    # (x0, v0, a0, x1, v1, a1) offsets of dimension 0
+    ends = np.array([[index(0, p, 0), index(1, p, 0)] for p in range(3)]).T.reshape(-1)
     for k in range(K - 1):
         base = ends + k * 3 * d
         for i in range(d):
@@ -130,7 +131,8 @@ def covariance_aware_knots(spd, rho: float = DEFAULT_JERK_WEIGHT) -> tuple[np.nd
         rows.extend([np.full(len(columns), n + c), columns])
         cols.extend([columns, np.full(len(columns), n + c)])
         values.extend([coefficients, coefficients])
-    matrix = sparse.csc_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape=(n + m, n + m))
+    matrix = sparse.csc_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))),
+                               shape=(n + m, n + m))
     solution = splu(matrix).solve(np.concatenate((rhs, constraint_values)))[:n].reshape(K, 3, d)
     return solution[:, 0], solution[:, 1], solution[:, 2]
 

@@ -120,7 +120,8 @@ class Demonstration:
             object.__setattr__(self, name, array)
 
         if self.kind == "KD" and t.size < 2:
-            raise ValueError(f"Demonstration.keyframe: a keyframe demonstration needs at least two keyframes, got {t.size}")
+            raise ValueError("Demonstration.keyframe: a keyframe demonstration needs at least two keyframes, "
+                             f"got {t.size}")
         if self.kind == "TD" and t.size < 2:
             raise ValueError("Demonstration.t: a trajectory demonstration needs at least two samples")
 

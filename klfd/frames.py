@@ -58,7 +58,8 @@ class FramePose:
         position = np.asarray(self.position, dtype=float).reshape(-1)
         quaternion = np.asarray(self.quaternion, dtype=float).reshape(-1)
         if position.shape != (3,) or quaternion.shape != (4,):
-            raise ValueError(f"frame pose: expected a position (3,) and a quaternion (4,), got {position.shape} and {quaternion.shape}")
+            raise ValueError("frame pose: expected a position (3,) and a quaternion (4,), "
+                             f"got {position.shape} and {quaternion.shape}")
         if not (np.all(np.isfinite(position)) and np.all(np.isfinite(quaternion))) or np.linalg.norm(quaternion) < 0.5:
             raise ValueError("frame pose: expected finite numbers and a unit quaternion")
         object.__setattr__(self, "position", position)
@@ -96,7 +97,8 @@ def check_state_layout(d: int, quaternion_start: int | None) -> None:
     if d < 3:
         raise ValueError(f"task frames: states need a position in columns 0:3, got {d} columns")
     if quaternion_start is not None and not 3 <= quaternion_start <= d - 4:
-        raise ValueError(f"task frames: the quaternion at column {quaternion_start} must lie after the position (columns 0:3)")
+        raise ValueError(f"task frames: the quaternion at column {quaternion_start} must lie after the "
+                         "position (columns 0:3)")
 
 
 def as_frame_pose(value, source: str) -> FramePose:
@@ -171,7 +173,8 @@ def check_frames(frames, n_demonstrations: int) -> tuple:
     first one's order; ValueError naming the demonstration otherwise."""
     frames = list(frames)
     if len(frames) != n_demonstrations:
-        raise ValueError(f"frames: expected one dict of frame poses per demonstration ({n_demonstrations}), got {len(frames)}")
+        raise ValueError(f"frames: expected one dict of frame poses per demonstration ({n_demonstrations}), "
+                         f"got {len(frames)}")
     if not frames or not isinstance(frames[0], dict) or not frames[0]:
         raise ValueError("frames[0]: expected a non-empty dict frame name -> (position, quaternion)")
     names = tuple(frames[0])

@@ -162,7 +162,8 @@ def fuse_gaussians(means, covariances, velocities, accelerations, quaternion_sta
     part = None if q0 is None else slice(q0, q0 + 4)
     P = [_to_tangent(d, q0, None if q0 is None else normalize(means[j, :, part]), n) for j in range(F)]
     tangent_covariances = np.stack([P[j] @ covariances[j] @ np.swapaxes(P[j], -1, -2) for j in range(F)])
-    diagonal = np.eye(tangent_covariances.shape[-1]) * np.diagonal(tangent_covariances, axis1=-2, axis2=-1)[..., None, :]
+    diagonal = (np.eye(tangent_covariances.shape[-1])
+                * np.diagonal(tangent_covariances, axis1=-2, axis2=-1)[..., None, :])
     shrunk = (1.0 - floor.shrinkage) * tangent_covariances + floor.shrinkage * diagonal
     precisions = np.linalg.inv(floored(shrunk, floor.vector(d, q0)))
     covariance = np.linalg.inv(precisions.sum(axis=0))

@@ -51,7 +51,8 @@ class KeyframeSequence:
         if x.ndim != 2 or x.shape[0] != k:
             raise ValueError(f"KeyframeSequence.x: expected shape ({k}, d), got {x.shape}")
         if np.any(np.diff(t) <= 0):
-            raise ValueError(f"KeyframeSequence.t: times must increase (keyframe {int(np.argmax(np.diff(t) <= 0)) + 1})")
+            raise ValueError("KeyframeSequence.t: times must increase (keyframe "
+                             f"{int(np.argmax(np.diff(t) <= 0)) + 1})")
         fields = {
             "t": (t, (k,), float),
             "x": (x, x.shape, float),

@@ -62,7 +62,8 @@ def _positive(name: str, value, allow_none: bool = False, allow_zero: bool = Fal
     ok = ok and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         expected = "a non-negative" if allow_zero else "a positive"
-        raise ValueError(f"LearningConfig.{name}: expected {expected} finite number{' or None' if allow_none else ''}, got {value!r}")
+        raise ValueError(f"LearningConfig.{name}: expected {expected} finite number{' or None' if allow_none else ''}, "
+                         f"got {value!r}")
     return float(value)
 
 
@@ -163,7 +164,8 @@ class LearningConfig:
     reproduction_rate_hz: float = field(default=DEFAULT_RATE_HZ, metadata={
         "help": "sample rate of a reproduction, Hz"})
     learner: str = field(default="paper", metadata={
-        "help": "paper (§4.1-§4.3 as published) or aligned (joint keyframes after a dense alignment)", "choices": LEARNERS})
+        "help": "paper (§4.1-§4.3 as published) or aligned (joint keyframes after a dense alignment)",
+        "choices": LEARNERS})
     alignment_velocity_weight: float = field(default=0.2, metadata={
         "help": "aligned: seconds, weight of the velocity features of the dense alignment"})
     alignment_samples: int = field(default=200, metadata={
@@ -188,14 +190,17 @@ class LearningConfig:
         set_("cutoff_hz", _positive("cutoff_hz", self.cutoff_hz, allow_none=True))
         set_("keyframe_speed", _positive("keyframe_speed", self.keyframe_speed))
         set_("min_keyframe_duration", _positive("min_keyframe_duration", self.min_keyframe_duration))
-        set_("cluster_distance_threshold", _positive("cluster_distance_threshold", self.cluster_distance_threshold, allow_none=True))
+        set_("cluster_distance_threshold",
+             _positive("cluster_distance_threshold", self.cluster_distance_threshold, allow_none=True))
         check_clustering(self.clustering, self.cluster_distance_threshold, "LearningConfig.clustering")
         set_("covariance_regularization", _positive("covariance_regularization", self.covariance_regularization))
         set_("reproduction_rate_hz", _positive("reproduction_rate_hz", self.reproduction_rate_hz))
         if self.learner not in LEARNERS:
             raise ValueError(f"LearningConfig.learner: expected one of {', '.join(LEARNERS)}, got {self.learner!r}")
-        set_("alignment_velocity_weight", _positive("alignment_velocity_weight", self.alignment_velocity_weight, allow_zero=True))
-        set_("correspondence_smoothing", _positive("correspondence_smoothing", self.correspondence_smoothing, allow_zero=True))
+        set_("alignment_velocity_weight",
+             _positive("alignment_velocity_weight", self.alignment_velocity_weight, allow_zero=True))
+        set_("correspondence_smoothing",
+             _positive("correspondence_smoothing", self.correspondence_smoothing, allow_zero=True))
         set_("mode_gap", _positive("mode_gap", self.mode_gap, allow_none=True))
         for name, lowest in (("alignment_samples", 2), ("barycenter_iterations", 0)):
             value = getattr(self, name)
@@ -203,10 +208,12 @@ class LearningConfig:
                 raise ValueError(f"LearningConfig.{name}: expected an integer >= {lowest}, got {value!r}")
             set_(name, int(value))
         if not isinstance(self.keyframe_velocities, (bool, np.bool_)):
-            raise ValueError(f"LearningConfig.keyframe_velocities: expected true or false, got {self.keyframe_velocities!r}")
+            raise ValueError("LearningConfig.keyframe_velocities: expected true or false, got "
+                             f"{self.keyframe_velocities!r}")
         set_("keyframe_velocities", bool(self.keyframe_velocities))
         if self.reproduction not in REPRODUCTIONS:
-            raise ValueError(f"LearningConfig.reproduction: expected one of {', '.join(REPRODUCTIONS)}, got {self.reproduction!r}")
+            raise ValueError(f"LearningConfig.reproduction: expected one of {', '.join(REPRODUCTIONS)}, "
+                             f"got {self.reproduction!r}")
         set_("covariance_jerk_weight", _positive("covariance_jerk_weight", self.covariance_jerk_weight))
         if self.weights is not None:
             try:
@@ -214,12 +221,14 @@ class LearningConfig:
             except (TypeError, ValueError):
                 raise ValueError(f"LearningConfig.weights: expected a list of numbers, got {self.weights!r}") from None
             if not weights or not all(math.isfinite(w) and w >= 0 for w in weights) or not any(weights):
-                raise ValueError(f"LearningConfig.weights: expected non-negative finite numbers, not all zero, got {weights}")
+                raise ValueError("LearningConfig.weights: expected non-negative finite numbers, not all zero, "
+                                 f"got {weights}")
             set_("weights", weights)
         q0 = self.quaternion_start
         if q0 is not None:
             if isinstance(q0, bool) or not isinstance(q0, (int, np.integer)) or q0 < 0:
-                raise ValueError(f"LearningConfig.quaternion_start: expected a non-negative integer or None, got {q0!r}")
+                raise ValueError("LearningConfig.quaternion_start: expected a non-negative integer or None, "
+                                 f"got {q0!r}")
             set_("quaternion_start", int(q0))
 
     def replace(self, **overrides) -> LearningConfig:
@@ -243,7 +252,8 @@ class LearningConfig:
         if self.weights is not None and len(self.weights) != d:
             raise ValueError(f"LearningConfig.weights: expected {d} weights for {d}-D states, got {len(self.weights)}")
         if self.quaternion_start is not None and self.quaternion_start + 4 > d:
-            raise ValueError(f"LearningConfig.quaternion_start: {self.quaternion_start} + 4 exceeds the {d} state dimensions")
+            raise ValueError(f"LearningConfig.quaternion_start: {self.quaternion_start} + 4 exceeds the "
+                             f"{d} state dimensions")
 
     def weight_vector(self, d: int) -> np.ndarray:
         return np.ones(d) if self.weights is None else np.asarray(self.weights, dtype=float)
@@ -297,7 +307,8 @@ def _check_demonstrations(demos) -> list[Demonstration]:
         if not isinstance(demo, Demonstration):
             raise ValueError(f"demonstrations[{index}]: expected a klfd.Demonstration, got {type(demo).__name__}")
         if demo.n_dims != demos[0].n_dims:
-            raise ValueError(f"demonstrations[{index}]: {demo.n_dims}-D states, but demonstration 0 has {demos[0].n_dims}")
+            raise ValueError(f"demonstrations[{index}]: {demo.n_dims}-D states, "
+                             f"but demonstration 0 has {demos[0].n_dims}")
         if demo.kind == "HD" and demo.n_samples < 2:
             raise ValueError(f"demonstrations[{index}]: a hybrid demonstration needs at least two samples")
     return demos
@@ -376,7 +387,8 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
         started = clock()
         joint = aligned_keyframes(prepared, config, w, alignment_inputs)
         timings["alignment"] = clock() - started
-        dense, sequences, traces, alignment, clusters = joint.dense, joint.sequences, joint.traces, joint.alignment, joint.clusters
+        dense, sequences, traces, alignment, clusters = (joint.dense, joint.sequences, joint.traces, joint.alignment,
+                                                         joint.clusters)
     else:
         if converted is None:
             started = clock()
@@ -390,7 +402,8 @@ def learn_from_prepared(demos, prepared, config: LearningConfig, converted=None,
         timings["alignment"] = clock() - started
         started = clock()
         clusters = cluster_with(
-            config.clustering, alignment, weighted, config.cluster_distance_threshold, [keyframe_phases(s) for s in sequences]
+            config.clustering, alignment, weighted, config.cluster_distance_threshold,
+            [keyframe_phases(s) for s in sequences]
         )
         timings["clustering"] = clock() - started
     members = [np.asarray(cluster.members, dtype=np.int64) for cluster in clusters]

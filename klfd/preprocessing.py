@@ -120,7 +120,8 @@ def with_continuous_quaternions(demo: Demonstration, quaternion_start: int, refe
         return array
 
     return Demonstration(
-        t=demo.t, x=flipped(demo.x), keyframe=demo.keyframe, velocity=flipped(demo.velocity), acceleration=flipped(demo.acceleration)
+        t=demo.t, x=flipped(demo.x), keyframe=demo.keyframe, velocity=flipped(demo.velocity),
+        acceleration=flipped(demo.acceleration)
     )
 
 

@@ -96,11 +96,12 @@ def _is_identity(value) -> bool:
 def _in_frame(sequence, demo, value, quaternion_start, source) -> FrameKeyframes:
     poses = frame_poses_at(value, demo.t, sequence.t, source)
     x, velocity, acceleration = to_frame(sequence.x, sequence.velocity, sequence.acceleration, poses, quaternion_start)
-    return FrameKeyframes(t=sequence.t, x=x, velocity=velocity, acceleration=acceleration, from_trajectory=sequence.from_trajectory)
+    return FrameKeyframes(t=sequence.t, x=x, velocity=velocity, acceleration=acceleration,
+                          from_trajectory=sequence.from_trajectory)
 
 
-def learn_task_stages(demos, frames, config: LearningConfig | None = None, covariance_floor: CovarianceFloor | None = None,
-                      clock=time.perf_counter) -> TaskLearningStages:
+def learn_task_stages(demos, frames, config: LearningConfig | None = None,
+                      covariance_floor: CovarianceFloor | None = None, clock=time.perf_counter) -> TaskLearningStages:
     """Learn a task-parameterised SPD (module docstring).
 
     Parameters
@@ -132,10 +133,12 @@ def learn_task_stages(demos, frames, config: LearningConfig | None = None, covar
             models[name], frame_sequences[name] = chain, list(stages.keyframe_sequences)  # the base itself
             continue
         sequences = [_in_frame(sequence, demo, poses[name], config.quaternion_start, f"frames[{index}][{name!r}]")
-                     for index, (sequence, demo, poses) in enumerate(zip(stages.keyframe_sequences, stages.demonstrations, frames))]
+                     for index, (sequence, demo, poses) in enumerate(zip(stages.keyframe_sequences,
+                                                                         stages.demonstrations, frames))]
         means, covariances, velocities, accelerations = cluster_statistics(
             sequences, stages.cluster_members, config.quaternion_start, config.covariance_regularization)
-        spd = dataclasses.replace(chain, means=means, covariances=covariances, velocities=velocities, accelerations=accelerations)
+        spd = dataclasses.replace(chain, means=means, covariances=covariances, velocities=velocities,
+                                  accelerations=accelerations)
         if config.keyframe_velocities:
             from klfd.keyframe_velocities import with_keyframe_velocities
 
@@ -146,7 +149,8 @@ def learn_task_stages(demos, frames, config: LearningConfig | None = None, covar
     timings["frames"] = clock() - started
     metadata = {"config": config.to_dict(), "frames": list(names), "n_demonstrations": len(demos)}
     model = TaskParameterisedSPD(frame_names=names, frame_models=models,
-                                 covariance_floor=CovarianceFloor() if covariance_floor is None else covariance_floor, metadata=metadata)
+                                 covariance_floor=CovarianceFloor() if covariance_floor is None else covariance_floor,
+                                 metadata=metadata)
     return TaskLearningStages(stages=stages, model=model, frame_sequences=frame_sequences, timings=timings)
 
 

@@ -86,13 +86,15 @@ class TaskParameterisedSPD:
         if not names or len(set(names)) != len(names) or not all(isinstance(n, str) and n for n in names):
             raise ValueError(f"TaskParameterisedSPD.frame_names: expected distinct non-empty names, got {list(names)}")
         if set(self.frame_models) != set(names):
-            raise ValueError(f"TaskParameterisedSPD.frame_models: expected models of {list(names)}, got {sorted(self.frame_models)}")
+            raise ValueError(f"TaskParameterisedSPD.frame_models: expected models of {list(names)}, got "
+                             f"{sorted(self.frame_models)}")
         first = self.frame_models[names[0]]
         for name in names[1:]:
             other = self.frame_models[name]
             if (other.means.shape != first.means.shape or not np.array_equal(other.durations, first.durations)
                     or other.quaternion_start != first.quaternion_start):
-                raise ValueError(f"TaskParameterisedSPD.frame_models[{name!r}]: clusters, durations or layout differ from {names[0]!r}")
+                raise ValueError(f"TaskParameterisedSPD.frame_models[{name!r}]: "
+                                 f"clusters, durations or layout differ from {names[0]!r}")
         object.__setattr__(self, "frame_names", names)
 
     @property
@@ -126,7 +128,8 @@ class TaskParameterisedSPD:
                 mapped.append((model.means, model.covariances, model.velocities, model.accelerations))
                 continue
             T, c = pose.state_map(d, q0)
-            mapped.append((model.means @ T.T + c, T @ model.covariances @ T.T, model.velocities @ T.T, model.accelerations @ T.T))
+            mapped.append((model.means @ T.T + c, T @ model.covariances @ T.T, model.velocities @ T.T,
+                           model.accelerations @ T.T))
         means, covariances, velocities, accelerations = (np.stack(part) for part in zip(*mapped))
         regularization = float(first.metadata.get("config", {}).get("covariance_regularization", 1e-6))
         fused = fuse_gaussians(means, covariances, velocities, accelerations, q0, self.covariance_floor, regularization)
@@ -140,7 +143,8 @@ class TaskParameterisedSPD:
         metadata = dict(first.metadata)
         if self.n_frames > 1:
             metadata["frames"] = list(self.frame_names)
-            metadata["frame_poses"] = {n: [p.position.tolist(), p.quaternion.tolist()] for n, p in zip(self.frame_names, poses)}
+            metadata["frame_poses"] = {n: [p.position.tolist(), p.quaternion.tolist()]
+                                       for n, p in zip(self.frame_names, poses)}
         spd = SPD(means=mean, covariances=covariance, velocities=velocity, accelerations=acceleration,
                   durations=first.durations, member_counts=first.member_counts, quaternion_start=q0, metadata=metadata)
         return spd, fused.position_weights, fused.orientation_weights
@@ -149,7 +153,8 @@ class TaskParameterisedSPD:
         """The skill for ``frame_poses`` (module docstring); ``method`` as
         :meth:`klfd.SPD.reproduce` (default: the learning configuration's)."""
         spd, position_weights, orientation_weights = self.fuse(frame_poses)
-        return TaskReproduction(spd=spd, trajectory=spd.reproduce(rate_hz, method=method), position_weights=position_weights,
+        return TaskReproduction(spd=spd, trajectory=spd.reproduce(rate_hz, method=method),
+                                position_weights=position_weights,
                                 orientation_weights=orientation_weights, frame_names=self.frame_names)
 
     # ------------------------------------------------------------------ files
@@ -192,7 +197,8 @@ class TaskParameterisedSPD:
     def from_json_dict(cls, document, source: str = "task-parameterised SPD", single_frame_name: str = "object"):
         if isinstance(document, dict) and document.get("format") == "klfd.spd":
             model = SPD.from_json_dict(document, source)
-            return cls(frame_names=(single_frame_name,), frame_models={single_frame_name: model}, metadata=dict(model.metadata))
+            return cls(frame_names=(single_frame_name,), frame_models={single_frame_name: model},
+                       metadata=dict(model.metadata))
         check_header(document, source, FORMAT, VERSION)
         names = document.get("frames")
         models = document.get("models")
@@ -205,11 +211,13 @@ class TaskParameterisedSPD:
         try:
             covariance_floor = CovarianceFloor(**{k: float(v) for k, v in floor.items()})
         except (TypeError, ValueError, AttributeError):
-            raise ModelFormatError(f"{source}: field 'covariance_floor': expected position, orientation, other numbers") from None
+            raise ModelFormatError(f"{source}: field 'covariance_floor': "
+                                   "expected position, orientation, other numbers") from None
         metadata = document.get("metadata", {})
         if not isinstance(metadata, dict):
             raise ModelFormatError(f"{source}: field 'metadata': expected an object")
         try:
-            return cls(frame_names=tuple(names), frame_models=frame_models, covariance_floor=covariance_floor, metadata=metadata)
+            return cls(frame_names=tuple(names), frame_models=frame_models, covariance_floor=covariance_floor,
+                       metadata=metadata)
         except ValueError as error:
             raise ModelFormatError(f"{source}: {error}") from None

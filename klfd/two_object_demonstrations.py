@@ -40,7 +40,8 @@ def yaw_pose(x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
 def in_base(pose, positions: np.ndarray, quaternions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tool positions (n, 3) and quaternions (n, 4) given in ``pose``'s frame, in the base frame."""
     origin, turn = pose
-    return origin + Rotation.from_quat(turn).apply(positions), multiply(np.broadcast_to(turn, quaternions.shape), quaternions)
+    return (origin + Rotation.from_quat(turn).apply(positions),
+            multiply(np.broadcast_to(turn, quaternions.shape), quaternions))
 
 
 def _tilted(axis: int, angles: np.ndarray) -> np.ndarray:

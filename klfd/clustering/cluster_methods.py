@@ -46,7 +46,8 @@ def cluster_with(name: str, alignment, sequences, distance_threshold=None, phase
     if name in WITH_DISTANCE_THRESHOLD:
         from klfd.clustering.clustering import cluster_keyframes
 
-        clusters = cluster_keyframes(alignment, distance_threshold=distance_threshold, sequences=sequences, phases=phases)
+        clusters = cluster_keyframes(alignment, distance_threshold=distance_threshold, sequences=sequences,
+                                     phases=phases)
         if name == "connected":
             return clusters
         from klfd.clustering.ordered_split import split_to_one_per_sequence

@@ -120,7 +120,8 @@ def _merge_order_cycles(labels: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return np.unique(strong[labels], return_inverse=True)[1].ravel()
 
 
-def _topological_order(count: int, before: np.ndarray, after: np.ndarray, position: np.ndarray, phase: np.ndarray) -> list[int]:
+def _topological_order(count: int, before: np.ndarray, after: np.ndarray, position: np.ndarray,
+                       phase: np.ndarray) -> list[int]:
     """Kahn's algorithm over "comes before" edges, lowest (position, phase) first."""
     successors: list[set[int]] = [set() for _ in range(count)]
     for b, a in zip(before.tolist(), after.tolist()):

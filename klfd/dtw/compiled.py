@@ -108,7 +108,8 @@ def build(output_dir: Path = HERE) -> Path:
         compiler.output_dir = str(output_dir)
         compiler.target_cpu = "host"
         compiler.verbose = False
-        compiler.export("dtw_path_kernel", "Tuple((f8, i8[:, :]))(f8[:, ::1], f8[:, ::1])")(dtw_kernels.dtw_path_kernel.py_func)
+        compiler.export("dtw_path_kernel",
+                        "Tuple((f8, i8[:, :]))(f8[:, ::1], f8[:, ::1])")(dtw_kernels.dtw_path_kernel.py_func)
         compiler.export("dtw_cost_kernel", "f8(f8[:, ::1], f8[:, ::1])")(dtw_kernels.dtw_cost_kernel.py_func)
         compiler.compile()
     built = [path for path in Path(output_dir).glob(f"{name}.*") if path.suffix in (".so", ".pyd")]

@@ -159,7 +159,8 @@ def mixture_log_likelihood(
     data = np.asarray(data, dtype=float)
     centre = data.mean(axis=0)
     features = _Features(data - centre)
-    return float(_expectation(features, np.asarray(priors, float), np.asarray(means, float) - centre, np.asarray(covariances, float))[1].mean())
+    return float(_expectation(features, np.asarray(priors, float), np.asarray(means, float) - centre,
+                              np.asarray(covariances, float))[1].mean())
 
 
 def kmeans_labels(data: np.ndarray, n_components: int, seed: int, max_iter: int = 100, tol: float = 1e-4) -> np.ndarray:

@@ -139,7 +139,8 @@ def gaussian_mixture_regression(
     covariance : ndarray, shape (n, d, d)
     """
     if covariance not in GMR_COVARIANCES:
-        raise ValueError(f"gaussian_mixture_regression: unknown covariance {covariance!r}; expected one of {GMR_COVARIANCES}")
+        raise ValueError(f"gaussian_mixture_regression: unknown covariance {covariance!r}; "
+                         f"expected one of {GMR_COVARIANCES}")
     t = np.atleast_1d(np.asarray(t, dtype=float))
     if t.ndim != 1:
         raise ValueError(f"gaussian_mixture_regression: expected times of shape (n,), got {t.shape}")

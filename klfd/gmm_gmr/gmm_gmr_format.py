@@ -58,7 +58,8 @@ def checked_options(options: dict) -> dict:
 
     def number(name: str) -> None:
         value = merged[name]
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not np.isfinite(value) or value < 0:
+        if (isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer))
+                or not np.isfinite(value) or value < 0):
             raise ValueError(f"GMMGMR: option {name!r} must be a finite number >= 0, got {value!r}")
         merged[name] = float(value)
 
@@ -97,7 +98,8 @@ def _array(document: dict, name: str, ndim: int, source: str) -> np.ndarray:
     except (TypeError, ValueError):
         raise ModelFormatError(f"{source}: field {name!r}: expected a {ndim}-D array of numbers") from None
     if array.ndim != ndim or 0 in array.shape:
-        raise ModelFormatError(f"{source}: field {name!r}: expected a non-empty {ndim}-D array, got shape {array.shape}")
+        raise ModelFormatError(f"{source}: field {name!r}: expected a non-empty {ndim}-D array, "
+                               f"got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ModelFormatError(f"{source}: field {name!r}: contains NaN or infinite values")
     return array
@@ -165,7 +167,8 @@ def read_document(document, source: str) -> tuple[dict, dict]:
                      {"means": MAX_MAGNITUDE, "aligned_states": MAX_MAGNITUDE, "covariances": MAX_MAGNITUDE**2})
     start = options["quaternion_start"]
     if start is not None and start + 4 > d:
-        raise ModelFormatError(f"{source}: field 'options': quaternion_start = {start} needs 4 of the d = {d} state components")
+        raise ModelFormatError(f"{source}: field 'options': quaternion_start = {start} needs 4 of the d = "
+                               f"{d} state components")
     if start is not None:
         check_unit_quaternions(source, "means", means[:, 1 + start:5 + start], 1 + start,
                                minimum=MIN_MIXTURE_QUATERNION_NORM)

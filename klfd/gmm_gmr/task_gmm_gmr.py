@@ -78,7 +78,8 @@ class TaskGMMGMR:
         if not components or min(components) < 1:
             raise ValueError(f"TaskGMMGMR.components: expected positive integers, got {components}")
         self.components = components
-        self.options: dict[str, Any] = {"seed": seed, "reg_covar": reg_covar, "max_iter": max_iter, "tol": tol, "init": init}
+        self.options: dict[str, Any] = {"seed": seed, "reg_covar": reg_covar, "max_iter": max_iter, "tol": tol,
+                                        "init": init}
         self.quaternion_start = quaternion_start
         self.covariance_floor = CovarianceFloor() if covariance_floor is None else covariance_floor
         self.frame_names: tuple = ()
@@ -121,7 +122,8 @@ class TaskGMMGMR:
             if best is None or self.bic[k] < self.bic[best[0]]:
                 best = (k, mixture)
         if best is None:
-            raise ValueError(f"TaskGMMGMR.fit: every candidate of {self.components} has more components than the {data.shape[0]} samples")
+            raise ValueError(f"TaskGMMGMR.fit: every candidate of {self.components} has more components than the "
+                             f"{data.shape[0]} samples")
         self.n_components, mixture = best
         self.frame_names = names
         self.priors = mixture.priors
@@ -140,12 +142,15 @@ class TaskGMMGMR:
         if not self.frame_names:
             raise RuntimeError("TaskGMMGMR.predict: the model is not fitted; call fit(demos, frames)")
         if set(frame_poses) != set(self.frame_names):
-            raise ValueError(f"frame poses: expected exactly the frames {list(self.frame_names)}, got {sorted(frame_poses)}")
+            raise ValueError(f"frame poses: expected exactly the frames {list(self.frame_names)}, "
+                             f"got {sorted(frame_poses)}")
         t = np.atleast_1d(np.asarray(t, dtype=float))
         means, covariances = [], []
         for name in self.frame_names:
-            mean, covariance = gaussian_mixture_regression(self.priors, self.frame_means[name], self.frame_covariances[name], t)
-            T, c = as_frame_pose(frame_poses[name], f"frame poses[{name!r}]").state_map(self.n_dims, self.quaternion_start)
+            mean, covariance = gaussian_mixture_regression(self.priors, self.frame_means[name],
+                                                           self.frame_covariances[name], t)
+            T, c = as_frame_pose(frame_poses[name],
+                                 f"frame poses[{name!r}]").state_map(self.n_dims, self.quaternion_start)
             means.append(mean @ T.T + c)
             covariances.append(T @ covariance @ T.T)
         zeros = np.zeros((len(self.frame_names), t.size, self.n_dims))
@@ -223,7 +228,8 @@ class TaskGMMGMR:
             model.frame_covariances = {n: np.array(document["frame_covariances"][n], dtype=float) for n in names}
             model.aligned_times = np.array(document["aligned_times"], dtype=float)
         except (KeyError, TypeError, ValueError) as error:
-            raise ModelFormatError(f"{source}: field {error.args[0] if error.args else ''!r}: missing or malformed") from None
+            raise ModelFormatError(f"{source}: field {error.args[0] if error.args else ''!r}: "
+                                   "missing or malformed") from None
         K = model.n_components
         model.n_dims = model.frame_means[names[0]].shape[-1] - 1 if names else 0
         shapes: dict[str, tuple[np.ndarray, tuple[int, ...]]] = {"priors": (model.priors, (K,))}
@@ -232,5 +238,6 @@ class TaskGMMGMR:
             shapes[f"frame_covariances[{n!r}]"] = (model.frame_covariances[n], (K, 1 + model.n_dims, 1 + model.n_dims))
         for name, (array, shape) in shapes.items():
             if array.shape != shape or not np.all(np.isfinite(array)):
-                raise ModelFormatError(f"{source}: field {name}: expected finite numbers of shape {shape}, got {array.shape}")
+                raise ModelFormatError(f"{source}: field {name}: expected finite numbers of shape {shape}, "
+                                       f"got {array.shape}")
         return model

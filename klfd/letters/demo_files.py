@@ -96,7 +96,8 @@ def document_to_demonstration(document, source: str = "demonstration") -> tuple[
         raise UserError(f"{source}: field 'type' must be one of {', '.join(INPUT_TYPES)}, got {kind!r}")
     canvas = document.get("canvas")
     if canvas != {"width": CANVAS_WIDTH, "height": CANVAS_HEIGHT}:
-        raise UserError(f"{source}: field 'canvas' must be {{'width': {CANVAS_WIDTH}, 'height': {CANVAS_HEIGHT}}}, got {canvas!r}")
+        raise UserError(f"{source}: field 'canvas' must be {{'width': {CANVAS_WIDTH}, 'height': {CANVAS_HEIGHT}}}, "
+                        f"got {canvas!r}")
     events = document.get("events")
     if not isinstance(events, list):
         raise UserError(f"{source}: field 'events' must be a list")
@@ -114,7 +115,8 @@ def document_to_demonstration(document, source: str = "demonstration") -> tuple[
             samples = _drag_samples(event.get("points"), where)
             n_drags += 1
         if parts and samples[0, 0] <= parts[-1][-1, 0]:
-            raise UserError(f"{where}: starts at t = {samples[0, 0]}, not after the previous event (t = {parts[-1][-1, 0]})")
+            raise UserError(f"{where}: starts at t = {samples[0, 0]}, "
+                            f"not after the previous event (t = {parts[-1][-1, 0]})")
         parts.append(samples)
         marks.append(np.full(len(samples), event["kind"] == "click"))
     n_points = sum(len(p) for p in parts)
@@ -138,7 +140,8 @@ def demonstration_document(letter: str, kind: str, demo: Demonstration) -> dict:
     segment as a drag (the inverse of :func:`document_to_demonstration`)."""
     events = []
     for i in demo.keyframe_indices:
-        events.append((int(i), {"kind": "click", "t": float(demo.t[i]), "x": float(demo.x[i, 0]), "y": float(demo.x[i, 1])}))
+        events.append((int(i),
+                       {"kind": "click", "t": float(demo.t[i]), "x": float(demo.x[i, 0]), "y": float(demo.x[i, 1])}))
     for start, stop in demo.trajectory_segments:
         points = np.column_stack([demo.t[start:stop], demo.x[start:stop, :2]]).tolist()
         events.append((start, {"kind": "drag", "points": points}))

@@ -216,7 +216,8 @@ def _drag(strokes: list, t0: float, speed: float, model: MouseTeacherModel, rng)
 def _click_interval(a: np.ndarray, b: np.ndarray, model: MouseTeacherModel) -> float:
     """Seconds from a click (or release) at ``a`` to the next click at ``b``."""
     distance = float(np.linalg.norm(np.subtract(b, a)))
-    return model.click_dwell_s + model.fitts_a_s + model.fitts_b_s_per_bit * np.log2(1.0 + distance / model.fitts_width_px)
+    return (model.click_dwell_s + model.fitts_a_s
+            + model.fitts_b_s_per_bit * np.log2(1.0 + distance / model.fitts_width_px))
 
 
 def demonstrate(letter: str, kind: str, seed, model: MouseTeacherModel | None = None):

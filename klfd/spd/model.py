@@ -255,8 +255,10 @@ class SPD:
             raise ModelFormatError(f"{source}: field 'means': expected a non-empty K×d array, got shape {means.shape}")
         K, d = means.shape
         if document.get("n_dims", d) != d:
-            raise ModelFormatError(f"{source}: field 'n_dims': says {document.get('n_dims')!r} but 'means' has {d} columns")
-        shapes = {"covariances": (K, d, d), "velocities": (K, d), "accelerations": (K, d), "durations": (K - 1,), "member_counts": (K,)}
+            raise ModelFormatError(f"{source}: field 'n_dims': says {document.get('n_dims')!r} but "
+                                   f"'means' has {d} columns")
+        shapes = {"covariances": (K, d, d), "velocities": (K, d), "accelerations": (K, d), "durations": (K - 1,),
+                  "member_counts": (K,)}
         for name, shape in shapes.items():
             if name == "durations" and K == 1 and fields[name].size == 0:
                 fields[name] = np.zeros(0)
