@@ -164,7 +164,8 @@ class TeachingDaemon:
             return error_reply(request.cmd, f"{request.cmd}: {error}", request.id)
         except Exception as error:  # noqa: BLE001 - a daemon keeps serving
             traceback.print_exc(file=sys.stderr)
-            return error_reply(request.cmd, f"{request.cmd}: internal error {type(error).__name__}: {error}", request.id)
+            return error_reply(request.cmd, f"{request.cmd}: internal error {type(error).__name__}: {error}",
+                               request.id)
         return ok_reply(request.cmd, request.id, **fields)
 
     # ----------------------------------------------------------------- stepping
@@ -489,7 +490,8 @@ class TeachingDaemon:
     def _cmd_release(self) -> dict:
         with self._lock:
             if self.world.config.skill != "place":
-                raise CommandRejected(f"release: only the place skill holds a block (this world: {self.world.config.skill})")
+                raise CommandRejected("release: only the place skill holds a block (this world: "
+                                      f"{self.world.config.skill})")
             if not self.world.release_block():
                 raise CommandRejected("release: the block was already released")
             self._event("release")

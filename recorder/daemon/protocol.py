@@ -178,7 +178,8 @@ def _check_args(cmd: str, args: dict) -> dict:
             raise ProtocolError(f"hand.frame: expected 'base' or 'object', got {args.get('frame')!r}"[:200])
         out["frame"] = args.get("frame", "base")
         if args.get("interpolation", "linear") not in ("linear", "hold"):
-            raise ProtocolError(f"hand.interpolation: expected 'linear' or 'hold', got {args.get('interpolation')!r}"[:200])
+            raise ProtocolError(f"hand.interpolation: expected 'linear' or 'hold', "
+                                f"got {args.get('interpolation')!r}"[:200])
         out["interpolation"] = args.get("interpolation", "linear")
         last = out["waypoints"][-1][0]
         duration = _number(args["duration"], "hand.duration") if "duration" in args else last

@@ -56,7 +56,8 @@ def loopback_host(host: str) -> str:
     try:
         ipaddress.ip_address(host)
     except ValueError:
-        raise ParameterError("host", f"{host!r}: the daemon listens on loopback only (127.0.0.1, ::1 or localhost)") from None
+        raise ParameterError("host",
+                             f"{host!r}: the daemon listens on loopback only (127.0.0.1, ::1 or localhost)") from None
     raise ParameterError("host", f"{host} is not a loopback address; the daemon listens on 127.0.0.1 or ::1 only")
 
 
@@ -76,7 +77,8 @@ class _Handler(socketserver.StreamRequestHandler):
             if not line:
                 return
             if len(line) > MAX_REQUEST_BYTES:
-                self._send(error_reply(None, f"request exceeds the limit of {MAX_REQUEST_BYTES} bytes; connection closed"))
+                self._send(error_reply(None,
+                                       f"request exceeds the limit of {MAX_REQUEST_BYTES} bytes; connection closed"))
                 return
             if not line.endswith(b"\n"):  # the client closed its side in the middle of a line
                 self._send(error_reply(None, "request without its newline at the end of the connection; not executed"))

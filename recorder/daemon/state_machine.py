@@ -136,7 +136,8 @@ class TeachingStateMachine:
             pending = [(demo.open_segment, sample)] if closes_segment else []
             trial = DemoProgress(demo.index, demo.demo_type, demo.keyframes, demo.segments + pending)
             if trial.content_samples < 2:
-                raise CommandRejected("end: the hybrid demonstration needs keyframes or a segment; mark more or discard")
+                raise CommandRejected("end: the hybrid demonstration needs keyframes or a segment; "
+                                      "mark more or discard")
         return closes_segment
 
     def end(self) -> DemoProgress:

@@ -184,7 +184,8 @@ def _fact_json(path: Path, facts: dict, name: str):
         return loads_bounded(facts[name], where)
     except ValueError as error:
         message = str(error)
-        raise DemoFileError((message if message.startswith(where) else f"{where}: not JSON ({message})")[:300]) from None
+        raise DemoFileError((message if message.startswith(where)
+                             else f"{where}: not JSON ({message})")[:300]) from None
 
 
 def fact_goal(path: Path, facts: dict) -> tuple[float, float]:

@@ -289,7 +289,8 @@ class McapFile:
                 k += len(times)
             if len(parts) > 1 and np.any(pairs[1:, 0] < pairs[:-1, 0]):
                 pairs = pairs[np.argsort(pairs[:, 0], kind="stable")]
-            block = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + pairs.nbytes, channel, pairs.nbytes) + pairs.tobytes()
+            block = (struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 6 + pairs.nbytes, channel, pairs.nbytes)
+                     + pairs.tobytes())
             index_offsets[channel] = position
             position += len(block)
             blocks.append(block)

@@ -212,7 +212,8 @@ def read_mcap(path, topics) -> McapContents:
             topic, _ = _string(data, body + 4)
             channel = _U16.unpack_from(data, body)[0]
             if channel_topics.get(channel, topic) != topic:
-                raise McapFormatError(f"channel {channel} is defined twice, as {channel_topics[channel]!r} and {topic!r}")
+                raise McapFormatError(f"channel {channel} is defined twice, "
+                                      f"as {channel_topics[channel]!r} and {topic!r}")
             channel_topics[channel] = topic
             channel_schemas[channel] = _U16.unpack_from(data, body + 2)[0]
         elif opcode == _SCHEMA:

@@ -170,7 +170,8 @@ class DemoWriter:
         self.config = config or RecordingConfig()
         if self.path.exists():
             raise FileExistsError(f"{self.path}: a recording of that name exists; it is never overwritten")
-        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))  # before any file exists: a bad URDF leaves none
+        # before any file exists: a bad URDF leaves none
+        self._kinematics = UrdfKinematics(urdf_text, list(joint_names))
         _check_text(facts)  # before any file exists too: text MCAP cannot hold leaves none
         self.clock_offset_ns = int(clock_offset_ns)
         self._stream = open(self.part, "xb")
@@ -379,7 +380,8 @@ class DemoWriter:
     def _add_rosbag2_metadata(self) -> None:
         """The "rosbag2" metadata record (``recorder.files.rosbag2_metadata``)."""
         start, end = self._file.time_range
-        topics = [(topic, kind, topic in LATCHED_TOPICS, self.message_counts[topic]) for topic, kind in self.topics.items()]
+        topics = [(topic, kind, topic in LATCHED_TOPICS, self.message_counts[topic])
+                  for topic, kind in self.topics.items()]
         self._file.add_metadata(rosbag2_metadata.RECORD_NAME,
                                 rosbag2_metadata.bag_record(self.path.name, topics, start, end))
 

@@ -145,4 +145,5 @@ def recover_partial(part: Path, final: Path) -> RecoveryResult:
         make_reader(check).get_summary()
     os.rename(temporary, final)
     part.unlink()
-    return RecoveryResult(final, messages, topic_counts, None if last_ns is None else last_ns * 1e-9, tuple(events), stopped)
+    return RecoveryResult(final, messages, topic_counts, None if last_ns is None else last_ns * 1e-9, tuple(events),
+                          stopped)

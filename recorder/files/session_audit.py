@@ -72,7 +72,8 @@ def check_demo_file(path: Path, entry: dict, session: dict | None = None) -> str
         channels = [cid for cid, c in summary.channels.items() if c.topic == JOINT_STATES]
         samples = sum(summary.statistics.channel_message_counts.get(cid, 0) for cid in channels)
         if samples == 0:
-            return f"{NOTE}: no {JOINT_STATES} messages" if not used_by_learning(entry) else f"no {JOINT_STATES} messages"
+            return (f"{NOTE}: no {JOINT_STATES} messages" if not used_by_learning(entry)
+                    else f"no {JOINT_STATES} messages")
         if isinstance(entry.get("samples"), int) and entry["samples"] != samples:
             return f"{samples} joint-state samples, the manifest says {entry['samples']}"
         demo = read_demo_file(path, entry.get("index"), entry.get("status"), entry.get("usable"),

@@ -247,7 +247,8 @@ def goal_error(config: SessionConfig, goal_xy, error: Exception) -> UserError:
     if tuple(config.evaluation_goal) == goal:
         keys.append("evaluation_goal")
     where = f"key '{keys[0]}' {list(goal)}" if keys else f"goal {list(goal)}"
-    return UserError(f"{config.source or '<session>'}: {where}: {str(error).splitlines()[0] if str(error) else error!r}"[:400])
+    return UserError(f"{config.source or '<session>'}: {where}: "
+                     f"{str(error).splitlines()[0] if str(error) else error!r}"[:400])
 
 
 def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherConfig:

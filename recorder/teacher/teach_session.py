@@ -210,7 +210,8 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
         variation = Variation(**config.teacher.variation_kwargs())
         fresh = True
         for item in plan:
-            if not (fresh and tuple(item["goal_xy"]) == plan[0]["goal_xy"] and item["world_seed"] == plan[0]["world_seed"]):
+            if not (fresh and tuple(item["goal_xy"]) == plan[0]["goal_xy"]
+                    and item["world_seed"] == plan[0]["world_seed"]):
                 try:
                     client.call("reset", goal_xy=list(item["goal_xy"]), seed=item["world_seed"])
                 except DaemonError as error:

@@ -226,7 +226,8 @@ def description_urdf_text(tool: str) -> str:
     def portable(match: re.Match) -> str:
         name = Path(match.group(1)).name
         if not (meshes / name).is_file():
-            raise FileNotFoundError(f"{meshes / name}: mesh {name} of the {tool} URDF is not in the description package")
+            raise FileNotFoundError(f"{meshes / name}: mesh {name} of the {tool} URDF is not in "
+                                    "the description package")
         return f'filename="{package_uri(DESCRIPTION_PACKAGE, f"{DESCRIPTION_MESHES}/{name}")}"'
 
     return _MESH_FILE.sub(portable, text)

@@ -498,7 +498,8 @@ class InverseKinematics:
             q, error, angle = candidate[:3]
             inside = self._inside(q, lower, upper)
             if inside and self._inside(q, self.lower, self.upper) and (
-                    best is None or error + self.orientation_weight_m * angle < best[1] + self.orientation_weight_m * best[2]):
+                    best is None
+                    or error + self.orientation_weight_m * angle < best[1] + self.orientation_weight_m * best[2]):
                 best = candidate
             return (inside and self._reached(error, angle)
                     and (first or float(np.max(np.abs(q - previous))) <= self.max_joint_step_rad))

@@ -120,8 +120,8 @@ class TeachingWorld:
     (str, the same robot as the recordings carry it:
     ``assets.description_urdf_text``), ``joint_names`` (7),
     ``object_frame`` (position (3,), quaternion (4,)) in the base frame,
-    ``skill_frame`` (the same, turned by ``config.skill_turn``), ``object_yaw`` (rad), ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
-    frame), ``config``.
+    ``skill_frame`` (the same, turned by ``config.skill_turn``), ``object_yaw`` (rad), ``client``, ``arm`` (body id),
+    ``tool_link`` (link index of the tool frame), ``config``.
     """
 
     def __init__(self, config: WorldConfig | None = None):
@@ -404,7 +404,8 @@ class TeachingWorld:
         for shape in p.getVisualShapeData(body, physicsClientId=self.client):
             if shape[2] != p.GEOM_BOX:
                 continue
-            centre, quaternion = compose((np.array(base[0]), np.array(base[1])), (np.array(shape[5]), np.array(shape[6])))
+            centre, quaternion = compose((np.array(base[0]), np.array(base[1])),
+                                         (np.array(shape[5]), np.array(shape[6])))
             boxes.append((centre, np.array(shape[3]) / 2.0, quaternion, np.array(shape[7])))
         return boxes
 
