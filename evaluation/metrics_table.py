@@ -30,8 +30,8 @@ VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "pytho
                     "version_pybullet": "pybullet"}
 """Version column -> the distribution it names (``recorder.files.versions.package_version``)."""
 VERSION_COLUMNS = list(VERSION_PACKAGES)
-METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "klfd_paper": "Learned skills (KLfD, paper)",
-                 "gmm_gmr": "Learned skills (GMM+GMR)"}
+METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)",
+                 "klfd_paper": "Learned skills (KLfD, paper)", "gmm_gmr": "Learned skills (GMM+GMR)"}
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10. The paper's
 #: KLfD is its own chain, so its values stand beside ``klfd_paper`` (once; the default learner
 #: ``klfd`` has no published counterpart).
@@ -90,7 +90,8 @@ def read_metrics(path) -> pd.DataFrame:
     path = Path(path)
     if path.suffix == ".parquet":
         return pd.read_parquet(path)
-    return pd.read_csv(path, keep_default_na=True, dtype={"reason": str, "source": str}).fillna({"reason": "", "source": ""})
+    return pd.read_csv(path, keep_default_na=True,
+                       dtype={"reason": str, "source": str}).fillna({"reason": "", "source": ""})
 
 
 def measure_name(skill: str) -> str:
@@ -139,7 +140,8 @@ def format_table(frame: pd.DataFrame, with_paper: bool = True) -> str:
                 cells.append("—")
                 continue
             row = row.iloc[0]
-            text = f"{_cell(row['mean'], row['std'], 'mm' if skill == 'place' else 'g')} [{row['completed']}/{row['trials']}]"
+            text = (f"{_cell(row['mean'], row['std'], 'mm' if skill == 'place' else 'g')} "
+                    f"[{row['completed']}/{row['trials']}]")
             paper = PAPER_TABLE_1.get((skill, method))
             if with_paper and paper:
                 text += f" paper {paper[0]:.1f} ({paper[1]:.1f})"

@@ -125,7 +125,8 @@ def plan_joint_motion(
     stop = q[-1] + 0.5 * brake_s * v_end
     parts.append(_quintic(q[-1], v_end, a_end, stop, 0.0 * v_end, 0.0 * v_end, brake_s, time_step))
     n_hold = int(np.ceil(hold_s / time_step)) + 1
-    parts.append((np.repeat(stop[None], n_hold, axis=0), np.zeros((n_hold, q.shape[1])), np.zeros((n_hold, q.shape[1]))))
+    parts.append((np.repeat(stop[None], n_hold, axis=0), np.zeros((n_hold, q.shape[1])),
+                  np.zeros((n_hold, q.shape[1]))))
     tool.append(np.full((parts[-2][0].shape[0] + n_hold, 3), np.nan))
     all_q = np.vstack([part[0] for part in parts])
     return JointPlan(

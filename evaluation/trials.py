@@ -62,8 +62,8 @@ class TrialSettings:
     joints to the skill's first pose. brake_s, hold_s: coming to rest after
     the skill, then still time before measuring. kp, kd: computed-torque
     gains. observe_hz: rate of the joint, tool and grams series returned
-    for logging; bean_hz: rate of the bean positions among them. max_end_error_m: a trial whose tool ends farther than this from
-    its planned end pose did not finish (stuck on the bowl, say) and is not
+    for logging; bean_hz: rate of the bean positions among them. max_end_error_m: a trial whose tool ends farther than
+    this from its planned end pose did not finish (stuck on the bowl, say) and is not
     completed; contact on the way only shows in the tracking error.
     turn_about_object: where the skill as taught is out of reach, turn it about
     the goal object's vertical axis as far as the object allows
@@ -321,7 +321,8 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     except UnreachableReplay as error:
         timings["ik"] = timings.get("ik", 0.0) + time.perf_counter() - start
         world.close()
-        raise UnreachableReplay(f"unreachable at goal ({spec.goal_xy[0]:.3f}, {spec.goal_xy[1]:.3f}){turned}: {error}") from None
+        raise UnreachableReplay(f"unreachable at goal ({spec.goal_xy[0]:.3f}, {spec.goal_xy[1]:.3f}){turned}: "
+                                f"{error}") from None
     except BaseException:
         world.close()
         raise
