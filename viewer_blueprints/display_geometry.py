@@ -118,7 +118,8 @@ def quaternion_to_matrix(quaternion: np.ndarray) -> np.ndarray:
     return m
 
 
-def covariance_ellipsoid(covariance: np.ndarray, sigma_scale: float = DEFAULT_SIGMA_SCALE) -> tuple[np.ndarray, np.ndarray]:
+def covariance_ellipsoid(covariance: np.ndarray,
+                         sigma_scale: float = DEFAULT_SIGMA_SCALE) -> tuple[np.ndarray, np.ndarray]:
     """Half sizes (3,) and rotation quaternion [x, y, z, w] (4,) of the
     ``sigma_scale``-σ ellipsoid of a position covariance.
 
@@ -140,7 +141,8 @@ def covariance_ellipsoid(covariance: np.ndarray, sigma_scale: float = DEFAULT_SI
     return half_sizes, matrix_to_quaternion(vectors)
 
 
-def covariance_ellipsoids(covariances: np.ndarray, sigma_scale: float = DEFAULT_SIGMA_SCALE) -> tuple[np.ndarray, np.ndarray]:
+def covariance_ellipsoids(covariances: np.ndarray,
+                          sigma_scale: float = DEFAULT_SIGMA_SCALE) -> tuple[np.ndarray, np.ndarray]:
     """:func:`covariance_ellipsoid` for a stack (K, d, d): half sizes (K, 3)
     and quaternions (K, 4)."""
     covariances = np.asarray(covariances, dtype=float)
@@ -152,7 +154,8 @@ def covariance_ellipsoids(covariances: np.ndarray, sigma_scale: float = DEFAULT_
     return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
 
-def orientation_axes(positions: np.ndarray, quaternions: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def orientation_axes(positions: np.ndarray, quaternions: np.ndarray,
+                     length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arrows drawing the x, y, z axes of frames at ``positions`` (K, 3) with
     orientations ``quaternions`` (K, 4) [x, y, z, w].
 

@@ -48,7 +48,8 @@ from viewer_blueprints.robot_model import RobotModel
 
 GAP_S = 0.5
 """Seconds of evaluation clock between two trials."""
-METHOD_COLORS = {"demos": (150, 150, 150), "klfd": (230, 120, 30), "klfd_paper": (200, 60, 160), "gmm_gmr": (40, 120, 220)}
+METHOD_COLORS = {"demos": (150, 150, 150), "klfd": (230, 120, 30), "klfd_paper": (200, 60, 160),
+                 "gmm_gmr": (40, 120, 220)}
 
 
 def evaluation_blueprint(robot: RobotModel | None = None, map_methods=()) -> rrb.Blueprint:

@@ -50,7 +50,8 @@ def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, hel
         done = rows["completed"].to_numpy()
         xy = rows[["goal_x", "goal_y"]].to_numpy(dtype=float)
         points = np.column_stack([xy, np.full(len(xy), POINT_HEIGHT_M)])
-        values = rows["placement_error_m"].to_numpy(dtype=float) * 1000 if place else rows["grams"].to_numpy(dtype=float)
+        values = (rows["placement_error_m"].to_numpy(dtype=float) * 1000 if place
+                  else rows["grams"].to_numpy(dtype=float))
         unit = "mm" if place else "g"
         turns = (rows["skill_turn_deg"].to_numpy(dtype=float) if "skill_turn_deg" in rows
                  else np.zeros(len(rows)))

@@ -86,7 +86,8 @@ def log_text_rows(rec: rr.RecordingStream, entity: str, lines: list[str], level:
     if not lines:
         return
     n = len(lines)
-    indexes = [rr.TimeColumn(name, duration=np.zeros(n)) if name == "time" else rr.TimeColumn(name, sequence=np.zeros(n, dtype=np.int64))
+    indexes = [rr.TimeColumn(name, duration=np.zeros(n)) if name == "time"
+               else rr.TimeColumn(name, sequence=np.zeros(n, dtype=np.int64))
                for name in TIMELINES]
     rec.send_columns(entity, indexes=indexes, columns=rr.TextLog.columns(text=lines, level=[level] * n))
 
@@ -96,13 +97,15 @@ def describe(stages, gmm=None, gmm_skipped: str | None = None) -> list[str]:
     config = stages.config
     lines = [f"KLfD learner: {getattr(stages, 'learner', config.learner)}",
              "KLfD parameters: " + ", ".join(f"{k}={v}" for k, v in config.to_dict().items())]
-    for i, (demo, sequence, trace) in enumerate(zip(stages.demonstrations, stages.keyframe_sequences, stages.conversion_traces)):
+    for i, (demo, sequence, trace) in enumerate(zip(stages.demonstrations, stages.keyframe_sequences,
+                                                    stages.conversion_traces)):
         lines.append(f"demo {i}: {demo.kind}, {demo.n_samples} samples over {demo.duration:.2f} s, "
                      f"{len(trace.initial_indices)} initial keyframes + {trace.n_iterations} added = "
                      f"{sequence.n_keyframes} keyframes (final max error {float(trace.max_errors[-1]):.4g} "
                      f"≤ threshold {trace.threshold:g})")
     spd = stages.spd
-    lines.append(f"alignment order {list(stages.alignment.order)}; average of {len(stages.alignment.average)} keyframes")
+    lines.append(f"alignment order {list(stages.alignment.order)}; average of "
+                 f"{len(stages.alignment.average)} keyframes")
     lines.append(f"SPD: {spd.means.shape[0]} clusters, members {list(map(int, spd.member_counts))}, "
                  f"durations {np.round(spd.durations, 3).tolist()} s, total {float(np.sum(spd.durations)):.2f} s")
     lines.append("stage seconds: " + ", ".join(f"{k} {v:.3f}" for k, v in stages.timings.items()))

@@ -103,7 +103,8 @@ def log_alignment(rec: rr.RecordingStream, paths: LearningPaths, sequences, alig
 
     index = [rr.TimeColumn("alignment_step", sequence=np.arange(final + 1))]
     step_index = [rr.TimeColumn("alignment_step", sequence=np.arange(final))]
-    rec.log(paths("alignment", "joined"), rr.Points3D.from_fields(radii=[4 * radius], colors=[[255, 255, 255]]), static=True)
+    rec.log(paths("alignment", "joined"), rr.Points3D.from_fields(radii=[4 * radius], colors=[[255, 255, 255]]),
+            static=True)
     rec.send_columns(paths("alignment", "joined"), indexes=index,
                      columns=rr.Points3D.columns(positions=np.concatenate(joined_pts)).partition(joined_len))
     rec.log(paths("alignment", "pool"), rr.Points3D.from_fields(radii=[2.5 * radius]), static=True)

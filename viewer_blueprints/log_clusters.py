@@ -44,7 +44,8 @@ def log_clusters(rec: rr.RecordingStream, paths: LearningPaths, clusters, sequen
     means = embed_3d(np.asarray(spd.means, dtype=float))
     labels = [str(k + 1) for k in range(len(means))]
     colors = np.array([demo_color(k) for k in range(len(means))]).reshape(-1, 3)
-    rec.log(paths("clusters", "means"), rr.Points3D(means, labels=labels, colors=colors, radii=[3 * radius]), static=True)
+    rec.log(paths("clusters", "means"), rr.Points3D(means, labels=labels, colors=colors, radii=[3 * radius]),
+            static=True)
     rec.log(paths("clusters", "order"), rr.LineStrips3D([means], radii=[0.5 * radius], colors=[[220, 220, 220]]),
             static=True)
     half_sizes, quaternions = covariance_ellipsoids(np.asarray(spd.covariances, dtype=float))

@@ -51,7 +51,8 @@ def log_trajectory(rec: rr.RecordingStream, paths: LearningPaths, group: str, na
         path_entity, tool_entity = paths("demos", "path", name), paths("demos", "tool", name)
     else:
         path_entity, tool_entity = paths("reproduction", name, "path"), paths("reproduction", name, "tool")
-    rec.log(path_entity, rr.LineStrips3D([points], colors=[color], radii=[radius], labels=[label or name], show_labels=False),
+    rec.log(path_entity,
+            rr.LineStrips3D([points], colors=[color], radii=[radius], labels=[label or name], show_labels=False),
             static=True)
     rec.log(tool_entity, rr.Points3D.from_fields(colors=[color], radii=[3 * radius]), static=True)
     index = [rr.TimeColumn("time", duration=t)]

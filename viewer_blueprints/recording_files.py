@@ -100,7 +100,8 @@ def save_blueprint(blueprint: rrb.Blueprint, app_id: str, path: str | Path) -> P
     return path
 
 
-def save_blueprints(rrd_path: str | Path, app_id: str, default: rrb.Blueprint, views: dict[str, rrb.Blueprint]) -> list[Path]:
+def save_blueprints(rrd_path: str | Path, app_id: str, default: rrb.Blueprint,
+                    views: dict[str, rrb.Blueprint]) -> list[Path]:
     """Write the default blueprint and one per view beside ``rrd_path``;
     returns the paths written."""
     written = [save_blueprint(default, app_id, blueprint_path(rrd_path))]

@@ -129,10 +129,12 @@ class RobotModel:
         if q.ndim == 1:
             q = q[None, :]
         if q.ndim != 2 or q.shape[1] != len(self.joints):
-            raise ValueError(f"joint positions: expected {len(self.joints)} columns ({self.joint_names}), got shape {q.shape}")
+            raise ValueError(f"joint positions: expected {len(self.joints)} columns ({self.joint_names}), "
+                             f"got shape {q.shape}")
         n, J = q.shape
         translation, quaternion = self.joint_transforms(q)
-        indexes = [_repeat_time_column(column, J) for column in (index if isinstance(index, (list, tuple)) else [index])]
+        indexes = [_repeat_time_column(column, J)
+                   for column in (index if isinstance(index, (list, tuple)) else [index])]
         rec.send_columns(JOINT_TRANSFORMS, indexes=indexes, columns=rr.Transform3D.columns(
             translation=translation.reshape(-1, 3), quaternion=quaternion.reshape(-1, 4),
             child_frame=self._children * n, parent_frame=self._parents * n))

@@ -51,7 +51,8 @@ def timeline_names(path: str | Path) -> set[str]:
     return names
 
 
-def column_values(path: str | Path, entity: str, component: str, timeline: str | None = None) -> tuple[np.ndarray | None, list]:
+def column_values(path: str | Path, entity: str, component: str,
+                  timeline: str | None = None) -> tuple[np.ndarray | None, list]:
     """Values of ``component`` (e.g. ``"Scalars:scalars"``) on ``entity``.
 
     Returns ``(times, values)``: ``times`` is a float array of seconds (for

@@ -7,8 +7,8 @@ every teaching event (``event`` a dict with ``event``, ``time``,
 ``demo_index``, ``demo_type``, ``detail``); its ``close()`` is called when
 the daemon closes; the daemon asks its :meth:`~TeachingRecording.wants_bean_counts`
 before it counts the beans of a step, so only the kept steps are counted.
-:func:`attach_teaching_recording` wires one to a running daemon. Steps are buffered and sent as columns (``send_columns``) every
-``flush_period`` simulated seconds and at every event, so the per-step cost
+:func:`attach_teaching_recording` wires one to a running daemon. Steps are buffered and sent as columns
+(``send_columns``) every ``flush_period`` simulated seconds and at every event, so the per-step cost
 is a few list appends.
 
 ``sim_time`` is the session's simulated clock: the world's clock restarts at
@@ -313,7 +313,8 @@ class TeachingRecording:
         if detail:
             parts.append(detail)
         level = "WARN" if name == "discard" else "INFO"
-        self.rec.send_columns("/events", indexes=index, columns=rr.TextLog.columns(text=[" · ".join(parts)], level=[level]))
+        self.rec.send_columns("/events", indexes=index,
+                              columns=rr.TextLog.columns(text=[" · ".join(parts)], level=[level]))
         state = _STATE_OF_EVENT.get(name)
         if state == "recording" and demo_type:
             state = f"recording {demo_type}"
@@ -342,7 +343,8 @@ class TeachingRecording:
             rec.send_columns("/world/tool", indexes=index,
                              columns=rr.Transform3D.columns(translation=tool[:, :3], quaternion=tool[:, 3:7]))
             rec.send_columns("/world/hand_force", indexes=index,
-                             columns=rr.Arrows3D.columns(origins=tool[:, :3], vectors=FORCE_ARROW_SCALE * wrench[:, :3]))
+                             columns=rr.Arrows3D.columns(origins=tool[:, :3],
+                                                         vectors=FORCE_ARROW_SCALE * wrench[:, :3]))
             rec.send_columns("/plots/hand_force", indexes=index, columns=rr.Scalars.columns(scalars=wrench[:, :3]))
             rec.send_columns("/plots/beans", indexes=index, columns=rr.Scalars.columns(scalars=grams))
             rec.send_columns("/plots/joints/q", indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(self._q)))
