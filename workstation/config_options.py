@@ -116,7 +116,8 @@ def add_options(parser: argparse.ArgumentParser, cls) -> None:
     for field in _option_fields(cls):
         meta, hint = field.metadata, hints[field.name]
         default = None if field.default is dataclasses.MISSING else field.default
-        shown = "" if default is None or default is False or "(default" in meta["help"] else f" (default {_text(default)})"
+        shown = ("" if default is None or default is False or "(default" in meta["help"]
+                 else f" (default {_text(default)})")
         if _is_bool(hint):
             parser.add_argument(flag_of(field), dest=field.name, action="store_true", help=meta["help"])
             continue

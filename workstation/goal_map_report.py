@@ -33,7 +33,8 @@ def goal_map_section(run_dir: Path, skills) -> list:
             rows = read_metrics(metrics)
             demos = rows[(rows["method"] == "demos") & rows["completed"]]
             demonstration_mean = float(demos["grams"].mean()) if len(demos) else None
-        summary = (directory / "summary.txt").read_text().strip().splitlines() if (directory / "summary.txt").is_file() else []
+        summary = ((directory / "summary.txt").read_text().strip().splitlines()
+                   if (directory / "summary.txt").is_file() else [])
         blocks.append(("p", f"**{skill}**: " + "; ".join(summary)))
         blocks.append(("p", "Targets: " + "; ".join(target_lines(frame, skill, demonstration_mean)) + "."))
         for method in dict.fromkeys(frame["method"]):
@@ -53,5 +54,6 @@ def goal_map_section(run_dir: Path, skills) -> list:
                   "goals that did not complete, numbered by reason. Where a skill is out of the arm's reach as "
                   "taught, the map turns it about the goal object's vertical axis as far as the object allows "
                   "(any turn about the cup and the place target, only a half turn about the long bowl; "
-                  "`docs/goal-map.md`), and the squares show the turn in degrees. `klfd view DIR/<skill>/evaluate.rrd --view "
-                  "goal_map` shows the same map on the table in 3D.")] + blocks
+                  "`docs/goal-map.md`), and the squares show the turn in degrees. "
+                  "`klfd view DIR/<skill>/evaluate.rrd --view goal_map` shows the same map "
+                  "on the table in 3D.")] + blocks

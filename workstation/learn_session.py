@@ -109,7 +109,8 @@ class LearnResult:
         lines.append(f"SPD ({learner}): {spd.means.shape[0]} clusters, reproduction {float(spd.durations.sum()):.2f} s")
         if self.paper_stages is not None and self.paper_stages is not stages:
             paper = self.paper_stages.spd
-            lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")
+            lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction "
+                         f"{float(paper.durations.sum()):.2f} s")
         if self.gmm is not None:
             lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
                          f"trajectory demonstrations")
@@ -149,7 +150,8 @@ def _at_least(source: Path, recorded, skipped: list[str], minimum: int = 2):
     recorded = sorted(recorded, key=lambda r: r.index)
     if len(recorded) < minimum:
         detail = f"; skipped: {'; '.join(skipped)}" if skipped else ""
-        needed = {1: "at least one is needed", 2: "at least two are needed"}.get(minimum, f"at least {minimum} are needed")
+        needed = {1: "at least one is needed",
+                  2: "at least two are needed"}.get(minimum, f"at least {minimum} are needed")
         raise UserError(f"{source}: {len(recorded)} usable demonstration(s), {needed}{detail}")
     return recorded, skipped
 

@@ -140,7 +140,8 @@ class RecordingProcess:
         out, err = self._process.communicate()
         lines = err.decode("utf-8", "replace").strip().splitlines()
         if self._process.returncode != 0:
-            raise RecordingFailed(f"learn.rrd not written: {lines[-1] if lines else f'exit code {self._process.returncode}'}")
+            raise RecordingFailed("learn.rrd not written: "
+                                  f"{lines[-1] if lines else f'exit code {self._process.returncode}'}")
         for line in lines:  # the child's warnings, as they would have appeared in process
             print(line, file=sys.stderr)
         return [Path(directory) / name for name in json.loads(out.decode("utf-8").strip().splitlines()[-1])["written"]]
@@ -192,7 +193,8 @@ class LearningRecordingWriter:
         try:
             robot_name = RobotModel(robot.urdf_path).name if robot is not None else None
             compared = {"Clusters (paper)": PAPER_PREFIX} if start.compare_paper else None
-            self.default, self.views = learning_blueprints("learn", dimension_names(7, 3), robot_name, compared=compared)
+            self.default, self.views = learning_blueprints("learn", dimension_names(7, 3), robot_name,
+                                                           compared=compared)
             self.app_id = session_application_id("learn", start.directory)
             self.rec = new_recording("learn", app_id=self.app_id)
             self.rec.save(str(self.temporary), default_blueprint=self.default)

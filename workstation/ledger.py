@@ -44,7 +44,8 @@ class Ledger:
         return bool(record) and record.get("status") == "done" and record.get("parameters") == parameters
 
     def mark_done(self, stage: str, parameters: dict, seconds: float, summary: dict | None = None) -> None:
-        self.stages[stage] = {"status": "done", "parameters": parameters, "seconds": round(seconds, 3), "summary": summary or {}}
+        self.stages[stage] = {"status": "done", "parameters": parameters, "seconds": round(seconds, 3),
+                              "summary": summary or {}}
         self._write()
 
     def mark_failed(self, stage: str, parameters: dict, reason: str) -> None:

@@ -4,8 +4,8 @@ Both are rendered from one list of blocks (heading, paragraph, table, image,
 code), so they always say the same thing. Sections: what was run (profile,
 versions, seeds, stage timings and commands), Table 1 (grams scooped and
 poured, block placement error) beside the paper's values with Fig. 15-like
-box plots, the goal maps beside it (``workstation.goal_map_report``), the letters' Fig. 14 tables and findings with their figures, and
-for every recording the command that opens it.
+box plots, the goal maps beside it (``workstation.goal_map_report``), the letters' Fig. 14 tables and findings with
+their figures, and for every recording the command that opens it.
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def _run_section(run_dir: Path, profile, stages: dict, skills) -> list:
     versions.update({"version_rerun_sdk": package_version("rerun-sdk"), "version_mcap": package_version("mcap"),
                      "version_scipy": package_version("scipy")})
     blocks = [("h2", "What was run"),
-              ("p", f"Profile `{profile.name}` ({', '.join(f'{k}={v}' for k, v in asdict(profile).items() if k != 'name')}), "
+              ("p", f"Profile `{profile.name}` "
+                    f"({', '.join(f'{k}={v}' for k, v in asdict(profile).items() if k != 'name')}), "
                     f"report written {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}."),
               ("table", ["package", "version"], [[k.removeprefix("version_"), v] for k, v in versions.items()])]
     seeds = []
@@ -81,7 +82,8 @@ def _run_section(run_dir: Path, profile, stages: dict, skills) -> list:
         blocks += [("p", "Teaching sessions (demonstration j at location i uses world seed seed+100i+j):"),
                    ("table", ["skill", "seed", "beans", "teaching goals (m)", "held-out goal (m)"], seeds)]
     rows = [[name, record.get("status", "?"), f"{record.get('seconds', float('nan')):.1f}",
-             "`klfd " + " ".join(record.get("parameters", {}).get("argv", [])) + "`"] for name, record in stages.items()]
+             "`klfd " + " ".join(record.get("parameters", {}).get("argv", [])) + "`"]
+            for name, record in stages.items()]
     total = sum(record.get("seconds", 0.0) for record in stages.values())
     blocks += [("p", f"Stages ({total:.0f} s in all; a resumed run counts each stage's own time):"),
                ("table", ["stage", "status", "seconds", "command"], rows)]
@@ -93,7 +95,8 @@ def _robot_section(run_dir: Path, skills) -> list:
 
     from evaluation.metrics_table import format_table, read_metrics
 
-    frames = [read_metrics(run_dir / skill / "metrics.csv") for skill in skills if (run_dir / skill / "metrics.csv").exists()]
+    frames = [read_metrics(run_dir / skill / "metrics.csv")
+              for skill in skills if (run_dir / skill / "metrics.csv").exists()]
     blocks = [("h2", "Robot skills (Table 1, Fig. 15)")]
     if not frames:
         return blocks + [("p", "No evaluation metrics were found.")]
@@ -143,12 +146,14 @@ def _letters_section(run_dir: Path) -> list:
     fmt = lambda value: "–" if value is None or (isinstance(value, float) and not np.isfinite(value)) else (  # noqa: E731
         f"{value:.2f}" if isinstance(value, float) else str(value))
     column = lambda table, letter, name: None if table is None or letter not in table.index else table.loc[letter, name]  # noqa: E731
-    blocks += [("p", "Mean normalised DTW cost against the letter's skeleton, pixels (lower is better). " + PAPER_FIG14_NOTE
+    blocks += [("p",
+                "Mean normalised DTW cost against the letter's skeleton, pixels (lower is better). " + PAPER_FIG14_NOTE
                 + " KLfD is the default learner (joint keyframes after a dense alignment); KLfD (paper) is the paper's "
                   "chain (§4.1 per demonstration, §4.2 pool alignment and connected components, §4.3)."),
                ("p", "(a) Trajectory input:"),
                ("table", ["letter", "demonstrations", "demos sd", "GMM+GMR", "KLfD", "KLfD (paper)"],
-                [[letter] + [fmt(row[c]) for c in ("demos", "demos_sd", "gmm_gmr", "klfd")] + [fmt(column(paper_a, letter, "klfd"))]
+                [[letter] + [fmt(row[c]) for c in ("demos", "demos_sd", "gmm_gmr", "klfd")]
+                 + [fmt(column(paper_a, letter, "klfd"))]
                  for letter, row in a.iterrows()]),
                ("p", "(b) KLfD by input type (KD + velocities: keyframe clusters with velocities estimated from their "
                      "neighbours instead of §4.3's zeros):"),
@@ -162,7 +167,8 @@ def _letters_section(run_dir: Path) -> list:
                 [[name, f.claim, {True: "yes", False: "no", None: "undecided"}[f.held], f.detail]
                  for name, (ta, tb) in (("KLfD", (a, b)), ("KLfD (paper)", (paper_a, paper_b)))
                  if ta is not None for f in findings(ta, tb)])]
-    for name, caption in (("fig14a.png", "Fig. 14(a)"), ("fig14b.png", "Fig. 14(b)"), ("fig14b_paper.png", "Fig. 14(b), KLfD (paper)"),
+    for name, caption in (("fig14a.png", "Fig. 14(a)"), ("fig14b.png", "Fig. 14(b)"),
+                          ("fig14b_paper.png", "Fig. 14(b), KLfD (paper)"),
                           ("fig09_trajectory.png", "Fig. 9: KLfD and GMM+GMR from trajectories"),
                           ("fig10_keyframe.png", "Fig. 10: KLfD from keyframes"),
                           ("fig11_hybrid.png", "Fig. 11: KLfD from hybrid demonstrations")):
@@ -181,8 +187,8 @@ def _recordings_section(run_dir: Path) -> list:
     blocks = [("h2", "Recordings")]
     if not rows:
         return blocks + [("p", "No recordings were written.")]
-    return blocks + [("p", "Each opens with its blueprint; `--web` serves the viewer on 127.0.0.1 and prints the address. "
-                           "The demonstrations' MCAP files are in each skill's `demos/`."),
+    return blocks + [("p", "Each opens with its blueprint; `--web` serves the viewer on 127.0.0.1 and prints the "
+                           "address. The demonstrations' MCAP files are in each skill's `demos/`."),
                      ("table", ["recording", "native viewer", "browser"], rows)]
 
 

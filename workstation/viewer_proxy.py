@@ -144,7 +144,8 @@ class _RelayHandler(BaseHTTPRequestHandler):
         grpc = self.path.startswith(GRPC_PREFIX)
         if not grpc and self.command not in ("GET", "HEAD"):
             self.close_connection = True
-            self._plain(HTTPStatus.METHOD_NOT_ALLOWED, f"{self.command} {self.path[:80]}: the viewer's pages are read-only")
+            self._plain(HTTPStatus.METHOD_NOT_ALLOWED,
+                        f"{self.command} {self.path[:80]}: the viewer's pages are read-only")
             return
         upstream = http.client.HTTPConnection(LOOPBACK, proxy.grpc_port if grpc else proxy.web_port, timeout=30)
         try:
@@ -159,7 +160,8 @@ class _RelayHandler(BaseHTTPRequestHandler):
             reply = upstream.getresponse()
         except OSError as error:
             upstream.close()
-            self._plain(HTTPStatus.BAD_GATEWAY, f"the viewer's {'data' if grpc else 'page'} server did not answer ({error})")
+            self._plain(HTTPStatus.BAD_GATEWAY,
+                        f"the viewer's {'data' if grpc else 'page'} server did not answer ({error})")
             return
         try:
             self._stream_reply(reply, "data" if grpc else "page")
@@ -172,7 +174,8 @@ class _RelayHandler(BaseHTTPRequestHandler):
         """The request's body (b"" when none); None after refusing it."""
         if "chunked" in self.headers.get("Transfer-Encoding", "").lower():
             self.close_connection = True
-            self._plain(HTTPStatus.LENGTH_REQUIRED, "Transfer-Encoding: chunked requests are not relayed; send Content-Length")
+            self._plain(HTTPStatus.LENGTH_REQUIRED,
+                        "Transfer-Encoding: chunked requests are not relayed; send Content-Length")
             return None
         lengths = self.headers.get_all("Content-Length") or []
         try:

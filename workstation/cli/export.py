@@ -34,7 +34,8 @@ def configure(parser) -> None:
     parser.add_argument("--out", required=True, help="the new dataset directory (lerobot) or .hdf5 file (robomimic)")
     parser.add_argument("--fps", type=int, default=None,
                         help="frames per second: a divisor of the recording's rate (default: the rate, 240, every "
-                             "recorded step; a lower rate keeps every k-th step and is not what klfd learn learns from)")
+                             "recorded step; a lower rate keeps every k-th step "
+                             "and is not what klfd learn learns from)")
     parser.add_argument("--video", action="store_true", help="lerobot: render camera videos of every frame")
     parser.add_argument("--camera", action="append", default=None, choices=("front", "side"),
                         help="lerobot --video: camera to render, repeatable (default front)")

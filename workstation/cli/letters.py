@@ -28,7 +28,8 @@ EXAMPLES = """examples:
   klfd letters collect --out runs/my-demos               # then open the printed address
   klfd letters --out runs/mine --source runs/my-demos    # learn from what was collected
   klfd letters --out runs/quick --letters P,O --demos 2 --no-figures
-  klfd letters --out runs/split --clustering connected,ordered-split,median-count   # paper's clustering and §4.2.1 alternatives
+  klfd letters --out runs/split --clustering connected,ordered-split,median-count   \
+# paper's clustering and §4.2.1 alternatives
   klfd letters --out runs/paper --learner paper          # the paper's chain as the experiment's KLfD
 """
 

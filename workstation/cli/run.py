@@ -24,10 +24,13 @@ profiles:
 
 
 def configure(parser) -> None:
-    parser.add_argument("--profile", choices=("quick", "paper", "tiny"), default="quick", help="sizes of the run (default quick; tiny takes about a minute)")
+    parser.add_argument("--profile", choices=("quick", "paper", "tiny"), default="quick",
+                        help="sizes of the run (default quick; tiny takes about a minute)")
     parser.add_argument("--out", default=None, metavar="DIR", help="run directory (default runs/PROFILE)")
-    parser.add_argument("--sessions", default=None, metavar="DIR", help="folder of scoop/pour/place.toml (default: the project's sessions/)")
-    parser.add_argument("--seed", type=int, default=None, help="base seed of evaluation trials and the letters teacher (default 0)")
+    parser.add_argument("--sessions", default=None, metavar="DIR",
+                        help="folder of scoop/pour/place.toml (default: the project's sessions/)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="base seed of evaluation trials and the letters teacher (default 0)")
 
 
 def run(args) -> int:

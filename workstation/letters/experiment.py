@@ -268,7 +268,8 @@ def score_against_template(cell: Cell) -> list[dict]:
     from klfd.metrics import normalized_dtw_cost
 
     reference = ground_truth(cell.letter).path
-    rows = [_row(cell.letter, cell.input, "demos", i, normalized_dtw_cost(d.x, reference)) for i, d in enumerate(cell.demos)]
+    rows = [_row(cell.letter, cell.input, "demos", i, normalized_dtw_cost(d.x, reference))
+            for i, d in enumerate(cell.demos)]
     return rows + _model_rows(cell, None, reference)
 
 
@@ -282,7 +283,8 @@ def score_leave_one_out(cell: Cell, config: ExperimentConfig) -> list[dict]:
         reference = resample_by_arc_length(held_out.x, 1.0)
         others = [d for j, d in enumerate(cell.demos) if j != i]
         fold = learn_cell(Cell(cell.letter, cell.input, others, []), config)
-        rows.append(_row(cell.letter, cell.input, "demos", i, np.mean([normalized_dtw_cost(d.x, reference) for d in others])))
+        rows.append(_row(cell.letter, cell.input, "demos", i,
+                         np.mean([normalized_dtw_cost(d.x, reference) for d in others])))
         rows += _model_rows(fold, i, reference)
     return rows
 
@@ -322,10 +324,12 @@ def lasa_cells(config: ExperimentConfig) -> list[Cell]:
     from klfd.letters.lasa import LASA_SHAPES, load_shape
 
     letters = config.letters or tuple(LASA_SHAPES)
-    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_SHAPES[letter]} #{i}" for i in range(7)]) for letter in letters]
+    return [Cell(letter, "TD", load_shape(letter), [f"LASA {LASA_SHAPES[letter]} #{i}" for i in range(7)])
+            for letter in letters]
 
 
-def run_experiment(source: str = "synthetic", config: ExperimentConfig | None = None, progress=None) -> ExperimentResult:
+def run_experiment(source: str = "synthetic", config: ExperimentConfig | None = None,
+                   progress=None) -> ExperimentResult:
     """Run the experiment on ``source``: ``"synthetic"``, ``"lasa"`` or a
     directory of collected demonstrations.
 
@@ -357,7 +361,8 @@ def run_experiment(source: str = "synthetic", config: ExperimentConfig | None = 
                 if scoring == "leave-one-out":
                     rows += score_leave_one_out(cell, config)
             except ValueError as error:
-                messages.append(f"{cell.letter} {cell.input}: could not learn from {len(cell.demos)} demonstration(s): {error}")
+                messages.append(f"{cell.letter} {cell.input}: could not learn from {len(cell.demos)} demonstration(s): "
+                                f"{error}")
             if scoring == "template":
                 rows += score_against_template(cell)
             say(f"{cell.letter} {cell.input}: {len(cell.demos)} demonstrations learned")

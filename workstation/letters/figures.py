@@ -82,7 +82,8 @@ def bar_chart_a(table, path: Path, title: str, paper=None) -> Path:
     (the ``klfd`` column of the paper chain's table, by letter) adds its bars."""
     figure = _figure(7, 3.6)
     ax = figure.add_subplot()
-    series = {"demos": table["demos"].to_numpy(), "gmm_gmr": table["gmm_gmr"].to_numpy(), "klfd": table["klfd"].to_numpy()}
+    series = {"demos": table["demos"].to_numpy(), "gmm_gmr": table["gmm_gmr"].to_numpy(),
+              "klfd": table["klfd"].to_numpy()}
     names = ["demonstrations", "GMM+GMR", "KLfD"]
     if paper is not None:
         series["paper"] = paper.reindex(table.index).to_numpy(dtype=float)
@@ -127,7 +128,8 @@ def _row_of_letters(cells, rows: list[tuple[str, str]], path: Path, with_templat
                 colour = METHOD_COLOURS[what if what in ("gmm_gmr", "paper") else "klfd"]
                 ax.plot(trajectory.x[:, 0], trajectory.x[:, 1], color=colour, **style)
             if c == 0:
-                label = {"klfd": "KLfD", "paper": "KLfD (paper)", "gmm_gmr": "GMM+GMR", "demos+klfd": "demos, KLfD"}[what]
+                label = {"klfd": "KLfD", "paper": "KLfD (paper)", "gmm_gmr": "GMM+GMR",
+                         "demos+klfd": "demos, KLfD"}[what]
                 ax.set_ylabel(label + f" ({kind})")
             if r == 0:
                 ax.set_title(letter)

@@ -71,7 +71,8 @@ def table_a(rows):
             "gmm_gmr": _model_cost(rows, letter, "TD", "gmm_gmr"),
             "klfd": _model_cost(rows, letter, "TD", "klfd"),
         })
-    return pd.DataFrame.from_records(records, index="letter", columns=["letter", "demos", "demos_sd", "gmm_gmr", "klfd"])
+    return pd.DataFrame.from_records(records, index="letter",
+                                     columns=["letter", "demos", "demos_sd", "gmm_gmr", "klfd"])
 
 
 def table_b(rows):
@@ -96,7 +97,8 @@ def findings(a, b) -> list[Finding]:
         result.append(Finding(
             "(a) KLfD from trajectories scores lower than GMM+GMR on every letter",
             not losers and len(complete) == len(a),
-            f"KLfD lower on {len(complete) - len(losers)} of {len(complete)}" + (f"; not on {', '.join(losers)}" if losers else ""),
+            f"KLfD lower on {len(complete) - len(losers)} of {len(complete)}"
+            + (f"; not on {', '.join(losers)}" if losers else ""),
         ))
         worse = [
             f"{letter} ({', '.join(m for m in ('klfd', 'gmm_gmr') if not row[m] < row['demos'])})"
@@ -123,7 +125,8 @@ def findings(a, b) -> list[Finding]:
             f"{len(matches)} of {len(judged)} letters as in the paper — {detail}",
         ))
     else:
-        result.append(Finding("(b) best input type per letter", None, "no letter of the paper has KLfD from all three input types"))
+        result.append(Finding("(b) best input type per letter", None,
+                              "no letter of the paper has KLfD from all three input types"))
     return result
 
 
@@ -189,7 +192,8 @@ def format_learners(rows, label: str = "KLfD") -> str:
         return ""
     lines = [
         f"KLfD learners from trajectories beside GMM+GMR — {label} and the paper's chain (cost, ratio to GMM+GMR)",
-        _format_table(table, ["gmm_gmr", "klfd", "paper", "klfd_ratio", "paper_ratio"], ["GMM+GMR", "KLfD", "paper", "KLfD/GMM", "paper/GMM"]),
+        _format_table(table, ["gmm_gmr", "klfd", "paper", "klfd_ratio", "paper_ratio"],
+                      ["GMM+GMR", "KLfD", "paper", "KLfD/GMM", "paper/GMM"]),
         _ratio_line(label, table["klfd_ratio"]),
         _ratio_line("paper", table["paper_ratio"]),
     ]
@@ -212,14 +216,16 @@ def format_summary(rows, scoring: str = "template", label: str | None = None) ->
 
 def _format_one(rows, scoring: str, label: str | None) -> str:
     a, b = table_a(rows), table_b(rows)
-    unit = "mean normalised DTW cost, px" + (" (leave-one-out against held-out demonstrations)" if scoring != "template" else " against the skeleton")
+    unit = "mean normalised DTW cost, px" + (" (leave-one-out against held-out demonstrations)"
+                                             if scoring != "template" else " against the skeleton")
     parts = [] if label is None else [f"KLfD: {label}"]
     parts += [
         f"Fig. 14(a) trajectory input — {unit}",
         _format_table(a, ["demos", "demos_sd", "gmm_gmr", "klfd"], ["demos", "demos sd", "GMM+GMR", "KLfD"]),
     ]
     if b[["KD", "HD"]].notna().any().any():
-        parts += ["", f"Fig. 14(b) KLfD by input type — {unit}", _format_table(b, ["TD", "KD", "HD", "best"], ["TD", "KD", "HD", "best"])]
+        parts += ["", f"Fig. 14(b) KLfD by input type — {unit}",
+                  _format_table(b, ["TD", "KD", "HD", "best"], ["TD", "KD", "HD", "best"])]
     parts += ["", "Findings of the paper:"]
     for finding in findings(a, b):
         verdict = {True: "held", False: "did not hold", None: "undecided"}[finding.held]

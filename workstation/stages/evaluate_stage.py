@@ -24,7 +24,8 @@ class EvaluateConfig:
     beans: int | None = option(None, help="beans per trial (default: the session's)")
     map: bool = option(False, help="also run each learned method once at every goal of a grid over the table "
                                    "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
-    map_spacing: float | None = option(None, metavar="M", help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
+    map_spacing: float | None = option(None, metavar="M",
+                                       help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
     methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr (default: "
                                             "demos, klfd, and klfd_paper and gmm_gmr when DIR/model/gmm_gmr.json "
                                             "exists, as 'klfd learn' writes it for trajectory sessions)")
@@ -95,7 +96,8 @@ def _evaluate(config: EvaluateConfig) -> int:
                         turn_skills=not config.no_turn)
     problem = held_out_problem(plan)
     if problem:
-        where = f"--goal {config.goal}" if config.goal is not None else "the session's held-out goal ('evaluation_goal')"
+        where = (f"--goal {config.goal}" if config.goal is not None
+                 else "the session's held-out goal ('evaluation_goal')")
         raise UserError(f"{where}: {problem}; nothing was run or moved")
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)

@@ -12,7 +12,8 @@
         │      (iframe, served with its data through workstation.viewer_proxy, Host/Origin checked)
         └─ live_demonstrations.LiveDemonstrations ──each end──► live_learning.LiveLearner
                                                             ──► DIR/model/klfd.spd.json, reproduction in the view
-                                                            └─ baseline_fitter (niced process) ──► DIR/model/gmm_gmr.json
+                                                            └─ baseline_fitter (niced process)
+                                                               ──► DIR/model/gmm_gmr.json
 
 Modules: ``hand_target`` (the pose the page moves), ``hand_driver`` (streams
 it to the daemon at real-time pace and measures the real-time factor),

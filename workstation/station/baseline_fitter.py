@@ -104,7 +104,8 @@ class BaselineFitter:
     def _start_worker(self) -> None:
         path = os.environ.get("PYTHONPATH")
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPOSITORY), *([path] if path else [])])}
-        process = subprocess.Popen([sys.executable, "-m", "workstation.station.baseline_fitter", str(self.nice_increment)],
+        process = subprocess.Popen([sys.executable, "-m", "workstation.station.baseline_fitter",
+                                    str(self.nice_increment)],
                                    stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, cwd=str(REPOSITORY))
         connection = _Pipe(process.stdout, process.stdin)
         self._process, self._connection = process, connection

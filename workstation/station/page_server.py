@@ -158,7 +158,8 @@ class StationServer:
         try:
             reply = await self.station.run(self.station.page_message, message)
         except Exception as error:  # noqa: BLE001 - one bad message never costs the tab its control
-            reply = {"ok": False, "error": f"{op}: internal error {type(error).__name__}: {str(error)[:200]}".splitlines()[0]}
+            reply = {"ok": False,
+                     "error": f"{op}: internal error {type(error).__name__}: {str(error)[:200]}".splitlines()[0]}
             self.station.log(f"klfd station: {reply['error']}")
         if request_id is not None:
             await self._send(connection, {"type": "reply", "id": request_id, "op": op, **reply})

@@ -86,7 +86,8 @@ class Station:
             self._log_idle_state()
             self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
             self.daemon.observers.append(self.demos)
-            self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned, on_error=self._on_learning_error)
+            self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned,
+                                       on_error=self._on_learning_error)
             self.target = HandTarget(self._tool_pose())
             self.driver = HandDriver(self.daemon, self.target).start()
             self.server = StationServer(self, port=port)
@@ -280,7 +281,8 @@ def _increment(message: dict, field: str, unit: str) -> list[float]:
     try:
         numbers = [float(v) for v in value]
     except OverflowError:
-        raise ValueError(f"field {field!r}: expected 3 finite numbers ({unit}), got an integer beyond the float range") from None
+        raise ValueError(f"field {field!r}: expected 3 finite numbers ({unit}), "
+                         "got an integer beyond the float range") from None
     if not all(np.isfinite(numbers)):
         raise ValueError(f"field {field!r}: expected 3 finite numbers ({unit})")
     return numbers
