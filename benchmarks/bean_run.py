@@ -95,7 +95,8 @@ def _demo(skill: str, k: int, world_options: dict) -> dict:
     grams = run.final.grams_in_spoon if skill == "scoop" else run.final.grams_in_cup
     held = ~np.isnan(run.hand_target[:, 0])
     error = np.linalg.norm(run.tool_pose_base[held, :3] - run.hand_target[held, :3], axis=1)
-    return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, loop_cpu_s=cpu, reset_s=reset, grams=float(grams),
+    return dict(cpu_s=cpu, wall_s=wall, simulated_s=run.simulated_seconds, loop_cpu_s=cpu, reset_s=reset,
+                grams=float(grams),
                 sunk=int((z < SUNK_Z).sum()), time_step=time_step, tracking_mean_m=float(error.mean()),
                 tracking_max_m=float(error.max()))
 

@@ -244,7 +244,8 @@ def compare(summary: dict, reference: dict) -> str:
 def _print_scaling(one: dict, two: dict, label: str) -> None:
     import numpy as np
 
-    print(f"   {label} 1 -> 2 workers: {one['wall'] / two['wall']:.2f}x wall ({one['wall']:.0f} s -> {two['wall']:.0f} s); "
+    print(f"   {label} 1 -> 2 workers: {one['wall'] / two['wall']:.2f}x wall "
+          f"({one['wall']:.0f} s -> {two['wall']:.0f} s); "
           f"cores used {cores_used(one):.2f} -> {cores_used(two):.2f}; CPU s per trial "
           f"{np.nanmean(one['trial_cpu']):.1f} -> {np.nanmean(two['trial_cpu']):.1f} "
           f"({np.nanmean(two['trial_cpu']) / np.nanmean(one['trial_cpu']):.2f}x); load average "

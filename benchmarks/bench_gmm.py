@@ -94,32 +94,38 @@ def main() -> None:
         def ll(priors, means, covariances):
             return mixture_log_likelihood(data, priors, means, covariances)
 
-        seconds, model = median_seconds(lambda: klfd.GMMGMR(n_components=K, quaternion_start=3).fit(demos), args.repeats)
+        seconds, model = median_seconds(lambda: klfd.GMMGMR(n_components=K, quaternion_start=3).fit(demos),
+                                        args.repeats)
         rows.append(("klfd GMMGMR.fit (DTW align + EM, defaults)", seconds, model.log_likelihood, model.n_iter))
         states = prepare_states(demos, 3)
         seconds, _ = median_seconds(lambda: align_in_time(states), args.repeats)
         rows.append(("  of which DTW time alignment (15 pairs)", seconds, None, None))
         settings = dict(max_iter=100, tol=1e-3, reg_covar=1e-6)
         for init in ("kmeans", "time"):
-            seconds, fit = median_seconds(lambda: fit_gaussian_mixture(data, K, seed=0, init=init, **settings), args.repeats)
+            seconds, fit = median_seconds(lambda: fit_gaussian_mixture(data, K, seed=0, init=init, **settings),
+                                          args.repeats)
             rows.append((f"klfd EM, init={init}, tol 1e-3", seconds, fit.log_likelihood, fit.n_iter))
         seconds, fit = median_seconds(lambda: fit_gaussian_mixture(data, K, seed=0), args.repeats)
         rows.append(("klfd EM, defaults (kmeans, tol 1e-4)", seconds, fit.log_likelihood, fit.n_iter))
         seconds, sk = median_seconds(
             lambda: GaussianMixture(K, covariance_type="full", random_state=0, **settings).fit(data), args.repeats
         )
-        rows.append(("scikit-learn GaussianMixture, kmeans, tol 1e-3", seconds, ll(sk.weights_, sk.means_, sk.covariances_), sk.n_iter_))
+        rows.append(("scikit-learn GaussianMixture, kmeans, tol 1e-3", seconds,
+                     ll(sk.weights_, sk.means_, sk.covariances_), sk.n_iter_))
         seconds, gm = median_seconds(lambda: GMM(K, random_state=0).from_samples(data, n_iter=100), args.repeats)
-        rows.append(("gmr GMM.from_samples (100 iterations max)", seconds, ll(gm.priors, gm.means, gm.covariances), None))
+        rows.append(("gmr GMM.from_samples (100 iterations max)", seconds, ll(gm.priors, gm.means, gm.covariances),
+                     None))
 
         predict_klfd, _ = median_seconds(lambda: model.predict(query), args.repeats * 4)
         predict_gmr, _ = median_seconds(lambda: gm.predict(np.array([0]), query[:, None]), args.repeats * 4)
 
     sk_seconds = next(seconds for name, seconds, *_ in rows if name.startswith("scikit-learn"))
-    print(f"{N_DEMOS} demos x {query.size} samples x 7 dims, K = {K}, full covariances, single thread; medians of {args.repeats}")
+    print(f"{N_DEMOS} demos x {query.size} samples x 7 dims, K = {K}, full covariances, single thread; "
+          f"medians of {args.repeats}")
     print(f"{'fit':50s} {'median s':>9s} {'/ sklearn':>9s} {'log-lik':>9s} {'iter':>5s}")
     for name, seconds, loglik, n_iter in rows:
-        print(f"{name:50s} {seconds:9.4f} {seconds / sk_seconds:9.2f} {'' if loglik is None else f'{loglik:9.4f}':>9} {'' if n_iter is None else n_iter:>5}")
+        print(f"{name:50s} {seconds:9.4f} {seconds / sk_seconds:9.2f} {'' if loglik is None else f'{loglik:9.4f}':>9} "
+              f"{'' if n_iter is None else n_iter:>5}")
     print(f"{'GMR predict at 2400 times':50s} {'median ms':>9s} {'/ gmr':>9s}")
     print(f"{'klfd predict (mean + covariance)':50s} {predict_klfd * 1e3:9.3f} {predict_klfd / predict_gmr:9.2f}")
     print(f"{'gmr GMM.predict (mean only)':50s} {predict_gmr * 1e3:9.3f} {1.0:9.2f}")

@@ -54,7 +54,8 @@ CONFIG = ROBOT_PAPER
 LEARNERS = {"aligned": ROBOT, "paper": ROBOT_PAPER}
 
 # via points of a scoop in the bowl frame: above, dip in, drag, lift, above the side (m)
-VIA_POSITIONS = np.array([[0.0, -0.15, 0.20], [0.0, -0.06, 0.05], [0.0, 0.05, 0.03], [0.0, 0.10, 0.12], [0.05, 0.0, 0.25]])
+VIA_POSITIONS = np.array([[0.0, -0.15, 0.20], [0.0, -0.06, 0.05], [0.0, 0.05, 0.03], [0.0, 0.10, 0.12],
+                          [0.05, 0.0, 0.25]])
 # tool rotation vectors at the via points (rad): tilt in, level, tilt up
 VIA_ROTATIONS = np.array([[0.0, 0.0, 0.0], [0.6, 0.0, 0.1], [0.2, 0.0, 0.2], [-0.5, 0.0, 0.1], [-0.2, 0.1, 0.0]])
 
@@ -67,7 +68,8 @@ def _minimum_jerk_through(via: np.ndarray, via_times: np.ndarray, t: np.ndarray)
     return via[piece] + fraction[:, None] * (via[piece + 1] - via[piece])
 
 
-def robot_demonstration(rng: np.random.Generator, samples: int = int(SECONDS * RATE_HZ), rate_hz: float = RATE_HZ) -> Demonstration:
+def robot_demonstration(rng: np.random.Generator, samples: int = int(SECONDS * RATE_HZ),
+                        rate_hz: float = RATE_HZ) -> Demonstration:
     """One demo, state [px, py, pz, qx, qy, qz, qw] (n, 7)."""
     t = np.arange(samples) / rate_hz
     gaps = rng.uniform(0.7, 1.3, len(VIA_POSITIONS) - 1)
@@ -118,8 +120,8 @@ def time_conversion_scaling(repetitions: int):
         seconds = []
         for _ in range(repetitions):
             start = time.thread_time()
-            sequence, _ = demonstration_to_keyframes(demo, CONFIG.threshold, CONFIG.weight_vector(demo.n_dims), CONFIG.cutoff_hz,
-                                                      CONFIG.quaternion_start)
+            sequence, _ = demonstration_to_keyframes(demo, CONFIG.threshold, CONFIG.weight_vector(demo.n_dims),
+                                                     CONFIG.cutoff_hz, CONFIG.quaternion_start)
             seconds.append(time.thread_time() - start)
         rows.append((samples, sequence.n_keyframes, float(np.median(seconds))))
     return rows
@@ -140,7 +142,8 @@ def main(argv=None) -> int:
         medians[name] = float(np.median(cpu))
         print(f"learn_stages, learner {name}: {N_DEMOS} trajectory demos × {demos[0].n_samples} samples × "
               f"{demos[0].n_dims} dims, one thread")
-        print(f"  keyframes per demo: {[s.n_keyframes for s in stages.keyframe_sequences]}, clusters: {stages.spd.n_clusters}")
+        print(f"  keyframes per demo: {[s.n_keyframes for s in stages.keyframe_sequences]}, clusters: "
+              f"{stages.spd.n_clusters}")
         print(f"  {'stage':<12} {'CPU ms':>8}   (medians of {repetitions})")
         for stage, seconds in stages_seconds.items():
             print(f"  {stage:<12} {seconds * 1e3:>8.2f}")

@@ -128,7 +128,8 @@ def main(argv=None) -> int:
     failed = False
     with threadpool_limits(1):
         print("robot: relearning after the 6th demonstration (ms, median; CPU / wall)")
-        print(f"{'demonstrations':<16} {'live CPU':>9} {'live wall':>10} {'scratch CPU':>12} {'scratch wall':>13} {'live/scratch':>13}")
+        print(f"{'demonstrations':<16} {'live CPU':>9} {'live wall':>10} {'scratch CPU':>12} {'scratch wall':>13} "
+              f"{'live/scratch':>13}")
         for name, live_cpu, live_wall, full_cpu, full_wall in robot_rows(repetitions):
             print(f"{name:<16} {1000 * live_cpu:9.1f} {1000 * live_wall:10.1f} {1000 * full_cpu:12.1f} "
                   f"{1000 * full_wall:13.1f} {live_cpu / full_cpu:13.2f}")

@@ -69,13 +69,16 @@ def main() -> None:
     demos, frames = two_object_set(TEACHING_BOWLS, TEACHING_CUPS, seed=0)
     print(f"{len(demos)} hybrid demonstrations, {sum(d.n_samples for d in demos)} samples, frames {list(frames[0])}")
     with threadpool_limits(1):
-        print(f"\n{'learning (ms, median of ' + str(repetitions) + ')':40s} {'cpu':>8s} {'wall':>8s} {'/ one-frame':>12s}")
+        print(f"\n{'learning (ms, median of ' + str(repetitions) + ')':40s} {'cpu':>8s} {'wall':>8s} "
+              f"{'/ one-frame':>12s}")
         for label, config in (("default (aligned)", ROBOT), ("paper", ROBOT_PAPER)):
             one_cpu, one_wall, _ = timed(lambda config=config: learn_stages(demos, config), repetitions)
-            tp_cpu, tp_wall, stages = timed(lambda config=config: learn_task_stages(demos, frames, config, clock=time.thread_time), repetitions)
+            tp_cpu, tp_wall, stages = timed(
+                lambda config=config: learn_task_stages(demos, frames, config, clock=time.thread_time), repetitions)
             print(f"{'one-frame KLfD, ' + label:40s} {1e3 * one_cpu:8.1f} {1e3 * one_wall:8.1f} {1.0:12.2f}")
-            print(f"{'TP-KLfD (3 frames), ' + label:40s} {1e3 * tp_cpu:8.1f} {1e3 * tp_wall:8.1f} {tp_cpu / one_cpu:12.2f}"
-                  f"   frames stage {1e3 * stages.timings['frames']:.1f} ms, K = {stages.model.frame_model('base').n_clusters}")
+            print(f"{'TP-KLfD (3 frames), ' + label:40s} {1e3 * tp_cpu:8.1f} {1e3 * tp_wall:8.1f}"
+                  f" {tp_cpu / one_cpu:12.2f}   frames stage {1e3 * stages.timings['frames']:.1f} ms,"
+                  f" K = {stages.model.frame_model('base').n_clusters}")
             if config is ROBOT:
                 default_one_cpu = one_cpu
                 verdict = "met" if tp_cpu < TARGET_SECONDS else "NOT met"
@@ -87,7 +90,8 @@ def main() -> None:
               f"{gmm_cpu / default_one_cpu:12.2f}   K = {gmm.n_components} (ratio to the default one-frame learner)")
 
         print(f"\n{'reproduction for a new (bowl, cup) pair (ms)':40s} {'cpu':>8s} {'wall':>8s}")
-        for label, method in (("TP-KLfD fusion + quintics", "quintic"), ("TP-KLfD fusion + covariance-aware", "covariance")):
+        for label, method in (("TP-KLfD fusion + quintics", "quintic"),
+                              ("TP-KLfD fusion + covariance-aware", "covariance")):
             cpu, wall, _ = timed(lambda method=method: model.reproduce(NEW_POSES, method=method), repetitions)
             print(f"{label:40s} {1e3 * cpu:8.1f} {1e3 * wall:8.1f}")
         cpu, wall, _ = timed(lambda: gmm.reproduce(NEW_POSES), repetitions)

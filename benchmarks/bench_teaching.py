@@ -109,7 +109,8 @@ def teach_through_api(skill: str, n_beans: int, seed: int, breakdown: bool = Fal
             with DaemonClient(port=server.address[1]) as client:
                 status = client.call("status")
                 frame = (np.array(status["object_frame"][0]), np.array(status["object_frame"][1]))
-                script = teacher_script(skill, None, frame, seed, variation=Variation(**config.teacher.variation_kwargs()))
+                script = teacher_script(skill, None, frame, seed,
+                                        variation=Variation(**config.teacher.variation_kwargs()))
                 if not record:
                     script = _without_events(script)
                 gc.collect()
@@ -241,7 +242,8 @@ def main() -> int:
     for name, label in (("writer", "MCAP writer"), ("observer", "teach.rrd observer")):
         print(f"   {label:18s} / (step + state) = {med[name] / teaching_step:5.1%};  / step alone = "
               f"{med[name] / med['step']:5.1%}")
-    print(f"   close (summary + fsync + rename) {med['close_ms']:.1f} ms once;  file {med['bytes_per_second'] / 1024:.0f} KiB "
+    print(f"   close (summary + fsync + rename) {med['close_ms']:.1f} ms once;  "
+          f"file {med['bytes_per_second'] / 1024:.0f} KiB "
           f"per simulated second")
 
     if not args.skip_beans:

@@ -123,7 +123,8 @@ def differences(old: Path, new: Path) -> tuple[list[str], int]:
 def main() -> int:
     parser = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     parser.add_argument("--old", default=None, metavar="DIR", help=f"old checkout (default: commit {PRE_REDESIGN})")
-    parser.add_argument("--old-commit", default=PRE_REDESIGN, help=f"commit used when --old is not given (default {PRE_REDESIGN})")
+    parser.add_argument("--old-commit", default=PRE_REDESIGN,
+                        help=f"commit used when --old is not given (default {PRE_REDESIGN})")
     parser.add_argument("--new", default=str(REPOSITORY), metavar="DIR", help="new checkout (default: this tree)")
     parser.add_argument("--seed", type=int, default=0, help="seed of both runs (default 0)")
     parser.add_argument("--keep", default=None, metavar="DIR",
@@ -145,7 +146,8 @@ def main() -> int:
             print(f"{len(found)} differences in {count} compared files:")
             print("\n".join(f"  {line}" for line in found))
             return 1
-        print(f"identical: {count} files (tables and model files) of klfd run --profile tiny and the letters experiment")
+        print(f"identical: {count} files (tables and model files) of klfd run --profile tiny and "
+              "the letters experiment")
         return 0
 
 

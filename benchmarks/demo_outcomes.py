@@ -28,7 +28,8 @@ from recorder.teacher.virtual_teacher import teacher_script  # noqa: E402
 from recorder.world.world import TeachingWorld, WorldConfig  # noqa: E402
 
 
-def outcome(skill: str, goal, world_seed: int, teacher_seed: int, mode: str | None, n_beans: int) -> tuple[float, float]:
+def outcome(skill: str, goal, world_seed: int, teacher_seed: int, mode: str | None,
+            n_beans: int) -> tuple[float, float]:
     """(measure, wall seconds): grams in spoon (scoop), grams in cup (pour) or
     the block's distance from the target in mm (place)."""
     start = time.perf_counter()
@@ -65,7 +66,8 @@ def main() -> int:
             if i < len(TEACHING_GOALS[skill]):
                 teaching += values
         v = np.array(teaching)
-        print(f"   teaching goals: mean {v.mean():.1f}, sd {v.std(ddof=1) if len(v) > 1 else 0.0:.1f} over {len(v)} demos")
+        print(f"   teaching goals: mean {v.mean():.1f}, sd {v.std(ddof=1) if len(v) > 1 else 0.0:.1f} "
+              f"over {len(v)} demos")
     return 0
 
 

@@ -1,7 +1,8 @@
 """Where the default KLfD learner's reproduction differs from GMM+GMR's on
 the letters experiment (§5.1 measure), per shape or letter.
 
-    python benchmarks/letters_diagnostics.py [--source lasa|synthetic] [--seed S] [--set FIELD=VALUE ...] [--letters A,B]
+    python benchmarks/letters_diagnostics.py [--source lasa|synthetic] [--seed S] [--set FIELD=VALUE ...]
+        [--letters A,B]
 
 Both models are learned as ``klfd letters`` learns them
 (``workstation.letters.experiment``: the letters preset, GMM+GMR fitted on
@@ -122,11 +123,11 @@ def main(argv=None) -> None:
     config = ExperimentConfig(letters=letters, seed=args.seed, learning=learning)
     with threadpool_limits(1):
         rows = lasa_rows(config) if args.source == "lasa" else synthetic_rows(config)
-    print(f"{'shape':17s} {'klfd':>6s} {'gmm':>6s} {'ratio':>6s} {'Lk':>6s} {'Lg':>6s} {'Lref':>6s} {'n/m k':>6s} {'n/m g':>6s}"
-          f" {'step k':>6s} {'step g':>6s} {'end k':>5s} {'end g':>5s} {'K':>3s}")
+    print(f"{'shape':17s} {'klfd':>6s} {'gmm':>6s} {'ratio':>6s} {'Lk':>6s} {'Lg':>6s} {'Lref':>6s}"
+          f" {'n/m k':>6s} {'n/m g':>6s} {'step k':>6s} {'step g':>6s} {'end k':>5s} {'end g':>5s} {'K':>3s}")
     for name, r in rows.items():
-        print(f"{name:17s} {r[0]:6.2f} {r[1]:6.2f} {r[0] / r[1]:6.3f} {r[2]:6.3f} {r[3]:6.3f} {r[4]:6.3f} {r[5]:6.3f} {r[6]:6.3f}"
-              f" {r[7]:6.2f} {r[8]:6.2f} {r[9]:5.1f} {r[10]:5.1f} {r[11]:3.0f}")
+        print(f"{name:17s} {r[0]:6.2f} {r[1]:6.2f} {r[0] / r[1]:6.3f} {r[2]:6.3f} {r[3]:6.3f} {r[4]:6.3f}"
+              f" {r[5]:6.3f} {r[6]:6.3f} {r[7]:6.2f} {r[8]:6.2f} {r[9]:5.1f} {r[10]:5.1f} {r[11]:3.0f}")
     table = np.array(list(rows.values()))
     for label, k, g in (("§5.1 cost", 0, 1), ("per-step distance", 7, 8)):
         ratio = table[:, k] / table[:, g]

@@ -2,7 +2,7 @@
 the spoon is and how fast it turns when the beans leave, how well the arm
 follows its plan, and how close each joint comes to its stop. Not a test.
 
-    python benchmarks/pour_mechanism.py runs/quick/pour                  # demos (one replay each), klfd, klfd_paper, gmm_gmr
+    python benchmarks/pour_mechanism.py runs/quick/pour  # demos (one replay each), klfd, klfd_paper, gmm_gmr
     python benchmarks/pour_mechanism.py runs/quick/pour --methods gmm_gmr --figure pour.png
 
 Each trial is ``evaluation.session_plan.plan_session``'s trial 0 (the same
@@ -94,7 +94,8 @@ def summary(trace: dict) -> dict:
     k = int(np.searchsorted(t, half))
     lower, upper = trace["limits"][:, 0], trace["limits"][:, 1]
     margin = lambda q: np.degrees(np.minimum(upper - q, q - lower)).min(axis=0)  # noqa: E731
-    return dict(grams=trace["grams"], half_s=float(half), tilt=float(tilt[k]), rate=float(np.median(rate[max(0, k - 12):k + 12])),
+    return dict(grams=trace["grams"], half_s=float(half), tilt=float(tilt[k]),
+                rate=float(np.median(rate[max(0, k - 12):k + 12])),
                 position_mm=1000.0 * trace["tool"][k, :3], error_max_mm=1000.0 * float(np.nanmax(trace["error"])),
                 planned_margin=margin(trace["plan_q"]), executed_margin=margin(trace["q"]))
 
@@ -109,7 +110,8 @@ def figure(traces: list[tuple[str, dict]], path: Path) -> None:
     for (label, trace), colour in zip(traces, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4):
         t, counts = trace["t"], trace["counts"]
         worst = int(np.argmin(trace["planned_margin_per_step"].min(axis=0)))
-        axes[0].plot(t, tilt_deg(trace["tool"][:, 3:]), color=colour, label=f"{label}: {trace['grams']:.1f} g in the cup")
+        axes[0].plot(t, tilt_deg(trace["tool"][:, 3:]), color=colour,
+                     label=f"{label}: {trace['grams']:.1f} g in the cup")
         axes[1].plot(counts[:, 0], counts[:, 1], color=colour)
         axes[1].plot(counts[:, 0], counts[:, 2], color=colour, ls="--")
         axes[2].plot(t, 1000.0 * trace["error"], color=colour)
