@@ -46,7 +46,8 @@ def _string_constants(tree: ast.Module) -> dict[str, str]:
     """Module-level ``NAME = "text"`` assignments (a module named through a constant)."""
     constants = {}
     for node in tree.body:
-        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
+        targets = (node.targets if isinstance(node, ast.Assign)
+                   else [node.target] if isinstance(node, ast.AnnAssign) else [])
         value = getattr(node, "value", None)
         if isinstance(value, ast.Constant) and isinstance(value.value, str):
             constants.update({target.id: value.value for target in targets if isinstance(target, ast.Name)})
@@ -237,7 +238,8 @@ def test_every_package_module_is_seen():
     _, edges, _, _ = _import_graph()
     assert "workstation.chain" in edges["workstation.cli.run"]  # an import inside a function
     assert "recorder.world.assets" in edges["recorder.world.world"]  # ``from recorder.world import assets``
-    assert "workstation.cli.run" in edges["workstation.cli.main"]  # ``importlib.import_module(f"workstation.cli.{name}")``
+    # ``importlib.import_module(f"workstation.cli.{name}")``
+    assert "workstation.cli.run" in edges["workstation.cli.main"]
     assert "recorder.daemon.__main__" in edges["recorder.teacher.teach_session"]  # ``[python, "-m", DAEMON_PROCESS]``
 
 

@@ -105,7 +105,8 @@ def test_turned_goals_show_their_turn_in_the_summary_picture_and_recording(tmp_p
     assert "1 with the skill turned about the object (+20° at (0.620, 0.230))" in summary_lines(frame, "pour")[0]
     assert "+20° at (0.620, 0.230)" in target_lines(frame, "pour", 25.0)[0]
     goals = [(0.72, 0.08), (0.70, 0.20), (0.64, 0.28)]
-    assert plot_goal_map(frame, "pour", "klfd", goals, (0.68, 0.16), 0.05, tmp_path / "klfd.png").stat().st_size > 10_000
+    assert plot_goal_map(frame, "pour", "klfd", goals, (0.68, 0.16), 0.05,
+                         tmp_path / "klfd.png").stat().st_size > 10_000
     path = write_evaluation_recording(tmp_path / "evaluate.rrd", [], [], goal_map=dict(
         frame=frame, skill="pour", teaching_goals=np.array(goals), held_out_xy=(0.68, 0.16), spacing_m=0.05,
         summary=summary_lines(frame, "pour")))

@@ -141,7 +141,8 @@ def test_a_plan_past_a_stop_the_arm_stops_at_is_turned_to_one_inside_the_stops()
         assert stops_passed(world, replay).startswith("lbr_iiwa_joint_2 planned 2.0° past its stop")
         replay.plan.q[5, 1] = upper
         last_upper = float(pybullet.getJointInfo(world.arm, replay.joint_indices[6], physicsClientId=world.client)[9])
-        replay.plan.q[7, 6] = last_upper + np.radians(3.0)  # the last joint may use the allowance, as the teacher's pours do
+        # the last joint may use the allowance, as the teacher's pours do
+        replay.plan.q[7, 6] = last_upper + np.radians(3.0)
         assert stops_passed(world, replay) == ""
     finally:
         world.close()

@@ -70,7 +70,8 @@ def test_the_barycenter_of_identical_sequences_is_the_sequence():
 def test_an_evenly_paced_clock_is_kept_exactly():
     times = np.linspace(2.0, 5.0, 40)
     identity = np.column_stack([np.arange(40), np.arange(40)])
-    np.testing.assert_allclose(corresponding_times(identity, times, 40, smoothing=2.0), times, rtol=0, atol=1e-3 * 3.0 / 39)
+    np.testing.assert_allclose(corresponding_times(identity, times, 40, smoothing=2.0), times, rtol=0,
+                               atol=1e-3 * 3.0 / 39)
 
 
 @st.composite

@@ -148,7 +148,8 @@ def test_hybrid_demos_keep_marked_keyframes_and_convert_each_segment():
     in_segment = [(1 <= i <= 100) or (104 <= i <= 183) for i in index]
     np.testing.assert_array_equal(sequence.from_trajectory, in_segment)
     both_in_one_segment = [
-        (1 <= a <= 100 and 1 <= b <= 100) or (104 <= a <= 183 and 104 <= b <= 183) for a, b in zip(index[:-1], index[1:])
+        (1 <= a <= 100 and 1 <= b <= 100) or (104 <= a <= 183 and 104 <= b <= 183)
+        for a, b in zip(index[:-1], index[1:])
     ]
     np.testing.assert_array_equal(sequence.timed_interval, both_in_one_segment)
     assert trace.max_errors[-1] <= 1e-3

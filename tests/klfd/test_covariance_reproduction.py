@@ -97,8 +97,8 @@ def test_reproduction_method_is_checked():
 def test_segment_end_states_of_the_knots_join_with_c2_continuity():
     spd = _spd([1e-2, 0.5, 1e-3, 0.5, 1e-2])
     knots, velocities, accelerations = covariance_aware_knots(spd)
-    coefficients = quintic_coefficients(knots[:-1], velocities[:-1], accelerations[:-1], knots[1:], velocities[1:], accelerations[1:],
-                                        spd.durations)
+    coefficients = quintic_coefficients(knots[:-1], velocities[:-1], accelerations[:-1], knots[1:], velocities[1:],
+                                        accelerations[1:], spd.durations)
     end = evaluate_quintic(coefficients, np.arange(4), spd.durations)
     start = evaluate_quintic(coefficients, np.arange(4), np.zeros(4))
     for derivative in range(3):

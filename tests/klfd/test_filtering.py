@@ -149,7 +149,8 @@ def test_the_fft_filter_is_scipy_s_nearest_gaussian_filter(n, sigma):
     from klfd.filtering import gaussian_filter_nearest
 
     y = np.random.default_rng(n).normal(size=(n, 3)) + 100.0
-    np.testing.assert_allclose(gaussian_filter_nearest(y, sigma), gaussian_filter1d(y, sigma, axis=0, mode="nearest"), atol=1e-12)
+    np.testing.assert_allclose(gaussian_filter_nearest(y, sigma), gaussian_filter1d(y, sigma, axis=0, mode="nearest"),
+                               atol=1e-12)
 
 
 @pytest.mark.parametrize("n, sigma", [(1, 2.0), (2, 0.3), (5, 16.0), (30, 3.3), (300, 2.0)])
@@ -161,7 +162,8 @@ def test_the_direct_filter_of_tiny_inputs_is_scipy_s_bit_for_bit(n, sigma):
     y = np.random.default_rng(n).normal(size=(n, 4))
     radius = int(4.0 * sigma + 0.5)
     padded = np.pad(y, ((radius, radius), (0, 0)), mode="edge")
-    assert np.array_equal(_correlate_symmetric(padded, sigma, radius), gaussian_filter1d(y, sigma, axis=0, mode="nearest"))
+    assert np.array_equal(_correlate_symmetric(padded, sigma, radius),
+                          gaussian_filter1d(y, sigma, axis=0, mode="nearest"))
 
 
 def test_clock_offsets_do_not_spoil_derivatives():
@@ -188,7 +190,8 @@ def test_the_fft_convolution_is_scipy_s_bit_for_bit():
 
     rng = np.random.default_rng(3)
     padded, kernel = rng.normal(size=(2131, 4)), rng.uniform(size=129)
-    assert np.array_equal(_fft_convolve_valid(padded, kernel), fftconvolve(padded, kernel[:, None], mode="valid", axes=0))
+    assert np.array_equal(_fft_convolve_valid(padded, kernel),
+                          fftconvolve(padded, kernel[:, None], mode="valid", axes=0))
 
 
 def test_the_median_sample_interval_is_numpy_s_median():

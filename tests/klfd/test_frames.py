@@ -11,7 +11,8 @@ from klfd.quaternion import multiply
 
 
 def _states(rng, n):
-    return np.column_stack((rng.normal(size=(n, 3)), Rotation.random(n, random_state=3).as_quat(), rng.normal(size=(n, 1))))
+    return np.column_stack((rng.normal(size=(n, 3)), Rotation.random(n, random_state=3).as_quat(),
+                            rng.normal(size=(n, 1))))
 
 
 def test_state_maps_there_and_back_and_agree_with_rotations_and_quaternion_products():
@@ -22,7 +23,8 @@ def test_state_maps_there_and_back_and_agree_with_rotations_and_quaternion_produ
     inverse, _ = pose.inverse_map(8, 3)
     np.testing.assert_allclose(inverse @ T, np.eye(8), atol=1e-12)
     base = x @ T.T + c
-    np.testing.assert_allclose(base[:, :3], Rotation.from_quat(pose.quaternion).apply(x[:, :3]) + pose.position, atol=1e-12)
+    np.testing.assert_allclose(base[:, :3], Rotation.from_quat(pose.quaternion).apply(x[:, :3]) + pose.position,
+                               atol=1e-12)
     np.testing.assert_allclose(base[:, 3:7], multiply(np.broadcast_to(pose.quaternion, (5, 4)), x[:, 3:7]), atol=1e-12)
     np.testing.assert_array_equal(base[:, 7], x[:, 7])  # other columns are the same in every frame
     back, _, _ = to_frame(base, np.zeros_like(base), np.zeros_like(base), [pose] * 5, 3)

@@ -25,7 +25,8 @@ def test_positions_fuse_by_the_closed_form_product_of_gaussians():
     rng = np.random.default_rng(4)
     means = [rng.normal(size=3) for _ in range(3)]
     covariances = [_random_covariance(rng, 3, s) for s in (1e-3, 1e-2, 5e-2)]
-    fused = fuse_gaussians(_stack(*means), _stack(*covariances), np.zeros((3, 1, 3)), np.zeros((3, 1, 3)), None, NO_FLOOR)
+    fused = fuse_gaussians(_stack(*means), _stack(*covariances), np.zeros((3, 1, 3)), np.zeros((3, 1, 3)), None,
+                           NO_FLOOR)
     precisions = [np.linalg.inv(c) for c in covariances]
     expected_covariance = np.linalg.inv(sum(precisions))
     expected_mean = expected_covariance @ sum(p @ m for p, m in zip(precisions, means))

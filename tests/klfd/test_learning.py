@@ -78,7 +78,8 @@ def test_learn_stages_keeps_every_stage_and_times_it():
     assert len(stages.clusters) == stages.spd.n_clusters
     # the alignment saw the weighted keyframes: its seed average is one of them
     seed = stages.alignment.order[0]
-    np.testing.assert_allclose(stages.alignment.steps[0].average, stages.keyframe_sequences[seed].x * np.asarray(ROBOT.weights))
+    np.testing.assert_allclose(stages.alignment.steps[0].average,
+                               stages.keyframe_sequences[seed].x * np.asarray(ROBOT.weights))
 
 
 def test_a_single_demonstration_gives_one_member_clusters_that_are_valid():

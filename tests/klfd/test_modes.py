@@ -42,7 +42,8 @@ def test_labels_are_numbered_by_first_member():
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(0.0, 1000.0), min_size=3, max_size=8), st.integers(-10, 10).map(lambda k: 2.0**k), st.randoms(use_true_random=False))
+@given(st.lists(st.floats(0.0, 1000.0), min_size=3, max_size=8), st.integers(-10, 10).map(lambda k: 2.0**k),
+       st.randoms(use_true_random=False))
 def test_modes_have_no_unit_and_do_not_depend_on_order(points, scale, random):
     """The rule is scale-free (pixels or metres; powers of two scale exactly)
     and a partition of the demonstrations, whatever order they come in."""
@@ -69,7 +70,8 @@ def way_into(start, n=150, duration=2.0, wobble=0.0):
 def test_followed_mode_is_the_best_centre_of_all_demonstrations():
     # a long way (three demonstrations) and a short one (two): the long way's medoid is
     # the better centre by the letters' measure, which divides by the centre's own length
-    demos = [way_into((20, 40), wobble=w) for w in (0.0, 1.5, -1.5)] + [way_into((180, 150), wobble=w) for w in (0.0, 1.0)]
+    demos = ([way_into((20, 40), wobble=w) for w in (0.0, 1.5, -1.5)]
+             + [way_into((180, 150), wobble=w) for w in (0.0, 1.0)])
     paths = [d.x for d in demos]
     pairwise = np.array([[normalized_dtw_cost(a, b) for b in paths] for a in paths])
     labels = demonstration_modes(pairwise, MODE_GAP)

@@ -21,7 +21,8 @@ from klfd.quaternion import (
 def _slow_rotation(n, seed=0):
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, n)
-    vectors = np.column_stack([0.8 * np.sin(3 * s), 0.5 * s, -0.6 * np.cos(2 * s)]) + rng.normal(scale=0.01, size=(n, 3))
+    vectors = (np.column_stack([0.8 * np.sin(3 * s), 0.5 * s, -0.6 * np.cos(2 * s)])
+               + rng.normal(scale=0.01, size=(n, 3)))
     return Rotation.from_rotvec(vectors).as_quat()  # x-y-z-w
 
 

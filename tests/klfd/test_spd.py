@@ -62,7 +62,8 @@ def test_reproduction_is_c2_at_the_keyframes_numerically():
     # the reproduced velocities are the derivative of the reproduced positions, knots included
     trajectory = spd.reproduce(rate_hz=10_000.0)
     inner = slice(2, -2)
-    np.testing.assert_allclose(np.gradient(trajectory.x, trajectory.t, axis=0)[inner], trajectory.velocity[inner], atol=1e-4)
+    np.testing.assert_allclose(np.gradient(trajectory.x, trajectory.t, axis=0)[inner], trajectory.velocity[inner],
+                               atol=1e-4)
 
 
 def test_the_continuity_check_catches_an_acceleration_jump():

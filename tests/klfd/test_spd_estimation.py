@@ -45,7 +45,8 @@ def test_the_quaternion_part_is_averaged_as_rotations_not_components():
     q = Rotation.from_rotvec(np.outer([0.2, 0.4, 0.6], [0.0, 1.0, 0.0])).as_quat()
     members = np.column_stack([np.zeros((3, 1)), q * np.array([[1.0], [-1.0], [1.0]])])  # one written with -q
     sequences = [_sequence(np.stack([members[i], members[i] + [1, 0, 0, 0, 0]])) for i in range(3)]
-    spd = estimate_spd(sequences, [np.array([[0, 0], [1, 0], [2, 0]]), np.array([[0, 1], [1, 1], [2, 1]])], quaternion_start=1)
+    spd = estimate_spd(sequences, [np.array([[0, 0], [1, 0], [2, 0]]), np.array([[0, 1], [1, 1], [2, 1]])],
+                       quaternion_start=1)
     expected = Rotation.from_rotvec([0.0, 0.4, 0.0]).as_quat()
     assert abs(spd.means[0, 1:] @ expected) == pytest.approx(1.0, abs=1e-6)
     # members put on the mean's hemisphere: the spread is the small rotation spread, not ~2
@@ -76,7 +77,8 @@ def test_durations_run_between_the_mean_times_of_a_demo_s_members():
 
 def test_coincident_means_get_the_minimum_duration():
     a = _sequence([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]])
-    spd = estimate_spd([a], [np.array([[0, 0]]), np.array([[0, 1]]), np.array([[0, 2]])], min_keyframe_duration=0.2, keyframe_speed=1.0)
+    spd = estimate_spd([a], [np.array([[0, 0]]), np.array([[0, 1]]), np.array([[0, 2]])], min_keyframe_duration=0.2,
+                       keyframe_speed=1.0)
     np.testing.assert_allclose(spd.durations, [0.2, 1.0])
 
 

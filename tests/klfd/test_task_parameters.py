@@ -45,7 +45,8 @@ def _spd_arrays_equal(a: SPD, b: SPD) -> bool:
     return all(np.array_equal(getattr(a, n), getattr(b, n)) for n in names) and a.quaternion_start == b.quaternion_start
 
 
-@pytest.mark.parametrize("config", [ROBOT, ROBOT_PAPER, ROBOT.replace(keyframe_velocities=True)], ids=["aligned", "paper", "kfv"])
+@pytest.mark.parametrize("config", [ROBOT, ROBOT_PAPER, ROBOT.replace(keyframe_velocities=True)],
+                         ids=["aligned", "paper", "kfv"])
 def test_one_frame_model_file_and_reproduction_are_todays_bit_for_bit_on_recorded_pours(config, tmp_path):
     demos = pour_demonstrations()  # recorded tool poses, in the cup's frame
     today = learn_stages(demos, config).spd
@@ -63,7 +64,8 @@ def test_one_frame_model_file_and_reproduction_are_todays_bit_for_bit_on_recorde
 
 
 def test_a_one_frame_model_of_the_recorded_pours_is_the_file_the_code_before_task_frames_wrote(tmp_path):
-    # tests/data/pour_spd_before_task_frames.json: ROBOT on the recorded pours, learned and saved before task frames existed
+    # tests/data/pour_spd_before_task_frames.json: ROBOT on the recorded pours, learned and saved before task frames
+    # existed
     demos = pour_demonstrations()
     model = learn_task_stages(demos, [{"object": IDENTITY} for _ in demos], ROBOT).model
     model.save(tmp_path / "pour.json")
@@ -145,7 +147,8 @@ def test_a_single_object_frame_cannot_follow_the_other_object(two_object_model):
 
 def test_per_sample_frame_poses_equal_to_the_fixed_ones_give_the_same_model(two_object_model):
     demos, frames, model = two_object_model
-    per_sample = [{name: (np.tile(p, (demo.n_samples, 1)), np.tile(q, (demo.n_samples, 1))) for name, (p, q) in f.items()}
+    per_sample = [{name: (np.tile(p, (demo.n_samples, 1)), np.tile(q, (demo.n_samples, 1)))
+                   for name, (p, q) in f.items()}
                   for demo, f in zip(demos, frames)]
     again = learn_task_stages(demos, per_sample, ROBOT).model
     for name in model.frame_names:

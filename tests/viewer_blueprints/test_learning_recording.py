@@ -101,7 +101,8 @@ def test_conversion_step_by_step_keyframes_and_errors(robot):
         assert rows[f"/learn/conversion/reproduction/demo_{i}"] == info["conversion"]["reproductions"][i]
         _, errors = column_values(path, f"/learn/conversion/error/demo_{i}", "Scalars:scalars", "iteration")
         np.testing.assert_allclose([e[0] for e in errors], trace.max_errors)
-        steps, keyframes = column_values(path, f"/learn/conversion/keyframes/demo_{i}", "Points3D:positions", "iteration")
+        steps, keyframes = column_values(path, f"/learn/conversion/keyframes/demo_{i}", "Points3D:positions",
+                                         "iteration")
         np.testing.assert_array_equal(steps, np.arange(trace.n_iterations + 1))
         assert [len(k) for k in keyframes] == [len(trace.indices_at(k)) for k in range(trace.n_iterations + 1)]
         np.testing.assert_allclose(keyframes[-1], demo.x[trace.final_indices, :3], atol=1e-6)

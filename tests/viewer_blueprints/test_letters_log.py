@@ -25,8 +25,10 @@ def test_every_skill_is_logged_under_its_prefix_with_the_skeleton(result, tmp_pa
     assert len(points[0][0]) == len(ground_truth("G").path)
     _, rows = column_values(written[0], "/letters/G/KD/log", "TextLog:text", "time")
     scores = [text for row in rows for text in row if text.startswith("score ")]
-    # keyframe input: the demonstrations, then each KLfD learner scored (the default, the paper's chain, keyframe velocities)
-    methods = [text.split(":", 1)[0] if text.startswith("score demos") else text.split(": mean", 1)[0] for text in scores]
+    # keyframe input: the demonstrations, then each KLfD learner scored (the default, the paper's chain, keyframe
+    # velocities)
+    methods = [text.split(":", 1)[0] if text.startswith("score demos") else text.split(": mean", 1)[0]
+               for text in scores]
     assert methods[0] == "score demos" and "score klfd" in methods[1:]
     assert all(method.startswith("score klfd") for method in methods[1:]) and len(set(methods)) == len(methods)
     views = blueprint_views(written[1])

@@ -44,7 +44,8 @@ def test_a_sessions_recordings_are_named_by_its_skill_and_name(tmp_path):
     rec.disconnect()
     from rerun.chunk import RrdReader
 
-    assert [r.application_id for r in RrdReader(str(tmp_path / "teach.rrd")).recordings()] == ["klfd_teach-scoop-scoop-small"]
+    assert ([r.application_id for r in RrdReader(str(tmp_path / "teach.rrd")).recordings()]
+            == ["klfd_teach-scoop-scoop-small"])
 
 
 def test_blueprint_names_beside_the_recording(tmp_path):

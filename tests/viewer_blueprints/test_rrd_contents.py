@@ -20,7 +20,8 @@ def recording(tmp_path):
     rec.save(str(partial_path(path)))
     rec.log("/static", rr.Points3D([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]), static=True)
     t = np.array([0.2, 0.1, 0.3, 0.1])  # out of order, with a repeated time
-    rec.send_columns("/series", indexes=[rr.TimeColumn("time", duration=t)], columns=rr.Scalars.columns(scalars=[2, 1, 3, 4]))
+    rec.send_columns("/series", indexes=[rr.TimeColumn("time", duration=t)],
+                     columns=rr.Scalars.columns(scalars=[2, 1, 3, 4]))
     rec.send_columns("/steps", indexes=[rr.TimeColumn("iteration", sequence=[0, 1, 2])],
                      columns=rr.TextLog.columns(text=["a", "b", "c"]))
     finish(rec, partial_path(path), path)
@@ -46,10 +47,12 @@ def test_values_come_back_in_time_order(recording):
 
 def test_blueprint_views_and_errors(recording, tmp_path):
     bp = rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(name="scene", origin="/", contents=["+ /x/**", "- /y"]),
-                                      rrb.TimeSeriesView(name="plot", origin="/series")), rrb.TimePanel(timeline="time"))
+                                      rrb.TimeSeriesView(name="plot", origin="/series")),
+                       rrb.TimePanel(timeline="time"))
     bp.save("klfd_learn", str(tmp_path / "r.rbl"))
     views = blueprint_views(tmp_path / "r.rbl")
-    assert [(v["name"], v["kind"], v["origin"]) for v in views] == [("plot", "TimeSeries", "/series"), ("scene", "3D", "/")]
+    assert [(v["name"], v["kind"], v["origin"]) for v in views] == [("plot", "TimeSeries", "/series"),
+                                                                    ("scene", "3D", "/")]
     assert views[1]["contents"] == ["+ /x/**", "- /y"]
     assert blueprint_timeline(tmp_path / "r.rbl") == "time"
     with pytest.raises(ValueError, match="holds no blueprint"):

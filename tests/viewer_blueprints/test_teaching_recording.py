@@ -79,11 +79,14 @@ def test_teach_rrd_and_its_blueprint_are_written_beside_the_demos(session):
     views = {v["name"]: v for v in blueprint_views(directory / "teach.rbl")}
     assert {"Teaching scene", "Teacher's hand force (N)", "Beans (g)", "Demonstration events",
             "Demonstration state"} <= set(views)
-    assert any(c.endswith("/collision_geometries/**") and c.startswith("- ") for c in views["Teaching scene"]["contents"])
+    assert any(c.endswith("/collision_geometries/**") and c.startswith("- ")
+               for c in views["Teaching scene"]["contents"])
     assert blueprint_timeline(directory / "teach.rbl") == "sim_time"
-    assert {v["application_id"] for v in views.values()} == {recording.app_id} == {"klfd_teach-scoop-session"}  # skill, directory
+    assert ({v["application_id"] for v in views.values()} == {recording.app_id}
+            == {"klfd_teach-scoop-session"})  # skill, directory
     result = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(recording.path)],
-                            capture_output=True, text=True, env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), timeout=120)
+                            capture_output=True, text=True, env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"),
+                            timeout=120)
     assert result.returncode == 0, result.stderr[-2000:]
 
 
@@ -148,7 +151,8 @@ def test_session_clock_keeps_running_across_a_world_reset(session):
 def test_events_and_demonstration_state(session):
     _, recording, seen, _ = session
     times, texts = column_values(recording.path, "/events", "TextLog:text", "sim_time")
-    assert [t[0].split(" · ")[0] for t in texts] == [e["event"] for e in seen.events] == ["start", "end", "start", "discard"]
+    assert ([t[0].split(" · ")[0] for t in texts] == [e["event"] for e in seen.events]
+            == ["start", "end", "start", "discard"])
     assert "demo 0" in texts[0][0] and "trajectory" in texts[0][0] and "test" in texts[3][0]
     _, states = column_values(recording.path, "/demo/state", "StateChange:state", "sim_time")
     assert [s[0] for s in states] == ["recording trajectory", "idle", "recording trajectory", "idle"]
@@ -303,7 +307,8 @@ def test_streams_live_to_a_viewer_on_loopback(tmp_path):
             deadline = time.monotonic() + 20
             seen = []
             while time.monotonic() < deadline:
-                seen = [r for r in client.get_state().recordings if r.store_id.startswith(f"Recording:{recording.app_id}:")]
+                seen = [r for r in client.get_state().recordings
+                        if r.store_id.startswith(f"Recording:{recording.app_id}:")]
                 if seen and any(t.name == "sim_time" and t.end > 0 for t in seen[0].timelines):
                     break
                 time.sleep(0.2)
@@ -325,7 +330,8 @@ def test_every_step_is_also_on_the_wall_clock_of_the_demonstration_files(session
     sim, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "sim_time")
     wall, _ = column_values(recording.path, "/plots/beans", "Scalars:scalars", "wall_time")
     assert len(wall) == len(sim) > 0
-    assert np.abs(wall - (np.round(sim * 1e9).astype(np.int64) + recording.clock_offset_ns)).max() <= 1  # sim read back as float s
+    # sim read back as float s
+    assert np.abs(wall - (np.round(sim * 1e9).astype(np.int64) + recording.clock_offset_ns)).max() <= 1
     assert abs(wall[0] - time.time_ns()) < 3600 * 1e9  # today, not 1970
     file_ns = read_mcap(directory / "demos" / "000.mcap", ["/tool_pose/object"]).channels["/tool_pose/object"].log_time
     missing = sorted(set(file_ns.tolist()) - set(wall.tolist()))

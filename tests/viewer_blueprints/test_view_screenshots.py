@@ -22,7 +22,8 @@ SESSIONS = Path(__file__).resolve().parents[2] / "sessions"
 DRAWN = 0.01
 
 pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no headless viewer")]
+              pytest.mark.skipif(not has_mesa(),
+                                 reason="Debian's mesa-vulkan-drivers is not installed: no headless viewer")]
 
 
 @pytest.fixture(scope="module")

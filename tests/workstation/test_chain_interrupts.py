@@ -66,7 +66,8 @@ def test_an_interrupt_inside_a_finaliser_stops_the_chain(tmp_path):
     assert time.monotonic() - started < 1.5
     assert len(ran) == 1
     assert _ledger(tmp_path / "run")["teach-scoop"] == {
-        "status": "failed", "parameters": _ledger(tmp_path / "run")["teach-scoop"]["parameters"], "reason": "interrupted"}
+        "status": "failed", "parameters": _ledger(tmp_path / "run")["teach-scoop"]["parameters"],
+        "reason": "interrupted"}
     assert signal.getsignal(signal.SIGINT) is before  # put back
 
 

@@ -107,7 +107,8 @@ def test_learn_rrd_holds_every_stage_of_the_demonstrations_used(learned, learn_o
     text = "\n".join(line[0] for line in lines)
     assert "003.mcap" in text and "KLfD learner: aligned" in text and "threshold=0.00125" in text
     # the paper's chain beside it: its clusters (members coloured by cluster, means in order) and its log
-    for entity in ("/learn_paper/clusters/members", "/learn_paper/clusters/means", "/learn_paper/clusters/order", "/learn_paper/log"):
+    for entity in ("/learn_paper/clusters/members", "/learn_paper/clusters/means", "/learn_paper/clusters/order",
+                   "/learn_paper/log"):
         assert entity in rows, entity
     _, lines = column_values(path, "/learn_paper/log", "TextLog:text", "time")
     text = "\n".join(line[0] for line in lines)
@@ -251,7 +252,8 @@ def test_the_summary_names_each_spd_once_when_keyframe_input_falls_back_to_the_p
         return SimpleNamespace(keyframe_sequences=[], spd=spd, learner="paper",
                                config=SimpleNamespace(learner=preset_learner))
 
-    result = LearnResult(tmp_path, stages=stages("aligned"), paper_stages=stages("paper"), gmm_skipped="no trajectories")
+    result = LearnResult(tmp_path, stages=stages("aligned"), paper_stages=stages("paper"),
+                         gmm_skipped="no trajectories")
     lines = result.summary_lines()
     assert sum(line.startswith("SPD (paper)") for line in lines) == 1
     assert any(line.startswith("SPD (aligned preset, the paper's chain on keyframe-only input)") for line in lines)

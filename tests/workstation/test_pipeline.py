@@ -75,7 +75,8 @@ def test_interrupted_run_stops_and_resumes_without_redoing_completed_stages(resu
     assert {p: p.stat().st_mtime_ns for p in scoop_files} == scoop_files
     stages = json.loads((run_dir / "run.json").read_text())["stages"]
     assert all(record["status"] == "done" for record in stages.values()), stages
-    assert {f"{kind}-{skill}" for kind in ("teach", "learn", "evaluate") for skill in SKILLS} | {"letters"} <= set(stages)
+    assert ({f"{kind}-{skill}" for kind in ("teach", "learn", "evaluate") for skill in SKILLS} | {"letters"}
+            <= set(stages))
 
 
 def test_every_recording_and_model_reads_back(resumed_run):

@@ -42,7 +42,8 @@ def _config_of(command: str, argv: list[str]):
     """The configuration ``klfd COMMAND ARGV`` hands its stage function (its ``run`` up to the call)."""
     captured = {}
     module = COMMANDS[command]
-    name = {"teach": "teach_main", "learn": "learn_main", "evaluate": "evaluate_main", "letters": "letters_main"}[command]
+    name = {"teach": "teach_main", "learn": "learn_main", "evaluate": "evaluate_main",
+            "letters": "letters_main"}[command]
     stage = __import__(f"workstation.stages.{command}_stage", fromlist=[name])
     original = getattr(stage, name)
     try:
@@ -81,7 +82,8 @@ def test_every_learning_parameter_is_an_option_and_round_trips(tmp_path):
     assert argv[:4] == ["learn", str(tmp_path), "--learner", "paper"]
     assert "--keyframe-velocities" in argv and argv[argv.index("--cutoff-hz") + 1] == "none"
     assert _config_of("learn", argv[1:]) == config
-    assert _config_of("learn", [str(tmp_path), "--quaternion-weight", "0.5"]).learning.weights == (1, 1, 1, .5, .5, .5, .5)
+    assert (_config_of("learn", [str(tmp_path), "--quaternion-weight", "0.5"]).learning.weights
+            == (1, 1, 1, .5, .5, .5, .5))
 
 
 def test_a_new_field_of_a_configuration_is_an_option_without_another_edit():
@@ -117,7 +119,8 @@ def test_a_bad_learning_value_names_the_option(tmp_path):
 def test_letters_options_start_from_the_letters_preset(tmp_path):
     config = _config_of("letters", ["--out", str(tmp_path), "--clustering", "ordered-split,connected",
                                     "--threshold", "2", "--cluster-distance-threshold", "30"])
-    assert config.learning == LETTERS.replace(clustering="ordered-split", threshold=2.0, cluster_distance_threshold=30.0)
+    assert config.learning == LETTERS.replace(clustering="ordered-split", threshold=2.0,
+                                              cluster_distance_threshold=30.0)
     assert command_line("letters", config)[-4:] == ["--threshold", "2.0", "--cluster-distance-threshold", "30.0"]
     assert _config_of("letters", ["--out", str(tmp_path)]).learning is None  # the preset itself
 
@@ -140,7 +143,8 @@ def test_command_options_come_from_the_configuration_fields(tmp_path):
 def test_a_parameter_error_becomes_the_option_the_user_typed():
     assert str(translated(ParameterError("idle_timeout", "expected seconds > 0, got 0"))) == \
         "--idle-timeout: expected seconds > 0, got 0"
-    assert str(translated(ParameterError("socket_path", "x exists"), {"socket_path": "--socket"})) == "--socket: x exists"
+    assert str(translated(ParameterError("socket_path", "x exists"),
+                          {"socket_path": "--socket"})) == "--socket: x exists"
 
 
 def test_the_robot_preset_of_the_learn_command_follows_the_learner(tmp_path):

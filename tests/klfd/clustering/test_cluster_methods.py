@@ -41,7 +41,8 @@ def assert_partition_in_order(clusters, sequences, strictly: bool = False) -> No
 
 def brute_force_assignment(cost: np.ndarray, one_per_cluster: bool) -> float:
     n, m = cost.shape
-    ranges = itertools.combinations(range(m), n) if one_per_cluster else itertools.combinations_with_replacement(range(m), n)
+    ranges = (itertools.combinations(range(m), n) if one_per_cluster
+              else itertools.combinations_with_replacement(range(m), n))
     return min(sum(cost[i, j] for i, j in enumerate(choice)) for choice in ranges)
 
 
@@ -207,7 +208,8 @@ def test_on_circles_connected_components_chain_and_the_one_per_demo_split_follow
     assert len(connected.clusters) < max(counts)
     assert any(np.bincount(c.members[:, 0]).max() > 1 for c in connected.clusters)
     assert len(split.clusters) >= max(counts)
-    cost = {name: normalized_dtw_cost(stages.spd.reproduce().x, circle) for name, stages in (("connected", connected), ("split", split))}
+    cost = {name: normalized_dtw_cost(stages.spd.reproduce().x, circle)
+            for name, stages in (("connected", connected), ("split", split))}
     assert cost["split"] < cost["connected"]
 
 

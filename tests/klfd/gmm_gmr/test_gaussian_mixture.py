@@ -96,11 +96,13 @@ def test_different_seeds_start_k_means_differently():
 def test_agrees_with_scikit_learn_on_well_separated_clusters():
     data = separated_blobs()
     ours = fit_gaussian_mixture(data, 3, seed=0, tol=1e-10, max_iter=500, reg_covar=1e-6)
-    theirs = GaussianMixture(3, covariance_type="full", tol=1e-10, max_iter=500, reg_covar=1e-6, random_state=0).fit(data)
+    theirs = GaussianMixture(3, covariance_type="full", tol=1e-10, max_iter=500, reg_covar=1e-6,
+                             random_state=0).fit(data)
     assert ours.converged and theirs.converged_
     assert ours.log_likelihood == pytest.approx(theirs.score(data), abs=1e-7)
     means, covariances, priors = sorted_by_first_coordinate(ours.means, ours.covariances, ours.priors)
-    their_means, their_covariances, their_priors = sorted_by_first_coordinate(theirs.means_, theirs.covariances_, theirs.weights_)
+    their_means, their_covariances, their_priors = sorted_by_first_coordinate(theirs.means_, theirs.covariances_,
+                                                                              theirs.weights_)
     np.testing.assert_allclose(means, their_means, atol=1e-6)
     np.testing.assert_allclose(covariances, their_covariances, atol=1e-6)
     np.testing.assert_allclose(priors, their_priors, atol=1e-8)

@@ -112,8 +112,10 @@ def test_gmr_matches_conditioning_written_out_per_component():
         expected_mean = sum(w * mu for w, mu in zip(weights, conditional))
         second_moment = sum(w * (s + np.outer(mu, mu)) for w, mu, s in zip(weights, conditional, spread))
         np.testing.assert_allclose(mean[i], expected_mean, rtol=1e-10, atol=1e-12)
-        np.testing.assert_allclose(cov[i], second_moment - np.outer(expected_mean, expected_mean), rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(calinon_cov[i], sum(w * w * s for w, s in zip(weights, spread)), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(cov[i], second_moment - np.outer(expected_mean, expected_mean), rtol=1e-9,
+                                   atol=1e-12)
+        np.testing.assert_allclose(calinon_cov[i], sum(w * w * s for w, s in zip(weights, spread)), rtol=1e-10,
+                                   atol=1e-12)
 
 
 def test_predicted_covariances_are_symmetric_positive_semidefinite_far_outside_the_data():
@@ -251,7 +253,8 @@ def test_save_and_load_round_trip(tmp_path):
     assert loaded.options == model.options
     for name in ("aligned_times", "aligned_states", "priors", "means", "covariances", "log_likelihoods"):
         np.testing.assert_array_equal(getattr(loaded, name), getattr(model, name))
-    assert (loaded.reference_index, loaded.n_iter, loaded.converged) == (model.reference_index, model.n_iter, model.converged)
+    assert (loaded.reference_index, loaded.n_iter, loaded.converged) == (model.reference_index, model.n_iter,
+                                                                         model.converged)
     t = np.linspace(0.0, 3.0, 17)
     for ours, theirs in zip(loaded.predict(t), model.predict(t)):
         np.testing.assert_array_equal(ours, theirs)

@@ -35,7 +35,8 @@ def test_components_are_chosen_by_the_lowest_bic(fitted):
     assert fitted.n_components == min(fitted.bic, key=fitted.bic.get)
 
 
-@pytest.mark.parametrize("bowl, cup", [((0.60, -0.12, 0.45), (0.40, 0.34, -0.40)), ((0.42, -0.34, -0.50), (0.60, 0.14, 0.50))])
+@pytest.mark.parametrize("bowl, cup",
+                         [((0.60, -0.12, 0.45), (0.40, 0.34, -0.40)), ((0.42, -0.34, -0.50), (0.60, 0.14, 0.50))])
 def test_the_scoop_follows_the_bowl_and_the_pour_the_cup(fitted, bowl, cup):
     bowl_pose, cup_pose = yaw_pose(*bowl), yaw_pose(*cup)
     path = fitted.reproduce({"base": IDENTITY, "bowl": bowl_pose, "cup": cup_pose})

@@ -67,11 +67,13 @@ BAD = {
     "no movement": (_document("TD", [_drag(0.0, [(50, 50)] * 6)]), "a drag with no movement"),
     "wrong type": (_document("TD", [{"kind": "click", "t": 0.0, "x": 1, "y": 2}, _drag(1.0, [(1, 1), (5, 5)])]),
                    "declared type TD needs one drag and no click"),
-    "time back": (_document("KD", [{"kind": "click", "t": 1.0, "x": 1, "y": 2}, {"kind": "click", "t": 0.5, "x": 3, "y": 4}]),
+    "time back": (_document("KD",
+                            [{"kind": "click", "t": 1.0, "x": 1, "y": 2}, {"kind": "click", "t": 0.5, "x": 3, "y": 4}]),
                   "not after the previous event"),
     "bad letter": (_document("KD", [], letter="Q"), "field 'letter'"),
     "bad canvas": ({**_document("KD", []), "canvas": {"width": 640, "height": 480}}, "field 'canvas'"),
-    "bad number": (_document("KD", [{"kind": "click", "t": 0.0, "x": "left", "y": 2}]), r"events\[0\].x: expected a finite number"),
+    "bad number": (_document("KD", [{"kind": "click", "t": 0.0, "x": "left", "y": 2}]),
+                   r"events\[0\].x: expected a finite number"),
     "future version": ({**_document("KD", []), "version": 2}, "unknown version 2"),
 }
 

@@ -49,7 +49,8 @@ def test_unknown_letter_names_the_shapes():
 def test_leave_one_out_scores_every_held_out_demonstration():
     demos = load_shape("J")[:3]
     rows = score_leave_one_out(Cell("J", "TD", demos, ["a", "b", "c"]), ExperimentConfig(gmm_components=(5,)))
-    assert [(r["method"], r["demo"]) for r in rows] == [(m, i) for i in range(3) for m in ("demos", "klfd", "klfd:paper", "gmm_gmr")]
+    assert [(r["method"], r["demo"]) for r in rows] == [(m, i) for i in range(3)
+                                                        for m in ("demos", "klfd", "klfd:paper", "gmm_gmr")]
     costs = np.array([r["cost"] for r in rows])
     # handwriting repeats itself to within a few pixels on a 220-px shape
     assert np.all(np.isfinite(costs)) and np.all(costs > 0) and np.all(costs < 30)

@@ -30,7 +30,8 @@ def test_same_seed_same_demonstration_other_seed_other(kind):
 
 
 def test_demonstration_seeds_are_distinct_per_letter_type_and_repetition():
-    seeds = {tuple(demonstration_seed(0, letter, kind, i)) for letter in LETTERS for kind in INPUT_TYPES for i in range(4)}
+    seeds = {tuple(demonstration_seed(0, letter, kind, i)) for letter in LETTERS for kind in INPUT_TYPES
+             for i in range(4)}
     assert len(seeds) == 6 * 3 * 4
 
 

@@ -268,7 +268,8 @@ def test_klfd_demo_prints_the_reply_and_fails_on_an_error_reply(daemon):
     assert status.returncode == 0 and json.loads(status.stdout)["state"] == "idle"
     wrong = subprocess.run(base + ["keyframe"], capture_output=True, text=True, timeout=60)
     assert wrong.returncode == 1 and json.loads(wrong.stdout)["ok"] is False
-    assert wrong.stderr.strip() == "klfd demo keyframe: keyframe: no demonstration is being recorded; send 'start' first"
+    assert wrong.stderr.strip() == ("klfd demo keyframe: keyframe: no demonstration is being recorded; "
+                                    "send 'start' first")
     nobody = subprocess.run([sys.executable, "-m", "workstation.cli.main", "demo", "--port", "1", "status"],
                             capture_output=True, text=True, timeout=60)
     assert nobody.returncode == 2 and "no daemon" in nobody.stderr
@@ -279,7 +280,7 @@ def test_klfd_daemon_refuses_a_non_loopback_host(tmp_path):
     import sys
 
     out = tmp_path / "never"
-    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "daemon", "--out", str(out), "--host", "0.0.0.0",
-                             "--port", "0"], capture_output=True, text=True, timeout=60)
+    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "daemon", "--out", str(out), "--host",
+                             "0.0.0.0", "--port", "0"], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "not a loopback address" in result.stderr
     assert not out.exists()

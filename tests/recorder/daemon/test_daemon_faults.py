@@ -56,7 +56,8 @@ def _move(client, seconds=0.3, dz=0.02):
 @pytest.mark.parametrize("value", [1e308, -1e308, 1e6, 2.5, 10**400])
 def test_hand_positions_outside_the_workspace_are_refused(value):
     line = json.dumps({"cmd": "hand", "waypoints": [[0.5, 0.6, value, 0.3, 0, 0, 0, 1]]})
-    with pytest.raises(ProtocolError, match=r"hand.waypoints\[0\] position: expected (-2 to 2 m|a finite number)") as error:
+    with pytest.raises(ProtocolError,
+                       match=r"hand.waypoints\[0\] position: expected (-2 to 2 m|a finite number)") as error:
         parse_request(line)
     assert "\n" not in str(error.value)
 

@@ -83,7 +83,8 @@ def _schema_swap(rng, source: Path, target: Path) -> bytes:
     if choice == 0:  # two channels exchange topics
         swap = {topics[a]: topics[b], topics[b]: topics[a]}
         change = lambda r: Channel(id=r.id, schema_id=r.schema_id, topic=swap.get(r.topic, r.topic),  # noqa: E731
-                                   message_encoding=r.message_encoding, metadata=r.metadata) if isinstance(r, Channel) else r
+                                   message_encoding=r.message_encoding,
+                                   metadata=r.metadata) if isinstance(r, Channel) else r
     elif choice == 1:  # a channel declares another channel's schema
         other = {}
 

@@ -47,7 +47,8 @@ def test_fixed_layouts_match_the_reference_encoder():
     q, qd, tau = [0.1 * i for i in range(7)], [-0.2 * i for i in range(7)], [1.5 + i for i in range(7)]
     pose = [0.5, -0.1, 0.3, 0.0, 0.38268343, 0.0, 0.92387953]
     cases = [
-        ("sensor_msgs/msg/JointState", cdr.joint_state_layout(names, "base").encode(T_NS, position=q, velocity=qd, effort=tau),
+        ("sensor_msgs/msg/JointState",
+         cdr.joint_state_layout(names, "base").encode(T_NS, position=q, velocity=qd, effort=tau),
          {"header": {"stamp": STAMP, "frame_id": "base"}, "name": names, "position": q, "velocity": qd, "effort": tau}),
         ("geometry_msgs/msg/PoseStamped", cdr.pose_stamped_layout("object").encode(T_NS, pose=pose),
          {"header": {"stamp": STAMP, "frame_id": "object"},

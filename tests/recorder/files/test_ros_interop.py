@@ -185,11 +185,13 @@ def test_message_package_files_are_the_schemas_and_decode_the_files(recordings):
         assert DEFINITIONS[name] == written[name]
     # rosbags, with the types from the message files, decodes what mcap-ros2-support decodes
     store = get_typestore(Stores.ROS2_JAZZY)
-    store.register({k: v for f in files for k, v in get_types_from_msg(f.read_text(), f"{MESSAGE_PACKAGE}/msg/{f.stem}").items()})
+    store.register({k: v for f in files
+                    for k, v in get_types_from_msg(f.read_text(), f"{MESSAGE_PACKAGE}/msg/{f.stem}").items()})
     reader = McapReader(recordings["scoop"])
     reader.open()
     try:
-        ours = [(c.topic, store.deserialize_cdr(bytes(data), c.msgtype)) for c, _, data in reader.messages(reader.connections)
+        ours = [(c.topic, store.deserialize_cdr(bytes(data), c.msgtype))
+                for c, _, data in reader.messages(reader.connections)
                 if c.topic in ("/events", "/beans")]
     finally:
         reader.close()
@@ -202,7 +204,8 @@ def test_message_package_files_are_the_schemas_and_decode_the_files(recordings):
     fields = {"/events": ("event", "demo_type", "demo_index", "keyframe_count", "sample_index"),
               "/beans": ("beans_in_spoon", "beans_in_cup", "grams_in_spoon", "grams_in_cup")}
     for (topic, a), (_, b) in zip(sorted(ours, key=lambda x: (x[0], x[1].header.stamp.sec, x[1].header.stamp.nanosec)),
-                                  sorted(reference, key=lambda x: (x[0], x[1].header.stamp.sec, x[1].header.stamp.nanosec))):
+                                  sorted(reference,
+                                         key=lambda x: (x[0], x[1].header.stamp.sec, x[1].header.stamp.nanosec))):
         assert [getattr(a, f) for f in fields[topic]] == [getattr(b, f) for f in fields[topic]]
 
 
@@ -210,7 +213,8 @@ FOXGLOVE_READER = Path(__file__).with_name("foxglove_reader")
 
 
 @pytest.mark.skipif(shutil.which("node") is None or not (FOXGLOVE_READER / "node_modules" / "@mcap" / "core").is_dir(),
-                    reason="Foxglove's libraries are not installed (install.sh runs npm ci in tests/recorder/files/foxglove_reader)")
+                    reason="Foxglove's libraries are not installed (install.sh runs npm ci in "
+                           "tests/recorder/files/foxglove_reader)")
 def test_foxglove_libraries_decode_every_message_with_the_written_schemas(recordings):
     import json
 

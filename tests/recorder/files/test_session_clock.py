@@ -59,7 +59,8 @@ def test_every_time_on_file_is_the_session_wall_clock_plus_simulated_time(tmp_pa
     assert int(facts[CLOCK_OFFSET_FACT]) == offset
     assert all(log == publish for _, log, publish, _ in messages)
     first = min(log for _, log, _, _ in messages)
-    assert datetime.fromtimestamp(first * 1e-9, timezone.utc).date() == datetime.fromtimestamp(before * 1e-9, timezone.utc).date()
+    assert (datetime.fromtimestamp(first * 1e-9, timezone.utc).date()
+            == datetime.fromtimestamp(before * 1e-9, timezone.utc).date())
     assert 0 <= first - offset < 60 * 1_000_000_000  # simulated seconds since the daemon started
     for topic, log, _, message in messages:
         if topic == "/joint_states":

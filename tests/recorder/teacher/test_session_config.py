@@ -82,14 +82,15 @@ def test_bad_session_files_get_one_line_naming_the_key(tmp_path, edit, message):
 def test_the_command_line_prints_the_error_as_one_line(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(GOOD.replace('skill = "scoop"', 'skill = 3'))
-    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(path), "--out", str(tmp_path / "o")],
+    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(path),
+                             "--out", str(tmp_path / "o")],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert lines[-1] == f"klfd teach: {path}: key 'skill': expected one of scoop, pour, place, got 3"
     assert "Traceback" not in result.stderr
-    missing = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(tmp_path / "none.toml"), "--out",
-                              str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
+    missing = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(tmp_path / "none.toml"),
+                              "--out", str(tmp_path / "o")], capture_output=True, text=True, timeout=120)
     assert missing.returncode == 2 and "session file not found" in missing.stderr
 
 

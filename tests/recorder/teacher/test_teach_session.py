@@ -92,8 +92,8 @@ def test_small_scoop_session_records_beans(tmp_path):
 @pytest.mark.slow
 def test_klfd_teach_with_a_daemon_subprocess(tmp_path):
     out = tmp_path / "place"
-    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(SESSIONS / "place.toml"), "--out",
-                             str(out), "--small", "--subprocess", "--quiet"],
+    result = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(SESSIONS / "place.toml"),
+                             "--out", str(out), "--small", "--subprocess", "--quiet"],
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr
     assert result.stdout.count("complete") == 2 and "real time" in result.stderr

@@ -284,7 +284,8 @@ at -3.10 rad, and the centring and bounded tiers find nothing inside."""
 
 
 def _spoon_solver():
-    """The world's start-pose solver on the arm with the spoon (its tolerances: 1e-7 converged, 1 mm / 0.01 rad reached)."""
+    """The world's start-pose solver on the arm with the spoon (its tolerances: 1e-7 converged,
+    1 mm / 0.01 rad reached)."""
     import pybullet
 
     from recorder.world import assets

@@ -13,7 +13,8 @@ pytestmark = pytest.mark.slow  # uses the recorded small scooping session (tests
 
 def test_learning_again_keeps_the_earlier_models(learned_small_scoop, capsys):
     directory = learned_small_scoop
-    first = {name: (directory / "model" / name).read_bytes() for name in ("klfd.spd.json", "klfd_paper.spd.json", "gmm_gmr.json")}
+    first = {name: (directory / "model" / name).read_bytes()
+             for name in ("klfd.spd.json", "klfd_paper.spd.json", "gmm_gmr.json")}
     assert main(["learn", str(directory), "--no-recording", "--threshold", "0.01"]) == 0
     out = capsys.readouterr().out
     kept = directory / "earlier" / "1"
@@ -117,7 +118,8 @@ def test_learn_and_evaluate_are_refused_while_another_run_holds_the_directory(le
 
 def test_two_learns_at_once_leave_a_whole_current_set_and_whole_earlier_sets(learned_small_scoop):
     directory = learned_small_scoop
-    runs = [_klfd("learn", str(directory), "--no-recording", "--threshold", threshold) for threshold in ("0.01", "0.02")]
+    runs = [_klfd("learn", str(directory), "--no-recording", "--threshold", threshold)
+            for threshold in ("0.01", "0.02")]
     outcomes = [(run.wait(timeout=600), run.stderr.read()) for run in runs]
     for code, err in outcomes:
         assert code == 0 or (code == 2 and "is writing results here" in err and len(err.strip().splitlines()) == 1), err
@@ -176,4 +178,5 @@ def test_a_learn_killed_after_writing_its_models_leaves_the_current_ones(learned
     assert _models(directory) == before and _earlier_sets(directory) == earlier
     assert main(["learn", str(directory), "--no-recording"]) == 0  # the dead run's lock and staging taken over
     assert not list(directory.glob(".staging-*"))
-    assert "kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json" in capsys.readouterr().out
+    assert ("kept the earlier model/gmm_gmr.json, model/klfd.spd.json, model/klfd_paper.spd.json"
+            in capsys.readouterr().out)

@@ -82,7 +82,8 @@ def _group_pids(pgid: int) -> set[int]:
 @pytest.mark.slow
 def test_web_viewer_on_loopback_with_blueprint_and_ctrl_c_stops_everything(recording):
     port = vp.free_port()
-    process = subprocess.Popen([sys.executable, "-m", "workstation.cli.main", "view", str(recording), "--web", "--port", str(port)],
+    process = subprocess.Popen([sys.executable, "-m", "workstation.cli.main", "view", str(recording), "--web",
+                                "--port", str(port)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
                                env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"))
     try:
@@ -100,7 +101,8 @@ def test_web_viewer_on_loopback_with_blueprint_and_ctrl_c_stops_everything(recor
         listening += _listening_addresses({process.pid})  # the checked port the browser uses (viewer and data)
         assert source.port == port and port in {p for _, p in listening} and len(listening) == 3
         assert all(host == "127.0.0.1" for host, _ in listening), listening
-        command_lines = [open(f"/proc/{pid}/cmdline").read().split("\0") for g in viewer_groups for pid in _group_pids(g)]
+        command_lines = [open(f"/proc/{pid}/cmdline").read().split("\0") for g in viewer_groups
+                         for pid in _group_pids(g)]
         assert any("rerun_cli" in line and line[-2] == vp.STANDARD_INPUT for line in command_lines), command_lines
         os.kill(process.pid, signal.SIGINT)
         process.wait(timeout=20)
@@ -137,7 +139,8 @@ def test_view_picks_the_blueprint_beside_the_recording(recording):
     command = vp.viewer_command(recording, vp.blueprint_for(recording), web=True, web_port=9999, grpc_port=5555)
     assert command[:3] == [sys.executable, "-m", "rerun_cli"]
     assert command[command.index("--bind") + 1] == "127.0.0.1" and "--serve-web" in command
-    assert command[-1] == vp.STANDARD_INPUT  # named files each load as their own data source; streamed, the blueprint applies
+    # named files each load as their own data source; streamed, the blueprint applies
+    assert command[-1] == vp.STANDARD_INPUT
     assert vp.streamed_files(recording, vp.blueprint_for(recording)) == [recording, recording.with_suffix(".rbl")]
     native = vp.viewer_command(recording, None, web=False, web_port=9999, grpc_port=5555)
     assert "--serve-web" not in native and native[native.index("--bind") + 1] == "127.0.0.1"

@@ -95,7 +95,8 @@ def test_view_web_serves_only_through_the_checked_port(recording):
         viewer_groups = {os.getpgid(pid) for pid in _all_descendants(process.pid)}
         rerun_listening = [a for g in viewer_groups for a in _listening_addresses(_group_pids(g))]
         assert len({p for _, p in rerun_listening}) == 2  # the page server and the data server
-        assert all(host == "127.0.0.1" and p in vp.BROWSER_BLOCKED_PORTS for host, p in rerun_listening), rerun_listening
+        assert all(host == "127.0.0.1" and p in vp.BROWSER_BLOCKED_PORTS
+                   for host, p in rerun_listening), rerun_listening
         assert _listening_addresses({process.pid}) == [("127.0.0.1", port)]
         os.kill(process.pid, signal.SIGINT)
         assert process.wait(timeout=20) == 0
@@ -165,8 +166,9 @@ def test_chromium_gets_the_viewer_and_its_data_only_through_the_proxy(proxied_vi
             # a rebinding page reaches the proxy under its own name and is refused, pages and data alike
             rebound = page.goto(f"http://evil.example:{proxy.port}/", timeout=20000)
             assert rebound.status == 403 and "Host 'evil.example" in page.inner_text("body")
-            status = page.evaluate("""async (path) => (await fetch(path, {method: 'POST',
-                headers: {'content-type': 'application/grpc-web+proto', 'x-grpc-web': '1'}, body: new Uint8Array(5)})).status""",
+            status = page.evaluate("async (path) => (await fetch(path, {method: 'POST',\n                "
+                                   "headers: {'content-type': 'application/grpc-web+proto', 'x-grpc-web': '1'}, "
+                                   "body: new Uint8Array(5)})).status",
                                    READ_MESSAGES)
             assert status == 403
             assert sum("evil.example" in line for line in refused) >= 2

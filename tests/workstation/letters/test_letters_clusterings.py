@@ -58,7 +58,8 @@ def test_bad_clusterings_are_one_line_errors(tmp_path, capsys):
     assert "--clustering: expected distinct names among connected" in capsys.readouterr().err
     assert main(["letters", "--out", str(tmp_path / "b"), "--clustering", "connected,connected"]) == 2
     assert "--clustering" in capsys.readouterr().err
-    assert main(["letters", "--out", str(tmp_path / "c"), "--clustering", "median-count", "--cluster-distance-threshold", "38"]) == 2
+    assert main(["letters", "--out", str(tmp_path / "c"), "--clustering", "median-count",
+                 "--cluster-distance-threshold", "38"]) == 2
     assert "own stopping rule" in capsys.readouterr().err
     assert not any((tmp_path / name).exists() for name in "abc")
     with pytest.raises(ValueError, match="ExperimentConfig.clusterings"):

@@ -171,5 +171,6 @@ def test_a_trajectory_o_and_a_refused_single_click_in_the_browser(browser, serve
     rows = score_against_template(learn_cell(Cell("O", "TD", [demo, second], ["1", "2"]), ExperimentConfig()))
     cost = {row["method"]: row["cost"] for row in rows if row["method"] != "demos"}
     learned = server.live.result("O", "TD")
-    assert learned["klfd"]["cost"] == pytest.approx(cost["klfd"]) and learned["gmm_gmr"]["cost"] == pytest.approx(cost["gmm_gmr"])
+    assert (learned["klfd"]["cost"] == pytest.approx(cost["klfd"])
+            and learned["gmm_gmr"]["cost"] == pytest.approx(cost["gmm_gmr"]))
     assert f"KLfD cost {cost['klfd']:.2f}" in summary and f"GMM+GMR cost {cost['gmm_gmr']:.2f}" in summary

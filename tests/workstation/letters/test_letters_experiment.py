@@ -23,7 +23,8 @@ from workstation.letters.experiment import (
 from workstation.letters.results_files import read_table
 
 SMALL = ["--letters", "P,O", "--demos", "2"]
-FIGURES = ["fig14a.png", "fig14b.png", "fig09_trajectory.png", "fig10_keyframe.png", "fig11_hybrid.png", "fig03_stages_P.png"]
+FIGURES = ["fig14a.png", "fig14b.png", "fig09_trajectory.png", "fig10_keyframe.png", "fig11_hybrid.png",
+           "fig03_stages_P.png"]
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +101,8 @@ def test_recording_holds_every_letter_and_input_with_the_skeleton(synthetic_run)
 
     _, out, _ = synthetic_run
     rrd = out / "letters.rrd"
-    verify = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True, text=True)
+    verify = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True,
+                            text=True)
     assert verify.returncode == 0, verify.stderr
     rows = entity_rows(rrd)
     for letter in "PO":
@@ -145,9 +147,10 @@ def test_collected_directory_with_bad_files_names_them_and_runs_the_rest(tmp_pat
                          ("still_drag.json", "no movement")):
         assert any(name in line and reason in line for line in err.splitlines()), name
     table = read_table(out / "letters.csv")
-    assert set(zip(table["input"], table["method"])) == {("TD", "demos"), ("TD", "klfd"), ("TD", "klfd:paper"), ("TD", "gmm_gmr"),
-                                                          ("KD", "demos"), ("KD", "klfd"), ("KD", "klfd:paper"),
-                                                          ("KD", "klfd:keyframe-velocities")}
+    assert set(zip(table["input"], table["method"])) == {("TD", "demos"), ("TD", "klfd"), ("TD", "klfd:paper"),
+                                                         ("TD", "gmm_gmr"),
+                                                         ("KD", "demos"), ("KD", "klfd"), ("KD", "klfd:paper"),
+                                                         ("KD", "klfd:keyframe-velocities")}
     assert (out / "letters.rrd").exists()
 
 
@@ -164,8 +167,8 @@ def test_bad_command_line_values_are_one_line_errors(tmp_path, capsys):
 def test_models_are_scored_against_the_skeleton_and_beat_a_shifted_copy():
     cell = learn_cell(Cell("P", "KD", demonstrations("P", "KD", 2, seed=1), ["a", "b"]), ExperimentConfig())
     rows = score_against_template(cell)
-    assert [(r["method"], r["demo"]) for r in rows] == [("demos", 0), ("demos", 1), ("klfd", None), ("klfd:paper", None),
-                                                        ("klfd:keyframe-velocities", None)]
+    assert [(r["method"], r["demo"]) for r in rows] == [("demos", 0), ("demos", 1), ("klfd", None),
+                                                        ("klfd:paper", None), ("klfd:keyframe-velocities", None)]
     rows = rows[:3]
     from klfd.letters.skeleton import ground_truth
     from klfd.metrics import normalized_dtw_cost
@@ -194,7 +197,9 @@ def test_same_seed_same_rows():
 
 def test_the_letters_domain_imports_no_simulation_viewer_or_file_format_package():
     modules = ["klfd.letters." + name for name in ("geometry", "skeleton", "mouse_teacher", "demo_files", "lasa")]
-    modules += ["workstation.letters." + name for name in ("collect", "experiment", "summary", "figures", "results_files")]
+    modules += ["workstation.letters." + name
+                for name in ("collect", "experiment", "summary", "figures", "results_files")]
     script = "import sys\n" + "".join(f"import {m}\n" for m in modules + ["workstation.cli.letters"])
     script += "print(sorted({m.split('.')[0] for m in sys.modules} & {'pybullet', 'rerun', 'mcap', 'mcap_ros2'}))"
-    assert subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout.strip() == "[]"
+    assert subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          check=True).stdout.strip() == "[]"

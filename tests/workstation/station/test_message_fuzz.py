@@ -132,7 +132,8 @@ def _mutated_text(rng: random.Random, text: str) -> str | bytes:
     return rng.choice(["", " ", "null", "[]", "42", '"op"', "{}", "\ufeff{}", "{" * 3])
 
 
-def _messages(rng: random.Random, seeds: list[dict], count: int, protected: set[str]) -> list[tuple[str | bytes, object]]:
+def _messages(rng: random.Random, seeds: list[dict], count: int,
+              protected: set[str]) -> list[tuple[str | bytes, object]]:
     """``count`` (text, id) pairs: a third valid, the rest mutated; id is what a reply must carry."""
     out = []
     for index in range(count):
