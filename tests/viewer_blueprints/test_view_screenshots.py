@@ -12,7 +12,13 @@ from pathlib import Path
 
 import pytest
 
-from tests.viewer_blueprints.view_screenshots import drawn_fraction, empty_recording, has_mesa, screenshot
+from tests.viewer_blueprints.view_screenshots import (
+    drawn_fraction,
+    empty_recording,
+    has_mesa,
+    screenshot,
+    web_screenshots,
+)
 from viewer_blueprints.learning_views import VIEW_TIMELINES
 from viewer_blueprints.recording_files import blueprint_path
 
@@ -48,6 +54,27 @@ def test_each_learning_blueprint_draws_its_data(learned, tmp_path, view):
     screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
     drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
     assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
+
+
+@pytest.mark.parametrize("view", [None, "alignment"])
+def test_the_web_viewer_draws_the_blueprint_and_its_data(learned, tmp_path, view):
+    """``klfd view --web``: Chromium (software GL) through the checked proxy; the data
+    drawn against the same blueprint over an empty recording, by more than the
+    blank page changes between two of its own screenshots."""
+    import shutil
+
+    from tests.conftest import CHROMIUM
+
+    if not Path(CHROMIUM).exists():
+        pytest.skip(f"{CHROMIUM} is not installed")
+    rrd = learned / "learn.rrd"
+    empty = empty_recording(tmp_path / "empty.rrd", blueprint_path(rrd, view))
+    shutil.copy(blueprint_path(rrd, view), blueprint_path(empty, view))
+    shots = web_screenshots(rrd, view, tmp_path / "shot", shots=5)  # 5 to 17 s after the canvas appears
+    blanks = web_screenshots(empty, view, tmp_path / "blank")
+    noise = drawn_fraction(blanks[1], blanks[0])
+    drawn = [drawn_fraction(shot, blanks[1]) for shot in shots]
+    assert min(drawn[-2:]) > max(DRAWN, 2 * noise), (blueprint_path(rrd, view).name, drawn, noise)
 
 
 def test_the_letters_blueprint_draws_in_seconds(tmp_path):

@@ -75,3 +75,45 @@ def drawn_fraction(shot: Path, blank: Path) -> float:
     region[int(0.05 * h): int(0.68 * h), :] = True
     region[: int(0.35 * h), int(0.72 * w):] = False  # notices
     return float(np.count_nonzero(differs & region)) / float(np.count_nonzero(region))
+
+
+def web_screenshots(rrd: Path, view: str | None, out: Path, shots: int = 2, timeout: float = 120.0) -> list[Path]:
+    """``klfd view RRD --web [--view VIEW]`` opened in headless Chromium (software GL): screenshots of
+    the page, ``shots`` of them 3 s apart, once the viewer's canvas is up and 5 s have passed; the
+    paths ``out`` with suffixes ``_0.png``, ``_1.png``, ... The command's process group is stopped."""
+    import os
+    import signal
+    import sys
+
+    from playwright.sync_api import sync_playwright
+
+    from tests.conftest import CHROMIUM, CHROMIUM_ARGS
+
+    port = vp.free_port()
+    command = [sys.executable, "-m", "workstation.cli.main", "view", str(rrd), "--web", "--port", str(port)]
+    command += ["--view", view] if view else []
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+                               start_new_session=True, env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"))
+    paths = [out.with_name(f"{out.stem}_{k}.png") for k in range(shots)]
+    try:
+        process.stdout.readline()
+        address = process.stdout.readline().strip()
+        with sync_playwright() as playwright:
+            browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": WINDOW[0], "height": WINDOW[1]})
+                page.goto(address, timeout=timeout * 1000)
+                page.locator("canvas").first.wait_for(timeout=timeout * 1000)
+                page.wait_for_timeout(5000)
+                for path in paths:
+                    page.screenshot(path=str(path))
+                    page.wait_for_timeout(3000)
+            finally:
+                browser.close()
+    finally:
+        try:
+            os.killpg(process.pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+        process.wait(timeout=30)
+    return paths
