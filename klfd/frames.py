@@ -180,3 +180,15 @@ def check_frames(frames, n_demonstrations: int) -> tuple:
             got = sorted(poses) if isinstance(poses, dict) else type(poses).__name__
             raise ValueError(f"frames[{index}]: expected the frames {list(names)}, got {got}")
     return names
+
+
+def demonstration_in_base(demonstration, pose, quaternion_start: int | None = 3):
+    """A ``klfd.Demonstration`` recorded in a fixed frame (``pose``: the
+    frame's (position (3,), quaternion (4,)) or FramePose in the base frame)
+    as the same demonstration in the base frame: states x_base = T x + c
+    (module docstring), times and keyframe marks unchanged."""
+    from klfd.demonstration import Demonstration
+
+    frame = as_frame_pose(pose, "demonstration frame")
+    T, c = frame.state_map(demonstration.n_dims, quaternion_start)
+    return Demonstration(demonstration.t, np.asarray(demonstration.x) @ T.T + c, keyframe=demonstration.keyframe)

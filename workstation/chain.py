@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from klfd.errors import UserError
-from recorder.world.skills import SKILLS
+from recorder.world.skills import RUN_SKILLS
 from workstation.command_errors import INTERRUPTED, exit_code_of
 from workstation.config_options import command_line
 from workstation.interrupts import ChainInterrupts
@@ -112,7 +112,7 @@ class Stage:
         return exit_code_of(self.command, lambda: self.function(self.config), debug=debug)
 
 
-def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS) -> list[Stage]:
+def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=RUN_SKILLS) -> list[Stage]:
     """The stages of a run, in order (the report is added by :func:`run_chain`)."""
     stages = []
     for skill in skills:
@@ -139,7 +139,7 @@ def _move_aside(directory: Path) -> Path | None:
     return move_aside(directory, "incomplete")
 
 
-def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=SKILLS,
+def run_chain(run_dir, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS, skills=RUN_SKILLS,
               debug: bool = False, *, run_stage: Callable[[Stage], int] | None = None) -> dict:
     """Run every stage not yet done; returns the ledger's stage records.
 

@@ -7,7 +7,9 @@ stage (paper §4, §5.2.2, §6).
         ──klfd.learn_stages, the settings' learner (default "aligned": joint keyframes after a dense alignment)──► SPD
         ──klfd.learn_stages, learner "paper" (§4.1 conversion, §4.2 alignment + clusters, §4.3)──► SPD (paper)
         ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
+        ──klfd.learn_task_stages (a skill of several objects: frames base, bowl, cup)──► TP-SPD
         ──► DIR/model/klfd.spd.json, DIR/model/klfd_paper.spd.json, DIR/model/gmm_gmr.json,
+            DIR/model/klfd.task_spd.json (several objects only),
             DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
 
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
@@ -40,6 +42,15 @@ or ``klfd evaluate`` per session directory at a time
 (``recorder.files.results_lock``); ``model/`` may not be a symbolic link out
 of the session.
 
+A session of several objects (``scoop_pour``: every file records the
+``object_frames`` fact) also gets the task-parameterised SPD
+(``docs/task-parameters.md``): the tool poses in the robot base frame, the
+frames ``base``, ``bowl`` and ``cup`` from each recording's object poses,
+the settings' learning configuration; ``model/klfd.task_spd.json``
+(``klfd.task_spd`` JSON, versioned, no pickle). The one-frame models above
+are learned as for any session, in the goal object's (the bowl's) frame;
+one-object sessions are learned exactly as before.
+
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
 keyframe session skips it and says why (§6 compares on trajectories only).
@@ -52,10 +63,12 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from klfd.errors import UserError
 from klfd.learning import LearningConfig
 from recorder.files.earlier_results import describe_kept, staged_results
-from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES
+from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES, TASK_MODEL_FILE
 from recorder.files.results_lock import results_lock
 from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
@@ -94,6 +107,7 @@ class LearnResult:
     written: list[Path] = field(default_factory=list)
     seconds: dict = field(default_factory=dict)
     kept: Path | None = None                           # DIR/earlier/N/ holding the results this run replaced
+    task_stages: object = None                         # klfd.task_learning.TaskLearningStages (several objects)
 
     def summary_lines(self) -> list[str]:
         """The short printed summary."""
@@ -110,6 +124,10 @@ class LearnResult:
         if self.paper_stages is not None and self.paper_stages is not stages:
             paper = self.paper_stages.spd
             lines.append(f"SPD (paper): {paper.means.shape[0]} clusters, reproduction {float(paper.durations.sum()):.2f} s")
+        if self.task_stages is not None:
+            model = self.task_stages.model
+            lines.append(f"TP-SPD (frames {', '.join(model.frame_names)}; tool poses in the base frame): "
+                         f"{model.frame_model(model.frame_names[0]).means.shape[0]} clusters")
         if self.gmm is not None:
             lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
                          f"trajectory demonstrations")
@@ -166,6 +184,36 @@ def read_dataset_usable(dataset: Path, pose_column: str, pose_start: int = 0, ob
         except ValueError as error:
             raise UserError(str(error)) from None
     return _at_least(dataset, recorded, [str(w.message) for w in caught])
+
+
+def task_frames_of(used, learning: LearningConfig):
+    """(demonstrations in the robot base frame, one dict of frame poses per
+    demonstration) for the task-parameterised SPD (``klfd.task_learning``) of
+    a skill of several objects, or None for a one-object session.
+
+    The frames are ``base`` (the identity) and each object's, from the
+    ``object_frames`` fact of its recording (``TeachingWorld.object_frames``:
+    fixed during a demonstration); the tool poses are the recorded
+    object-frame demonstration mapped to the base with the file's own
+    ``object_frame`` (exactly ``/tool_pose/base``'s samples up to rounding,
+    ``recorder.files.demo_file_checks.check_tool_frames``)."""
+    from klfd.frames import demonstration_in_base
+
+    frames = [getattr(recorded, "object_frames", None) for recorded in used]  # a dataset's have none
+    if not all(frames):
+        if any(frames):
+            names = [r.path.name for r, f in zip(used, frames) if not f]
+            raise UserError(f"{used[0].path.parent}: {', '.join(names)} record no object_frames; a session of "
+                            "several objects needs each object's pose in every file")
+        return None
+    names = sorted(frames[0])
+    for recorded, poses in zip(used, frames):
+        if sorted(poses) != names:
+            raise UserError(f"{recorded.path}: metadata object_frames names {sorted(poses)}, the session's first "
+                            f"file {names}")
+    identity = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    demonstrations = [demonstration_in_base(r.demonstration, r.object_frame, learning.quaternion_start) for r in used]
+    return demonstrations, [{"base": identity, **poses} for poses in frames]
 
 
 def baseline_plan(stages, settings: LearnSettings):
@@ -275,12 +323,21 @@ def _learn(directory: Path, settings: LearnSettings, recording, staging, read=No
         clock = time.perf_counter()
         result.gmm, result.gmm_skipped = fit_baseline(result.stages, settings)
         result.seconds["GMM+GMR"] = time.perf_counter() - clock
+        task_inputs = task_frames_of(result.used, settings.learning)
+        if task_inputs is not None:
+            from klfd.task_learning import learn_task_stages
+
+            clock = time.perf_counter()
+            result.task_stages = learn_task_stages(*task_inputs, settings.learning)
+            result.seconds["TP-KLfD"] = time.perf_counter() - clock
 
     refuse_links_out(directory, "model")
     staged = [result.stages.spd.save(staging.path / MODEL_FILES["klfd"]),
               result.paper_stages.spd.save(staging.path / MODEL_FILES["klfd_paper"])]
     if result.gmm is not None:
         staged.append(result.gmm.save(staging.path / MODEL_FILES["gmm_gmr"]))
+    if result.task_stages is not None:
+        staged.append(result.task_stages.model.save(staging.path / TASK_MODEL_FILE))
     if recording is not None:
         clock = time.perf_counter()
         recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))

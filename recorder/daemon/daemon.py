@@ -316,7 +316,8 @@ class TeachingDaemon:
                 writer = DemoWriter(path, meta, world.description_urdf, world.joint_names,
                                     world.base_link_name, world.object_frame, world.time, self.recording,
                                     block_frame=getattr(world, "block", None) is not None,
-                                    clock_offset_ns=self.clock_offset_ns)
+                                    clock_offset_ns=self.clock_offset_ns,
+                                    named_frames=world.object_frames if world.config.object_poses else None)
             except (OSError, ValueError) as error:
                 part.unlink(missing_ok=True)  # made by this writer (it opens only a new name)
                 raise CommandRejected(_start_failed(index, error)) from None
@@ -334,7 +335,7 @@ class TeachingDaemon:
                     index, file=f"demos/{path.name}", status="recording", usable=False, demo_type=type,
                     skill=world.config.skill, goal_xy=list(world.config.goal_xy), seed=world.config.seed,
                     start_time=world.time, started_at=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                    facts=dict(facts or {}),
+                    facts=dict(facts or {}), **_placed_objects(world.config),
                 )
                 self.manifest.save()
                 self._event("start")
@@ -369,6 +370,7 @@ class TeachingDaemon:
             "demo_type": demo_type,
             "goal_xy": json.dumps(list(config.goal_xy)),
             "object_frame": json.dumps([world.object_frame[0].tolist(), world.object_frame[1].tolist()]),
+            **_object_facts(world),
             "seed": config.seed,
             "time_step": repr(world.time_step),
             "n_beans": getattr(config, "n_beans", ""),
@@ -448,6 +450,8 @@ class TeachingDaemon:
                 "time": state.t,
                 "time_step": self.world.time_step,
                 "object_frame": [self.world.object_frame[0].tolist(), self.world.object_frame[1].tolist()],
+                "object_frames": {name: [frame[0].tolist(), frame[1].tolist()]
+                                  for name, frame in self.world.object_frames.items()},
                 "pace": self.pace,
                 "hand_streaming": self._hand_busy.locked(),
                 "demo": None if demo is None else {
@@ -495,21 +499,25 @@ class TeachingDaemon:
             self._event("release")
             return {"time": self.world.time}
 
-    def _cmd_reset(self, goal_xy, seed: int = 0) -> dict:
+    def _cmd_reset(self, goal_xy=None, seed: int = 0, objects=None) -> dict:
         from dataclasses import replace
 
         with self._lock:
             self.machine.require_idle("reset")
             if self._hand_busy.locked():
                 raise CommandRejected("reset: a hand stream is running")
-            config = replace(self.world_config, goal_xy=tuple(goal_xy), seed=int(seed))
+            placed = _placement_fields(self.world_config, goal_xy, objects)
+            config = replace(self.world_config, seed=int(seed), **placed)
             world = self._build_world(config)
             end_ns = self.clock_offset_ns + seconds_to_ns(self.world.time)
             self.world.close()
             self.world, self.world_config = world, config
             self.clock_offset_ns = end_ns + seconds_to_ns(CLOCK_RESET_GAP) - seconds_to_ns(world.time)
             self._last_target = None
-            return {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
+            reply = {"goal_xy": list(config.goal_xy), "seed": config.seed, "time": world.time}
+            if config.object_poses is not None:
+                reply["objects"] = {name: list(pose) for name, pose in config.object_poses.items()}
+            return reply
 
     @contextmanager
     def exclusive_motion(self, what: str):
@@ -583,6 +591,30 @@ class TeachingDaemon:
             return interrupted
 
 
+def _placement_fields(config, goal_xy, objects) -> dict:
+    """The ``WorldConfig`` fields a ``reset`` changes: ``goal_xy`` for a world
+    of one object, ``object_poses`` for one of several (``goal_xy``, if given
+    too, must be the goal object's); raises CommandRejected naming the field."""
+    from recorder.world.skills import MULTI_OBJECT_SKILLS, SKILL_OBJECTS
+
+    names = SKILL_OBJECTS[config.skill]
+    if config.skill not in MULTI_OBJECT_SKILLS:
+        if objects is not None:
+            raise CommandRejected(f"reset.objects: the {config.skill} world has one object; give goal_xy")
+        if goal_xy is None:
+            raise CommandRejected(f"reset.goal_xy: the {config.skill} world needs the goal [x, y]")
+        return {"goal_xy": tuple(goal_xy)}
+    if objects is None or sorted(objects) != sorted(names):
+        got = "nothing" if objects is None else ", ".join(sorted(objects))
+        raise CommandRejected(f"reset.objects: the {config.skill} world places {', '.join(names)} "
+                              f"({{name: [x m, y m, yaw rad]}}), got {got}")
+    goal = objects[names[0]]
+    if goal_xy is not None and any(abs(float(a) - float(b)) > 1e-9 for a, b in zip(goal_xy, goal[:2])):
+        raise CommandRejected(f"reset.goal_xy: {list(goal_xy)} is not the {names[0]}'s place {goal[:2]}; "
+                              "give objects alone")
+    return {"object_poses": {name: tuple(float(v) for v in objects[name]) for name in names}}
+
+
 class WorldBuildError(ValueError):
     """The world of a configuration cannot be built (the message says why)."""
 
@@ -628,6 +660,26 @@ def _object_to_base(object_frame, poses: np.ndarray) -> np.ndarray:
 
     position, quaternion = compose(object_frame, (poses[:, :3], poses[:, 3:]))
     return np.hstack((position, quaternion))
+
+
+def _placed_objects(config) -> dict:
+    """The manifest entry's ``object_poses`` ({name: [x m, y m, yaw rad]}) of
+    a world of several objects; nothing for one object."""
+    if config.object_poses is None:
+        return {}
+    return {"object_poses": {name: list(pose) for name, pose in config.object_poses.items()}}
+
+
+def _object_facts(world) -> dict:
+    """Facts of a world of several objects: ``object_poses`` (JSON {name:
+    [x m, y m, yaw rad]}, as placed) and ``object_frames`` (JSON {name:
+    [[x, y, z], [qx, qy, qz, qw]]}, base frame); none for one object."""
+    poses = world.config.object_poses
+    if poses is None:
+        return {}
+    frames = {name: [frame[0].tolist(), frame[1].tolist()] for name, frame in world.object_frames.items()}
+    return {"object_poses": json.dumps({name: list(pose) for name, pose in poses.items()}),
+            "object_frames": json.dumps(frames)}
 
 
 def _jsonable(value):

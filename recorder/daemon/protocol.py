@@ -33,7 +33,10 @@ settle     ``seconds``: step with the hand off the tool (gravity
            compensation only), e.g. to let beans come to rest
 release    (place skill: open the gripper constraint, drop the block)
 reset      ``goal_xy``: [x, y] metres; optional ``seed`` (int); rebuilds the
-           world with the goal object there (only between demonstrations)
+           world with the goal object there (only between demonstrations).
+           A world of several objects (scoop_pour) takes ``objects``
+           instead: {name: [x m, y m, yaw rad]} for each of its objects
+           (base frame; the goal object's x, y are the goal)
 shutdown   (close any open demonstration as interrupted, stop the daemon)
 ========== ==================================================================
 
@@ -77,7 +80,7 @@ COMMANDS: dict[str, dict[str, bool]] = {
     "hand": {"waypoints": True, "frame": False, "interpolation": False, "duration": False, "pace": False},
     "settle": {"seconds": True, "pace": False},
     "release": {},
-    "reset": {"goal_xy": True, "seed": False},
+    "reset": {"goal_xy": False, "seed": False, "objects": False},
     "shutdown": {},
 }
 PACES = ("fast", "realtime")
@@ -191,10 +194,26 @@ def _check_args(cmd: str, args: dict) -> dict:
             raise ProtocolError(f"settle.seconds: expected 0 < seconds <= {MAX_SEGMENT_SECONDS}, got {seconds}")
         out["seconds"] = seconds
     elif cmd == "reset":
-        goal = args["goal_xy"]
-        if not isinstance(goal, list) or len(goal) != 2:
-            raise ProtocolError("reset.goal_xy: expected [x, y] in metres")
-        out["goal_xy"] = [_position(x, "reset.goal_xy") for x in goal]
+        if "goal_xy" not in args and "objects" not in args:
+            raise ProtocolError("reset: expected goal_xy [x, y] (or objects {name: [x, y, yaw]} for a world of "
+                                "several objects)")
+        if "goal_xy" in args:
+            goal = args["goal_xy"]
+            if not isinstance(goal, list) or len(goal) != 2:
+                raise ProtocolError("reset.goal_xy: expected [x, y] in metres")
+            out["goal_xy"] = [_position(x, "reset.goal_xy") for x in goal]
+        if "objects" in args:
+            objects = args["objects"]
+            if not isinstance(objects, dict) or not objects or len(objects) > 8:
+                raise ProtocolError("reset.objects: expected {name: [x m, y m, yaw rad]} for each object")
+            placed = {}
+            for name, pose in objects.items():
+                where = f"reset.objects[{str(name)[:20]!r}]"
+                if not isinstance(pose, list) or len(pose) != 3:
+                    raise ProtocolError(f"{where}: expected [x m, y m, yaw rad]")
+                placed[name] = [_position(pose[0], where), _position(pose[1], where),
+                                _number(pose[2], where, -2 * math.pi, 2 * math.pi, " rad")]
+            out["objects"] = placed
         seed = args.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < MAX_SEED:
             raise ProtocolError(f"reset.seed: expected an integer from 0 to {MAX_SEED - 1}, got {seed!r}"[:200])

@@ -75,6 +75,12 @@ def _facts(v) -> bool:
     return isinstance(v, dict) and all(isinstance(k, str) and isinstance(x, (str, int, float)) for k, x in v.items())
 
 
+def _object_poses(v) -> bool:
+    return isinstance(v, dict) and bool(v) and all(
+        isinstance(name, str) and isinstance(pose, list) and len(pose) == 3 and all(_finite(x) for x in pose)
+        and abs(pose[0]) <= 2.0 and abs(pose[1]) <= 2.0 for name, pose in v.items())
+
+
 def entry_checks(statuses) -> dict:
     """``{field: (check, expected)}`` of a manifest entry."""
     return {
@@ -100,6 +106,7 @@ def entry_checks(statuses) -> dict:
         "reason": (_text, "a string"),
         "recovery": (_text, "a string"),
         "note": (_text, "a string"),
+        "object_poses": (_object_poses, "{object name: [x m, y m, yaw rad]}, x and y within 2 m"),
     }
 
 

@@ -19,7 +19,8 @@ tool, world frame = base frame), ``/beans`` (beans and grams in the spoon and
 the cup), ``/block_position`` (place skill: the block's centre, base frame),
 ``/tf`` (every link of the arm and tool, from the joint positions and the
 URDF: ``recorder.world.urdf_kinematics``; with ``block_frame`` also the block's
-pose relative to the world frame), ``/tf_static`` (base → object),
+pose relative to the world frame), ``/tf_static`` (base → object, and base →
+each named object of a skill of several objects: ``bowl``, ``cup``),
 ``/robot_description`` (the URDF text), ``/events``, ``/clock`` (the
 files' clock, ``rosgraph_msgs/Clock``, with ``/tf``). A file declares only
 the channels it writes: ``/block_position`` only with ``block_frame``.
@@ -161,10 +162,13 @@ class DemoWriter:
     clock_offset_ns : int
         Wall-clock nanoseconds since 1970 at simulated time 0, added to every
         time on file (module docstring); stored in the facts record.
+    named_frames : {name: (position (3,), quaternion (4,))}, optional
+        More static frames in the base frame, on ``/tf_static`` after the
+        object frame (a skill of several objects: ``bowl``, ``cup``).
     """
 
     def __init__(self, path, facts, urdf_text, joint_names, base_frame, object_pose, start_time, config=None,
-                 block_frame=None, clock_offset_ns: int = 0):
+                 block_frame=None, clock_offset_ns: int = 0, named_frames=None):
         self.path = Path(path)
         self.part = part_path(self.path)
         self.config = config or RecordingConfig()
@@ -210,10 +214,11 @@ class DemoWriter:
                                                  CLOCK_OFFSET_FACT: str(self.clock_offset_ns)})
         self._file.add_attachment(time.time_ns(), start_ns, URDF_ATTACHMENT, "application/xml", urdf_text.encode())
         self._add("/robot_description", start_ns, cdr.encode_string(urdf_text))
-        position, quaternion = object_pose
-        static = cdr.tf_message_layout([(OBJECT_FRAME, base_frame)])
-        pose = [*map(float, position), *map(float, quaternion)]
-        self._add("/tf_static", start_ns, static.encode(start_ns, transform0=pose))
+        statics = [(OBJECT_FRAME, object_pose), *(named_frames or {}).items()]
+        static = cdr.tf_message_layout([(name, base_frame) for name, _ in statics])
+        poses = {f"transform{k}": [*map(float, position), *map(float, quaternion)]
+                 for k, (_, (position, quaternion)) in enumerate(statics)}
+        self._add("/tf_static", start_ns, static.encode(start_ns, **poses))
         self._last_flush = start_time
         self._next_context = start_time
         self.flush()

@@ -19,7 +19,12 @@ def recording_outputs(name: str) -> tuple[str, ...]:
     return (f"{stem}.rrd", f"{stem}.rbl", f"{stem}.*.rbl")
 
 
-LEARN_OUTPUTS = (*MODEL_FILES.values(), *recording_outputs("learn.rrd"))
+TASK_MODEL_FILE = "model/klfd.task_spd.json"
+"""The task-parameterised SPD ``klfd learn`` writes for a skill of several
+objects (``klfd.task_spd`` JSON: frames base, and each object's), beside
+``MODEL_FILES``."""
+
+LEARN_OUTPUTS = (*MODEL_FILES.values(), TASK_MODEL_FILE, *recording_outputs("learn.rrd"))
 """Every file ``klfd learn`` may write (glob patterns allowed)."""
 EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", *recording_outputs("evaluate.rrd"), "goal_map/*")
 """Every file ``klfd evaluate`` may write (glob patterns allowed)."""

@@ -153,6 +153,42 @@ class RecordedDemonstration:
         position, quaternion = loads_bounded(raw, f"{self.path}: metadata object_frame")
         return np.array(position), np.array(quaternion)
 
+    def grams_at(self, t: float) -> tuple[float, float]:
+        """(grams in the spoon, grams in the cup) of the last ``/beans`` sample
+        at or before ``t`` (s since ``start``); (0, 0) before the first."""
+        k = int(np.searchsorted(self.bean_times, t + 1e-9, side="right")) - 1
+        return (0.0, 0.0) if k < 0 else (float(self.grams_in_spoon[k]), float(self.grams_in_cup[k]))
+
+    def scoop_pour_grams(self) -> tuple[float, float]:
+        """(grams scooped, grams in the cup) of a ``scoop_pour`` demonstration:
+        the grams in the spoon when its last trajectory segment (the pour)
+        opens, i.e. what was scooped and carried to the cup, and the grams in
+        the cup at the end of the recording (§7's measures, g)."""
+        opens = [e["time_ns"] for e in self.events if e["event"] == "segment_on"]
+        if not opens:
+            raise DemoFileError(f"{self.path}: no segment_on event; not a hybrid scoop and pour")
+        scooped = self.grams_at((opens[-1] * 1e-9) - self.start_time)[0]
+        return scooped, float(self.grams_in_cup[-1]) if len(self.grams_in_cup) else 0.0
+
+    @property
+    def object_frames(self) -> dict[str, tuple[np.ndarray, np.ndarray]] | None:
+        """{object name: (position (3,), quaternion (4,))} in the base frame of
+        a skill of several objects (the ``object_frames`` fact), else None."""
+        raw = self.metadata.get(FACTS_METADATA, {}).get("object_frames")
+        if not raw:
+            return None
+        frames = loads_bounded(raw, f"{self.path}: metadata object_frames")
+        try:
+            out = {str(name): (np.array(p, dtype=float), np.array(q, dtype=float)) for name, (p, q) in frames.items()}
+        except (AttributeError, TypeError, ValueError):
+            raise DemoFileError(f"{self.path}: metadata {FACTS_METADATA!r} field 'object_frames': expected "
+                                "{name: [[x, y, z], [qx, qy, qz, qw]]}") from None
+        if any(p.shape != (3,) or q.shape != (4,) or not (np.all(np.isfinite(p)) and np.all(np.isfinite(q)))
+               for p, q in out.values()):
+            raise DemoFileError(f"{self.path}: metadata {FACTS_METADATA!r} field 'object_frames': expected "
+                                "finite [[x, y, z], [qx, qy, qz, qw]] per object")
+        return out
+
     def _channel(self, name: str) -> np.ndarray:
         if self._decoded is None:
             try:

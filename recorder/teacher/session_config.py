@@ -33,6 +33,23 @@ evaluation. Example (``sessions/scoop.toml``)::
     [small.teacher]
     tempo = 2.0
 
+A skill of several objects (``scoop_pour``) places each object on its own
+instead of ``teaching_goals`` / ``evaluation_goal``: one table per
+demonstration location naming every object of the skill
+(``recorder.world.skills.SKILL_OBJECTS``) as ``[x, y, yaw]``, x and y in
+metres in the robot base frame, yaw in degrees about the vertical (0: the
+object's x axis along the base's x axis; facing the robot is
+``atan2(y, x)``)::
+
+    teaching_placements = [
+        {bowl = [0.74, -0.10, -8.0], cup = [0.70, 0.16, 13.0]},
+        ...
+    ]
+    evaluation_placement = {bowl = [0.76, -0.12, -9.0], cup = [0.68, 0.20, 16.0]}
+
+The goal object's entry (the bowl) is then the location's goal
+(``teaching_goals`` and ``evaluation_goal`` are derived from it, never given).
+
 Seeds (decision): demonstration ``j`` at location ``i`` (both from 0) uses
 world seed ``seed + 100·i + j`` and teacher seed ``seed + 100·i + j + 50``, so
 every demonstration is reproducible on its own.
@@ -48,7 +65,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from klfd.errors import UserError
-from recorder.world.skills import SKILLS
+from recorder.world.skills import MULTI_OBJECT_SKILLS, SKILL_OBJECTS, SKILLS
 
 try:
     import tomllib
@@ -101,6 +118,13 @@ class SessionConfig:
     name: str = ""
     teacher: TeacherConfig = field(default_factory=TeacherConfig)
     source: str = ""
+    teaching_placements: tuple[dict, ...] = ()
+    evaluation_placement: dict | None = None
+
+    @property
+    def objects(self) -> tuple[str, ...]:
+        """The skill's objects, the goal object first (``skills.SKILL_OBJECTS``)."""
+        return SKILL_OBJECTS[self.skill]
 
     @property
     def n_demos(self) -> int:
@@ -108,7 +132,9 @@ class SessionConfig:
 
     def demo_plan(self) -> list[dict]:
         """Every demonstration in order: location index and goal, demo index
-        at the location, demo type, world seed, teacher seed."""
+        at the location, demo type, world seed, teacher seed; for a skill of
+        several objects also ``object_poses`` ({name: (x m, y m, yaw rad)},
+        ``WorldConfig.object_poses``)."""
         plan = []
         for i, goal in enumerate(self.teaching_goals):
             for j in range(self.demos_per_location):
@@ -118,18 +144,23 @@ class SessionConfig:
                     "demo_type": self.demo_types[k % len(self.demo_types)],
                     "world_seed": self.seed + 100 * i + j, "teacher_seed": self.seed + 100 * i + j + 50,
                 })
+                if self.teaching_placements:
+                    plan[-1]["object_poses"] = placement_poses(self.teaching_placements[i])
         return plan
 
-    def world_config(self, goal_xy=None, seed: int | None = None):
+    def world_config(self, goal_xy=None, seed: int | None = None, object_poses=None):
         """The ``recorder.world.world.WorldConfig`` of one demonstration (default:
-        the first teaching goal and the first world seed)."""
+        the first teaching goal, its object poses and the first world seed)."""
         from recorder.world.world import WorldConfig
 
         plan = self.demo_plan()[0]
+        placed = {}
+        if self.skill in MULTI_OBJECT_SKILLS:
+            placed["object_poses"] = dict(object_poses or plan["object_poses"])
         return WorldConfig(
             skill=self.skill, goal_xy=tuple(goal_xy or plan["goal_xy"]), n_beans=self.n_beans,
             time_step=self.time_step, seed=plan["world_seed"] if seed is None else int(seed),
-            spoon_load=self.spoon_load, settle_time=self.settle_time,
+            spoon_load=self.spoon_load, settle_time=self.settle_time, **placed,
         )
 
     def to_dict(self) -> dict:
@@ -141,7 +172,20 @@ class SessionConfig:
             "evaluation_goal": list(self.evaluation_goal),
             "teacher": {f.name: _plain(getattr(self.teacher, f.name)) for f in fields(TeacherConfig)},
             "source": self.source,
+            **({"teaching_placements": [_plain_placement(pl) for pl in self.teaching_placements],
+                "evaluation_placement": _plain_placement(self.evaluation_placement)}
+               if self.teaching_placements else {}),
         }
+
+
+def placement_poses(placement: dict) -> dict:
+    """A session placement ({name: (x m, y m, yaw deg)}) as
+    ``WorldConfig.object_poses`` ({name: (x m, y m, yaw rad)})."""
+    return {name: (float(x), float(y), math.radians(float(yaw))) for name, (x, y, yaw) in placement.items()}
+
+
+def _plain_placement(placement: dict) -> dict:
+    return {name: [float(v) for v in pose] for name, pose in placement.items()}
 
 
 def _plain(value):
@@ -177,7 +221,74 @@ _CHECKS = {
                    "an integer from 0 to 500 (beans in the spoon before pouring)", int),
     "settle_time": (lambda v: _is_number(v) and 0 <= v <= 10, "seconds from 0 to 10", float),
     "name": (lambda v: isinstance(v, str) and len(v) <= 100, "a string", str),
+    "teaching_placements": (lambda v: isinstance(v, list) and v and all(_placement_problem(pl) is None for pl in v),
+                            "a non-empty list of placements {object = [x m, y m, yaw deg], ...}",
+                            lambda v: tuple(_placement(pl) for pl in v)),
+    "evaluation_placement": (lambda v: _placement_problem(v) is None, "a placement {object = [x m, y m, yaw deg], ...}",
+                             lambda v: _placement(v)),
 }
+PLACEMENT_OBJECTS = sorted({name for skill in MULTI_OBJECT_SKILLS for name in SKILL_OBJECTS[skill]})
+
+
+def _placement_problem(value) -> str | None:
+    """What is wrong with one placement table, or None: a table of object
+    names, each ``[x, y, yaw]`` (x, y within 2 m; yaw degrees within ±180)."""
+    if not isinstance(value, dict) or not value:
+        return f"expected a table {{object = [x m, y m, yaw deg], ...}}, got {value!r}"
+    for name, pose in value.items():
+        if name not in PLACEMENT_OBJECTS:
+            return f"unknown object {name!r} (expected some of: {', '.join(PLACEMENT_OBJECTS)})"
+        if not (isinstance(pose, list) and len(pose) == 3 and all(_is_number(v) for v in pose)):
+            return f"{name}: expected [x m, y m, yaw deg], three numbers, got {pose!r}"
+        if abs(pose[0]) > 2.0 or abs(pose[1]) > 2.0 or abs(pose[2]) > 180.0:
+            return f"{name}: expected x, y within 2 m and yaw within ±180 degrees, got {pose!r}"
+    return None
+
+
+def _placement(value: dict) -> dict:
+    return {name: (float(x), float(y), float(yaw)) for name, (x, y, yaw) in value.items()}
+
+
+def _check_placements(source: str, key: str, value) -> None:
+    """Raise UserError naming ``key`` and the entry when a placement (or a
+    list of them) is malformed: ``teaching_placements[1]: cup: expected ...``."""
+    items = list(enumerate(value)) if isinstance(value, list) else [(None, value)]
+    if isinstance(value, list) and not value:
+        raise UserError(f"{source}: key '{key}': expected a non-empty list of placements "
+                        "{object = [x m, y m, yaw deg], ...}")
+    for index, placement in items:
+        problem = _placement_problem(placement)
+        if problem:
+            where = key if index is None else f"{key}[{index}]"
+            raise UserError(f"{source}: key '{where}': {problem}"[:300])
+
+
+def _check_objects(source: str, values: dict, prefix: str = "") -> None:
+    """The placements of a skill of several objects name exactly its objects;
+    a one-object skill has none, and goals are not given beside placements."""
+    skill = values["skill"]
+    names = sorted(SKILL_OBJECTS[skill])
+    if skill not in MULTI_OBJECT_SKILLS:
+        for key in ("teaching_placements", "evaluation_placement"):
+            if key in values:
+                raise UserError(f"{source}: key '{prefix}{key}': only for skills of several objects "
+                                f"({', '.join(MULTI_OBJECT_SKILLS)}); the {skill} session gives teaching_goals")
+        return
+    for key in ("teaching_goals", "evaluation_goal"):
+        if key in values:
+            raise UserError(f"{source}: key '{prefix}{key}': the {skill} session places each object in "
+                            f"teaching_placements and evaluation_placement; the goal is the {names[0]}'s, not given")
+    for key in ("teaching_placements", "evaluation_placement"):
+        if key not in values:
+            raise UserError(f"{source}: missing key '{key}' ({_CHECKS[key][1]})")
+    placements = [(f"teaching_placements[{i}]", pl) for i, pl in enumerate(values["teaching_placements"])]
+    for where, placement in placements + [("evaluation_placement", values["evaluation_placement"])]:
+        if sorted(placement) != names:
+            raise UserError(f"{source}: key '{where}': the {skill} session places {', '.join(names)}, "
+                            f"got {', '.join(sorted(placement)) or 'nothing'}")
+    goal = SKILL_OBJECTS[skill][0]
+    values["teaching_goals"] = tuple((pl[goal][0], pl[goal][1]) for pl in values["teaching_placements"])
+    values["evaluation_goal"] = (values["evaluation_placement"][goal][0], values["evaluation_placement"][goal][1])
 def _fraction_sd(v) -> bool:
     return _is_number(v) and 0 <= v <= 1
 
@@ -258,18 +369,27 @@ def _teacher(source: str, table, base: TeacherConfig, prefix: str) -> TeacherCon
 
 def parse_session(data: dict, source: str = "<session>", small: bool = False) -> SessionConfig:
     """Validate a parsed TOML table; ``small`` applies the ``[small]`` overrides."""
-    values = _checked(source, data, _CHECKS, "", allowed_tables=("teacher", "small"))
-    missing = [key for key in _REQUIRED if key not in values]
-    if missing:
-        raise UserError(f"{source}: missing key '{missing[0]}' ({_CHECKS[missing[0]][1]})")
-    teacher = _teacher(source, data.get("teacher", {}), TeacherConfig(), "teacher")
     small_table = data.get("small", {})
     if not isinstance(small_table, dict):
         raise UserError(f"{source}: key 'small': expected a table")
+    for table, prefix in ((data, ""), (small_table, "small.")):
+        for key in ("teaching_placements", "evaluation_placement"):
+            if key in table:
+                _check_placements(source, prefix + key, table[key])
+    values = _checked(source, data, _CHECKS, "", allowed_tables=("teacher", "small"))
+    multi = values.get("skill") in MULTI_OBJECT_SKILLS
+    missing = [key for key in _REQUIRED if key not in values and not (multi and key.endswith(("_goals", "_goal")))]
+    if missing:
+        raise UserError(f"{source}: missing key '{missing[0]}' ({_CHECKS[missing[0]][1]})")
+    teacher = _teacher(source, data.get("teacher", {}), TeacherConfig(), "teacher")
     small_values = _checked(source, small_table, _CHECKS, "small.", allowed_tables=("teacher",))
+    _check_objects(source, dict(values))
     if small:
         values.update(small_values)
         teacher = _teacher(source, small_table.get("teacher", {}), teacher, "small.teacher")
+    elif small_values:
+        _check_objects(source, {**values, **small_values}, "small.")
+    _check_objects(source, values, "small." if small else "")
     values.setdefault("name", Path(source).stem + ("-small" if small else ""))
     return SessionConfig(**values, teacher=teacher, source=str(source))
 

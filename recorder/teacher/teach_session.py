@@ -211,15 +211,19 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
         fresh = True
         for item in plan:
             if not (fresh and tuple(item["goal_xy"]) == plan[0]["goal_xy"] and item["world_seed"] == plan[0]["world_seed"]):
+                placed = ({"objects": {name: list(pose) for name, pose in item["object_poses"].items()}}
+                          if "object_poses" in item else {"goal_xy": list(item["goal_xy"])})
                 try:
-                    client.call("reset", goal_xy=list(item["goal_xy"]), seed=item["world_seed"])
+                    client.call("reset", seed=item["world_seed"], **placed)
                 except DaemonError as error:
                     raise goal_error(config, item["goal_xy"], error) from None
             fresh = False
             status = client.call("status")
             frame = (np.array(status["object_frame"][0]), np.array(status["object_frame"][1]))
+            frames = {name: (np.array(p), np.array(q)) for name, (p, q) in status.get("object_frames", {}).items()}
             script = teacher_script(config.skill, item["demo_type"], frame, item["teacher_seed"],
-                                    rate_hz=config.teacher.rate_hz, variation=variation, tempo=config.teacher.tempo)
+                                    rate_hz=config.teacher.rate_hz, variation=variation, tempo=config.teacher.tempo,
+                                    object_frames=frames)
             facts = {"location": item["location"], "repeat": item["repeat"], "teacher_seed": item["teacher_seed"],
                      "teacher": json.dumps(config.to_dict()["teacher"]), "session": config.name}
 
@@ -235,6 +239,8 @@ def teach_session(config: SessionConfig, out_dir, *, daemon_process: bool = Fals
             summary.demos.append({
                 "index": end.get("demo_index"), "demo_type": item["demo_type"], "location": item["location"],
                 "goal_xy": list(item["goal_xy"]), "status": end.get("status"), "samples": end.get("samples"),
+                **({"object_poses": {name: list(pose) for name, pose in item["object_poses"].items()}}
+                   if "object_poses" in item else {}),
                 "keyframes": end.get("keyframes"), "beans_in_spoon": final["beans_in_spoon"],
                 "beans_in_cup": final["beans_in_cup"], "grams_in_spoon": final["grams_in_spoon"],
                 "grams_in_cup": final["grams_in_cup"],

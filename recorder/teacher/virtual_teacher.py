@@ -1,5 +1,5 @@
 """The scripted virtual teacher (§5.2): a seeded stand-in for the person who
-guides the arm, for the three skills and the three demonstration types (§3).
+guides the arm, for every skill and the three demonstration types (§3).
 
 ``teacher_script(skill, mode, object_frame, seed)`` returns a
 ``TeacherScript``: hand targets (the tool frame pose the teacher's hand pulls
@@ -15,8 +15,8 @@ Modes (the names ``klfd demo start --type`` uses; "TD", "KD", "HD" accepted):
 - ``keyframe``: ``start``; for the start pose and every ``key`` waypoint:
   a minimum-jerk move there, a settle (``Variation.settle_s``), a
   ``keyframe`` mark; ``end``.
-- ``hybrid``: keyframes as above outside the plan's ``hybrid_segment``; at
-  its first waypoint ``segment_on``, a smooth motion to its last,
+- ``hybrid``: keyframes as above outside the plan's ``hybrid_segments``; at
+  each one's first waypoint ``segment_on``, a smooth motion to its last,
   ``segment_off``.
 ``release`` (place) follows arrival at the placement waypoint.
 
@@ -40,8 +40,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
-from recorder.teacher.skill_plans import PLANS, REFERENCE_EULER, Waypoint
-from recorder.world.poses import compose, quaternion_from_euler, quaternion_multiply
+from recorder.teacher.skill_plans import FRAMED_PLANS, PLANS, REFERENCE_EULER, Waypoint
+from recorder.world.poses import compose, inverse, quaternion_from_euler, quaternion_multiply
 
 MODES = ("trajectory", "keyframe", "hybrid")
 MODE_ALIASES = {"TD": "trajectory", "KD": "keyframe", "HD": "hybrid"}
@@ -182,16 +182,21 @@ class _Timeline:
 
 
 def teacher_script(skill: str, mode: str | None, object_frame, seed: int, rate_hz: float = 100.0,
-                   variation: Variation | None = None, tempo: float = 1.0) -> TeacherScript:
-    """Script one demonstration of ``skill`` ("scoop", "pour", "place") in
-    ``mode`` (None: the skill's paper mode, §5.2.1) at ``object_frame``
-    ((position (3,), quaternion (4,)) in the base frame, ``TeachingWorld.object_frame``).
+                   variation: Variation | None = None, tempo: float = 1.0, object_frames=None) -> TeacherScript:
+    """Script one demonstration of ``skill`` (one of ``PLANS`` or
+    ``FRAMED_PLANS``) in ``mode`` (None: the skill's paper mode, §5.2.1) at
+    ``object_frame`` ((position (3,), quaternion (4,)) in the base frame,
+    ``TeachingWorld.object_frame``). A skill of several objects also needs
+    ``object_frames`` ({name: (position (3,), quaternion (4,))}, base frame,
+    ``TeachingWorld.object_frames``): each waypoint is placed in its own
+    frame's pose, and the hand's path runs in the base frame.
     ``tempo`` > 1 shows the skill faster. Returns a ``TeacherScript``."""
     from recorder.world.world import REST_POSE_OBJECT
 
-    if skill not in PLANS:
-        raise ValueError(f"skill: expected one of {tuple(PLANS)}, got {skill!r}")
-    plan = PLANS[skill]
+    if skill not in PLANS and skill not in FRAMED_PLANS:
+        raise ValueError(f"skill: expected one of {tuple(PLANS) + tuple(FRAMED_PLANS)}, got {skill!r}")
+    framed = skill in FRAMED_PLANS
+    plan = FRAMED_PLANS[skill] if framed else PLANS[skill]
     mode = _normalise_mode(mode or plan.default_mode)
     if not rate_hz > 0:
         raise ValueError(f"rate_hz: expected a positive rate, got {rate_hz!r}")
@@ -209,7 +214,14 @@ def teacher_script(skill: str, mode: str | None, object_frame, seed: int, rate_h
 
     rest_p, rest_q = REST_POSE_OBJECT[skill]
     ref = quaternion_from_euler(*REFERENCE_EULER[skill])
-    timeline = _Timeline(np.array([*rest_p, *_rest_euler(rest_q, ref)]))
+    start = np.array([*rest_p, *_rest_euler(rest_q, ref)])
+    placement = object_frame  # where the timeline's pose vectors are placed at the end
+    if framed:  # every pose vector to the base frame, the path runs there
+        frames = _plan_frames(plan, object_frame, object_frames)
+        start = _vector_in(object_frame, start)
+        poses = _continuous_yaw(start, [_vector_in(frames[w.frame], v) for w, v in zip(wps, poses)])
+        placement = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    timeline = _Timeline(start)
     timeline.hold(0.1)
     timeline.min_jerk(poses[0], durations[0])
     timeline.hold(settles[0] if mode != "trajectory" else 0.3)
@@ -225,7 +237,7 @@ def teacher_script(skill: str, mode: str | None, object_frame, seed: int, rate_h
         elif dwell[k] > 0 and not keyframe:
             timeline.hold(dwell[k])
 
-    seg_i, seg_j = plan.hybrid_segment
+    segment_ends = dict(plan.hybrid_segments)  # first waypoint -> last waypoint of each segment
     if mode == "trajectory":
         arrive(0, False)
         k = 1
@@ -239,21 +251,22 @@ def teacher_script(skill: str, mode: str | None, object_frame, seed: int, rate_h
         timeline.hold(0.3)
     else:
         def segment(first: int) -> int:
-            """Trajectory segment from waypoint ``first`` (reached) to ``seg_j``."""
+            """Trajectory segment from waypoint ``first`` (reached) to the segment's last."""
+            last = segment_ends[first]
             timeline.mark("segment_on")
-            timeline.spline(poses[first + 1:seg_j + 1], durations[first + 1:seg_j + 1])
+            timeline.spline(poses[first + 1:last + 1], durations[first + 1:last + 1])
             timeline.mark("segment_off")
-            arrive(seg_j, False)
-            return seg_j + 1
+            arrive(last, False)
+            return last + 1
 
         hybrid = mode == "hybrid"
-        if hybrid and seg_i == 0:
+        if hybrid and 0 in segment_ends:
             k = segment(0)
         else:
             arrive(0, True)
             k = 1
         while k < n:
-            if hybrid and k == seg_i:
+            if hybrid and k in segment_ends:
                 timeline.min_jerk(poses[k], durations[k])
                 timeline.hold(settles[k])
                 k = segment(k)
@@ -268,10 +281,56 @@ def teacher_script(skill: str, mode: str | None, object_frame, seed: int, rate_h
 
     times, vec, events = timeline.sample(rate_hz)
     vec = vec + _tremor(rng, len(times), rate_hz, var)
-    quat_obj = quaternion_multiply(_euler_to_quaternions(vec[:, 3:]), ref)
-    pos_base, quat_base = compose(object_frame, (vec[:, :3], quat_obj))
+    quat = quaternion_multiply(_euler_to_quaternions(vec[:, 3:]), ref)
+    pos_base, quat_base = compose(placement, (vec[:, :3], quat))
+    if framed:
+        position_object, quaternion_object = compose(inverse(object_frame), (pos_base, quat_base))
+    else:
+        position_object, quaternion_object = vec[:, :3].copy(), quat
     return TeacherScript(skill, mode, int(seed), (np.asarray(object_frame[0]), np.asarray(object_frame[1])),
-                         times, pos_base, quat_base, vec[:, :3].copy(), quat_obj, events)
+                         times, pos_base, quat_base, position_object, quaternion_object, events)
+
+
+def _plan_frames(plan, object_frame, object_frames) -> dict:
+    """{frame name: (position (3,), quaternion (4,))} of every frame a framed
+    plan's waypoints name ("base": the identity); raises ValueError naming a
+    missing one."""
+    frames = {"base": (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))}
+    frames.update({name: (np.asarray(p, dtype=float), np.asarray(q, dtype=float))
+                   for name, (p, q) in (object_frames or {}).items()})
+    missing = sorted({w.frame for w in plan.waypoints} - set(frames))
+    if missing:
+        raise ValueError(f"object_frames: the {plan.skill} plan needs the frame of {', '.join(missing)}, "
+                         f"got {sorted(object_frames or {})}")
+    return frames
+
+
+def _vector_in(frame, vector: np.ndarray) -> np.ndarray:
+    """A pose vector (6,) [p (m), roll, pitch, yaw (rad)] given in ``frame``
+    (an upright frame: its quaternion turns about z only, as every object
+    standing on the ground) as the same pose vector in the base frame:
+    p' = origin + Rz(θ) p, yaw' = yaw + θ (Rz(θ)·Rz(yaw)·Ry·Rx = Rz(θ + yaw)·Ry·Rx)."""
+    origin, quaternion = (np.asarray(v, dtype=float) for v in frame)
+    if abs(quaternion[0]) > 1e-9 or abs(quaternion[1]) > 1e-9:
+        raise ValueError(f"frame: expected an upright frame (a turn about z only), got quaternion "
+                         f"{quaternion.tolist()}")
+    theta = 2.0 * math.atan2(quaternion[2], quaternion[3])
+    c, s = math.cos(theta), math.sin(theta)
+    x, y, z = vector[:3]
+    return np.array([origin[0] + c * x - s * y, origin[1] + s * x + c * y, origin[2] + z,
+                     vector[3], vector[4], vector[5] + theta])
+
+
+def _continuous_yaw(start: np.ndarray, poses: list[np.ndarray]) -> list[np.ndarray]:
+    """``poses`` with each yaw moved by whole turns to within π of the one
+    before (from ``start``), so every move turns the short way."""
+    out, previous = [], float(start[5])
+    for pose in poses:
+        pose = pose.copy()
+        pose[5] = previous + (pose[5] - previous + math.pi) % (2.0 * math.pi) - math.pi
+        previous = float(pose[5])
+        out.append(pose)
+    return out
 
 
 def _rest_euler(rest_q: np.ndarray, ref: np.ndarray) -> np.ndarray:

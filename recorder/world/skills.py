@@ -11,5 +11,21 @@ Adding a skill: ``docs/design.md``, "Adding a skill".
 
 from __future__ import annotations
 
-SKILLS = ("scoop", "pour", "place")
+SKILLS = ("scoop", "pour", "place", "scoop_pour")
 """Every skill, in the order of the chain and of the tables."""
+
+SKILL_OBJECTS = {"scoop": ("bowl",), "pour": ("cup",), "place": ("target",), "scoop_pour": ("bowl", "cup")}
+"""The objects each skill works on, the goal object first: its frame is the
+skill's object frame (the start pose, ``/tool_pose/object``). A skill with
+more than one object places each of them independently
+(``WorldConfig.object_poses``, a session's ``teaching_placements``)."""
+
+MULTI_OBJECT_SKILLS = tuple(skill for skill in SKILLS if len(SKILL_OBJECTS[skill]) > 1)
+"""Skills whose objects are placed one by one (``scoop_pour``: scoop from the
+bowl, pour into the cup, §7's hybrid example)."""
+
+RUN_SKILLS = tuple(skill for skill in SKILLS if skill not in MULTI_OBJECT_SKILLS)
+"""The skills ``klfd run`` teaches, learns and evaluates. A multi-object
+skill is taught (``klfd teach``) and learned (``klfd learn``: the
+task-parameterised SPD beside today's models) on its own; it joins the chain
+once ``klfd evaluate`` measures it over pairs of placements."""

@@ -7,7 +7,11 @@ Scene per skill (goal object at ``goal_xy`` defines the object frame, see
 - ``pour``: spoon holding the fixed initial load (``spoon_load`` beans asked,
   ``recorder.world.beans.spoon_load_positions``), a cup;
 - ``place``: a block held under the flange by a fixed constraint (released
-  by ``release_block()``), a target area.
+  by ``release_block()``), a target area;
+- ``scoop_pour``: the empty spoon, the bowl with ``n_beans`` beans and the
+  cup, each at its own ``WorldConfig.object_poses`` entry; the object frame
+  is the bowl's (the goal object, ``skills.SKILL_OBJECTS``), the cup's
+  frame is ``object_frames["cup"]`` (the beans in it are counted there).
 
 Control, every ``step`` (decisions, the paper's Simon arm is gravity
 compensated, nothing more is said):
@@ -72,6 +76,7 @@ from recorder.world.hand import HandConfig, VirtualHand
 from recorder.world.inverse_kinematics import InverseKinematics, UnreachablePose
 from recorder.world.poses import compose, compose_scalar, inverse, inverse_scalar, quaternion_from_euler, yaw_quaternion
 from recorder.world.resting_beans import RestingBeans
+from recorder.world.skills import SKILL_OBJECTS
 from recorder.world.world_config import MODES, SKILLS, WorldConfig  # noqa: F401 - re-exported
 from recorder.world.world_state import PACKED_SLICES as _PACKED
 from recorder.world.world_state import WorldState
@@ -86,6 +91,7 @@ REST_POSE_OBJECT = {
     "pour": (np.array([-0.02, 0.0, 0.22]), quaternion_from_euler(0.0, math.radians(-10.0), 0.0)),
     "place": (np.array([-0.10, 0.0, 0.16]), quaternion_from_euler(0.0, math.pi, 0.0)),
 }
+REST_POSE_OBJECT["scoop_pour"] = REST_POSE_OBJECT["scoop"]  # it starts as the scoop does, above the bowl
 """Tool pose (position (3,) m, quaternion (4,)) in the object frame where
 every episode starts (in the skill frame, which is the object frame unless
 ``WorldConfig.skill_turn`` turns it); the arm is put there by inverse kinematics at reset.
@@ -120,7 +126,9 @@ class TeachingWorld:
     (str, the same robot as the recordings carry it:
     ``assets.description_urdf_text``), ``joint_names`` (7),
     ``object_frame`` (position (3,), quaternion (4,)) in the base frame,
-    ``skill_frame`` (the same, turned by ``config.skill_turn``), ``object_yaw`` (rad), ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
+    ``skill_frame`` (the same, turned by ``config.skill_turn``), ``object_frames``
+    ({object name: (position (3,), quaternion (4,))}, base frame: the goal
+    object's is ``object_frame``; ``scoop_pour`` adds the cup's), ``object_yaw`` (rad), ``client``, ``arm`` (body id), ``tool_link`` (link index of the tool
     frame), ``config``.
     """
 
@@ -178,6 +186,10 @@ class TeachingWorld:
         yaw = cfg.object_yaw if cfg.object_yaw is not None else math.atan2(cfg.goal_xy[1], cfg.goal_xy[0])
         self.object_yaw = float(yaw)
         self.object_frame = (np.array([cfg.goal_xy[0], cfg.goal_xy[1], 0.0]), yaw_quaternion(yaw))
+        self.object_frames = {SKILL_OBJECTS[cfg.skill][0]: self.object_frame}
+        for name, (x, y, object_yaw) in (cfg.object_poses or {}).items():
+            self.object_frames[name] = (np.array([x, y, 0.0]), yaw_quaternion(object_yaw))
+        self._cup_frame = self.object_frames.get("cup")
         self._object_inverse = inverse_scalar((tuple(self.object_frame[0].tolist()),
                                                tuple(self.object_frame[1].tolist())))
         self.skill_frame = (self.object_frame[0].copy(), yaw_quaternion(yaw + float(cfg.skill_turn)))
@@ -198,8 +210,10 @@ class TeachingWorld:
         self._block_constraint = None
         self._bean_ids: list[int] = []
         rng = np.random.default_rng(cfg.seed)
-        if cfg.skill == "scoop":
+        if cfg.skill in ("scoop", "scoop_pour"):
             self.bowl = objects.create_bowl(c, pos, orn)
+            if cfg.skill == "scoop_pour":
+                self.cup = objects.create_cup(c, *self.object_frames["cup"])
             local = beans.grid_in_box(cfg.n_beans, objects.BOWL_INNER, beans.BEAN_RADIUS + 0.001, rng)
             self._bean_ids = beans.create_beans(c, compose(self.object_frame, (local, orn))[0])
         elif cfg.skill == "pour":
@@ -357,7 +371,7 @@ class TeachingWorld:
             if self.config.tool == "spoon":
                 in_spoon = self._counter.count(tool, objects.SPOON_REGION)
             if self.cup is not None:
-                in_cup = self._counter.count(self.object_frame, objects.CUP_REGION)
+                in_cup = self._counter.count(self._cup_frame, objects.CUP_REGION)
         self._bean_counts = (in_spoon, in_cup, self.time)
 
     def link_poses(self) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
@@ -393,19 +407,18 @@ class TeachingWorld:
         return True
 
     def goal_object_boxes(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-        """The goal object's visual boxes (bowl walls, cup walls or the target
-        area) as (centre (3,) m, half sizes (3,) m, quaternion (4,) x-y-z-w,
+        """The objects' visual boxes (bowl walls, cup walls or the target
+        area; both the bowl's and the cup's for ``scoop_pour``) as (centre (3,) m, half sizes (3,) m, quaternion (4,) x-y-z-w,
         colour RGBA (4,) 0-1), base frame, for a viewer to draw."""
-        body = next((b for b in (self.bowl, self.cup, self.target) if b is not None), None)
-        if body is None:
-            return []
-        base = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         boxes = []
-        for shape in p.getVisualShapeData(body, physicsClientId=self.client):
-            if shape[2] != p.GEOM_BOX:
-                continue
-            centre, quaternion = compose((np.array(base[0]), np.array(base[1])), (np.array(shape[5]), np.array(shape[6])))
-            boxes.append((centre, np.array(shape[3]) / 2.0, quaternion, np.array(shape[7])))
+        for body in (b for b in (self.bowl, self.cup, self.target) if b is not None):
+            base = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            for shape in p.getVisualShapeData(body, physicsClientId=self.client):
+                if shape[2] != p.GEOM_BOX:
+                    continue
+                centre, quaternion = compose((np.array(base[0]), np.array(base[1])),
+                                             (np.array(shape[5]), np.array(shape[6])))
+                boxes.append((centre, np.array(shape[3]) / 2.0, quaternion, np.array(shape[7])))
         return boxes
 
     def set_joint_friction(self, on: bool) -> None:

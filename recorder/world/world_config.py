@@ -8,16 +8,23 @@ import math
 from dataclasses import dataclass, field
 
 from recorder.world.hand import HandConfig
-from recorder.world.skills import SKILLS
+from recorder.world.skills import MULTI_OBJECT_SKILLS, SKILL_OBJECTS, SKILLS
 
 MODES = ("teach", "replay")
+
+DEFAULT_OBJECT_POSES = {
+    "scoop_pour": {"bowl": (0.76, -0.12, math.atan2(-0.12, 0.76)), "cup": (0.70, 0.16, math.atan2(0.16, 0.70))},
+}
+"""Where a multi-object skill's objects stand when no ``object_poses`` are
+given: (x m, y m, yaw rad) in the base frame, each facing the robot (the
+middle of ``sessions/scoop_pour.toml``'s teaching placements)."""
 
 
 @dataclass(frozen=True)
 class WorldConfig:
     """Configuration of a ``TeachingWorld``.
 
-    skill: "scoop" | "pour" | "place". goal_xy: goal object position (m, base
+    skill: one of ``skills.SKILLS``. goal_xy: goal object position (m, base
     frame). n_beans: beans in the bowl (scoop only). spoon_load: beans asked
     for the pour skill's initial spoon load. time_step: s. seed: bean drop
     jitter. mode: "teach" (joint friction on) | "replay" (off).
@@ -34,6 +41,11 @@ class WorldConfig:
     objects themselves stay (0: the skill frame is the object frame; the
     goal map turns skills about symmetric objects, ``evaluation.skill_turn``).
     hand: ``HandConfig`` (or a dict of its fields).
+    object_poses: multi-object skills (``skills.MULTI_OBJECT_SKILLS``) only:
+    ``{object name: (x m, y m, yaw rad)}`` in the base frame for every object
+    of ``skills.SKILL_OBJECTS[skill]`` (None: ``DEFAULT_OBJECT_POSES``); the
+    goal object's entry (the first, the bowl) then sets ``goal_xy`` and
+    ``object_yaw``, so they are derived, never given apart.
     """
 
     skill: str = "scoop"
@@ -54,10 +66,12 @@ class WorldConfig:
     skill_turn: float = 0.0
     hand: HandConfig = field(default_factory=HandConfig)
     resting_beans: bool = True
+    object_poses: dict | None = None
 
     def __post_init__(self):
         if self.skill not in SKILLS:
             raise ValueError(f"skill: expected one of {SKILLS}, got {self.skill!r}")
+        self._place_objects()
         if self.mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {self.mode!r}")
         if len(self.goal_xy) != 2 or not all(math.isfinite(float(v)) for v in self.goal_xy):
@@ -77,6 +91,38 @@ class WorldConfig:
                 raise ValueError(f"hand: unknown keys {sorted(unknown)}, expected some of "
                                  f"{sorted(HandConfig.__dataclass_fields__)}")
             object.__setattr__(self, "hand", HandConfig(**self.hand))
+
+    def _place_objects(self) -> None:
+        """Check ``object_poses`` (one-line errors naming the object) and derive
+        the goal object's ``goal_xy`` and ``object_yaw`` from it."""
+        if self.skill not in MULTI_OBJECT_SKILLS:
+            if self.object_poses is not None:
+                raise ValueError(f"object_poses: only for the skills that place several objects "
+                                 f"({', '.join(MULTI_OBJECT_SKILLS)}); the {self.skill} world places its object "
+                                 "at goal_xy")
+            return
+        poses = DEFAULT_OBJECT_POSES[self.skill] if self.object_poses is None else self.object_poses
+        names = SKILL_OBJECTS[self.skill]
+        if not isinstance(poses, dict) or sorted(poses) != sorted(names):
+            got = sorted(poses) if isinstance(poses, dict) else poses
+            raise ValueError(f"object_poses: expected {{{', '.join(names)}: (x m, y m, yaw rad)}}, got {got!r}"[:300])
+        placed = {}
+        for name in names:
+            pose = poses[name]
+            if (not isinstance(pose, (list, tuple)) or len(pose) != 3
+                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                               for v in pose)):
+                raise ValueError(f"object_poses[{name!r}]: expected (x m, y m, yaw rad), three finite numbers, "
+                                 f"got {pose!r}"[:300])
+            x, y, yaw = (float(v) for v in pose)
+            if max(abs(x), abs(y)) > 2.0 or abs(yaw) > 2 * math.pi:
+                raise ValueError(f"object_poses[{name!r}]: expected x, y within 2 m and yaw within ±2π rad, "
+                                 f"got {list(pose)}")
+            placed[name] = (x, y, yaw)
+        goal = placed[names[0]]
+        object.__setattr__(self, "object_poses", placed)
+        object.__setattr__(self, "goal_xy", (goal[0], goal[1]))
+        object.__setattr__(self, "object_yaw", goal[2])
 
     @property
     def contact_erp(self) -> float:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from recorder.world.skills import SKILLS
+from recorder.world.skills import RUN_SKILLS as SKILLS
 
 pytestmark = pytest.mark.slow
 

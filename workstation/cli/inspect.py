@@ -1,7 +1,8 @@
 """Summarise what is in a session directory, an MCAP demonstration or a model file.
 
 - a session directory: its facts, every demonstration with status, samples,
-  keyframes and beans, and which models and recordings exist; every listed
+  keyframes and beans (and, for a skill of several objects, where each
+  object stood), and which models and recordings exist; every listed
   file is opened and checked (readable summary, its joint-state count
   against the manifest's), and each problem is printed as one line on
   stderr (exit code 1);
@@ -65,6 +66,9 @@ def _inspect_session(directory: Path) -> int:
         print(f"  {demo['index']:5d}  {str(demo.get('demo_type', '?')):10}  {str(demo.get('status', '?')):11}  "
               f"{str(demo.get('usable', '?')):6}  {demo.get('samples', '?')!s:>7}  {demo.get('keyframes', '?')!s:>9}  "
               f"{relative} ({audit.files.get(relative, '?')})")
+        if isinstance(demo.get("object_poses"), dict):  # a skill of several objects: where each stood
+            print("         objects: " + ", ".join(_placement_text(name, pose)
+                                                  for name, pose in demo["object_poses"].items()))
     for name in SESSION_FILES:
         target = directory / name
         state = f"{target.stat().st_size / 1e6:.2f} MB" if target.exists() else "absent"
@@ -72,6 +76,17 @@ def _inspect_session(directory: Path) -> int:
     for problem in audit.problems:
         print(f"klfd inspect: {problem}", file=sys.stderr)
     return 1 if audit.problems else 0
+
+
+def _placement_text(name: str, pose) -> str:
+    """``bowl (0.740, -0.100) m, yaw -14.0°`` of a manifest ``object_poses`` entry [x m, y m, yaw rad]."""
+    import math
+
+    try:
+        x, y, yaw = (float(v) for v in pose)
+    except (TypeError, ValueError):
+        return f"{name} {pose!r}"[:80]
+    return f"{name} ({x:.3f}, {y:.3f}) m, yaw {math.degrees(yaw):.1f}°"
 
 
 def _inspect_mcap(path: Path) -> int:

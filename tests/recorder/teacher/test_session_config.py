@@ -56,7 +56,8 @@ def test_plan_cycles_demo_types_and_derives_seeds(tmp_path):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (('skill = "scoop"', 'skill = "juggle"'), "key 'skill': expected one of scoop, pour, place, got 'juggle'"),
+        (('skill = "scoop"', 'skill = "juggle"'),
+         "key 'skill': expected one of scoop, pour, place, scoop_pour, got 'juggle'"),
         (('seed = 10\n', ''), "missing key 'seed'"),
         (('demos_per_location = 2', 'demos_per_location = "two"'), "key 'demos_per_location': expected an integer"),
         (('seed = 10', 'seed = 10\nbeans = 5'), "unknown key 'beans'"),
@@ -86,7 +87,7 @@ def test_the_command_line_prints_the_error_as_one_line(tmp_path):
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert lines[-1] == f"klfd teach: {path}: key 'skill': expected one of scoop, pour, place, got 3"
+    assert lines[-1] == f"klfd teach: {path}: key 'skill': expected one of scoop, pour, place, scoop_pour, got 3"
     assert "Traceback" not in result.stderr
     missing = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(tmp_path / "none.toml"), "--out",
                               str(tmp_path / "o")], capture_output=True, text=True, timeout=120)

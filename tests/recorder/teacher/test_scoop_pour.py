@@ -1,0 +1,268 @@
+"""The two-object skill ``scoop_pour`` (issue 22, items 1 and 2): the session
+file and its placements, the world with the bowl and the cup placed apart,
+the scripted teacher's hybrid demonstration, what the files record, and the
+task-parameterised SPD ``klfd learn`` writes from it (frames base, bowl, cup)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from klfd.errors import UserError
+from recorder.teacher.session_config import load_session, parse_session
+
+SESSIONS = Path(__file__).resolve().parents[3] / "sessions"
+ROOT = SESSIONS.parent
+IDENTITY = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+
+
+def _frame(x: float, y: float, yaw_deg: float):
+    from recorder.world.poses import yaw_quaternion
+
+    return np.array([x, y, 0.0]), yaw_quaternion(math.radians(yaw_deg))
+
+
+# ----------------------------------------------------------------- the session file
+def test_the_full_session_places_three_bowls_by_three_cups_each_pair_once():
+    config = load_session(SESSIONS / "scoop_pour.toml")
+    pairs = [(tuple(p["bowl"]), tuple(p["cup"])) for p in config.teaching_placements]
+    bowls, cups = {b for b, _ in pairs}, {c for _, c in pairs}
+    assert len(bowls) == 3 and len(cups) == 3 and len(set(pairs)) == 9 == config.n_demos
+    assert config.demo_types == ("hybrid",)
+    # the goal is the bowl's, derived; every demonstration has its own world seed and object poses
+    plan = config.demo_plan()
+    assert [item["goal_xy"] for item in plan] == [b[:2] for b, _ in pairs]
+    assert len({item["world_seed"] for item in plan}) == 9
+    assert plan[4]["object_poses"]["cup"] == pytest.approx((0.70, 0.16, math.radians(13.0)))
+    small = load_session(SESSIONS / "scoop_pour.toml", small=True)
+    small_pairs = [(tuple(p["bowl"]), tuple(p["cup"])) for p in small.teaching_placements]
+    assert small.n_demos == 3 and len({b for b, _ in small_pairs}) == 3 and len({c for _, c in small_pairs}) == 3
+    world = small.world_config()
+    assert world.skill == "scoop_pour" and world.goal_xy == small_pairs[0][0][:2]
+    assert world.object_yaw == pytest.approx(math.radians(small_pairs[0][0][2]))
+
+
+def _scoop_pour_table(**changes) -> dict:
+    table = {
+        "skill": "scoop_pour", "demo_types": ["hybrid"], "demos_per_location": 1, "seed": 1,
+        "teaching_placements": [{"bowl": [0.74, -0.1, -14.0], "cup": [0.7, 0.16, 13.0]}],
+        "evaluation_placement": {"bowl": [0.75, -0.12, -9.0], "cup": [0.68, 0.19, 18.0]},
+    }
+    table.update(changes)
+    return {key: value for key, value in table.items() if value is not None}
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"teaching_placements": [{"bowl": [0.74, -0.1, -14.0], "cup": [0.7, 0.16, 13.0]},
+                              {"bowl": [0.74, -0.1, -14.0], "cup": [0.7, 0.16]}]},
+     "key 'teaching_placements[1]': cup: expected [x m, y m, yaw deg], three numbers, got [0.7, 0.16]"),
+    ({"teaching_placements": [{"bowl": [0.74, -0.1, -14.0]}]},
+     "key 'teaching_placements[0]': the scoop_pour session places bowl, cup, got bowl"),
+    ({"evaluation_placement": {"bowl": [0.75, -0.12, -9.0], "mug": [0.68, 0.19, 18.0]}},
+     "key 'evaluation_placement': unknown object 'mug' (expected some of: bowl, cup)"),
+    ({"evaluation_placement": {"bowl": [0.75, -0.12, 400.0], "cup": [0.68, 0.19, 18.0]}},
+     "key 'evaluation_placement': bowl: expected x, y within 2 m and yaw within ±180 degrees"),
+    ({"teaching_placements": []}, "key 'teaching_placements': expected a non-empty list of placements"),
+    ({"evaluation_placement": None}, "missing key 'evaluation_placement'"),
+    ({"teaching_goals": [[0.74, -0.1]]}, "key 'teaching_goals': the scoop_pour session places each object"),
+    ({"skill": "scoop", "teaching_goals": [[0.74, -0.1]], "evaluation_goal": [0.77, 0.0]},
+     "key 'teaching_placements': only for skills of several objects (scoop_pour)"),
+])
+def test_a_bad_placement_is_one_line_naming_the_field(changes, message):
+    with pytest.raises(UserError) as error:
+        parse_session(_scoop_pour_table(**changes), "bad.toml")
+    text = str(error.value)
+    assert text.startswith("bad.toml: ") and message in text and "\n" not in text
+
+
+def test_a_bad_small_placement_names_the_small_table():
+    table = _scoop_pour_table(small={"teaching_placements": [{"bowl": [0.74, -0.1, -14.0], "cup": "left"}]})
+    with pytest.raises(UserError, match=r"key 'small.teaching_placements\[0\]': cup: expected \[x m, y m, yaw deg\]"):
+        parse_session(table, "bad.toml")
+
+
+def test_the_command_line_prints_a_bad_placement_as_one_line(tmp_path):
+    text = (SESSIONS / "scoop_pour.toml").read_text().replace("cup = [0.70, 0.16, 13.0]}", "cup = [0.70, 0.16]}", 1)
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "teach", str(path), "--out",
+                           str(tmp_path / "out")], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert done.returncode != 0 and not (tmp_path / "out").exists()
+    lines = [line for line in done.stderr.splitlines() if line.strip()]
+    assert lines[-1] == (f"klfd teach: {path}: key 'teaching_placements[1]': cup: expected [x m, y m, yaw deg], "
+                         "three numbers, got [0.7, 0.16]")
+
+
+def test_world_config_object_poses_are_checked_by_name():
+    from recorder.world.world_config import WorldConfig
+
+    with pytest.raises(ValueError, match=r"^object_poses\['cup'\]: expected \(x m, y m, yaw rad\)"):
+        WorldConfig(skill="scoop_pour", object_poses={"bowl": (0.74, -0.1, 0.0), "cup": (0.7, float("nan"), 0.0)})
+    with pytest.raises(ValueError, match=r"^object_poses: expected \{bowl, cup: "):
+        WorldConfig(skill="scoop_pour", object_poses={"bowl": (0.74, -0.1, 0.0)})
+    with pytest.raises(ValueError, match=r"^object_poses: only for the skills that place several objects"):
+        WorldConfig(skill="scoop", object_poses={"bowl": (0.74, -0.1, 0.0)})
+    config = WorldConfig(skill="scoop_pour", object_poses={"bowl": (0.74, -0.1, -0.2), "cup": (0.7, 0.16, 0.2)})
+    assert config.goal_xy == (0.74, -0.1) and config.object_yaw == -0.2
+
+
+def test_reset_objects_are_checked_field_by_field():
+    from recorder.daemon.protocol import ProtocolError, parse_request
+
+    ok = parse_request('{"cmd": "reset", "objects": {"bowl": [0.74, -0.1, -0.2], "cup": [0.7, 0.16, 0.2]}}')
+    assert ok.args["objects"]["cup"] == [0.7, 0.16, 0.2]
+    with pytest.raises(ProtocolError, match=r"reset.objects\['cup'\]: expected \[x m, y m, yaw rad\]"):
+        parse_request('{"cmd": "reset", "objects": {"bowl": [0.74, -0.1, -0.2], "cup": [0.7, 0.16]}}')
+    with pytest.raises(ProtocolError, match=r"reset.objects\['cup'\]: expected -6.28319 to 6.28319 rad"):
+        parse_request('{"cmd": "reset", "objects": {"bowl": [0.74, -0.1, -0.2], "cup": [0.7, 0.16, 9]}}')
+    with pytest.raises(ProtocolError, match="reset: expected goal_xy"):
+        parse_request('{"cmd": "reset"}')
+
+
+def test_the_teacher_works_on_each_object_in_its_own_frame():
+    """The script's scoop (the dip, in the plan's bowl frame) moves with the
+    bowl, its pour (the pour waypoint) with the cup, the carry stays put."""
+    from recorder.teacher.skill_plans import SCOOP_POUR
+    from recorder.teacher.virtual_teacher import Variation, teacher_script
+    from recorder.world.poses import compose, inverse
+
+    names = [w.name for w in SCOOP_POUR.waypoints]
+    scripts = []
+    for bowl, cup in (((0.74, -0.10, -14.0), (0.70, 0.16, 13.0)), ((0.77, -0.16, -6.0), (0.66, 0.22, 24.0))):
+        frames = {"bowl": _frame(*bowl), "cup": _frame(*cup)}
+        script = teacher_script("scoop_pour", None, frames["bowl"], seed=5, variation=Variation.none(),
+                                object_frames=frames)
+        scripts.append((script, frames))
+        assert script.mode == "hybrid" and len(script.event_times("segment_on")) == 2
+        assert len(script.event_times("keyframe")) == 7
+        np.testing.assert_allclose(script.position_object, compose(inverse(frames["bowl"]),
+                                                                   (script.position, script.quaternion))[0], atol=1e-12)
+    for name, frame, waypoint in (("dip", "bowl", SCOOP_POUR.waypoints[names.index("dip")]),
+                                  ("pour", "cup", SCOOP_POUR.waypoints[names.index("pour")])):
+        for script, frames in scripts:
+            local = compose(inverse(frames[frame]), (script.position, script.quaternion))[0]
+            closest = np.min(np.linalg.norm(local - np.array(waypoint.position), axis=1))
+            assert closest < 1e-3, (name, closest)
+    carry = np.array(SCOOP_POUR.waypoints[names.index("carry")].position)
+    for script, _ in scripts:
+        assert np.min(np.linalg.norm(script.position - carry, axis=1)) < 1e-3
+
+
+# ------------------------------------------------- a small session, taught, read and learned
+@pytest.fixture(scope="module")
+def taught(tmp_path_factory):
+    from recorder.teacher.teach_session import teach_session
+
+    config = load_session(SESSIONS / "scoop_pour.toml", small=True)
+    out = tmp_path_factory.mktemp("scoop_pour") / "session"
+    summary = teach_session(config, out, progress=False)
+    return config, out, summary
+
+
+@pytest.mark.slow
+def test_a_small_session_records_both_objects_poses(taught):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from recorder.files.manifest import SessionManifest
+    from recorder.files.session_reader import read_session
+
+    config, out, summary = taught
+    assert [d["status"] for d in summary.demos] == ["complete"] * 3
+    manifest = SessionManifest.load(out)
+    assert manifest.session["teaching_placements"] == [
+        {name: list(pose) for name, pose in placement.items()} for placement in config.teaching_placements]
+    recorded = read_session(out)
+    assert len(recorded) == 3
+    for entry, item, demo in zip(manifest.demos, config.demo_plan(), recorded):
+        expected = {name: list(pose) for name, pose in item["object_poses"].items()}
+        assert entry["object_poses"] == expected
+        facts = demo.metadata["klfd.demo"]
+        assert json.loads(facts["object_poses"]) == expected
+        for name, (x, y, yaw) in item["object_poses"].items():
+            position, quaternion = demo.object_frames[name]
+            np.testing.assert_allclose(position, [x, y, 0.0], atol=1e-12)
+            assert 2 * math.atan2(quaternion[2], quaternion[3]) == pytest.approx(yaw, abs=1e-12)
+        np.testing.assert_allclose(demo.object_frame[0], demo.object_frames["bowl"][0])
+        with open(demo.path, "rb") as stream:  # /tf_static: base -> object, bowl, cup
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            (_, _, _, message), = list(reader.iter_decoded_messages(topics=["/tf_static"]))
+        static = {t.child_frame_id: t.transform.translation for t in message.transforms}
+        assert sorted(static) == ["bowl", "cup", "object"]
+        for name, (x, y, _) in item["object_poses"].items():
+            assert (static[name].x, static[name].y, static[name].z) == pytest.approx((x, y, 0.0), abs=1e-12)
+        assert (static["object"].x, static["object"].y) == pytest.approx(item["object_poses"]["bowl"][:2], abs=1e-12)
+        # the teacher scooped beans and carried them to the cup, where some ended
+        scooped, in_cup = demo.scoop_pour_grams()
+        assert scooped > 2.0 and 0.0 < in_cup <= scooped + 1e-9
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "inspect", str(out)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "objects: bowl (0.740, -0.100) m, yaw -14.0°, cup (0.700, 0.160) m, yaw 13.0°" in done.stdout
+
+
+def _landmarks(x: np.ndarray, bowl, cup):
+    """The scoop's lowest point (first half, in ``bowl``'s frame) and the most
+    tilted pose of the pour (second half, in ``cup``'s frame) of tool poses
+    (n, 7) in the base frame."""
+    from scipy.spatial.transform import Rotation
+
+    from recorder.world.poses import compose, inverse
+
+    half = len(x) // 2
+    bottom = int(np.argmin(x[:half, 2]))
+    up = Rotation.from_quat(x[half:, 3:]).apply([0.0, 0.0, 1.0])[:, 2]
+    pour = half + int(np.argmin(up))
+    return (compose(inverse(bowl), (x[bottom, :3], x[bottom, 3:]))[0],
+            compose(inverse(cup), (x[pour, :3], x[pour, 3:]))[0])
+
+
+@pytest.mark.slow
+def test_learning_writes_a_task_parameterised_model_whose_scoop_follows_the_bowl_and_pour_the_cup(taught):
+    from klfd.spd.model import SPD
+    from klfd.task_spd import TaskParameterisedSPD
+    from recorder.files.session_reader import read_session
+    from recorder.world.poses import compose
+
+    _, out, _ = taught
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "learn", str(out), "--no-recording"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "TP-SPD (frames base, bowl, cup" in done.stdout
+    for name in ("klfd.spd.json", "klfd_paper.spd.json", "klfd.task_spd.json"):
+        assert (out / "model" / name).is_file()
+    document = json.loads((out / "model" / "klfd.task_spd.json").read_text())
+    assert document["format"] == "klfd.task_spd" and document["version"] == 1
+    model = TaskParameterisedSPD.load(out / "model" / "klfd.task_spd.json")
+    assert model.frame_names == ("base", "bowl", "cup")
+
+    taught_landmarks = []
+    for demo in read_session(out):
+        frames = demo.object_frames
+        position, quaternion = compose(demo.object_frame, (demo.demonstration.x[:, :3], demo.demonstration.x[:, 3:]))
+        taught_landmarks.append(_landmarks(np.hstack([position, quaternion]), frames["bowl"], frames["cup"]))
+    scoop_taught = np.mean([b for b, _ in taught_landmarks], axis=0)
+    pour_taught = np.mean([c for _, c in taught_landmarks], axis=0)
+
+    one_frame = SPD.load(out / "model" / "klfd.spd.json")  # today's model, in the bowl's frame
+    for bowl_pose, cup_pose in (((0.755, -0.13, -11.0), (0.68, 0.19, 18.0)), ((0.75, -0.14, -4.0), (0.69, 0.12, 8.0))):
+        bowl, cup = _frame(*bowl_pose), _frame(*cup_pose)
+        reproduction = model.reproduce({"base": IDENTITY, "bowl": bowl, "cup": cup})
+        scoop, pour = _landmarks(reproduction.trajectory.x, bowl, cup)
+        assert np.linalg.norm(scoop - scoop_taught) < 0.01
+        assert np.linalg.norm(pour - pour_taught) < 0.01
+        weights = reproduction.position_weights  # (K, 3): base, bowl, cup
+        followed = np.argmax(weights, axis=1)
+        assert followed[0] == 1 and followed[-1] == 2  # starts on the bowl, ends on the cup
+        assert set(followed.tolist()) >= {1, 2}
+        # one frame cannot do it: the bowl-frame model pours where the cup stood relative to the bowl when taught
+        x = one_frame.reproduce().x
+        position, quaternion = compose(bowl, (x[:, :3], x[:, 3:]))
+        _, pour_one = _landmarks(np.hstack([position, quaternion]), bowl, cup)
+        assert np.linalg.norm(pour_one - pour_taught) > 0.03
