@@ -50,7 +50,7 @@ def main() -> None:
     from recorder.files.session_reader import read_session
     from recorder.world.poses import compose
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     parser.add_argument("directory", help="a learned scoop_pour session directory")
     args = parser.parse_args()
     recorded = read_session(args.directory)

@@ -26,12 +26,16 @@ from recorder.world.skills import SKILLS
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source", "skill_turn_deg"]
+OBJECT_COLUMNS = ["grams_scooped", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y", "cup_yaw_deg"]
+"""Columns after :data:`COLUMNS` in the tables of a skill of several objects
+(``scoop_pour``): the grams scooped, and where each object stood (m, m, deg,
+base frame). Tables of one-object skills have none of them."""
 VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "python", "version_numpy": "numpy",
                     "version_pybullet": "pybullet"}
 """Version column -> the distribution it names (``recorder.files.versions.package_version``)."""
 VERSION_COLUMNS = list(VERSION_PACKAGES)
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)", "klfd_paper": "Learned skills (KLfD, paper)",
-                 "gmm_gmr": "Learned skills (GMM+GMR)"}
+                 "gmm_gmr": "Learned skills (GMM+GMR)", "klfd_task": "Learned skills (TP-KLfD)"}
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10. The paper's
 #: KLfD is its own chain, so its values stand beside ``klfd_paper`` (once; the default learner
 #: ``klfd`` has no published counterpart).
@@ -48,11 +52,12 @@ def version_columns() -> dict:
 
 def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFrame:
     """Rows (dicts with :data:`COLUMNS`) -> DataFrame with typed columns and versions."""
-    frame = pd.DataFrame(rows, columns=COLUMNS)
+    extra = [column for column in OBJECT_COLUMNS if any(column in row for row in rows)]
+    frame = pd.DataFrame(rows, columns=COLUMNS + extra)
     frame = frame.astype({"skill": str, "method": str, "location": str, "trial": "int64", "seed": "int64",
                           "grams": float, "placement_error_m": float, "tracking_error_m": float,
                           "tracking_error_max_m": float, "completed": bool, "reason": str,
-                          "source": str, "skill_turn_deg": float})
+                          "source": str, "skill_turn_deg": float, **{column: float for column in extra}})
     for name, value in (versions or version_columns()).items():
         frame[name] = value
     return frame

@@ -10,6 +10,13 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 - ``klfd_paper``: the SPD of the paper's chain, ``DIR/model/klfd_paper.spd.json``
   (``klfd learn`` writes it beside the default learner's), the same way;
 - ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
+- ``klfd_task`` (a session of several objects, ``scoop_pour``): the
+  task-parameterised SPD of ``DIR/model/klfd.task_spd.json`` reproduced for
+  the held-out placement of every object (``--goal bowl=X,Y --goal cup=X,Y``,
+  or the session's ``evaluation_placement``) and executed the same way; the
+  one-frame models (``klfd``, ``klfd_paper``, in the bowl's frame) are
+  executed at that placement too, and every demonstration is replayed where
+  its own objects stood;
 - ``demos``: every usable recorded demonstration's object-frame tool
   path (:func:`recorded_path`) replayed ``replays`` times (default 3) *at its own teaching
   location*, as the paper's sanity check does ("played back on the robot
@@ -34,7 +41,7 @@ import numpy as np
 
 from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
 from klfd.errors import ParameterError, UserError
-from recorder.files.result_names import MODEL_FILES
+from recorder.files.result_names import MODEL_FILES, TASK_MODEL_FILE
 
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
 HELD_OUT_KEY = "evaluation_goal"
@@ -54,6 +61,9 @@ class EvaluationPlan:
     held_out_xy: tuple[float, float]
     specs: list[TrialSpec]
     n_beans: int
+    held_out_objects: dict | None = None
+    """A skill of several objects: {name: (x m, y m, yaw rad)} of the held-out
+    placement (``held_out_xy`` is then the goal object's x, y)."""
 
 
 def parse_methods(text: str) -> list[str]:
@@ -69,12 +79,135 @@ def parse_methods(text: str) -> list[str]:
 def default_methods(directory) -> list[str]:
     """demos and klfd, plus klfd_paper and gmm_gmr where their model files
     exist (``klfd learn`` fits the baseline only on trajectory sessions,
-    §6.2: GMM+GMR is not made for sparse keyframe demonstrations)."""
+    §6.2: GMM+GMR is not made for sparse keyframe demonstrations), and
+    klfd_task where the task-parameterised SPD exists (a session of several
+    objects)."""
     methods = ["demos", "klfd"]
     for optional in ("klfd_paper", "gmm_gmr"):
         if (Path(directory) / MODEL_FILES[optional]).is_file():
             methods.append(optional)
+    if (Path(directory) / TASK_MODEL_FILE).is_file():
+        methods.append("klfd_task")
     return methods
+
+
+def placement_label(kind: str, objects: dict) -> str:
+    """'held-out bowl (0.755, -0.130) cup (0.680, 0.190)' of {name: (x, y, yaw)}."""
+    return kind + " " + " ".join(f"{name} ({pose[0]:.3f}, {pose[1]:.3f})" for name, pose in objects.items())
+
+
+def _held_out_objects(session: dict, directory: Path, skill: str, override) -> dict:
+    """{name: (x m, y m, yaw rad)} of the held-out placement of a skill of
+    several objects: ``--goal NAME=X,Y`` for each object (each facing the
+    robot, yaw ``atan2(y, x)``), or the session's ``evaluation_placement``
+    (yaw in degrees there)."""
+    import math
+
+    from recorder.world.skills import SKILL_OBJECTS
+
+    names = SKILL_OBJECTS[skill]
+    if override is not None:
+        if not isinstance(override, dict) or sorted(override) != sorted(names):
+            got = ", ".join(sorted(override)) if isinstance(override, dict) else "one X,Y"
+            raise UserError(f"--goal: the {skill} session places {', '.join(names)}: give --goal "
+                            + " --goal ".join(f"{name}=X,Y" for name in names) + f" (got {got})")
+        placed = {name: (float(override[name][0]), float(override[name][1]),
+                         math.atan2(float(override[name][1]), float(override[name][0]))) for name in names}
+    else:
+        placement = session.get("evaluation_placement")
+        if not isinstance(placement, dict) or sorted(placement) != sorted(names):
+            raise UserError(f"{directory / 'manifest.json'}: session facts have no evaluation_placement naming "
+                            f"{', '.join(names)}; pass --goal " + " --goal ".join(f"{name}=X,Y" for name in names))
+        placed = {name: (float(placement[name][0]), float(placement[name][1]), math.radians(float(placement[name][2])))
+                  for name in names}
+    for name, (x, y, _) in placed.items():
+        if not (np.isfinite(x) and np.isfinite(y) and np.hypot(x, y) <= MAX_GOAL_DISTANCE_M):
+            raise UserError(f"--goal {name}: expected x, y within {MAX_GOAL_DISTANCE_M:g} m of the arm's base, "
+                            f"got {[x, y]!r}"[:300])
+    return placed
+
+
+def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
+    """The task-parameterised SPD (``TASK_MODEL_FILE``) reproduced for the
+    placement ``objects`` ({name: (x, y, yaw rad)}): frames ``base`` (the
+    identity) and each object's; the base-frame path expressed in the goal
+    object's (the first object's) frame, as every trial places its path.
+    Returns times (n,) s, poses (n, 7), the model's relative path."""
+    from klfd.frames import FramePose
+    from klfd.task_spd import TaskParameterisedSPD
+
+    path = directory / TASK_MODEL_FILE
+    if not path.is_file():
+        raise UserError(f"{path}: klfd_task model file not found; run 'klfd learn {directory}' first")
+    try:
+        model = TaskParameterisedSPD.load(path)
+    except ValueError as error:
+        raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
+    frames = {name: (np.array([x, y, 0.0]), np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
+              for name, (x, y, yaw) in objects.items()}
+    frames["base"] = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    missing = sorted(set(model.frame_names) - set(frames))
+    if missing:
+        raise UserError(f"{path}: the model's frames {list(model.frame_names)} include {missing}, which the "
+                        "placement does not give")
+    trajectory = model.reproduce({name: frames[name] for name in model.frame_names},
+                                 rate_hz=REPRODUCTION_RATE_HZ).trajectory
+    goal = FramePose(*frames[next(iter(objects))])
+    inverse, c = goal.inverse_map(7, 3)
+    x = (np.asarray(trajectory.x, dtype=float) - c) @ inverse.T
+    return np.asarray(trajectory.t, dtype=float), x, TASK_MODEL_FILE
+
+
+def reference_joints(t: np.ndarray, x: np.ndarray, objects: dict, demos) -> np.ndarray | None:
+    """Joints (n, 7) rad for a learned path of a skill of several objects:
+    the teacher's arm where it did the same part of the skill. ``t`` (n,) s,
+    ``x`` (n, 7) the path in the goal object's frame of the placement
+    ``objects``; ``demos``: the recorded demonstrations. The demonstration
+    whose objects stood nearest (sum of the objects' distances) is matched to
+    the path by DTW of the tool's base-frame positions (and 0.1 × its
+    quaternions, m), each path sample taking the joints of its last matched
+    demonstration sample. The replay's inverse kinematics starts each sample
+    from them only where it finds no plan of its own (``trials.plan_replay``),
+    which keeps the elbow on the teacher's side through the pour. None when
+    no demonstration records finite joints."""
+    from klfd.dtw.distance import dtw
+    from klfd.frames import FramePose
+
+    def nearest(demo) -> float:
+        placed = _demo_objects(demo) or {}
+        return sum(float(np.hypot(placed[name][0] - x0, placed[name][1] - y0)) if name in placed else np.inf
+                   for name, (x0, y0, _) in objects.items())
+
+    def features(poses: np.ndarray, frame: FramePose) -> np.ndarray:
+        T, c = frame.state_map(7, 3)
+        base = poses @ T.T + c
+        quaternions = base[:, 3:].copy()
+        quaternions[quaternions[:, 3] < 0] *= -1.0
+        return np.ascontiguousarray(np.hstack([base[:, :3], 0.1 * quaternions]))
+
+    for demo in sorted(demos, key=nearest):
+        joints = recorded_joints(demo)
+        if joints is None:
+            continue
+        _, recorded = recorded_path(demo)
+        step = max(1, len(recorded) // max(1, len(t)))
+        goal = next(iter(objects.values()))
+        frame = FramePose(np.array([goal[0], goal[1], 0.0]),
+                          np.array([0.0, 0.0, np.sin(goal[2] / 2), np.cos(goal[2] / 2)]))
+        _, path = dtw(features(np.asarray(x, dtype=float), frame),
+                      features(recorded[::step], FramePose(*demo.object_frame)))
+        matched = np.zeros(len(t), dtype=np.int64)
+        matched[path[:, 0]] = path[:, 1]  # the last match of each path sample
+        return joints[::step][matched]
+    return None
+
+
+def _demo_objects(demo) -> dict | None:
+    """{name: (x, y, yaw rad)} where a demonstration of several objects had them (its ``object_frames``)."""
+    frames = demo.object_frames
+    if frames is None:
+        return None
+    return {name: (float(p[0]), float(p[1]), float(2.0 * np.arctan2(q[2], q[3]))) for name, (p, q) in frames.items()}
 
 
 def location_label(kind: str, goal_xy) -> str:
@@ -121,6 +254,8 @@ def held_out_problem(plan: EvaluationPlan) -> str | None:
 
     world_options = plan.specs[0].world_options if plan.specs else {}
     options = dict(world_options, n_beans=0, spoon_load=0, settle_time=0.0, resting_beans=False)
+    if plan.held_out_objects is not None:  # the held-out placement, not the first demonstration's
+        options["object_poses"] = dict(plan.held_out_objects)
     turning = any(spec.settings.turn_about_object for spec in plan.specs if spec.method != "demos")
     symmetry = SKILL_TURN_SYMMETRY_DEG.get(plan.skill)
     as_taught = None
@@ -217,16 +352,29 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
     skill = session.get("skill")
     if skill not in SKILLS:
         raise UserError(f"{directory / 'manifest.json'}: session 'skill' is {skill!r}, expected one of {SKILLS}")
-    held_out = _held_out(session, directory, goal_xy)
+    from recorder.world.skills import MULTI_OBJECT_SKILLS
+
+    held_out_objects = None
+    if skill in MULTI_OBJECT_SKILLS:
+        held_out_objects = _held_out_objects(session, directory, skill, goal_xy)
+        first = next(iter(held_out_objects.values()))
+        held_out = (first[0], first[1])
+    else:
+        if isinstance(goal_xy, dict):
+            raise UserError(f"--goal: the {skill} session has one object; give --goal X,Y")
+        if "klfd_task" in methods:
+            raise ParameterError("methods", f"klfd_task: only for sessions of several objects, not {skill}")
+        held_out = _held_out(session, directory, goal_xy)
     beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
     world_options = {key: session[key] for key in WORLD_KEYS if key in session}
 
     learned_settings = replace(settings, turn_about_object=bool(turn_skills))
 
-    def spec(method, location, goal, trial, t, x, source, q_reference=None):
+    def spec(method, location, goal, trial, t, x, source, q_reference=None, objects=None):
+        options = world_options if objects is None else dict(world_options, object_poses=dict(objects))
         return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
                          seed=trial_seed(base_seed, skill, location, trial), t=t, x=x, n_beans=beans,
-                         source=source, world_options=world_options,
+                         source=source, world_options=options,
                          settings=settings if method == "demos" else learned_settings, q_reference=q_reference)
 
     specs: list[TrialSpec] = []
@@ -234,16 +382,28 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
         if method == "demos":
             per_location: dict[str, int] = {}
             for demo in _demonstrations(directory):
-                location = location_label("teach", demo.goal_xy)
+                objects = _demo_objects(demo) if held_out_objects is not None else None
+                if held_out_objects is not None and objects is None:
+                    raise UserError(f"{demo.path}: records no object_frames; a {skill} demonstration is replayed "
+                                    "where its objects stood")
+                location = (location_label("teach", demo.goal_xy) if objects is None
+                            else placement_label("teach", objects))
                 t, x = recorded_path(demo)
                 joints = recorded_joints(demo)  # the teacher's branch (docs/goal-map.md)
                 source = Path(demo.path).relative_to(directory).as_posix()
                 for _ in range(replays):
                     trial = per_location.get(location, 0)
                     per_location[location] = trial + 1
-                    specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints))
+                    specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints, objects))
         else:
-            t, x, source = _model_trajectory(directory, method)
-            location = location_label("held-out", held_out)
-            specs.extend(spec(method, location, held_out, k, t, x, source) for k in range(trials))
-    return EvaluationPlan(directory, skill, held_out, specs, beans)
+            if method == "klfd_task":
+                t, x, source = _task_trajectory(directory, held_out_objects)
+            else:
+                t, x, source = _model_trajectory(directory, method)
+            location = (location_label("held-out", held_out) if held_out_objects is None
+                        else placement_label("held-out", held_out_objects))
+            joints = (None if held_out_objects is None
+                      else reference_joints(t, x, held_out_objects, _demonstrations(directory)))
+            specs.extend(spec(method, location, held_out, k, t, x, source, joints, objects=held_out_objects)
+                         for k in range(trials))
+    return EvaluationPlan(directory, skill, held_out, specs, beans, held_out_objects)

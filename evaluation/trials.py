@@ -10,6 +10,10 @@ plan with computed torque and measures, as the paper does (§5.2, §6.2.2):
 - scoop: grams in the spoon after the motion and a hold;
 - pour: grams in the cup after the motion and a hold (the world starts the
   spoon with its fixed initial load);
+- scoop_pour: grams in the cup after the motion and a hold, and the grams
+  scooped (the most the spoon held on the way, sampled at ``observe_hz``);
+  the row also says where each object stood (``bowl_x``, ``bowl_y``,
+  ``bowl_yaw_deg``, the same for the cup);
 - place: the block is released at the trajectory's lowest tool point (in
   the object frame; decision, as learned skills carry no release event) and
   its horizontal distance (m) from the target's origin after the hold.
@@ -35,7 +39,7 @@ from recorder.world.skills import SKILLS
 if TYPE_CHECKING:
     from evaluation.tracking_controller import JointPlan
 
-METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr")
+METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr", "klfd_task")
 
 
 def trial_seed(base_seed: int, skill: str, location: str, trial: int) -> int:
@@ -95,7 +99,9 @@ class TrialSpec:
     ``WorldConfig`` fields (e.g. ``time_step``). source: the model or
     demonstration file the trajectory came from (recorded, not read).
     q_reference: ndarray, shape (n, 7) rad, optional: the joints recorded
-    with ``x`` (a demonstration's replay at its own goal): where the solver
+    with ``x`` (a demonstration's replay at its own goal; for a learned skill
+    of several objects, the nearest demonstration's joints matched to ``x``,
+    ``evaluation.session_plan.reference_joints``): where the solver
     finds no plan on one branch of its own, the replay is planned on the
     branch the teacher's arm took (:func:`plan_replay`; only where the skill
     is not turned).
@@ -225,6 +231,11 @@ def _row(spec: TrialSpec, **values) -> dict:
     row = dict(skill=spec.skill, method=spec.method, location=spec.location, trial=spec.trial, seed=spec.seed,
                grams=np.nan, placement_error_m=np.nan, tracking_error_m=np.nan, tracking_error_max_m=np.nan,
                completed=False, reason="", source=spec.source, skill_turn_deg=0.0)
+    objects = spec.world_options.get("object_poses")
+    if objects:  # a skill of several objects: where each stood (metrics_table.OBJECT_COLUMNS)
+        row["grams_scooped"] = np.nan
+        for name, (x, y, yaw) in objects.items():
+            row.update({f"{name}_x": float(x), f"{name}_y": float(y), f"{name}_yaw_deg": float(np.degrees(yaw))})
     row.update(values)
     return row
 
@@ -434,10 +445,13 @@ def _run(spec: TrialSpec) -> TrialResult:
         start = time.perf_counter()
         final = world.state()
         grams = placement = np.nan
+        scoop_pour = {}
         if spec.skill == "scoop":
             grams = float(final.grams_in_spoon)
-        elif spec.skill == "pour":
+        elif spec.skill in ("pour", "scoop_pour"):
             grams = float(final.grams_in_cup)
+            if spec.skill == "scoop_pour":  # the most the spoon held on the way (30 Hz), what was scooped
+                scoop_pour["grams_scooped"] = float(max([g for g, _ in grams_series], default=0.0))
         else:
             placement = float(np.linalg.norm(np.asarray(final.block_position)[:2] - np.asarray(position)[:2]))
         end_error = float(np.linalg.norm(final.tool_pose_base[:3] - planned_end))
@@ -454,7 +468,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         timings["measure"] = time.perf_counter() - start
         row = _row(spec, grams=grams, placement_error_m=placement, tracking_error_m=log.tracking_error_mean_m,
                    tracking_error_max_m=log.tracking_error_max_m, completed=completed, reason=reason,
-                   skill_turn_deg=turn_deg)
+                   skill_turn_deg=turn_deg, **scoop_pour)
         return TrialResult(row, series, timings)
     finally:
         world.close()

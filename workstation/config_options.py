@@ -38,14 +38,16 @@ NONE_WORD = "none"
 
 def option(default=dataclasses.MISSING, *, help: str, flag: str | None = None,  # noqa: A002 - argparse's name
            positional: bool = False,
-           choices=None, metavar: str | None = None, always: bool = False):
+           choices=None, metavar: str | None = None, always: bool = False, repeatable: bool = False):
     """A dataclass field that is also a command-line option.
 
     ``flag``: the option's name (default ``--field-name``); ``positional``:
     an argument without a flag (optional when the field has a default);
-    ``always``: :func:`command_line` writes it even at its default (seeds)."""
+    ``always``: :func:`command_line` writes it even at its default (seeds);
+    ``repeatable``: the option may be given more than once, the field (a
+    ``tuple[str, ...] | None``) holds every value in order."""
     metadata = {"help": help, "flag": flag, "positional": positional, "choices": choices, "metavar": metavar,
-                "always": always}
+                "always": always, "repeatable": repeatable}
     return dataclasses.field(default=default, metadata=metadata)
 
 
@@ -120,6 +122,10 @@ def add_options(parser: argparse.ArgumentParser, cls) -> None:
         if _is_bool(hint):
             parser.add_argument(flag_of(field), dest=field.name, action="store_true", help=meta["help"])
             continue
+        if meta.get("repeatable"):
+            parser.add_argument(flag_of(field), dest=field.name, action="append", default=None, type=str,
+                                metavar=meta["metavar"], help=meta["help"] + " (repeatable)")
+            continue
         kwargs = dict(type=_parser_of(field.name, hint), choices=meta["choices"], metavar=meta["metavar"],
                       help=meta["help"] + shown)
         if meta["positional"]:
@@ -134,6 +140,9 @@ def add_options(parser: argparse.ArgumentParser, cls) -> None:
 def config_from(cls, args: argparse.Namespace, **values):
     """``cls`` from the parsed :func:`add_options` arguments, with ``values`` for the other fields."""
     given = {field.name: getattr(args, field.name) for field in _option_fields(cls)}
+    for field in _option_fields(cls):
+        if field.metadata.get("repeatable") and given[field.name] is not None:
+            given[field.name] = tuple(given[field.name])
     return cls(**given, **values)
 
 
@@ -220,6 +229,9 @@ def command_line(command: str, config) -> list[str]:
         if isinstance(value, bool):
             if value:
                 arguments.append(flag_of(field))
+        elif meta.get("repeatable") and value is not None:
+            for item in value:
+                arguments += [flag_of(field), str(item)]
         else:
             arguments += [flag_of(field), _text(value)]
     for field in fields:

@@ -25,14 +25,17 @@ class EvaluateConfig:
     map: bool = option(False, help="also run each learned method once at every goal of a grid over the table "
                                    "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
     map_spacing: float | None = option(None, metavar="M", help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
-    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr (default: "
-                                            "demos, klfd, and klfd_paper and gmm_gmr when DIR/model/gmm_gmr.json "
-                                            "exists, as 'klfd learn' writes it for trajectory sessions)")
+    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr, klfd_task "
+                                            "(default: demos, klfd, and klfd_paper, gmm_gmr and klfd_task where "
+                                            "their model files exist, as 'klfd learn' writes them: gmm_gmr for "
+                                            "trajectory sessions, klfd_task for sessions of several objects)")
     workers: int | None = option(None, help="local worker processes (default: cores)")
     dask: str | None = option(None, metavar="ADDRESS",
                               help="run trials on the Dask scheduler at ADDRESS instead of local processes")
-    goal: str | None = option(None, metavar="X,Y",
-                              help="held-out goal location in metres (default: from the session manifest)")
+    goal: tuple[str, ...] | None = option(None, metavar="X,Y", repeatable=True,
+                                          help="held-out goal location in metres (default: from the session "
+                                               "manifest); a session of several objects names each: --goal "
+                                               "bowl=X,Y --goal cup=X,Y (each then faces the robot)")
     map_margin: float | None = option(None, metavar="M", help="goal map: how far beyond the teaching goals' hull, "
                                                               f"metres (default {DEFAULT_MARGIN_M:g})")
     no_turn: bool = option(False, help="keep every learned skill as taught, at the held-out goal and in the map (no "
@@ -43,16 +46,39 @@ class EvaluateConfig:
     quiet: bool = option(False, help="no progress bar")
 
 
-def _parse_goal(text):
-    if text is None:
+def _parse_goal(goals):
+    """``--goal`` values: None, (x, y) for one ``X,Y``, or {name: (x, y)} for
+    ``NAME=X,Y`` given once per object; one-line errors naming ``--goal``."""
+    if goals is None:
         return None
     from klfd.errors import UserError
 
-    try:
-        x, y = (float(part) for part in text.split(","))
-    except ValueError:
-        raise UserError(f"--goal: expected X,Y in metres (e.g. 0.62,-0.25), got {text!r}") from None
-    return (x, y)
+    if isinstance(goals, str):
+        goals = (goals,)
+
+    def point(text: str, what: str):
+        try:
+            x, y = (float(part) for part in text.split(","))
+        except ValueError:
+            raise UserError(f"--goal: expected {what} in metres (e.g. 0.62,-0.25), got {text!r}") from None
+        return (x, y)
+
+    named = [text for text in goals if "=" in text]
+    if not named:
+        if len(goals) != 1:
+            raise UserError(f"--goal: one X,Y for a session of one object (or NAME=X,Y per object), "
+                            f"got {len(goals)}: {', '.join(goals)}"[:300])
+        return point(goals[0], "X,Y")
+    if len(named) != len(goals):
+        raise UserError(f"--goal: either one X,Y or NAME=X,Y for every object, got {', '.join(goals)}"[:300])
+    out = {}
+    for text in goals:
+        name, _, value = text.partition("=")
+        name = name.strip()
+        if name in out:
+            raise UserError(f"--goal: {name} given twice")
+        out[name] = point(value, f"{name}=X,Y")
+    return out
 
 
 def evaluate_main(config: EvaluateConfig) -> int:
@@ -79,6 +105,8 @@ def evaluate_main(config: EvaluateConfig) -> int:
 def _evaluate(config: EvaluateConfig) -> int:
     import time
 
+    import numpy as np
+
     from evaluation.executors import run_trials
     from evaluation.metrics_table import metrics_frame
     from evaluation.session_plan import default_methods, held_out_problem, parse_methods, plan_session
@@ -95,10 +123,14 @@ def _evaluate(config: EvaluateConfig) -> int:
                         turn_skills=not config.no_turn)
     problem = held_out_problem(plan)
     if problem:
-        where = f"--goal {config.goal}" if config.goal is not None else "the session's held-out goal ('evaluation_goal')"
+        where = (f"--goal {' --goal '.join(config.goal)}" if config.goal is not None
+                 else "the session's held-out goal ('evaluation_goal')")
         raise UserError(f"{where}: {problem}; nothing was run or moved")
+    held_out = (f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f})" if plan.held_out_objects is None else
+                ", ".join(f"{name} ({x:.3f}, {y:.3f}) yaw {np.degrees(yaw):.1f}°"
+                          for name, (x, y, yaw) in plan.held_out_objects.items()))
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
-          f"({plan.held_out_xy[0]:.3f}, {plan.held_out_xy[1]:.3f}), {plan.n_beans} beans", file=sys.stderr)
+          f"{held_out}, {plan.n_beans} beans", file=sys.stderr)
     goal_map = _plan_map(config, plan)
     specs = plan.specs + (goal_map.specs if goal_map else [])
     results = run_trials(specs, workers=config.workers, dask_address=config.dask, progress=not config.quiet)
@@ -158,6 +190,9 @@ def _plan_map(config, plan):
         if config.map_spacing is not None or config.map_margin is not None or config.map_no_turn:
             raise UserError("--map-spacing, --map-margin and --map-no-turn: only with --map")
         return None
+    if plan.held_out_objects is not None:
+        raise UserError(f"--map: not yet for a session of several objects ({plan.skill}); give the placements "
+                        "with --goal NAME=X,Y")
     from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M, plan_goal_map, session_teaching_goals
 
     templates = {}

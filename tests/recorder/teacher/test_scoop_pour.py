@@ -266,3 +266,49 @@ def test_learning_writes_a_task_parameterised_model_whose_scoop_follows_the_bowl
         position, quaternion = compose(bowl, (x[:, :3], x[:, 3:]))
         _, pour_one = _landmarks(np.hstack([position, quaternion]), bowl, cup)
         assert np.linalg.norm(pour_one - pour_taught) > 0.03
+
+
+# ------------------------------------------------- evaluation over placements (issue 22, item 5)
+def test_goal_options_name_each_object_and_round_trip_on_the_command_line():
+    from workstation.config_options import command_line
+    from workstation.stages.evaluate_stage import EvaluateConfig, _parse_goal
+
+    assert _parse_goal(None) is None
+    assert _parse_goal(("0.62,-0.25",)) == (0.62, -0.25)
+    assert _parse_goal(("bowl=0.75,-0.14", "cup=0.69,0.12")) == {"bowl": (0.75, -0.14), "cup": (0.69, 0.12)}
+    for goals, message in ((("bowl=0.75",), "--goal: expected bowl=X,Y in metres"),
+                           (("bowl=0.75,-0.14", "0.69,0.12"), "--goal: either one X,Y or NAME=X,Y"),
+                           (("bowl=0.75,-0.14", "bowl=0.7,0.1"), "--goal: bowl given twice"),
+                           (("0.7,0.1", "0.6,0.1"), "--goal: one X,Y for a session of one object")):
+        with pytest.raises(UserError, match=message):
+            _parse_goal(goals)
+    config = EvaluateConfig(directory=Path("DIR"), goal=("bowl=0.75,-0.14", "cup=0.69,0.12"))
+    line = command_line("evaluate", config)
+    assert line[-4:] == ["--goal", "bowl=0.75,-0.14", "--goal", "cup=0.69,0.12"]
+
+
+@pytest.mark.slow
+def test_evaluate_reproduces_the_task_model_at_a_new_pair_and_records_both_locations(taught):
+    from evaluation.metrics_table import read_metrics
+
+    _, out, _ = taught
+    if not (out / "model" / "klfd.task_spd.json").is_file():  # when run alone
+        subprocess.run([sys.executable, "-m", "workstation.cli.main", "learn", str(out), "--no-recording"],
+                       check=True, capture_output=True, cwd=ROOT, timeout=300)
+    base = [sys.executable, "-m", "workstation.cli.main", "evaluate", str(out), "--trials", "1", "--quiet",
+            "--workers", "1", "--no-recording", "--methods", "klfd_task"]
+    wrong = subprocess.run(base + ["--goal", "0.75,-0.14"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert wrong.returncode == 2
+    assert wrong.stderr.strip().splitlines()[-1] == (
+        "klfd evaluate: --goal: the scoop_pour session places bowl, cup: give --goal bowl=X,Y --goal cup=X,Y "
+        "(got one X,Y)")
+    done = subprocess.run(base + ["--goal", "bowl=0.75,-0.14", "--goal", "cup=0.69,0.12"], capture_output=True,
+                          text=True, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    frame = read_metrics(out / "metrics.csv")
+    (_, row), = frame.iterrows()
+    assert row["method"] == "klfd_task" and row["completed"]
+    assert (row["bowl_x"], row["bowl_y"], row["cup_x"], row["cup_y"]) == (0.75, -0.14, 0.69, 0.12)
+    assert row["bowl_yaw_deg"] == pytest.approx(math.degrees(math.atan2(-0.14, 0.75)))
+    assert row["location"] == "held-out bowl (0.750, -0.140) cup (0.690, 0.120)"
+    assert row["grams_scooped"] > 0.0 and 0.0 <= row["grams"] <= row["grams_scooped"] + 1e-9
