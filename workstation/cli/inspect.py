@@ -9,7 +9,7 @@
 - ``NNN.mcap``: channels with message counts, metadata records, attachments
   (or that the file has no summary, i.e. it was not closed), then every
   record and CRC is checked (a damaged file is one line on stderr, exit 2);
-- ``*.spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
+- ``*.spd.json`` / ``klfd.task_spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
 """
 
 from __future__ import annotations
@@ -141,5 +141,16 @@ def _inspect_model(path: Path) -> None:
         model = GMMGMR.load(path)
         print(f"{path}: GMM+GMR with {len(model.priors)} components over time and {model.means.shape[1] - 1} "
               f"state dimensions, trained on {len(model.aligned_states)} aligned demonstrations")
+    elif kind == "klfd.task_spd":
+        from klfd.task_spd import TaskParameterisedSPD
+
+        try:
+            model = TaskParameterisedSPD.load(path)
+        except ValueError as error:
+            raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
+        first = model.frame_model(model.frame_names[0])
+        print(f"{path}: task-parameterised SPD with {len(first.means)} clusters over {first.means.shape[1]} state "
+              f"dimensions, {float(sum(first.durations)):.2f} s, frames {', '.join(model.frame_names)}")
     else:
-        raise UserError(f"{path}: 'format' is {kind!r}, expected 'klfd.spd' or 'klfd.gmm_gmr.gmm_gmr'")
+        raise UserError(f"{path}: 'format' is {kind!r}, expected 'klfd.spd', 'klfd.task_spd' or "
+                        "'klfd.gmm_gmr.gmm_gmr'")

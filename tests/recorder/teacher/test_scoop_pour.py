@@ -312,3 +312,19 @@ def test_evaluate_reproduces_the_task_model_at_a_new_pair_and_records_both_locat
     assert row["bowl_yaw_deg"] == pytest.approx(math.degrees(math.atan2(-0.14, 0.75)))
     assert row["location"] == "held-out bowl (0.750, -0.140) cup (0.690, 0.120)"
     assert row["grams_scooped"] > 0.0 and 0.0 <= row["grams"] <= row["grams_scooped"] + 1e-9
+
+
+def test_inspect_summarises_a_task_parameterised_model(tmp_path):
+    from klfd.task_learning import learn_task_stages
+    from klfd.two_object_demonstrations import TEACHING_BOWLS, TEACHING_CUPS, two_object_set
+    from workstation.presets import ROBOT
+
+    demos, frames = two_object_set(TEACHING_BOWLS, TEACHING_CUPS)
+    model = learn_task_stages(demos, frames, ROBOT).model
+    path = model.save(tmp_path / "klfd.task_spd.json")
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "inspect", str(path)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    n = len(model.frame_model(model.frame_names[0]).means)
+    assert done.stdout.startswith(f"{path}: task-parameterised SPD with {n} clusters over 7 state dimensions")
+    assert done.stdout.rstrip().endswith("frames " + ", ".join(model.frame_names))
