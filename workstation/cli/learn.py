@@ -53,6 +53,7 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    import math
     from dataclasses import replace
 
     from klfd.errors import UserError
@@ -64,6 +65,8 @@ def run(args) -> int:
     if args.quaternion_weight is not None:
         if hasattr(args, "weights"):
             raise UserError("--quaternion-weight and --weights: give one of them")
+        if not (math.isfinite(args.quaternion_weight) and args.quaternion_weight >= 0):
+            raise UserError(f"--quaternion-weight: expected a non-negative finite number, got {args.quaternion_weight}")
         args.weights = robot_weights(args.quaternion_weight)
     learning = apply_overrides(command.preset(), args, skip=("learner",))
     if learning != command.preset():

@@ -115,7 +115,7 @@ def test_recording_holds_every_letter_and_input_with_the_skeleton(synthetic_run)
         assert rows.get(f"/letters/{letter}/TD/reproduction/gmm_gmr/path", 0) > 0
     assert {"time", "iteration", "alignment_step"} <= timeline_names(rrd)
     origins = {view["origin"] for view in blueprint_views(out / "letters.rbl")}
-    assert "/letters/P/HD/alignment/log" in origins and "/letters/O/TD/log" in origins
+    assert {"/letters/P", "/letters/O"} <= origins  # one tab per letter (docs/rerun-mcap.md, blueprint size)
 
 
 @pytest.mark.slow

@@ -7,6 +7,7 @@ bound; the benchmark has the tight one); and the page's rough edges: the
 place skill shows no bean rows, ``?noviewer`` says so, an error is logged
 with its command named once."""
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -90,7 +91,14 @@ def test_the_place_page_shows_no_bean_rows_names_noviewer_and_logs_each_error_on
 
     # the demonstration state panel has a state before the first demonstration (the live file, still .part)
     station.recording.rec.flush()
-    _, states = column_values(station.out_dir / "teach.rrd.part", "/demo/state", "StateChange:state", "sim_time")
+    for attempt in range(50):  # the live file grows while it is read: a frame may be half written at its end
+        try:
+            _, states = column_values(station.out_dir / "teach.rrd.part", "/demo/state", "StateChange:state",
+                                      "sim_time")
+            break
+        except RuntimeError as error:
+            assert "exceeds file size" in str(error) and attempt < 49, error
+            time.sleep(0.1)
     assert states and "idle" in str(states[0]), states
 
     page = browser.new_page(viewport={"width": 900, "height": 600})
