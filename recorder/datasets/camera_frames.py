@@ -157,8 +157,29 @@ def video_file(episode: int, chunks_size: int = 1000) -> tuple[int, int]:
     return episode // chunks_size, episode % chunks_size
 
 
+class _KeptScheduling:
+    """The calling thread's scheduling policy, put back after the AV1 encoder
+    changes it: SVT-AV1 sets its threads, the calling one included, to the
+    real-time policy SCHED_FIFO where it may (as root), and every process
+    started from that thread afterwards inherits it — a busy viewer or
+    browser then starves the machine (``docs/datasets.md``, "Videos")."""
+
+    def __init__(self) -> None:
+        import os
+
+        self.policy = os.sched_getscheduler(0)
+        self.param = os.sched_getparam(0)
+
+    def restore(self) -> None:
+        import os
+
+        if os.sched_getscheduler(0) != self.policy or os.sched_getparam(0) != self.param:
+            os.sched_setscheduler(0, self.policy, self.param)
+
+
 class _Encoder:
-    """One MP4 (AV1, yuv420p) written frame by frame with PyAV."""
+    """One MP4 (AV1, yuv420p) written frame by frame with PyAV; the calling
+    thread keeps its scheduling policy (:class:`_KeptScheduling`)."""
 
     def __init__(self, path: Path, width: int, height: int, fps: int, crf: int) -> None:
         import fractions
@@ -167,6 +188,7 @@ class _Encoder:
         import av
 
         os.environ.setdefault("SVT_LOG", "1")  # the AV1 encoder's own messages: errors only
+        self._scheduling = _KeptScheduling()
 
         self.container = av.open(str(path), mode="w")
         self.stream = self.container.add_stream("libsvtav1", rate=fps, options={"crf": str(crf), "g": "2",
@@ -181,10 +203,16 @@ class _Encoder:
         frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(image), format="rgb24")
         frame.pts = self.count
         self.count += 1
-        for packet in self.stream.encode(frame):
-            self.container.mux(packet)
+        try:
+            for packet in self.stream.encode(frame):
+                self.container.mux(packet)
+        finally:
+            self._scheduling.restore()
 
     def close(self) -> None:
-        for packet in self.stream.encode():
-            self.container.mux(packet)
-        self.container.close()
+        try:
+            for packet in self.stream.encode():
+                self.container.mux(packet)
+            self.container.close()
+        finally:
+            self._scheduling.restore()

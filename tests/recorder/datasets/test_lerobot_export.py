@@ -198,10 +198,15 @@ def test_a_failed_export_leaves_no_output(session, tmp_path, monkeypatch, capsys
 
 @pytest.mark.slow
 def test_video_frames_are_rendered_encoded_and_load(session, tmp_path, capsys):
+    import os
+
     av = pytest.importorskip("av")
     out = tmp_path / "video"
+    policy = os.sched_getscheduler(0)
     assert main(["export", str(session), "--format", "lerobot", "--out", str(out), "--video",
                  "--camera", "front", "--camera", "side", "--video-size", "64x48"]) == 0
+    # the AV1 encoder set this thread to SCHED_FIFO where it could; the export puts the policy back
+    assert os.sched_getscheduler(0) == policy
     assert "ms each" in capsys.readouterr().out
     recorded = read_session(session)
     info = json.loads((out / "meta" / "info.json").read_text())
