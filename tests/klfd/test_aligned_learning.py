@@ -102,8 +102,12 @@ def demonstration_sets(draw):
 def test_every_demonstration_starts_and_ends_in_the_first_and_last_cluster_and_clusters_keep_time_order(demos):
     stages = learn_stages(demos, LETTERS)
     K = stages.spd.n_clusters
-    for members in stages.cluster_members:  # exactly one keyframe of every demonstration per cluster
-        assert sorted(members[:, 0].tolist()) == list(range(len(demos)))
+    # exactly one keyframe of every demonstration of the followed mode per cluster (klfd.modes: a demonstration
+    # that takes a clearly different way is left out of the statistics, and still gets its K keyframes)
+    followed = stages.dense_alignment.followed.tolist()
+    assert followed and followed == sorted(set(followed))
+    for members in stages.cluster_members:
+        assert sorted(members[:, 0].tolist()) == followed
     for demo, sequence in zip(demos, stages.keyframe_sequences):
         assert sequence.n_keyframes == K
         assert sequence.t[0] == demo.t[0] and sequence.t[-1] == demo.t[-1]
