@@ -37,6 +37,9 @@ VERSION_COLUMNS = list(VERSION_PACKAGES)
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)",
                  "klfd_paper": "Learned skills (KLfD, paper)", "gmm_gmr": "Learned skills (GMM+GMR)",
                  "klfd_task": "Learned skills (TP-KLfD)"}
+SHORT_METHOD_LABELS = {"demos": "demonstrations", "klfd": "KLfD", "klfd_paper": "KLfD (paper)",
+                       "gmm_gmr": "GMM+GMR", "klfd_task": "TP-KLfD"}
+"""Each method's name in figures and viewer titles (the table's labels are ``METHOD_LABELS``)."""
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10. The paper's
 #: KLfD is its own chain, so its values stand beside ``klfd_paper`` (once; the default learner
 #: ``klfd`` has no published counterpart).

@@ -23,7 +23,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-METHOD_LABELS = {"klfd": "KLfD", "gmm_gmr": "GMM+GMR"}
+from evaluation.metrics_table import SHORT_METHOD_LABELS as METHOD_LABELS
+
 FAILED_COLOR = (220, 40, 40)
 POINT_HEIGHT_M = 0.002
 

@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from evaluation.goal_map import TARGET_MARGIN_M, _convex_hull, colour_range, hull_distance, short_reason
-
-METHOD_LABELS = {"klfd": "KLfD", "gmm_gmr": "GMM+GMR"}
+from evaluation.metrics_table import SHORT_METHOD_LABELS as METHOD_LABELS
 
 
 def _outline(teaching_goals: np.ndarray, margin_m: float) -> np.ndarray:
