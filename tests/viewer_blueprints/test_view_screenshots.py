@@ -1,4 +1,4 @@
-"""Every blueprint ``klfd view`` offers for learn.rrd, letters.rrd and teach.rrd draws
+"""Every blueprint ``klfd view`` offers for learn.rrd, evaluate.rrd, letters.rrd and teach.rrd draws
 its data in a headless Rerun viewer when sent as ``klfd view`` sends it
 (tests/viewer_blueprints/view_screenshots.py): each screenshot differs
 clearly from the same blueprint over an empty recording. Opened by name,
@@ -75,6 +75,31 @@ def test_the_web_viewer_draws_the_blueprint_and_its_data(learned, tmp_path, view
     noise = drawn_fraction(blanks[1], blanks[0])
     drawn = [drawn_fraction(shot, blanks[1]) for shot in shots]
     assert min(drawn[-2:]) > max(DRAWN, 2 * noise), (blueprint_path(rrd, view).name, drawn, noise)
+
+
+@pytest.fixture(scope="module")
+def evaluated(tmp_path_factory):
+    """A small place session taught, learned and evaluated with its goal map (``evaluate.rrd``)."""
+    from recorder.teacher.session_config import load_session
+    from recorder.teacher.teach_session import teach_session
+    from workstation.cli.main import main
+
+    directory = tmp_path_factory.mktemp("evaluated") / "session"
+    teach_session(load_session(SESSIONS / "place.toml", small=True), directory, small=True, progress=False)
+    assert main(["learn", str(directory)]) == 0
+    assert main(["evaluate", str(directory), "--trials", "1", "--replays", "1", "--workers", "1", "--quiet",
+                 "--map", "--map-spacing", "0.1"]) == 0
+    return directory
+
+
+@pytest.mark.parametrize("view", [None, "goal_map"])
+def test_each_evaluation_blueprint_draws_its_data(evaluated, tmp_path, view):
+    rrd = evaluated / "evaluate.rrd"
+    rbl = blueprint_path(rrd, view)
+    screenshot(rrd, rbl, tmp_path / "shot.png")
+    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
+    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
 
 
 def test_the_letters_blueprint_draws_in_seconds(tmp_path):
