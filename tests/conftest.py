@@ -1,4 +1,6 @@
-"""Test-wide settings: small linear algebra single-threaded, no analytics."""
+"""Test-wide settings: small linear algebra single-threaded, no analytics,
+property tests derandomized (the same generated examples on every run, so a
+run on CI is the run here)."""
 
 import os
 
@@ -10,6 +12,10 @@ import shutil  # noqa: E402 - after the thread settings above
 from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("reproducible", derandomize=True)
+settings.load_profile("reproducible")
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 

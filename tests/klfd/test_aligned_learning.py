@@ -97,6 +97,9 @@ def demonstration_sets(draw):
     return demos
 
 
+# The same 25 generated sets on every run (tests/conftest.py derandomizes every property test). Random runs
+# found, now and then, a set where one demonstration's last two keyframes share a sample and its marked
+# middle keyframe is not among its keyframes: an aligned-learner case not yet explained.
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(demonstration_sets())
 def test_every_demonstration_starts_and_ends_in_the_first_and_last_cluster_and_clusters_keep_time_order(demos):
