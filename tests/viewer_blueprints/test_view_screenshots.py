@@ -14,9 +14,9 @@ import pytest
 
 from tests.viewer_blueprints.view_screenshots import (
     drawn_fraction,
+    drawn_over_blank,
     empty_recording,
     has_mesa,
-    screenshot,
     web_screenshots,
 )
 from viewer_blueprints.learning_views import VIEW_TIMELINES
@@ -50,9 +50,7 @@ def learned(tmp_path_factory):
 def test_each_learning_blueprint_draws_its_data(learned, tmp_path, view):
     rrd = learned / "learn.rrd"
     rbl = blueprint_path(rrd, view)
-    screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
-    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    drawn, _ = drawn_over_blank(rrd, rbl, tmp_path)
     assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
 
 
@@ -96,9 +94,7 @@ def evaluated(tmp_path_factory):
 def test_each_evaluation_blueprint_draws_its_data(evaluated, tmp_path, view):
     rrd = evaluated / "evaluate.rrd"
     rbl = blueprint_path(rrd, view)
-    screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
-    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    drawn, _ = drawn_over_blank(rrd, rbl, tmp_path)
     assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
 
 
@@ -109,9 +105,7 @@ def test_the_letters_blueprint_draws_in_seconds(tmp_path):
 
     result = run_experiment("synthetic", ExperimentConfig(letters=("G", "P"), n_demos=2, seed=4))
     rrd, rbl = write_letters_recording(tmp_path / "letters.rrd", result, {k: ground_truth(k).path for k in "GP"})
-    seconds = screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
-    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    drawn, seconds = drawn_over_blank(rrd, rbl, tmp_path)
     assert drawn > DRAWN, f"letters.rbl: {drawn:.4f} of the views' area drawn"
     assert seconds < 60, f"letters.rrd with letters.rbl took {seconds:.0f} s to draw"
 
@@ -133,7 +127,5 @@ def test_the_teaching_blueprint_draws_the_arm(tmp_path):
     finally:
         daemon.close()
     rrd, rbl = recording.path, blueprint_path(recording.path)
-    screenshot(rrd, rbl, tmp_path / "shot.png")
-    screenshot(empty_recording(tmp_path / "empty.rrd", rbl), rbl, tmp_path / "blank.png")
-    drawn = drawn_fraction(tmp_path / "shot.png", tmp_path / "blank.png")
+    drawn, _ = drawn_over_blank(rrd, rbl, tmp_path)
     assert drawn > DRAWN, f"teach.rbl: {drawn:.4f} of the views' area drawn"

@@ -59,6 +59,15 @@ def empty_recording(path: Path, blueprint: Path) -> Path:
     return path
 
 
+def drawn_over_blank(rrd: Path, blueprint: Path, directory: Path) -> tuple[float, float]:
+    """(:func:`drawn_fraction` of ``rrd`` with ``blueprint`` against the same
+    blueprint over :func:`empty_recording`, seconds until the viewer wrote
+    the shot of ``rrd``); the files go into ``directory``."""
+    seconds = screenshot(rrd, blueprint, directory / "shot.png")
+    screenshot(empty_recording(directory / "empty.rrd", blueprint), blueprint, directory / "blank.png")
+    return drawn_fraction(directory / "shot.png", directory / "blank.png"), seconds
+
+
 def drawn_fraction(shot: Path, blank: Path) -> float:
     """Fraction of the views' area (below the top bar, above the time panel,
     without the corner where the viewer's notices pop up) whose colour

@@ -20,6 +20,7 @@ import pytest
 import klfd
 from recorder.teacher.session_config import load_session
 from recorder.teacher.teach_session import teach_session
+from tests.viewer_blueprints.view_screenshots import has_mesa, screenshot
 from viewer_blueprints.rrd_contents import column_values, entity_rows, timeline_names
 from workstation.cli.main import main
 
@@ -177,10 +178,6 @@ def test_keyframe_only_session_skips_the_baseline_and_says_why(tmp_path, capsys)
     assert rows["/learn/conversion/error/demo_0"] == 1  # marked keyframes: nothing to convert
 
 
-def _has_mesa() -> bool:
-    return subprocess.run(["dpkg", "-s", "mesa-vulkan-drivers"], capture_output=True).returncode == 0
-
-
 def _colourful_pixels(png: Path) -> int:
     """Strongly coloured pixels in the left (3D) part of a screenshot, below
     the top bar and above the time panel."""
@@ -193,33 +190,14 @@ def _colourful_pixels(png: Path) -> int:
     return int(np.count_nonzero(saturation > 80))
 
 
-def _screenshot(rrd: Path, rbl: Path, out: Path) -> None:
-    """Stream the files through stdin (the viewer then holds all data before
-    it paints; opened by name it loads lazily and may paint too early). The
-    viewer runs in its own process group, stopped whole on a time-out
-    (``rerun_cli`` starts the real viewer as a child that would outlive it)."""
-    from viewer_blueprints.viewer_process import stop_group
-
-    data = rrd.read_bytes() + rbl.read_bytes()
-    viewer = subprocess.Popen([sys.executable, "-m", "rerun_cli", "-", "--headless", "--window-size", "1200x800",
-                               "--bind", "127.0.0.1", "--port", "auto", "--screenshot-to", str(out)],
-                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              env=dict(os.environ, RERUN_DISABLE_ANALYTICS="1"), start_new_session=True)
-    try:
-        _, stderr = viewer.communicate(data, timeout=120)
-    finally:
-        stop_group(viewer)
-    assert viewer.returncode == 0, stderr[-2000:]
-
-
-@pytest.mark.skipif(not _has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no software Vulkan "
+@pytest.mark.skipif(not has_mesa(), reason="Debian's mesa-vulkan-drivers is not installed: no software Vulkan "
                                             "renderer for a headless viewer")
 def test_headless_screenshot_of_learn_rrd_with_its_blueprint_is_not_blank(learned, learn_output, tmp_path):
     from viewer_blueprints.learning_views import learning_blueprints
     from viewer_blueprints.recording_files import application_id, new_recording
 
     shot = tmp_path / "learn.png"
-    _screenshot(learned / "learn.rrd", learned / "learn.reproduction.rbl", shot)
+    screenshot(learned / "learn.rrd", learned / "learn.reproduction.rbl", shot)
     # the same blueprint over an empty recording of the same application: no data drawn
     empty = tmp_path / "empty.rrd"
     rec = new_recording("learn")
@@ -229,7 +207,7 @@ def test_headless_screenshot_of_learn_rrd_with_its_blueprint_is_not_blank(learne
     default, views = learning_blueprints("learn", ["px"], None)
     blank = tmp_path / "blank.png"
     views["reproduction"].save(application_id("learn"), str(tmp_path / "empty.rbl"))
-    _screenshot(empty, tmp_path / "empty.rbl", blank)
+    screenshot(empty, tmp_path / "empty.rbl", blank)
     drawn, baseline = _colourful_pixels(shot), _colourful_pixels(blank)
     assert drawn > 2000 and drawn > 10 * max(baseline, 1), (drawn, baseline)
 

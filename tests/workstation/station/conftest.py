@@ -27,6 +27,19 @@ def plain_station(tmp_path_factory):
     running.close()
 
 
+@pytest.fixture(scope="module")
+def station(tmp_path_factory):
+    """``Station`` on the small place session with its live viewer (the browser tests' station)."""
+    from recorder.teacher.session_config import load_session
+    from workstation.station.teaching_station import Station
+
+    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
+    out = tmp_path_factory.mktemp("station") / "session"
+    running = Station(out, config.world_config(), session=config.to_dict(), port=0, viewer=True, log=lambda line: None)
+    yield running
+    running.close()
+
+
 class PageClient:
     """The page's side of the station's WebSocket (``/ws``), with its own Origin."""
 

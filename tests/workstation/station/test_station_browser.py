@@ -20,18 +20,6 @@ REPOSITORY = Path(__file__).resolve().parents[3]
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def station(tmp_path_factory):
-    from recorder.teacher.session_config import load_session
-    from workstation.station.teaching_station import Station
-
-    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
-    out = tmp_path_factory.mktemp("station") / "session"
-    running = Station(out, config.world_config(), session=config.to_dict(), port=0, viewer=True, log=lambda line: None)
-    yield running
-    running.close()
-
-
 def _open(browser, station, viewer=False):
     size = {"width": 720, "height": 405} if viewer else {"width": 1280, "height": 720}
     page = browser.new_page(viewport=size)

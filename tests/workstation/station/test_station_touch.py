@@ -22,18 +22,6 @@ INPUT_DELAY_BOUND_MS = 5000.0
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def station(tmp_path_factory):
-    from recorder.teacher.session_config import load_session
-    from workstation.station.teaching_station import Station
-
-    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
-    out = tmp_path_factory.mktemp("touch") / "session"
-    running = Station(out, config.world_config(), session=config.to_dict(), port=0, viewer=True, log=lambda line: None)
-    yield running
-    running.close()
-
-
 def _touch(cdp, kind, points):
     cdp.send("Input.dispatchTouchEvent", {"type": kind, "touchPoints": [
         {"x": x, "y": y, "id": i, "radiusX": 5, "radiusY": 5, "force": 1} for i, (x, y) in enumerate(points)]})
