@@ -10,6 +10,10 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 - ``klfd_paper``: the SPD of the paper's chain, ``DIR/model/klfd_paper.spd.json``
   (``klfd learn`` writes it beside the default learner's), the same way;
 - ``gmm_gmr``: the GMR mean of ``DIR/model/gmm_gmr.json``, the same way;
+- ``klfd_cov``: the default learner's SPD (``klfd``'s file) reproduced
+  covariance-aware (§4.3.1, ``klfd.covariance_reproduction``, the file's
+  ``covariance_jerk_weight``) instead of by quintics through the means, the
+  same way (:data:`REPRODUCED_AS`);
 - ``klfd_task`` (a session of several objects, ``scoop_pour``): the
   task-parameterised SPD of ``DIR/model/klfd.task_spd.json`` reproduced for
   the held-out placement of every object (``--goal bowl=X,Y --goal cup=X,Y``,
@@ -48,6 +52,8 @@ HELD_OUT_KEY = "evaluation_goal"
 REPRODUCTION_RATE_HZ = 100.0
 MAX_GOAL_DISTANCE_M = 10.0
 """A held-out goal farther than this from the arm's base (m) is refused at once (the arm reaches under 1 m)."""
+#: Methods that reproduce another method's model file another way: method -> (that method, ``SPD.reproduce`` method).
+REPRODUCED_AS = {"klfd_cov": ("klfd", "covariance")}
 #: Session facts that configure the trial worlds as they configured the teaching world.
 WORLD_KEYS = ("time_step", "settle_time", "spoon_load")
 
@@ -274,12 +280,15 @@ def held_out_problem(plan: EvaluationPlan) -> str | None:
 def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndarray, str]:
     import klfd
 
-    relative = MODEL_FILES[method]
+    model_method, reproduction = REPRODUCED_AS.get(method, (method, None))
+    relative = MODEL_FILES[model_method]
     path = directory / relative
     if not path.is_file():
         raise UserError(f"{path}: {method} model file not found; run 'klfd learn {directory}' first")
-    model = klfd.GMMGMR.load(path) if method == "gmm_gmr" else klfd.SPD.load(path)
-    trajectory = model.reproduce(rate_hz=REPRODUCTION_RATE_HZ)
+    if model_method == "gmm_gmr":
+        trajectory = klfd.GMMGMR.load(path).reproduce(rate_hz=REPRODUCTION_RATE_HZ)
+    else:
+        trajectory = klfd.SPD.load(path).reproduce(rate_hz=REPRODUCTION_RATE_HZ, method=reproduction)
     x = np.asarray(trajectory.x, dtype=float)
     if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
         raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")

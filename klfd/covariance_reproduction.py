@@ -54,8 +54,15 @@ from klfd.quintic import quintic_coefficients
 EXACT_VARIANCE = 1e-12
 """Variance (state units²) at or below which a direction is passed exactly."""
 
-DEFAULT_JERK_WEIGHT = 1e-3
-"""Default ρ of the module docstring."""
+DEFAULT_JERK_WEIGHT = 1e-5
+"""Default ρ of the module docstring, chosen by one rule for every domain:
+the lowest geometric-mean §5.1 cost of the covariance-aware reproduction
+learned from all but one of the synthetic mouse teacher's training
+demonstrations against the one left out (letters B, D, G, M, O, P, seeds
+0-2, trajectory input, 72 folds; ρ among 1e-5 … 1; the skeleton and held-out
+human data never looked at; ``benchmarks/letters_covariance.py choose``,
+``docs/task-parameters.md`` §2). 1e-5 to 1e-3 lie within 0.05 % of each
+other there; applied unchanged to LASA and the robot skills."""
 
 
 def jerk_forms(durations: np.ndarray) -> np.ndarray:

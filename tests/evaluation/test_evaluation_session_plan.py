@@ -92,3 +92,48 @@ def test_bad_counts_and_missing_session_are_named(session, tmp_path):
         plan_session(session, ["klfd"], trials=0)
     with pytest.raises(UserError, match="manifest.json"):
         plan_session(tmp_path, ["klfd"])
+
+
+@pytest.mark.slow  # uses the recorded session (teach --small + learn, ~8 s once) and learns it once more
+def test_klfd_cov_reproduces_klfd_s_file_covariance_aware_and_a_trial_of_it_completes(session, tmp_path):
+    """``klfd_cov``: the default learner's file reproduced covariance-aware (§4.3.1). Learned with a
+    regularisation below the exact-variance threshold, each cluster of three demonstrations has directions
+    of zero variance, which the path passes exactly while it leaves the means elsewhere; a real trial of
+    it completes and measures grams."""
+    from evaluation.trials import run_trial
+    from klfd.covariance_reproduction import EXACT_VARIANCE, covariance_aware_knots
+    from klfd.spd.model import SPD
+    from workstation.cli.main import main
+
+    copy = tmp_path / "exact"
+    shutil.copytree(session, copy, ignore=shutil.ignore_patterns("model", "learn.*"))
+    assert main(["learn", str(copy), "--no-recording", "--covariance-regularization", "1e-15"]) == 0
+    plan = plan_session(copy, ["klfd", "klfd_cov"], trials=1)
+    quintic, covariance = plan.specs
+    assert (quintic.method, covariance.method) == ("klfd", "klfd_cov")
+    assert quintic.source == covariance.source == "model/klfd.spd.json"
+    assert covariance.x.shape == (covariance.t.size, 7) and np.all(np.isfinite(covariance.x))
+    n = min(quintic.t.size, covariance.t.size)
+    apart = np.linalg.norm(covariance.x[:n, :3] - quintic.x[:n, :3], axis=1)
+    assert 1e-4 < apart.max() < 0.02  # another path (0.1 mm to 2 cm away), not another skill
+    spd = SPD.load(copy / "model/klfd.spd.json")
+    np.testing.assert_allclose(covariance.x, spd.reproduce(rate_hz=100.0, method="covariance").x)
+    knots, _, _ = covariance_aware_knots(spd)
+    exact, off_mean = 0, 0.0
+    for k in range(spd.n_clusters):
+        variances, vectors = np.linalg.eigh(spd.covariances[k])
+        null, soft = vectors[:, variances <= EXACT_VARIANCE], vectors[:, variances > EXACT_VARIANCE]
+        exact += null.shape[1]
+        # exact to 0.1 µm (m, quaternion units): the soft directions' precisions reach 1e8 and limit the LU
+        assert np.max(np.abs(null.T @ (knots[k] - spd.means[k])), initial=0.0) < 1e-7
+        off_mean = max(off_mean, float(np.max(np.abs(soft.T @ (knots[k] - spd.means[k])))))
+    assert exact >= spd.n_clusters  # every cluster has a zero-variance direction to pass exactly
+    assert off_mean > 1e-5  # and leaves the means where the demonstrations vary, 100 times more
+    from dataclasses import replace
+
+    from evaluation.trials import TrialSettings
+
+    row = run_trial(replace(covariance, n_beans=60, settings=TrialSettings(approach_min_s=0.3, hold_s=0.3),
+                            world_options=dict(covariance.world_options, settle_time=0.3))).row
+    assert row["method"] == "klfd_cov" and row["completed"], row["reason"]
+    assert np.isfinite(row["grams"]) and row["grams"] >= 0.0

@@ -41,8 +41,10 @@ def test_jerk_forms_integrate_the_squared_jerk_of_the_quintic():
 
 
 def test_a_zero_variance_cluster_is_passed_exactly_and_a_wide_one_loosely():
-    spd = _spd([1e-2, 1e-2, 0.0, 1.0, 1e-2], metadata={"config": {"reproduction": "covariance"}})
-    knots, _, _ = covariance_aware_knots(spd)
+    rho = 1e-3  # the mechanism at a jerk weight where a wide cluster is left visibly (the default is smaller)
+    spd = _spd([1e-2, 1e-2, 0.0, 1.0, 1e-2],
+               metadata={"config": {"reproduction": "covariance", "covariance_jerk_weight": rho}})
+    knots, _, _ = covariance_aware_knots(spd, rho)
     covariance_spd_path = spd.reproduce(rate_hz=100.0)  # knot times are on the 100 Hz grid
     at_zero_variance = covariance_spd_path.x[200]
     assert np.max(np.abs(at_zero_variance - MEANS[2])) < 1e-9

@@ -41,7 +41,11 @@ demonstrations and scored the same way under ``method="klfd:<name>"``
   ``compare_keyframe_velocities``;
 - ``klfd:<clustering>``: the paper's chain with each further clustering of
   ``clusterings`` (``klfd.clustering.cluster_methods``: the §4.2.1
-  alternatives), e.g. ``klfd:ordered-split``.
+  alternatives), e.g. ``klfd:ordered-split``;
+- ``klfd:covariance``: the experiment's own SPD (not learned again)
+  reproduced covariance-aware (§4.3.1, ``klfd.covariance_reproduction``,
+  with the learning's ``covariance_jerk_weight``), for every input type,
+  when ``compare_covariance``.
 
 Parameters are chosen once per domain (``docs/learning-parameters.md``).
 """
@@ -62,6 +66,8 @@ from workstation.presets import LETTERS as LETTERS_PRESET
 COLUMNS = ("letter", "input", "method", "demo", "cost")
 METHODS = ("demos", "klfd", "gmm_gmr")
 ALTERNATIVE_PREFIX = "klfd:"
+COVARIANCE_VARIANT = "covariance"
+"""Variant name of the experiment's SPD reproduced covariance-aware (``klfd:covariance`` rows)."""
 
 
 def alternative_method(clustering: str) -> str:
@@ -97,6 +103,9 @@ class ExperimentConfig:
     compare_keyframe_velocities : bool
         Also score the experiment's learner with keyframe velocities
         (``klfd:keyframe-velocities`` rows).
+    compare_covariance : bool
+        Also score the experiment's SPD reproduced covariance-aware
+        (``klfd:covariance`` rows, :data:`COVARIANCE_VARIANT`).
     gmm_components : tuple of int
         Candidate numbers of components of the GMM+GMR baseline; the one
         with the lowest BIC on the aligned data is kept, as Calinon et al.
@@ -116,6 +125,7 @@ class ExperimentConfig:
     learning: LearningConfig = LETTERS_PRESET
     clusterings: tuple[str, ...] = ("connected",)
     compare_keyframe_velocities: bool = True
+    compare_covariance: bool = False
     gmm_components: tuple[int, ...] = (5, 10, 15, 20, 25, 30, 40)
     gmm_init: str = "time"
     teacher: MouseTeacherModel = field(default_factory=MouseTeacherModel)
@@ -240,6 +250,8 @@ def learn_cell(cell: Cell, config: ExperimentConfig) -> Cell:
             continue  # no keyframe cluster to change
         stages = learn_stages(cell.demos, learning)
         cell.alternatives[name] = (stages, stages.spd.reproduce())
+    if config.compare_covariance:  # the same SPD, another reproduction (§4.3.1)
+        cell.alternatives[COVARIANCE_VARIANT] = (cell.stages, cell.stages.spd.reproduce(method="covariance"))
     if cell.input == "TD":
         cell.gmm = fit_gmm_gmr(cell.stages.demonstrations, config)
         cell.gmm_trajectory = cell.gmm.reproduce()

@@ -21,7 +21,9 @@ Rows of further variants (``method="klfd:<name>"``: the paper's learner,
 keyframe velocities, further clusterings; :mod:`workstation.letters.experiment`)
 get the same two tables and findings each, after the experiment's own KLfD.
 :func:`learners_table` sets the experiment's KLfD beside ``klfd:paper`` and
-GMM+GMR from trajectories, with their cost ratios.
+GMM+GMR from trajectories, with their cost ratios; :func:`reproductions_table`
+sets its quintic reproduction beside the covariance-aware one
+(``klfd:covariance``) and GMM+GMR the same way.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workstation.letters.experiment import ALTERNATIVE_PREFIX
+from workstation.letters.experiment import ALTERNATIVE_PREFIX, COVARIANCE_VARIANT
 
 PAPER_BEST_INPUT = {"P": "HD", "B": "HD", "D": "HD", "M": "KD", "O": "TD", "G": "TD"}
 """§6.3: the input type that gave the lowest cost per letter in the paper."""
@@ -176,6 +178,49 @@ def learners_table(rows):
     return pd.DataFrame.from_records(records, index="letter")
 
 
+def reproductions_table(rows):
+    """Trajectory input, per letter: ``gmm_gmr``, ``quintic`` (the
+    experiment's KLfD, §4.3), ``covariance`` (the same SPD reproduced
+    covariance-aware, §4.3.1, ``klfd:covariance``), and the ratios
+    ``quintic_ratio``, ``covariance_ratio`` to GMM+GMR and
+    ``covariance_to_quintic``; None when there are no ``klfd:covariance`` rows."""
+    import pandas as pd
+
+    covariance = ALTERNATIVE_PREFIX + COVARIANCE_VARIANT
+    if not (rows["method"] == covariance).any():
+        return None
+    records = []
+    for letter in _letters(rows):
+        gmm = _model_cost(rows, letter, "TD", "gmm_gmr")
+        quintic, other = _model_cost(rows, letter, "TD", "klfd"), _model_cost(rows, letter, "TD", covariance)
+        records.append({"letter": letter, "gmm_gmr": gmm, "quintic": quintic, "covariance": other,
+                        "quintic_ratio": quintic / gmm, "covariance_ratio": other / gmm,
+                        "covariance_to_quintic": other / quintic})
+    return pd.DataFrame.from_records(records, index="letter")
+
+
+def format_reproductions(rows, label: str = "KLfD") -> str:
+    """:func:`reproductions_table` as text with its ratio counts ('' without covariance rows)."""
+    table = reproductions_table(rows)
+    if table is None:
+        return ""
+    ratios = table["covariance_to_quintic"].to_numpy(dtype=float)
+    ratios = ratios[np.isfinite(ratios)]
+    lines = [
+        f"{label} reproduced by quintics (§4.3) and covariance-aware (§4.3.1) from trajectories, beside GMM+GMR "
+        "(cost, ratios)",
+        _format_table(table, ["gmm_gmr", "quintic", "covariance", "quintic_ratio", "covariance_ratio",
+                              "covariance_to_quintic"],
+                      ["GMM+GMR", "quintic", "cov.", "quint/GMM", "cov/GMM", "cov/quint"]),
+        _ratio_line("quintic", table["quintic_ratio"]),
+        _ratio_line("covariance-aware", table["covariance_ratio"]),
+    ]
+    if ratios.size:
+        lines.append(f"  covariance-aware at most the quintics' cost on {int(np.sum(ratios <= 1.0))} of "
+                     f"{ratios.size}; geometric-mean ratio {float(np.exp(np.mean(np.log(ratios)))):.3f}")
+    return "\n".join(lines)
+
+
 def _ratio_line(name: str, ratios) -> str:
     ratios = np.asarray(ratios, dtype=float)
     ratios = ratios[np.isfinite(ratios)]
@@ -208,9 +253,9 @@ def format_summary(rows, scoring: str = "template", label: str | None = None) ->
     parts = [_format_one(rows, scoring, label)]
     for other in alternative_clusterings(rows):
         parts += ["", f"=== KLfD variant {other} ===", _format_one(rows_as_klfd(rows, other), scoring, other)]
-    learners = format_learners(rows, label or "KLfD")
-    if learners:
-        parts += ["", learners]
+    for extra in (format_learners(rows, label or "KLfD"), format_reproductions(rows, label or "KLfD")):
+        if extra:
+            parts += ["", extra]
     return "\n".join(parts)
 
 

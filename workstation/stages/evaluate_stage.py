@@ -26,8 +26,9 @@ class EvaluateConfig:
                                    "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
     map_spacing: float | None = option(None, metavar="M",
                                        help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
-    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr, klfd_task "
-                                            "(default: demos, klfd, and klfd_paper, gmm_gmr and klfd_task where "
+    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr, klfd_task, "
+                                            "klfd_cov (klfd's model reproduced covariance-aware, §4.3.1; "
+                                            "default: demos, klfd, and klfd_paper, gmm_gmr and klfd_task where "
                                             "their model files exist, as 'klfd learn' writes them: gmm_gmr for "
                                             "trajectory sessions, klfd_task for sessions of several objects)")
     workers: int | None = option(None, help="local worker processes (default: cores)")

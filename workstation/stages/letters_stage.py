@@ -45,6 +45,9 @@ class LettersConfig:
                              help="keyframe clustering(s): connected (default, the paper's §4.2), ordered-split, "
                                   "graph-cut, median-count, max-count (§4.2.1); the first is the experiment's KLfD, "
                                   "further ones are scored as klfd:NAME and get their own tables")
+    compare_covariance: bool = option(False, help="also score the experiment's KLfD reproduced covariance-aware "
+                                                  "(§4.3.1; jerk weight --covariance-jerk-weight) as "
+                                                  "klfd:covariance, with a table beside the quintics and GMM+GMR")
     no_figures: bool = option(False, help="do not write the PNG figures")
     no_recording: bool = option(False, help="do not write letters.rrd")
     port: int = option(8765, help="collect: port on 127.0.0.1 (0 picks a free one)")
@@ -88,7 +91,8 @@ def experiment_config(config: LettersConfig) -> ExperimentConfig:
                             f"{', '.join(LASA_SHAPES)}")
     clusterings = check_clusterings(config.clustering)
     return ExperimentConfig(letters=letters, n_demos=config.demos, seed=config.seed,
-                            learning=config.learning_config(), clusterings=clusterings)
+                            learning=config.learning_config(), clusterings=clusterings,
+                            compare_covariance=config.compare_covariance)
 
 
 def check_clusterings(text: str) -> tuple[str, ...]:
