@@ -203,3 +203,52 @@ def test_the_letters_domain_imports_no_simulation_viewer_or_file_format_package(
     script += "print(sorted({m.split('.')[0] for m in sys.modules} & {'pybullet', 'rerun', 'mcap', 'mcap_ros2'}))"
     assert subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           check=True).stdout.strip() == "[]"
+
+
+def test_compare_covariance_scores_the_same_spd_reproduced_covariance_aware_beside_quintics_and_gmm(tmp_path):
+    """``klfd letters --compare-covariance``: klfd:covariance rows for every input type, another path than
+    the quintics' (another cost), and the table of both reproductions beside GMM+GMR with finite costs."""
+    import io
+    from contextlib import redirect_stdout
+
+    out = tmp_path / "run"
+    buffer = io.StringIO()
+    with redirect_stdout(buffer):
+        code = main(["letters", "--out", str(out), "--letters", "O", "--demos", "3", "--compare-covariance",
+                     "--no-figures"])
+    assert code == 0
+    rows = read_table(out / "letters.csv")
+    covariance = rows[rows["method"] == "klfd:covariance"]
+    assert sorted(covariance["input"]) == ["HD", "KD", "TD"] and np.isfinite(covariance["cost"]).all()
+    quintic = rows[(rows["method"] == "klfd") & (rows["input"] == "TD")]["cost"].item()
+    assert covariance[covariance["input"] == "TD"]["cost"].item() != pytest.approx(quintic, rel=1e-6)
+    text = buffer.getvalue()
+    assert "reproduced by quintics (§4.3) and covariance-aware (§4.3.1)" in text
+    line = next(line for line in text.splitlines() if line.startswith("O ") and len(line.split()) == 7)
+    gmm, quintic_cost, covariance_cost, *ratios = (float(value) for value in line.split()[1:])
+    assert np.isfinite([gmm, quintic_cost, covariance_cost, *ratios]).all()
+    assert quintic_cost == pytest.approx(quintic, abs=0.005)
+    assert ratios[2] == pytest.approx(covariance_cost / quintic_cost, abs=0.01)
+    assert "covariance-aware at most the quintics' cost on" in text
+
+
+def test_the_covariance_benchmark_prints_both_rows_and_chooses_a_weight_of_its_grid(tmp_path):
+    """``benchmarks/letters_covariance.py``: ``report`` prints the table in one run, ``choose`` the rule."""
+    import os
+    from pathlib import Path
+
+    repository = Path(__file__).resolve().parents[3]
+    script = [sys.executable, str(repository / "benchmarks/letters_covariance.py")]
+    run = dict(capture_output=True, text=True, timeout=300, cwd=repository,
+               env=dict(os.environ, PYTHONPATH=str(repository)))
+    report = subprocess.run([*script, "report", "--sources", "synthetic", "--seeds", "0", "--letters", "O"], **run)
+    assert report.returncode == 0, report.stderr
+    summary = next(line for line in report.stdout.splitlines() if line.startswith("synthetic seed 0:"))
+    costs = [float(value) for value in re.search(r"cost GMM\+GMR (\S+), quintic (\S+), covariance-aware (\S+);",
+                                                 summary).groups()]
+    assert all(np.isfinite(costs)) and min(costs) > 0 and costs[1] != costs[2]
+    chosen = subprocess.run([*script, "choose", "--seeds", "0", "--letters", "O"], **run)
+    assert chosen.returncode == 0, chosen.stderr
+    grid = [float(value) for value in re.findall(r"covariance-aware rho (\S+):", chosen.stdout)]
+    rho = float(re.search(r"lowest: rho = (\S+)", chosen.stdout).group(1))
+    assert len(grid) == 6 and rho in grid
