@@ -36,9 +36,11 @@ VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "pytho
 VERSION_COLUMNS = list(VERSION_PACKAGES)
 METHOD_LABELS = {"demos": "Demonstrations", "klfd": "Learned skills (KLfD)",
                  "klfd_paper": "Learned skills (KLfD, paper)", "gmm_gmr": "Learned skills (GMM+GMR)",
-                 "klfd_task": "Learned skills (TP-KLfD)"}
+                 "klfd_cup": "Learned skills (KLfD, cup frame)", "klfd_task": "Learned skills (TP-KLfD)",
+                 "gmm_task": "Learned skills (TP-GMM+GMR)"}
 SHORT_METHOD_LABELS = {"demos": "demonstrations", "klfd": "KLfD", "klfd_paper": "KLfD (paper)",
-                       "gmm_gmr": "GMM+GMR", "klfd_task": "TP-KLfD"}
+                       "gmm_gmr": "GMM+GMR", "klfd_cup": "KLfD (cup frame)", "klfd_task": "TP-KLfD",
+                       "gmm_task": "TP-GMM+GMR"}
 """Each method's name in figures and viewer titles (the table's labels are ``METHOD_LABELS``)."""
 #: Table 1 of the paper, grams: mean (std); demonstrations 18 samples, learned 10. The paper's
 #: KLfD is its own chain, so its values stand beside ``klfd_paper`` (once; the default learner

@@ -13,10 +13,15 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
 - ``klfd_task`` (a session of several objects, ``scoop_pour``): the
   task-parameterised SPD of ``DIR/model/klfd.task_spd.json`` reproduced for
   the held-out placement of every object (``--goal bowl=X,Y --goal cup=X,Y``,
-  or the session's ``evaluation_placement``) and executed the same way; the
-  one-frame models (``klfd``, ``klfd_paper``, in the bowl's frame) are
-  executed at that placement too, and every demonstration is replayed where
-  its own objects stood;
+  or the session's ``evaluation_placement``) and executed the same way
+  (:func:`placement_path`; its per-cluster frame weights go to
+  ``EvaluationPlan.frame_weights``); beside it, for the same placement,
+  ``gmm_task`` (TP-GMM + GMR, ``DIR/model/gmm_gmr.task.json``) and
+  ``klfd_cup`` (the one-frame KLfD in the cup's frame,
+  ``DIR/model/klfd_cup.spd.json``, placed on the cup); the one-frame models
+  in the bowl's frame (``klfd``, ``klfd_paper``) are executed at that
+  placement too, and every demonstration is replayed where its own objects
+  stood;
 - ``demos``: every usable recorded demonstration's object-frame tool
   path (:func:`recorded_path`) replayed ``replays`` times (default 3) *at its own teaching
   location*, as the paper's sanity check does ("played back on the robot
@@ -34,14 +39,14 @@ a pour starts with the load the teacher poured. The held-out location comes from
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from evaluation.trials import METHODS, SKILLS, TrialSettings, TrialSpec, trial_seed
 from klfd.errors import ParameterError, UserError
-from recorder.files.result_names import MODEL_FILES, TASK_MODEL_FILE
+from recorder.files.result_names import MODEL_FILES, PLACEMENT_MODEL_FILES
 
 #: Session-fact key of the held-out goal location [x, y] (m, base frame); see recorder.teacher.session_config.
 HELD_OUT_KEY = "evaluation_goal"
@@ -64,6 +69,8 @@ class EvaluationPlan:
     held_out_objects: dict | None = None
     """A skill of several objects: {name: (x m, y m, yaw rad)} of the held-out
     placement (``held_out_xy`` is then the goal object's x, y)."""
+    frame_weights: list = field(default_factory=list)
+    """:class:`FrameWeights` of every ``klfd_task`` placement planned."""
 
 
 def parse_methods(text: str) -> list[str]:
@@ -80,15 +87,11 @@ def default_methods(directory) -> list[str]:
     """demos and klfd, plus klfd_paper and gmm_gmr where their model files
     exist (``klfd learn`` fits the baseline only on trajectory sessions,
     §6.2: GMM+GMR is not made for sparse keyframe demonstrations), and
-    klfd_task where the task-parameterised SPD exists (a session of several
-    objects)."""
-    methods = ["demos", "klfd"]
-    for optional in ("klfd_paper", "gmm_gmr"):
-        if (Path(directory) / MODEL_FILES[optional]).is_file():
-            methods.append(optional)
-    if (Path(directory) / TASK_MODEL_FILE).is_file():
-        methods.append("klfd_task")
-    return methods
+    klfd_cup, klfd_task and gmm_task where theirs exist (a session of
+    several objects, ``PLACEMENT_MODEL_FILES``); in ``METHODS`` order."""
+    files = {**MODEL_FILES, **PLACEMENT_MODEL_FILES}
+    return [method for method in METHODS
+            if method in ("demos", "klfd") or (method in files and (Path(directory) / files[method]).is_file())]
 
 
 def placement_label(kind: str, objects: dict) -> str:
@@ -127,35 +130,146 @@ def _held_out_objects(session: dict, directory: Path, skill: str, override) -> d
     return placed
 
 
-def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
-    """The task-parameterised SPD (``TASK_MODEL_FILE``) reproduced for the
-    placement ``objects`` ({name: (x, y, yaw rad)}): frames ``base`` (the
-    identity) and each object's; the base-frame path expressed in the goal
-    object's (the first object's) frame, as every trial places its path.
-    Returns times (n,) s, poses (n, 7), the model's relative path."""
-    from klfd.frames import FramePose
-    from klfd.task_spd import TaskParameterisedSPD
+ONE_FRAME_METHODS = {"klfd_cup": "cup"}
+"""One-frame models of a skill of several objects in an object frame other
+than the goal object's (``klfd learn``'s ``model/klfd_cup.spd.json``), by
+method: the frame they are reproduced in for a placement."""
 
-    path = directory / TASK_MODEL_FILE
-    if not path.is_file():
-        raise UserError(f"{path}: klfd_task model file not found; run 'klfd learn {directory}' first")
-    try:
-        model = TaskParameterisedSPD.load(path)
-    except ValueError as error:
-        raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
+
+@dataclass(frozen=True, eq=False)
+class PlacementPath:
+    """A learned path of a skill of several objects for one placement
+    (:func:`placement_path`): times ``t`` (n,) s, tool poses ``x`` (n, 7) in
+    the goal object's frame, the model's relative path ``source``, and for
+    ``klfd_task`` the reproduction itself (``klfd.task_spd.TaskReproduction``:
+    the fused SPD in the base frame and the per-cluster frame weights (K, F)),
+    else None."""
+
+    t: np.ndarray
+    x: np.ndarray
+    source: str
+    reproduction: object = None
+
+
+@dataclass(frozen=True, eq=False)
+class FrameWeights:
+    """Which frame the task-parameterised SPD followed at one evaluated
+    placement: ``reproduction.position_weights`` / ``orientation_weights``
+    (K, F), frames ``reproduction.frame_names``, knots (the fused cluster
+    means, base frame) ``reproduction.spd.means[:, :3]`` m."""
+
+    method: str
+    location: str
+    reproduction: object
+
+    def followed(self) -> list[str]:
+        """The frame of the largest position weight, per cluster (K names)."""
+        names = self.reproduction.frame_names
+        return [names[j] for j in np.argmax(self.reproduction.position_weights, axis=1)]
+
+
+def frame_weights_frame(records: list[FrameWeights]):
+    """The rows of ``frame_weights.csv``: method, location, cluster (1..K),
+    frame, position_weight, orientation_weight; one per cluster and frame."""
+    import pandas as pd
+
+    rows = [{"method": record.method, "location": record.location, "cluster": k + 1, "frame": name,
+             "position_weight": float(record.reproduction.position_weights[k, j]),
+             "orientation_weight": float(record.reproduction.orientation_weights[k, j])}
+            for record in records for k in range(record.reproduction.position_weights.shape[0])
+            for j, name in enumerate(record.reproduction.frame_names)]
+    return pd.DataFrame(rows, columns=["method", "location", "cluster", "frame", "position_weight",
+                                       "orientation_weight"])
+
+
+def write_frame_weights(records: list[FrameWeights], directory) -> Path:
+    """Write :func:`frame_weights_frame` as ``directory/frame_weights.csv``
+    (``FRAME_WEIGHTS_FILE``, via a temporary name)."""
+    from klfd.atomic_files import replacing
+    from recorder.files.result_names import FRAME_WEIGHTS_FILE
+
+    path = Path(directory) / FRAME_WEIGHTS_FILE
+    with replacing(path) as temporary:
+        frame_weights_frame(records).to_csv(temporary, index=False)
+    return path
+
+
+def followed_summary(record: FrameWeights) -> str:
+    """'klfd_task at held-out ...: follows bowl for clusters 1-5, base 6, cup 7-10'."""
+    runs: list[list] = []
+    for k, name in enumerate(record.followed(), start=1):
+        if runs and runs[-1][0] == name:
+            runs[-1][2] = k
+        else:
+            runs.append([name, k, k])
+    parts = [f"{name} {'cluster' if first == last else 'clusters'} {first}" + (f"-{last}" if last > first else "")
+             for name, first, last in runs]
+    return f"{record.method} at {record.location}: follows " + ", ".join(parts)
+
+
+def _placement_frames(objects: dict) -> dict:
+    """{name: (position (3,), quaternion (4,))} of each object standing upright
+    at (x, y, yaw rad), and ``base`` (the identity)."""
     frames = {name: (np.array([x, y, 0.0]), np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]))
               for name, (x, y, yaw) in objects.items()}
     frames["base"] = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    return frames
+
+
+def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath:
+    """A learned model of a skill of several objects reproduced for the
+    placement ``objects`` ({name: (x, y, yaw rad)}), its base-frame path
+    expressed in the goal object's (the first object's) frame, as every
+    trial places its path. ``method`` (``PLACEMENT_MODEL_FILES``):
+
+    - ``klfd_task``: the task-parameterised SPD, frames ``base`` (the
+      identity) and each object's, fused per cluster;
+    - ``gmm_task``: TP-GMM + GMR on the same frames, fused per time step;
+    - ``klfd_cup``: the one-frame SPD in the cup's frame
+      (:data:`ONE_FRAME_METHODS`), placed on the cup.
+
+    UserError names the file when it is missing or malformed."""
+    from klfd.errors import ModelFormatError
+    from klfd.frames import FramePose
+    from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
+    from klfd.task_spd import TaskParameterisedSPD
+
+    relative = PLACEMENT_MODEL_FILES[method]
+    path = directory / relative
+    if not path.is_file():
+        raise UserError(f"{path}: {method} model file not found; run 'klfd learn {directory}' first")
+    try:
+        if method == "gmm_task":
+            model = TaskGMMGMR.load(path)
+        else:
+            model = TaskParameterisedSPD.load(path, single_frame_name=ONE_FRAME_METHODS.get(method, "object"))
+    except (ValueError, ModelFormatError) as error:
+        raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
+    frames = _placement_frames(objects)
     missing = sorted(set(model.frame_names) - set(frames))
     if missing:
         raise UserError(f"{path}: the model's frames {list(model.frame_names)} include {missing}, which the "
                         "placement does not give")
-    trajectory = model.reproduce({name: frames[name] for name in model.frame_names},
-                                 rate_hz=REPRODUCTION_RATE_HZ).trajectory
+    poses = {name: frames[name] for name in model.frame_names}
+    reproduction = None
+    if method == "gmm_task":
+        trajectory = model.reproduce(poses, rate_hz=REPRODUCTION_RATE_HZ)
+    else:
+        reproduction = model.reproduce(poses, rate_hz=REPRODUCTION_RATE_HZ)
+        trajectory = reproduction.trajectory
     goal = FramePose(*frames[next(iter(objects))])
     inverse, c = goal.inverse_map(7, 3)
     x = (np.asarray(trajectory.x, dtype=float) - c) @ inverse.T
-    return np.asarray(trajectory.t, dtype=float), x, TASK_MODEL_FILE
+    if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
+        raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
+    return PlacementPath(np.asarray(trajectory.t, dtype=float), x, relative,
+                         reproduction if method == "klfd_task" else None)
+
+
+def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
+    """``klfd_task``'s :func:`placement_path` as (times (n,) s, poses (n, 7), the model's relative path)."""
+    path = placement_path(directory, "klfd_task", objects)
+    return path.t, path.x, path.source
 
 
 def reference_joints(t: np.ndarray, x: np.ndarray, objects: dict, demos) -> np.ndarray | None:
@@ -362,8 +476,9 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
     else:
         if isinstance(goal_xy, dict):
             raise UserError(f"--goal: the {skill} session has one object; give --goal X,Y")
-        if "klfd_task" in methods:
-            raise ParameterError("methods", f"klfd_task: only for sessions of several objects, not {skill}")
+        placed = [method for method in methods if method in PLACEMENT_MODEL_FILES]
+        if placed:
+            raise ParameterError("methods", f"{', '.join(placed)}: only for sessions of several objects, not {skill}")
         held_out = _held_out(session, directory, goal_xy)
     beans = int(n_beans if n_beans is not None else session.get("n_beans", 450))
     world_options = {key: session[key] for key in WORLD_KEYS if key in session}
@@ -378,6 +493,7 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
                          settings=settings if method == "demos" else learned_settings, q_reference=q_reference)
 
     specs: list[TrialSpec] = []
+    frame_weights: list[FrameWeights] = []
     for method in methods:
         if method == "demos":
             per_location: dict[str, int] = {}
@@ -396,14 +512,17 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
                     per_location[location] = trial + 1
                     specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints, objects))
         else:
-            if method == "klfd_task":
-                t, x, source = _task_trajectory(directory, held_out_objects)
-            else:
-                t, x, source = _model_trajectory(directory, method)
             location = (location_label("held-out", held_out) if held_out_objects is None
                         else placement_label("held-out", held_out_objects))
+            if method in PLACEMENT_MODEL_FILES:
+                placed_path = placement_path(directory, method, held_out_objects)
+                t, x, source = placed_path.t, placed_path.x, placed_path.source
+                if placed_path.reproduction is not None:
+                    frame_weights.append(FrameWeights(method, location, placed_path.reproduction))
+            else:
+                t, x, source = _model_trajectory(directory, method)
             joints = (None if held_out_objects is None
                       else reference_joints(t, x, held_out_objects, _demonstrations(directory)))
             specs.extend(spec(method, location, held_out, k, t, x, source, joints, objects=held_out_objects)
                          for k in range(trials))
-    return EvaluationPlan(directory, skill, held_out, specs, beans, held_out_objects)
+    return EvaluationPlan(directory, skill, held_out, specs, beans, held_out_objects, frame_weights)

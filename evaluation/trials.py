@@ -39,7 +39,7 @@ from recorder.world.skills import SKILLS
 if TYPE_CHECKING:
     from evaluation.tracking_controller import JointPlan
 
-METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr", "klfd_task")
+METHODS = ("demos", "klfd", "klfd_paper", "gmm_gmr", "klfd_cup", "klfd_task", "gmm_task")
 
 
 def trial_seed(base_seed: int, skill: str, location: str, trial: int) -> int:

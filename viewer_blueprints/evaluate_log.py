@@ -20,6 +20,16 @@ Entities (base frame = the recording's root, metres):
 - ``/outcome/<skill>/<method>``: each trial's measure (grams, or mm for
   placing) and ``/tracking_error_mm/<method>``, on both timelines;
 - ``/trials``: one text line per trial (method, location, seed, result, reason);
+- with the task-parameterised SPD (``klfd_task``, a skill of several
+  objects): ``/world/knots/<method>``, its reproduction's knots (the fused
+  cluster means, base frame) coloured by the frame of the largest position
+  weight (:data:`FRAME_COLORS`: base grey, bowl blue, cup red), labelled
+  "cluster frame", during that method's trials (cleared in the others); and
+  ``/frame_weights/<method>/position/<frame>`` and ``.../orientation/<frame>``,
+  bar charts of each frame's weight per cluster (bar k of frame j at
+  k + (j − (F − 1) / 2) · 0.8 / F, one group per cluster, clusters from 1),
+  in a "Frame weights" tab; both on the ``trial`` timeline of that method's
+  trials;
 - with a goal map (``klfd evaluate --map``): ``/goal_map/...``
   (:mod:`viewer_blueprints.goal_map_log`), in a "Goal map" tab and in the
   ``goal_map`` view's blueprint (``evaluate.goal_map.rbl``).
@@ -49,24 +59,37 @@ from viewer_blueprints.robot_model import RobotModel
 GAP_S = 0.5
 """Seconds of evaluation clock between two trials."""
 METHOD_COLORS = {"demos": (150, 150, 150), "klfd": (230, 120, 30), "klfd_paper": (200, 60, 160),
-                 "gmm_gmr": (40, 120, 220)}
+                 "gmm_gmr": (40, 120, 220), "klfd_cup": (220, 180, 30), "klfd_task": (30, 170, 120),
+                 "gmm_task": (110, 70, 200)}
+FRAME_COLORS = {"base": (140, 140, 140), "bowl": (40, 110, 230), "cup": (220, 40, 40)}
+"""Colour of each task frame in the frame weights and the knots; another frame gets :data:`OTHER_FRAME_COLOR`."""
+OTHER_FRAME_COLOR = (40, 180, 60)
 
 
-def evaluation_blueprint(robot: RobotModel | None = None, map_methods=()) -> rrb.Blueprint:
+def evaluation_blueprint(robot: RobotModel | None = None, map_methods=(), weight_methods=()) -> rrb.Blueprint:
     """3D scene + beans over time + outcome per trial + trial log; ``sim_time``
-    selected. With ``map_methods``, a second tab holds the goal map's views
-    (``viewer_blueprints.goal_map_log``)."""
+    selected. With ``map_methods``, a tab holds the goal map's views
+    (``viewer_blueprints.goal_map_log``); with ``weight_methods``, a tab
+    holds each method's frame weights per cluster (position, orientation)."""
     hidden = [f"- {robot.collision_paths}"] if robot is not None else []
     scene = rrb.Spatial3DView(name="Robot and beans", origin="/", contents=["/**"] + hidden +
                               ["- /beans/**", "- /outcome/**", "- /tracking_error_mm/**", "- /trials",
-                               "- /goal_map/**"])
+                               "- /goal_map/**", "- /frame_weights/**"])
     beans = rrb.TimeSeriesView(name="Beans over time (g)", origin="/beans")
     outcome = rrb.TimeSeriesView(name="Outcome per trial", origin="/outcome")
     tracking = rrb.TimeSeriesView(name="Tracking error (mm)", origin="/tracking_error_mm")
     log = rrb.TextLogView(name="Trials", origin="/trials")
     trials = rrb.Horizontal(scene, rrb.Vertical(beans, outcome, tracking, log), column_shares=[3, 2], name="Trials")
+    tabs = []
     if map_methods:
-        trials = rrb.Tabs(trials, rrb.Horizontal(*goal_map_views(map_methods), name="Goal map"))
+        tabs.append(rrb.Horizontal(*goal_map_views(map_methods), name="Goal map"))
+    if weight_methods:
+        tabs.append(rrb.Vertical(*[rrb.BarChartView(name=f"{method}: frame weight per cluster ({part})",
+                                                    origin=f"/frame_weights/{method}/{part}")
+                                   for method in weight_methods for part in ("position", "orientation")],
+                                 name="Frame weights"))
+    if tabs:
+        trials = rrb.Tabs(trials, *tabs)
     return rrb.Blueprint(
         trials,
         rrb.TimePanel(timeline="sim_time"),
@@ -80,8 +103,36 @@ def _columns(rec, entity: str, trial: int, times: np.ndarray, values: np.ndarray
                      columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
 
 
+def _frame_color(name: str) -> tuple:
+    return FRAME_COLORS.get(name, OTHER_FRAME_COLOR)
+
+
+def log_frame_weights(rec, record) -> None:
+    """One placement's frame weights and knots (module docstring) at the current time.
+
+    ``record``: ``evaluation.session_plan.FrameWeights`` (method, location,
+    reproduction with ``position_weights``, ``orientation_weights`` (K, F),
+    ``frame_names`` and the fused ``spd``, means (K, 7) in the base frame, m)."""
+    reproduction = record.reproduction
+    names = list(reproduction.frame_names)
+    followed = record.followed()
+    knots = np.asarray(reproduction.spd.means, dtype=float)[:, :3]
+    rec.log(f"/world/knots/{record.method}",
+            rr.Points3D(knots, colors=[_frame_color(name) for name in followed], radii=[0.008],
+                        labels=[f"{k} {name}" for k, name in enumerate(followed, start=1)]))
+    K, F = reproduction.position_weights.shape
+    width = 0.8 / F
+    clusters = np.arange(1, K + 1, dtype=float)
+    for part, weights in (("position", reproduction.position_weights),
+                          ("orientation", reproduction.orientation_weights)):
+        for j, name in enumerate(names):
+            rec.log(f"/frame_weights/{record.method}/{part}/{name}",
+                    rr.BarChart(np.asarray(weights[:, j], dtype=float), color=_frame_color(name),
+                                abscissa=clusters + (j - (F - 1) / 2) * width, widths=np.full(K, width)))
+
+
 def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_path: str | None = None,
-                               joint_names=None, goal_map: dict | None = None) -> Path:
+                               joint_names=None, goal_map: dict | None = None, frame_weights=()) -> Path:
     """Write ``path`` (an ``.rrd``) and its blueprint from trial rows and series.
 
     Parameters
@@ -100,6 +151,9 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
         ``spacing_m``, ``summary``): the map is logged and gets its tab and
         its own blueprint ``evaluate.goal_map.rbl``. Map trials are not
         played back (their rows are in the map's table).
+    frame_weights : sequence of evaluation.session_plan.FrameWeights
+        Per (method, location) of the task-parameterised SPD: logged with
+        that method's trials at that location (:func:`log_frame_weights`).
     """
     path = Path(path)
     app = session_application_id("evaluate", path.parent)
@@ -107,7 +161,8 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
     temporary = partial_path(path)
     robot = RobotModel(urdf_path, joint_names) if urdf_path else None
     map_methods = list(dict.fromkeys(goal_map["frame"]["method"])) if goal_map else []
-    blueprint = evaluation_blueprint(robot, map_methods)
+    weights = {(record.method, record.location): record for record in frame_weights}
+    blueprint = evaluation_blueprint(robot, map_methods, list(dict.fromkeys(r.method for r in frame_weights)))
     rec.save(str(temporary), default_blueprint=blueprint)
     if robot is not None:
         robot.log_static(rec)
@@ -124,8 +179,17 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
                                                                    markers=["circle"], marker_sizes=[4.0]),
                     static=True)
     offset = 0.0
+    shown = set()  # methods whose knots are drawn
     for number, (row, data) in enumerate(zip(rows, series)):
         end = offset
+        rec.set_time("trial", sequence=number)
+        rec.set_time("sim_time", duration=offset)
+        record = weights.get((row["method"], row["location"]))
+        for method in sorted(shown - ({record.method} if record is not None else set())):
+            rec.log(f"/world/knots/{method}", rr.Clear(recursive=False))
+        shown = set() if record is None else {record.method}
+        if record is not None:
+            log_frame_weights(rec, record)
         if data:
             t = offset + np.asarray(data["t"], dtype=float)
             end = float(t[-1])

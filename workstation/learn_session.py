@@ -8,8 +8,10 @@ stage (paper §4, §5.2.2, §6).
         ──klfd.learn_stages, learner "paper" (§4.1 conversion, §4.2 alignment + clusters, §4.3)──► SPD (paper)
         ──klfd.GMMGMR (trajectory demonstrations only)──► GMM+GMR
         ──klfd.learn_task_stages (a skill of several objects: frames base, bowl, cup)──► TP-SPD
+        ──klfd.gmm_gmr.task_gmm_gmr.TaskGMMGMR (several objects, the same demonstrations and frames)──► TP-GMM+GMR
         ──► DIR/model/klfd.spd.json, DIR/model/klfd_paper.spd.json, DIR/model/gmm_gmr.json,
-            DIR/model/klfd.task_spd.json (several objects only),
+            DIR/model/klfd.task_spd.json, DIR/model/klfd_cup.spd.json, DIR/model/gmm_gmr.task.json
+            (several objects only),
             DIR/learn.rrd (+ learn.rbl, learn.<view>.rbl)
 
 Reading (``recorder.files.session_reader.read_session``): complete demonstrations,
@@ -47,9 +49,16 @@ A session of several objects (``scoop_pour``: every file records the
 (``docs/task-parameters.md``): the tool poses in the robot base frame, the
 frames ``base``, ``bowl`` and ``cup`` from each recording's object poses,
 the settings' learning configuration; ``model/klfd.task_spd.json``
-(``klfd.task_spd`` JSON, versioned, no pickle). The one-frame models above
-are learned as for any session, in the goal object's (the bowl's) frame;
-one-object sessions are learned exactly as before.
+(``klfd.task_spd`` JSON, versioned, no pickle). Beside it, for the same
+comparison on the same data (``recorder.files.result_names.PLACEMENT_MODEL_FILES``):
+``model/klfd_cup.spd.json``, the one-frame KLfD in the cup's frame (the
+task-parameterised model's cup statistics: what its learner gives with the
+cup as the only frame; a plain ``klfd.spd`` file, metadata ``frame: cup``),
+and ``model/gmm_gmr.task.json``, TP-GMM + GMR fitted on the TP-SPD's
+preprocessed base-frame demonstrations and the same frames (K by BIC among
+5, 10, 15, 20, seed ``gmm_seed``). The one-frame models above are learned
+as for any session, in the goal object's (the bowl's) frame; one-object
+sessions are learned exactly as before.
 
 GMM+GMR is fitted on the trajectory demonstrations (TD) as used by KLfD
 (same filter), when there are at least two; a keyframe-only or mostly
@@ -68,10 +77,14 @@ import numpy as np
 from klfd.errors import UserError
 from klfd.learning import LearningConfig
 from recorder.files.earlier_results import describe_kept, staged_results
-from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES, TASK_MODEL_FILE
+from recorder.files.result_names import LEARN_OUTPUTS, MODEL_FILES, PLACEMENT_MODEL_FILES
 from recorder.files.results_lock import results_lock
 from recorder.files.session_directory import refuse_links_out
 from workstation.presets import ROBOT
+
+ONE_FRAME_TASK_FRAME = "cup"
+"""The object frame of ``klfd_cup``, the one-frame KLfD saved from the
+task-parameterised model (the bowl's one-frame model is ``klfd`` itself)."""
 
 
 @dataclass(frozen=True)
@@ -108,6 +121,7 @@ class LearnResult:
     seconds: dict = field(default_factory=dict)
     kept: Path | None = None                           # DIR/earlier/N/ holding the results this run replaced
     task_stages: object = None                         # klfd.task_learning.TaskLearningStages (several objects)
+    task_gmm: object = None                            # klfd.gmm_gmr.task_gmm_gmr.TaskGMMGMR (several objects)
 
     def summary_lines(self) -> list[str]:
         """The short printed summary."""
@@ -128,7 +142,11 @@ class LearnResult:
         if self.task_stages is not None:
             model = self.task_stages.model
             lines.append(f"TP-SPD (frames {', '.join(model.frame_names)}; tool poses in the base frame): "
-                         f"{model.frame_model(model.frame_names[0]).means.shape[0]} clusters")
+                         f"{model.frame_model(model.frame_names[0]).means.shape[0]} clusters; "
+                         f"one-frame KLfD in the {ONE_FRAME_TASK_FRAME}'s frame from its statistics there")
+        if self.task_gmm is not None:
+            lines.append(f"TP-GMM+GMR (frames {', '.join(self.task_gmm.frame_names)}): "
+                         f"{self.task_gmm.n_components} components by BIC")
         if self.gmm is not None:
             lines.append(f"GMM+GMR: {len(self.gmm.priors)} components on {self.gmm.aligned_states.shape[0]} "
                          f"trajectory demonstrations")
@@ -243,6 +261,28 @@ def fit_baseline(stages, settings: LearnSettings):
     return model.fit(trajectories), None
 
 
+def one_frame_model(model, frame: str):
+    """The one-frame KLfD in ``frame`` (a ``klfd.SPD``, metadata ``frame``)
+    of a task-parameterised SPD: its statistics in that frame, which are
+    exactly what ``klfd.learn_task_stages`` learns with ``frame`` as the only
+    frame (the chain runs in the base frame either way)."""
+    import dataclasses
+
+    spd = model.frame_model(frame)
+    return dataclasses.replace(spd, metadata={**spd.metadata, "frame": frame})
+
+
+def fit_task_baseline(task_stages, frames, settings: LearnSettings):
+    """TP-GMM + GMR (``klfd.gmm_gmr.task_gmm_gmr``) on the task-parameterised
+    SPD's preprocessed base-frame demonstrations (``task_stages.stages``:
+    filtered, quaternion signs continuous) and ``frames`` (one dict of fixed
+    frame poses per demonstration); K by BIC among the default candidates."""
+    from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
+
+    return TaskGMMGMR(seed=settings.gmm_seed, quaternion_start=settings.learning.quaternion_start).fit(
+        task_stages.stages.demonstrations, frames)
+
+
 def learn_session(directory, settings: LearnSettings | None = None, recording=None, read=None) -> LearnResult:
     """Learn SPD and GMM+GMR from the session in ``directory`` and write the
     models and the learning recording (module docstring); ``read``: a
@@ -332,6 +372,9 @@ def _learn(directory: Path, settings: LearnSettings, recording, staging, read=No
             clock = time.perf_counter()
             result.task_stages = learn_task_stages(*task_inputs, settings.learning)
             result.seconds["TP-KLfD"] = time.perf_counter() - clock
+            clock = time.perf_counter()
+            result.task_gmm = fit_task_baseline(result.task_stages, task_inputs[1], settings)
+            result.seconds["TP-GMM+GMR"] = time.perf_counter() - clock
 
     refuse_links_out(directory, "model")
     staged = [result.stages.spd.save(staging.path / MODEL_FILES["klfd"]),
@@ -339,7 +382,12 @@ def _learn(directory: Path, settings: LearnSettings, recording, staging, read=No
     if result.gmm is not None:
         staged.append(result.gmm.save(staging.path / MODEL_FILES["gmm_gmr"]))
     if result.task_stages is not None:
-        staged.append(result.task_stages.model.save(staging.path / TASK_MODEL_FILE))
+        model = result.task_stages.model
+        staged.append(model.save(staging.path / PLACEMENT_MODEL_FILES["klfd_task"]))
+        staged.append(one_frame_model(model, ONE_FRAME_TASK_FRAME).save(staging.path
+                                                                        / PLACEMENT_MODEL_FILES["klfd_cup"]))
+    if result.task_gmm is not None:
+        staged.append(result.task_gmm.save(staging.path / PLACEMENT_MODEL_FILES["gmm_task"]))
     if recording is not None:
         clock = time.perf_counter()
         recording.send(RecordingEnd(gmm=result.gmm, gmm_skipped=result.gmm_skipped, notes=list(result.notes)))

@@ -24,7 +24,20 @@ TASK_MODEL_FILE = "model/klfd.task_spd.json"
 objects (``klfd.task_spd`` JSON: frames base, and each object's), beside
 ``MODEL_FILES``."""
 
-LEARN_OUTPUTS = (*MODEL_FILES.values(), TASK_MODEL_FILE, *recording_outputs("learn.rrd"))
+PLACEMENT_MODEL_FILES = {"klfd_cup": "model/klfd_cup.spd.json", "klfd_task": TASK_MODEL_FILE,
+                         "gmm_task": "model/gmm_gmr.task.json"}
+"""Models ``klfd learn`` writes for a skill of several objects, reproduced by
+``klfd evaluate`` for a placement of every object, by method: ``klfd_cup``
+the one-frame KLfD in the cup's frame (``klfd.spd`` JSON), ``klfd_task`` the
+task-parameterised SPD, ``gmm_task`` TP-GMM + GMR (``klfd.task_gmm_gmr``
+JSON); frames base, bowl, cup."""
+
+LEARN_OUTPUTS = (*MODEL_FILES.values(), *PLACEMENT_MODEL_FILES.values(), *recording_outputs("learn.rrd"))
 """Every file ``klfd learn`` may write (glob patterns allowed)."""
-EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", *recording_outputs("evaluate.rrd"), "goal_map/*")
+FRAME_WEIGHTS_FILE = "frame_weights.csv"
+"""Per cluster, each frame's share of the task-parameterised SPD's
+reproduction at each evaluated placement (``klfd evaluate``, a skill of
+several objects)."""
+EVALUATE_OUTPUTS = ("metrics.csv", "metrics.parquet", FRAME_WEIGHTS_FILE, *recording_outputs("evaluate.rrd"),
+                    "goal_map/*")
 """Every file ``klfd evaluate`` may write (glob patterns allowed)."""

@@ -26,10 +26,11 @@ class EvaluateConfig:
                                    "(DIR/goal_map/: table, heat maps; the map in evaluate.rrd)")
     map_spacing: float | None = option(None, metavar="M",
                                        help=f"goal map grid spacing in metres (default {DEFAULT_SPACING_M:g})")
-    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr, klfd_task "
-                                            "(default: demos, klfd, and klfd_paper, gmm_gmr and klfd_task where "
+    methods: str | None = option(None, help="comma-separated methods: demos, klfd, klfd_paper, gmm_gmr, klfd_cup, "
+                                            "klfd_task, gmm_task (default: demos, klfd, and the others where "
                                             "their model files exist, as 'klfd learn' writes them: gmm_gmr for "
-                                            "trajectory sessions, klfd_task for sessions of several objects)")
+                                            "trajectory sessions; klfd_cup, klfd_task, gmm_task for sessions of "
+                                            "several objects)")
     workers: int | None = option(None, help="local worker processes (default: cores)")
     dask: str | None = option(None, metavar="ADDRESS",
                               help="run trials on the Dask scheduler at ADDRESS instead of local processes")
@@ -132,6 +133,10 @@ def _evaluate(config: EvaluateConfig) -> int:
                           for name, (x, y, yaw) in plan.held_out_objects.items()))
     print(f"klfd evaluate: {plan.skill}, {len(plan.specs)} trials ({', '.join(methods)}), held-out goal "
           f"{held_out}, {plan.n_beans} beans", file=sys.stderr)
+    from evaluation.session_plan import followed_summary
+
+    for record in plan.frame_weights:
+        print(f"klfd evaluate: {followed_summary(record)}", file=sys.stderr)
     goal_map = _plan_map(config, plan)
     specs = plan.specs + (goal_map.specs if goal_map else [])
     results = run_trials(specs, workers=config.workers, dask_address=config.dask, progress=not config.quiet)
@@ -158,6 +163,10 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
     from evaluation.metrics_table import format_table, turned_lines, write_metrics
 
     write_metrics(frame, out)
+    if plan.frame_weights:
+        from evaluation.session_plan import write_frame_weights
+
+        write_frame_weights(plan.frame_weights, out)
     print(format_table(frame))
     for _, row in frame[~frame["completed"]].iterrows():
         print(f"klfd evaluate: not completed: {row['method']} at {row['location']} trial {row['trial']}: "
@@ -180,7 +189,7 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
 
         urdf = robot_urdf_path(WorldConfig(skill=plan.skill).tool)
         write_evaluation_recording(out / "evaluate.rrd", [r.row for r in results], [r.series for r in results],
-                                   str(urdf), goal_map=recorded_map)
+                                   str(urdf), goal_map=recorded_map, frame_weights=plan.frame_weights)
 
 
 def _plan_map(config, plan):
