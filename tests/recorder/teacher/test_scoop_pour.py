@@ -1,7 +1,10 @@
 """The two-object skill ``scoop_pour`` (issue 22, items 1 and 2): the session
 file and its placements, the world with the bowl and the cup placed apart,
 the scripted teacher's hybrid demonstration, what the files record, and the
-task-parameterised SPD ``klfd learn`` writes from it (frames base, bowl, cup)."""
+task-parameterised SPD ``klfd learn`` writes from it (frames base, bowl, cup),
+the peer (TP-GMM + GMR) and the one-frame KLfD in the cup's frame beside it
+(item 4), and their evaluation at a placement with the per-cluster frame
+weights (item 5)."""
 
 from __future__ import annotations
 
@@ -235,12 +238,18 @@ def test_learning_writes_a_task_parameterised_model_whose_scoop_follows_the_bowl
                           capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "TP-SPD (frames base, bowl, cup" in done.stdout
-    for name in ("klfd.spd.json", "klfd_paper.spd.json", "klfd.task_spd.json"):
+    assert "TP-GMM+GMR (frames base, bowl, cup): " in done.stdout and "TP-GMM+GMR " in done.stdout.splitlines()[-2]
+    for name in ("klfd.spd.json", "klfd_paper.spd.json", "klfd.task_spd.json", "klfd_cup.spd.json",
+                 "gmm_gmr.task.json"):
         assert (out / "model" / name).is_file()
     document = json.loads((out / "model" / "klfd.task_spd.json").read_text())
     assert document["format"] == "klfd.task_spd" and document["version"] == 1
     model = TaskParameterisedSPD.load(out / "model" / "klfd.task_spd.json")
     assert model.frame_names == ("base", "bowl", "cup")
+    cup_only = SPD.load(out / "model" / "klfd_cup.spd.json")  # the one-frame KLfD in the cup's frame
+    assert cup_only.metadata["frame"] == "cup"
+    np.testing.assert_array_equal(cup_only.means, model.frame_model("cup").means)
+    assert json.loads((out / "model" / "gmm_gmr.task.json").read_text())["frames"] == ["base", "bowl", "cup"]
 
     taught_landmarks = []
     for demo in read_session(out):
@@ -312,6 +321,100 @@ def test_evaluate_reproduces_the_task_model_at_a_new_pair_and_records_both_locat
     assert row["bowl_yaw_deg"] == pytest.approx(math.degrees(math.atan2(-0.14, 0.75)))
     assert row["location"] == "held-out bowl (0.750, -0.140) cup (0.690, 0.120)"
     assert row["grams_scooped"] > 0.0 and 0.0 <= row["grams"] <= row["grams_scooped"] + 1e-9
+
+
+def test_the_cup_frame_model_is_the_one_frame_learner_in_the_cup_and_the_summary_names_runs_of_clusters():
+    """``klfd_cup`` (``learn_session.one_frame_model``) is what the
+    task-parameterised learner gives with the cup as its only frame; the
+    printed summary and ``frame_weights.csv``'s rows follow the weights."""
+    from evaluation.session_plan import FrameWeights, followed_summary, frame_weights_frame
+    from klfd.task_learning import learn_task_stages
+    from klfd.two_object_demonstrations import TEACHING_BOWLS, TEACHING_CUPS, two_object_set
+    from workstation.learn_session import one_frame_model
+    from workstation.presets import ROBOT
+
+    demos, frames = two_object_set(TEACHING_BOWLS, TEACHING_CUPS)
+    model = learn_task_stages(demos, frames, ROBOT).model
+    alone = learn_task_stages(demos, [{"cup": poses["cup"]} for poses in frames], ROBOT).model.frame_model("cup")
+    cup = one_frame_model(model, "cup")
+    for field in ("means", "covariances", "velocities", "accelerations", "durations"):
+        np.testing.assert_array_equal(getattr(cup, field), getattr(alone, field), err_msg=field)
+    assert cup.metadata == {**alone.metadata, "frame": "cup"}
+
+    bowl, cup_pose = _frame(0.75, -0.14, -4.0), _frame(0.69, 0.12, 8.0)
+    reproduction = model.reproduce({"base": IDENTITY, "bowl": bowl, "cup": cup_pose})
+    record = FrameWeights("klfd_task", "held-out here", reproduction)
+    followed = record.followed()
+    assert {"bowl", "cup"} <= set(followed)
+    line = followed_summary(record)
+    assert line.startswith(f"klfd_task at held-out here: follows {followed[0]} cluster")
+    assert line.count("bowl") + line.count("base") + line.count("cup") == 1 + sum(
+        1 for a, b in zip(followed, followed[1:]) if a != b)
+    table = frame_weights_frame([record])
+    K = len(followed)
+    assert len(table) == 3 * K and list(table["cluster"].unique()) == list(range(1, K + 1))
+    sums = table.groupby("cluster")[["position_weight", "orientation_weight"]].sum()
+    np.testing.assert_allclose(sums.to_numpy(), 1.0, atol=1e-9)
+    largest = table.loc[table.groupby("cluster")["position_weight"].idxmax(), "frame"].tolist()
+    assert largest == followed
+
+
+@pytest.mark.slow
+def test_evaluate_runs_the_peer_and_the_one_frame_learners_and_records_which_frame_each_cluster_followed(taught):
+    """``klfd evaluate --methods klfd_task,gmm_task,klfd_cup`` at the session's
+    evaluation placement: a completed row each, ``frame_weights.csv`` in
+    which the clusters on the bowl (knots within 6 cm of it) follow the bowl
+    and those on the cup follow the cup, and the weights in evaluate.rrd."""
+    import pandas as pd
+
+    from evaluation.metrics_table import read_metrics
+    from evaluation.session_plan import _placement_frames
+    from klfd.task_spd import TaskParameterisedSPD
+    from recorder.files.manifest import SessionManifest
+    from viewer_blueprints.rrd_contents import blueprint_views, column_values, entity_rows
+
+    _, out, _ = taught
+    if not (out / "model" / "gmm_gmr.task.json").is_file():  # when run alone
+        subprocess.run([sys.executable, "-m", "workstation.cli.main", "learn", str(out), "--no-recording"],
+                       check=True, capture_output=True, cwd=ROOT, timeout=300)
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "evaluate", str(out), "--trials", "1",
+                           "--quiet", "--workers", "1", "--methods", "klfd_task,gmm_task,klfd_cup"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    frame = read_metrics(out / "metrics.csv")
+    assert frame["method"].tolist() == ["klfd_cup", "klfd_task", "gmm_task"]
+    assert frame["completed"].all() and (frame["source"] == ["model/klfd_cup.spd.json", "model/klfd.task_spd.json",
+                                                              "model/gmm_gmr.task.json"]).all()
+    assert "Learned skills (TP-GMM+GMR)" in done.stdout and "Learned skills (KLfD, cup frame)" in done.stdout
+
+    placement = SessionManifest.load(out).session["evaluation_placement"]
+    objects = {name: (x, y, math.radians(yaw)) for name, (x, y, yaw) in placement.items()}
+    weights = pd.read_csv(out / "frame_weights.csv")
+    assert list(weights.columns) == ["method", "location", "cluster", "frame", "position_weight",
+                                     "orientation_weight"]
+    assert set(weights["method"]) == {"klfd_task"} and set(weights["location"]) == set(frame["location"][1:2])
+    followed = weights.loc[weights.groupby("cluster")["position_weight"].idxmax()].set_index("cluster")["frame"]
+    model = TaskParameterisedSPD.load(out / "model" / "klfd.task_spd.json")
+    poses = _placement_frames(objects)
+    knots = model.fuse({name: poses[name] for name in model.frame_names})[0].means[:, :2]
+    assert len(followed) == len(knots)
+    on = {name: [k + 1 for k, knot in enumerate(knots) if np.hypot(*(knot - objects[name][:2])) < 0.06]
+          for name in ("bowl", "cup")}
+    assert len(on["bowl"]) >= 5 and len(on["cup"]) >= 5, on
+    assert followed[on["bowl"]].tolist() == ["bowl"] * len(on["bowl"])   # the scoop follows the bowl
+    assert followed[on["cup"]].tolist() == ["cup"] * len(on["cup"])      # the pour follows the cup
+    assert "klfd_task at held-out bowl" in done.stderr and ": follows bowl cluster" in done.stderr
+
+    rrd = out / "evaluate.rrd"
+    per_trial = entity_rows(rrd, "trial")
+    for name in ("base", "bowl", "cup"):
+        assert per_trial[f"/frame_weights/klfd_task/position/{name}"] == 1
+    _, bars = column_values(rrd, "/frame_weights/klfd_task/position/bowl", "BarChart:values", "trial")
+    np.testing.assert_allclose(bars[0][0]["buffer"], weights.loc[weights["frame"] == "bowl", "position_weight"])
+    _, labels = column_values(rrd, "/world/knots/klfd_task", "Points3D:labels", "trial")
+    assert labels[0] == [f"{k} {followed[k]}" for k in followed.index]
+    assert {v["origin"] for v in blueprint_views(out / "evaluate.rbl") if v["kind"] == "BarChart"} == {
+        "/frame_weights/klfd_task/position", "/frame_weights/klfd_task/orientation"}
 
 
 def test_inspect_summarises_a_task_parameterised_model(tmp_path):
