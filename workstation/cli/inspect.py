@@ -9,7 +9,8 @@
 - ``NNN.mcap``: channels with message counts, metadata records, attachments
   (or that the file has no summary, i.e. it was not closed), then every
   record and CRC is checked (a damaged file is one line on stderr, exit 2);
-- ``*.spd.json`` / ``klfd.task_spd.json`` / ``gmm_gmr.json``: the model's size and parameters.
+- ``*.spd.json`` / ``klfd.task_spd.json`` / ``gmm_gmr.json`` / ``gmm_gmr.task.json``: the model's size and
+  parameters.
 """
 
 from __future__ import annotations
@@ -151,6 +152,12 @@ def _inspect_model(path: Path) -> None:
         first = model.frame_model(model.frame_names[0])
         print(f"{path}: task-parameterised SPD with {len(first.means)} clusters over {first.means.shape[1]} state "
               f"dimensions, {float(sum(first.durations)):.2f} s, frames {', '.join(model.frame_names)}")
+    elif kind == "klfd.task_gmm_gmr":
+        from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
+
+        model = TaskGMMGMR.load(path)
+        print(f"{path}: TP-GMM+GMR with {model.n_components} components over time and {model.n_dims} state "
+              f"dimensions, {float(model.aligned_times[-1]):.2f} s, frames {', '.join(model.frame_names)}")
     else:
-        raise UserError(f"{path}: 'format' is {kind!r}, expected 'klfd.spd', 'klfd.task_spd' or "
-                        "'klfd.gmm_gmr.gmm_gmr'")
+        raise UserError(f"{path}: 'format' is {kind!r}, expected 'klfd.spd', 'klfd.task_spd', "
+                        "'klfd.task_gmm_gmr' or 'klfd.gmm_gmr.gmm_gmr'")

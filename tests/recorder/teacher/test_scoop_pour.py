@@ -431,3 +431,13 @@ def test_inspect_summarises_a_task_parameterised_model(tmp_path):
     n = len(model.frame_model(model.frame_names[0]).means)
     assert done.stdout.startswith(f"{path}: task-parameterised SPD with {n} clusters over 7 state dimensions")
     assert done.stdout.rstrip().endswith("frames " + ", ".join(model.frame_names))
+
+    from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
+
+    peer = TaskGMMGMR(components=(5,), quaternion_start=3).fit(demos, frames)
+    path = peer.save(tmp_path / "gmm_gmr.task.json")
+    done = subprocess.run([sys.executable, "-m", "workstation.cli.main", "inspect", str(path)], capture_output=True,
+                          text=True, cwd=ROOT, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(f"{path}: TP-GMM+GMR with 5 components over time and 7 state dimensions")
+    assert done.stdout.rstrip().endswith("frames base, bowl, cup")
