@@ -28,8 +28,9 @@ Entities (base frame = the recording's root, metres):
   ``/frame_weights/<method>/position/<frame>`` and ``.../orientation/<frame>``,
   bar charts of each frame's weight per cluster (bar k of frame j at
   k + (j − (F − 1) / 2) · 0.8 / F, one group per cluster, clusters from 1),
-  in a "Frame weights" tab; both on the ``trial`` timeline of that method's
-  trials;
+  in a "Frame weights" tab and in the ``frame_weights`` view's blueprint
+  (``evaluate.frame_weights.rbl``, ``klfd view evaluate.rrd --view
+  frame_weights``); both on the ``trial`` timeline of that method's trials;
 - with a goal map (``klfd evaluate --map``): ``/goal_map/...``
   (:mod:`viewer_blueprints.goal_map_log`), in a "Goal map" tab and in the
   ``goal_map`` view's blueprint (``evaluate.goal_map.rbl``).
@@ -84,10 +85,7 @@ def evaluation_blueprint(robot: RobotModel | None = None, map_methods=(), weight
     if map_methods:
         tabs.append(rrb.Horizontal(*goal_map_views(map_methods), name="Goal map"))
     if weight_methods:
-        tabs.append(rrb.Vertical(*[rrb.BarChartView(name=f"{method}: frame weight per cluster ({part})",
-                                                    origin=f"/frame_weights/{method}/{part}")
-                                   for method in weight_methods for part in ("position", "orientation")],
-                                 name="Frame weights"))
+        tabs.append(rrb.Vertical(*frame_weight_views(weight_methods), name="Frame weights"))
     if tabs:
         trials = rrb.Tabs(trials, *tabs)
     return rrb.Blueprint(
@@ -95,6 +93,13 @@ def evaluation_blueprint(robot: RobotModel | None = None, map_methods=(), weight
         rrb.TimePanel(timeline="sim_time"),
         collapse_panels=True,
     )
+
+
+def frame_weight_views(methods) -> list:
+    """A bar chart per method and part (position, orientation) of the frame weights per cluster."""
+    return [rrb.BarChartView(name=f"{method}: frame weight per cluster ({part})",
+                             origin=f"/frame_weights/{method}/{part}")
+            for method in methods for part in ("position", "orientation")]
 
 
 def _columns(rec, entity: str, trial: int, times: np.ndarray, values: np.ndarray) -> None:
@@ -229,6 +234,9 @@ def write_evaluation_recording(path, rows: list[dict], series: list[dict], urdf_
     if goal_map:
         log_goal_map(rec, **goal_map)
         views["goal_map"] = rrb.Blueprint(rrb.Horizontal(*goal_map_views(map_methods)), collapse_panels=True)
+    if frame_weights:
+        views["frame_weights"] = rrb.Blueprint(rrb.Vertical(*frame_weight_views(list(dict.fromkeys(
+            r.method for r in frame_weights)))), rrb.TimePanel(timeline="trial"), collapse_panels=True)
     finish(rec, temporary, path)
     save_blueprints(path, app, blueprint, views)
     return path

@@ -129,3 +129,32 @@ def test_the_teaching_blueprint_draws_the_arm(tmp_path):
     rrd, rbl = recording.path, blueprint_path(recording.path)
     drawn, _ = drawn_over_blank(rrd, rbl, tmp_path)
     assert drawn > DRAWN, f"teach.rbl: {drawn:.4f} of the views' area drawn"
+
+
+def test_the_frame_weights_blueprint_draws_the_bars(tmp_path):
+    """evaluate.rrd's ``frame_weights`` view (a skill of several objects,
+    ``klfd_task``): the weight per cluster of each frame, as bar charts; a
+    task-parameterised SPD learned on the two-object set, reproduced for a
+    new pair, written as ``klfd evaluate`` writes it (no trial run)."""
+    import numpy as np
+
+    from evaluation.session_plan import FrameWeights
+    from klfd.task_learning import learn_task_stages
+    from klfd.two_object_demonstrations import TEACHING_BOWLS, TEACHING_CUPS, two_object_set
+    from viewer_blueprints.evaluate_log import write_evaluation_recording
+    from workstation.presets import ROBOT
+
+    demos, frames = two_object_set(TEACHING_BOWLS, TEACHING_CUPS)
+    model = learn_task_stages(demos, frames, ROBOT).model
+    identity = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+    poses = {"base": identity, "bowl": (np.array([0.75, -0.14, 0.0]), np.array([0.0, 0.0, -0.035, 0.999])),
+             "cup": (np.array([0.69, 0.12, 0.0]), np.array([0.0, 0.0, 0.07, 0.9975]))}
+    record = FrameWeights("klfd_task", "held-out", model.reproduce(poses))
+    row = {"skill": "scoop_pour", "method": "klfd_task", "location": "held-out", "trial": 0, "seed": 0,
+           "grams": float("nan"), "placement_error_m": float("nan"), "tracking_error_m": float("nan"),
+           "completed": False, "reason": "not run"}
+    (tmp_path / "session").mkdir()
+    rrd = write_evaluation_recording(tmp_path / "session" / "evaluate.rrd", [row], [{}], frame_weights=[record])
+    rbl = blueprint_path(rrd, "frame_weights")
+    drawn, _ = drawn_over_blank(rrd, rbl, tmp_path)
+    assert drawn > DRAWN, f"{rbl.name}: {drawn:.4f} of the views' area drawn"
