@@ -229,7 +229,6 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
       (:data:`ONE_FRAME_METHODS`), placed on the cup.
 
     UserError names the file when it is missing or malformed."""
-    from klfd.errors import ModelFormatError
     from klfd.frames import FramePose
     from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
     from klfd.task_spd import TaskParameterisedSPD
@@ -243,7 +242,7 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
             model = TaskGMMGMR.load(path)
         else:
             model = TaskParameterisedSPD.load(path, single_frame_name=ONE_FRAME_METHODS.get(method, "object"))
-    except (ValueError, ModelFormatError) as error:
+    except ValueError as error:  # klfd.errors.ModelFormatError among them
         raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
     frames = _placement_frames(objects)
     missing = sorted(set(model.frame_names) - set(frames))

@@ -441,3 +441,21 @@ def test_inspect_summarises_a_task_parameterised_model(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith(f"{path}: TP-GMM+GMR with 5 components over time and 7 state dimensions")
     assert done.stdout.rstrip().endswith("frames base, bowl, cup")
+
+
+@pytest.mark.parametrize("method", ["klfd_cup", "klfd_task", "gmm_task"])
+def test_a_missing_or_malformed_placed_model_is_one_line_naming_the_file(tmp_path, method):
+    from evaluation.session_plan import placement_path
+    from recorder.files.result_names import PLACEMENT_MODEL_FILES
+
+    objects = {"bowl": (0.75, -0.14, -0.2), "cup": (0.69, 0.12, 0.2)}
+    path = tmp_path / PLACEMENT_MODEL_FILES[method]
+    with pytest.raises(UserError, match=f"^{path}: {method} model file not found; run 'klfd learn "):
+        placement_path(tmp_path, method, objects)
+    path.parent.mkdir(parents=True)
+    for text in ('{"format": "klfd.task_gmm_gmr", "version": 1', '{"format": "klfd.other", "version": 1}', "[]"):
+        path.write_text(text)
+        with pytest.raises(UserError) as caught:
+            placement_path(tmp_path, method, objects)
+        message = str(caught.value)
+        assert message.startswith(f"{path}: ") and "\n" not in message, message
