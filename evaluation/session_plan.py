@@ -14,7 +14,8 @@ For a session ``DIR`` (``manifest.json``, ``demos/*.mcap``, ``model/*.json``):
   task-parameterised SPD of ``DIR/model/klfd.task_spd.json`` reproduced for
   the held-out placement of every object (``--goal bowl=X,Y --goal cup=X,Y``,
   or the session's ``evaluation_placement``) and executed the same way
-  (:func:`placement_path`; its per-cluster frame weights go to
+  (:func:`placement_path`, through :func:`learned_path` as every learned
+  method's path; its per-cluster frame weights go to
   ``EvaluationPlan.frame_weights``); beside it, for the same placement,
   ``gmm_task`` (TP-GMM + GMR, ``DIR/model/gmm_gmr.task.json``) and
   ``klfd_cup`` (the one-frame KLfD in the cup's frame,
@@ -265,8 +266,22 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
                          reproduction if method == "klfd_task" else None)
 
 
+def learned_path(directory: Path, method: str, objects: dict | None = None) -> PlacementPath:
+    """Any learned method's path for a trial at the placement ``objects``
+    ({name: (x, y, yaw rad)}, a skill of several objects; None for one
+    object): :func:`placement_path` for the methods of
+    ``PLACEMENT_MODEL_FILES``, else the model's own path in its goal
+    object's frame (``MODEL_FILES``; the same at every placement)."""
+    if method in PLACEMENT_MODEL_FILES:
+        if objects is None:
+            raise ParameterError("methods", f"{method}: only for sessions of several objects")
+        return placement_path(directory, method, objects)
+    return PlacementPath(*_model_trajectory(directory, method))
+
+
 def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
-    """``klfd_task``'s :func:`placement_path` as (times (n,) s, poses (n, 7), the model's relative path)."""
+    """``klfd_task``'s :func:`placement_path` as (times (n,) s, poses (n, 7),
+    the model's relative path), as callers of this earlier name expect."""
     path = placement_path(directory, "klfd_task", objects)
     return path.t, path.x, path.source
 
@@ -513,13 +528,10 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
         else:
             location = (location_label("held-out", held_out) if held_out_objects is None
                         else placement_label("held-out", held_out_objects))
-            if method in PLACEMENT_MODEL_FILES:
-                placed_path = placement_path(directory, method, held_out_objects)
-                t, x, source = placed_path.t, placed_path.x, placed_path.source
-                if placed_path.reproduction is not None:
-                    frame_weights.append(FrameWeights(method, location, placed_path.reproduction))
-            else:
-                t, x, source = _model_trajectory(directory, method)
+            learned = learned_path(directory, method, held_out_objects)
+            t, x, source = learned.t, learned.x, learned.source
+            if learned.reproduction is not None:
+                frame_weights.append(FrameWeights(method, location, learned.reproduction))
             joints = (None if held_out_objects is None
                       else reference_joints(t, x, held_out_objects, _demonstrations(directory)))
             specs.extend(spec(method, location, held_out, k, t, x, source, joints, objects=held_out_objects)
