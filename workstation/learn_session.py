@@ -28,7 +28,7 @@ preset (``workstation.presets.ROBOT``, whose docstring gives the choices:
 state ``[px, py, pz, qx, qy, qz, qw]``, the aligned learner with threshold
 1.25 mm, quaternion weight 0.1, keyframe speed 0.1 m/s). The paper's chain
 is always learned beside it (``workstation.presets.paper_variant``,
-threshold 5 mm) into ``model/klfd_paper.spd.json``, evaluated as
+the threshold of ``ROBOT_PAPER``, 2.5 mm) into ``model/klfd_paper.spd.json``, evaluated as
 ``klfd_paper``; when the settings' learner is the paper's, both files hold
 the same model.
 

@@ -8,9 +8,10 @@ keyframes after a dense alignment, ``klfd.aligned_learning``), and the
 paper's chain, learner ``paper`` (§4.1-§4.3 as published), which every
 stage runs beside the default so its results are reported under the name
 ``paper``. The aligned learner's threshold is a quarter of the paper
-chain's in both domains: 1 px against 4 px was chosen on the synthetic
-letters teacher and the same ratio is used for the robot
-(``docs/learning-parameters.md``).
+chain's: 1 px against 4 px was chosen on the synthetic letters teacher and
+the same ratio set the robot's 1.25 mm against the paper chain's 5 mm then
+(the paper chain's robot threshold has since been chosen on scooping,
+below; ``docs/learning-parameters.md``).
 
 Both domains keep ``klfd.LearningConfig``'s ``mode_gap`` (5.2, chosen on
 half of LASA: demonstrations that take clearly different ways are not
@@ -26,10 +27,21 @@ object's frame (§5.2.2), ``quaternion_start`` = 3:
 - weights 1 on positions (metres) and :data:`ROBOT_QUATERNION_WEIGHT` = 0.1
   on each quaternion component; a rotation by θ changes the quaternion by
   |Δq| = 2 sin(θ/4) ≈ θ/2, so it counts 0.05 m per radian: 1 cm ≈ 11.5°;
-- ``threshold`` = 0.005 for the paper's chain: conversion stops when the
-  spline through the keyframes stays within 5 mm (or ≈ 5.7° of tool
-  orientation, or a mix) of the smoothed demonstration; 0.00125 for the
-  aligned learner (on the aligned mean);
+- ``threshold`` = 0.0025 for the paper's chain: conversion stops when the
+  spline through the keyframes stays within 2.5 mm (or ≈ 2.9° of tool
+  orientation, or a mix) of the smoothed demonstration. Chosen once, on
+  scooping only, as the paper chose its robot parameters (§4.1
+  "determined empirically"): among 10, 5, 2.5 and 1.25 mm, the largest
+  threshold within 1 g of the best mean grams when the chain learns from
+  two teaching locations' demonstrations and scoops at the third (every
+  location left out in turn; ``benchmarks/paper_parameters.py``), never at
+  the held-out goal; checked, unchanged, on pouring
+  (``docs/learning-parameters.md``, "The paper chain's robot threshold").
+  It replaced 5 mm, at which §4.2's connected components join every
+  pour's tilt up, peak and tilt back into one cluster and the pour is
+  reproduced 20° short of its tilt;
+- ``threshold`` = 0.00125 for the aligned learner (on the aligned mean): a
+  quarter of the paper chain's former 5 mm, the letters' ratio;
 - ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
   times (keyframe demonstrations, §4.3);
 - the paper's 2 Hz filter; no cluster distance threshold (the paper's plain
@@ -64,11 +76,16 @@ def robot_weights(quaternion_weight: float = ROBOT_QUATERNION_WEIGHT) -> tuple[f
 ALIGNED_THRESHOLD_RATIO = 0.25
 """The aligned learner's threshold over the paper chain's (module docstring)."""
 
-ROBOT_PAPER = LearningConfig(threshold=0.005, weights=robot_weights(), keyframe_speed=0.1, quaternion_start=3,
+ROBOT_PAPER = LearningConfig(threshold=0.0025, weights=robot_weights(), keyframe_speed=0.1, quaternion_start=3,
                              learner="paper")
-"""Robot skills by the paper's chain."""
+"""Robot skills by the paper's chain (its threshold chosen on scooping, module docstring)."""
 
-ROBOT = ROBOT_PAPER.replace(learner="aligned", threshold=ROBOT_PAPER.threshold * ALIGNED_THRESHOLD_RATIO)
+ROBOT_ALIGNED_THRESHOLD = 0.005 * ALIGNED_THRESHOLD_RATIO
+"""The aligned learner's robot threshold, 1.25 mm: the letters' ratio to the
+paper chain's threshold as it was when the ratio was set (5 mm); the paper
+chain's later choice on scooping did not move it (module docstring)."""
+
+ROBOT = ROBOT_PAPER.replace(learner="aligned", threshold=ROBOT_ALIGNED_THRESHOLD)
 """Robot skills (scoop, pour, place) from 7-D tool poses in the object frame (default learner)."""
 
 LETTERS_CUTOFF_HZ = 3.5

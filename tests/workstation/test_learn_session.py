@@ -113,7 +113,7 @@ def test_learn_rrd_holds_every_stage_of_the_demonstrations_used(learned, learn_o
         assert entity in rows, entity
     _, lines = column_values(path, "/learn_paper/log", "TextLog:text", "time")
     text = "\n".join(line[0] for line in lines)
-    assert "KLfD learner: paper" in text and "threshold=0.005" in text
+    assert "KLfD learner: paper" in text and "threshold=0.0025" in text
     names = sorted(p.name for p in learned.glob("learn*.rbl"))
     assert names == sorted(["learn.rbl"] + [f"learn.{v}.rbl" for v in
                                             ("overview", "conversion", "alignment", "clusters", "reproduction")])
