@@ -39,7 +39,7 @@ object's frame (§5.2.2), ``quaternion_start`` = 3:
   (``docs/learning-parameters.md``, "The paper chain's robot threshold").
   It replaced 5 mm, at which §4.2's connected components join every
   pour's tilt up, peak and tilt back into one cluster and the pour is
-  reproduced 20° short of its tilt;
+  reproduced 13-22° short of the demonstrations' tilt;
 - ``threshold`` = 0.00125 for the aligned learner (on the aligned mean): a
   quarter of the paper chain's former 5 mm, the letters' ratio;
 - ``keyframe_speed`` = 0.1 m/s (weighted units) for intervals no trajectory
