@@ -214,6 +214,11 @@ def location_label(kind: str, goal_xy) -> str:
     return f"{kind} ({goal_xy[0]:.3f}, {goal_xy[1]:.3f})"
 
 
+def session_facts(directory) -> dict:
+    """The session facts of ``directory``'s manifest (UserError where it has none)."""
+    return _session_facts(Path(directory))
+
+
 def _session_facts(directory: Path) -> dict:
     from recorder.files.manifest import SessionManifest
 
@@ -284,6 +289,27 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
     if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
         raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
     return np.asarray(trajectory.t, dtype=float), x, relative
+
+
+def learned_path(directory, method: str, objects: dict | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+    """The path a learned ``method`` executes at a placement: times (n,) s,
+    tool poses (n, 7) in the goal object's frame, and the model file it came
+    from (relative to ``directory``). ``objects``: {name: (x m, y m, yaw
+    rad)} of a skill of several objects (the task-parameterised models are
+    reproduced for it; the one-frame models' paths do not depend on it),
+    None for a one-object skill. The held-out trials and the pair map
+    (``evaluation.pair_map``) both take their paths from here."""
+    directory = Path(directory)
+    if method == "klfd_task":
+        if objects is None:
+            raise ParameterError("methods", "klfd_task: only for sessions of several objects")
+        return _task_trajectory(directory, objects)
+    return _model_trajectory(directory, method)
+
+
+def read_demonstrations(directory) -> list:
+    """The session's usable recorded demonstrations (UserError when there are none)."""
+    return _demonstrations(Path(directory))
 
 
 def _demonstrations(directory: Path):
@@ -396,10 +422,7 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
                     per_location[location] = trial + 1
                     specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints, objects))
         else:
-            if method == "klfd_task":
-                t, x, source = _task_trajectory(directory, held_out_objects)
-            else:
-                t, x, source = _model_trajectory(directory, method)
+            t, x, source = learned_path(directory, method, held_out_objects)
             location = (location_label("held-out", held_out) if held_out_objects is None
                         else placement_label("held-out", held_out_objects))
             joints = (None if held_out_objects is None

@@ -12,7 +12,10 @@ Entities (static, base frame, metres; the table is z = 0):
 - ``/goal_map/teaching_goals`` (black), ``/goal_map/held_out_goal`` (orange),
   ``/goal_map/robot_base`` (the base frame's axes);
 - ``/goal_map/<method>/summary``: a text line per method (goals completed,
-  the measure's range).
+  the measure's range);
+- a pair map (a skill of several objects, ``evaluation.pair_map``): a line
+  per pair between the objects' positions instead of a point per goal
+  (:func:`log_pair_map`), in the same entities and views.
 
 :func:`goal_map_views` gives one 3D view per method looking down on its map.
 """
@@ -42,8 +45,17 @@ def _colors(values: np.ndarray, reverse: bool) -> np.ndarray:
 
 def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, held_out_xy, spacing_m: float,
                  summary: list[str]) -> None:
-    """Log the map table ``frame`` (``evaluation.goal_map.COLUMNS``) into ``rec`` as static entities."""
+    """Log the map table ``frame`` (``evaluation.goal_map.COLUMNS``) into ``rec`` as static entities.
+
+    A pair map's table (``evaluation.pair_map.pair_map_frame``; ``teaching_goals``
+    then {name: (k, 2) m} and ``held_out_xy`` {name: (x, y, yaw rad)}) is
+    logged by :func:`log_pair_map`."""
     from evaluation.goal_map import short_reason
+    from evaluation.pair_map import is_pair_frame
+
+    if is_pair_frame(frame):
+        log_pair_map(rec, frame, teaching_goals, held_out_xy, summary)
+        return
 
     radius = 0.3 * float(spacing_m)
     place = skill == "place"
@@ -73,6 +85,72 @@ def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, hel
     rec.log("/goal_map/held_out_goal", rr.Points3D([[held_out_xy[0], held_out_xy[1], 2 * POINT_HEIGHT_M]],
                                                    colors=[(240, 140, 20)], radii=0.5 * radius,
                                                    labels=["held-out goal"]), static=True)
+    rec.log("/goal_map/robot_base", rr.Arrows3D(origins=np.zeros((3, 3)), vectors=0.1 * np.eye(3),
+                                                colors=[(220, 50, 50), (50, 180, 50), (50, 80, 220)]), static=True)
+    for method in dict.fromkeys(frame["method"]):
+        lines = [line for line in summary if line.startswith(f"{method}:")]
+        if lines:
+            rec.log(f"/goal_map/{method}/summary", rr.TextDocument("\n".join(lines)), static=True)
+
+
+def log_pair_map(rec: rr.RecordingStream, frame, teaching: dict, held_out: dict, summary: list[str]) -> None:
+    """Log a pair map's table into ``rec`` (static, base frame, the table at z = 0):
+
+    - ``/goal_map/<method>/completed``: a line per completed pair from the
+      first object's position to the second's, coloured by the grams in the
+      cup (viridis, one scale for all methods), labelled "27.1 g in the cup"
+      (and ", taught together");
+    - ``/goal_map/<method>/not_completed``: a red line per pair that did not
+      complete, labelled with the short reason;
+    - ``/goal_map/<method>/<object>``: the object's positions in that method's pairs;
+    - ``/goal_map/teaching_goals``: every object's teaching positions (black),
+      ``/goal_map/held_out_goal``: the held-out placement (orange),
+      ``/goal_map/robot_base``, ``/goal_map/<method>/summary``."""
+    from matplotlib import colormaps
+
+    from evaluation.goal_map import colour_range, short_reason
+
+    names = list(teaching)
+    first, second = names[:2]
+    done_all = frame["completed"].to_numpy(dtype=bool)
+    grams_all = frame["grams"].to_numpy(dtype=float)
+
+    low, high = colour_range(grams_all[done_all], False)
+    for method, rows in frame.groupby("method", sort=False):
+        done = rows["completed"].to_numpy(dtype=bool)
+        a = np.column_stack([rows[f"{first}_x"], rows[f"{first}_y"], np.full(len(rows), POINT_HEIGHT_M)])
+        b = np.column_stack([rows[f"{second}_x"], rows[f"{second}_y"], np.full(len(rows), POINT_HEIGHT_M)])
+        strips = [np.array([p, q], dtype=float) for p, q in zip(a, b)]
+        grams = rows["grams"].to_numpy(dtype=float)
+        taught = rows["taught_together"].to_numpy(dtype=bool)
+        if done.any():
+            scaled = np.clip((grams[done] - low) / max(high - low, 1e-9), 0.0, 1.0)
+            colors = (colormaps["viridis"](np.nan_to_num(scaled))[:, :3] * 255).astype(np.uint8)
+            labels = [f"{g:.1f} g in the cup" + (", taught together" if t else "")
+                      for g, t in zip(grams[done], taught[done])]
+            rec.log(f"/goal_map/{method}/completed",
+                    rr.LineStrips3D([s for s, ok in zip(strips, done) if ok], colors=colors, radii=0.003,
+                                    labels=labels), static=True)
+        if (~done).any():
+            rec.log(f"/goal_map/{method}/not_completed",
+                    rr.LineStrips3D([s for s, ok in zip(strips, done) if not ok], colors=[FAILED_COLOR],
+                                    radii=0.0015,
+                                    labels=[short_reason(r) for r in rows["reason"].to_numpy()[~done]]), static=True)
+        for name, points in ((first, a), (second, b)):
+            rec.log(f"/goal_map/{method}/{name}", rr.Points3D(np.unique(points, axis=0), colors=[(120, 120, 120)],
+                                                              radii=0.006), static=True)
+    every = [np.column_stack([np.asarray(teaching[name], dtype=float).reshape(-1, 2),
+                              np.full(len(np.asarray(teaching[name]).reshape(-1, 2)), 2 * POINT_HEIGHT_M)])
+             for name in names]
+    labels = [f"teaching {name}" for name in names for _ in range(len(np.asarray(teaching[name]).reshape(-1, 2)))]
+    rec.log("/goal_map/teaching_goals", rr.Points3D(np.vstack(every), colors=[(0, 0, 0)], radii=0.008,
+                                                    labels=labels), static=True)
+    held = [name for name in names if name in (held_out or {})]
+    if held:
+        rec.log("/goal_map/held_out_goal",
+                rr.Points3D([[held_out[name][0], held_out[name][1], 2 * POINT_HEIGHT_M] for name in held],
+                            colors=[(240, 140, 20)], radii=0.01, labels=[f"held-out {name}" for name in held]),
+                static=True)
     rec.log("/goal_map/robot_base", rr.Arrows3D(origins=np.zeros((3, 3)), vectors=0.1 * np.eye(3),
                                                 colors=[(220, 50, 50), (50, 180, 50), (50, 80, 220)]), static=True)
     for method in dict.fromkeys(frame["method"]):

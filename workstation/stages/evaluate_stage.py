@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M
+from evaluation.pair_map import DEFAULT_PAIR_MARGIN_M, DEFAULT_PAIRS
 from workstation.config_options import option
 
 
@@ -38,9 +39,15 @@ class EvaluateConfig:
                                                "manifest); a session of several objects names each: --goal "
                                                "bowl=X,Y --goal cup=X,Y (each then faces the robot)")
     map_margin: float | None = option(None, metavar="M", help="goal map: how far beyond the teaching goals' hull, "
-                                                              f"metres (default {DEFAULT_MARGIN_M:g})")
+                                                              f"metres (default {DEFAULT_MARGIN_M:g}; for each "
+                                                              "object of a session of several objects "
+                                                              f"{DEFAULT_PAIR_MARGIN_M:g})")
     no_turn: bool = option(False, help="keep every learned skill as taught, at the held-out goal and in the map (no "
                                        "turn about the goal object where it is out of reach; evaluation.skill_turn)")
+    map_pairs: int | None = option(None, metavar="N",
+                                   help="goal map of a session of several objects: how many (bowl, cup) pairs of the "
+                                        "objects' candidate positions (default "
+                                        f"{DEFAULT_PAIRS}; evaluation.pair_map)")
     map_no_turn: bool = option(False, help="goal map: keep every skill as taught (no turn about the goal object "
                                            "where it is out of reach; evaluation.skill_turn)")
     no_recording: bool = option(False, help="do not write evaluate.rrd")
@@ -137,9 +144,13 @@ def _evaluate(config: EvaluateConfig) -> int:
     results = run_trials(specs, workers=config.workers, dask_address=config.dask, progress=not config.quiet)
     if goal_map:
         from evaluation.goal_map import is_map_location
+        from evaluation.pair_map import is_pair_location
 
-        map_results = [r for r in results if is_map_location(r.row["location"])]
-        results = [r for r in results if not is_map_location(r.row["location"])]
+        def on_map(result) -> bool:
+            return is_map_location(result.row["location"]) or is_pair_location(result.row["location"])
+
+        map_results = [r for r in results if on_map(r)]
+        results = [r for r in results if not on_map(r)]
     frame = metrics_frame([r.row for r in results])
     with staged_results(plan.directory, "evaluate", EVALUATE_OUTPUTS) as staging:
         _write_outputs(config, plan, frame, results, goal_map, map_results if goal_map else None, staging.path,
@@ -172,7 +183,9 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
               + f"; evaluation {time.perf_counter() - started:.1f} s", file=sys.stderr)
     recorded_map = None
     if goal_map:
-        recorded_map, _ = _write_map(goal_map, map_results, out, time.perf_counter() - started)
+        demos = frame[(frame["method"] == "demos") & frame["completed"]]
+        demonstration_mean = float(demos["grams"].mean()) if len(demos) else None
+        recorded_map, _ = _write_map(goal_map, map_results, out, time.perf_counter() - started, demonstration_mean)
     if not config.no_recording:
         from recorder.world.assets import robot_urdf_path
         from recorder.world.world import WorldConfig
@@ -184,16 +197,17 @@ def _write_outputs(config, plan, frame, results, goal_map, map_results, out, sta
 
 
 def _plan_map(config, plan):
-    """The goal map's trials (``--map``), one per learned method and goal, or None."""
+    """The goal map's trials (``--map``), one per learned method and goal (a
+    session of several objects: per learned method and pair of placements,
+    :func:`_plan_pair_map`), or None."""
+    from evaluation.trials import METHODS
     from klfd.errors import UserError
 
     if not config.map:
-        if config.map_spacing is not None or config.map_margin is not None or config.map_no_turn:
-            raise UserError("--map-spacing, --map-margin and --map-no-turn: only with --map")
+        if (config.map_spacing is not None or config.map_margin is not None or config.map_no_turn
+                or config.map_pairs is not None):
+            raise UserError("--map-spacing, --map-margin, --map-pairs and --map-no-turn: only with --map")
         return None
-    if plan.held_out_objects is not None:
-        raise UserError(f"--map: not yet for a session of several objects ({plan.skill}); give the placements "
-                        "with --goal NAME=X,Y")
     from evaluation.goal_map import DEFAULT_MARGIN_M, DEFAULT_SPACING_M, plan_goal_map, session_teaching_goals
 
     templates = {}
@@ -201,7 +215,12 @@ def _plan_map(config, plan):
         if spec.method != "demos" and spec.method not in templates:
             templates[spec.method] = spec
     if not templates:
-        raise UserError("--map: maps the learned methods; --methods names none of klfd, gmm_gmr")
+        raise UserError("--map: maps the learned methods; --methods names none of "
+                        + ", ".join(m for m in METHODS if m != "demos"))
+    if plan.held_out_objects is not None:
+        return _plan_pair_map(config, plan, list(templates.values()))
+    if config.map_pairs is not None:
+        raise UserError(f"--map-pairs: only for a session of several objects, not {plan.skill}")
     spacing = DEFAULT_SPACING_M if config.map_spacing is None else config.map_spacing
     margin = DEFAULT_MARGIN_M if config.map_margin is None else config.map_margin
     turn = not (config.map_no_turn or config.no_turn)
@@ -214,13 +233,42 @@ def _plan_map(config, plan):
     return goal_map
 
 
-def _write_map(goal_map, map_results, directory, seconds):
+def _plan_pair_map(config, plan, templates):
+    """The pair map's trials (``evaluation.pair_map``) of a session of several objects."""
+    from evaluation.goal_map import DEFAULT_SPACING_M
+    from evaluation.pair_map import DEFAULT_PAIR_MARGIN_M, DEFAULT_PAIRS, plan_pair_map
+    from evaluation.session_plan import session_facts
+
+    if config.map_no_turn:
+        print(f"klfd evaluate: --map-no-turn: the {plan.skill} map turns no skill anyway (two objects)",
+              file=sys.stderr)
+    spacing = DEFAULT_SPACING_M if config.map_spacing is None else config.map_spacing
+    margin = DEFAULT_PAIR_MARGIN_M if config.map_margin is None else config.map_margin
+    pairs = DEFAULT_PAIRS if config.map_pairs is None else config.map_pairs
+    session = session_facts(plan.directory)
+    pair_map = plan_pair_map(templates, plan.directory, session.get("teaching_placements"), plan.held_out_objects,
+                             spacing_m=spacing, margin_m=margin, n_pairs=pairs, base_seed=config.seed)
+    counts = ", ".join(f"{len(pair_map.candidates[name])} {name} positions" for name in pair_map.names)
+    untaught = sum(not flag for flag in pair_map.taught)
+    print(f"klfd evaluate: goal map, {pair_map.n_pairs} pairs ({untaught} not taught together) of {counts} "
+          f"({spacing * 100:g} cm grid, each object's teaching positions' hull + {margin * 100:g} cm) x "
+          f"{', '.join(pair_map.methods)}", file=sys.stderr)
+    return pair_map
+
+
+def _write_map(goal_map, map_results, directory, seconds, demonstration_mean=None):
     """Write DIR/goal_map/ and print its summary; returns (the map for evaluate.rrd, paths written)."""
     from evaluation.goal_map import goal_map_frame, summary_lines
+    from evaluation.pair_map import PairMapPlan, pair_map_frame, pair_summary_lines
     from workstation.goal_map_outputs import write_goal_map_outputs
 
-    frame = goal_map_frame(goal_map, [r.row for r in map_results])
-    summary = summary_lines(frame, goal_map.skill)
+    pairs = isinstance(goal_map, PairMapPlan)
+    if pairs:
+        frame = pair_map_frame(goal_map, [r.row for r in map_results])
+        summary = pair_summary_lines(frame, demonstration_mean)
+    else:
+        frame = goal_map_frame(goal_map, [r.row for r in map_results])
+        summary = summary_lines(frame, goal_map.skill)
     timings = [r.timings for r in map_results if r.timings]
     if timings:
         summary.append("per map trial: " + ", ".join(
@@ -228,6 +276,10 @@ def _write_map(goal_map, map_results, directory, seconds):
     for line in summary:
         print(f"klfd evaluate: goal map: {line}", file=sys.stderr)
     paths = write_goal_map_outputs(directory, goal_map, frame, summary, seconds)
-    recorded = dict(frame=frame, skill=goal_map.skill, teaching_goals=goal_map.teaching_goals,
-                    held_out_xy=goal_map.held_out_xy, spacing_m=goal_map.spacing_m, summary=summary)
+    if pairs:
+        recorded = dict(frame=frame, skill=goal_map.skill, teaching_goals=goal_map.teaching,
+                        held_out_xy=goal_map.held_out, spacing_m=goal_map.spacing_m, summary=summary)
+    else:
+        recorded = dict(frame=frame, skill=goal_map.skill, teaching_goals=goal_map.teaching_goals,
+                        held_out_xy=goal_map.held_out_xy, spacing_m=goal_map.spacing_m, summary=summary)
     return recorded, paths
