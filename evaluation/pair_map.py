@@ -269,7 +269,7 @@ def pair_summary_lines(frame, demonstration_mean: float | None = None) -> list[s
         if demonstration_mean is not None and np.isfinite(demonstration_mean) and len(done):
             ratio = float(np.nanmean(done["grams"].to_numpy(dtype=float))) / demonstration_mean \
                 if demonstration_mean > 0 else float("nan")
-            text += f" ({ratio:.2f}× the demonstrations' {demonstration_mean:.1f} g)"
+            text += f"; over the completed pairs {ratio:.2f}× the demonstrations' {demonstration_mean:.1f} g"
         if len(done) and "grams_scooped" in done:
             text += f"; scooped {_mean(done['grams_scooped'])}"
         lines.append(text)

@@ -8,8 +8,10 @@ from the configuration (``workstation.config_options.command_line``)::
     teach-scoop   klfd teach sessions/scoop.toml --out DIR/scoop [--beans N]
     teach-pour    klfd teach sessions/pour.toml  --out DIR/pour
     teach-place   klfd teach sessions/place.toml --out DIR/place
-    learn-scoop   klfd learn DIR/scoop            (likewise pour, place)
+    teach-scoop_pour  klfd teach sessions/scoop_pour.toml --out DIR/scoop_pour [--small]
+    learn-scoop   klfd learn DIR/scoop            (likewise pour, place, scoop_pour)
     evaluate-*    klfd evaluate DIR/<skill> --trials T --replays R --seed S [--beans N] [--map --map-spacing M]
+                  (scoop_pour: [--methods ...] [--map-pairs N], its map over (bowl, cup) pairs)
     letters       klfd letters --out DIR/letters --seed S
     report        DIR/report.md and DIR/report.html
 
@@ -36,7 +38,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from klfd.errors import UserError
-from recorder.world.skills import RUN_SKILLS
+from recorder.world.skills import MULTI_OBJECT_SKILLS, RUN_SKILLS
 from workstation.command_errors import INTERRUPTED, exit_code_of
 from workstation.config_options import command_line
 from workstation.interrupts import ChainInterrupts
@@ -63,7 +65,13 @@ class Profile:
     ``letter_demos``: a subset of letters and demonstrations per type (None =
     all six, four each); ``seed``: base seed of evaluation trials and of the
     letters' simulated teacher; ``map_spacing_m``: the evaluation also runs
-    the goal map (``klfd evaluate --map``) at this grid spacing (None: no map).
+    the goal map (``klfd evaluate --map``) at this grid spacing (None: no map;
+    a skill of several objects: each object's grid, ``evaluation.pair_map``).
+    ``small_skills``: skills taught with their session's ``[small]`` table
+    even when ``small_sessions`` is not set; for a skill of several objects
+    (``scoop_pour``) ``pair_map_pairs``, the pairs of its map (``klfd evaluate
+    --map-pairs``; None: the map's default, 16), and ``pair_methods``, the
+    methods it evaluates (``--methods``; None: every learned model's).
     """
 
     name: str
@@ -76,17 +84,23 @@ class Profile:
     letter_demos: int | None = None
     seed: int = 0
     map_spacing_m: float | None = None
+    small_skills: tuple[str, ...] = ()
+    pair_map_pairs: int | None = None
+    pair_methods: str | None = None
 
 
 PROFILES = {
     # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo, goal maps
-    # on a 10 cm grid (8-11 goals a skill; the scoop's 16 map trials cost ~26 CPU s each, ~3.5 min on 2 cores)
-    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.10),
-    # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays
+    # on a 10 cm grid (8-11 goals a skill; the scoop's 16 map trials cost ~26 CPU s each, ~3.5 min on 2 cores);
+    # scoop_pour from its [small] session (3 demonstrations, 300 beans), KLfD and TP-KLfD, a map of 4 pairs
+    "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.10,
+                     small_skills=("scoop_pour",), pair_map_pairs=4, pair_methods="demos,klfd,klfd_task"),
+    # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays; scoop_pour's full session and
+    # its map of 16 (bowl, cup) pairs, 13 of them never taught together
     "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3, map_spacing_m=0.05),
     # a minute: the sessions' [small] tables, one trial, two letters; for trying an install and for tests
     "tiny": Profile("tiny", teach_beans=None, evaluate_beans=None, trials=1, replays=1, small_sessions=True,
-                    letters="P,M", letter_demos=2),
+                    letters="P,M", letter_demos=2, pair_methods="demos,klfd,klfd_task"),
 }
 
 
@@ -120,14 +134,19 @@ def plan(run_dir: Path, profile: Profile, sessions_dir: Path = DEFAULT_SESSIONS,
         if not session_file.exists():
             raise UserError(f"{session_file}: session file not found (--sessions names the folder)")
         beans = profile.teach_beans if skill == "scoop" else None
-        config = TeachConfig(session=session_file, out=run_dir / skill, small=profile.small_sessions, beans=beans)
+        config = TeachConfig(session=session_file, out=run_dir / skill,
+                             small=profile.small_sessions or skill in profile.small_skills, beans=beans)
         stages.append(Stage(f"teach-{skill}", "teach", teach_main, config, session_dir=run_dir / skill))
     for skill in skills:
         stages.append(Stage(f"learn-{skill}", "learn", learn_main, LearnConfig(directory=run_dir / skill)))
     for skill in skills:
+        several = skill in MULTI_OBJECT_SKILLS
+        mapped = profile.map_spacing_m is not None
         config = EvaluateConfig(directory=run_dir / skill, trials=profile.trials, replays=profile.replays,
                                 seed=profile.seed, beans=profile.evaluate_beans if skill == "scoop" else None,
-                                map=profile.map_spacing_m is not None, map_spacing=profile.map_spacing_m)
+                                map=mapped, map_spacing=profile.map_spacing_m,
+                                map_pairs=profile.pair_map_pairs if several and mapped else None,
+                                methods=profile.pair_methods if several else None)
         stages.append(Stage(f"evaluate-{skill}", "evaluate", evaluate_main, config))
     config = LettersConfig(out=run_dir / "letters", seed=profile.seed, letters=profile.letters or None,
                            demos=profile.letter_demos or LettersConfig.demos)

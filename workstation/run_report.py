@@ -106,6 +106,7 @@ def _robot_section(run_dir: Path, skills) -> list:
                      "samples, learned skills: 10; the paper's KLfD beside the paper's chain, KLfD, paper); the "
                      "tracking error is the mean per skill, in the skills' order."),
                ("code", format_table(frame, with_paper=True))]
+    blocks += _several_objects_blocks(frame)
     failures = frame[~frame["completed"]]
     if len(failures):
         reasons = failures.groupby(["skill", "method", "reason"]).size().reset_index(name="trials")
@@ -115,6 +116,40 @@ def _robot_section(run_dir: Path, skills) -> list:
         image = _box_plot(frame, skill, run_dir / f"fig15_{skill}.png")
         if image is not None:
             blocks.append(("image", _relative(image, run_dir), f"{skill}: measure per method"))
+    return blocks
+
+
+def _several_objects_blocks(frame) -> list:
+    """Per skill of several objects (``scoop_pour``): grams in the cup and
+    grams scooped per method, mean (standard deviation) over completed
+    trials, at the held-out placement (the demonstrations: at their own)."""
+    from evaluation.metrics_table import METHOD_LABELS
+    from recorder.world.skills import MULTI_OBJECT_SKILLS
+
+    def cell(values) -> str:
+        values = np.asarray(values, dtype=float)
+        values = values[np.isfinite(values)]
+        if not values.size:
+            return "—"
+        return f"{values.mean():.1f} ({values.std(ddof=1):.1f})" if values.size > 1 else f"{values.mean():.1f} (–)"
+
+    blocks = []
+    for skill in MULTI_OBJECT_SKILLS:
+        part = frame[frame["skill"] == skill]
+        if part.empty or "grams_scooped" not in part:
+            continue
+        held_out = ", ".join(sorted({str(v) for v in part[part["method"] != "demos"]["location"]}))
+        rows = []
+        for method in [m for m in METHOD_LABELS if m in set(part["method"])]:
+            group = part[part["method"] == method]
+            done = group[group["completed"]]
+            rows.append([METHOD_LABELS[method], cell(done["grams"]), cell(done["grams_scooped"]),
+                         f"{len(done)}/{len(group)}"])
+        blocks += [("p", f"`{skill}` (one hybrid demonstration scoops from the bowl and pours into the cup, each "
+                         f"object placed on its own): grams in the cup and grams scooped (the most the spoon held), "
+                         f"mean (standard deviation) over completed trials; learned skills at {held_out or '—'}, "
+                         "the demonstrations where their objects stood."),
+                   ("table", ["method", "grams in the cup", "grams scooped", "completed"], rows)]
     return blocks
 
 

@@ -24,8 +24,7 @@ MULTI_OBJECT_SKILLS = tuple(skill for skill in SKILLS if len(SKILL_OBJECTS[skill
 """Skills whose objects are placed one by one (``scoop_pour``: scoop from the
 bowl, pour into the cup, §7's hybrid example)."""
 
-RUN_SKILLS = tuple(skill for skill in SKILLS if skill not in MULTI_OBJECT_SKILLS)
-"""The skills ``klfd run`` teaches, learns and evaluates. A multi-object
-skill is taught (``klfd teach``) and learned (``klfd learn``: the
-task-parameterised SPD beside today's models) on its own; it joins the chain
-once ``klfd evaluate`` measures it over pairs of placements."""
+RUN_SKILLS = SKILLS
+"""The skills ``klfd run`` teaches, learns and evaluates: every skill (a skill
+of several objects with its goal map over pairs of placements,
+``evaluation.pair_map``)."""
