@@ -128,3 +128,6 @@ def test_report_shows_tables_figures_and_how_to_open_each_recording(resumed_run)
     for image in (run_dir / "letters" / "fig14a.png", run_dir / "fig15_scoop.png"):
         assert image.exists() and os.path.relpath(image, run_dir) in report
     assert page.startswith("<!doctype html>") and "<table>" in page and "Learned skills (KLfD)" in page
+    # the skill of two objects: its table of grams in the cup and scooped per method
+    assert "scoop_pour" in SKILLS and "| method | grams in the cup | grams scooped | completed |" in report
+    assert "| Learned skills (TP-KLfD) |" in report
