@@ -17,7 +17,10 @@ Results of an earlier evaluation are moved into DIR/earlier/N/ first.
 table (``evaluation.goal_map``; where a skill is out of reach as taught it is
 turned about the goal object as far as the object allows,
 ``evaluation.skill_turn``, ``--map-no-turn`` keeps it as taught): DIR/goal_map/ (table, one heat map PNG per
-method, summary) and the map's points and views in DIR/evaluate.rrd.
+method, summary) and the map's points and views in DIR/evaluate.rrd. On a
+session of several objects (scoop_pour) the map is over pairs of placements
+(``evaluation.pair_map``: each object at its teaching positions and on a grid
+over their hull + 5 cm, ``--map-pairs`` of the pairs, 16 by default).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ EXAMPLES = """examples:
   klfd evaluate runs/pour --methods klfd,gmm_gmr --goal 0.62,-0.25
   klfd evaluate runs/scoop --dask tcp://127.0.0.1:8786   # trials on a Dask cluster
   klfd evaluate runs/place --methods klfd --trials 1 --map   # + a goal map: 5 cm grid, teaching hull + 10 cm
+  klfd evaluate runs/scoop_pour --map --map-pairs 16        # + a map over 16 (bowl, cup) pairs
 """
 
 PARAMETER_FLAGS = {"dask_address": "--dask"}

@@ -1,8 +1,10 @@
 """Run the whole chain on the default sessions and write a results report.
 
-Teaches scooping, pouring and placing with the scripted teacher (MCAP
-recordings and teach.rrd), learns each skill (learn.rrd, models), evaluates
-every method at the held-out goal (evaluate.rrd, metrics), runs the letters
+Teaches scooping, pouring, placing and the two-object scoop and pour
+(scoop_pour) with the scripted teacher (MCAP recordings and teach.rrd),
+learns each skill (learn.rrd, models), evaluates every method at the
+held-out goal (evaluate.rrd, metrics) with its goal map (over pairs of
+placements for scoop_pour), runs the letters
 experiment, and writes DIR/report.md and DIR/report.html. An interrupted run
 keeps its completed stages; running the same command again resumes.
 """
@@ -17,8 +19,10 @@ EXAMPLES = """examples:
   klfd run --out runs/quick                 # again after an interruption: resumes
 
 profiles:
-  quick  450 beans, 3 trials per learned method, each demonstration replayed once
-  paper  450 beans, 10 trials per learned method, each demonstration replayed 3 times
+  quick  450 beans, 3 trials per learned method, each demonstration replayed once;
+         scoop_pour from its [small] session, a map of 4 (bowl, cup) pairs
+  paper  450 beans, 10 trials per learned method, each demonstration replayed 3 times;
+         scoop_pour's full session, a map of 16 pairs
   tiny   the sessions' [small] settings, one trial, letters P and M: checks an install in about a minute
 """
 
