@@ -40,8 +40,11 @@ class Ledger:
         return cls(path, data["stages"])
 
     def is_done(self, stage: str, parameters: dict) -> bool:
+        """Whether ``stage`` completed with ``parameters``, compared as the
+        ledger stores them (JSON: a tuple of the profile reads back as a list)."""
         record = self.stages.get(stage)
-        return bool(record) and record.get("status") == "done" and record.get("parameters") == parameters
+        return (bool(record) and record.get("status") == "done"
+                and record.get("parameters") == json.loads(json.dumps(parameters)))
 
     def mark_done(self, stage: str, parameters: dict, seconds: float, summary: dict | None = None) -> None:
         self.stages[stage] = {"status": "done", "parameters": parameters, "seconds": round(seconds, 3),

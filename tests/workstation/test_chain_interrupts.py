@@ -115,3 +115,22 @@ def test_klfd_run_started_with_sigint_ignored_still_stops(tmp_path):
     finally:
         process.kill()
         process.wait()
+
+
+def test_stages_done_are_kept_on_the_next_run_whatever_the_profile_holds(tmp_path):
+    """The ledger stores a stage's parameters as JSON; the quick profile's
+    tuple (``small_skills``) reads back as a list and must still match, so
+    a second run redoes nothing (the stand-in stages record every call)."""
+    profile = PROFILES["quick"]
+    assert isinstance(profile.small_skills, tuple) and profile.small_skills
+    ran = []
+
+    def stand_in(stage):
+        ran.append(stage.name)
+        return 0
+
+    run_chain(tmp_path / "run", profile, run_stage=stand_in)
+    assert "teach-scoop_pour" in ran and "evaluate-scoop_pour" in ran
+    first = len(ran)
+    run_chain(tmp_path / "run", profile, run_stage=stand_in)
+    assert len(ran) == first, ran[first:]
