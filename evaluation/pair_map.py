@@ -23,9 +23,14 @@ The rule (``docs/goal-map.md``, "Pairs of placements"):
    teaching positions side by side (for ``sessions/scoop_pour.toml``, 3
    bowls × 3 cups each taught together, pairs 0-2 are taught, the other 13
    of the default 16 are not).
-3. **Yaw**: each object faces the robot, ``atan2(y, x)``, as ``klfd evaluate
-   --goal NAME=X,Y`` places it (also at a teaching position, whose taught
-   yaw differed from facing by up to 6° in ``sessions/scoop_pour.toml``).
+3. **Yaw** (:func:`placed_yaw`): each object faces the robot, ``atan2(y,
+   x)``, turned by as much as its nearest teaching position was turned from
+   facing the robot when taught; at a teaching position, its taught yaw.
+   The teacher's placements differ from facing by up to 6° in
+   ``sessions/scoop_pour.toml``, and that matters: facing the robot, the
+   taught pair bowl (0.74, −0.10), cup (0.72, 0.10) is out of reach for the
+   pour (joint 7 0.9° past its allowance), at its taught yaws (−14°, 4°)
+   it is reached (``docs/goal-map.md``, "Pairs of placements").
 4. **Taught together** (:func:`taught_together`): every object within
    :data:`TAUGHT_RADIUS_M` of its position in one demonstration's placement.
 5. **Trials**: one (trial index 0) per learned method and pair, the path of
@@ -60,19 +65,29 @@ TAUGHT_RADIUS_M = 0.01
 LOCATION_PREFIX = "pair map"
 
 
-def teaching_positions(placements, names) -> dict[str, np.ndarray]:
+def teaching_positions(placements, names, with_yaw: bool = False) -> dict[str, np.ndarray]:
     """{name: (k, 2) m} the distinct teaching positions of each object, in the
     order of ``placements`` (the session's ``teaching_placements``: one dict
-    per demonstration location, ``{name: [x m, y m, yaw deg]}``)."""
+    per demonstration location, ``{name: [x m, y m, yaw deg]}``); with
+    ``with_yaw`` (k, 3): x m, y m and the yaw (rad) it was first taught at."""
     out = {}
     for name in names:
-        seen: list[tuple[float, float]] = []
+        seen: list[tuple[float, float, float]] = []
         for placement in placements:
             x, y = (float(v) for v in placement[name][:2])
-            if not any(math.hypot(x - a, y - b) <= 1e-9 for a, b in seen):
-                seen.append((x, y))
-        out[name] = np.array(seen, dtype=float).reshape(-1, 2)
+            if not any(math.hypot(x - a, y - b) <= 1e-9 for a, b, _ in seen):
+                seen.append((x, y, math.radians(float(placement[name][2]))))
+        out[name] = np.array(seen, dtype=float).reshape(-1, 3)[:, :3 if with_yaw else 2]
     return out
+
+
+def placed_yaw(x: float, y: float, taught: np.ndarray) -> float:
+    """Yaw (rad) of an object placed at (x, y) m (rule, step 3): facing the
+    robot, ``atan2(y, x)``, plus the offset from facing of its nearest
+    teaching position ``taught`` (k, 3: x m, y m, taught yaw rad)."""
+    nearest = taught[int(np.argmin(np.hypot(taught[:, 0] - x, taught[:, 1] - y)))]
+    offset = math.remainder(float(nearest[2]) - math.atan2(nearest[1], nearest[0]), 2 * math.pi)
+    return math.atan2(y, x) + offset
 
 
 def object_candidates(positions: np.ndarray, spacing_m: float, margin_m: float) -> np.ndarray:
@@ -154,14 +169,15 @@ def choose_pairs(teaching_placements, names, *, spacing_m: float = DEFAULT_SPACI
     if not placements or any(not isinstance(p, dict) or any(name not in p for name in names) for p in placements):
         raise UserError(f"pair map: the session's teaching_placements name no {' and '.join(names)} placement "
                         "to lay the map around")
-    teaching = teaching_positions(placements, names)
+    taught_yaws = teaching_positions(placements, names, with_yaw=True)
+    teaching = {name: positions[:, :2] for name, positions in taught_yaws.items()}
     candidates = {name: object_candidates(teaching[name], spacing_m, margin_m) for name in names}
     chosen = []
     for i, j in pair_order(len(candidates[names[0]]), len(candidates[names[1]]))[:n_pairs]:
         placed = {}
         for name, index in zip(names, (i, j)):
             x, y = (float(v) for v in candidates[name][index])
-            placed[name] = (x, y, math.atan2(y, x))
+            placed[name] = (x, y, placed_yaw(x, y, taught_yaws[name]))
         chosen.append(placed)
     return candidates, teaching, chosen, [taught_together(p, placements) for p in chosen]
 

@@ -42,10 +42,13 @@ def test_the_full_session_default_gives_16_pairs_13_never_taught_together_each_o
     assert len({tuple((p[n][0], p[n][1]) for n in NAMES) for p in pairs}) == 16
     # the taught ones are the teaching positions side by side, each a demonstration's pair
     assert taught[:3] == [True] * 3 and not any(taught[3:])
-    for placed in pairs:
-        for name in NAMES:
-            x, y, yaw = placed[name]
-            assert yaw == pytest.approx(math.atan2(y, x))  # each object faces the robot
+    # at a teaching position its taught yaw; elsewhere facing the robot turned as its nearest teaching position was
+    bowl_b1, cup_c1 = pairs[0]["bowl"], pairs[0]["cup"]
+    assert (math.degrees(bowl_b1[2]), math.degrees(cup_c1[2])) == pytest.approx((-14.0, 4.0))
+    grid_bowl = pairs[3]["bowl"]  # (0.69, -0.10): nearest to B1 (0.74, -0.10), taught 6.3° clockwise of facing it
+    assert grid_bowl[:2] == (0.69, -0.1)
+    assert math.degrees(grid_bowl[2]) == pytest.approx(math.degrees(math.atan2(-0.1, 0.69)) - 14.0
+                                                       - math.degrees(math.atan2(-0.1, 0.74)))
     # every bowl and cup candidate up to the 10th (the bowl's count) appears in the 16 pairs
     assert len({p["bowl"][:2] for p in pairs}) == 10 and len({p["cup"][:2] for p in pairs}) == 13
 
@@ -135,7 +138,9 @@ def test_pair_map_end_to_end(tmp_path, capsys):
     assert untaught["bowl_hull_distance_m"] > 0.03 and untaught["cup_hull_distance_m"] > 0.03
     assert (table[table["taught_together"]][["bowl_hull_distance_m", "cup_hull_distance_m"]] == 0.0).all().all()
     assert table["completed"].all() and (table["grams_scooped"] > 0).all()
-    assert np.allclose(table["cup_yaw_deg"], np.degrees(np.arctan2(table["cup_y"], table["cup_x"])))
+    taught = table[table["taught_together"]].sort_values("bowl_x")
+    assert np.allclose(taught["bowl_yaw_deg"], [-14.0, -6.0, -9.0]) and np.allclose(taught["cup_yaw_deg"],
+                                                                                   [13.0, 4.0, 24.0])
     assert (session / "goal_map" / "pairs.png").stat().st_size > 20_000
     summary = (session / "goal_map" / "summary.txt").read_text()
     assert "klfd_task: 4/4 pairs completed (1/1 not taught together)" in summary
