@@ -92,9 +92,9 @@ class Profile:
 PROFILES = {
     # under 10 minutes on 2 cores: the full bowl, 3 trials per learned method, one replay per demo, goal maps
     # on a 10 cm grid (8-11 goals a skill; the scoop's 16 map trials cost ~26 CPU s each, ~3.5 min on 2 cores);
-    # scoop_pour from its [small] session (3 demonstrations, 300 beans), KLfD and TP-KLfD, a map of 4 pairs
+    # scoop_pour from its [small] session (3 demonstrations, 300 beans), KLfD and TP-KLfD, a map of 6 pairs (3 taught)
     "quick": Profile("quick", teach_beans=None, evaluate_beans=None, trials=3, replays=1, map_spacing_m=0.10,
-                     small_skills=("scoop_pour",), pair_map_pairs=4, pair_methods="demos,klfd,klfd_task"),
+                     small_skills=("scoop_pour",), pair_map_pairs=6, pair_methods="demos,klfd,klfd_task"),
     # the paper's sizes: 450 beans, 10 trials per learned method, 18 replays; scoop_pour's full session and
     # its map of 16 (bowl, cup) pairs, 13 of them never taught together
     "paper": Profile("paper", teach_beans=None, evaluate_beans=None, trials=10, replays=3, map_spacing_m=0.05),

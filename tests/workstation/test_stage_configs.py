@@ -65,14 +65,14 @@ def test_each_stage_of_klfd_run_is_the_configuration_its_command_line_gives(tmp_
 
 def test_klfd_run_teaches_scoop_pour_and_maps_its_pairs(tmp_path):
     """scoop_pour is in every profile's chain: the quick profile teaches its
-    [small] session and maps 4 pairs of KLfD and TP-KLfD, the paper profile
+    [small] session and maps 6 pairs of KLfD and TP-KLfD, the paper profile
     the full session with the map's default pairs (16), the tiny one no map."""
     stages = {name: {stage.name: stage for stage in plan(tmp_path, PROFILES[name], SESSIONS)} for name in PROFILES}
     quick, paper, tiny = (stages[name] for name in ("quick", "paper", "tiny"))
     assert quick["teach-scoop_pour"].config.small and not quick["teach-scoop"].config.small
     assert "--small" in quick["teach-scoop_pour"].argv
     evaluate = quick["evaluate-scoop_pour"].config
-    assert (evaluate.map, evaluate.map_pairs, evaluate.methods) == (True, 4, "demos,klfd,klfd_task")
+    assert (evaluate.map, evaluate.map_pairs, evaluate.methods) == (True, 6, "demos,klfd,klfd_task")
     assert quick["evaluate-scoop"].config.map_pairs is None and quick["evaluate-scoop"].config.methods is None
     assert not paper["teach-scoop_pour"].config.small
     evaluate = paper["evaluate-scoop_pour"].config

@@ -20,7 +20,7 @@ EXAMPLES = """examples:
 
 profiles:
   quick  450 beans, 3 trials per learned method, each demonstration replayed once;
-         scoop_pour from its [small] session, a map of 4 (bowl, cup) pairs
+         scoop_pour from its [small] session, a map of 6 (bowl, cup) pairs
   paper  450 beans, 10 trials per learned method, each demonstration replayed 3 times;
          scoop_pour's full session, a map of 16 pairs
   tiny   the sessions' [small] settings, one trial, letters P and M: checks an install in about a minute
