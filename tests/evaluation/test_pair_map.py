@@ -120,6 +120,9 @@ def test_pair_map_end_to_end(tmp_path, capsys):
     assert main(base + ["--map", "--map-pairs", "0"]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         "klfd evaluate: --map-pairs: expected a positive number of pairs, got 0")
+    assert main(base + ["--map", "--map-spacing", "-1"]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "klfd evaluate: --map-spacing: expected a positive spacing in metres, got -1.0")
     assert main(base + ["--map-pairs", "3"]) == 2
     assert capsys.readouterr().err.strip().splitlines()[-1] == (
         "klfd evaluate: --map-spacing, --map-margin, --map-pairs and --map-no-turn: only with --map")
