@@ -208,7 +208,8 @@ def plan_pair_map(templates: list[TrialSpec], directory, teaching_placements, he
     for template in templates:
         for placed in placements:
             location = location_label(placed)
-            t, x, source = learned_path(directory, template.method, placed)
+            path = learned_path(directory, template.method, placed)
+            t, x, source = path.t, path.x, path.source
             first = placed[names[0]]
             specs.append(replace(template, location=location, goal_xy=(first[0], first[1]), trial=0,
                                  seed=trial_seed(base_seed, skill, location, 0), t=t, x=x, source=source,

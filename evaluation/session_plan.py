@@ -158,6 +158,33 @@ def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.nda
     return np.asarray(trajectory.t, dtype=float), x, TASK_MODEL_FILE
 
 
+@dataclass(frozen=True, eq=False)
+class PlacementPath:
+    """A learned method's path for a trial (:func:`learned_path`): times ``t``
+    (n,) s, tool poses ``x`` (n, 7) in the goal object's frame, and the
+    model's file ``source`` (relative to the session directory)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    source: str
+    reproduction: object = None
+
+
+def learned_path(directory: Path, method: str, objects: dict | None = None) -> PlacementPath:
+    """Any learned method's path for a trial at the placement ``objects``
+    ({name: (x, y, yaw rad)}, a skill of several objects; None for one
+    object): the task-parameterised SPD reproduced for it (``klfd_task``),
+    else the model's own path in its goal object's frame (``MODEL_FILES``;
+    the same at every placement). The held-out trials and the pair map
+    (``evaluation.pair_map``) both take their paths from here."""
+    directory = Path(directory)
+    if method == "klfd_task":
+        if objects is None:
+            raise ParameterError("methods", f"{method}: only for sessions of several objects")
+        return PlacementPath(*_task_trajectory(directory, objects))
+    return PlacementPath(*_model_trajectory(directory, method))
+
+
 def reference_joints(t: np.ndarray, x: np.ndarray, objects: dict, demos) -> np.ndarray | None:
     """Joints (n, 7) rad for a learned path of a skill of several objects:
     the teacher's arm where it did the same part of the skill. ``t`` (n,) s,
@@ -291,22 +318,6 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
     return np.asarray(trajectory.t, dtype=float), x, relative
 
 
-def learned_path(directory, method: str, objects: dict | None = None) -> tuple[np.ndarray, np.ndarray, str]:
-    """The path a learned ``method`` executes at a placement: times (n,) s,
-    tool poses (n, 7) in the goal object's frame, and the model file it came
-    from (relative to ``directory``). ``objects``: {name: (x m, y m, yaw
-    rad)} of a skill of several objects (the task-parameterised models are
-    reproduced for it; the one-frame models' paths do not depend on it),
-    None for a one-object skill. The held-out trials and the pair map
-    (``evaluation.pair_map``) both take their paths from here."""
-    directory = Path(directory)
-    if method == "klfd_task":
-        if objects is None:
-            raise ParameterError("methods", "klfd_task: only for sessions of several objects")
-        return _task_trajectory(directory, objects)
-    return _model_trajectory(directory, method)
-
-
 def read_demonstrations(directory) -> list:
     """The session's usable recorded demonstrations (UserError when there are none)."""
     return _demonstrations(Path(directory))
@@ -422,7 +433,8 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
                     per_location[location] = trial + 1
                     specs.append(spec(method, location, demo.goal_xy, trial, t, x, source, joints, objects))
         else:
-            t, x, source = learned_path(directory, method, held_out_objects)
+            learned = learned_path(directory, method, held_out_objects)
+            t, x, source = learned.t, learned.x, learned.source
             location = (location_label("held-out", held_out) if held_out_objects is None
                         else placement_label("held-out", held_out_objects))
             joints = (None if held_out_objects is None
