@@ -127,8 +127,36 @@ def _held_out_objects(session: dict, directory: Path, skill: str, override) -> d
     return placed
 
 
+@dataclass(frozen=True, eq=False)
+class PlacementPath:
+    """A learned method's path for a trial (:func:`learned_path`): times ``t``
+    (n,) s, tool poses ``x`` (n, 7) in the goal object's frame, and the
+    model's file ``source`` (relative to the session directory)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    source: str
+    reproduction: object = None
+
+
+def learned_path(directory: Path, method: str, objects: dict | None = None) -> PlacementPath:
+    """Any learned method's path for a trial at the placement ``objects``
+    ({name: (x, y, yaw rad)}, a skill of several objects; None for one
+    object): the task-parameterised SPD reproduced for it (``klfd_task``),
+    else the model's own path in its goal object's frame (``MODEL_FILES``;
+    the same at every placement). The held-out trials and the pair map
+    (``evaluation.pair_map``) both take their paths from here."""
+    directory = Path(directory)
+    if method == "klfd_task":
+        if objects is None:
+            raise ParameterError("methods", f"{method}: only for sessions of several objects")
+        return PlacementPath(*_task_trajectory(directory, objects))
+    return PlacementPath(*_model_trajectory(directory, method))
+
+
 def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
-    """The task-parameterised SPD (``TASK_MODEL_FILE``) reproduced for the
+    """The task-parameterised SPD (``TASK_MODEL_FILE``, ``klfd_task`` of
+    :func:`learned_path`) reproduced for the
     placement ``objects`` ({name: (x, y, yaw rad)}): frames ``base`` (the
     identity) and each object's; the base-frame path expressed in the goal
     object's (the first object's) frame, as every trial places its path.
@@ -156,33 +184,6 @@ def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.nda
     inverse, c = goal.inverse_map(7, 3)
     x = (np.asarray(trajectory.x, dtype=float) - c) @ inverse.T
     return np.asarray(trajectory.t, dtype=float), x, TASK_MODEL_FILE
-
-
-@dataclass(frozen=True, eq=False)
-class PlacementPath:
-    """A learned method's path for a trial (:func:`learned_path`): times ``t``
-    (n,) s, tool poses ``x`` (n, 7) in the goal object's frame, and the
-    model's file ``source`` (relative to the session directory)."""
-
-    t: np.ndarray
-    x: np.ndarray
-    source: str
-    reproduction: object = None
-
-
-def learned_path(directory: Path, method: str, objects: dict | None = None) -> PlacementPath:
-    """Any learned method's path for a trial at the placement ``objects``
-    ({name: (x, y, yaw rad)}, a skill of several objects; None for one
-    object): the task-parameterised SPD reproduced for it (``klfd_task``),
-    else the model's own path in its goal object's frame (``MODEL_FILES``;
-    the same at every placement). The held-out trials and the pair map
-    (``evaluation.pair_map``) both take their paths from here."""
-    directory = Path(directory)
-    if method == "klfd_task":
-        if objects is None:
-            raise ParameterError("methods", f"{method}: only for sessions of several objects")
-        return PlacementPath(*_task_trajectory(directory, objects))
-    return PlacementPath(*_model_trajectory(directory, method))
 
 
 def reference_joints(t: np.ndarray, x: np.ndarray, objects: dict, demos) -> np.ndarray | None:
