@@ -348,6 +348,11 @@ def location_label(kind: str, goal_xy) -> str:
     return f"{kind} ({goal_xy[0]:.3f}, {goal_xy[1]:.3f})"
 
 
+def session_facts(directory) -> dict:
+    """The session facts of ``directory``'s manifest (UserError where it has none)."""
+    return _session_facts(Path(directory))
+
+
 def _session_facts(directory: Path) -> dict:
     from recorder.files.manifest import SessionManifest
 
@@ -421,6 +426,11 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
     if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
         raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
     return np.asarray(trajectory.t, dtype=float), x, relative
+
+
+def read_demonstrations(directory) -> list:
+    """The session's usable recorded demonstrations (UserError when there are none)."""
+    return _demonstrations(Path(directory))
 
 
 def _demonstrations(directory: Path):
