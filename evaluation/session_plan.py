@@ -236,7 +236,6 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
       (:data:`ONE_FRAME_METHODS`), placed on the cup.
 
     UserError names the file when it is missing or malformed."""
-    from klfd.frames import FramePose
     from klfd.gmm_gmr.task_gmm_gmr import TaskGMMGMR
     from klfd.task_spd import TaskParameterisedSPD
 
@@ -251,10 +250,24 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
             model = TaskParameterisedSPD.load(path, single_frame_name=ONE_FRAME_METHODS.get(method, "object"))
     except ValueError as error:  # klfd.errors.ModelFormatError among them
         raise UserError(f"{path}: {str(error).splitlines()[0]}"[:300]) from None
+    return placed_path(model, method, objects, relative, path)
+
+
+def placed_path(model, method: str, objects: dict, source: str = "", where=None) -> PlacementPath:
+    """:func:`placement_path` of a model in memory (``klfd.task_spd.TaskParameterisedSPD``
+    for ``klfd_task`` and ``klfd_cup``, ``TaskGMMGMR`` for ``gmm_task``; the
+    teaching station reproduces its live model so): reproduced for the
+    placement ``objects`` ({name: (x, y, yaw rad)}, the goal object first) and
+    expressed in the goal object's frame. ``source``: the model's relative
+    path (or a name) for :attr:`PlacementPath.source`; ``where`` names it in
+    errors (UserError)."""
+    from klfd.frames import FramePose
+
+    where = where or source or method
     frames = _placement_frames(objects)
     missing = sorted(set(model.frame_names) - set(frames))
     if missing:
-        raise UserError(f"{path}: the model's frames {list(model.frame_names)} include {missing}, which the "
+        raise UserError(f"{where}: the model's frames {list(model.frame_names)} include {missing}, which the "
                         "placement does not give")
     poses = {name: frames[name] for name in model.frame_names}
     reproduction = None
@@ -267,8 +280,8 @@ def placement_path(directory: Path, method: str, objects: dict) -> PlacementPath
     inverse, c = goal.inverse_map(7, 3)
     x = (np.asarray(trajectory.x, dtype=float) - c) @ inverse.T
     if x.ndim != 2 or x.shape[1] != 7 or not np.all(np.isfinite(x)):
-        raise UserError(f"{path}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
-    return PlacementPath(np.asarray(trajectory.t, dtype=float), x, relative,
+        raise UserError(f"{where}: expected a tool-pose model of 7 dimensions [p, q], reproduced shape {x.shape}")
+    return PlacementPath(np.asarray(trajectory.t, dtype=float), x, source,
                          reproduction if method == "klfd_task" else None)
 
 

@@ -301,13 +301,17 @@ class TeachingDaemon:
         return info
 
     # ---------------------------------------------------------------- commands
+    def demo_path(self, index: int) -> Path:
+        """The file demonstration ``index`` is recorded to (``DIR/demos/NNN.mcap``)."""
+        return self.demos_dir / f"{index:03d}.mcap"
+
     def _cmd_start(self, type: str, facts=None) -> dict:  # noqa: A002 - protocol field name
         with self._lock:
             self.machine.require_idle("start")
             if not _finite_state(self.world.state(count_beans=False)):  # never record a broken world
                 raise CommandRejected(f"start: {self._end_non_finite('the world state is non-finite')}; start again")
             index = self.manifest.next_index()
-            path = self.demos_dir / f"{index:03d}.mcap"
+            path = self.demo_path(index)
             world = self.world
             meta = self._facts(index, type, facts or {})
             part = part_path(path)

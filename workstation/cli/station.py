@@ -19,6 +19,7 @@ EXAMPLES = """examples:
   klfd station --session sessions/scoop.toml --out runs/by-hand        # then open the printed address
   klfd station --session sessions/place.toml --out runs/place --port 8770
   klfd station --session sessions/scoop.toml --small --out runs/quick --no-viewer
+  klfd station --session sessions/scoop_pour.toml --small --out runs/by-hand-sp   # N: next placement
 over ssh: ssh -L 8770:127.0.0.1:8770 -L VIEW:127.0.0.1:VIEW host
 (the page and the 3D view's port, printed at the start; keep the same port numbers)
 """
@@ -80,8 +81,9 @@ def run(args) -> int:
     signal.signal(signal.SIGINT, stopping)
     for result in station.daemon.recovered:
         print(f"klfd station: recovered {result.path} ({result.messages} messages)", file=sys.stderr)
-    print(f"klfd station: {world.skill} at goal {list(world.goal_xy)}, recording into {station.out_dir / 'demos'}",
-          file=sys.stderr)
+    placement = station.placement_status()
+    where = f"goal {list(world.goal_xy)}" if placement is None else f"placement {placement['label']}"
+    print(f"klfd station: {world.skill} at {where}, recording into {station.out_dir / 'demos'}", file=sys.stderr)
     if station.viewer_url():
         print(f"klfd station: 3D view {station.viewer_url()}", file=sys.stderr)
     print(f"klfd station: open {station.url} (127.0.0.1 only; Ctrl-C to stop)", flush=True)

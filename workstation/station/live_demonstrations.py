@@ -11,11 +11,18 @@ exactly as the session reader does from the file
 object's frame, seconds since ``start``) and hands a
 :class:`LiveDemonstration` to ``on_demonstration``; a discarded or
 interrupted demonstration is dropped.
+
+A skill of several objects (``scoop_pour``) keeps each object's frame as the
+demonstration's file records it (the ``object_frames`` fact), so the
+demonstration is what ``workstation.learn_session.task_frames_of`` reads
+from a recording: ``demonstration``, ``object_frame``, ``object_frames`` and
+``path`` (the file it was recorded to).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +35,10 @@ class LiveDemonstration:
     of tool poses (7,) in the object frame; ``path_base`` (n, 3): tool
     positions in the base frame (m) of every sample, for the view;
     ``grams_in_spoon`` / ``grams_in_cup`` at the end; ``object_frame``
-    (position (3,), quaternion (4,)) when it was taught."""
+    (position (3,), quaternion (4,)) when it was taught; ``object_frames``
+    ({name: (position (3,), quaternion (4,))}, base frame) of a world of
+    several objects, else None; ``path``: its file (``DIR/demos/NNN.mcap``),
+    or None when the source gives none."""
 
     index: int
     demo_type: str
@@ -38,14 +48,23 @@ class LiveDemonstration:
     grams_in_cup: float
     object_frame: tuple
     duration: float
+    object_frames: dict | None = None
+    path: Path | None = None
 
 
 class LiveDemonstrations:
-    """Daemon observer collecting each demonstration's samples."""
+    """Daemon observer collecting each demonstration's samples.
 
-    def __init__(self, on_demonstration, object_frame_source) -> None:
+    ``object_frame_source()``: the goal object's frame now;
+    ``object_frames_source()``: every object's frames now (None for one
+    object); ``path_source(index)``: demonstration ``index``'s file."""
+
+    def __init__(self, on_demonstration, object_frame_source, object_frames_source=lambda: None,
+                 path_source=lambda index: None) -> None:
         self.on_demonstration = on_demonstration
         self.object_frame_source = object_frame_source
+        self.object_frames_source = object_frames_source
+        self.path_source = path_source
         self._open: dict | None = None
         self.finished: list[LiveDemonstration] = []
 
@@ -88,7 +107,8 @@ class LiveDemonstrations:
             index=demo["index"], demo_type=demo["type"], demonstration=demonstration,
             path_base=np.asarray(demo["base"], dtype=float), grams_in_spoon=float(state.grams_in_spoon),
             grams_in_cup=float(state.grams_in_cup), object_frame=self.object_frame_source(),
-            duration=float(times[-1]),
+            duration=float(times[-1]), object_frames=self.object_frames_source(),
+            path=self.path_source(demo["index"]),
         )
         self.finished.append(live)
         self.on_demonstration(live)

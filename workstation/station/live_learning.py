@@ -18,8 +18,19 @@ demonstrations, in a separate lower-priority process
 (``workstation.station.baseline_fitter``): a newer demonstration cancels a
 fit still running.
 
-Models go to ``DIR/model/klfd.spd.json`` and ``DIR/model/gmm_gmr.json``
-(written to a temporary name and renamed, ``klfd.atomic_files``). Learning
+A skill of several objects (``scoop_pour``) also gets the task-parameterised
+SPD after every demonstration, as ``klfd learn`` learns it
+(``klfd.task_learning.learn_task_stages`` on the inputs
+``workstation.learn_session.task_frames_of`` prepares from the demonstrations
+with their objects' frames: tool poses in the base frame, frames ``base``,
+``bowl``, ``cup``), from scratch each time (9 demonstrations: about 30 ms,
+``docs/task-parameters.md``), and the one-frame KLfD in the cup's frame from
+its statistics (``learn_session.one_frame_model``).
+
+Models go to ``DIR/model/klfd.spd.json``, ``DIR/model/gmm_gmr.json`` and, for
+several objects, ``DIR/model/klfd.task_spd.json`` and
+``DIR/model/klfd_cup.spd.json`` (written to a temporary name and renamed,
+``klfd.atomic_files``). Learning
 parameters: the robot preset (``workstation.presets.ROBOT`` through
 ``workstation.learn_session.LearnSettings``), the same as ``klfd learn``.
 """
@@ -48,9 +59,12 @@ class LearnedSkill:
     ``spd``: ``klfd.SPD``; ``reproduction`` (m, 7) object frame poses of
     ``spd.reproduce()`` with times ``reproduction_t`` (m,) s; ``gmm`` and
     ``gmm_reproduction`` likewise (None without two trajectory
-    demonstrations, ``gmm_skipped`` says why); ``seconds``: wall seconds of
-    "klfd" (conversion of the new demonstration plus the §4.2/§4.3 stages)
-    and "gmm_gmr"; ``files``: the model files written."""
+    demonstrations, ``gmm_skipped`` says why); ``task_model``: the
+    task-parameterised SPD (``klfd.task_spd.TaskParameterisedSPD``) of a
+    skill of several objects, else None; ``seconds``: wall seconds of
+    "klfd" (conversion of the new demonstration plus the §4.2/§4.3 stages),
+    "klfd_task" (the task-parameterised SPD from its inputs to its model) and
+    "gmm_gmr"; ``files``: the model files written."""
 
     demonstrations: int
     keyframes: list[int]
@@ -61,6 +75,7 @@ class LearnedSkill:
     gmm: object = None
     gmm_reproduction: np.ndarray | None = None
     gmm_skipped: str | None = None
+    task_model: object = None
     seconds: dict = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
 
@@ -69,6 +84,7 @@ class LearnedSkill:
         return {"demonstrations": self.demonstrations, "keyframes": self.keyframes, "clusters": self.clusters,
                 "reproduction_s": float(self.reproduction_t[-1]) if len(self.reproduction_t) else 0.0,
                 "gmm_gmr": self.gmm is not None, "gmm_skipped": self.gmm_skipped,
+                "task_frames": None if self.task_model is None else list(self.task_model.frame_names),
                 "milliseconds": {k: round(1000 * v, 1) for k, v in self.seconds.items()},
                 "files": [str(p) for p in self.files]}
 
@@ -145,6 +161,7 @@ class LiveLearner:
         self.on_result = on_result or (lambda result: None)
         self.on_error = on_error or (lambda message: None)
         self.latest: LearnedSkill | None = None
+        self.placed: list = []  # the demonstrations with their objects' frames (several objects only)
         self.fitter = BaselineFitter(self._on_baseline, self._on_baseline_failed)
         self._queue: queue.Queue = queue.Queue()
         self._idle = threading.Event()
@@ -183,7 +200,7 @@ class LiveLearner:
                     self._idle.set()
                 continue
             try:
-                self.relearn(live.demonstration)
+                self.relearn(live.demonstration, live if live.object_frames is not None else None)
             except Exception as error:  # noqa: BLE001 - the station keeps teaching
                 traceback.print_exc(file=sys.stderr)
                 self.on_error(f"relearning after demonstration {live.index} failed: {type(error).__name__}: {error}")
@@ -191,9 +208,13 @@ class LiveLearner:
                 if self._queue.empty():
                     self._idle.set()
 
-    def relearn(self, demonstration) -> LearnedSkill:
-        """Add ``demonstration`` and learn again (called on the learning
-        thread); GMM+GMR goes to the background process."""
+    def relearn(self, demonstration, placed=None) -> LearnedSkill:
+        """Add ``demonstration`` (``klfd.Demonstration``, object frame) and
+        learn again (called on the learning thread); GMM+GMR goes to the
+        background process. ``placed``: the same demonstration with its
+        objects' frames (a ``LiveDemonstration`` of a world of several
+        objects: ``demonstration``, ``object_frame``, ``object_frames``,
+        ``path``), for the task-parameterised SPD (module docstring)."""
         from workstation.learn_session import baseline_plan
 
         started = time.perf_counter()
@@ -201,12 +222,20 @@ class LiveLearner:
         stages = self.learner.stages()
         trajectory = stages.spd.reproduce()
         seconds = {"klfd": time.perf_counter() - started}
+        task_model = None
+        if placed is not None:
+            self.placed.append(placed)
+            started = time.perf_counter()
+            task_model = self._task_model()
+            seconds["klfd_task"] = time.perf_counter() - started
         self.model_dir.mkdir(parents=True, exist_ok=True)
+        files = [stages.spd.save(self.model_dir / "klfd.spd.json")]
+        if task_model is not None:
+            files += self._save_task_model(task_model)
         result = LearnedSkill(
             demonstrations=len(self.learner.demos), keyframes=[s.n_keyframes for s in stages.keyframe_sequences],
             clusters=int(stages.spd.n_clusters), spd=stages.spd, reproduction_t=np.asarray(trajectory.t),
-            reproduction=np.asarray(trajectory.x), seconds=seconds,
-            files=[stages.spd.save(self.model_dir / "klfd.spd.json")],
+            reproduction=np.asarray(trajectory.x), task_model=task_model, seconds=seconds, files=files,
         )
         model, trajectories = baseline_plan(stages, self.settings)
         if model is None:
@@ -217,6 +246,23 @@ class LiveLearner:
         if model is not None:
             self.fitter.submit(result.demonstrations, model, trajectories, self.model_dir / "gmm_gmr.json")
         return result
+
+    def _task_model(self):
+        """The task-parameterised SPD of every demonstration in :attr:`placed`
+        (``klfd.task_spd.TaskParameterisedSPD``), as ``klfd learn`` learns it."""
+        from klfd.task_learning import learn_task_stages
+        from workstation.learn_session import task_frames_of
+
+        return learn_task_stages(*task_frames_of(self.placed, self.settings.learning), self.settings.learning).model
+
+    def _save_task_model(self, model) -> list[Path]:
+        """Write ``model`` and its one-frame KLfD in the cup's frame where ``klfd learn`` writes them."""
+        from recorder.files.result_names import PLACEMENT_MODEL_FILES
+        from workstation.learn_session import ONE_FRAME_TASK_FRAME, one_frame_model
+
+        directory = self.model_dir.parent
+        return [model.save(directory / PLACEMENT_MODEL_FILES["klfd_task"]),
+                one_frame_model(model, ONE_FRAME_TASK_FRAME).save(directory / PLACEMENT_MODEL_FILES["klfd_cup"])]
 
     def _on_baseline(self, generation: int, model, reproduction, seconds: float) -> None:
         result = self.latest

@@ -2,6 +2,18 @@
 real-time pace, the live teaching recording streamed to the Rerun web
 viewer, the hand driver, the in-memory demonstrations and their live
 relearning, replay on request, and the page's server (package docstring).
+
+A skill of several objects (``scoop_pour``) is taught at the session's
+``teaching_placements``, one at a time: the world starts at the first, the
+page's ``placement`` message moves the objects to the next (or to a given
+one) by the daemon's ``reset`` with ``objects``, and ``reset`` keeps the
+current placement. After every ``end`` the task-parameterised SPD is
+relearned with the rest (``live_learning``), and a replay puts the scene
+back at a placement (the current one, or one given: a teaching placement's
+index or the objects' poses) with fresh beans and plays that model
+reproduced there (``replay.replay_path``), reporting the grams in the cup
+and the grams scooped (``docs/task-parameters.md``, "Teaching it at the
+station").
 """
 
 from __future__ import annotations
@@ -65,6 +77,8 @@ class Station:
         self.learning_error: str | None = None
         self.replay_state: dict = {"running": False}
         self.relearn = relearn
+        self.placements = teaching_placements(world_config.skill, session)
+        self._recorded: dict = {}  # demonstration file -> RecordedDemonstration (replay's reference joints)
         self.input_delay = InputDelay()
         self._closed = False
         try:
@@ -84,7 +98,8 @@ class Station:
             self._send_blueprint()
             self._log_goal_object()
             self._log_idle_state()
-            self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame)
+            self.demos = LiveDemonstrations(self._on_demonstration, lambda: self.daemon.world.object_frame,
+                                            self._object_frames, self.daemon.demo_path)
             self.daemon.observers.append(self.demos)
             self.learner = LiveLearner(self.out_dir / "model", on_result=self._on_learned,
                                        on_error=self._on_learning_error)
@@ -151,12 +166,15 @@ class Station:
                 self.let_go()
                 return {"ok": True}
             if op == "replay":
-                return self.start_replay()
+                return self.start_replay(message.get("placement"), message.get("objects"))
+            if op == "placement":
+                return self.move_to_placement(message.get("index"), message.get("step"))
             if op == "command":
                 return self.command(message.get("request"))
         except (ValueError, TypeError, OverflowError) as error:
             return {"ok": False, "error": f"{op}: {error}"}
-        return {"ok": False, "error": f"unknown op {str(op)[:40]!r}; expected command, grab, move, let_go or replay"}
+        return {"ok": False, "error": f"unknown op {str(op)[:40]!r}; expected command, grab, move, let_go, replay or "
+                                      "placement"}
 
     def command(self, request) -> dict:
         """One teaching command, a daemon request object (``recorder.daemon.protocol``)."""
@@ -164,7 +182,11 @@ class Station:
             return {"ok": False, "error": f"command: expected a request with cmd one of {', '.join(PAGE_COMMANDS)}"}
         request = dict(request)
         if request["cmd"] == "reset":
-            request.setdefault("goal_xy", list(self.daemon.world.config.goal_xy))
+            placed = self.daemon.world.config.object_poses
+            if placed is None:
+                request.setdefault("goal_xy", list(self.daemon.world.config.goal_xy))
+            elif "objects" not in request and "goal_xy" not in request:  # several objects: where they stand now
+                request["objects"] = {name: list(pose) for name, pose in placed.items()}
             request.setdefault("seed", int(self.daemon.world.config.seed))
         try:
             parsed = parse_request(json.dumps(request))
@@ -178,8 +200,59 @@ class Station:
                 if reply.get("ok"):
                     self.target.let_go(self._tool_pose())
                     self._log_goal_object()
+                    self._log_task_reproduction()
             return reply
         return self.daemon.handle(parsed)
+
+    # ------------------------------------------------------------ placements (several objects)
+    def _object_frames(self) -> dict | None:
+        """Every object's frame now ({name: (position (3,), quaternion (4,))}), None for one object."""
+        world = self.daemon.world
+        return dict(world.object_frames) if world.config.object_poses is not None else None
+
+    def placement_index(self) -> int | None:
+        """Which teaching placement the objects stand at now (None: another, or one object)."""
+        placed = self.daemon.world.config.object_poses
+        if placed is None:
+            return None
+        return next((k for k, placement in enumerate(self.placements) if _same_placement(placement, placed)), None)
+
+    def placement_status(self) -> dict | None:
+        """What the page shows of the placement: ``index`` (from 0, None for
+        one not taught), ``count``, ``objects`` {name: [x m, y m, yaw deg]}
+        and ``label``; None for a world of one object."""
+        placed = self.daemon.world.config.object_poses
+        if placed is None:
+            return None
+        index = self.placement_index()
+        where = "not a teaching placement" if index is None else f"{index + 1} of {len(self.placements)}"
+        return {"index": index, "count": len(self.placements),
+                "objects": {name: [x, y, float(np.degrees(yaw))] for name, (x, y, yaw) in placed.items()},
+                "label": f"{where}: {describe_placement(placed)}"}
+
+    def move_to_placement(self, index=None, step=None) -> dict:
+        """Put the objects at teaching placement ``index`` (from 0), or
+        ``step`` placements on from the current one (wrapping; from the
+        first when they stand elsewhere), by the daemon's ``reset``."""
+        if not self.placements:
+            return {"ok": False, "error": f"placement: the {self.daemon.world.config.skill} world has one object and "
+                                          "no teaching placements"}
+        count = len(self.placements)
+        if index is None:
+            if isinstance(step, bool) or not isinstance(step, int):
+                return {"ok": False, "error": "placement: expected index (0 to "
+                                              f"{count - 1}) or step (an integer, 1 for the next)"}
+            current = self.placement_index()
+            index = 0 if current is None else (current + step) % count
+        elif isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < count:
+            return {"ok": False, "error": f"placement: field 'index': expected 0 to {count - 1}, got {str(index)[:20]}"}
+        objects = {name: list(pose) for name, pose in self.placements[index].items()}
+        reply = self.command({"cmd": "reset", "objects": objects})
+        if reply.get("ok"):
+            reply["placement"] = self.placement_status()
+        elif str(reply.get("error", "")).startswith("reset:"):
+            reply["error"] = "placement: " + reply["error"]
+        return reply
 
     def let_go(self) -> None:
         self.target.let_go(self._tool_pose())
@@ -188,33 +261,98 @@ class Station:
         return np.asarray(self.daemon.world.state(count_beans=False).tool_pose_base, dtype=float)
 
     # ------------------------------------------------------------ replay
-    def start_replay(self) -> dict:
-        """Play the latest learned skill on the arm in the background."""
+    def start_replay(self, placement=None, objects=None) -> dict:
+        """Play the latest learned skill on the arm in the background. A world
+        of several objects plays the task-parameterised SPD at a placement:
+        the current one, teaching placement ``placement`` (from 0), or
+        ``objects`` ({name: [x m, y m, yaw rad]}), the scene reset there first."""
         latest = self.learner.latest
         if latest is None:
             return {"ok": False, "error": "replay: nothing learned yet; record and end a demonstration first"}
         if self.daemon.machine.demo is not None:
             return {"ok": False, "error": "replay: a demonstration is being recorded; end or discard it first"}
+        placed = self.daemon.world.config.object_poses
+        if placed is None and (placement is not None or objects is not None):
+            return {"ok": False, "error": f"replay: the {self.daemon.world.config.skill} world has one object; "
+                                          "give no placement or objects"}
+        if placed is not None:
+            if latest.task_model is None:
+                return {"ok": False, "error": "replay: no task-parameterised model learned yet"}
+            if placement is not None and objects is not None:
+                return {"ok": False, "error": "replay: give placement or objects, not both"}
+            if placement is not None:
+                if isinstance(placement, bool) or not isinstance(placement, int) \
+                        or not 0 <= placement < len(self.placements):
+                    return {"ok": False, "error": f"replay: field 'placement': expected 0 to "
+                                                  f"{len(self.placements) - 1}, got {str(placement)[:20]}"}
+                objects = {name: list(pose) for name, pose in self.placements[placement].items()}
+            elif objects is None:
+                objects = {name: list(pose) for name, pose in placed.items()}
         with self._state_lock:
             if self.replay_state.get("running"):
                 return {"ok": False, "error": "replay: already playing"}
             self.replay_state = {"running": True}
-        threading.Thread(target=self._replay, args=(latest.spd,), name="klfd-station-replay", daemon=True).start()
+        threading.Thread(target=self._replay, args=(latest, objects), name="klfd-station-replay", daemon=True).start()
         return {"ok": True, "replaying": True}
 
-    def _replay(self, spd) -> None:
+    def _replay(self, latest, objects=None) -> None:
         from workstation.station.replay import replay_skill
 
         state: dict = {"running": False}
         try:
             with self.driver.paused():
-                state["result"] = replay_skill(self.daemon, spd, should_stop=lambda: self._closed)
+                if objects is None:
+                    state["result"] = replay_skill(self.daemon, latest.spd, should_stop=lambda: self._closed)
+                else:
+                    state["result"] = self._replay_placed(latest, objects)
                 self.target.let_go(self._tool_pose())
         except (CommandRejected, ValueError, InterruptedError) as error:
             state["error"] = str(error)
         except Exception as error:  # noqa: BLE001 - the station keeps teaching
             state["error"] = f"replay: internal error {type(error).__name__}: {error}"
         self.replay_state = state
+
+    def _replay_placed(self, latest, objects: dict) -> dict:
+        """The task-parameterised SPD of ``latest`` replayed at ``objects``
+        ({name: [x, y, yaw rad]}) after a reset there (called with the hand
+        driver paused); raises ValueError with the reset's or the replay's reason."""
+        from evaluation.session_plan import placed_path, reference_joints
+        from workstation.station.replay import replay_path
+
+        reply = self.daemon.handle(parse_request(json.dumps({"cmd": "reset", "objects": objects,
+                                                             "seed": int(self.daemon.world.config.seed)})))
+        if not reply.get("ok"):
+            raise ValueError(f"replay: {reply.get('error')}")
+        self.target.let_go(self._tool_pose())
+        self._log_goal_object()
+        placed = dict(self.daemon.world.config.object_poses)
+        path = placed_path(latest.task_model, "klfd_task", placed, source="the station's klfd_task")
+        self._log_task_reproduction(latest)
+        q_reference = reference_joints(path.t, path.x, placed, self._recorded_demonstrations())
+        result = replay_path(self.daemon, path.t, path.x, q_reference, should_stop=lambda: self._closed)
+        index = self.placement_index()
+        where = "a placement not taught" if index is None else f"placement {index + 1} of {len(self.placements)}"
+        result.update(method="klfd_task", demonstrations=latest.demonstrations,
+                      placement=f"{where}: {describe_placement(placed)} (scene reset there, fresh beans)")
+        return result
+
+    def _recorded_demonstrations(self) -> list:
+        """This station's finished demonstrations as read from their files
+        (``recorder.files.session_reader``: joints among them), each read once."""
+        from recorder.files.session_reader import DemoFileError, read_demo_file
+
+        recorded = []
+        for live in self.demos.finished:
+            if live.path is None:
+                continue
+            if live.path not in self._recorded:
+                try:
+                    self._recorded[live.path] = read_demo_file(live.path, check_facts=False)
+                except (DemoFileError, OSError) as error:
+                    self.log(f"klfd station: replay: {error}")
+                    continue
+            recorded.append(self._recorded[live.path])
+        return recorded
 
     # ------------------------------------------------------------ learning
     def _on_demonstration(self, live) -> None:
@@ -235,8 +373,24 @@ class Station:
         for method, poses in (("klfd", result.reproduction), ("gmm_gmr", result.gmm_reproduction)):
             positions = None if poses is None else compose(frame, (poses[:, :3], poses[:, 3:]))[0]
             log_reproduction(self.recording.rec, method, positions)
+        self._log_task_reproduction(result)
         self.learned = result.summary()
         self.learning_error = None
+
+    def _log_task_reproduction(self, result=None) -> None:
+        """Show the task-parameterised SPD (of ``result``, else the latest)
+        reproduced where the objects stand now, in place of the one-frame
+        model's path (which pours where the cup stood relative to the bowl)."""
+        from evaluation.session_plan import placed_path
+        from viewer_blueprints.station_log import log_reproduction
+
+        result = result or self.learner.latest
+        placed = self.daemon.world.config.object_poses
+        if result is None or result.task_model is None or placed is None:
+            return
+        path = placed_path(result.task_model, "klfd_task", dict(placed))
+        position, _ = _compose_goal(self.daemon.world.object_frame, path.x)
+        log_reproduction(self.recording.rec, "klfd", position)
 
     def _on_learning_error(self, message: str) -> None:
         self.learning_error = message
@@ -251,7 +405,7 @@ class Station:
                 "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
                 "baseline": self.learner.baseline_status(),
                 "replay": self.replay_state, "out_dir": str(self.out_dir), "skill": self.daemon.world.config.skill,
-                "input_delay": self.input_delay.summary()}
+                "input_delay": self.input_delay.summary(), "placement": self.placement_status()}
 
     # ------------------------------------------------------------ closing
     def close(self) -> None:
@@ -270,6 +424,36 @@ class Station:
         self.daemon.close("station closed")
         if self._viewer_process is not None:
             stop_group(self._viewer_process)
+
+
+def teaching_placements(skill: str, session: dict | None) -> list[dict]:
+    """The session's teaching placements of a skill of several objects as
+    ``WorldConfig.object_poses`` ({name: (x m, y m, yaw rad)}, the skill's
+    objects in order), from its ``teaching_placements`` (yaw in degrees,
+    ``SessionConfig.to_dict``); empty for a skill of one object or a session
+    that gives none."""
+    from recorder.teacher.session_config import placement_poses
+    from recorder.world.skills import SKILL_OBJECTS
+
+    placements = (session or {}).get("teaching_placements") or []
+    return [{name: poses[name] for name in SKILL_OBJECTS[skill]}
+            for poses in (placement_poses(placement) for placement in placements)]
+
+
+def describe_placement(objects: dict) -> str:
+    """'bowl (0.740, -0.100) -14°, cup (0.700, 0.160) 13°' of {name: (x m, y m, yaw rad)}."""
+    return ", ".join(f"{name} ({x:.3f}, {y:.3f}) {np.degrees(yaw):.0f}°" for name, (x, y, yaw) in objects.items())
+
+
+def _same_placement(a: dict, b: dict) -> bool:
+    return sorted(a) == sorted(b) and all(np.allclose(a[name], b[name], atol=1e-9, rtol=0) for name in a)
+
+
+def _compose_goal(frame, poses: np.ndarray):
+    """Poses (n, 7) in the goal object's ``frame`` → base-frame (positions (n, 3), quaternions (n, 4))."""
+    from recorder.world.poses import compose
+
+    return compose(frame, (poses[:, :3], poses[:, 3:]))
 
 
 def _increment(message: dict, field: str, unit: str) -> list[float]:
