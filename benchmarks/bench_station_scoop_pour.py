@@ -1,0 +1,69 @@
+"""The teaching station's relearning of the two-object skill after each
+``end`` (issue 22's target: live relearning under 100 ms).
+
+    klfd teach sessions/scoop_pour.toml --out DIR      # 9 hybrid demonstrations (or --small: 3)
+    python benchmarks/bench_station_scoop_pour.py DIR
+    python benchmarks/bench_station_scoop_pour.py DIR --repetitions 5
+
+The recorded demonstrations of DIR are handed one by one, in index order, to
+the station's learner (``workstation.station.live_learning.LiveLearner.relearn``,
+on this thread, after its warm-up), each with its objects' frames as the
+station's in-memory demonstrations carry them: the one-frame KLfD relearned
+incrementally ("klfd"), then the task-parameterised SPD learned from all of
+them (``klfd.task_learning.learn_task_stages`` on
+``workstation.learn_session.task_frames_of``'s inputs, "klfd_task"). Printed
+per number of demonstrations: the station's own measures (wall ms; medians
+over the repetitions, each on a fresh learner), and the CPU ms of the whole
+``relearn`` call (``time.thread_time``, model files written included). The
+load average is printed before and after: the machine is shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("directory", type=Path, help="a taught scoop_pour session")
+    parser.add_argument("--repetitions", type=int, default=3)
+    args = parser.parse_args(argv)
+
+    from workstation.learn_session import LearnSettings, read_usable
+    from workstation.station.live_learning import LiveLearner
+
+    used, _ = read_usable(args.directory)
+    if used[0].object_frames is None:
+        print(f"{args.directory}: not a session of several objects", file=sys.stderr)
+        return 2
+    print(f"{args.directory}: {len(used)} demonstrations; load average before {os.getloadavg()[0]:.2f}")
+    figures: dict[int, list[tuple[float, float, float]]] = {}
+    for _ in range(args.repetitions):
+        with tempfile.TemporaryDirectory() as out:
+            learner = LiveLearner(Path(out) / "model", settings=LearnSettings(write_recording=False))
+            try:
+                learner.wait_idle(120)  # warmed up
+                for count, recorded in enumerate(used, start=1):
+                    cpu = time.thread_time()
+                    result = learner.relearn(recorded.demonstration, recorded)
+                    cpu = time.thread_time() - cpu
+                    figures.setdefault(count, []).append((1000 * result.seconds["klfd"],
+                                                          1000 * result.seconds["klfd_task"], 1000 * cpu))
+            finally:
+                learner.close()
+    print("demonstrations | KLfD (one frame) ms | TP-KLfD ms | both ms | relearn call CPU ms")
+    for count, rows in figures.items():
+        klfd, task, cpu = (statistics.median(column) for column in zip(*rows))
+        print(f"{count:14d} | {klfd:19.1f} | {task:10.1f} | {klfd + task:7.1f} | {cpu:19.1f}")
+    print(f"load average after {os.getloadavg()[0]:.2f} (2 cores)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
