@@ -13,8 +13,9 @@ incrementally ("klfd"), then the task-parameterised SPD learned from all of
 them (``klfd.task_learning.learn_task_stages`` on
 ``workstation.learn_session.task_frames_of``'s inputs, "klfd_task"). Printed
 per number of demonstrations: the station's own measures (wall ms; medians
-over the repetitions, each on a fresh learner), and the CPU ms of the whole
-``relearn`` call (``time.thread_time``, model files written included). The
+over the repetitions, each on a fresh learner), and the wall and CPU ms of
+the whole ``relearn`` call (``time.thread_time``; the model files written,
+three for this skill, included). The
 load average is printed before and after: the machine is shared.
 """
 
@@ -43,24 +44,25 @@ def main(argv=None) -> int:
         print(f"{args.directory}: not a session of several objects", file=sys.stderr)
         return 2
     print(f"{args.directory}: {len(used)} demonstrations; load average before {os.getloadavg()[0]:.2f}")
-    figures: dict[int, list[tuple[float, float, float]]] = {}
+    figures: dict[int, list[tuple[float, float, float, float]]] = {}
     for _ in range(args.repetitions):
         with tempfile.TemporaryDirectory() as out:
             learner = LiveLearner(Path(out) / "model", settings=LearnSettings(write_recording=False))
             try:
                 learner.wait_idle(120)  # warmed up
                 for count, recorded in enumerate(used, start=1):
-                    cpu = time.thread_time()
+                    cpu, wall = time.thread_time(), time.perf_counter()
                     result = learner.relearn(recorded.demonstration, recorded)
-                    cpu = time.thread_time() - cpu
+                    cpu, wall = time.thread_time() - cpu, time.perf_counter() - wall
                     figures.setdefault(count, []).append((1000 * result.seconds["klfd"],
-                                                          1000 * result.seconds["klfd_task"], 1000 * cpu))
+                                                          1000 * result.seconds["klfd_task"], 1000 * wall,
+                                                          1000 * cpu))
             finally:
                 learner.close()
-    print("demonstrations | KLfD (one frame) ms | TP-KLfD ms | both ms | relearn call CPU ms")
+    print("demonstrations | KLfD (one frame) ms | TP-KLfD ms | both ms | relearn call wall / CPU ms")
     for count, rows in figures.items():
-        klfd, task, cpu = (statistics.median(column) for column in zip(*rows))
-        print(f"{count:14d} | {klfd:19.1f} | {task:10.1f} | {klfd + task:7.1f} | {cpu:19.1f}")
+        klfd, task, wall, cpu = (statistics.median(column) for column in zip(*rows))
+        print(f"{count:14d} | {klfd:19.1f} | {task:10.1f} | {klfd + task:7.1f} | {wall:12.1f} / {cpu:.1f}")
     print(f"load average after {os.getloadavg()[0]:.2f} (2 cores)")
     return 0
 

@@ -155,3 +155,25 @@ def test_a_station_of_one_object_refuses_placements(page):
     assert not reply["ok"] and "has one object and no teaching placements" in reply["error"], reply
     reply = page.reply(json.dumps({"op": "replay", "id": 2, "placement": 0}))
     assert not reply["ok"] and reply["error"].startswith("replay: "), reply
+
+
+@pytest.mark.slow
+def test_the_page_shows_the_placement_and_moves_to_the_next(scoop_pour_station, browser):
+    station = scoop_pour_station
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    try:
+        page.goto(station.url + "?noviewer")
+        page.wait_for_function("document.getElementById('state').textContent === 'idle'", timeout=60000)
+        page.wait_for_function("document.getElementById('placement').textContent.includes(' of 3: bowl (')",
+                               timeout=60000)
+        now = station.placement_index()
+        following = 0 if now is None else (now + 1) % 3
+        page.click("#next-placement")
+        page.wait_for_function(f"document.getElementById('placement').textContent.startsWith('{following + 1} of 3')",
+                               timeout=60000)
+        assert station.placement_index() == following
+        label = page.inner_text("#placement")
+        x, y, _ = station.placements[following]["cup"]
+        assert f"cup ({x:.3f}, {y:.3f})" in label, label
+    finally:
+        page.close()
