@@ -24,5 +24,8 @@ arrive), ``replay`` (playing the skill on the arm), ``server`` (page and
 WebSocket, with the Origin/Host checks of ``workstation.page_security``),
 ``station`` (wiring it together, with the Rerun web viewer process of
 ``viewer_blueprints.viewer_process``). CPU, the live view and the page's
-input: ``docs/station-live-view.md``.
+input: ``docs/station-live-view.md``. A skill of two objects
+(``scoop_pour``) is taught at the session's teaching placements, relearned
+with its task-parameterised SPD and replayed at a placement
+(``docs/task-parameters.md``, "Teaching it at the station").
 """

@@ -288,6 +288,9 @@ class Station:
                 objects = {name: list(pose) for name, pose in self.placements[placement].items()}
             elif objects is None:
                 objects = {name: list(pose) for name, pose in placed.items()}
+            problem = _placement_problem(objects, tuple(placed))
+            if problem:
+                return {"ok": False, "error": f"replay: field 'objects': {problem}"}
         with self._state_lock:
             if self.replay_state.get("running"):
                 return {"ok": False, "error": "replay: already playing"}
@@ -443,6 +446,18 @@ def teaching_placements(skill: str, session: dict | None) -> list[dict]:
 def describe_placement(objects: dict) -> str:
     """'bowl (0.740, -0.100) -14°, cup (0.700, 0.160) 13°' of {name: (x m, y m, yaw rad)}."""
     return ", ".join(f"{name} ({x:.3f}, {y:.3f}) {np.degrees(yaw):.0f}°" for name, (x, y, yaw) in objects.items())
+
+
+def _placement_problem(objects, names: tuple[str, ...]) -> str:
+    """What is wrong with ``objects`` as a placement of ``names`` ({name:
+    [x m, y m, yaw rad]}, the daemon's ``reset`` checks), or ''."""
+    if not isinstance(objects, dict) or sorted(objects) != sorted(names):
+        return f"expected {{name: [x m, y m, yaw rad]}} for {', '.join(names)}"
+    try:
+        parse_request(json.dumps({"cmd": "reset", "objects": objects}))
+    except ProtocolError as error:
+        return str(error)
+    return ""
 
 
 def _same_placement(a: dict, b: dict) -> bool:

@@ -177,3 +177,17 @@ def test_the_page_shows_the_placement_and_moves_to_the_next(scoop_pour_station, 
         assert f"cup ({x:.3f}, {y:.3f})" in label, label
     finally:
         page.close()
+
+
+def test_a_replay_at_objects_not_naming_the_bowl_and_the_cup_is_refused_at_once(scoop_pour_station):
+    from workstation.station.live_learning import LearnedSkill
+
+    station = scoop_pour_station
+    if station.learner.latest is None:  # run alone: any task model will do, it is never played
+        station.learner.latest = LearnedSkill(0, [], 0, None, np.zeros(0), np.zeros((0, 7)), task_model=object())
+    for objects, expected in (({"bowl": [0.74, -0.1, 0.0]}, "expected {name: [x m, y m, yaw rad]} for bowl, cup"),
+                              ({"bowl": [0.74, -0.1, 0.0], "cup": [0.7, "x", 0.0]}, "reset.objects['cup']")):
+        reply = station.page_message({"op": "replay", "objects": objects})
+        assert not reply["ok"] and reply["error"].startswith("replay: field 'objects': "), reply
+        assert expected in reply["error"], reply
+    assert not station.replay_state.get("running")
