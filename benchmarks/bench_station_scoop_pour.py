@@ -11,11 +11,12 @@ on this thread, after its warm-up), each with its objects' frames as the
 station's in-memory demonstrations carry them: the one-frame KLfD relearned
 incrementally ("klfd"), then the task-parameterised SPD learned from all of
 them (``klfd.task_learning.learn_task_stages`` on
-``workstation.learn_session.task_frames_of``'s inputs, "klfd_task"). Printed
-per number of demonstrations: the station's own measures (wall ms; medians
-over the repetitions, each on a fresh learner), and the wall and CPU ms of
-the whole ``relearn`` call (``time.thread_time``; the model files written,
-three for this skill, included). The
+``workstation.learn_session.task_frames_of``'s inputs, its chain
+incremental too, "klfd_task"). Printed per number of demonstrations: the
+station's own measures, wall and CPU ms of the learning thread
+(``time.thread_time``), and the same of the whole ``relearn`` call (the
+model files written, three for this skill, included); medians over the
+repetitions, each on a fresh learner. The
 load average is printed before and after: the machine is shared.
 """
 
@@ -44,7 +45,7 @@ def main(argv=None) -> int:
         print(f"{args.directory}: not a session of several objects", file=sys.stderr)
         return 2
     print(f"{args.directory}: {len(used)} demonstrations; load average before {os.getloadavg()[0]:.2f}")
-    figures: dict[int, list[tuple[float, float, float, float]]] = {}
+    figures: dict[int, list[tuple[float, ...]]] = {}
     for _ in range(args.repetitions):
         with tempfile.TemporaryDirectory() as out:
             learner = LiveLearner(Path(out) / "model", settings=LearnSettings(write_recording=False))
@@ -54,15 +55,17 @@ def main(argv=None) -> int:
                     cpu, wall = time.thread_time(), time.perf_counter()
                     result = learner.relearn(recorded.demonstration, recorded)
                     cpu, wall = time.thread_time() - cpu, time.perf_counter() - wall
-                    figures.setdefault(count, []).append((1000 * result.seconds["klfd"],
-                                                          1000 * result.seconds["klfd_task"], 1000 * wall,
-                                                          1000 * cpu))
+                    figures.setdefault(count, []).append(tuple(1000 * v for v in (
+                        result.seconds["klfd"], result.cpu_seconds["klfd"], result.seconds["klfd_task"],
+                        result.cpu_seconds["klfd_task"], wall, cpu)))
             finally:
                 learner.close()
-    print("demonstrations | KLfD (one frame) ms | TP-KLfD ms | both ms | relearn call wall / CPU ms")
+    print("wall / CPU ms:")
+    print("demonstrations | KLfD (one frame) | TP-KLfD     | both        | relearn call")
     for count, rows in figures.items():
-        klfd, task, wall, cpu = (statistics.median(column) for column in zip(*rows))
-        print(f"{count:14d} | {klfd:19.1f} | {task:10.1f} | {klfd + task:7.1f} | {wall:12.1f} / {cpu:.1f}")
+        klfd, klfd_cpu, task, task_cpu, wall, cpu = (statistics.median(column) for column in zip(*rows))
+        print(f"{count:14d} | {klfd:6.1f} / {klfd_cpu:5.1f}   | {task:5.1f} / {task_cpu:4.1f} | "
+              f"{klfd + task:5.1f} / {klfd_cpu + task_cpu:4.1f} | {wall:5.1f} / {cpu:.1f}")
     print(f"load average after {os.getloadavg()[0]:.2f} (2 cores)")
     return 0
 

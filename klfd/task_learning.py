@@ -101,7 +101,8 @@ def _in_frame(sequence, demo, value, quaternion_start, source) -> FrameKeyframes
 
 
 def learn_task_stages(demos, frames, config: LearningConfig | None = None,
-                      covariance_floor: CovarianceFloor | None = None, clock=time.perf_counter) -> TaskLearningStages:
+                      covariance_floor: CovarianceFloor | None = None, clock=time.perf_counter,
+                      stages=None) -> TaskLearningStages:
     """Learn a task-parameterised SPD (module docstring).
 
     Parameters
@@ -116,13 +117,21 @@ def learn_task_stages(demos, frames, config: LearningConfig | None = None,
     config : klfd.LearningConfig, optional
     covariance_floor : klfd.gaussian_product.CovarianceFloor, optional
         Used when reproducing (stored in the model).
+    stages : klfd.LearningStages, optional
+        The chain's stages over exactly ``demos`` with ``config``, learned
+        already (the teaching station's incremental learner,
+        ``klfd.learning.learn_from_prepared``, gives ``learn_stages``'s);
+        learned here when None.
     """
     config = LearningConfig() if config is None else config
     demos = list(demos)
     names = check_frames(frames, len(demos))
     if demos:
         check_state_layout(demos[0].n_dims, config.quaternion_start)
-    stages = learn_stages(demos, config, clock=clock)
+    if stages is None:
+        stages = learn_stages(demos, config, clock=clock)
+    elif len(stages.demonstrations) != len(demos):
+        raise ValueError(f"stages: learned from {len(stages.demonstrations)} demonstrations, given {len(demos)}")
     started = clock()
     chain = stages.spd
     w = config.weight_vector(chain.n_dims)

@@ -155,6 +155,16 @@ def test_per_sample_frame_poses_equal_to_the_fixed_ones_give_the_same_model(two_
         np.testing.assert_allclose(again.frame_model(name).means, model.frame_model(name).means, atol=1e-12)
 
 
+def test_chain_stages_learned_elsewhere_give_the_same_model_and_must_be_of_the_same_demonstrations(
+        two_object_model):
+    demos, frames, model = two_object_model
+    given = learn_task_stages(demos, frames, ROBOT, stages=learn_stages(demos, ROBOT)).model
+    assert json.dumps(given.to_json_dict(), sort_keys=True, default=str) == json.dumps(
+        model.to_json_dict(), sort_keys=True, default=str)
+    with pytest.raises(ValueError, match="stages: learned from 2 demonstrations, given 3"):
+        learn_task_stages(demos[:3], frames[:3], ROBOT, stages=learn_stages(demos[:2], ROBOT))
+
+
 def test_two_frame_model_round_trips_through_its_file(two_object_model, tmp_path):
     _, _, model = two_object_model
     path = model.save(tmp_path / "scoop_pour.json")

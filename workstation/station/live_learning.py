@@ -23,9 +23,10 @@ SPD after every demonstration, as ``klfd learn`` learns it
 (``klfd.task_learning.learn_task_stages`` on the inputs
 ``workstation.learn_session.task_frames_of`` prepares from the demonstrations
 with their objects' frames: tool poses in the base frame, frames ``base``,
-``bowl``, ``cup``), from scratch each time (9 demonstrations: about 30 ms,
-``docs/task-parameters.md``), and the one-frame KLfD in the cup's frame from
-its statistics (``learn_session.one_frame_model``).
+``bowl``, ``cup``), its chain over the base-frame demonstrations kept
+incremental as the one-frame chain is (its own :class:`IncrementalLearner`,
+``learn_task_stages(..., stages=...)``), and the one-frame KLfD in the cup's
+frame from its statistics (``learn_session.one_frame_model``).
 
 Models go to ``DIR/model/klfd.spd.json``, ``DIR/model/gmm_gmr.json`` and, for
 several objects, ``DIR/model/klfd.task_spd.json`` and
@@ -64,7 +65,10 @@ class LearnedSkill:
     skill of several objects, else None; ``seconds``: wall seconds of
     "klfd" (conversion of the new demonstration plus the §4.2/§4.3 stages),
     "klfd_task" (the task-parameterised SPD from its inputs to its model) and
-    "gmm_gmr"; ``files``: the model files written."""
+    "gmm_gmr"; ``cpu_seconds``: the learning thread's CPU seconds
+    (``time.thread_time``) of "klfd" and "klfd_task", which the simulation's
+    thread and other processes do not inflate; ``files``: the model files
+    written."""
 
     demonstrations: int
     keyframes: list[int]
@@ -77,6 +81,7 @@ class LearnedSkill:
     gmm_skipped: str | None = None
     task_model: object = None
     seconds: dict = field(default_factory=dict)
+    cpu_seconds: dict = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
 
     def summary(self) -> dict:
@@ -86,6 +91,7 @@ class LearnedSkill:
                 "gmm_gmr": self.gmm is not None, "gmm_skipped": self.gmm_skipped,
                 "task_frames": None if self.task_model is None else list(self.task_model.frame_names),
                 "milliseconds": {k: round(1000 * v, 1) for k, v in self.seconds.items()},
+                "cpu_milliseconds": {k: round(1000 * v, 1) for k, v in self.cpu_seconds.items()},
                 "files": [str(p) for p in self.files]}
 
 
@@ -162,6 +168,7 @@ class LiveLearner:
         self.on_error = on_error or (lambda message: None)
         self.latest: LearnedSkill | None = None
         self.placed: list = []  # the demonstrations with their objects' frames (several objects only)
+        self.task_learner = IncrementalLearner(self.settings.learning)  # their chain, in the base frame
         self.fitter = BaselineFitter(self._on_baseline, self._on_baseline_failed)
         self._queue: queue.Queue = queue.Queue()
         self._idle = threading.Event()
@@ -217,17 +224,18 @@ class LiveLearner:
         ``path``), for the task-parameterised SPD (module docstring)."""
         from workstation.learn_session import baseline_plan
 
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.thread_time()
         self.learner.add(demonstration)
         stages = self.learner.stages()
         trajectory = stages.spd.reproduce()
         seconds = {"klfd": time.perf_counter() - started}
+        cpu_seconds = {"klfd": time.thread_time() - cpu}
         task_model = None
         if placed is not None:
-            self.placed.append(placed)
-            started = time.perf_counter()
-            task_model = self._task_model()
+            started, cpu = time.perf_counter(), time.thread_time()
+            task_model = self._task_model(placed)
             seconds["klfd_task"] = time.perf_counter() - started
+            cpu_seconds["klfd_task"] = time.thread_time() - cpu
         self.model_dir.mkdir(parents=True, exist_ok=True)
         files = [stages.spd.save(self.model_dir / "klfd.spd.json")]
         if task_model is not None:
@@ -235,7 +243,8 @@ class LiveLearner:
         result = LearnedSkill(
             demonstrations=len(self.learner.demos), keyframes=[s.n_keyframes for s in stages.keyframe_sequences],
             clusters=int(stages.spd.n_clusters), spd=stages.spd, reproduction_t=np.asarray(trajectory.t),
-            reproduction=np.asarray(trajectory.x), task_model=task_model, seconds=seconds, files=files,
+            reproduction=np.asarray(trajectory.x), task_model=task_model, seconds=seconds, cpu_seconds=cpu_seconds,
+            files=files,
         )
         model, trajectories = baseline_plan(stages, self.settings)
         if model is None:
@@ -247,13 +256,18 @@ class LiveLearner:
             self.fitter.submit(result.demonstrations, model, trajectories, self.model_dir / "gmm_gmr.json")
         return result
 
-    def _task_model(self):
-        """The task-parameterised SPD of every demonstration in :attr:`placed`
-        (``klfd.task_spd.TaskParameterisedSPD``), as ``klfd learn`` learns it."""
+    def _task_model(self, placed):
+        """Add ``placed`` to :attr:`placed`; the task-parameterised SPD of
+        them all (``klfd.task_spd.TaskParameterisedSPD``), as ``klfd learn``
+        learns it, the base-frame chain relearned incrementally."""
         from klfd.task_learning import learn_task_stages
         from workstation.learn_session import task_frames_of
 
-        return learn_task_stages(*task_frames_of(self.placed, self.settings.learning), self.settings.learning).model
+        config = self.settings.learning
+        demos, frames = task_frames_of([*self.placed, placed], config)
+        self.task_learner.add(demos[-1])
+        self.placed.append(placed)
+        return learn_task_stages(demos, frames, config, stages=self.task_learner.stages()).model
 
     def _save_task_model(self, model) -> list[Path]:
         """Write ``model`` and its one-frame KLfD in the cup's frame where ``klfd learn`` writes them."""
