@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from klfd.errors import UserError
 from recorder.daemon.protocol import ProtocolError, parse_request
 from recorder.daemon.state_machine import CommandRejected
 from workstation.station.hand_driver import HandDriver
@@ -309,7 +310,7 @@ class Station:
                 else:
                     state["result"] = self._replay_placed(latest, objects)
                 self.target.let_go(self._tool_pose())
-        except (CommandRejected, ValueError, InterruptedError) as error:
+        except (CommandRejected, ValueError, InterruptedError, UserError) as error:
             state["error"] = str(error)
         except Exception as error:  # noqa: BLE001 - the station keeps teaching
             state["error"] = f"replay: internal error {type(error).__name__}: {error}"
