@@ -26,10 +26,13 @@ from recorder.world.skills import SKILLS
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source", "skill_turn_deg"]
-OBJECT_COLUMNS = ["grams_scooped", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y", "cup_yaw_deg"]
+OBJECT_COLUMNS = ["grams_scooped", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y", "cup_yaw_deg",
+                  "bowl_turn_deg", "cup_turn_deg"]
 """Columns after :data:`COLUMNS` in the tables of a skill of several objects
-(``scoop_pour``): the grams scooped, and where each object stood (m, m, deg,
-base frame). Tables of one-object skills have none of them."""
+(``scoop_pour``): the grams scooped, where each object stood (m, m, deg,
+base frame) and by how much the skill was turned about each (deg,
+``evaluation.skill_turn``; NaN where no turn was reachable). Tables of
+one-object skills have none of them."""
 VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "python", "version_numpy": "numpy",
                     "version_pybullet": "pybullet"}
 """Version column -> the distribution it names (``recorder.files.versions.package_version``)."""

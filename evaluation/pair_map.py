@@ -38,11 +38,14 @@ The rule (``docs/goal-map.md``, "Pairs of placements"):
    placement, with the teacher's joints of the nearest demonstration
    (:func:`evaluation.session_plan.reference_joints`) and the held-out
    trials' settings, seeded by :func:`evaluation.trials.trial_seed` of the
-   base seed, skill, the pair's location label and 0. No turn about an
-   object: ``recorder.world.objects.SKILL_TURN_SYMMETRY_DEG`` has no entry
-   for a skill of two objects (turning the skill frame about the bowl
-   would carry the pour away from the cup), so a placement out of reach as
-   taught does not complete.
+   base seed, skill, the pair's location label and 0. Where the path is
+   out of reach as placed, the trial turns the skill about its objects
+   (``evaluation.session_plan.PlacementTurns``, the rule of
+   ``evaluation.skill_turn``: the cup's turns, then the bowl's half turn
+   with them, smallest total turn first, each a re-reproduction of the
+   method's model) and runs the first reachable one; the table's
+   ``bowl_turn_deg`` and ``cup_turn_deg`` say by how much
+   (``turn_skills=False``, ``--map-no-turn``: as placed).
 """
 
 from __future__ import annotations
@@ -184,8 +187,9 @@ def choose_pairs(teaching_placements, names, *, spacing_m: float = DEFAULT_SPACI
 
 def plan_pair_map(templates: list[TrialSpec], directory, teaching_placements, held_out: dict, *,
                   spacing_m: float = DEFAULT_SPACING_M, margin_m: float = DEFAULT_PAIR_MARGIN_M,
-                  n_pairs: int = DEFAULT_PAIRS, base_seed: int = 0) -> PairMapPlan:
-    """One trial (index 0) per learned method and pair (rule, step 5).
+                  n_pairs: int = DEFAULT_PAIRS, base_seed: int = 0, turn_skills: bool = True) -> PairMapPlan:
+    """One trial (index 0) per learned method and pair (rule, step 5),
+    turned about its objects where out of reach as placed (``turn_skills``).
 
     ``templates``: one trial spec per learned method of the held-out
     evaluation (:func:`evaluation.session_plan.plan_session`), whose
@@ -193,7 +197,7 @@ def plan_pair_map(templates: list[TrialSpec], directory, teaching_placements, he
     ``directory``: the session (its model files and demonstrations)."""
     from pathlib import Path
 
-    from evaluation.session_plan import learned_path, read_demonstrations, reference_joints
+    from evaluation.session_plan import PlacementTurns, learned_path, read_demonstrations, reference_joints
     from recorder.world.skills import SKILL_OBJECTS
 
     if not templates:
@@ -214,7 +218,10 @@ def plan_pair_map(templates: list[TrialSpec], directory, teaching_placements, he
             specs.append(replace(template, location=location, goal_xy=(first[0], first[1]), trial=0,
                                  seed=trial_seed(base_seed, skill, location, 0), t=t, x=x, source=source,
                                  world_options=dict(template.world_options, object_poses=dict(placed)),
-                                 q_reference=reference_joints(t, x, placed, demos)))
+                                 q_reference=reference_joints(t, x, placed, demos),
+                                 settings=replace(template.settings, turn_about_object=bool(turn_skills)),
+                                 placement_turns=(PlacementTurns(str(directory), template.method, dict(placed))
+                                                  if turn_skills else None)))
     return PairMapPlan(skill, [t.method for t in templates], tuple(names), candidates, teaching, placements, taught,
                        dict(held_out), float(spacing_m), float(margin_m), specs)
 
@@ -224,7 +231,7 @@ def pair_columns(names) -> tuple[str, ...]:
     where = tuple(f"{name}_{part}" for name in names for part in ("x", "y", "yaw_deg"))
     return (("skill", "method") + where + ("taught_together",) + tuple(f"{name}_hull_distance_m" for name in names)
             + ("completed", "reason", "grams", "grams_scooped", "tracking_error_m", "tracking_error_max_m",
-               "skill_turn_deg", "seed", "location"))
+               "skill_turn_deg") + tuple(f"{name}_turn_deg" for name in names) + ("seed", "location"))
 
 
 def pair_map_frame(plan: PairMapPlan, rows: list[dict]):
@@ -247,7 +254,7 @@ def pair_map_frame(plan: PairMapPlan, rows: list[dict]):
     frame = pd.DataFrame.from_records(records, columns=list(columns))
     frame["completed"] = frame["completed"].astype(bool)
     frame["taught_together"] = frame["taught_together"].astype(bool)
-    for column in ("grams", "grams_scooped", "skill_turn_deg"):
+    for column in ("grams", "grams_scooped", "skill_turn_deg") + tuple(f"{name}_turn_deg" for name in plan.names):
         frame[column] = frame[column].astype(float)
     return frame
 

@@ -285,6 +285,60 @@ def learned_path(directory: Path, method: str, objects: dict | None = None) -> P
     return PlacementPath(*_model_trajectory(directory, method))
 
 
+@dataclass(frozen=True, eq=False)
+class PlacementTurns:
+    """The turns about its objects a learned method's trial of a skill of
+    several objects may take where its path is out of reach as placed (the
+    rule of ``evaluation.skill_turn``, ``docs/goal-map.md``), and the path
+    at each: a planner the trial calls in its own process (picklable).
+
+    directory: the session; method: a learned method; objects: the trial's
+    placement {name: (x m, y m, yaw rad)}, the goal object first."""
+
+    directory: str
+    method: str
+    objects: dict
+
+    def symmetries(self) -> dict:
+        """{name: symmetry deg or None} of the objects the method's path
+        depends on (``recorder.world.objects.OBJECT_TURN_SYMMETRY_DEG``):
+        every object for the task-parameterised models, the frame's object
+        for a one-frame model (``klfd_cup``: the cup; ``klfd`` and the other
+        bowl-frame models: the bowl); the goal object first."""
+        from recorder.world.objects import OBJECT_TURN_SYMMETRY_DEG
+
+        names = list(self.objects)
+        if self.method in ONE_FRAME_METHODS:
+            names = [ONE_FRAME_METHODS[self.method]]
+        elif self.method not in PLACEMENT_MODEL_FILES:
+            names = names[:1]
+        return {name: OBJECT_TURN_SYMMETRY_DEG.get(name) for name in names}
+
+    def candidates(self) -> list[dict]:
+        """{name: deg} per candidate after the placement as it is, in the rule's order
+        (``evaluation.skill_turn.candidate_object_turns``)."""
+        from evaluation.skill_turn import candidate_object_turns
+
+        return candidate_object_turns(self.symmetries())
+
+    def goal_turn_deg(self, turns: dict) -> float:
+        """The goal object's turn (deg) in ``turns``: the world's ``skill_turn``, the frame the path is in."""
+        return float(turns.get(next(iter(self.objects)), 0.0))
+
+    def path(self, turns: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(times (n,) s, poses (n, 7)) of the method's path for the placement
+        with each object of ``turns`` ({name: deg}) yawed by its turn,
+        expressed in the goal object's frame yawed by its turn (the trial
+        world's ``skill_frame`` at ``skill_turn`` = that turn): the model
+        reproduced again (TP-KLfD, TP-GMM+GMR, ``klfd_cup`` on the cup) or,
+        for a model in the goal object's frame, its path, which that frame
+        turns rigidly."""
+        turned = {name: (x, y, yaw + np.radians(float(turns.get(name, 0.0))))
+                  for name, (x, y, yaw) in self.objects.items()}
+        learned = learned_path(Path(self.directory), self.method, turned)
+        return learned.t, learned.x
+
+
 def _task_trajectory(directory: Path, objects: dict) -> tuple[np.ndarray, np.ndarray, str]:
     """``klfd_task``'s :func:`placement_path` as (times (n,) s, poses (n, 7),
     the model's relative path), as callers of this earlier name expect."""
@@ -520,10 +574,13 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
 
     def spec(method, location, goal, trial, t, x, source, q_reference=None, objects=None):
         options = world_options if objects is None else dict(world_options, object_poses=dict(objects))
+        turns = (PlacementTurns(str(directory), method, dict(objects))
+                 if turn_skills and objects is not None and method != "demos" else None)
         return TrialSpec(skill=skill, method=method, location=location, goal_xy=tuple(goal), trial=trial,
                          seed=trial_seed(base_seed, skill, location, trial), t=t, x=x, n_beans=beans,
                          source=source, world_options=options,
-                         settings=settings if method == "demos" else learned_settings, q_reference=q_reference)
+                         settings=settings if method == "demos" else learned_settings, q_reference=q_reference,
+                         placement_turns=turns)
 
     specs: list[TrialSpec] = []
     frame_weights: list[FrameWeights] = []

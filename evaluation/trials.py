@@ -29,7 +29,7 @@ import time
 import traceback
 import zlib
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -104,7 +104,12 @@ class TrialSpec:
     ``evaluation.session_plan.reference_joints``): where the solver
     finds no plan on one branch of its own, the replay is planned on the
     branch the teacher's arm took (:func:`plan_replay`; only where the skill
-    is not turned).
+    is not turned). placement_turns: for a learned method's trial of a skill
+    of several objects, the turns about its objects it may take where its
+    path is out of reach as placed and the path at each
+    (``evaluation.session_plan.PlacementTurns``, called in the trial's
+    process; used where ``settings.turn_about_object``); None: the skill's
+    turn about its goal object (``SKILL_TURN_SYMMETRY_DEG``), if any.
     """
 
     skill: str
@@ -120,6 +125,7 @@ class TrialSpec:
     world_options: dict = field(default_factory=dict)
     settings: TrialSettings = TrialSettings()
     q_reference: np.ndarray | None = None
+    placement_turns: object = None
 
     @property
     def key(self) -> tuple:
@@ -235,7 +241,8 @@ def _row(spec: TrialSpec, **values) -> dict:
     if objects:  # a skill of several objects: where each stood (metrics_table.OBJECT_COLUMNS)
         row["grams_scooped"] = np.nan
         for name, (x, y, yaw) in objects.items():
-            row.update({f"{name}_x": float(x), f"{name}_y": float(y), f"{name}_yaw_deg": float(np.degrees(yaw))})
+            row.update({f"{name}_x": float(x), f"{name}_y": float(y), f"{name}_yaw_deg": float(np.degrees(yaw)),
+                        f"{name}_turn_deg": 0.0})
     row.update(values)
     return row
 
@@ -307,16 +314,17 @@ def turned_reasons(spec: TrialSpec, turn_deg: float) -> tuple[str, str]:
         world.close()
 
 
-def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
+def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict, turned: str | None = None):
     """The trial's world with the skill turned by ``turn_deg`` about the goal
     object (0: as taught) and its replay plan (:func:`plan_replay`); raises
     :class:`UnreachableReplay` with the one-line reason it is unreachable
-    (the world is then closed). Adds the "world" and "ik" wall seconds to
-    ``timings``."""
+    (the world is then closed; ``turned``: how the skill was turned, for
+    that reason). Adds the "world" and "ik" wall seconds to ``timings``."""
     from recorder.world.inverse_kinematics import UnreachablePose
     from recorder.world.world import TeachingWorld, WorldConfig
 
-    turned = f" (the skill turned by {turn_deg:+g}° about the object)" if turn_deg else ""
+    if turned is None:
+        turned = f" (the skill turned by {turn_deg:+g}° about the object)" if turn_deg else ""
     start = time.perf_counter()
     try:
         world = TeachingWorld(WorldConfig(skill=spec.skill, goal_xy=tuple(spec.goal_xy), n_beans=spec.n_beans,
@@ -341,55 +349,91 @@ def _world_and_replay(spec: TrialSpec, turn_deg: float, timings: dict):
     return world, replay
 
 
-def _search_turns(spec: TrialSpec, timings: dict) -> tuple[float | None, float | None, int]:
-    """``evaluation.skill_turn.search_turns`` over the turns ``spec``'s goal
-    object allows, each planned once (:func:`turned_reasons`); adds the
-    "turn" wall seconds to ``timings``."""
-    from evaluation.skill_turn import search_turns
+def _object_turns(spec: TrialSpec):
+    """The trial's turns about its objects (``spec.placement_turns``) where
+    ``settings.turn_about_object``, else None (then the skill's turn about
+    its goal object, if the skill has one)."""
+    return spec.placement_turns if spec.settings.turn_about_object else None
+
+
+def _candidate_spec(spec: TrialSpec, candidate) -> tuple[TrialSpec, float]:
+    """(the spec whose path is that of ``candidate``, the goal object's turn
+    in deg, the world's ``skill_turn``): a turn in deg of the skill about its
+    goal object, or {name: deg} of its objects, the method's path reproduced
+    for them (``PlacementTurns.path``; the teacher's joints, matched to the
+    path as placed, are not used)."""
+    if not isinstance(candidate, dict):
+        return spec, float(candidate)
+    t, x = spec.placement_turns.path(candidate)
+    return replace(spec, t=t, x=x, q_reference=None), spec.placement_turns.goal_turn_deg(candidate)
+
+
+def _search_turns(spec: TrialSpec, timings: dict):
+    """``evaluation.skill_turn.search_candidates`` over the turns ``spec``
+    allows (its objects' candidates where it has ``placement_turns``, else
+    the goal object's turns), each planned once (:func:`turned_reasons`);
+    adds the "turn" wall seconds to ``timings``. Returns (inside the stops,
+    reachable, how many tried) as ``search_candidates`` does."""
+    from evaluation.skill_turn import candidate_turns, search_candidates
     from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
 
     start = time.perf_counter()
-    found = search_turns(lambda turn: turned_reasons(spec, turn), SKILL_TURN_SYMMETRY_DEG.get(spec.skill))
+    turns = _object_turns(spec)
+    candidates = (turns.candidates() if turns is not None
+                  else candidate_turns(SKILL_TURN_SYMMETRY_DEG.get(spec.skill)))
+    found = search_candidates(lambda candidate: turned_reasons(*_candidate_spec(spec, candidate)), candidates)
     timings["turn"] = time.perf_counter() - start
     return found
 
 
+def _describe_search(spec: TrialSpec) -> str:
+    from evaluation.skill_turn import describe_object_turns, describe_turns
+    from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
+
+    turns = _object_turns(spec)
+    return (describe_object_turns(turns.symmetries()) if turns is not None
+            else describe_turns(SKILL_TURN_SYMMETRY_DEG.get(spec.skill)))
+
+
 class _UnreachableTrial(Exception):
     """A trial no turn of its skill makes replayable: the reason, and the
-    turn it was last planned at (NaN when no turn was reachable)."""
+    turn it was last planned at (deg, or {name: deg} of its objects; NaN
+    when no turn was reachable)."""
 
-    def __init__(self, reason: str, turn_deg: float) -> None:
+    def __init__(self, reason: str, turn_deg) -> None:
         super().__init__(reason)
         self.turn_deg = turn_deg
 
 
-def _turned(spec: TrialSpec, turn_deg: float, timings: dict):
-    """(world, replay, ``turn_deg``) of the skill turned by ``turn_deg``, or :class:`_UnreachableTrial`."""
+def _turned(spec: TrialSpec, candidate, timings: dict):
+    """(world, replay, ``candidate``) of the skill turned by ``candidate``
+    (deg about the goal object, or {name: deg} of its objects), or :class:`_UnreachableTrial`."""
+    from evaluation.skill_turn import describe_candidate
+
+    turned_spec, goal_turn = _candidate_spec(spec, candidate)
+    turned = f" ({describe_candidate(candidate)} turned)" if isinstance(candidate, dict) else None
     try:
-        world, replay = _world_and_replay(spec, turn_deg, timings)
+        world, replay = _world_and_replay(turned_spec, goal_turn, timings, turned)
     except UnreachableReplay as error:
-        raise _UnreachableTrial(str(error), turn_deg) from None
-    return world, replay, turn_deg
+        raise _UnreachableTrial(str(error), candidate) from None
+    return world, replay, candidate
 
 
 def _planned_world(spec: TrialSpec, timings: dict):
-    """(world, replay plan, turn in degrees) of the trial: as taught, or
-    turned about the goal object by ``evaluation.skill_turn``'s rule where
-    ``settings.turn_about_object``; raises :class:`_UnreachableTrial`."""
+    """(world, replay plan, turn) of the trial: as taught, or turned about
+    the goal object (turn in deg) or about its objects (turn {name: deg}) by
+    ``evaluation.skill_turn``'s rule where ``settings.turn_about_object``;
+    raises :class:`_UnreachableTrial`."""
     settings = spec.settings
     try:
         world, replay = _world_and_replay(spec, 0.0, timings)
     except UnreachableReplay as unreachable:
         if not settings.turn_about_object:
             raise _UnreachableTrial(str(unreachable), 0.0) from None
-        from evaluation.skill_turn import describe_turns
-        from recorder.world.objects import SKILL_TURN_SYMMETRY_DEG
-
-        symmetry = SKILL_TURN_SYMMETRY_DEG.get(spec.skill)
         inside_stops, reachable, tried = _search_turns(spec, timings)
         chosen = reachable if inside_stops is None else inside_stops  # the rule's step 2
         if chosen is None:
-            raise _UnreachableTrial(f"{unreachable}; {describe_turns(symmetry)} ({tried} turn"
+            raise _UnreachableTrial(f"{unreachable}; {_describe_search(spec)} ({tried} turn"
                                     f"{'' if tried == 1 else 's'}): none reachable", np.nan) from None
         return _turned(spec, chosen, timings)
     if settings.turn_about_object and stops_passed(world, replay):
@@ -403,6 +447,23 @@ def _planned_world(spec: TrialSpec, timings: dict):
     return world, replay, 0.0
 
 
+def _turn_columns(spec: TrialSpec, turn) -> dict:
+    """The row's turn columns: ``skill_turn_deg`` (the goal object's turn,
+    the skill frame's), and for a skill of several objects ``{name}_turn_deg``
+    of each object (NaN where no turn was reachable)."""
+    objects = spec.world_options.get("object_poses") or {}
+    if isinstance(turn, dict):
+        columns = {f"{name}_turn_deg": float(turn.get(name, 0.0)) for name in objects}
+        columns["skill_turn_deg"] = float(turn.get(next(iter(objects)), 0.0)) if objects else 0.0
+        return columns
+    columns = {"skill_turn_deg": float(turn)}
+    if objects and not np.isfinite(turn):
+        columns.update({f"{name}_turn_deg": float("nan") for name in objects})
+    elif objects:
+        columns[f"{next(iter(objects))}_turn_deg"] = float(turn)
+    return columns
+
+
 def _run(spec: TrialSpec) -> TrialResult:
     # Heavy imports here: the module itself stays importable without pybullet.
     from evaluation.tracking_controller import ComputedTorque, execute
@@ -412,7 +473,7 @@ def _run(spec: TrialSpec) -> TrialResult:
     try:
         world, replay, turn_deg = _planned_world(spec, timings)
     except _UnreachableTrial as error:
-        return TrialResult(_row(spec, reason=str(error), skill_turn_deg=error.turn_deg), {}, timings)
+        return TrialResult(_row(spec, reason=str(error), **_turn_columns(spec, error.turn_deg)), {}, timings)
     try:
         position, quaternion = world.object_frame
         plan, t_ik, x_ik, targets, joints = replay.plan, replay.t_ik, replay.x_ik, replay.targets, replay.joint_indices
@@ -469,7 +530,7 @@ def _run(spec: TrialSpec) -> TrialResult:
         timings["measure"] = time.perf_counter() - start
         row = _row(spec, grams=grams, placement_error_m=placement, tracking_error_m=log.tracking_error_mean_m,
                    tracking_error_max_m=log.tracking_error_max_m, completed=completed, reason=reason,
-                   skill_turn_deg=turn_deg, **scoop_pour)
+                   **_turn_columns(spec, turn_deg), **scoop_pour)
         return TrialResult(row, series, timings)
     finally:
         world.close()

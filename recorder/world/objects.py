@@ -37,22 +37,30 @@ TARGET_SIZE = 0.08
 BLOCK_MASS = 0.05
 OBJECT_FRICTION = 0.5
 
-SKILL_TURN_SYMMETRY_DEG = {"scoop": 180.0, "pour": 0.0, "place": 0.0}
-"""Turns of a skill about its goal object's vertical axis that leave what the
-skill does, as measured, unchanged (deg; every multiple of the angle; 0: any
-turn; a skill not listed: none). None of the objects is round (decisions,
-``docs/goal-map.md``):
+OBJECT_TURN_SYMMETRY_DEG = {"bowl": 180.0, "cup": 0.0, "target": 0.0}
+"""Turns of a skill about one of its objects' vertical axis that leave what
+the skill does there, as measured, unchanged (deg; every multiple of the
+angle; 0: any turn; an object not listed: none). None of the objects is
+round (decisions, ``docs/goal-map.md``):
 
-- scoop: the bowl is an 18 × 9 cm box and the scoop's pass runs along its
-  length, so only a half turn maps the task onto itself (180);
-- pour: the cup is a 9 × 9 cm box (a quarter turn maps it onto itself), and
-  the learned pour drops the beans near its centre: turned by ±30° and ±60°
-  at the teaching and held-out goals it poured 18.6–23.1 g (12 trials),
-  as taught 20.3–22.4 g, same seeds (``docs/goal-map.md``), so any turn (0),
-  the grams measured at each goal saying whether it worked;
-- place: the target area has no collision shape and the placement error is
-  the distance from its centre; the block is a cube: any turn (0).
-"""
+- bowl: an 18 × 9 cm box and the scoop's pass runs along its length, so
+  only a half turn maps the task onto itself (180);
+- cup: a 9 × 9 cm box (a quarter turn maps it onto itself), and the learned
+  pour drops the beans near its centre: turned by ±30° and ±60° at the
+  teaching and held-out goals it poured 18.6–23.1 g (12 trials), as taught
+  20.3–22.4 g, same seeds (``docs/goal-map.md``), so any turn (0), the grams
+  measured at each goal saying whether it worked;
+- target (place): the target area has no collision shape and the placement
+  error is the distance from its centre; the block is a cube: any turn (0).
+
+A skill of two objects (``scoop_pour``) turns each object's part about that
+object (``evaluation.skill_turn.candidate_object_turns``)."""
+
+SKILL_TURN_SYMMETRY_DEG = {"scoop": OBJECT_TURN_SYMMETRY_DEG["bowl"], "pour": OBJECT_TURN_SYMMETRY_DEG["cup"],
+                           "place": OBJECT_TURN_SYMMETRY_DEG["target"]}
+"""The turns (:data:`OBJECT_TURN_SYMMETRY_DEG`) of a skill of one object
+about its goal object (deg; a skill not listed: none; a skill of several
+objects turns per object instead)."""
 
 BEAN_RADIUS = 0.005
 SPOON_REGION_TOP = assets.SCOOP_WALL_HEIGHT + 3.0 * BEAN_RADIUS

@@ -250,20 +250,20 @@ def _plan_pair_map(config, plan, templates):
     from evaluation.pair_map import DEFAULT_PAIR_MARGIN_M, DEFAULT_PAIRS, plan_pair_map
     from evaluation.session_plan import session_facts
 
-    if config.map_no_turn:
-        print(f"klfd evaluate: --map-no-turn: the {plan.skill} map turns no skill anyway (two objects)",
-              file=sys.stderr)
+    turn = not (config.map_no_turn or config.no_turn)
     spacing = DEFAULT_SPACING_M if config.map_spacing is None else config.map_spacing
     margin = DEFAULT_PAIR_MARGIN_M if config.map_margin is None else config.map_margin
     pairs = DEFAULT_PAIRS if config.map_pairs is None else config.map_pairs
     session = session_facts(plan.directory)
     pair_map = plan_pair_map(templates, plan.directory, session.get("teaching_placements"), plan.held_out_objects,
-                             spacing_m=spacing, margin_m=margin, n_pairs=pairs, base_seed=config.seed)
+                             spacing_m=spacing, margin_m=margin, n_pairs=pairs, base_seed=config.seed,
+                             turn_skills=turn)
     counts = ", ".join(f"{len(pair_map.candidates[name])} {name} positions" for name in pair_map.names)
     untaught = sum(not flag for flag in pair_map.taught)
     print(f"klfd evaluate: goal map, {pair_map.n_pairs} pairs ({untaught} not taught together) of {counts} "
           f"({spacing * 100:g} cm grid, each object's teaching positions' hull + {margin * 100:g} cm) x "
-          f"{', '.join(pair_map.methods)}", file=sys.stderr)
+          f"{', '.join(pair_map.methods)}"
+          + (", skills turned about their objects where out of reach as placed" if turn else ""), file=sys.stderr)
     return pair_map
 
 
