@@ -296,8 +296,25 @@ def pair_summary_lines(frame, demonstration_mean: float | None = None) -> list[s
             text += f"; over the completed pairs {ratio:.2f}× the demonstrations' {demonstration_mean:.1f} g"
         if len(done) and "grams_scooped" in done:
             text += f"; scooped {_mean(done['grams_scooped'])}"
+        turned = _turned_pairs(done)
+        if turned:
+            text += f"; turned at {turned}"
         lines.append(text)
     return lines
+
+
+def _turned_pairs(done) -> str:
+    """'2 pairs (cup +40°; bowl +180°, cup -10°)': the completed pairs of one
+    method whose skill was turned about its objects, or ''."""
+    from evaluation.skill_turn import describe_candidate
+
+    columns = [c for c in done.columns if c.endswith("_turn_deg") and c != "skill_turn_deg"]
+    turns = [describe_candidate({c[: -len("_turn_deg")]: float(row[c]) for c in columns})
+             for _, row in done.iterrows()]
+    turns = [t for t in turns if t != "as placed"]
+    if not turns:
+        return ""
+    return f"{len(turns)} pair{'' if len(turns) == 1 else 's'} ({'; '.join(turns)})"
 
 
 def pair_target_lines(frame, demonstration_mean: float | None) -> list[str]:

@@ -451,6 +451,10 @@ def held_out_problem(plan: EvaluationPlan) -> str | None:
         options["object_poses"] = dict(plan.held_out_objects)
     turning = any(spec.settings.turn_about_object for spec in plan.specs if spec.method != "demos")
     symmetry = SKILL_TURN_SYMMETRY_DEG.get(plan.skill)
+    if plan.held_out_objects is not None:  # the start pose turns with the goal object only (PlacementTurns)
+        from recorder.world.objects import OBJECT_TURN_SYMMETRY_DEG
+
+        symmetry = OBJECT_TURN_SYMMETRY_DEG.get(next(iter(plan.held_out_objects)))
     as_taught = None
     for turn_deg in [0.0] + (candidate_turns(symmetry) if turning else []):
         try:

@@ -40,7 +40,9 @@ def _pair_blocks(run_dir: Path, directory: Path, frame, skill: str, demonstratio
             if row is None:
                 cells.append("—")
             elif row.completed:
-                cells.append(f"{row.grams:.1f} ({row.grams_scooped:.1f})")
+                turned = ", ".join(f"{name} {getattr(row, f'{name}_turn_deg'):+.0f}°" for name in names
+                                   if getattr(row, f"{name}_turn_deg", 0.0) not in (0.0, None))
+                cells.append(f"{row.grams:.1f} ({row.grams_scooped:.1f})" + (f", turned: {turned}" if turned else ""))
             else:
                 cells.append(f"not completed: {short_reason(row.reason)}")
         rows.append(cells)
@@ -99,4 +101,5 @@ def goal_map_section(run_dir: Path, skills) -> list:
                   "`klfd view DIR/<skill>/evaluate.rrd --view goal_map` shows the same map "
                   "on the table in 3D. A skill of several objects (`scoop_pour`) is mapped over pairs of "
                   "placements instead: each object at its teaching positions and on a grid over their hull + "
-                  "5 cm, pairs taught together and not (`docs/goal-map.md`, \"Pairs of placements\").")] + blocks
+                  "5 cm, pairs taught together and not, the skill turned about the cup, then the bowl, where "
+                  "out of reach as placed (`docs/goal-map.md`, \"Pairs of placements\").")] + blocks

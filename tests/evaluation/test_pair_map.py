@@ -133,7 +133,8 @@ def test_pair_map_end_to_end(tmp_path, capsys):
     assert list(table.columns[:11]) == ["skill", "method", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y",
                                         "cup_yaw_deg", "taught_together", "bowl_hull_distance_m",
                                         "cup_hull_distance_m"]
-    assert {"grams", "grams_scooped", "tracking_error_m", "completed", "reason"} <= set(table.columns)
+    assert {"grams", "grams_scooped", "tracking_error_m", "completed", "reason", "bowl_turn_deg",
+            "cup_turn_deg"} <= set(table.columns)
     assert len(table) == 4 and set(table["method"]) == {"klfd_task"}
     assert int(table["taught_together"].sum()) == 3
     untaught = table[~table["taught_together"]].iloc[0]

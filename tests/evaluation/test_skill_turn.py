@@ -204,3 +204,78 @@ def test_a_single_goal_evaluation_turns_the_pour_its_start_pose_misses_by_a_mill
     assert "start pose" in error and "lbr_iiwa_joint_4 needs -2.177 rad" in error and "1.3 mm" in error
     assert "nothing was run or moved" in error
     assert (session / "metrics.csv").read_bytes() == before
+
+
+# ------------------------------------------------ a skill of two objects: turns about each object
+
+SCOOP_POUR_TASK_MODEL = Path(__file__).resolve().parent / "data" / "scoop_pour.klfd.task_spd.json"
+"""The TP-KLfD model 'klfd learn' wrote for the full scoop_pour session (sessions/scoop_pour.toml, its 9
+demonstrations, seed 4000)."""
+EDGE_PAIR = ((0.69, -0.10), (0.62, 0.20))
+"""A pair of the full session's map, the cup 5 cm outside its teaching positions' hull: as placed, TP-KLfD's path
+needs joint 4 (the elbow) past its limit."""
+
+
+def test_object_turns_are_tried_smallest_total_first_the_cups_before_the_bowls_half_turn():
+    from evaluation.skill_turn import candidate_object_turns, describe_candidate, describe_object_turns
+    from recorder.world.objects import OBJECT_TURN_SYMMETRY_DEG
+
+    assert OBJECT_TURN_SYMMETRY_DEG["bowl"] == 180.0 and OBJECT_TURN_SYMMETRY_DEG["cup"] == 0.0
+    candidates = candidate_object_turns({"bowl": 180.0, "cup": 0.0})
+    assert len(candidates) == 2 * 36 - 1  # every combination once, the placement as it is not among them
+    assert candidates[:3] == [{"bowl": 0.0, "cup": 10.0}, {"bowl": 0.0, "cup": -10.0}, {"bowl": 0.0, "cup": 20.0}]
+    assert candidates[34:37] == [{"bowl": 0.0, "cup": 180.0}, {"bowl": 180.0, "cup": 0.0},
+                                 {"bowl": 180.0, "cup": 10.0}]
+    totals = [abs(c["bowl"]) + abs(c["cup"]) for c in candidates]
+    assert totals == sorted(totals)
+    assert candidate_object_turns({"bowl": 180.0}) == [{"bowl": 180.0}]
+    assert describe_candidate({"bowl": 180.0, "cup": -10.0}) == "bowl +180°, cup -10°"
+    assert describe_object_turns({"bowl": 180.0, "cup": 0.0}) == ("turned about the objects' vertical axes: the bowl "
+                                                                  "by +180°, the cup every 10° to ±180°")
+
+
+def _scoop_pour_pair_spec(directory: Path, turn: bool) -> TrialSpec:
+    """klfd_task's trial at :data:`EDGE_PAIR` (yaws by the pair map's rule), a session directory holding its model."""
+    import shutil
+
+    from evaluation.pair_map import placed_yaw, teaching_positions
+    from evaluation.session_plan import PlacementTurns, learned_path
+    from recorder.teacher.session_config import load_session
+
+    (directory / "model").mkdir(parents=True, exist_ok=True)
+    shutil.copy(SCOOP_POUR_TASK_MODEL, directory / "model" / "klfd.task_spd.json")
+    placements = load_session(Path(__file__).resolve().parents[2] / "sessions" / "scoop_pour.toml").teaching_placements
+    taught = teaching_positions(placements, ("bowl", "cup"), with_yaw=True)
+    placed = {name: (x, y, placed_yaw(x, y, taught[name])) for name, (x, y) in zip(("bowl", "cup"), EDGE_PAIR)}
+    path = learned_path(directory, "klfd_task", placed)
+    return TrialSpec(skill="scoop_pour", method="klfd_task", location="pair map edge", goal_xy=EDGE_PAIR[0], trial=0,
+                     seed=7, t=path.t, x=path.x, n_beans=0,
+                     world_options={"settle_time": 0.0, "object_poses": placed},
+                     settings=TrialSettings(turn_about_object=turn),
+                     placement_turns=PlacementTurns(str(directory), "klfd_task", placed) if turn else None)
+
+
+@pytest.mark.slow
+def test_the_scoop_pour_pair_out_of_reach_as_placed_completes_with_the_cup_turned(tmp_path):
+    from evaluation.skill_turn import search_candidates
+    from evaluation.trials import _candidate_spec, run_trial
+
+    as_placed = run_trial(_scoop_pour_pair_spec(tmp_path, turn=False)).row
+    assert not as_placed["completed"]
+    reason = as_placed["reason"]  # the one-line reason, unchanged
+    assert "\n" not in reason and reason.startswith("unreachable at goal (0.690, -0.100): ")
+    assert "lbr_iiwa_joint_4 needs" in reason and "past its limit -2.094 rad" in reason
+    assert as_placed["bowl_turn_deg"] == 0.0 and as_placed["cup_turn_deg"] == 0.0
+
+    spec = _scoop_pour_pair_spec(tmp_path, turn=True)
+    candidates = spec.placement_turns.candidates()
+    inside, reachable, tried = search_candidates(lambda c: turned_reasons(*_candidate_spec(spec, c)), candidates)
+    assert inside is not None and inside["bowl"] == 0.0 and inside["cup"] != 0.0 and tried >= 2
+    # each candidate is the model reproduced again: turning the cup moves the pour, not the scoop
+    turned, goal_turn = _candidate_spec(spec, inside)
+    assert goal_turn == 0.0 and turned.x.shape[1] == 7 and turned.q_reference is None
+    assert np.abs(turned.x[-1, :3] - spec.x[-1, :3]).max() > 0.005
+    np.testing.assert_allclose(turned.x[0, :3], spec.x[0, :3], atol=0.005)  # the scoop starts where it did
+    row = run_trial(spec).row
+    assert row["completed"], row["reason"]
+    assert row["bowl_turn_deg"] == 0.0 and row["cup_turn_deg"] == inside["cup"] and row["skill_turn_deg"] == 0.0

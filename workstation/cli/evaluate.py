@@ -20,7 +20,10 @@ turned about the goal object as far as the object allows,
 method, summary) and the map's points and views in DIR/evaluate.rrd. On a
 session of several objects (scoop_pour) the map is over pairs of placements
 (``evaluation.pair_map``: each object at its teaching positions and on a grid
-over their hull + 5 cm, ``--map-pairs`` of the pairs, 16 by default).
+over their hull + 5 cm, ``--map-pairs`` of the pairs, 16 by default), and a
+pair out of reach as placed is turned about its objects (the cup, then the
+bowl's half turn; the turns are ``bowl_turn_deg`` and ``cup_turn_deg``), as
+is the held-out placement's trial.
 """
 
 from __future__ import annotations
