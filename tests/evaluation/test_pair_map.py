@@ -149,9 +149,21 @@ def test_pair_map_end_to_end(tmp_path, capsys):
     summary = (session / "goal_map" / "summary.txt").read_text()
     assert "klfd_task: 4/4 pairs completed (1/1 not taught together)" in summary
     assert "× the demonstrations'" in summary
-    # metrics.csv (Table 1) holds only the held-out and demonstration trials
+    # metrics.csv (Table 1) holds only the held-out and demonstration trials, each object's turn beside them
     metrics = pd.read_csv(session / "metrics.csv")
     assert len(metrics) == 4 and not metrics["location"].str.startswith("pair map").any()
+    assert {"bowl_turn_deg", "cup_turn_deg"} <= set(metrics.columns)
+    assert (metrics.loc[metrics["method"] == "demos", ["bowl_turn_deg", "cup_turn_deg"]] == 0.0).all().all()
+    # the held-out placement's learned trial may turn about both objects, the demonstrations never; --no-turn: none
+    from evaluation.session_plan import plan_session
+
+    specs = plan_session(session, ["demos", "klfd_task"], trials=1, replays=1).specs
+    learned = [spec for spec in specs if spec.method == "klfd_task"]
+    assert [spec.placement_turns.objects for spec in learned] == [specs[-1].world_options["object_poses"]]
+    assert learned[0].placement_turns.symmetries() == {"bowl": 180.0, "cup": 0.0}
+    assert all(spec.placement_turns is None for spec in specs if spec.method == "demos")
+    assert all(spec.placement_turns is None
+               for spec in plan_session(session, ["klfd_task"], trials=1, turn_skills=False).specs)
     entities = entity_rows(session / "evaluate.rrd")
     assert {"/goal_map/klfd_task/completed", "/goal_map/klfd_task/bowl", "/goal_map/klfd_task/cup",
             "/goal_map/teaching_goals", "/goal_map/held_out_goal"} <= set(entities)
