@@ -75,16 +75,28 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
 def turned_lines(frame: pd.DataFrame) -> list[str]:
     """One line per (method, location) whose trials were turned about the goal
     object: 'klfd at held-out (0.620, 0.240): 3 of 3 trials turned +10° about
-    the goal object (out of reach as taught or past a joint's stop)'."""
+    the goal object (out of reach as taught or past a joint's stop)'; for a
+    skill of several objects (``bowl_turn_deg``, ``cup_turn_deg``) 'turned
+    about its objects: cup +40°'."""
+    from evaluation.skill_turn import describe_candidate
+
     if "skill_turn_deg" not in frame:
         return []
+    names = [c[: -len("_turn_deg")] for c in frame.columns if c.endswith("_turn_deg") and c != "skill_turn_deg"]
+    columns = [f"{name}_turn_deg" for name in names] or ["skill_turn_deg"]
+    values = frame[columns].to_numpy(dtype=float)
+    turned = frame[np.isfinite(values).all(axis=1) & (values != 0).any(axis=1)]
     lines = []
-    turned = frame[np.isfinite(frame["skill_turn_deg"]) & (frame["skill_turn_deg"] != 0)]
     for (method, location), group in turned.groupby(["method", "location"], sort=False):
-        turns = ", ".join(f"{turn:+g}°" for turn in sorted(set(group["skill_turn_deg"])))
         total = int(((frame["method"] == method) & (frame["location"] == location)).sum())
-        lines.append(f"{method} at {location}: {len(group)} of {total} trials turned {turns} about the goal object "
-                     f"(out of reach as taught or past a joint's stop)")
+        if names:
+            turns = "; ".join(sorted({describe_candidate({name: float(row[f"{name}_turn_deg"]) for name in names})
+                                      for _, row in group.iterrows()}))
+            what = f"about its objects: {turns} (out of reach as placed"
+        else:
+            turns = ", ".join(f"{turn:+g}°" for turn in sorted(set(group["skill_turn_deg"])))
+            what = f"{turns} about the goal object (out of reach as taught"
+        lines.append(f"{method} at {location}: {len(group)} of {total} trials turned {what} or past a joint's stop)")
     return lines
 
 

@@ -96,3 +96,16 @@ def test_turned_trials_are_kept_in_the_table_and_named():
     assert turned_lines(frame) == ["klfd at held-out (0.700, 0.100): 2 of 3 trials turned +10° about the goal object "
                                    "(out of reach as taught or past a joint's stop)"]
     assert turned_lines(metrics_frame(_rows())) == []  # rows without a turn (older tables): none
+
+
+def test_trials_turned_about_the_objects_of_a_two_object_skill_are_named_by_object():
+    from evaluation.metrics_table import turned_lines
+
+    rows = _rows()[4:7]
+    for row, turns in zip(rows, [(0.0, 40.0), (180.0, -10.0), (0.0, 0.0)]):
+        row.update(bowl_x=0.69, bowl_y=-0.1, bowl_yaw_deg=-14.0, cup_x=0.62, cup_y=0.2, cup_yaw_deg=24.0,
+                   grams_scooped=30.0, bowl_turn_deg=turns[0], cup_turn_deg=turns[1], skill_turn_deg=turns[0])
+    frame = metrics_frame(rows)
+    assert frame["cup_turn_deg"].dtype == float
+    assert turned_lines(frame) == ["klfd at held-out (0.700, 0.100): 2 of 3 trials turned about its objects: "
+                                   "bowl +180°, cup -10°; cup +40° (out of reach as placed or past a joint's stop)"]
