@@ -232,6 +232,16 @@ def test_object_turns_are_tried_smallest_total_first_the_cups_before_the_bowls_h
     assert describe_candidate({"bowl": 180.0, "cup": -10.0}) == "bowl +180°, cup -10°"
     assert describe_object_turns({"bowl": 180.0, "cup": 0.0}) == ("turned about the objects' vertical axes: the bowl "
                                                                   "by +180°, the cup every 10° to ±180°")
+    # the row's columns: each object's turn, the bowl's also the skill frame's; NaN where none was reachable
+    from evaluation.trials import _turn_columns
+
+    spec = TrialSpec(skill="scoop_pour", method="klfd_task", location="pair", goal_xy=(0.74, -0.1), trial=0, seed=1,
+                     t=np.zeros(2), x=np.zeros((2, 7)),
+                     world_options={"object_poses": {"bowl": (0.74, -0.1, 0.0), "cup": (0.72, 0.1, 0.0)}})
+    assert _turn_columns(spec, {"bowl": 180.0, "cup": -10.0}) == {"bowl_turn_deg": 180.0, "cup_turn_deg": -10.0,
+                                                                 "skill_turn_deg": 180.0}
+    assert _turn_columns(spec, 0.0) == {"skill_turn_deg": 0.0, "bowl_turn_deg": 0.0}
+    assert all(math.isnan(v) for v in _turn_columns(spec, float("nan")).values())
 
 
 def _scoop_pour_pair_spec(directory: Path, turn: bool) -> TrialSpec:
