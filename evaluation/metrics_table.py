@@ -26,10 +26,13 @@ from recorder.world.skills import SKILLS
 
 COLUMNS = ["skill", "method", "location", "trial", "seed", "grams", "placement_error_m", "tracking_error_m",
            "tracking_error_max_m", "completed", "reason", "source", "skill_turn_deg"]
-OBJECT_COLUMNS = ["grams_scooped", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y", "cup_yaw_deg"]
+OBJECT_COLUMNS = ["grams_scooped", "bowl_x", "bowl_y", "bowl_yaw_deg", "cup_x", "cup_y", "cup_yaw_deg",
+                  "bowl_turn_deg", "cup_turn_deg"]
 """Columns after :data:`COLUMNS` in the tables of a skill of several objects
-(``scoop_pour``): the grams scooped, and where each object stood (m, m, deg,
-base frame). Tables of one-object skills have none of them."""
+(``scoop_pour``): the grams scooped, where each object stood (m, m, deg,
+base frame) and by how much the skill was turned about each (deg,
+``evaluation.skill_turn``; NaN where no turn was reachable). Tables of
+one-object skills have none of them."""
 VERSION_PACKAGES = {"version_klfd": "klfd-workstation", "version_python": "python", "version_numpy": "numpy",
                     "version_pybullet": "pybullet"}
 """Version column -> the distribution it names (``recorder.files.versions.package_version``)."""
@@ -72,16 +75,28 @@ def metrics_frame(rows: list[dict], versions: dict | None = None) -> pd.DataFram
 def turned_lines(frame: pd.DataFrame) -> list[str]:
     """One line per (method, location) whose trials were turned about the goal
     object: 'klfd at held-out (0.620, 0.240): 3 of 3 trials turned +10° about
-    the goal object (out of reach as taught or past a joint's stop)'."""
+    the goal object (out of reach as taught or past a joint's stop)'; for a
+    skill of several objects (``bowl_turn_deg``, ``cup_turn_deg``) 'turned
+    about its objects: cup +40°'."""
+    from evaluation.skill_turn import describe_candidate
+
     if "skill_turn_deg" not in frame:
         return []
+    names = [c[: -len("_turn_deg")] for c in frame.columns if c.endswith("_turn_deg") and c != "skill_turn_deg"]
+    columns = [f"{name}_turn_deg" for name in names] or ["skill_turn_deg"]
+    values = frame[columns].to_numpy(dtype=float)
+    turned = frame[np.isfinite(values).all(axis=1) & (values != 0).any(axis=1)]
     lines = []
-    turned = frame[np.isfinite(frame["skill_turn_deg"]) & (frame["skill_turn_deg"] != 0)]
     for (method, location), group in turned.groupby(["method", "location"], sort=False):
-        turns = ", ".join(f"{turn:+g}°" for turn in sorted(set(group["skill_turn_deg"])))
         total = int(((frame["method"] == method) & (frame["location"] == location)).sum())
-        lines.append(f"{method} at {location}: {len(group)} of {total} trials turned {turns} about the goal object "
-                     f"(out of reach as taught or past a joint's stop)")
+        if names:
+            turns = "; ".join(sorted({describe_candidate({name: float(row[f"{name}_turn_deg"]) for name in names})
+                                      for _, row in group.iterrows()}))
+            what = f"about its objects: {turns} (out of reach as placed"
+        else:
+            turns = ", ".join(f"{turn:+g}°" for turn in sorted(set(group["skill_turn_deg"])))
+            what = f"{turns} about the goal object (out of reach as taught"
+        lines.append(f"{method} at {location}: {len(group)} of {total} trials turned {what} or past a joint's stop)")
     return lines
 
 
