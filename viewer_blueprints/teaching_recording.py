@@ -219,6 +219,11 @@ class TeachingRecording:
             self.on_event(str(event.get("event", "event")), t, event.get("demo_index"), event.get("demo_type"),
                           str(event.get("detail") or ""))
 
+    @property
+    def session_t(self) -> float:
+        """The session time (s, ``sim_time``) of the newest step or event seen."""
+        return self._session_t
+
     def session_time(self, world_t: float) -> float:
         """The session clock for world time ``world_t``: continues
         :data:`RESET_GAP` after the last step when the world clock restarts

@@ -105,10 +105,11 @@ def blocked_free_ports(count: int, host: str = LOOPBACK) -> list[int]:
     return free
 
 
-def web_address(web_port: int, grpc_port: int) -> str:
-    """The page to open: the web viewer, pointed at the local data server."""
-    source = f"rerun+http://{LOOPBACK}:{grpc_port}/proxy"
-    return f"http://{LOOPBACK}:{web_port}/?url={quote(source, safe='')}"
+def web_address(web_port: int, grpc_port: int, host: str = LOOPBACK) -> str:
+    """The page to open: the web viewer, pointed at the local data server,
+    both under the loopback name ``host`` (``127.0.0.1`` or ``localhost``)."""
+    source = f"rerun+http://{host}:{grpc_port}/proxy"
+    return f"http://{host}:{web_port}/?url={quote(source, safe='')}"
 
 
 #: The viewer's argument for "read the recording from standard input".
@@ -136,14 +137,17 @@ def viewer_command(path: Path, blueprint: Path | None, web: bool, web_port: int,
     return command
 
 
-def live_viewer_command(web_port: int, grpc_port: int, server_memory_limit: str = "2GiB") -> list[str]:
+def live_viewer_command(web_port: int, grpc_port: int, server_memory_limit: str = "2GiB",
+                        newest_first: bool = False) -> list[str]:
     """The ``python -m rerun_cli`` command serving the web viewer on
     127.0.0.1:``web_port`` and, on 127.0.0.1:``grpc_port``, the data server a
     live recording streams to (``rerun+http://127.0.0.1:PORT/proxy``); it
-    buffers up to ``server_memory_limit`` for viewers that connect later."""
+    buffers up to ``server_memory_limit`` for viewers that connect later.
+    ``newest_first``: a viewer that connects gets the newest of that buffer
+    first (a late tab shows now at once, the past fills in behind)."""
     return [sys.executable, "-m", "rerun_cli", "--serve-web", "--web-viewer-port", str(web_port), "--bind", LOOPBACK,
             "--port", str(grpc_port), "--server-memory-limit", server_memory_limit, "--hide-welcome-screen",
-            "--expect-data-soon"]
+            "--expect-data-soon", *(["--newest-first"] if newest_first else [])]
 
 
 def stop_group(process: subprocess.Popen, timeout: float = 5.0) -> None:

@@ -18,10 +18,22 @@ server's own page may.
 
 from __future__ import annotations
 
+#: The loopback names a page's server answers to (the address and the name): two *sites* to a browser, so
+#: a page on one can frame a view from the other in its own renderer process (``workstation.viewer_proxy``).
+LOOPBACK_NAMES = ("127.0.0.1", "localhost")
+
 
 def own_hosts(port: int) -> set[str]:
     """``Host`` header values of the server's own address."""
-    return {f"127.0.0.1:{port}", f"localhost:{port}"}
+    return {f"{name}:{port}" for name in LOOPBACK_NAMES}
+
+
+def other_loopback_name(host: str | None) -> str:
+    """The loopback name that is not the one in ``host`` (a ``Host`` header
+    value, ``NAME:PORT``): the other site for a frame; ``localhost`` for
+    anything but a ``localhost`` host."""
+    name = (host or "").rsplit(":", 1)[0]
+    return LOOPBACK_NAMES[0] if name == LOOPBACK_NAMES[1] else LOOPBACK_NAMES[1]
 
 
 def own_origins(port: int) -> set[str]:

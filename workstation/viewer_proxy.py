@@ -18,6 +18,17 @@ and then relays it:
 Responses are streamed as they arrive (a live stream never ends), request
 bodies are bounded by :data:`MAX_BODY_BYTES`. One thread per browser
 connection.
+
+The proxy answers under both loopback names (``127.0.0.1`` and ``localhost``,
+the Host and Origin checks accept either): the station's page, on one, frames
+the viewer from the other, so the viewer is another *site* and Chromium runs
+it in its own renderer process, whose frame work cannot hold back the page's
+input (``docs/station-live-view.md``).
+
+``report_view_time``: the viewer's page gets :data:`VIEW_TIME_SCRIPT`
+(``view_time.js``) added, which posts the time the viewer shows on
+:data:`VIEW_TIMELINE` to the framing page twice a second (the station shows
+how far the 3D view is behind the simulation).
 """
 
 from __future__ import annotations
@@ -28,7 +39,7 @@ from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 from recorder.daemon.loopback import LOOPBACK
-from workstation.page_security import header_refusal
+from workstation.page_security import LOOPBACK_NAMES, header_refusal
 
 #: Largest request body relayed (the viewer's gRPC-web requests are a few bytes).
 MAX_BODY_BYTES = 1 << 20
@@ -39,6 +50,24 @@ HOP_BY_HOP = {"connection", "keep-alive", "proxy-connection", "transfer-encoding
               "proxy-authenticate", "proxy-authorization", "host", "origin", "content-length"}
 #: Path prefix of the viewer's gRPC-web calls (``/rerun.sdk_comms.v1alpha1.MessageProxyService/...``).
 GRPC_PREFIX = "/rerun."
+#: Paths of the viewer's own page, the one :data:`VIEW_TIME_SCRIPT` is added to.
+VIEWER_PAGE_PATHS = ("/", "/index.html")
+#: The script that reports the viewer's time to the framing page (package data next to this module).
+VIEW_TIME_SCRIPT = "view_time.js"
+#: The timeline whose time the script reports (the live teaching recording's session clock).
+VIEW_TIMELINE = "sim_time"
+#: The largest viewer page the proxy reads whole to add the script to.
+MAX_VIEWER_PAGE_BYTES = 1 << 20
+
+
+def view_time_script(framers: tuple[str, ...], timeline: str = VIEW_TIMELINE) -> bytes:
+    """``<script>`` element of :data:`VIEW_TIME_SCRIPT`, posting to ``framers`` (origins) only."""
+    import json
+    from importlib import resources
+
+    source = resources.files("workstation").joinpath(VIEW_TIME_SCRIPT).read_text()
+    settings = json.dumps({"framers": list(framers), "timeline": timeline}).replace("</", "<\\/")
+    return f"<script>const KLFD_VIEW_TIME = {settings};\n{source}</script>\n".encode()
 
 
 class ViewerProxy:
@@ -48,13 +77,15 @@ class ViewerProxy:
 
     ``framers``: origins allowed to show the viewer in a frame (the
     station's page); the viewer's own origin always may. ``log``: called
-    with one line per refused request.
+    with one line per refused request. ``report_view_time``: add the
+    view-time script to the viewer's page (module docstring).
     """
 
     def __init__(self, web_port: int, grpc_port: int, port: int = 0, framers: tuple[str, ...] = (),
-                 log=None) -> None:
+                 log=None, report_view_time: bool = False) -> None:
         self.web_port, self.grpc_port = web_port, grpc_port
         self.framers = tuple(framers)
+        self.report_view_time = report_view_time
         self.log = log or (lambda line: None)
         #: bytes relayed from the page server and from the data server
         self.relayed = {"page": 0, "data": 0}
@@ -68,13 +99,27 @@ class ViewerProxy:
 
     @property
     def origin(self) -> str:
-        return f"http://{LOOPBACK}:{self.port}"
+        return self.origin_at(LOOPBACK)
 
-    def viewer_url(self) -> str:
-        """The page to open: the viewer, its data source this proxy too."""
+    def origin_at(self, host: str) -> str:
+        """The proxy's origin under the loopback name ``host`` (one of ``LOOPBACK_NAMES``)."""
+        if host not in LOOPBACK_NAMES:
+            raise ValueError(f"host: expected one of {', '.join(LOOPBACK_NAMES)}, got {host!r}")
+        return f"http://{host}:{self.port}"
+
+    @property
+    def origins(self) -> tuple[str, ...]:
+        """The proxy's origins under every loopback name."""
+        return tuple(self.origin_at(host) for host in LOOPBACK_NAMES)
+
+    def viewer_url(self, host: str = LOOPBACK) -> str:
+        """The page to open under the loopback name ``host``: the viewer, its
+        data source this proxy too (under the same name, so the viewer's data
+        requests are its own origin's)."""
         from viewer_blueprints.viewer_process import web_address
 
-        return web_address(self.port, self.port)
+        self.origin_at(host)  # checks the name
+        return web_address(self.port, self.port, host=host)
 
     def close(self) -> None:
         self._server.shutdown()
@@ -147,10 +192,15 @@ class _RelayHandler(BaseHTTPRequestHandler):
             self._plain(HTTPStatus.METHOD_NOT_ALLOWED,
                         f"{self.command} {self.path[:80]}: the viewer's pages are read-only")
             return
+        viewer_page = (proxy.report_view_time and self.command == "GET"
+                       and self.path.split("?", 1)[0] in VIEWER_PAGE_PATHS)
         upstream = http.client.HTTPConnection(LOOPBACK, proxy.grpc_port if grpc else proxy.web_port, timeout=30)
         try:
             headers = {name: value for name, value in self.headers.items() if name.lower() not in HOP_BY_HOP}
             headers["Host"] = f"{LOOPBACK}:{upstream.port}"
+            if viewer_page:
+                headers = {name: value for name, value in headers.items() if name.lower() != "accept-encoding"}
+                headers["Accept-Encoding"] = "identity"  # the page is read whole and the script added
             headers["Connection"] = "close"
             if body or self.command == "POST":
                 headers["Content-Length"] = str(len(body))
@@ -164,7 +214,10 @@ class _RelayHandler(BaseHTTPRequestHandler):
                         f"the viewer's {'data' if grpc else 'page'} server did not answer ({error})")
             return
         try:
-            self._stream_reply(reply, "data" if grpc else "page")
+            if viewer_page and reply.status == 200 and not reply.getheader("Content-Encoding"):
+                self._viewer_page_reply(reply)
+            else:
+                self._stream_reply(reply, "data" if grpc else "page")
         except OSError:  # the browser went away
             self.close_connection = True
         finally:
@@ -188,15 +241,36 @@ class _RelayHandler(BaseHTTPRequestHandler):
             return None
         return self.rfile.read(length) if length else b""
 
-    def _stream_reply(self, reply: http.client.HTTPResponse, route: str) -> None:
+    def _reply_headers(self, reply: http.client.HTTPResponse) -> None:
+        """The status line and the upstream's headers that are relayed, with the frame rules."""
         self.send_response(reply.status, reply.reason)
-        length = reply.getheader("Content-Length")
         for name, value in reply.getheaders():
             if name.lower() not in HOP_BY_HOP and not name.lower().startswith("access-control-"):
                 self.send_header(name, value)
         ancestors = " ".join(("'self'", *self.proxy.framers))
         self.send_header("Content-Security-Policy", f"frame-ancestors {ancestors}")
         self.send_header("X-Content-Type-Options", "nosniff")
+
+    def _viewer_page_reply(self, reply: http.client.HTTPResponse) -> None:
+        """The viewer's page with the view-time script before its ``</body>``."""
+        page = reply.read(MAX_VIEWER_PAGE_BYTES + 1)
+        if len(page) > MAX_VIEWER_PAGE_BYTES:
+            self.close_connection = True
+            self._plain(HTTPStatus.BAD_GATEWAY, f"the viewer's page is larger than {MAX_VIEWER_PAGE_BYTES} bytes")
+            return
+        script = view_time_script(self.proxy.framers)
+        end = page.lower().rfind(b"</body>")
+        page = page + script if end < 0 else page[:end] + script + page[end:]
+        self._reply_headers(reply)
+        self.send_header("Content-Length", str(len(page)))
+        self.end_headers()
+        self.wfile.write(page)
+        self.wfile.flush()
+        self.proxy.relayed["page"] += len(page)
+
+    def _stream_reply(self, reply: http.client.HTTPResponse, route: str) -> None:
+        length = reply.getheader("Content-Length")
+        self._reply_headers(reply)
         if self.command == "HEAD" or reply.status in (204, 304):
             if length is not None:
                 self.send_header("Content-Length", length)

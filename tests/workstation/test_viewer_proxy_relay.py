@@ -2,7 +2,9 @@
 for Rerun's page and data servers: requests are checked before anything is
 relayed (a foreign or doubled Host or Origin, a chunked or oversized body,
 a write to a page), the data route streams (the first chunk arrives while
-the server is still sending), and the page route keeps its length."""
+the server is still sending), the page route keeps its length, the second
+loopback name is served, and the viewer's page gets the view-time script
+when the station asks for it."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
-from workstation.viewer_proxy import MAX_BODY_BYTES, ViewerProxy
+from workstation.viewer_proxy import MAX_BODY_BYTES, ViewerProxy, view_time_script
 
 PAGE = b"<html>the viewer</html>" * 1000
 
@@ -141,3 +143,37 @@ def test_an_upstream_that_is_gone_is_a_one_line_502(proxy):
     proxy.upstreams[0].server_close()
     reply, body, _ = _get(proxy)
     assert reply.status == 502 and body.count(b"\n") == 1 and b"page server did not answer" in body
+
+
+def test_the_second_loopback_name_is_served_and_a_foreign_one_still_refused(proxy):
+    """The station frames the viewer from ``localhost`` (another site than its page's 127.0.0.1, so the
+    viewer runs in its own renderer process): the proxy answers that Host and Origin, and only those."""
+    own = f"localhost:{proxy.port}"
+    assert proxy.viewer_url("localhost").startswith(f"http://{own}/?url=rerun%2Bhttp%3A%2F%2F{own.replace(':', '%3A')}")
+    assert set(proxy.origins) == {f"http://127.0.0.1:{proxy.port}", f"http://{own}"}
+    reply, body, _ = _get(proxy, "/re_viewer.js", {"Host": own, "Origin": f"http://{own}"})
+    assert reply.status == 200 and body == PAGE
+    for headers in ({"Host": f"localhost:{proxy.port + 1}"},
+                    {"Host": own, "Origin": f"http://localhost:{proxy.port + 1}"},
+                    {"Host": own, "Origin": "http://localhost.evil.example"}):
+        reply, body, _ = _get(proxy, "/", headers)
+        assert reply.status == 403 and b"refused" in body, headers
+    with pytest.raises(ValueError, match="host: expected one of 127.0.0.1, localhost"):
+        proxy.viewer_url("evil.example")
+    from workstation.page_security import other_loopback_name
+
+    assert [other_loopback_name(host) for host in ("127.0.0.1:8770", "localhost:8770", None)] == [
+        "localhost", "127.0.0.1", "localhost"]
+
+
+def test_the_viewer_page_gets_the_view_time_script_when_asked(proxy):
+    reply, body, _ = _get(proxy, "/")
+    assert body == PAGE  # not asked: relayed as it is
+    proxy.report_view_time = True
+    reply, body, _ = _get(proxy, "/?url=x", {"Accept-Encoding": "gzip, br"})
+    script = view_time_script(proxy.framers)
+    assert reply.status == 200 and body == PAGE + script and reply.getheader("Content-Length") == str(len(body))
+    assert b'"framers": ["http://127.0.0.1:8770"]' in script and b'"timeline": "sim_time"' in script
+    assert proxy.upstreams[0].seen[-1][:2] == ("GET", "/?url=x")
+    reply, body, _ = _get(proxy, "/re_viewer.js")
+    assert body == PAGE  # only the page itself

@@ -23,8 +23,11 @@ Messages from the page (``op``): ``command`` with ``request`` (a daemon
 request object as ``recorder.daemon.protocol`` defines it, ``cmd`` one of
 :data:`PAGE_COMMANDS`; ``reset`` keeps the goal when none is given),
 ``grab``, ``move`` (``translation`` (3,) m, ``rotation`` (3,) rad, base
-frame), ``let_go``, ``replay``. Each with an ``id`` gets a ``reply``
-message. The server sends ``hello`` (role, viewer address), ``status``
+frame), ``let_go``, ``replay``, ``view_time`` (``time_s``: the session time
+the embedded 3D view shows, s). Each with an ``id`` gets a ``reply``
+message. The server sends ``hello`` (role, the viewer's address under the
+loopback name the page was not opened at, so that it is another site, and
+under each name), ``status``
 (``Station.status()``, five times a second) and ``role`` changes.
 """
 
@@ -128,7 +131,8 @@ class StationServer:
         try:
             await self._send(connection, {"type": "hello", "role": self._role(connection),
                                           "message": "" if self._role(connection) == "control" else READ_ONLY_MESSAGE,
-                                          "viewer_url": self.station.viewer_url(),
+                                          "viewer_url": self.station.viewer_url(_host(connection)),
+                                          "viewer_urls": self.station.viewer_urls(),
                                           "status": self.station.status()})
             async for text in connection:
                 await self._message(connection, text)
@@ -180,6 +184,12 @@ class StationServer:
                 await self._send(connection, {"type": "status", "role": self._role(connection), "status": status})
 
 
+def _host(connection) -> str | None:
+    """The ``Host`` the WebSocket's handshake carried (checked: one of the station's own)."""
+    request = getattr(connection, "request", None)
+    return None if request is None else request.headers.get("Host")
+
+
 def parse_page_message(text) -> tuple[dict | None, str | None]:
     """A page message (a JSON object, text or UTF-8 bytes) and None, or what
     is wrong with it (one line naming the field); the message is returned
@@ -199,7 +209,7 @@ def parse_page_message(text) -> tuple[dict | None, str | None]:
         return None, "field 'id': expected a string or a number"
     op = message.get("op")
     if not isinstance(op, str):
-        return message, "field 'op': expected one of command, grab, move, let_go, replay"
+        return message, "field 'op': expected one of command, grab, move, let_go, replay, view_time"
     return message, None
 
 

@@ -18,7 +18,7 @@ from recorder.daemon.protocol import ProtocolError, parse_request
 from recorder.daemon.state_machine import CommandRejected
 from workstation.station.hand_driver import HandDriver
 from workstation.station.hand_target import HandTarget
-from workstation.station.input_delay import InputDelay
+from workstation.station.input_delay import InputDelay, ViewLag
 from workstation.station.live_demonstrations import LiveDemonstrations
 from workstation.station.live_learning import LiveLearner
 from workstation.station.page_server import PAGE_COMMANDS, StationServer
@@ -34,7 +34,7 @@ LIVE_SERVER_MEMORY = "256MiB"
 def _live_viewer_command(web_port: int, grpc_port: int) -> list[str]:
     from viewer_blueprints import viewer_process as vp
 
-    return vp.live_viewer_command(web_port, grpc_port, server_memory_limit=LIVE_SERVER_MEMORY)
+    return vp.live_viewer_command(web_port, grpc_port, server_memory_limit=LIVE_SERVER_MEMORY, newest_first=True)
 
 
 class Station:
@@ -66,6 +66,7 @@ class Station:
         self.replay_state: dict = {"running": False}
         self.relearn = relearn
         self.input_delay = InputDelay()
+        self.view_lag = ViewLag()
         self._closed = False
         try:
             grpc_url = None
@@ -76,7 +77,7 @@ class Station:
                 self._viewer_process, (web_port, grpc_port) = vp.start_on_blocked_ports(_live_viewer_command, 2,
                                                                                         quiet=True)
                 self._viewer_ports = (web_port, grpc_port)
-                self.viewer_proxy = ViewerProxy(web_port, grpc_port, log=self.log)
+                self.viewer_proxy = ViewerProxy(web_port, grpc_port, log=self.log, report_view_time=True)
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"  # the SDK is no browser: straight to the server
             # the live stream's budget (LIVE_RATE_HZ, LIVE_BEAN_PERIOD_S); the demonstration files keep every step
             self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=LIVE_RATE_HZ,
@@ -104,13 +105,25 @@ class Station:
     def url(self) -> str:
         return self.server.url
 
-    def viewer_url(self) -> str | None:
+    def viewer_url(self, page_host: str | None = None) -> str | None:
         """The web viewer's page, pointed at the live stream, both through the
-        checked proxy (None without a viewer)."""
-        return None if self.viewer_proxy is None else self.viewer_proxy.viewer_url()
+        checked proxy (None without a viewer), for a page opened at
+        ``page_host`` (its ``Host``): under the other loopback name, so the
+        viewer is another site and runs in its own renderer process."""
+        from workstation.page_security import other_loopback_name
+
+        return None if self.viewer_proxy is None else self.viewer_proxy.viewer_url(other_loopback_name(page_host))
+
+    def viewer_urls(self) -> dict[str, str]:
+        """The viewer's page under each loopback name (empty without a viewer)."""
+        from workstation.page_security import LOOPBACK_NAMES
+
+        return {} if self.viewer_proxy is None else {name: self.viewer_proxy.viewer_url(name)
+                                                     for name in LOOPBACK_NAMES}
 
     def viewer_origin(self) -> str:
-        return "'none'" if self.viewer_proxy is None else self.viewer_proxy.origin
+        """The origins the page may frame (its CSP's ``frame-src``)."""
+        return "'none'" if self.viewer_proxy is None else " ".join(self.viewer_proxy.origins)
 
     def _send_blueprint(self) -> None:
         from viewer_blueprints.robot_model import RobotModel
@@ -144,6 +157,10 @@ class Station:
                 pose = self.target.move(_increment(message, "translation", "m"), _increment(message, "rotation", "rad"))
                 self.input_delay.record(message.get("event_ms"))
                 return {"ok": True, "target": pose.tolist()}
+            if op == "view_time":
+                lag = self.view_lag.record(message.get("time_s"), self.recording.session_t)
+                return {"ok": lag is not None, **({} if lag is not None else
+                                                  {"error": "view_time: field 'time_s': expected seconds"})}
             if op == "grab":
                 self.target.grab(self._tool_pose())
                 return {"ok": True}
@@ -156,7 +173,8 @@ class Station:
                 return self.command(message.get("request"))
         except (ValueError, TypeError, OverflowError) as error:
             return {"ok": False, "error": f"{op}: {error}"}
-        return {"ok": False, "error": f"unknown op {str(op)[:40]!r}; expected command, grab, move, let_go or replay"}
+        return {"ok": False, "error": f"unknown op {str(op)[:40]!r}; "
+                                      "expected command, grab, move, let_go, replay or view_time"}
 
     def command(self, request) -> dict:
         """One teaching command, a daemon request object (``recorder.daemon.protocol``)."""
@@ -251,7 +269,7 @@ class Station:
                 "last_demo": self.last_demo, "learned": self.learned, "learning_error": self.learning_error,
                 "baseline": self.learner.baseline_status(),
                 "replay": self.replay_state, "out_dir": str(self.out_dir), "skill": self.daemon.world.config.skill,
-                "input_delay": self.input_delay.summary()}
+                "input_delay": self.input_delay.summary(), "view_lag": self.view_lag.summary()}
 
     # ------------------------------------------------------------ closing
     def close(self) -> None:

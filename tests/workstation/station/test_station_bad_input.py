@@ -67,11 +67,25 @@ def test_a_message_nested_50000_deep_is_refused_in_one_line(page, caplog):
     ('{"op": "command", "id": 9, "request": {"cmd": "reset", "seed": ' + "9" * 400 + "}}", ("reset.seed",)),
     ('{"op": "move", "id": 10, "translation": [' + "1" * 5000 + ", 0, 0]}", ("malformed message",)),
     ('{"op": "move", "id": 11', ("malformed message",)),
+    ('{"op": "view_time", "id": 12, "time_s": "soon"}', ("view_time: field 'time_s'",)),
+    ('{"op": "view_time", "id": 13}', ("view_time: field 'time_s'",)),
     (b'\xff\xfe{"op": "move"}', ("malformed message",)),
 ])
 def test_other_bad_fields_name_the_field_and_keep_control(page, text, words):
     _one_line_error(page.reply(text), *words)
     _still_in_control(page)
+
+
+def test_the_view_time_the_page_forwards_becomes_the_view_lag_in_the_status(page, plain_station):
+    """How far the 3D view is behind: the simulation's session time now minus the time the view shows."""
+    now = plain_station.recording.session_t
+    reply = page.reply(json.dumps({"op": "view_time", "id": "lag", "time_s": now - 3.0}))
+    assert reply["ok"] is True, reply
+    lag = plain_station.view_lag.last(1)[0]
+    assert 3.0 <= lag < 3.0 + (plain_station.recording.session_t - now) + 1e-9
+    status = page.reply(json.dumps({"op": "command", "id": "status", "request": {"cmd": "status"}}))
+    assert status["ok"] is True
+    assert plain_station.status()["view_lag"]["max_s"] >= 3.0
 
 
 def _handshake(port: int, headers: str) -> bytes:
