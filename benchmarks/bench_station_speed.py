@@ -4,6 +4,7 @@
     python benchmarks/bench_station_speed.py --seconds 10
     python benchmarks/bench_station_speed.py --page     # the real page in Chromium, place and scoop
     python benchmarks/bench_station_speed.py --page --page-seconds 60 --full
+    python benchmarks/bench_station_speed.py --page --page-seconds 20 --before --hog   # every figure
 
 The scoop scene with 450 beans, a trajectory demonstration recorded while
 the hand follows a slow circle, streamed as the station's hand driver does
@@ -26,11 +27,20 @@ sampled five times a second; then ``end``. Printed per case: the real-time
 factor (median and lowest over the samples of demonstrations 2 and 3, when
 GMM+GMR of the earlier ones fits in the background), the input delay of the
 page's moves (``workstation.station.input_delay``: median, 95th percentile,
-worst), KLfD's relearning (ms, the station's own measure) and how long
-after the last ``end`` GMM+GMR's model was ready. The view's lag is not
-measured (the viewer's timeline is drawn on its canvas, not readable from
-the page). The load average is printed before and after: the machine is
-shared, and the figures are what it gave then.
+worst), the 3D view's lag behind the simulation while teaching
+(``Station.view_lag``: the session time now minus the time the viewer's
+cursor shows, reported twice a second; median, 95th percentile, worst),
+KLfD's relearning (ms, the station's own measure) and how long after the
+last ``end`` GMM+GMR's model was ready. The load average is printed before
+and after: the machine is shared, and the figures are what it gave then.
+
+``--before``: also the cases without relearning with the page as it was
+before the viewer had its own site and the moves their own event: the
+viewer framed from the page's own loopback name (``?sameviewer``: one
+renderer process for the page and the viewer) and the moves taken from
+``pointermove`` (``?pointermove``: dispatched with the page's animation
+frames), to compare in one run. ``--hog``: every case again
+with a CPU hog (a process spinning on one core) running beside it.
 """
 
 from __future__ import annotations
@@ -83,7 +93,25 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-background-networking"
                  "--enable-unsafe-swiftshader"]
 
 
-def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
+#: The view has caught up with the simulation when its lag is below this (s), and is waited for at most
+#: CATCH_UP_TIMEOUT_S after the page was opened before the demonstrations start anyway.
+CAUGHT_UP_S = 2.0
+CATCH_UP_TIMEOUT_S = 90.0
+
+
+def view_catch_up(station, page, started: float) -> float | None:
+    """Seconds from opening the page until the 3D view was less than
+    :data:`CAUGHT_UP_S` behind the simulation (it first reads the data
+    server's backlog); None when it was not within :data:`CATCH_UP_TIMEOUT_S`."""
+    while time.perf_counter() - started < CATCH_UP_TIMEOUT_S:
+        recent = station.view_lag.last(1)
+        if recent and recent[0] < CAUGHT_UP_S:
+            return time.perf_counter() - started
+        page.wait_for_timeout(250)
+    return None
+
+
+def page_case(skill: str, relearn: bool, seconds: float, small: bool, before: bool = False) -> dict:
     """One station driven through its page (module docstring, ``--page``)."""
     import os
     import statistics
@@ -94,7 +122,7 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
     from workstation.station.teaching_station import Station
 
     config = load_session(REPOSITORY / f"sessions/{skill}.toml", small=small)
-    rtf, delays, klfd_ms = [], [], []
+    rtf, delays, lags, klfd_ms = [], [], [], []
     with tempfile.TemporaryDirectory() as out:
         station = Station(Path(out) / "session", config.world_config(), session=config.to_dict(), port=0,
                           viewer=True, log=lambda line: None, relearn=relearn)
@@ -102,10 +130,13 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 page = browser.new_page(viewport={"width": 1280, "height": 720})
-                page.goto(station.url)
+                opened = time.perf_counter()
+                page.goto(station.url + ("?sameviewer&pointermove" if before else ""))
                 page.wait_for_function("document.getElementById('state').textContent === 'idle'", timeout=120000)
                 page.frame_locator("#viewer").locator("canvas").first.wait_for(timeout=120000)
                 box = page.locator("#pad").bounding_box(timeout=120000)
+                catch_up = view_catch_up(station, page, started=opened)
+                teaching_started = time.perf_counter()
                 cx, cy = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
                 ended = None
                 for demo in range(3):
@@ -116,7 +147,7 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
                     page.mouse.down()
                     started = time.perf_counter()
                     last_sample = started
-                    before = station.input_delay.count
+                    before, lags_before = station.input_delay.count, station.view_lag.count
                     while (now := time.perf_counter()) - started < seconds:
                         a = 2 * math.pi * (now - started) / 8.0
                         page.mouse.move(cx + 60 * math.cos(a), cy + 40 * math.sin(a))
@@ -128,10 +159,12 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
                         page.wait_for_timeout(50)
                     page.mouse.up()
                     delays.extend(station.input_delay.last(station.input_delay.count - before))
+                    lags.extend(station.view_lag.last(station.view_lag.count - lags_before))
                     page.click("#end", timeout=120000)
                     page.wait_for_function(f"document.getElementById('recorded').textContent === '{demo + 1}'",
                                            timeout=120000)
                     ended = time.perf_counter()
+                teaching_s = ended - teaching_started
                 gmm_ready = None
                 if relearn:
                     station.learner.wait_idle(600)
@@ -141,7 +174,11 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
                 browser.close()
         finally:
             station.close()
-    return {"skill": skill, "relearn": relearn,
+    return {"skill": skill, "relearn": relearn, "before": before, "teaching_s": teaching_s,
+            "catch_up_s": catch_up,
+            "lag_median": statistics.median(lags) if lags else None,
+            "lag_p95": sorted(lags)[int(0.95 * (len(lags) - 1))] if lags else None,
+            "lag_max": max(lags) if lags else None, "lag_reports": len(lags),
             "rtf_median": statistics.median(rtf) if rtf else None, "rtf_min": min(rtf) if rtf else None,
             "delay_median": statistics.median(delays) if delays else None,
             "delay_p95": sorted(delays)[int(0.95 * (len(delays) - 1))] if delays else None,
@@ -150,26 +187,52 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool) -> dict:
             "load": os.getloadavg()}
 
 
+def start_hog():
+    """A process spinning on one core (``while True: pass``) beside the station."""
+    import subprocess
+
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
 def page_main(args) -> int:
     import os
 
     print(f"load average before: {' '.join(f'{x:.1f}' for x in os.getloadavg())} ({os.cpu_count()} CPUs)")
     print(f"station through its page: 3 trajectory demonstrations of {args.page_seconds:g} s each, "
-          f"{'full' if args.full else 'small'} sessions, viewer embedded")
-    header = (f"{'case':<22} {'RTF med':>8} {'RTF min':>8} {'delay med':>10} {'p95':>7} {'max':>7} {'moves':>6} "
-              f"{'KLfD ms':>8} {'GMM ready s':>12} {'view lag':>9} {'load 1 min':>10}")
+          f"{'full' if args.full else 'small'} sessions, viewer embedded from its own site, moves from "
+          "pointerrawupdate, unless 'as before' (viewer on the page's site, moves from pointermove)")
+    header = (f"{'case':<34} {'RTF med':>7} {'RTF min':>7} {'delay med':>9} {'p95':>5} {'max':>5} {'moves':>5} "
+              f"{'lag med':>7} {'p95':>5} {'max':>5} {'catch-up s':>10} {'KLfD ms':>7} {'GMM ready s':>11} "
+              f"{'teach s':>7} {'load 1m':>7}")
     print(header)
     fmt = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
-    for skill in ("place", "scoop"):
-        for relearn in (False, True):
-            row = page_case(skill, relearn, args.page_seconds, small=not args.full)
-            name = f"{skill}, {'relearning' if relearn else 'no relearning'}"
-            print(f"{name:<22} {fmt(row['rtf_median']):>8} {fmt(row['rtf_min']):>8} {fmt(row['delay_median'], 0):>10} "
-                  f"{fmt(row['delay_p95'], 0):>7} {fmt(row['delay_max'], 0):>7} {row['moves']:>6} "
-                  f"{fmt(row['klfd_ms'], 1):>8} {fmt(row['gmm_ready_s'], 1):>12} {'n/a':>9} {row['load'][0]:>10.1f}",
-                  flush=True)
+    cases = [(skill, relearn, False) for skill in ("place", "scoop") for relearn in (False, True)]
+    if args.before:
+        cases = [case for skill in ("place", "scoop") for case in
+                 [(skill, False, True)] + [c for c in cases if c[0] == skill]]
+    for hog in ((False, True) if args.hog else (False,)):
+        hog_process = start_hog() if hog else None
+        try:
+            for skill, relearn, before in cases:
+                row = page_case(skill, relearn, args.page_seconds, small=not args.full, before=before)
+                name = (f"{skill}, {'relearning' if relearn else 'no relearning'}"
+                        f"{', as before' if before else ''}{', CPU hog' if hog else ''}")
+                print(f"{name:<34} {fmt(row['rtf_median']):>7} {fmt(row['rtf_min']):>7} "
+                      f"{fmt(row['delay_median'], 0):>9} {fmt(row['delay_p95'], 0):>5} {fmt(row['delay_max'], 0):>5} "
+                      f"{row['moves']:>5} {fmt(row['lag_median'], 1):>7} {fmt(row['lag_p95'], 1):>5} "
+                      f"{fmt(row['lag_max'], 1):>5} {fmt(row['catch_up_s'], 0):>10} {fmt(row['klfd_ms'], 1):>7} "
+                      f"{fmt(row['gmm_ready_s'], 1):>11} "
+                      f"{row['teaching_s']:>7.0f} {row['load'][0]:>7.1f}", flush=True)
+        finally:
+            if hog_process is not None:
+                hog_process.kill()
+                hog_process.wait()
     print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
-    print("delays in ms from the pointer event to the station; RTF over demonstrations 2 and 3; view lag not measured")
+    print("delay: ms from the pointer event to the station (target < 100 ms); lag: s the 3D view's cursor is behind "
+          "the simulation while teaching (targets: place < 2 s, scoop < 5 s); RTF over demonstrations 2 and 3 "
+          "(target: with relearning >= 0.95 x without); KLfD relearning (target < 100 ms); GMM+GMR ready after "
+          "the last end (target < 10 s); catch-up: s from opening the page until the view was < 2 s behind "
+          "(the demonstrations start then, or after 90 s); teach s: wall seconds from the first start to the last end")
     return 0
 
 
@@ -179,6 +242,10 @@ def main(argv=None) -> int:
     parser.add_argument("--page", action="store_true", help="drive the real page in Chromium (place and scoop)")
     parser.add_argument("--page-seconds", type=float, default=15.0, help="seconds of dragging per demonstration")
     parser.add_argument("--full", action="store_true", help="the full sessions (450 beans), not their [small] part")
+    parser.add_argument("--before", action="store_true",
+                        help="--page: also the cases without relearning with the page as before "
+                             "(?sameviewer&pointermove)")
+    parser.add_argument("--hog", action="store_true", help="--page: every case again beside a CPU hog on one core")
     args = parser.parse_args(argv)
     if args.page:
         return page_main(args)

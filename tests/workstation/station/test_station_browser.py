@@ -4,7 +4,10 @@ tool and pressing space, a trajectory demonstration made by dragging, the
 files, the manifest and the live model they give, a command refused in the
 wrong state, a foreign Origin or Host refused (by the page's server and by the
 3D view's proxy), a second tab read-only, and a screenshot with the Rerun web
-viewer painted, its data through the proxy."""
+viewer painted, its data through the proxy, from the other loopback name (its
+own site, so Chromium runs it in a renderer process of its own), and the
+view's lag behind the simulation measured and shown (a generous bound here;
+``benchmarks/bench_station_speed.py --page`` has the targets)."""
 
 import json
 import time
@@ -18,6 +21,11 @@ import pytest
 REPOSITORY = Path(__file__).resolve().parents[3]
 
 pytestmark = pytest.mark.slow
+#: Generous, for a shared machine: the view must come within this of the simulation (s) within VIEW_WAIT_S of
+#: showing its canvas (it first reads the data server's backlog). The targets (2 s place, 5 s scoop) are the
+#: benchmark's.
+VIEW_LAG_BOUND_S = 30.0
+VIEW_WAIT_S = 180.0
 
 
 def _open(browser, station, viewer=False):
@@ -94,6 +102,20 @@ def test_a_second_tab_is_read_only_and_the_viewer_paints(browser, station, tmp_p
         first.wait_for_timeout(1000)
     assert _painted(shot)
     assert station.viewer_proxy.relayed["data"] > 100_000  # the live stream reached the frame through the proxy
+
+    # the viewer is framed from the other loopback name, so it is another site, in its own renderer process
+    assert first.get_attribute("#viewer", "src").startswith(station.viewer_proxy.origin_at("localhost") + "/?url=")
+    targets = browser.new_browser_cdp_session().send("Target.getTargets")["targetInfos"]
+    assert any(t["type"] == "iframe" and t["url"].startswith(station.viewer_proxy.origin_at("localhost"))
+               for t in targets), targets
+
+    # how far the view is behind the simulation: measured from the viewer's time cursor, shown on the page
+    deadline = time.monotonic() + VIEW_WAIT_S
+    while not (station.view_lag.count and station.view_lag.last(1)[0] < VIEW_LAG_BOUND_S):
+        assert time.monotonic() < deadline, f"the view's lag: {station.view_lag.last(5)} s after {VIEW_WAIT_S} s"
+        first.wait_for_timeout(500)
+    shown = _wait_text(first, "#view-lag", lambda t: t.endswith(" s"))
+    assert float(shown.split(" / ")[0]) >= 0.0
 
     # the controlling tab closes: the second takes over
     first.close()
