@@ -236,7 +236,15 @@ def test_foreign_origin_or_host_is_refused_and_every_port_is_loopback(station):
     from viewer_blueprints.viewer_process import BROWSER_BLOCKED_PORTS
 
     assert set(station._viewer_ports) <= set(BROWSER_BLOCKED_PORTS)
-    assert station.viewer_url().startswith(proxy.origin + "/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A" + str(proxy.port))
+    # framed from the loopback name the page was not opened at (another site): both names are the proxy's own
+    assert station.viewer_url(f"127.0.0.1:{port}").startswith(
+        proxy.origin_at("localhost") + "/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A" + str(proxy.port))
+    assert station.viewer_url(f"localhost:{port}").startswith(
+        proxy.origin + "/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A" + str(proxy.port))
+    with urllib.request.urlopen(station.url, timeout=10) as page:
+        policy = page.headers["Content-Security-Policy"]
+    assert policy == f"frame-ancestors 'none'; frame-src {proxy.origin} {proxy.origin_at('localhost')}"
+    assert _request(proxy.origin_at("localhost") + "/", {})[0] == 200
     assert _request(proxy.origin + "/", {})[0] == 200
     for headers in ({"Host": f"evil.example:{proxy.port}"}, {"Origin": "http://evil.example"}):
         status, body = _request(proxy.origin + "/", headers)
