@@ -24,10 +24,14 @@ from workstation.station.live_learning import LiveLearner
 from workstation.station.page_server import PAGE_COMMANDS, StationServer
 
 #: The live stream's budget, what the viewer takes in while it paints (``docs/station-live-view.md``):
-#: arm, tool and plots at LIVE_RATE_HZ, bean centres every LIVE_BEAN_PERIOD_S, meshes once (static); the
-#: viewer's data server keeps LIVE_SERVER_MEMORY of it for a tab that (re)connects, which then follows live.
+#: arm, tool and plots at LIVE_RATE_HZ, bean centres every LIVE_BEAN_PERIOD_S, meshes once (static), sent
+#: every LIVE_FLUSH_PERIOD_S simulated seconds (one message per entity each time: the web viewer takes in
+#: about 10 ms of messages per frame, so fewer, larger messages keep up at a software renderer's few frames
+#: a second); the viewer's data server keeps LIVE_SERVER_MEMORY of it for a tab that (re)connects, newest
+#: first, which then follows live.
 LIVE_RATE_HZ = 30.0
 LIVE_BEAN_PERIOD_S = 0.2
+LIVE_FLUSH_PERIOD_S = 1.0
 LIVE_SERVER_MEMORY = "256MiB"
 
 
@@ -81,7 +85,8 @@ class Station:
                 grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"  # the SDK is no browser: straight to the server
             # the live stream's budget (LIVE_RATE_HZ, LIVE_BEAN_PERIOD_S); the demonstration files keep every step
             self.recording = attach_teaching_recording(self.daemon, viewer_url=grpc_url, rate_hz=LIVE_RATE_HZ,
-                                                       bean_period=LIVE_BEAN_PERIOD_S)
+                                                       bean_period=LIVE_BEAN_PERIOD_S,
+                                                       flush_period=LIVE_FLUSH_PERIOD_S)
             self._send_blueprint()
             self._log_goal_object()
             self._log_idle_state()
