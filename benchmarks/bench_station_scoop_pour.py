@@ -32,7 +32,7 @@ from pathlib import Path
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     parser.add_argument("directory", type=Path, help="a taught scoop_pour session")
     parser.add_argument("--repetitions", type=int, default=3)
     args = parser.parse_args(argv)
