@@ -165,10 +165,11 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool, before: bo
                                            timeout=120000)
                     ended = time.perf_counter()
                 teaching_s = ended - teaching_started
-                gmm_ready = None
+                gmm_ready = gmm_fit = None
                 if relearn:
                     station.learner.wait_idle(600)
                     gmm_ready = time.perf_counter() - ended
+                    gmm_fit = station.learner.baseline_status().get("seconds")  # the last fit's own duration
                     learned = station.learned or {}
                     klfd_ms = [learned.get("milliseconds", {}).get("klfd")]
                 browser.close()
@@ -183,7 +184,7 @@ def page_case(skill: str, relearn: bool, seconds: float, small: bool, before: bo
             "delay_median": statistics.median(delays) if delays else None,
             "delay_p95": sorted(delays)[int(0.95 * (len(delays) - 1))] if delays else None,
             "delay_max": max(delays) if delays else None, "moves": len(delays),
-            "klfd_ms": klfd_ms[-1] if klfd_ms else None, "gmm_ready_s": gmm_ready,
+            "klfd_ms": klfd_ms[-1] if klfd_ms else None, "gmm_ready_s": gmm_ready, "gmm_fit_s": gmm_fit,
             "load": os.getloadavg()}
 
 
@@ -203,7 +204,7 @@ def page_main(args) -> int:
           "pointerrawupdate, unless 'as before' (viewer on the page's site, moves from pointermove)")
     header = (f"{'case':<34} {'RTF med':>7} {'RTF min':>7} {'delay med':>9} {'p95':>5} {'max':>5} {'moves':>5} "
               f"{'lag med':>7} {'p95':>5} {'max':>5} {'catch-up s':>10} {'KLfD ms':>7} {'GMM ready s':>11} "
-              f"{'teach s':>7} {'load 1m':>7}")
+              f"{'GMM fit s':>9} {'teach s':>7} {'load 1m':>7}")
     print(header)
     fmt = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
     cases = [(skill, relearn, False) for skill in ("place", "scoop") for relearn in (False, True)]
@@ -221,7 +222,7 @@ def page_main(args) -> int:
                       f"{fmt(row['delay_median'], 0):>9} {fmt(row['delay_p95'], 0):>5} {fmt(row['delay_max'], 0):>5} "
                       f"{row['moves']:>5} {fmt(row['lag_median'], 1):>7} {fmt(row['lag_p95'], 1):>5} "
                       f"{fmt(row['lag_max'], 1):>5} {fmt(row['catch_up_s'], 0):>10} {fmt(row['klfd_ms'], 1):>7} "
-                      f"{fmt(row['gmm_ready_s'], 1):>11} "
+                      f"{fmt(row['gmm_ready_s'], 1):>11} {fmt(row['gmm_fit_s'], 1):>9} "
                       f"{row['teaching_s']:>7.0f} {row['load'][0]:>7.1f}", flush=True)
         finally:
             if hog_process is not None:
@@ -231,7 +232,8 @@ def page_main(args) -> int:
     print("delay: ms from the pointer event to the station (target < 100 ms); lag: s the 3D view's cursor is behind "
           "the simulation while teaching (targets: place < 2 s, scoop < 5 s); RTF over demonstrations 2 and 3 "
           "(target: with relearning >= 0.95 x without); KLfD relearning (target < 100 ms); GMM+GMR ready after "
-          "the last end (target < 10 s); catch-up: s from opening the page until the view was < 2 s behind "
+          "the last end (target < 10 s; from when the page shows it recorded); GMM fit s: the last fit's own time "
+          "in its process; catch-up: s from opening the page until the view was < 2 s behind "
           "(the demonstrations start then, or after 90 s); teach s: wall seconds from the first start to the last end")
     return 0
 
