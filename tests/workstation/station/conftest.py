@@ -12,17 +12,24 @@ import pytest
 REPOSITORY = Path(__file__).resolve().parents[3]
 
 
-@pytest.fixture(scope="package")
-def plain_station(tmp_path_factory):
-    """``Station`` on the small place session without a viewer; ``.logged`` holds its log lines."""
+def small_station(tmp_path_factory, session_file: str, *, viewer: bool):
+    """A real ``Station`` on ``sessions/<session_file>``'s ``[small]`` part:
+    ``.logged`` holds its log lines, ``.session_config`` its loaded session."""
     from recorder.teacher.session_config import load_session
     from workstation.station.teaching_station import Station
 
-    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
+    config = load_session(REPOSITORY / "sessions" / session_file, small=True)
     logged: list[str] = []
     running = Station(tmp_path_factory.mktemp("station") / "session", config.world_config(),
-                      session=config.to_dict(), port=0, viewer=False, log=logged.append)
-    running.logged = logged
+                      session=config.to_dict(), port=0, viewer=viewer, log=logged.append)
+    running.logged, running.session_config = logged, config
+    return running
+
+
+@pytest.fixture(scope="package")
+def plain_station(tmp_path_factory):
+    """``Station`` on the small place session without a viewer; ``.logged`` holds its log lines."""
+    running = small_station(tmp_path_factory, "place.toml", viewer=False)
     yield running
     running.close()
 
@@ -30,12 +37,7 @@ def plain_station(tmp_path_factory):
 @pytest.fixture(scope="module")
 def station(tmp_path_factory):
     """``Station`` on the small place session with its live viewer (the browser tests' station)."""
-    from recorder.teacher.session_config import load_session
-    from workstation.station.teaching_station import Station
-
-    config = load_session(REPOSITORY / "sessions/place.toml", small=True)
-    out = tmp_path_factory.mktemp("station") / "session"
-    running = Station(out, config.world_config(), session=config.to_dict(), port=0, viewer=True, log=lambda line: None)
+    running = small_station(tmp_path_factory, "place.toml", viewer=True)
     yield running
     running.close()
 

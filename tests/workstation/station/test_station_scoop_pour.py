@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.workstation.station.conftest import REPOSITORY, PageClient
+from tests.workstation.station.conftest import PageClient, small_station
 
 
 class ScriptThroughPage:
@@ -72,14 +72,7 @@ def _assert_same_document(live, batch, where: str = "") -> None:
 
 @pytest.fixture(scope="module")
 def scoop_pour_station(tmp_path_factory):
-    from recorder.teacher.session_config import load_session
-    from workstation.station.teaching_station import Station
-
-    session = load_session(REPOSITORY / "sessions/scoop_pour.toml", small=True)
-    logged: list[str] = []
-    running = Station(tmp_path_factory.mktemp("station") / "scoop_pour", session.world_config(),
-                      session=session.to_dict(), port=0, viewer=False, log=logged.append)
-    running.session_config = session
+    running = small_station(tmp_path_factory, "scoop_pour.toml", viewer=False)
     yield running
     running.close()
 
