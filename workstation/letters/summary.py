@@ -160,21 +160,28 @@ def rows_as_klfd(rows, clustering: str):
     return pd.concat([kept, chosen], ignore_index=True)
 
 
+def _trajectory_costs_beside(rows, variant: str):
+    """Per letter, trajectory input: (letter, GMM+GMR's cost, the experiment's
+    KLfD's cost, ``klfd:<variant>``'s cost); None when there are no
+    ``klfd:<variant>`` rows."""
+    method = ALTERNATIVE_PREFIX + variant
+    if not (rows["method"] == method).any():
+        return None
+    return [(letter, _model_cost(rows, letter, "TD", "gmm_gmr"), _model_cost(rows, letter, "TD", "klfd"),
+             _model_cost(rows, letter, "TD", method)) for letter in _letters(rows)]
+
+
 def learners_table(rows):
     """Trajectory input, per letter: ``gmm_gmr``, ``klfd`` (the experiment's
     learner), ``paper`` (``klfd:paper``) and the ratios ``klfd_ratio``,
     ``paper_ratio`` to GMM+GMR; None when there are no ``klfd:paper`` rows."""
     import pandas as pd
 
-    paper = ALTERNATIVE_PREFIX + "paper"
-    if not (rows["method"] == paper).any():
+    costs = _trajectory_costs_beside(rows, "paper")
+    if costs is None:
         return None
-    records = []
-    for letter in _letters(rows):
-        gmm = _model_cost(rows, letter, "TD", "gmm_gmr")
-        klfd, other = _model_cost(rows, letter, "TD", "klfd"), _model_cost(rows, letter, "TD", paper)
-        records.append({"letter": letter, "gmm_gmr": gmm, "klfd": klfd, "paper": other,
-                        "klfd_ratio": klfd / gmm, "paper_ratio": other / gmm})
+    records = [{"letter": letter, "gmm_gmr": gmm, "klfd": klfd, "paper": other,
+                "klfd_ratio": klfd / gmm, "paper_ratio": other / gmm} for letter, gmm, klfd, other in costs]
     return pd.DataFrame.from_records(records, index="letter")
 
 
@@ -186,16 +193,12 @@ def reproductions_table(rows):
     ``covariance_to_quintic``; None when there are no ``klfd:covariance`` rows."""
     import pandas as pd
 
-    covariance = ALTERNATIVE_PREFIX + COVARIANCE_VARIANT
-    if not (rows["method"] == covariance).any():
+    costs = _trajectory_costs_beside(rows, COVARIANCE_VARIANT)
+    if costs is None:
         return None
-    records = []
-    for letter in _letters(rows):
-        gmm = _model_cost(rows, letter, "TD", "gmm_gmr")
-        quintic, other = _model_cost(rows, letter, "TD", "klfd"), _model_cost(rows, letter, "TD", covariance)
-        records.append({"letter": letter, "gmm_gmr": gmm, "quintic": quintic, "covariance": other,
-                        "quintic_ratio": quintic / gmm, "covariance_ratio": other / gmm,
-                        "covariance_to_quintic": other / quintic})
+    records = [{"letter": letter, "gmm_gmr": gmm, "quintic": quintic, "covariance": other,
+                "quintic_ratio": quintic / gmm, "covariance_ratio": other / gmm,
+                "covariance_to_quintic": other / quintic} for letter, gmm, quintic, other in costs]
     return pd.DataFrame.from_records(records, index="letter")
 
 
