@@ -85,12 +85,7 @@ def log_goal_map(rec: rr.RecordingStream, frame, skill: str, teaching_goals, hel
     rec.log("/goal_map/held_out_goal", rr.Points3D([[held_out_xy[0], held_out_xy[1], 2 * POINT_HEIGHT_M]],
                                                    colors=[(240, 140, 20)], radii=0.5 * radius,
                                                    labels=["held-out goal"]), static=True)
-    rec.log("/goal_map/robot_base", rr.Arrows3D(origins=np.zeros((3, 3)), vectors=0.1 * np.eye(3),
-                                                colors=[(220, 50, 50), (50, 180, 50), (50, 80, 220)]), static=True)
-    for method in dict.fromkeys(frame["method"]):
-        lines = [line for line in summary if line.startswith(f"{method}:")]
-        if lines:
-            rec.log(f"/goal_map/{method}/summary", rr.TextDocument("\n".join(lines)), static=True)
+    _log_base_and_summaries(rec, frame, summary)
 
 
 def log_pair_map(rec: rr.RecordingStream, frame, teaching: dict, held_out: dict, summary: list[str]) -> None:
@@ -151,6 +146,11 @@ def log_pair_map(rec: rr.RecordingStream, frame, teaching: dict, held_out: dict,
                 rr.Points3D([[held_out[name][0], held_out[name][1], 2 * POINT_HEIGHT_M] for name in held],
                             colors=[(240, 140, 20)], radii=0.01, labels=[f"held-out {name}" for name in held]),
                 static=True)
+    _log_base_and_summaries(rec, frame, summary)
+
+
+def _log_base_and_summaries(rec: rr.RecordingStream, frame, summary: list[str]) -> None:
+    """The robot base's axes and each method's summary lines, for both maps."""
     rec.log("/goal_map/robot_base", rr.Arrows3D(origins=np.zeros((3, 3)), vectors=0.1 * np.eye(3),
                                                 colors=[(220, 50, 50), (50, 180, 50), (50, 80, 220)]), static=True)
     for method in dict.fromkeys(frame["method"]):

@@ -109,9 +109,10 @@ def plot_goal_map(frame, skill: str, method: str, teaching_goals, held_out_xy, s
     if footer:
         figure.text(0.02, 0.01, " — ".join(footer), fontsize=7, color="#c0392b" if reasons else "k", wrap=True)
     figure.tight_layout(rect=(0, 0.03, 1, 1))
+    from klfd.atomic_files import replacing
+
     path = Path(path)
-    temporary = path.with_name(path.name + ".partial.png")
-    figure.savefig(temporary)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, format="png")
     plt.close(figure)
-    temporary.replace(path)
     return path

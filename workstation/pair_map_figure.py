@@ -96,9 +96,10 @@ def plot_pair_map(frame, plan, path) -> Path:
                 Line2D([], [], color="#e67e22", marker="*", markeredgecolor="k", linestyle="none",
                        label="held-out placement")]
     figure.legend(handles=handles, loc="lower center", ncol=4, fontsize=7, frameon=False)
+    from klfd.atomic_files import replacing
+
     path = Path(path)
-    temporary = path.with_name(path.name + ".partial.png")
-    figure.savefig(temporary)
+    with replacing(path) as temporary:
+        figure.savefig(temporary, format="png")
     plt.close(figure)
-    temporary.replace(path)
     return path
