@@ -417,12 +417,9 @@ def location_label(kind: str, goal_xy) -> str:
 
 def session_facts(directory) -> dict:
     """The session facts of ``directory``'s manifest (UserError where it has none)."""
-    return _session_facts(Path(directory))
-
-
-def _session_facts(directory: Path) -> dict:
     from recorder.files.manifest import SessionManifest
 
+    directory = Path(directory)
     if not (directory / "manifest.json").is_file():
         raise UserError(f"{directory}: not a session directory (no manifest.json); record one with 'klfd teach'")
     return SessionManifest.load(directory).session
@@ -501,10 +498,6 @@ def _model_trajectory(directory: Path, method: str) -> tuple[np.ndarray, np.ndar
 
 def read_demonstrations(directory) -> list:
     """The session's usable recorded demonstrations (UserError when there are none)."""
-    return _demonstrations(Path(directory))
-
-
-def _demonstrations(directory: Path):
     from recorder.files.session_reader import read_session
 
     demos = read_session(directory)
@@ -566,7 +559,7 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
         if trials < 1:
             raise ParameterError("trials", f"expected a positive number, got {trials}")
         raise ParameterError("replays", f"expected a positive number, got {replays}")
-    session = _session_facts(directory)
+    session = session_facts(directory)
     skill = session.get("skill")
     if skill not in SKILLS:
         raise UserError(f"{directory / 'manifest.json'}: session 'skill' is {skill!r}, expected one of {SKILLS}")
@@ -599,12 +592,19 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
                          settings=settings if method == "demos" else learned_settings, q_reference=q_reference,
                          placement_turns=turns)
 
+    recorded: list = []
+
+    def demonstrations() -> list:  # read once, by the first method that needs them
+        if not recorded:
+            recorded.extend(read_demonstrations(directory))
+        return recorded
+
     specs: list[TrialSpec] = []
     frame_weights: list[FrameWeights] = []
     for method in methods:
         if method == "demos":
             per_location: dict[str, int] = {}
-            for demo in _demonstrations(directory):
+            for demo in demonstrations():
                 objects = _demo_objects(demo) if held_out_objects is not None else None
                 if held_out_objects is not None and objects is None:
                     raise UserError(f"{demo.path}: records no object_frames; a {skill} demonstration is replayed "
@@ -626,7 +626,7 @@ def plan_session(directory, methods: list[str], *, trials: int = 10, replays: in
             if learned.reproduction is not None:
                 frame_weights.append(FrameWeights(method, location, learned.reproduction))
             joints = (None if held_out_objects is None
-                      else reference_joints(t, x, held_out_objects, _demonstrations(directory)))
+                      else reference_joints(t, x, held_out_objects, demonstrations()))
             specs.extend(spec(method, location, held_out, k, t, x, source, joints, objects=held_out_objects)
                          for k in range(trials))
     return EvaluationPlan(directory, skill, held_out, specs, beans, held_out_objects, frame_weights)
